@@ -1,0 +1,438 @@
+"""The cell file (``cell.toml``): the line period, die areas, district parameters, robot roles and
+the stamping cell (stations with dies and presses, neighbour robots, margins).
+
+Every key is checked; an unknown key, a wrong type or a value out of range is a
+:class:`~kinetime.errors.ConfigError` naming the file and the key. Paths in the file are relative to
+the file.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+from .press import CrankPress, Press, TablePress
+from .timing import DieArea, DistrictParams
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A placement in the world frame: translation [m] and fixed-axis XYZ rpy [rad]."""
+
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def matrix(self) -> np.ndarray:
+        """The 4x4 homogeneous transform."""
+        from scipy.spatial.transform import Rotation
+
+        out = np.eye(4)
+        out[:3, :3] = Rotation.from_euler("xyz", self.rpy).as_matrix()
+        out[:3, 3] = self.xyz
+        return out
+
+
+@dataclass(frozen=True)
+class Solid:
+    """A die body: a box (``size``) or a mesh file, placed in the world.
+
+    Attributes:
+        name: e.g. "press-1.lower_die".
+        size: box edge lengths [m], or None for a mesh.
+        mesh: mesh file path, or None for a box.
+        pose: the box centre's (or the mesh frame's) pose; an upper die's z is its underside's
+            offset: the body moves with the press.
+        scale: mesh scale factor.
+    """
+
+    name: str
+    size: tuple[float, float, float] | None
+    mesh: Path | None
+    pose: Pose
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class Station:
+    """A press with its dies.
+
+    Attributes:
+        name: the station's name, used in reports ("press-1").
+        die_area_x: the tool's x-range [m] inside this press, or None.
+        lower_die: the fixed lower die, or None.
+        upper_die: the moving upper die, or None; for a box, ``pose.xyz[2]`` is ignored and the
+            underside follows ``press``; for a mesh, its pose is at underside height 0.
+        press: the stroke curve of the upper die.
+    """
+
+    name: str
+    die_area_x: tuple[float, float] | None
+    lower_die: Solid | None
+    upper_die: Solid | None
+    press: Press | None
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """A neighbouring robot running the same cycle, shifted in time.
+
+    Attributes:
+        name: used in reports ("feeder-left").
+        urdf: its URDF, or None for the same robot as the retimed one.
+        base: its base pose in the world.
+        time_shift: its joints at line time t are the retimed robot's at t + time_shift [s].
+    """
+
+    name: str
+    urdf: Path | None
+    base: Pose
+    time_shift: float
+
+
+@dataclass(frozen=True)
+class PairRule:
+    """A clearance rule for body pairs matching ``a`` and ``b`` (``fnmatch`` patterns).
+
+    ``margin`` replaces the safety margin for those pairs; ``exclude`` drops them from standard II
+    (for expected contacts such as the tool on the part). The report lists every rule.
+    """
+
+    a: str
+    b: str
+    margin: float | None
+    exclude: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class Cell:
+    """Everything a cell file says; all optional except what the command needs."""
+
+    path: Path | None = None
+    line_period: float | None = None
+    die_areas: tuple[DieArea, ...] = ()
+    tune: bool = True
+    districts: tuple[DistrictParams, ...] = ()
+    redundant: tuple[str, ...] | None = None
+    hold: dict[str, float] = field(default_factory=dict)
+    tool: str | None = None
+    task: tuple[str, ...] | None = None
+    limits: Path | None = None
+    safety_margin: float = 0.05
+    base: Pose = Pose()
+    stations: tuple[Station, ...] = ()
+    neighbours: tuple[Neighbour, ...] = ()
+    pairs: tuple[PairRule, ...] = ()
+    ik_seed: dict[str, float] = field(default_factory=dict)
+
+
+class _Table:
+    """A TOML table being read: typed getters, and an error for every key left unread."""
+
+    def __init__(self, data: Any, where: str, src: str) -> None:
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where} must be a table", src)
+        self.data, self.where, self.src, self.used = data, where, src, set()
+
+    def _key(self, key: str) -> str:
+        return f"{self.where}.{key}" if self.where else key
+
+    def err(self, key: str, msg: str) -> ConfigError:
+        return ConfigError(f"{self._key(key)} {msg}", self.src)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self.used.add(key)
+        return self.data.get(key, default)
+
+    def number(self, key: str, default: Any = None, *, positive: bool = False) -> Any:
+        value = self.get(key, default)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+            raise self.err(key, f"= {value!r} must be a finite number")
+        if positive and not value > 0:
+            raise self.err(key, f"= {value!r} must be > 0")
+        return float(value)
+
+    def vector(self, key: str, length: int, default: Any = None, *, positive: bool = False) -> Any:
+        value = self.get(key, default)
+        if value is None:
+            return None
+        ok = isinstance(value, list) and len(value) == length
+        ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        if not ok or not np.all(np.isfinite(value)):
+            raise self.err(key, f"= {value!r} must be a list of {length} numbers")
+        if positive and not all(v > 0 for v in value):
+            raise self.err(key, f"= {value!r} must have every entry > 0 (a size)")
+        return tuple(float(v) for v in value)
+
+    def names(self, key: str) -> tuple[str, ...] | None:
+        value = self.get(key)
+        if value is None:
+            return None
+        if isinstance(value, str):
+            value = [v.strip() for v in value.split(",") if v.strip()]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.err(key, f"= {value!r} must be a list of names")
+        return tuple(value)
+
+    def string(self, key: str, default: str | None = None) -> str | None:
+        value = self.get(key, default)
+        if value is not None and not isinstance(value, str):
+            raise self.err(key, f"= {value!r} must be a string")
+        return value
+
+    def boolean(self, key: str, default: bool) -> bool:
+        value = self.get(key, default)
+        if not isinstance(value, bool):
+            raise self.err(key, f"= {value!r} must be true or false")
+        return value
+
+    def table(self, key: str) -> _Table | None:
+        value = self.get(key)
+        return None if value is None else _Table(value, self._key(key), self.src)
+
+    def tables(self, key: str) -> list[_Table]:
+        value = self.get(key, [])
+        if not isinstance(value, list):
+            raise self.err(key, "must be an array of tables ([[" + key + "]])")
+        return [_Table(v, f"{self._key(key)}[{i}]", self.src) for i, v in enumerate(value)]
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            known = ", ".join(sorted(self.used))
+            raise self.err(
+                unknown[0], f"is not a known key (known here: {known}); remove or rename it"
+            )
+
+
+def read_cell(path: str | Path) -> Cell:
+    """Read and check a cell file.
+
+    Raises:
+        ConfigError: naming the file and the offending key.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(
+            "no such cell file; give --cell FILE or put cell.toml beside the trajectory", src
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"is not valid TOML ({exc}); fix the syntax", src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot be read ({exc})", src) from None
+    return parse_cell(doc, path)
+
+
+def parse_cell(doc: dict, path: Path | None = None) -> Cell:
+    """Check a parsed cell document (see :func:`read_cell`); paths are relative to ``path``."""
+    src = str(path) if path else "cell"
+    root = path.parent if path else Path.cwd()
+    top = _Table(doc, "", src)
+    line_period = top.number("line_period", positive=True)
+    windows = top.get("die_areas", [])
+    if not isinstance(windows, list):
+        raise top.err("die_areas", "must be a list of [enter, exit] sample windows")
+    die_areas = []
+    for w in windows:
+        if not (
+            isinstance(w, list)
+            and len(w) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in w)
+        ):
+            raise top.err(
+                "die_areas", f"entry {w!r} must be [enter, exit], two whole sample indices"
+            )
+        die_areas.append(DieArea(int(w[0]), int(w[1])))
+    districts = []
+    for t in top.tables("districts"):
+        p = DistrictParams(
+            mu=t.number("mu", 0.0),
+            sigma=t.number("sigma", DistrictParams.sigma, positive=True),
+            t_i=t.number("t_i", 8.0, positive=True),
+            t_j=t.number("t_j", t.data.get("t_i", 8.0), positive=True),
+            ignore=_whole(t, "ignore", 0),
+        )
+        t.finish()
+        districts.append(p)
+    hold = _number_table(top, "hold")
+    ik_seed = _number_table(top, "ik_seed")
+    limits = top.string("limits")
+    base = _pose(top, "base", "base_rpy")
+    margin = top.number("safety_margin", 0.05)
+    if margin < 0:
+        raise top.err("safety_margin", f"= {margin} must be >= 0 [m]")
+    stations = tuple(_station(t, root) for t in top.tables("stations"))
+    neighbours = tuple(_neighbour(t, i, root) for i, t in enumerate(top.tables("neighbours")))
+    pairs = tuple(_pair(t) for t in top.tables("pairs"))
+    cell = Cell(
+        path=path,
+        line_period=line_period,
+        die_areas=tuple(die_areas),
+        tune=top.boolean("tune", True),
+        districts=tuple(districts),
+        redundant=top.names("redundant"),
+        hold=hold,
+        tool=top.string("tool"),
+        task=top.names("task"),
+        limits=(root / limits) if limits else None,
+        safety_margin=margin,
+        base=base,
+        stations=stations,
+        neighbours=neighbours,
+        pairs=pairs,
+        ik_seed=ik_seed,
+    )
+    names = [s.name for s in stations] + [n.name for n in neighbours]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ConfigError(
+            f"the name {dup[0]!r} is used twice among stations and neighbours; name each once", src
+        )
+    top.finish()
+    return cell
+
+
+def _whole(t: _Table, key: str, default: int) -> int:
+    value = t.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise t.err(key, f"= {value!r} must be a whole number >= 0")
+    return value
+
+
+def _number_table(top: _Table, key: str) -> dict[str, float]:
+    t = top.table(key)
+    if t is None:
+        return {}
+    out = {k: t.number(k) for k in list(t.data)}
+    t.finish()
+    return out
+
+
+def _pose(t: _Table, key: str, rpy_key: str) -> Pose:
+    xyz = t.vector(key, 3, [0.0, 0.0, 0.0])
+    rpy = t.vector(rpy_key, 3, [0.0, 0.0, 0.0])
+    return Pose(xyz, rpy)
+
+
+def _solid(t: _Table | None, name: str, root: Path, moving: bool) -> Solid | None:
+    if t is None:
+        return None
+    mesh = t.string("mesh")
+    if mesh is not None:
+        mesh_path = root / mesh
+        if not mesh_path.is_file():
+            raise t.err(
+                "mesh",
+                f"= {mesh!r}: no such file {mesh_path}; give a mesh path relative to the cell file",
+            )
+        pose = _pose(t, "xyz", "rpy")
+        scale = t.number("scale", 1.0, positive=True)
+        t.finish()
+        return Solid(name, None, mesh_path, pose, scale)
+    size = t.vector("size", 3, positive=True)
+    if size is None:
+        raise t.err("size", 'is missing: give size = [x, y, z] in [m] or mesh = "file.stl"')
+    key = "center_xy" if moving else "center"
+    center = t.vector(key, 2 if moving else 3)
+    if center is None:
+        raise t.err(key, "is missing: give the box centre in the world frame [m]")
+    if moving:
+        center = (center[0], center[1], 0.0)
+    rpy = t.vector("rpy", 3, [0.0, 0.0, 0.0])
+    t.finish()
+    return Solid(name, size, None, Pose(center, rpy))
+
+
+def _press(t: _Table | None) -> Press | None:
+    if t is None:
+        return None
+    kind = t.string("kind", "crank")
+    if kind == "crank":
+        ratio = t.number("rod_ratio", 0.2)
+        if not 0 < ratio < 1:
+            raise t.err("rod_ratio", f"= {ratio} must be in (0, 1) (crank radius / rod length)")
+        press = CrankPress(
+            stroke=t.number("stroke", positive=True),
+            rod_ratio=ratio,
+            top=t.number("top"),
+            phase_deg=t.number("phase_deg", 0.0),
+        )
+        if press.stroke is None or press.top is None:
+            raise t.err("stroke", "and top are needed for a crank press [m]")
+    elif kind == "table":
+        angles, times = t.get("angles_deg"), t.get("times")
+        heights = t.get("heights")
+        xs = angles if angles is not None else times
+        if xs is None or heights is None or (angles is not None and times is not None):
+            raise t.err("kind", "= 'table' needs heights and one of angles_deg or times")
+        if not (
+            isinstance(xs, list) and isinstance(heights, list) and len(xs) == len(heights) >= 4
+        ):
+            raise t.err("heights", "must be a list as long as angles_deg/times, at least 4 entries")
+        if not np.all(np.diff(np.asarray(xs, dtype=float)) > 0):
+            raise t.err("angles_deg" if angles is not None else "times", "must increase strictly")
+        press = TablePress(
+            tuple(map(float, angles)) if angles is not None else None,
+            tuple(map(float, times)) if times is not None else None,
+            tuple(map(float, heights)),
+            t.number("phase_deg", 0.0),
+        )
+    else:
+        raise t.err("kind", f"= {kind!r} must be 'crank' or 'table'")
+    t.finish()
+    return press
+
+
+def _station(t: _Table, root: Path) -> Station:
+    name = t.string("name")
+    if not name:
+        raise t.err("name", "is missing: name every station")
+    x = t.vector("die_area_x", 2)
+    if x is not None and not x[0] < x[1]:
+        raise t.err("die_area_x", f"= {list(x)} must be [x_min, x_max] with x_min < x_max")
+    lower = _solid(t.table("lower_die"), f"{name}.lower_die", root, moving=False)
+    upper = _solid(t.table("upper_die"), f"{name}.upper_die", root, moving=True)
+    press = _press(t.table("press"))
+    if upper is not None and press is None:
+        raise t.err("press", "is missing: an upper die moves with its press; give [stations.press]")
+    t.finish()
+    return Station(name, x, lower, upper, press)
+
+
+def _neighbour(t: _Table, i: int, root: Path) -> Neighbour:
+    urdf = t.string("urdf")
+    urdf_path = (root / urdf) if urdf else None
+    if urdf_path is not None and not urdf_path.is_file():
+        raise t.err("urdf", f"= {urdf!r}: no such file {urdf_path}")
+    shift = t.number("time_shift", 0.0)
+    n = Neighbour(t.string("name", f"neighbour-{i + 1}"), urdf_path, _pose(t, "base", "rpy"), shift)
+    t.finish()
+    return n
+
+
+def _pair(t: _Table) -> PairRule:
+    a, b = t.string("a"), t.string("b")
+    if not a or not b:
+        raise t.err("a", "and b are needed: the two body name patterns of the pair")
+    margin = t.number("margin")
+    exclude = t.boolean("exclude", False)
+    if (margin is None) == (not exclude):
+        raise t.err("margin", "or exclude = true: give exactly one")
+    rule = PairRule(a, b, margin, exclude, t.string("reason", ""))
+    t.finish()
+    return rule

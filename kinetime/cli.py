@@ -1,0 +1,152 @@
+"""The command line: ``kinetime retime [URDF] TRAJ.csv`` and ``kinetime view``.
+
+``build_parser()`` is kept apart from ``main(argv) -> int`` so tests call ``main([...])``. Heavy
+libraries are imported inside the commands that need them. Exit status: 0 every standard holds,
+1 it ran but a standard failed (outputs written and marked), 2 bad input or usage (one line on
+stderr, nothing written), 3 an internal error (a bug: please report it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="kinetime",
+        description="Retime a feeder robot's cyclic trajectory to the press line's period, "
+        "stretching time only outside the die areas.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    r = sub.add_parser(
+        "retime",
+        help="retime a trajectory to the line period",
+        description="Retime TRAJ.csv (robot-free: every column an independent axis) or, with a "
+        "URDF first, the robot's task channels and redundant joints, with IK for the others.",
+    )
+    r.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="[URDF] TRAJ.csv",
+        help="robot URDF (optional) and trajectory CSV",
+    )
+    r.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the trajectory)")
+    r.add_argument(
+        "--line-period",
+        type=float,
+        metavar="S",
+        help="line period P_S [s] (overrides the cell file)",
+    )
+    r.add_argument(
+        "--die-area",
+        action="append",
+        metavar="START:END",
+        default=None,
+        help="die-area sample window, repeatable (overrides the cell file's die_areas)",
+    )
+    r.add_argument(
+        "--out", type=Path, help="output folder (default: <traj>-retimed beside the input)"
+    )
+    r.add_argument(
+        "--dt", type=float, metavar="S", help="output sample step [s] (default: the input's)"
+    )
+    r.add_argument(
+        "--limits", type=Path, help="MoveIt joint_limits.yaml with max_acceleration/max_jerk"
+    )
+    r.add_argument("--redundant", metavar="A,B", help="redundant joints (overrides the cell file)")
+    r.add_argument("--tool", help="tool frame (default: a frame named 'tool', else the last link)")
+    r.add_argument(
+        "--task", metavar="x,z,pitch", help="task channels (default: what the robot moves)"
+    )
+    r.add_argument(
+        "--package-dir",
+        action="append",
+        type=Path,
+        default=[],
+        help="where package:// URIs resolve",
+    )
+    r.add_argument(
+        "--no-tune", action="store_true", help="use the given district parameters exactly"
+    )
+    r.add_argument(
+        "--html", action="store_true", help="also write playback.html, a standalone replay"
+    )
+    r.add_argument("--no-plots", action="store_true", help="do not draw the figures")
+    r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    r.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
+    r.set_defaults(run=_cmd_retime)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    from .errors import KinetimeError
+
+    try:
+        return args.run(args)
+    except KinetimeError as exc:
+        print(f"kinetime: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("kinetime: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug, not the user's fault: one line unless -v
+        if getattr(args, "verbose", False):
+            raise
+        print(
+            f"kinetime: internal error: {type(exc).__name__}: {exc} (rerun with -v for the "
+            "traceback and please report it)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+class Progress:
+    """A short line per stage on stderr once a run has taken about a second (always with -v)."""
+
+    def __init__(self, quiet: bool, verbose: bool) -> None:
+        self.quiet, self.verbose = quiet, verbose
+        self.start = time.perf_counter()
+        self.pending: list[str] = []
+
+    def __call__(self, message: str) -> None:
+        if self.quiet:
+            return
+        elapsed = time.perf_counter() - self.start
+        line = f"kinetime: [{elapsed:6.2f} s] {message}"
+        if self.verbose or elapsed > 1.0:
+            for p in self.pending:
+                print(p, file=sys.stderr)
+            self.pending.clear()
+            print(line, file=sys.stderr)
+        else:
+            self.pending.append(line)
+
+
+def _cmd_retime(args: argparse.Namespace) -> int:
+    from .job import job_from_args
+    from .outputs import write_outputs
+
+    progress = Progress(args.quiet, args.verbose)
+    job = job_from_args(args)
+    progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
+    result = job.run(progress)
+    text = write_outputs(result, job, progress, plots=not args.no_plots, html=args.html)
+    if not args.quiet:
+        print(text, end="")
+        print(f"kinetime: wrote {job.out_dir}")
+    return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,52 @@
+"""The error types of kinetime.
+
+Every error the user can cause is a :class:`KinetimeError`. Its message is one line that says which
+input is wrong, what was seen, what was expected, and how to fix it; the CLI prints it and exits 2.
+"""
+
+from __future__ import annotations
+
+
+class KinetimeError(Exception):
+    """Root of every error kinetime raises on purpose.
+
+    Args:
+        message: one line: the input, what was seen, what was expected, the fix.
+        source: the file or option the error is about, if any.
+    """
+
+    def __init__(self, message: str, source: str | None = None) -> None:
+        self.source = source
+        super().__init__(f"{source}: {message}" if source else message)
+
+
+class TrajectoryError(KinetimeError):
+    """A trajectory CSV is malformed (header, numbers, spacing, length)."""
+
+
+class TimingError(KinetimeError):
+    """Die areas, districts or periods do not allow a stretch (Eq. (1)-(8))."""
+
+
+class ConfigError(KinetimeError):
+    """A cell file, limits file or command-line option is malformed."""
+
+
+class RobotError(KinetimeError):
+    """A URDF does not load, or joints, frames or task channels do not fit it."""
+
+
+class IKError(KinetimeError):
+    """Inverse kinematics failed at a sample.
+
+    Attributes:
+        time: the sample time [s].
+        residual: the task-space residual norm at the end of the iterations.
+        cause: "out of reach", "joint limit" or "singular".
+    """
+
+    def __init__(self, message: str, time: float, residual: float, cause: str) -> None:
+        self.time = time
+        self.residual = residual
+        self.cause = cause
+        super().__init__(message)

@@ -1,0 +1,90 @@
+"""Acceleration and jerk limits a_max, j_max per channel (standard III).
+
+From a MoveIt-style ``joint_limits.yaml`` where given (``max_acceleration``, ``max_jerk`` per name,
+honouring ``has_acceleration_limits`` / ``has_jerk_limits``); for every name it does not cover, the
+original trajectory's own peak times :data:`DEFAULT_MARGIN`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError
+
+#: Without a limits file, a_max and j_max are the original's own peaks times this.
+DEFAULT_MARGIN = 1.25
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-channel limits and where each came from.
+
+    Attributes:
+        a_max: channel name -> max |acceleration| [unit/s^2].
+        j_max: channel name -> max |jerk| [unit/s^3].
+        source: channel name -> "joint_limits.yaml" or "original peak x 1.25".
+    """
+
+    a_max: dict[str, float]
+    j_max: dict[str, float]
+    source: dict[str, str]
+
+
+def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
+    """Read a MoveIt ``joint_limits.yaml``: name -> {"a_max": .., "j_max": ..} (those given)."""
+    import yaml
+
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("no such file; give a MoveIt joint_limits.yaml", str(path)) from None
+    except (OSError, yaml.YAMLError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ConfigError(f"is not valid YAML ({first})", str(path)) from None
+    table = doc.get("joint_limits") if isinstance(doc, dict) else None
+    if not isinstance(table, dict):
+        raise ConfigError("has no 'joint_limits:' mapping of joint names", str(path))
+    out: dict[str, dict[str, float]] = {}
+    for name, entry in table.items():
+        if not isinstance(entry, dict):
+            raise ConfigError(f"joint_limits.{name} is not a mapping", str(path))
+        got = {}
+        for key, flag, short in (
+            ("max_acceleration", "has_acceleration_limits", "a_max"),
+            ("max_jerk", "has_jerk_limits", "j_max"),
+        ):
+            if key in entry and entry.get(flag, True):
+                value = entry[key]
+                if not isinstance(value, (int, float)) or not value > 0:
+                    raise ConfigError(
+                        f"joint_limits.{name}.{key} = {value!r} must be a positive number",
+                        str(path),
+                    )
+                got[short] = float(value)
+        out[str(name)] = got
+    return out
+
+
+def resolve_limits(
+    names: tuple[str, ...],
+    a_peak_before: np.ndarray,
+    j_peak_before: np.ndarray,
+    given: dict[str, dict[str, float]] | None = None,
+    margin: float = DEFAULT_MARGIN,
+) -> Limits:
+    """Limits for every channel: the file's where it names one, else the original peak x margin."""
+    given = given or {}
+    a_max, j_max, source = {}, {}, {}
+    for i, name in enumerate(names):
+        entry = given.get(name, {})
+        a_max[name] = entry.get("a_max", float(a_peak_before[i]) * margin)
+        j_max[name] = entry.get("j_max", float(j_peak_before[i]) * margin)
+        if entry:
+            source[name] = "joint_limits.yaml" + ("" if len(entry) == 2 else " + original peak")
+        else:
+            source[name] = f"original peak x {margin:g}"
+    return Limits(a_max, j_max, source)

@@ -1,0 +1,30 @@
+"""Write a retime's outputs into its folder: each file whole or not at all."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from .files import staged_folder, write_text_atomic
+from .job import Job
+from .pipeline import RetimeResult
+from .report import report_dict, report_json, report_text
+from .trajectory import format_csv
+
+
+def write_outputs(
+    result: RetimeResult,
+    job: Job,
+    progress: Callable[[str], None],
+    *,
+    plots: bool = True,
+    html: bool = False,
+) -> str:
+    """Write retimed.csv, report.json, report.txt (and plots/, playback.html); return the text."""
+    doc = report_dict(result, units=result.extra.get("units"))
+    text = report_text(doc)
+    with staged_folder(job.out_dir) as stage:
+        write_text_atomic(stage / "retimed.csv", format_csv(result.output))
+        write_text_atomic(stage / "report.json", report_json(doc))
+        write_text_atomic(stage / "report.txt", text)
+    progress(f"wrote {job.out_dir}")
+    return text

@@ -1,0 +1,193 @@
+"""The report of a retime: ``report.json`` (the DESIGN.md keys) and ``report.txt`` (Table II)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from .pipeline import Group, RetimeResult
+
+_METRIC_KEYS = (
+    ("f1", "f1"),
+    ("f2", "f2"),
+    ("a_peak", "a_peak"),
+    ("j_peak", "j_peak"),
+    ("sharpness", "sharpness"),
+)
+
+
+def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> dict:
+    """The machine-readable report: the keys of DESIGN.md, and more."""
+    t = result.timing
+    doc = {
+        "period": {
+            "robot": t.robot_period,
+            "line": t.line_period,
+            "samples": t.n_samples,
+            "dt": t.dt,
+            "in_die_intervals": t.in_die_intervals,
+            "P_d": t.district_time,
+            "retimed": float(np.sum(t.intervals)),
+            "output_dt": result.output.dt,
+            "output_samples": result.output.n_samples,
+        },
+        "die_areas": [{"enter": w.enter, "exit": w.exit} for w in t.die_areas],
+        "districts": [
+            {
+                "start": d.start,
+                "end": d.end % t.n_samples if d.end != t.n_samples else d.end,
+                "intervals": d.intervals,
+                "extra_time": d.extra_time,
+                "mu": d.params.mu,
+                "sigma": d.params.sigma,
+                "t_i": d.params.t_i,
+                "t_j": d.params.t_j,
+                "ignored": int(d.params.ignore),
+            }
+            for d in t.districts
+        ],
+        "refit": {
+            "ignored_samples": int(len(result.refit.ignored)),
+            "ignored_displacement": dict(
+                zip(
+                    result.channels.names,
+                    map(float, result.refit.ignored_displacement),
+                    strict=True,
+                )
+            ),
+        },
+        "channels": _group(result.channels, result),
+        "standards": {k: v.as_dict() for k, v in result.standards.items()},
+        "passed": result.passed,
+        "timing": result.seconds,
+    }
+    if result.joints is not None:
+        doc["joints"] = _group(result.joints, result)
+    doc.update(result.extra)
+    if units:
+        doc["units"] = units
+    return _clean(doc)
+
+
+def _group(group: Group, result: RetimeResult) -> dict:
+    out = {}
+    for i, name in enumerate(group.names):
+        entry = {}
+        for key, attr in _METRIC_KEYS:
+            entry[f"{key}_before"] = float(getattr(group.metrics_before, attr)[i])
+            entry[f"{key}_after"] = float(getattr(group.metrics_after, attr)[i])
+        entry["a_max"] = result.limits.a_max.get(name)
+        entry["j_max"] = result.limits.j_max.get(name)
+        out[name] = entry
+    return out
+
+
+def _clean(value):
+    """JSON-safe: numpy scalars to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def report_json(doc: dict) -> str:
+    return json.dumps(doc, indent=2) + "\n"
+
+
+def report_text(doc: dict) -> str:
+    """Table II and the standards, as a person reads them."""
+    p = doc["period"]
+    units = doc.get("units", {})
+    lines = [
+        "kinetime retime report",
+        "",
+        f"Robot period P_M  {p['robot']:.4f} s  ({p['samples']} samples of {p['dt'] * 1e3:.4f} ms)",
+        f"Line period P_S   {p['line']:.4f} s   retimed cycle {p['retimed']:.4f} s",
+        f"In-die intervals  {p['in_die_intervals']}   P_d (Eq. 3) {p['P_d']:.4f} s",
+        "",
+        "Districts (Eq. 8; normal-curve allocation)",
+        f"  {'start':>6} {'end':>6} {'n_k':>6} {'dP_k [s]':>9} {'mu':>6} {'sigma':>6} "
+        f"{'t_i':>6} {'t_j':>6} {'ignore':>6}",
+    ]
+    for d in doc["districts"]:
+        lines.append(
+            f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f} "
+            f"{d['mu']:>6.2f} {d['sigma']:>6.3f} {d['t_i']:>6.2f} {d['t_j']:>6.2f} "
+            f"{d['ignored']:>6}"
+        )
+    disp = doc["refit"]["ignored_displacement"]
+    if doc["refit"]["ignored_samples"]:
+        worst = max(disp, key=disp.get)
+        lines.append(
+            f"  {doc['refit']['ignored_samples']} samples ignored before the refit; the largest "
+            f"move {disp[worst]:.3g} {units.get(worst, '')} ({worst})".rstrip()
+        )
+    lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
+    for title, key in (("channels", "channels"), ("joints", "joints")):
+        if key in doc:
+            lines += _table(title, doc[key], units)
+    lines += ["", "Standards"]
+    for name, s in doc["standards"].items():
+        verdict = "pass" if s["pass"] else "FAIL"
+        lines.append(f"  {name:<4} {verdict}  {_standard_line(name, s)}")
+    if "collision" in doc and doc["collision"].get("pairs"):
+        lines += ["", "Closest approach per body pair (clearance [m], at line time [s])"]
+        for row in doc["collision"]["pairs"][:12]:
+            lines.append(
+                f"  {row['clearance']:>8.4f}  t = {row['time']:>7.4f}  {row['a']} ~ {row['b']}"
+                + ("" if row["margin"] is None else f"  (margin {row['margin']:.3f})")
+            )
+    lines.append("")
+    lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
+    return "\n".join(lines) + "\n"
+
+
+def _table(title: str, group: dict, units: dict) -> list[str]:
+    out = [
+        f"  {title:<10} {'f1 before':>11} {'f1 after':>11} {'f2 before':>11} {'f2 after':>11} "
+        f"{'|a| peak':>10} {'a_max':>10} {'|j| peak':>10} {'j_max':>10}  unit (a; j)"
+    ]
+    for name, m in group.items():
+        u = units.get(name, "")
+        out.append(
+            f"  {name:<10} {m['f1_before']:>11.4g} {m['f1_after']:>11.4g} {m['f2_before']:>11.4g} "
+            f"{m['f2_after']:>11.4g} {m['a_peak_after']:>10.4g} {_num(m['a_max']):>10} "
+            f"{m['j_peak_after']:>10.4g} {_num(m['j_max']):>10}  {u}/s^2; {u}/s^3"
+        )
+    return out
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
+def _standard_line(name: str, s: dict) -> str:
+    if name == "I":
+        worst = s.get("worst")
+        ch = s["channels"].get(worst, {}) if worst else {}
+        return (
+            f"no sharp point: worst {worst} sharpness {ch.get('sharpness_after', 0):.2f} "
+            f"(allowed {ch.get('sharpness_allowed', 0):.2f})"
+            + (f"; failing {', '.join(s['failing'])}" if s["failing"] else "")
+        )
+    if name == "II":
+        if s.get("min_clearance") is None:
+            return "no collision bodies to check"
+        return (
+            f"min clearance {s['min_clearance']:.4f} m ({s['pair'][0]} ~ {s['pair'][1]}) at "
+            f"t = {s['time']:.4f} s; margin {s['margin']:.3f} m"
+        )
+    worst = max(s["channels"].items(), key=lambda kv: kv[1]["f2_ratio"], default=(None, {}))
+    return (
+        f"f1, f2 within +{s['f_tolerance']:.0%}: worst f2 ratio {worst[1].get('f2_ratio', 0):.3f} "
+        f"({worst[0]})" + (f"; failing {', '.join(s['failing'])}" if s["failing"] else "")
+    )

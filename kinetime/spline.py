@@ -1,0 +1,95 @@
+"""The periodic quintic B-spline refit (METHOD.md steps 5-6): values and derivatives anywhere.
+
+The spline passes through samples at given times and repeats with a given period; being quintic
+and periodic it is C4 everywhere, the wrap included. Its RMS acceleration and jerk over a period are
+integrated exactly (Gauss-Legendre on every knot span), not estimated from a grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline
+
+from .errors import TimingError
+
+DEGREE = 5
+
+#: Gauss-Legendre nodes per knot span: exact for a^2 (degree 6) and j^2 (degree 4).
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(4)
+
+
+@dataclass(frozen=True)
+class PeriodicSpline:
+    """A periodic quintic B-spline of several channels.
+
+    Attributes:
+        period: P [s].
+        spline: scipy's BSpline, periodic extrapolation, values of shape (n_channels,).
+    """
+
+    period: float
+    spline: BSpline
+
+    def __call__(self, t: np.ndarray | float, order: int = 0) -> np.ndarray:
+        """Derivative ``order`` (0 position, 1 velocity, 2 acceleration, 3 jerk) at times ``t`` [s].
+
+        Returns:
+            shape (len(t), n_channels) for an array ``t``, (n_channels,) for a scalar.
+        """
+        return self.spline(np.asarray(t, dtype=float) % self.period, nu=order)
+
+    def breakpoints(self) -> np.ndarray:
+        """The distinct knots within one period, with both ends, shape (n_spans + 1,)."""
+        knots = np.unique(self.spline.t)
+        t0 = self.spline.t[DEGREE]
+        return knots[(knots >= t0 - 1e-12) & (knots <= t0 + self.period + 1e-12)]
+
+    def quadrature(self) -> tuple[np.ndarray, np.ndarray]:
+        """Gauss-Legendre nodes over one period and their weights [s], shapes (m,), (m,)."""
+        b = self.breakpoints()
+        half = 0.5 * np.diff(b)
+        mid = 0.5 * (b[1:] + b[:-1])
+        nodes = (mid[:, None] + half[:, None] * _GL_NODES[None, :]).ravel()
+        weights = (half[:, None] * _GL_WEIGHTS[None, :]).ravel()
+        return nodes, weights
+
+    def rms(self, order: int) -> np.ndarray:
+        """sqrt((1/P) integral over one period of (d^order/dt^order)^2 dt), shape (n_channels,)."""
+        nodes, weights = self.quadrature()
+        values = self(nodes, order)
+        return np.sqrt(weights @ values**2 / self.period)
+
+    def peak(self, order: int) -> np.ndarray:
+        """max |d^order/dt^order| over one period (knots and Gauss nodes), shape (n_channels,)."""
+        nodes, _ = self.quadrature()
+        t = np.concatenate([nodes, self.breakpoints()])
+        return np.max(np.abs(self(t, order)), axis=0)
+
+
+def fit_periodic(times: np.ndarray, values: np.ndarray, period: float) -> PeriodicSpline:
+    """Fit the periodic quintic B-spline through samples at increasing times.
+
+    Args:
+        times: sample times [s], shape (n,), strictly increasing, spanning less than ``period``.
+        values: shape (n, n_channels) or (n,).
+        period: P [s]; the sample after the last is the first one again at ``times[0] + period``.
+    """
+    times = np.asarray(times, dtype=float)
+    values = np.asarray(values, dtype=float)
+    if values.ndim == 1:
+        values = values[:, None]
+    if len(times) <= DEGREE + 1:
+        raise TimingError(f"{len(times)} kept samples are too few for a quintic refit; keep more")
+    if not times[-1] < times[0] + period:
+        raise TimingError("the kept samples span more than one period")
+    x = np.append(times, times[0] + period)
+    y = np.vstack([values, values[:1]])
+    spline = make_interp_spline(x, y, k=DEGREE, bc_type="periodic")
+    return PeriodicSpline(float(period), spline)
+
+
+def uniform_grid(period: float, dt: float) -> np.ndarray:
+    """Times ``k * dt`` in ``[0, period)`` [s]: one cycle, its end (the next start) left out."""
+    return np.arange(int(np.ceil(period / dt - 1e-9))) * dt

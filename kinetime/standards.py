@@ -1,0 +1,159 @@
+"""Smoothness metrics and the optimal standards I and III (METHOD.md, step 7).
+
+- f1 = sqrt((1/P) int a^2 dt), f2 = sqrt((1/P) int j^2 dt), each over the trajectory's own cycle P.
+- Standard I: no sharp point on the velocity curve. On the uniform output grid the jerk stays within
+  j_max, and no jerk sample stands far above its neighbourhood (the "sharpness": |j| over the local
+  RMS of j in a window of +-SHARPNESS_WINDOW seconds).
+- Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |a| <= a_max,
+  |j| <= j_max.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .limits import Limits
+from .spline import PeriodicSpline
+
+#: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
+F_TOLERANCE = 0.05
+
+#: Standard I: half-width of the neighbourhood a jerk sample is compared with [s].
+SHARPNESS_WINDOW = 0.05
+
+#: Standard I: a jerk sample above this many times its neighbourhood's RMS is a sharp point...
+SHARPNESS_LIMIT = 3.0
+#: ...unless the original is already that sharp there; then the retimed may be this much sharper.
+SHARPNESS_SLACK = 1.2
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Per-channel figures of one trajectory, each shape (n_channels,).
+
+    Attributes:
+        f1: RMS acceleration over the cycle [unit/s^2].
+        f2: RMS jerk over the cycle [unit/s^3].
+        a_peak: max |acceleration| [unit/s^2].
+        j_peak: max |jerk| [unit/s^3].
+        sharpness: max over the uniform grid of |j| / local RMS of j (dimensionless).
+    """
+
+    f1: np.ndarray
+    f2: np.ndarray
+    a_peak: np.ndarray
+    j_peak: np.ndarray
+    sharpness: np.ndarray
+
+
+def measure(spline: PeriodicSpline, dt: float) -> Metrics:
+    """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness."""
+    grid = np.arange(int(np.ceil(spline.period / dt - 1e-9))) * dt
+    return Metrics(
+        f1=spline.rms(2),
+        f2=spline.rms(3),
+        a_peak=spline.peak(2),
+        j_peak=spline.peak(3),
+        sharpness=sharpness(spline(grid, 3), dt),
+    )
+
+
+def sharpness(jerk: np.ndarray, dt: float) -> np.ndarray:
+    """Max of |j_k| / RMS of j over the cyclic window k +- SHARPNESS_WINDOW, per channel.
+
+    Args:
+        jerk: jerk on a uniform cyclic grid, shape (n, n_channels).
+        dt: the grid step [s].
+    """
+    n = jerk.shape[0]
+    half = max(2, int(round(SHARPNESS_WINDOW / dt)))
+    half = min(half, (n - 1) // 2)
+    sq = jerk**2
+    padded = np.concatenate([sq[-half:], sq, sq[:half]])
+    csum = np.concatenate([np.zeros((1, sq.shape[1])), np.cumsum(padded, axis=0)])
+    local = (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
+    floor = 1e-6 * np.mean(sq, axis=0) + 1e-300
+    return np.max(np.abs(jerk) / np.sqrt(np.maximum(local, floor)), axis=0)
+
+
+@dataclass(frozen=True)
+class StandardResult:
+    """One standard's verdict and the figures behind it (JSON-ready)."""
+
+    passed: bool
+    figures: dict
+
+    def as_dict(self) -> dict:
+        return {"pass": self.passed, **self.figures}
+
+
+def standard_one(
+    names: tuple[str, ...], before: Metrics, after: Metrics, limits: Limits
+) -> StandardResult:
+    """Standard I: no jerk spike and jerk within j_max, per channel."""
+    worst, failing = None, []
+    per = {}
+    for i, name in enumerate(names):
+        allowed = max(SHARPNESS_LIMIT, SHARPNESS_SLACK * float(before.sharpness[i]))
+        ok = after.sharpness[i] <= allowed and after.j_peak[i] <= limits.j_max[name]
+        per[name] = {
+            "sharpness_before": float(before.sharpness[i]),
+            "sharpness_after": float(after.sharpness[i]),
+            "sharpness_allowed": allowed,
+            "j_peak": float(after.j_peak[i]),
+            "j_max": limits.j_max[name],
+            "pass": bool(ok),
+        }
+        if not ok:
+            failing.append(name)
+        ratio = after.sharpness[i] / allowed
+        if worst is None or ratio > worst[1]:
+            worst = (name, ratio)
+    return StandardResult(
+        not failing,
+        {
+            "failing": failing,
+            "worst": worst[0] if worst else None,
+            "sharpness_limit": SHARPNESS_LIMIT,
+            "window": SHARPNESS_WINDOW,
+            "channels": per,
+        },
+    )
+
+
+def standard_three(
+    names: tuple[str, ...], before: Metrics, after: Metrics, limits: Limits
+) -> StandardResult:
+    """Standard III: f1, f2 not significantly above the original's; |a|, |j| within limits."""
+    failing, per = [], {}
+    for i, name in enumerate(names):
+        f1_ratio = _ratio(after.f1[i], before.f1[i])
+        f2_ratio = _ratio(after.f2[i], before.f2[i])
+        checks = {
+            "f1": f1_ratio <= 1 + F_TOLERANCE,
+            "f2": f2_ratio <= 1 + F_TOLERANCE,
+            "a_max": after.a_peak[i] <= limits.a_max[name],
+            "j_max": after.j_peak[i] <= limits.j_max[name],
+        }
+        per[name] = {
+            "f1_ratio": f1_ratio,
+            "f2_ratio": f2_ratio,
+            "a_peak": float(after.a_peak[i]),
+            "a_max": limits.a_max[name],
+            "j_peak": float(after.j_peak[i]),
+            "j_max": limits.j_max[name],
+            "limits_from": limits.source[name],
+            "pass": all(checks.values()),
+        }
+        failing += [f"{name}.{k}" for k, ok in checks.items() if not ok]
+    return StandardResult(
+        not failing, {"failing": failing, "f_tolerance": F_TOLERANCE, "channels": per}
+    )
+
+
+def _ratio(after: float, before: float) -> float:
+    if before <= 0:
+        return 1.0 if after <= 1e-12 else float("inf")
+    return float(after / before)

@@ -1,0 +1,186 @@
+"""Sampled cyclic trajectories: the CSV format in and out, validated.
+
+A trajectory CSV has a header row, a first column ``t`` [s] on a uniform grid, and one column per
+channel (URDF joint names in [m] or [rad], task channels ``x y z`` [m], ``roll pitch yaw`` [rad]).
+It holds one cycle; a last row that repeats the first is the start of the next cycle and is dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TrajectoryError
+from .files import write_text_atomic
+
+#: Each ``t`` may be off the fitted uniform grid by at most this fraction of one interval
+#: (room for CSV rounding, far below any real irregularity).
+UNIFORM_TOLERANCE = 0.01
+
+#: Fewest samples a cycle may have (the quintic refit needs more than its degree, the method ~4000).
+MIN_SAMPLES = 16
+
+#: A last row equal to the first within this (absolute, per value) is the repeated start.
+REPEAT_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One cycle of a uniformly sampled trajectory.
+
+    Attributes:
+        dt: sampling interval t_M [s].
+        names: channel names, in column order.
+        values: samples, shape (n_samples, n_channels); read-only.
+    """
+
+    dt: float
+    names: tuple[str, ...]
+    values: np.ndarray
+
+    def __post_init__(self) -> None:
+        values = np.array(self.values, dtype=float, copy=True)
+        if values.ndim != 2 or values.shape[1] != len(self.names):
+            raise TrajectoryError(
+                f"values have shape {values.shape}, expected (n_samples, {len(self.names)})"
+            )
+        values.setflags(write=False)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "names", tuple(self.names))
+
+    @property
+    def n_samples(self) -> int:
+        """n_M, the samples (and intervals) of one cycle."""
+        return self.values.shape[0]
+
+    @property
+    def period(self) -> float:
+        """P_M = n_M * t_M [s], Eq. (1)."""
+        return self.n_samples * self.dt
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times k * t_M [s], shape (n_samples,)."""
+        return np.arange(self.n_samples) * self.dt
+
+    def column(self, name: str) -> np.ndarray:
+        """The samples of one channel, shape (n_samples,)."""
+        return self.values[:, self.names.index(name)]
+
+    def select(self, names: list[str] | tuple[str, ...]) -> Trajectory:
+        """A trajectory with only the named channels, in that order."""
+        idx = [self.names.index(n) for n in names]
+        return Trajectory(self.dt, tuple(names), self.values[:, idx])
+
+
+def read_trajectory(path: str | Path) -> Trajectory:
+    """Read and validate a trajectory CSV.
+
+    Raises:
+        TrajectoryError: naming the file and what is wrong with it.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise TrajectoryError("no such file; give the path of a trajectory CSV", src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TrajectoryError(f"cannot be read as text ({exc})", src) from None
+    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    if not rows:
+        raise TrajectoryError(
+            "the file is empty; expected a header row 't,<channels>' and samples", src
+        )
+    header = [c.strip() for c in rows[0]]
+    if header[0] != "t":
+        raise TrajectoryError(
+            f"the first column is {header[0]!r}, expected 't' (time [s]); put the times first "
+            "under a header 't'",
+            src,
+        )
+    if len(header) < 2:
+        raise TrajectoryError("there is only the 't' column; add at least one channel column", src)
+    seen = set()
+    for name in header:
+        if not name:
+            raise TrajectoryError(
+                "a column has an empty name in the header; name every column", src
+            )
+        if name in seen:
+            raise TrajectoryError(f"the column name {name!r} appears twice; name each once", src)
+        seen.add(name)
+    data = _parse_numbers(rows[1:], len(header), src)
+    t = data[:, 0]
+    values = data[:, 1:]
+    if len(t) >= 2 and np.all(np.abs(values[-1] - values[0]) <= REPEAT_TOLERANCE):
+        t, values = t[:-1], values[:-1]
+    n = len(t)
+    if n < MIN_SAMPLES:
+        raise TrajectoryError(
+            f"{n} samples in one cycle, expected at least {MIN_SAMPLES} (about 4000 suit)",
+            src,
+        )
+    dt = _uniform_interval(t, src)
+    return Trajectory(dt, tuple(header[1:]), values)
+
+
+def _parse_numbers(rows: list[list[str]], width: int, src: str) -> np.ndarray:
+    data = np.empty((len(rows), width))
+    for i, row in enumerate(rows):
+        line = i + 2
+        if len(row) != width:
+            raise TrajectoryError(
+                f"line {line} has {len(row)} values, expected {width} like the header", src
+            )
+        for j, cell in enumerate(row):
+            try:
+                data[i, j] = float(cell)
+            except ValueError:
+                raise TrajectoryError(
+                    f"line {line}, column {j + 1}: {cell.strip()!r} is not a number", src
+                ) from None
+            if not np.isfinite(data[i, j]):
+                raise TrajectoryError(
+                    f"line {line}, column {j + 1}: {cell.strip()!r} is not finite; "
+                    "every value must be a finite number",
+                    src,
+                )
+    return data
+
+
+def _uniform_interval(t: np.ndarray, src: str) -> float:
+    """The interval of the uniform grid fitted to ``t`` (least squares), checked against it."""
+    k = np.arange(len(t), dtype=float)
+    dt, t0 = np.polyfit(k, t, 1)
+    if not dt > 0:
+        raise TrajectoryError("'t' does not increase; the times must rise by a constant step", src)
+    off = np.abs(t - (t0 + k * dt))
+    worst = int(np.argmax(off))
+    if off[worst] > UNIFORM_TOLERANCE * dt:
+        raise TrajectoryError(
+            f"'t' is not uniformly spaced: t = {t[worst]:.9g} at line {worst + 2} is "
+            f"{off[worst]:.3g} s off the grid of step {dt:.9g} s (tolerance "
+            f"{UNIFORM_TOLERANCE:.0%} of a step); resample the trajectory on a uniform grid",
+            src,
+        )
+    return float(dt)
+
+
+def format_csv(traj: Trajectory, t: np.ndarray | None = None) -> str:
+    """The CSV text of a trajectory (``t`` defaults to k * dt), 12 significant digits."""
+    times = traj.times if t is None else np.asarray(t, dtype=float)
+    table = np.column_stack([times, traj.values])
+    out = io.StringIO()
+    out.write(",".join(("t",) + traj.names) + "\n")
+    np.savetxt(out, table, delimiter=",", fmt="%.12g")
+    return out.getvalue()
+
+
+def write_trajectory(path: str | Path, traj: Trajectory) -> None:
+    """Write a trajectory CSV atomically (the file appears whole or not at all)."""
+    write_text_atomic(Path(path), format_csv(traj))

@@ -1,0 +1,136 @@
+"""The robot-free command: outputs, report keys, exit codes, and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import P_M_PAPER, P_S_PAPER, smooth_cycle
+
+from kinetime.cli import main
+from kinetime.trajectory import read_trajectory, write_trajectory
+
+CELL = """line_period = 5.6881
+die_areas = [[531, 1846], [2306, 3552]]
+tune = false
+[[districts]]
+sigma = 3.2
+ignore = 200
+[[districts]]
+sigma = 1.0
+"""
+
+
+@pytest.fixture
+def case(tmp_path):
+    traj = tmp_path / "traj.csv"
+    write_trajectory(traj, smooth_cycle(channels=3))
+    (tmp_path / "cell.toml").write_text(CELL)
+    return traj
+
+
+def test_writes_the_outputs_and_the_report_keys(case, capsys):
+    out = case.parent / "out"
+    code = main(["retime", str(case), "--out", str(out), "-q"])
+    assert code in (0, 1)
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "report.txt", "retimed.csv"]
+    doc = json.loads((out / "report.json").read_text())
+    p = doc["period"]
+    assert p["robot"] == pytest.approx(P_M_PAPER)
+    assert p["line"] == p["retimed"] == pytest.approx(P_S_PAPER, abs=1e-12)
+    assert p["samples"] == 4097 and p["in_die_intervals"] == 2561
+    assert [d["intervals"] for d in doc["districts"]] == [460, 1076]
+    assert [d["ignored"] for d in doc["districts"]] == [200, 0]
+    for name in ("c0", "c1", "c2"):
+        assert set(doc["channels"][name]) >= {
+            "f1_before",
+            "f1_after",
+            "f2_before",
+            "f2_after",
+            "a_peak_before",
+            "a_peak_after",
+            "j_peak_before",
+            "j_peak_after",
+        }
+    assert {"I", "III"} <= set(doc["standards"])
+    assert doc["timing"]["total"] > 0
+    out_traj = read_trajectory(out / "retimed.csv")
+    assert out_traj.dt == pytest.approx(P_M_PAPER / 4097, rel=1e-9)
+    assert out_traj.n_samples == int(np.ceil(P_S_PAPER / out_traj.dt))
+    assert code == (0 if doc["passed"] else 1)
+    assert capsys.readouterr().out == ""
+
+
+def test_default_out_and_dt_option(case):
+    code = main(["retime", str(case), "--dt", "0.002", "-q", "--line-period", "6.0"])
+    out = case.parent / "traj-retimed"
+    assert code in (0, 1)
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["period"]["line"] == 6.0
+    assert read_trajectory(out / "retimed.csv").n_samples == 3000
+
+
+def bad_cases():
+    return {
+        "nan": (lambda p: _set_value(p, 3, 2, "nan"), [], "line 3, column 2: 'nan' is not finite"),
+        "non-uniform t": (lambda p: _break_spacing(p), [], "not uniformly spaced"),
+        "missing t": (
+            lambda p: p.write_text(p.read_text().replace("t,", "time,", 1)),
+            [],
+            "first column",
+        ),
+        "empty": (lambda p: p.write_text(""), [], "empty"),
+        "window out of range": (None, ["--die-area", "531:9000"], "outside the cycle"),
+        "overlapping windows": (
+            None,
+            ["--die-area", "100:900", "--die-area", "800:1000"],
+            "overlap",
+        ),
+        "no district": (None, ["--die-area", "0:2000", "--die-area", "2000:0"], "no district"),
+        "P_S < P_M": (None, ["--line-period", "3.0"], "shorter than the robot"),
+        "negative dt": (None, ["--dt", "-0.001"], "--dt"),
+        "malformed cell": ("cell", [], "cell.toml"),
+        "unknown cell key": ("cell-key", [], "is not a known key"),
+        "bad die-area text": (None, ["--die-area", "531-1846"], "START:END"),
+    }
+
+
+def _set_value(p, line, column, text):
+    lines = p.read_text().splitlines()
+    cells = lines[line - 1].split(",")
+    cells[column - 1] = text
+    lines[line - 1] = ",".join(cells)
+    p.write_text("\n".join(lines) + "\n")
+
+
+def _break_spacing(p):
+    lines = p.read_text().splitlines()
+    t, rest = lines[100].split(",", 1)
+    lines[100] = f"{float(t) + 0.0004:.9f},{rest}"
+    p.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("name", list(bad_cases()))
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(case, capsys, name):
+    change, extra, message = bad_cases()[name]
+    if change == "cell":
+        (case.parent / "cell.toml").write_text("line_period = = 5\n")
+    elif change == "cell-key":
+        (case.parent / "cell.toml").write_text(CELL.replace("tune = false", "tuen = false"))
+    elif change is not None:
+        change(case)
+    before = {p.name: p.read_bytes() for p in case.parent.iterdir()}
+    code = main(["retime", str(case), *extra])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert message in lines[0]
+    after = {p.name: p.read_bytes() for p in case.parent.iterdir()}
+    assert after == before  # nothing written, the input untouched
+
+
+def test_missing_line_period_names_the_fix(tmp_path, capsys):
+    traj = tmp_path / "traj.csv"
+    write_trajectory(traj, smooth_cycle(channels=1))
+    assert main(["retime", str(traj), "--die-area", "531:1846"]) == 2
+    assert "--line-period" in capsys.readouterr().err

@@ -1,0 +1,80 @@
+import numpy as np
+import pytest
+from conftest import P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
+
+from kinetime.refit import original_spline, refit
+from kinetime.spline import fit_periodic, uniform_grid
+from kinetime.standards import measure
+from kinetime.timing import DistrictParams, plan_timing
+
+
+def test_interpolates_and_is_c4_across_the_wrap():
+    rng = np.random.default_rng(1)
+    times = np.sort(rng.uniform(0, 2.0, 60))
+    values = rng.normal(size=(60, 3))
+    s = fit_periodic(times, values, 2.5)
+    assert np.allclose(s(times), values, atol=1e-10)
+    start, end = times[0], times[0] + 2.5
+    eps = 1e-9
+    for order in range(5):
+        left = s.spline(end - eps, nu=order)
+        right = s.spline(start + eps, nu=order)
+        scale = np.abs(s(np.linspace(0, 2.5, 500), order)).max()
+        assert np.allclose(left, right, atol=1e-5 * scale), order
+
+
+def test_exact_rms_of_a_sampled_sine():
+    # x = sin(w t): a = -w^2 sin, j = -w^3 cos; RMS over a period: w^2 / sqrt 2, w^3 / sqrt 2
+    period, n = 2.0, 400
+    w = 2 * np.pi / period
+    t = np.arange(n) * period / n
+    s = fit_periodic(t, np.sin(w * t), period)
+    assert s.rms(2)[0] == pytest.approx(w**2 / np.sqrt(2), rel=1e-8)
+    assert s.rms(3)[0] == pytest.approx(w**3 / np.sqrt(2), rel=1e-7)
+    assert s.peak(3)[0] == pytest.approx(w**3, rel=1e-6)
+
+
+def test_uniform_grid_covers_one_cycle():
+    g = uniform_grid(5.6881, 3.75 / 4097)
+    assert g[0] == 0 and g[-1] < 5.6881 and g[-1] + 3.75 / 4097 >= 5.6881
+    assert len(uniform_grid(1.0, 0.1)) == 10
+
+
+def test_dropping_samples_at_the_transfer_ends_cuts_the_jerk_peak():
+    """The paper's observation: with sigma 3.2 the interval jumps at the district's ends leave
+    sharp points; ignoring 200 samples on the die side of each end removes them."""
+    traj = smooth_cycle()
+    dt = traj.dt
+    peaks = {}
+    for ignore in (0, 200):
+        params = [DistrictParams(0, 3.2, 8, 8, ignore), PARAMS_PAPER[1]]
+        t = plan_timing(traj.n_samples, dt, P_S_PAPER, WINDOWS_PAPER, params)
+        r = refit(traj.values, t)
+        peaks[ignore] = measure(r.spline, dt).j_peak
+        if ignore:
+            assert len(r.ignored) == 400
+            assert np.all(r.ignored_displacement > 0)
+            assert np.all(r.ignored_displacement < 0.02)
+    before = measure(original_spline(traj.values, dt), dt).j_peak
+    assert np.all(peaks[0] > 100 * before)  # the sharp points
+    assert np.all(peaks[0] > 50 * peaks[200])  # a large factor
+    # kept samples keep their values at their new times
+    t = plan_timing(traj.n_samples, dt, P_S_PAPER, WINDOWS_PAPER, PARAMS_PAPER)
+    r = refit(traj.values, t)
+    keep = np.setdiff1d(np.arange(traj.n_samples), r.ignored)
+    assert np.allclose(r.spline(t.times[keep]), traj.values[keep], atol=1e-9)
+
+
+def test_die_area_motion_is_the_original_motion():
+    """Inside a die area away from ignored samples, the retimed curve is the original one shifted
+    in time: velocity and acceleration agree."""
+    traj = smooth_cycle()
+    t = plan_timing(traj.n_samples, traj.dt, P_S_PAPER, WINDOWS_PAPER, [DistrictParams(0, 1.0)] * 2)
+    r = refit(traj.values, t)
+    o = original_spline(traj.values, traj.dt)
+    k = np.arange(700, 1700)  # inside die area 531..1846
+    shift = t.times[k[0]] - k[0] * traj.dt
+    tt = k * traj.dt
+    for order in (1, 2):
+        ref = o(tt, order)
+        assert np.allclose(r.spline(tt + shift, order), ref, atol=1e-6 * np.abs(ref).max())
