@@ -54,7 +54,29 @@ class Job:
                 dt=self.dt,
                 limits=self.limits,
             )
-        raise ConfigError("robot runs are not available in this build", str(self.urdf))
+        from .pipeline import retime_robot
+        from .robot import Robot
+        from .roles import resolve_roles
+
+        robot = Robot(self.urdf, self.cell.tool, self.package_dirs)
+        roles = resolve_roles(
+            robot, self.trajectory.names, self.cell.redundant, self.cell.hold, self.cell.task
+        )
+        progress(
+            f"robot {robot.name}: task {','.join(roles.task.channels)}, redundant "
+            f"{','.join(roles.redundant) or 'none'}, IK for {','.join(roles.solved)}"
+        )
+        return retime_robot(
+            self.trajectory,
+            robot,
+            roles,
+            self.cell.line_period,
+            self.cell.die_areas,
+            self.cell.districts,
+            dt=self.dt,
+            limits=self.limits,
+            ik_seed=self.cell.ik_seed,
+        )
 
 
 def parse_die_area(text: str) -> DieArea:

@@ -11,9 +11,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConfigError
+from .ik import IKSolver
 from .limits import Limits, resolve_limits
 from .refit import Refit, original_spline, refit
-from .spline import PeriodicSpline, uniform_grid
+from .robot import Robot
+from .roles import Roles, joint_matrix
+from .spline import PeriodicSpline, fit_periodic, uniform_grid
 from .standards import Metrics, StandardResult, measure, standard_one, standard_three
 from .timing import DieArea, DistrictParams, Timing, plan_timing
 from .trajectory import Trajectory
@@ -143,6 +146,188 @@ def make_group(
 ) -> Group:
     """Measure a group of channels before and after."""
     return Group(names, before, after, measure(before, dt_before), measure(after, dt_after))
+
+
+def retime_robot(
+    trajectory: Trajectory,
+    robot: Robot,
+    roles: Roles,
+    line_period: float,
+    die_areas: list[DieArea] | tuple[DieArea, ...],
+    districts: list[DistrictParams] | tuple[DistrictParams, ...] = (),
+    *,
+    dt: float | None = None,
+    limits: dict[str, dict[str, float]] | None = None,
+    ik_seed: dict[str, float] | None = None,
+) -> RetimeResult:
+    """Retime a robot's cycle: the task channels and redundant joints by the method, the other
+    joints by IK at every output sample, then every joint refitted and measured.
+
+    Args:
+        trajectory: joint-space input, or the task channels plus the redundant joints.
+        robot: the model.
+        roles: the joints' roles (see :func:`~kinetime.roles.resolve_roles`).
+        line_period, die_areas, districts, dt, limits: as for :func:`retime`.
+        ik_seed: joint name -> value whose IK branch the task-form input follows (default: the
+            middle of each joint's range).
+    """
+    clock = _Clock()
+    dt_out = _output_step(dt, trajectory.dt)
+    solver = IKSolver(robot, roles.task, roles.solved)
+    original_q = original_joints(trajectory, robot, roles, solver, ik_seed)
+    channels = channel_values(trajectory, robot, roles, original_q)
+    clock.lap("ik_original")
+    timing = plan_timing(
+        trajectory.n_samples, trajectory.dt, line_period, list(die_areas), list(districts)
+    )
+    clock.lap("timing")
+    n_ch = len(roles.channels)
+    fitted_all = refit(np.hstack([channels, original_q]), timing)
+    fitted = Refit(
+        _columns(fitted_all.spline, 0, n_ch),
+        fitted_all.ignored,
+        fitted_all.ignored_displacement[:n_ch],
+    )
+    before = original_spline(np.hstack([channels, original_q]), trajectory.dt)
+    clock.lap("refit")
+    grid = uniform_grid(timing.line_period, dt_out)
+    on_grid = fitted_all.spline(grid)
+    targets, seeds = on_grid[:, : roles.task.dim], on_grid[:, n_ch:]
+    for k, name in enumerate(roles.redundant):
+        seeds[:, robot.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
+    solved = solver.solve(targets, seeds, grid)
+    joints_out = solved.values
+    clock.lap("ik")
+    joint_spline = fit_periodic(grid, joints_out, timing.line_period)
+    fk_error, between = fk_check(
+        robot,
+        roles.task,
+        joints_out,
+        on_grid[:, : roles.task.dim],
+        grid,
+        joint_spline,
+        fitted.spline,
+    )
+    clock.lap("fk_check")
+    names = robot.joint_names
+    ch_group = make_group(
+        roles.channels, _columns(before, 0, n_ch), fitted.spline, trajectory.dt, dt_out
+    )
+    jt_group = make_group(
+        names, _columns(before, n_ch, n_ch + len(names)), joint_spline, trajectory.dt, dt_out
+    )
+    all_names, mb, ma = _merge(ch_group, jt_group, roles.redundant)
+    lim = resolve_limits(all_names, mb.a_peak, mb.j_peak, limits)
+    standards = {
+        "I": standard_one(all_names, mb, ma, lim),
+        "III": standard_three(all_names, mb, ma, lim),
+    }
+    clock.lap("metrics")
+    output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
+    units = {**roles.task.units(), **{j.name: j.unit for j in robot.joints}}
+    extra = {
+        "robot": {
+            "urdf": str(robot.urdf),
+            "name": robot.name,
+            "tool": robot.tool_name,
+            "task": list(roles.task.channels),
+            "redundant": list(roles.redundant),
+            "solved": list(roles.solved),
+            "held": roles.held,
+            "input": roles.form,
+        },
+        "ik": {
+            "max_error": fk_error,
+            "max_error_between_samples": between,
+            "failures": 0,
+            "iterations": solved.iterations,
+            "tolerance": 1e-9,
+        },
+        "units": units,
+    }
+    return RetimeResult(
+        timing, fitted, output, ch_group, jt_group, lim, standards, extra, clock.total()
+    )
+
+
+def original_joints(
+    trajectory: Trajectory,
+    robot: Robot,
+    roles: Roles,
+    solver: IKSolver,
+    ik_seed: dict[str, float] | None = None,
+) -> np.ndarray:
+    """Every joint of the original cycle, shape (n, n_joints): from the CSV, or by IK."""
+    q = joint_matrix(robot, roles, trajectory.names, trajectory.values)
+    if roles.form == "joints":
+        return q
+    start = robot.mid_values()
+    for name, value in (ik_seed or {}).items():
+        start[robot.joint_names.index(name)] = value
+    targets = trajectory.select(roles.task.channels).values
+    return solver.solve_path(targets, q, start, trajectory.times).values
+
+
+def channel_values(
+    trajectory: Trajectory, robot: Robot, roles: Roles, joints: np.ndarray
+) -> np.ndarray:
+    """The retimed channels of the original: task channels (FK of joint input) + redundant."""
+    if roles.form == "joints":
+        task = robot.task_values(joints, roles.task)
+    else:
+        task = trajectory.select(roles.task.channels).values
+    red = [robot.joint_names.index(n) for n in roles.redundant]
+    return np.hstack([task, joints[:, red]])
+
+
+def fk_check(
+    robot, task, joints, targets, grid, joint_spline, channel_spline
+) -> tuple[float, float]:
+    """FK of the output joints against the retimed path: the largest task-space error at the
+    output samples, and halfway between them (joint spline against channel spline)."""
+    at = np.abs(robot.task_values(joints, task) - targets).max()
+    mid = grid + 0.5 * (grid[1] - grid[0])
+    mid = mid[mid < channel_spline.period]
+    path = channel_spline(mid)[:, : task.dim]
+    between = np.abs(_wrap_task(robot.task_values(joint_spline(mid), task) - path, task)).max()
+    return float(at), float(between)
+
+
+def _wrap_task(diff: np.ndarray, task) -> np.ndarray:
+    k = len(task.positions)
+    diff = diff.copy()
+    diff[:, k:] = (diff[:, k:] + np.pi) % (2 * np.pi) - np.pi
+    return diff
+
+
+def _columns(spline: PeriodicSpline, start: int, stop: int) -> PeriodicSpline:
+    """The spline of channels ``start:stop`` of a multi-channel spline."""
+    from scipy.interpolate import BSpline
+
+    s = spline.spline
+    return PeriodicSpline(
+        spline.period, BSpline(s.t, s.c[:, start:stop], s.k, extrapolate="periodic")
+    )
+
+
+def _merge(channels: Group, joints: Group, redundant: tuple[str, ...]):
+    """Names and metrics of the channels and the joints not already among them."""
+    keep = [i for i, n in enumerate(joints.names) if n not in redundant]
+    names = channels.names + tuple(joints.names[i] for i in keep)
+
+    def cat(a: Metrics, b: Metrics) -> Metrics:
+        return Metrics(
+            *(
+                np.concatenate([getattr(a, f), getattr(b, f)[keep]])
+                for f in ("f1", "f2", "a_peak", "j_peak", "sharpness")
+            )
+        )
+
+    return (
+        names,
+        cat(channels.metrics_before, joints.metrics_before),
+        cat(channels.metrics_after, joints.metrics_after),
+    )
 
 
 def _output_step(dt: float | None, dt_in: float) -> float:

@@ -1,0 +1,214 @@
+"""Make ``examples/feeder5/traj.csv``: one cycle of the planar feeder, in the paper's input form.
+
+A pick-transfer-place-return cycle of robots/feeder5.urdf at 16 SPM (P_M = 3.75 s, 4097 samples,
+the paper's sampling): from a wait pose above the column, into press i-1 (x = -3.0 m), pick 0.05 m
+above the pass line, lift, transfer over the column into press i (x = +3.0 m), place, lift, and the
+empty return to the wait pose. Via points of the tool (x, z, direction phi) and the redundant
+joints (D4, R6) are joined by quintic Hermite segments (velocities by central differences, zero at
+pick and place, accelerations zero at the via points), so the motion is C2 and dwells where it picks
+and places. The tool crosses x = -0.6 m and x = +0.6 m (the press openings, the cell's
+``die_area_x``) half a sample before samples 531 and 2306 and half a sample after 1846 and 3552:
+the paper's die-area windows.
+
+Columns: t, x, z, pitch (the tool frame's world pitch, -phi), D4, R6. Run from the repository root:
+``python examples/make_feeder5_traj.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from kinetime.analytic import feeder5_fk, feeder5_ik
+from kinetime.robot import Robot
+from kinetime.spline import fit_periodic
+from kinetime.trajectory import Trajectory, write_trajectory
+
+URDF = Path(__file__).resolve().parents[1] / "robots" / "feeder5.urdf"
+
+N_SAMPLES = 4097
+PERIOD = 3.75  # [s], 16 SPM
+PASS_LINE = 1.50  # lower die top [m]
+
+#: Die-area boundaries: the tool's x where it enters or leaves a station's area [m].
+OPENING_X = 0.6
+
+# Via points in joint space: sample, D1 [m], R2 [deg], D4 [m], R5 [deg], R6 [deg], dwell.
+# A None R5 is solved so that the tool is exactly at x = -+OPENING_X there. Pick and place poses
+# are given in task space instead: ("at" | "above", (x, z), D4, R6 [deg]), solved with the
+# analytic IK, the tool pointing down and outwards 35 deg below the horizontal.
+PICK = (-3.0, PASS_LINE + 0.05)
+PLACE = (3.0, PASS_LINE + 0.05)
+LIFT = 0.18  # [m] straight up before moving along x
+SMOOTHING = 40.0  # [samples] Gaussian smoothing of the via-point motion (37 ms)
+VIA = [
+    (0.0, 1.30, 95.0, 0.03, -5.0, 5.0, False),  # wait pose above the column
+    (530.5, 1.30, 122.0, 0.05, None, 35.0, False),  # into station i-1's area
+    (860.0, 1.42, 176.0, 0.30, -28.0, 50.0, False),  # in the press opening
+    (1040.0, "above", PICK, 0.62, 35.0, None, False),  # above the part
+    (1150.0, "at", PICK, 0.62, 35.0, None, True),  # pick
+    (1210.0, "at", PICK, 0.62, 35.0, None, True),
+    (1320.0, "above", PICK, 0.62, 35.0, None, False),  # lifted
+    (1510.0, 1.42, 176.0, 0.30, -28.0, 50.0, False),
+    (1846.5, 1.30, 122.0, 0.05, None, 35.0, False),  # out of station i-1's area
+    (2076.0, 1.30, 90.0, 0.01, 0.0, 0.0, False),  # over the column
+    (2305.5, 1.30, 58.0, 0.05, None, -35.0, False),  # into station i's area
+    (2625.0, 1.42, 4.0, 0.30, 28.0, -50.0, False),
+    (2800.0, "above", PLACE, 0.62, -35.0, None, False),
+    (2910.0, "at", PLACE, 0.62, -35.0, None, True),  # place
+    (2970.0, "at", PLACE, 0.62, -35.0, None, True),
+    (3080.0, "above", PLACE, 0.62, -35.0, None, False),
+    (3255.0, 1.42, 4.0, 0.30, 28.0, -50.0, False),
+    (3552.5, 1.30, 58.0, 0.05, None, -35.0, False),  # out of station i's area
+    (3850.0, 1.30, 80.0, 0.03, 5.0, -5.0, False),  # slow empty return
+]
+
+
+def via_joints() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Knots (samples), joint values (n_via, 5: D1, R2, D4, R5, R6 in m/rad) and dwell flags."""
+    knots, rows, dwell = [], [], []
+    for sample, a, b, d4, c, r6, stop in VIA:
+        if a in ("at", "above"):
+            x, z = b
+            z += LIFT if a == "above" else 0.0
+            phi = np.radians(215.0 if x < 0 else -35.0)
+            r6_rad = np.radians(c)
+            d1, r2, r5 = feeder5_ik(x, z, phi, d4, r6_rad)
+            rows.append([d1, r2, d4, r5, r6_rad])
+        else:
+            d1, r2, r5, r6_rad = a, np.radians(b), c, np.radians(r6)
+            if r5 is None:
+                side = -1.0 if b > 90.0 else 1.0
+                r5 = _solve_r5(d1, r2, d4, r6_rad, side * OPENING_X)
+            else:
+                r5 = np.radians(r5)
+            rows.append([d1, r2, d4, r5, r6_rad])
+        knots.append(sample)
+        dwell.append(stop)
+    return np.array(knots), np.array(rows, dtype=float), np.array(dwell)
+
+
+def _solve_r5(d1, r2, d4, r6, x_target) -> float:
+    """The elbow angle that puts the tool at x = x_target, the other joints given."""
+    from scipy.optimize import brentq
+
+    def f(r5):
+        return feeder5_fk(d1, r2, d4, r5, r6)[0] - x_target
+
+    grid = np.radians(np.linspace(-150, 150, 301))
+    vals = np.array([f(g) for g in grid])
+    idx = np.where(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
+    if len(idx) == 0:
+        raise SystemExit(f"no elbow angle puts the tool at x = {x_target}")
+    best = idx[np.argmin(np.abs(grid[idx]))]
+    return brentq(f, grid[best], grid[best + 1], xtol=1e-14)
+
+
+def hermite_cycle(knots: np.ndarray, values: np.ndarray, dwell: np.ndarray, t: np.ndarray):
+    """Cyclic quintic Hermite through via points: C2, zero acceleration at the via points."""
+    n = len(knots)
+    period = N_SAMPLES
+    kk = np.concatenate([knots[-1:] - period, knots, knots[:1] + period])
+    vv = np.vstack([values[-1:], values, values[:1]])
+    vel = (vv[2:] - vv[:-2]) / (kk[2:] - kk[:-2])[:, None]
+    vel[dwell] = 0.0
+    out = np.empty((len(t), values.shape[1]))
+    for i in range(n):
+        a, b = knots[i], knots[(i + 1) % n] + (period if i == n - 1 else 0)
+        sel = ((t - a) % period) < (b - a)
+        h = b - a
+        s = ((t[sel] - a) % period) / h
+        h00 = 1 - 10 * s**3 + 15 * s**4 - 6 * s**5
+        h10 = s - 6 * s**3 + 8 * s**4 - 3 * s**5
+        h01 = 10 * s**3 - 15 * s**4 + 6 * s**5
+        h11 = -4 * s**3 + 7 * s**4 - 3 * s**5
+        p0, p1 = values[i], values[(i + 1) % n]
+        v0, v1 = vel[i], vel[(i + 1) % n]
+        out[sel] = (
+            h00[:, None] * p0 + h10[:, None] * h * v0 + h01[:, None] * p1 + h11[:, None] * h * v1
+        )
+    return out
+
+
+def smooth_cycle(values: np.ndarray, sigma: float) -> np.ndarray:
+    """Circular Gaussian smoothing of a cycle's samples (sigma in samples): C-infinity, periodic."""
+    n = len(values)
+    freq = np.fft.rfftfreq(n)
+    gain = np.exp(-0.5 * (2 * np.pi * freq * sigma) ** 2)
+    return np.fft.irfft(np.fft.rfft(values, axis=0) * gain[:, None], n=n, axis=0)
+
+
+def land_windows(q: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Warp time smoothly (two harmonics) so the tool crosses x = -+OPENING_X at ``targets``.
+
+    Args:
+        q: joint samples of one cycle, shape (n, 5).
+        targets: fractional sample indices of the four crossings, in cycle order.
+    """
+    n = len(q)
+    spline = fit_periodic(np.arange(n, dtype=float), q, float(n))
+    k = np.arange(n, dtype=float)
+
+    def crossings(warp_coef):
+        s = k + _harmonics(k, n) @ warp_coef
+        x = feeder5_fk(*spline(s).T)[:, 0]
+        level = np.where(np.abs(k - targets[:2, None]).min(0) < np.abs(k - targets[2:, None]).min(0), -OPENING_X, OPENING_X)
+        found = []
+        for tgt in targets:
+            lvl = -OPENING_X if tgt < n / 2 else OPENING_X
+            i = int(np.floor(tgt))
+            window = np.arange(i - 300, i + 300)
+            f = x[window % n] - lvl
+            idx = np.where(np.sign(f[:-1]) != np.sign(f[1:]))[0]
+            j = idx[np.argmin(np.abs(window[idx] - tgt))]
+            found.append(window[j] + f[j] / (f[j] - f[j + 1]))
+        del level
+        return np.array(found)
+
+    coef = np.zeros(4)
+    for _ in range(8):
+        err = crossings(coef) - targets
+        if np.abs(err).max() < 1e-7:
+            break
+        jac = np.empty((4, 4))
+        for c in range(4):
+            d = np.zeros(4)
+            d[c] = 1e-3
+            jac[:, c] = (crossings(coef + d) - crossings(coef)) / 1e-3
+        coef -= np.linalg.solve(jac, err)
+    return spline(k + _harmonics(k, n) @ coef)
+
+
+def _harmonics(k: np.ndarray, n: int) -> np.ndarray:
+    w = 2 * np.pi * k / n
+    return np.column_stack([np.sin(w), np.cos(w), np.sin(2 * w), np.cos(2 * w)])
+
+
+def make() -> Trajectory:
+    """The cycle in the paper's input form, checked against the URDF's position and speed limits."""
+    knots, joints, dwell = via_joints()
+    k = np.arange(N_SAMPLES, dtype=float)
+    q = smooth_cycle(hermite_cycle(knots, joints, dwell, k), SMOOTHING)
+    q = land_windows(q, np.array([530.5, 1846.5, 2305.5, 3552.5]))
+    dt = PERIOD / N_SAMPLES
+    robot = Robot(URDF)
+    speed = np.abs(np.gradient(q, dt, axis=0)).max(axis=0)
+    for i, j in enumerate(robot.joints):
+        if q[:, i].min() < j.lower or q[:, i].max() > j.upper:
+            raise SystemExit(f"{j.name} leaves its limits [{j.lower}, {j.upper}]")
+        if speed[i] > j.velocity:
+            raise SystemExit(f"{j.name} peaks at {speed[i]:.2f}, over its velocity limit {j.velocity}")
+    x, z, phi = feeder5_fk(*q.T).T
+    values = np.column_stack([x, z, -phi, q[:, 2], q[:, 4]])
+    return Trajectory(dt, ("x", "z", "pitch", "D4", "R6"), values)
+
+
+def main() -> None:
+    out = Path(__file__).resolve().parent / "feeder5" / "traj.csv"
+    write_trajectory(out, make())
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,205 @@
+"""Numerical IK of the non-redundant joints (METHOD.md steps 4-5), with Pinocchio.
+
+Damped least squares on the joints being solved, the redundant and held joints fixed, joint limits
+enforced by clamping; converged when every task residual is at most 1e-9 (m or rad). Many samples
+are solved together: each iteration makes one pass of Pinocchio calls (Jacobian and tool placement
+per sample) and one batched linear solve. Warm starts keep the solution on the original's branch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import IKError
+from .robot import Robot, Task, planar_angle
+
+TOLERANCE = 1e-9
+MAX_ITERATIONS = 60
+#: Damping of the least-squares step (relative to the Jacobian's scale).
+DAMPING = 1e-10
+#: Largest step of one iteration, per joint [m or rad].
+MAX_STEP = 0.3
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Joint values solved for many samples.
+
+    Attributes:
+        values: every joint, shape (n, n_joints).
+        residual: max |task residual| per sample, shape (n,) [m or rad].
+        iterations: iterations of the batch.
+    """
+
+    values: np.ndarray
+    residual: np.ndarray
+    iterations: int
+
+
+class IKSolver:
+    """Solves the task for the ``free`` joints, the others fixed at the values they are given.
+
+    Args:
+        robot: the model.
+        task: the task channels the targets are given in.
+        free: names of the joints to solve; their count must equal the task's dimension.
+    """
+
+    def __init__(self, robot: Robot, task: Task, free: tuple[str, ...]) -> None:
+        self.robot, self.task = robot, task
+        self.free = tuple(free)
+        self.free_index = np.array([robot.joint_names.index(n) for n in free], dtype=int)
+        self.free_v = np.array([robot.joint(n).iv for n in free], dtype=int)
+        self.lower = robot.lower()[self.free_index]
+        self.upper = robot.upper()[self.free_index]
+
+    def _evaluate(self, values: np.ndarray, targets: np.ndarray, target_rot):
+        """Residuals (n, dim) and Jacobians (n, dim, n_free) at joint values (n, n_joints)."""
+        import pinocchio as pin
+
+        robot, task = self.robot, self.task
+        m, d, fid = robot.model, robot.data, robot.tool_id
+        n = len(values)
+        jac6 = np.empty((n, 6, m.nv))
+        pos = np.empty((n, 3))
+        rot = np.empty((n, 3, 3))
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for i in range(n):
+            jac6[i] = pin.computeFrameJacobian(m, d, robot.q(values[i]), fid, lwa)
+            placement = d.oMf[fid]
+            pos[i] = placement.translation
+            rot[i] = placement.rotation
+        rows = list(task.positions)
+        err = [pos[:, i] - targets[:, k] for k, i in enumerate(task.positions)]
+        k = len(task.positions)
+        if task.orientation == "planar":
+            angle = planar_angle(rot, task.axis)
+            err.append(_wrap(angle - targets[:, k]))
+            rows.append(3 + task.axis)
+        elif task.orientation == "full":
+            from scipy.spatial.transform import Rotation
+
+            rel = np.einsum("nij,nkj->nik", rot, target_rot)
+            rv = Rotation.from_matrix(rel).as_rotvec()
+            err += [rv[:, 0], rv[:, 1], rv[:, 2]]
+            rows += [3, 4, 5]
+        jac = jac6[:, rows][:, :, self.free_v]
+        return np.column_stack(err), jac
+
+    def solve(
+        self, targets: np.ndarray, seed: np.ndarray, times: np.ndarray | None = None
+    ) -> IKResult:
+        """Solve every sample from its own seed.
+
+        Args:
+            targets: task values, shape (n, task.dim).
+            seed: joint values to start from, shape (n, n_joints); non-free joints stay as given.
+            times: sample times [s] for error messages.
+
+        Raises:
+            IKError: a sample did not converge; names its time, residual and likely cause.
+        """
+        targets = np.atleast_2d(np.asarray(targets, dtype=float))
+        values = np.array(seed, dtype=float, copy=True)
+        target_rot = None
+        if self.task.orientation == "full":
+            from scipy.spatial.transform import Rotation
+
+            k = len(self.task.positions)
+            target_rot = Rotation.from_euler("xyz", targets[:, k : k + 3]).as_matrix()
+        active = np.arange(len(values))
+        residual = np.full(len(values), np.inf)
+        iterations = 0
+        for iterations in range(1, MAX_ITERATIONS + 1):
+            tr = None if target_rot is None else target_rot[active]
+            err, jac = self._evaluate(values[active], targets[active], tr)
+            res = np.abs(err).max(axis=1)
+            residual[active] = res
+            done = res <= TOLERANCE
+            active, err, jac = active[~done], err[~done], jac[~done]
+            if len(active) == 0:
+                break
+            values[active[:, None], self.free_index] += _dls_step(jac, err)
+            values[:, self.free_index] = np.clip(values[:, self.free_index], self.lower, self.upper)
+        else:
+            err, jac = self._evaluate(
+                values[active], targets[active], None if target_rot is None else target_rot[active]
+            )
+            residual[active] = np.abs(err).max(axis=1)
+            bad = active[np.argmax(residual[active])]
+            raise self._failure(bad, values[bad], residual[bad], jac, times)
+        return IKResult(values, residual, iterations)
+
+    def solve_path(
+        self, targets: np.ndarray, fixed: np.ndarray, start: np.ndarray, times: np.ndarray,
+        stride: int = 8,
+    ) -> IKResult:
+        """Solve a sampled path without seeds: a continuation along every ``stride``-th sample
+        from ``start`` (each warm-started from the one before), then all samples seeded by
+        interpolating those, so the whole path stays on ``start``'s branch.
+
+        Args:
+            targets: task values, shape (n, dim).
+            fixed: joint values with the non-free joints set, shape (n, n_joints).
+            start: joint values whose branch to follow (free joints used as the first seed).
+            times: sample times [s].
+        """
+        n = len(targets)
+        coarse = np.arange(0, n, stride)
+        seeds = np.array(fixed, dtype=float, copy=True)
+        current = np.array(start, dtype=float)
+        solved = np.empty((len(coarse), len(self.free_index)))
+        for j, i in enumerate(coarse):
+            guess = seeds[i].copy()
+            if j >= 2:
+                guess[self.free_index] = 2 * solved[j - 1] - solved[j - 2]
+            else:
+                guess[self.free_index] = current[self.free_index]
+            guess[self.free_index] = np.clip(guess[self.free_index], self.lower, self.upper)
+            r = self.solve(targets[i : i + 1], guess[None, :], times[i : i + 1])
+            solved[j] = r.values[0, self.free_index]
+            current = r.values[0]
+        for c in range(len(self.free_index)):
+            seeds[:, self.free_index[c]] = np.interp(np.arange(n), coarse, solved[:, c])
+        seeds[coarse[:, None], self.free_index] = solved
+        return self.solve(targets, seeds, times)
+
+    def _failure(self, i, values, residual, jac, times) -> IKError:
+        t = float(times[i]) if times is not None else float("nan")
+        free = values[self.free_index]
+        at_limit = [
+            self.free[k]
+            for k in range(len(free))
+            if np.isclose(free[k], self.lower[k], atol=1e-9) or np.isclose(free[k], self.upper[k], atol=1e-9)
+        ]
+        sv = np.linalg.svd(jac[np.argmax(np.abs(jac).sum(axis=(1, 2)) >= 0)], compute_uv=False)
+        if at_limit:
+            cause = f"joint limit ({', '.join(at_limit)} at its limit)"
+        elif sv[-1] < 1e-6 * max(sv[0], 1e-12):
+            cause = "singular (the Jacobian loses rank)"
+        else:
+            cause = "out of reach"
+        return IKError(
+            f"IK failed at t = {t:.6f} s: residual {residual:.3g} after {MAX_ITERATIONS} "
+            f"iterations; likely cause: {cause}; check the pose is reachable with the redundant "
+            "joints' values there",
+            t,
+            float(residual),
+            cause.split(" (")[0],
+        )
+
+
+def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
+    """Damped least-squares steps dq = -J^T (J J^T + l^2 I)^-1 e, batched, clipped to MAX_STEP."""
+    n, dim, _ = jac.shape
+    scale = np.abs(jac).max(axis=(1, 2))[:, None, None] + 1e-12
+    jjt = jac @ jac.transpose(0, 2, 1) + (DAMPING * scale) ** 2 * np.eye(dim)
+    step = -np.einsum("nji,nj->ni", jac, np.linalg.solve(jjt, err[:, :, None])[:, :, 0])
+    big = np.abs(step).max(axis=1, keepdims=True)
+    return step * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2 * np.pi) - np.pi

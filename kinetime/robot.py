@@ -1,0 +1,319 @@
+"""The robot stage: a URDF as a Pinocchio model, its joints' roles, the tool frame and the task.
+
+Any serial manipulator with revolute, continuous and prismatic joints. The user says which joints
+are redundant; joints the trajectory does not drive are held. The task space follows the robot:
+a planar robot moves in its plane (``x, z, pitch`` for the x-z plane), a spatial one in 6-D.
+
+Orientation channels: in 6-D ``roll, pitch, yaw`` are fixed-axis XYZ angles of the tool frame in
+the world (``R = Rz(yaw) Ry(pitch) Rx(roll)``); a planar robot's single angle is the rotation about
+the plane's normal (``pitch = atan2(R[0, 2], R[0, 0])`` for the x-z plane), unbounded. Both are
+unwrapped along a trajectory.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import RobotError
+
+TASK_CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
+POSITION = {"x": 0, "y": 1, "z": 2}
+ANGLE = {"roll": 0, "pitch": 1, "yaw": 2}
+#: The plane a planar robot moves in, by the axis it turns about.
+PLANES = {1: ("x", "z", "pitch"), 2: ("x", "y", "yaw"), 0: ("y", "z", "roll")}
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A driven (1-DOF) joint of the model.
+
+    Attributes:
+        name: URDF joint name.
+        kind: "revolute", "continuous" or "prismatic".
+        iq: its first index in the configuration q.
+        iv: its index in the velocity vector v.
+        lower: lower limit [m or rad] (-inf for continuous).
+        upper: upper limit [m or rad] (+inf for continuous).
+        velocity: velocity limit [m/s or rad/s] (inf if none).
+    """
+
+    name: str
+    kind: str
+    iq: int
+    iv: int
+    lower: float
+    upper: float
+    velocity: float
+
+    @property
+    def unit(self) -> str:
+        return "m" if self.kind == "prismatic" else "rad"
+
+
+@dataclass(frozen=True)
+class Task:
+    """The task channels and how they are computed.
+
+    Attributes:
+        channels: names, a subset of x y z roll pitch yaw in that order.
+        positions: indices 0..2 of the position channels.
+        orientation: "none", "planar" (one angle about ``axis``) or "full" (roll, pitch, yaw).
+        axis: the planar rotation axis (0 x, 1 y, 2 z), or -1.
+    """
+
+    channels: tuple[str, ...]
+    positions: tuple[int, ...]
+    orientation: str
+    axis: int = -1
+
+    @property
+    def dim(self) -> int:
+        return len(self.channels)
+
+    def units(self) -> dict[str, str]:
+        return {c: ("m" if c in POSITION else "rad") for c in self.channels}
+
+
+class Robot:
+    """A Pinocchio model with its tool frame and the names and limits of its driven joints.
+
+    Args:
+        urdf: path of the URDF.
+        tool: tool frame name; default a frame named "tool", else the last link.
+        package_dirs: folders where ``package://`` URIs may resolve (besides the URDF's parents).
+    """
+
+    def __init__(
+        self, urdf: str | Path, tool: str | None = None, package_dirs: tuple[Path, ...] = ()
+    ) -> None:
+        import pinocchio as pin
+
+        self.urdf = Path(urdf)
+        self.package_dirs = package_search_dirs(self.urdf, package_dirs)
+        try:
+            self.model = pin.buildModelFromUrdf(str(self.urdf))
+        except (RuntimeError, ValueError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise RobotError(f"does not load as a URDF ({first}); check the XML", str(self.urdf)) from None
+        self.data = self.model.createData()
+        self.joints = self._driven_joints()
+        self.name = self.model.name
+        self.tool_name, self.tool_id = self._tool_frame(tool)
+
+    # -- joints -----------------------------------------------------------------------------
+    def _driven_joints(self) -> tuple[Joint, ...]:
+        m = self.model
+        joints = []
+        for jid in range(1, m.njoints):
+            jm = m.joints[jid]
+            name = m.names[jid]
+            short = jm.shortname()
+            if jm.nv != 1:
+                raise RobotError(
+                    f"joint {name!r} is a {short} with {jm.nv} degrees of freedom; kinetime takes "
+                    "revolute, continuous and prismatic joints",
+                    str(self.urdf),
+                )
+            if jm.nq == 2:
+                kind, lo, hi = "continuous", -np.inf, np.inf
+            else:
+                kind = "prismatic" if "P" in short.replace("JointModel", "")[:1] else "revolute"
+                lo, hi = float(m.lowerPositionLimit[jm.idx_q]), float(m.upperPositionLimit[jm.idx_q])
+            vel = float(m.velocityLimit[jm.idx_v]) or np.inf
+            joints.append(Joint(name, kind, jm.idx_q, jm.idx_v, lo, hi, vel))
+        return tuple(joints)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    def joint(self, name: str) -> Joint:
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise RobotError(
+            f"has no joint {name!r}; its joints are {', '.join(self.joint_names)}", str(self.urdf)
+        )
+
+    def _tool_frame(self, tool: str | None) -> tuple[str, int]:
+        m = self.model
+        names = [f.name for f in m.frames]
+        if tool is not None:
+            if tool not in names:
+                links = [f.name for f in m.frames if f.type == __import__("pinocchio").FrameType.BODY]
+                raise RobotError(
+                    f"has no frame {tool!r} for --tool; its links are {', '.join(links)}",
+                    str(self.urdf),
+                )
+            return tool, m.getFrameId(tool)
+        if "tool" in names:
+            return "tool", m.getFrameId("tool")
+        import pinocchio as pin
+
+        bodies = [f for f in m.frames if f.type == pin.FrameType.BODY]
+        return bodies[-1].name, m.getFrameId(bodies[-1].name)
+
+    # -- configurations -----------------------------------------------------------------------
+    def neutral_values(self) -> np.ndarray:
+        """Joint values (one per driven joint) of the neutral pose: 0, or the range's middle
+        when 0 is outside the limits. Shape (n_joints,)."""
+        out = np.zeros(len(self.joints))
+        for i, j in enumerate(self.joints):
+            if not j.lower <= 0.0 <= j.upper:
+                out[i] = 0.5 * (j.lower + j.upper)
+        return out
+
+    def mid_values(self) -> np.ndarray:
+        """The middle of each joint's range (0 for continuous joints), shape (n_joints,)."""
+        return np.array(
+            [0.0 if j.kind == "continuous" else 0.5 * (j.lower + j.upper) for j in self.joints]
+        )
+
+    def q(self, values: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration from joint values, shape (n_joints,) -> (nq,)."""
+        if self.model.nq == len(self.joints):
+            return np.asarray(values, dtype=float)
+        q = np.zeros(self.model.nq)
+        for j, v in zip(self.joints, values, strict=True):
+            if j.kind == "continuous":
+                q[j.iq], q[j.iq + 1] = np.cos(v), np.sin(v)
+            else:
+                q[j.iq] = v
+        return q
+
+    def lower(self) -> np.ndarray:
+        return np.array([j.lower for j in self.joints])
+
+    def upper(self) -> np.ndarray:
+        return np.array([j.upper for j in self.joints])
+
+    # -- kinematics ---------------------------------------------------------------------------
+    def tool_poses(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tool frame positions and rotations for many joint vectors.
+
+        Args:
+            values: joint values, shape (n, n_joints).
+
+        Returns:
+            positions (n, 3) [m] and rotation matrices (n, 3, 3), world frame.
+        """
+        import pinocchio as pin
+
+        m, d, fid = self.model, self.data, self.tool_id
+        values = np.atleast_2d(values)
+        pos = np.empty((len(values), 3))
+        rot = np.empty((len(values), 3, 3))
+        for i, v in enumerate(values):
+            pin.forwardKinematics(m, d, self.q(v))
+            placement = pin.updateFramePlacement(m, d, fid)
+            pos[i] = placement.translation
+            rot[i] = placement.rotation
+        return pos, rot
+
+    def moved_axes(self, samples: int = 12, seed: int = 0) -> np.ndarray:
+        """Which of the 6 task directions (vx vy vz wx wy wz, world) any joint moves, shape (6,)."""
+        import pinocchio as pin
+
+        rng = np.random.default_rng(seed)
+        lo = np.where(np.isfinite(self.lower()), self.lower(), -np.pi)
+        hi = np.where(np.isfinite(self.upper()), self.upper(), np.pi)
+        moved = np.zeros(6, dtype=bool)
+        for _ in range(samples):
+            q = self.q(rng.uniform(lo, hi))
+            jac = pin.computeFrameJacobian(
+                self.model, self.data, q, self.tool_id, pin.LOCAL_WORLD_ALIGNED
+            )
+            moved |= np.abs(jac).max(axis=1) > 1e-9
+        return moved
+
+    def default_task(self) -> Task:
+        """The task the robot can move: its plane's three channels, or 6-D."""
+        moved = self.moved_axes()
+        for axis, plane in PLANES.items():
+            expected = np.zeros(6, dtype=bool)
+            expected[[POSITION[c] for c in plane[:2]]] = True
+            expected[3 + axis] = True
+            if np.array_equal(moved, expected):
+                return make_task(plane, planar_axis=axis)
+        return make_task(TASK_CHANNELS)
+
+    def task_values(self, values: np.ndarray, task: Task) -> np.ndarray:
+        """Task channels of many joint vectors, angles unwrapped, shape (n, task.dim)."""
+        pos, rot = self.tool_poses(values)
+        return task_from_poses(pos, rot, task)
+
+
+def make_task(channels: tuple[str, ...] | list[str], planar_axis: int = -1) -> Task:
+    """A task from channel names; raises :class:`RobotError` for unknown or unsupported sets."""
+    unknown = [c for c in channels if c not in TASK_CHANNELS]
+    if unknown:
+        raise RobotError(
+            f"task channel {unknown[0]!r} is unknown; task channels are {', '.join(TASK_CHANNELS)}",
+            "--task",
+        )
+    ordered = tuple(c for c in TASK_CHANNELS if c in channels)
+    angles = [c for c in ordered if c in ANGLE]
+    positions = tuple(POSITION[c] for c in ordered if c in POSITION)
+    if not angles:
+        return Task(ordered, positions, "none")
+    if len(angles) == 3:
+        return Task(ordered, positions, "full")
+    if len(angles) == 1:
+        axis = ANGLE[angles[0]] if planar_axis < 0 else planar_axis
+        return Task(ordered, positions, "planar", axis)
+    raise RobotError(
+        f"task {','.join(ordered)} has two of roll, pitch, yaw; give all three (6-D) or one "
+        "(a planar robot's angle)",
+        "--task",
+    )
+
+
+def planar_angle(rot: np.ndarray, axis: int) -> np.ndarray:
+    """Rotation angle about world ``axis`` of rotations about that axis, shape (n,) [rad]."""
+    if axis == 1:
+        return np.arctan2(rot[:, 0, 2], rot[:, 0, 0])
+    if axis == 2:
+        return np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
+    return np.arctan2(rot[:, 2, 1], rot[:, 1, 1])
+
+
+def task_from_poses(pos: np.ndarray, rot: np.ndarray, task: Task) -> np.ndarray:
+    """Task channels from tool positions (n, 3) and rotations (n, 3, 3), angles unwrapped."""
+    cols = [pos[:, i] for i in task.positions]
+    if task.orientation == "planar":
+        cols.append(np.unwrap(planar_angle(rot, task.axis)))
+    elif task.orientation == "full":
+        from scipy.spatial.transform import Rotation
+
+        rpy = np.unwrap(Rotation.from_matrix(rot).as_euler("xyz"), axis=0)
+        cols += [rpy[:, 0], rpy[:, 1], rpy[:, 2]]
+    return np.column_stack(cols)
+
+
+_PACKAGE_URI = re.compile(r"package://([^/\"'\s]+)/")
+
+
+def package_search_dirs(urdf: Path, given: tuple[Path, ...] = ()) -> tuple[Path, ...]:
+    """Folders that contain the packages the URDF's ``package://`` URIs name.
+
+    A package is found among the URDF's parent folders (a folder of that name, or one holding a
+    folder of that name), else in ``given`` (each a package itself or a folder holding packages).
+    """
+    try:
+        text = Path(urdf).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return tuple(given)
+    found: list[Path] = []
+    for pkg in sorted(set(_PACKAGE_URI.findall(text))):
+        for folder in [*Path(urdf).resolve().parents, *map(Path, given)]:
+            if folder.name == pkg:
+                found.append(folder.parent)
+                break
+            if (folder / pkg).is_dir():
+                found.append(folder)
+                break
+    return tuple(dict.fromkeys([*found, *map(Path, given)]))

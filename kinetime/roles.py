@@ -1,0 +1,133 @@
+"""Which columns of a trajectory drive which joints: the redundant, solved and held joints.
+
+A CSV names URDF joints and/or task channels. When it names every joint that is not held, it is
+joint-space input: the task channels follow from FK. Otherwise it must give the task channels and
+the redundant joints (the paper's input form), and IK gives the others. Joints held still are those
+of the cell file's ``hold`` table and, for joint-space input, any the CSV does not name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import RobotError
+from .robot import TASK_CHANNELS, Robot, Task, make_task
+
+
+@dataclass(frozen=True)
+class Roles:
+    """The roles of a robot's joints in one retime.
+
+    Attributes:
+        task: the task channels.
+        redundant: joints given as trajectories and retimed with the task channels.
+        solved: the non-redundant joints IK solves (as many as the task's dimension).
+        held: joint name -> the value it is held at [m or rad].
+        form: "joints" (every driven joint in the CSV) or "task" (task channels + redundant).
+    """
+
+    task: Task
+    redundant: tuple[str, ...]
+    solved: tuple[str, ...]
+    held: dict[str, float]
+    form: str
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        """What is retimed: the task channels, then the redundant joints."""
+        return self.task.channels + self.redundant
+
+
+def resolve_roles(
+    robot: Robot,
+    columns: tuple[str, ...],
+    redundant: tuple[str, ...] | None,
+    hold: dict[str, float] | None = None,
+    task: tuple[str, ...] | None = None,
+) -> Roles:
+    """Decide each joint's role from the CSV's columns and the user's choices.
+
+    Raises:
+        RobotError: an unknown name (listing the valid ones), a missing column, or a task whose
+            dimension differs from the number of joints left to solve (giving the counts).
+    """
+    joints = robot.joint_names
+    valid = joints + TASK_CHANNELS
+    for name in columns:
+        if name not in valid:
+            raise RobotError(
+                f"the trajectory's column {name!r} is neither a joint of {robot.name} nor a task "
+                f"channel; valid names: {', '.join(valid)}",
+                "trajectory",
+            )
+    redundant = tuple(redundant or ())
+    for name in redundant:
+        if name not in joints:
+            raise RobotError(
+                f"redundant joint {name!r} is not a joint of {robot.name}; its joints are "
+                f"{', '.join(joints)}",
+                "--redundant",
+            )
+    hold = dict(hold or {})
+    for name in hold:
+        if name not in joints:
+            raise RobotError(
+                f"held joint {name!r} is not a joint of {robot.name}; its joints are "
+                f"{', '.join(joints)}",
+                "hold",
+            )
+    the_task = make_task(task) if task else robot.default_task()
+    if task and the_task.orientation == "planar":
+        default = robot.default_task()
+        if default.orientation == "planar":
+            the_task = make_task(task, planar_axis=default.axis)
+    given_joints = [j for j in joints if j in columns]
+    free = [j for j in joints if j not in hold]
+    if set(free) <= set(given_joints):
+        form = "joints"
+    else:
+        form = "task"
+        missing = [c for c in the_task.channels + redundant if c not in columns]
+        if missing:
+            raise RobotError(
+                f"the trajectory has neither every joint ({', '.join(free)}) nor the task "
+                f"channels and redundant joints: missing {', '.join(missing)}; add those columns",
+                "trajectory",
+            )
+    if form == "joints":
+        neutral = dict(zip(joints, robot.neutral_values(), strict=True))
+        for j in joints:
+            if j not in columns and j not in hold:
+                hold[j] = neutral[j]
+    clash = [j for j in redundant if j in hold]
+    if clash:
+        raise RobotError(
+            f"joint {clash[0]!r} is both redundant and held; choose one", "--redundant"
+        )
+    solved = tuple(j for j in joints if j not in redundant and j not in hold)
+    if len(solved) != the_task.dim:
+        raise RobotError(
+            f"the task {','.join(the_task.channels)} has {the_task.dim} dimensions but "
+            f"{len(solved)} joints are left for IK ({', '.join(solved) or 'none'}; redundant: "
+            f"{', '.join(redundant) or 'none'}; held: {', '.join(hold) or 'none'}); mark "
+            f"{abs(len(solved) - the_task.dim)} joint(s) "
+            + ("redundant or held" if len(solved) > the_task.dim else "fewer as redundant")
+            + " or change --task",
+            "--redundant",
+        )
+    return Roles(the_task, redundant, solved, {k: float(v) for k, v in hold.items()}, form)
+
+
+def joint_matrix(
+    robot: Robot, roles: Roles, columns: tuple[str, ...], values: np.ndarray
+) -> np.ndarray:
+    """Every joint's samples (held ones constant, solved ones NaN when absent), (n, n_joints)."""
+    out = np.full((values.shape[0], len(robot.joints)), np.nan)
+    for i, name in enumerate(robot.joint_names):
+        if name in roles.held:
+            out[:, i] = roles.held[name]
+        elif name in columns:
+            out[:, i] = values[:, columns.index(name)]
+    return out
