@@ -153,7 +153,6 @@ def land_windows(q: np.ndarray, targets: np.ndarray) -> np.ndarray:
     def crossings(warp_coef):
         s = k + _harmonics(k, n) @ warp_coef
         x = feeder5_fk(*spline(s).T)[:, 0]
-        level = np.where(np.abs(k - targets[:2, None]).min(0) < np.abs(k - targets[2:, None]).min(0), -OPENING_X, OPENING_X)
         found = []
         for tgt in targets:
             lvl = -OPENING_X if tgt < n / 2 else OPENING_X
@@ -163,7 +162,6 @@ def land_windows(q: np.ndarray, targets: np.ndarray) -> np.ndarray:
             idx = np.where(np.sign(f[:-1]) != np.sign(f[1:]))[0]
             j = idx[np.argmin(np.abs(window[idx] - tgt))]
             found.append(window[j] + f[j] / (f[j] - f[j + 1]))
-        del level
         return np.array(found)
 
     coef = np.zeros(4)
@@ -198,7 +196,9 @@ def make() -> Trajectory:
         if q[:, i].min() < j.lower or q[:, i].max() > j.upper:
             raise SystemExit(f"{j.name} leaves its limits [{j.lower}, {j.upper}]")
         if speed[i] > j.velocity:
-            raise SystemExit(f"{j.name} peaks at {speed[i]:.2f}, over its velocity limit {j.velocity}")
+            raise SystemExit(
+                f"{j.name} peaks at {speed[i]:.2f}, over its velocity limit {j.velocity}"
+            )
     x, z, phi = feeder5_fk(*q.T).T
     values = np.column_stack([x, z, -phi, q[:, 2], q[:, 4]])
     return Trajectory(dt, ("x", "z", "pitch", "D4", "R6"), values)

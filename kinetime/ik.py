@@ -15,7 +15,11 @@ import numpy as np
 from .errors import IKError
 from .robot import Robot, Task, planar_angle
 
+#: A sample has converged when every task residual is at most this [m or rad]...
 TOLERANCE = 1e-9
+#: ...but iterations go on (Newton is quadratic: usually no extra step) to this, so the joints,
+#: not only the task, are within 1e-9 of the exact solution.
+POLISH = 1e-12
 MAX_ITERATIONS = 60
 #: Damping of the least-squares step (relative to the Jacobian's scale).
 DAMPING = 1e-10
@@ -112,12 +116,13 @@ class IKSolver:
         active = np.arange(len(values))
         residual = np.full(len(values), np.inf)
         iterations = 0
-        for iterations in range(1, MAX_ITERATIONS + 1):
+        for iteration in range(1, MAX_ITERATIONS + 1):
+            iterations = iteration
             tr = None if target_rot is None else target_rot[active]
             err, jac = self._evaluate(values[active], targets[active], tr)
             res = np.abs(err).max(axis=1)
             residual[active] = res
-            done = res <= TOLERANCE
+            done = res <= POLISH
             active, err, jac = active[~done], err[~done], jac[~done]
             if len(active) == 0:
                 break
@@ -128,12 +133,18 @@ class IKSolver:
                 values[active], targets[active], None if target_rot is None else target_rot[active]
             )
             residual[active] = np.abs(err).max(axis=1)
-            bad = active[np.argmax(residual[active])]
-            raise self._failure(bad, values[bad], residual[bad], jac, times)
+            failed = residual[active] > TOLERANCE
+            if np.any(failed):
+                bad = active[np.argmax(residual[active])]
+                raise self._failure(bad, values[bad], residual[bad], jac, times)
         return IKResult(values, residual, iterations)
 
     def solve_path(
-        self, targets: np.ndarray, fixed: np.ndarray, start: np.ndarray, times: np.ndarray,
+        self,
+        targets: np.ndarray,
+        fixed: np.ndarray,
+        start: np.ndarray,
+        times: np.ndarray,
         stride: int = 8,
     ) -> IKResult:
         """Solve a sampled path without seeds: a continuation along every ``stride``-th sample
@@ -172,7 +183,8 @@ class IKSolver:
         at_limit = [
             self.free[k]
             for k in range(len(free))
-            if np.isclose(free[k], self.lower[k], atol=1e-9) or np.isclose(free[k], self.upper[k], atol=1e-9)
+            if np.isclose(free[k], self.lower[k], atol=1e-9)
+            or np.isclose(free[k], self.upper[k], atol=1e-9)
         ]
         sv = np.linalg.svd(jac[np.argmax(np.abs(jac).sum(axis=(1, 2)) >= 0)], compute_uv=False)
         if at_limit:
@@ -196,7 +208,11 @@ def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
     n, dim, _ = jac.shape
     scale = np.abs(jac).max(axis=(1, 2))[:, None, None] + 1e-12
     jjt = jac @ jac.transpose(0, 2, 1) + (DAMPING * scale) ** 2 * np.eye(dim)
-    step = -np.einsum("nji,nj->ni", jac, np.linalg.solve(jjt, err[:, :, None])[:, :, 0])
+    try:
+        weights = np.linalg.solve(jjt, err[:, :, None])[:, :, 0]
+    except np.linalg.LinAlgError:  # an exactly singular Jacobian: least squares instead
+        weights = np.einsum("nij,nj->ni", np.linalg.pinv(jjt), err)
+    step = -np.einsum("nji,nj->ni", jac, weights)
     big = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))
 

@@ -16,7 +16,7 @@ from .limits import Limits, resolve_limits
 from .refit import Refit, original_spline, refit
 from .robot import Robot
 from .roles import Roles, joint_matrix
-from .spline import PeriodicSpline, fit_periodic, uniform_grid
+from .spline import PeriodicSpline, fit_periodic, uniform_grid, winding
 from .standards import Metrics, StandardResult, measure, standard_one, standard_three
 from .timing import DieArea, DistrictParams, Timing, plan_timing
 from .trajectory import Trajectory
@@ -182,13 +182,17 @@ def retime_robot(
     )
     clock.lap("timing")
     n_ch = len(roles.channels)
-    fitted_all = refit(np.hstack([channels, original_q]), timing)
+    samples = np.hstack([channels, original_q])
+    units = {**roles.task.units(), **{j.name: j.unit for j in robot.joints}}
+    angular = np.array([units[n] == "rad" for n in roles.channels + robot.joint_names])
+    drift = winding(samples, angular)
+    fitted_all = refit(samples, timing, drift)
     fitted = Refit(
-        _columns(fitted_all.spline, 0, n_ch),
+        fitted_all.spline.columns(0, n_ch),
         fitted_all.ignored,
         fitted_all.ignored_displacement[:n_ch],
     )
-    before = original_spline(np.hstack([channels, original_q]), trajectory.dt)
+    before = original_spline(samples, trajectory.dt, drift)
     clock.lap("refit")
     grid = uniform_grid(timing.line_period, dt_out)
     on_grid = fitted_all.spline(grid)
@@ -198,7 +202,7 @@ def retime_robot(
     solved = solver.solve(targets, seeds, grid)
     joints_out = solved.values
     clock.lap("ik")
-    joint_spline = fit_periodic(grid, joints_out, timing.line_period)
+    joint_spline = fit_periodic(grid, joints_out, timing.line_period, drift[n_ch:])
     fk_error, between = fk_check(
         robot,
         roles.task,
@@ -211,10 +215,10 @@ def retime_robot(
     clock.lap("fk_check")
     names = robot.joint_names
     ch_group = make_group(
-        roles.channels, _columns(before, 0, n_ch), fitted.spline, trajectory.dt, dt_out
+        roles.channels, before.columns(0, n_ch), fitted.spline, trajectory.dt, dt_out
     )
     jt_group = make_group(
-        names, _columns(before, n_ch, n_ch + len(names)), joint_spline, trajectory.dt, dt_out
+        names, before.columns(n_ch, n_ch + len(names)), joint_spline, trajectory.dt, dt_out
     )
     all_names, mb, ma = _merge(ch_group, jt_group, roles.redundant)
     lim = resolve_limits(all_names, mb.a_peak, mb.j_peak, limits)
@@ -224,7 +228,6 @@ def retime_robot(
     }
     clock.lap("metrics")
     output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
-    units = {**roles.task.units(), **{j.name: j.unit for j in robot.joints}}
     extra = {
         "robot": {
             "urdf": str(robot.urdf),
@@ -298,16 +301,6 @@ def _wrap_task(diff: np.ndarray, task) -> np.ndarray:
     diff = diff.copy()
     diff[:, k:] = (diff[:, k:] + np.pi) % (2 * np.pi) - np.pi
     return diff
-
-
-def _columns(spline: PeriodicSpline, start: int, stop: int) -> PeriodicSpline:
-    """The spline of channels ``start:stop`` of a multi-channel spline."""
-    from scipy.interpolate import BSpline
-
-    s = spline.spline
-    return PeriodicSpline(
-        spline.period, BSpline(s.t, s.c[:, start:stop], s.k, extrapolate="periodic")
-    )
 
 
 def _merge(channels: Group, joints: Group, redundant: tuple[str, ...]):

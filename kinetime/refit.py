@@ -30,29 +30,33 @@ class Refit:
     ignored_displacement: np.ndarray
 
 
-def original_spline(values: np.ndarray, dt: float) -> PeriodicSpline:
+def original_spline(
+    values: np.ndarray, dt: float, drift: np.ndarray | None = None
+) -> PeriodicSpline:
     """The original cycle as the same kind of spline: samples at k * t_M, period n * t_M.
 
     Args:
         values: shape (n_samples, n_channels).
         dt: t_M [s].
+        drift: per channel, the gain per cycle of winding angles (see ``spline.winding``).
     """
     n = values.shape[0]
-    return fit_periodic(np.arange(n) * dt, values, n * dt)
+    return fit_periodic(np.arange(n) * dt, values, n * dt, drift)
 
 
-def refit(values: np.ndarray, timing: Timing) -> Refit:
+def refit(values: np.ndarray, timing: Timing, drift: np.ndarray | None = None) -> Refit:
     """Fit the periodic quintic B-spline through the kept samples at their new times.
 
     Args:
         values: the original samples, shape (n_samples, n_channels).
         timing: the new times and the districts' ignored samples.
+        drift: per channel, the gain per cycle of winding angles.
     """
     values = np.asarray(values, dtype=float)
     ignored = timing.ignored_samples()
     keep = np.ones(timing.n_samples, dtype=bool)
     keep[ignored] = False
-    spline = fit_periodic(timing.times[keep], values[keep], timing.line_period)
+    spline = fit_periodic(timing.times[keep], values[keep], timing.line_period, drift)
     if len(ignored):
         moved = np.abs(spline(timing.times[ignored]) - values[ignored]).max(axis=0)
     else:

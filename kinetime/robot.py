@@ -98,7 +98,9 @@ class Robot:
             self.model = pin.buildModelFromUrdf(str(self.urdf))
         except (RuntimeError, ValueError) as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise RobotError(f"does not load as a URDF ({first}); check the XML", str(self.urdf)) from None
+            raise RobotError(
+                f"does not load as a URDF ({first}); check the XML", str(self.urdf)
+            ) from None
         self.data = self.model.createData()
         self.joints = self._driven_joints()
         self.name = self.model.name
@@ -122,7 +124,10 @@ class Robot:
                 kind, lo, hi = "continuous", -np.inf, np.inf
             else:
                 kind = "prismatic" if "P" in short.replace("JointModel", "")[:1] else "revolute"
-                lo, hi = float(m.lowerPositionLimit[jm.idx_q]), float(m.upperPositionLimit[jm.idx_q])
+                lo, hi = (
+                    float(m.lowerPositionLimit[jm.idx_q]),
+                    float(m.upperPositionLimit[jm.idx_q]),
+                )
             vel = float(m.velocityLimit[jm.idx_v]) or np.inf
             joints.append(Joint(name, kind, jm.idx_q, jm.idx_v, lo, hi, vel))
         return tuple(joints)
@@ -144,7 +149,9 @@ class Robot:
         names = [f.name for f in m.frames]
         if tool is not None:
             if tool not in names:
-                links = [f.name for f in m.frames if f.type == __import__("pinocchio").FrameType.BODY]
+                links = [
+                    f.name for f in m.frames if f.type == __import__("pinocchio").FrameType.BODY
+                ]
                 raise RobotError(
                     f"has no frame {tool!r} for --tool; its links are {', '.join(links)}",
                     str(self.urdf),

@@ -85,22 +85,29 @@ def resolve_roles(
             the_task = make_task(task, planar_axis=default.axis)
     given_joints = [j for j in joints if j in columns]
     free = [j for j in joints if j not in hold]
-    if set(free) <= set(given_joints):
-        form = "joints"
-    else:
+    has_task = all(c in columns for c in the_task.channels)
+    if has_task and not set(free) <= set(given_joints):
         form = "task"
-        missing = [c for c in the_task.channels + redundant if c not in columns]
+        missing = [c for c in redundant if c not in columns]
         if missing:
             raise RobotError(
-                f"the trajectory has neither every joint ({', '.join(free)}) nor the task "
-                f"channels and redundant joints: missing {', '.join(missing)}; add those columns",
+                f"the trajectory gives the task channels but not the redundant joint(s) "
+                f"{', '.join(missing)}; add those columns or change --redundant",
                 "trajectory",
             )
-    if form == "joints":
+    elif given_joints:
+        form = "joints"
         neutral = dict(zip(joints, robot.neutral_values(), strict=True))
         for j in joints:
             if j not in columns and j not in hold:
-                hold[j] = neutral[j]
+                hold[j] = float(neutral[j])
+    else:
+        raise RobotError(
+            f"the trajectory names no joint of {robot.name} and not all task channels "
+            f"({', '.join(the_task.channels)}); give the joints, or the task channels and the "
+            "redundant joints",
+            "trajectory",
+        )
     clash = [j for j in redundant if j in hold]
     if clash:
         raise RobotError(

@@ -24,13 +24,19 @@ _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(4)
 class PeriodicSpline:
     """A periodic quintic B-spline of several channels.
 
+    A channel may wind: an unbounded angle that gains ``drift`` (a multiple of 2 pi) every
+    cycle, like a continuous joint turning once per cycle. Its spline is the periodic part; the
+    ramp ``drift * t / period`` is added back on evaluation.
+
     Attributes:
         period: P [s].
         spline: scipy's BSpline, periodic extrapolation, values of shape (n_channels,).
+        drift: gain per cycle of each channel, shape (n_channels,), or None for none.
     """
 
     period: float
     spline: BSpline
+    drift: np.ndarray | None = None
 
     def __call__(self, t: np.ndarray | float, order: int = 0) -> np.ndarray:
         """Derivative ``order`` (0 position, 1 velocity, 2 acceleration, 3 jerk) at times ``t`` [s].
@@ -38,7 +44,20 @@ class PeriodicSpline:
         Returns:
             shape (len(t), n_channels) for an array ``t``, (n_channels,) for a scalar.
         """
-        return self.spline(np.asarray(t, dtype=float) % self.period, nu=order)
+        t = np.asarray(t, dtype=float)
+        out = self.spline(t % self.period, nu=order)
+        if self.drift is not None and order <= 1:
+            ramp = self.drift / self.period
+            out = out + (np.multiply.outer(t, ramp) if order == 0 else ramp)
+        return out
+
+    def columns(self, start: int, stop: int) -> PeriodicSpline:
+        """The spline of channels ``start:stop``."""
+        s = self.spline
+        drift = None if self.drift is None else self.drift[start:stop]
+        return PeriodicSpline(
+            self.period, BSpline(s.t, s.c[:, start:stop], s.k, extrapolate="periodic"), drift
+        )
 
     def breakpoints(self) -> np.ndarray:
         """The distinct knots within one period, with both ends, shape (n_spans + 1,)."""
@@ -68,13 +87,34 @@ class PeriodicSpline:
         return np.max(np.abs(self(t, order)), axis=0)
 
 
-def fit_periodic(times: np.ndarray, values: np.ndarray, period: float) -> PeriodicSpline:
+def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
+    """The gain per cycle of angle channels that wind (whole turns), 0 for the others.
+
+    Args:
+        values: one cycle's samples, shape (n, n_channels).
+        angular: which channels are angles [rad], shape (n_channels,).
+
+    Returns:
+        shape (n_channels,): 2 pi k where the sample after the last (extrapolated) is k turns
+        from the first.
+    """
+    values = np.asarray(values, dtype=float)
+    after_last = 2 * values[-1] - values[-2]
+    turns = np.round((after_last - values[0]) / (2 * np.pi))
+    return np.where(np.asarray(angular, dtype=bool), turns * 2 * np.pi, 0.0)
+
+
+def fit_periodic(
+    times: np.ndarray, values: np.ndarray, period: float, drift: np.ndarray | None = None
+) -> PeriodicSpline:
     """Fit the periodic quintic B-spline through samples at increasing times.
 
     Args:
         times: sample times [s], shape (n,), strictly increasing, spanning less than ``period``.
         values: shape (n, n_channels) or (n,).
-        period: P [s]; the sample after the last is the first one again at ``times[0] + period``.
+        period: P [s]; the sample after the last is the first one again at ``times[0] + period``
+            (plus ``drift``).
+        drift: per channel, the gain over one cycle of a winding angle (see :func:`winding`).
     """
     times = np.asarray(times, dtype=float)
     values = np.asarray(values, dtype=float)
@@ -84,10 +124,15 @@ def fit_periodic(times: np.ndarray, values: np.ndarray, period: float) -> Period
         raise TimingError(f"{len(times)} kept samples are too few for a quintic refit; keep more")
     if not times[-1] < times[0] + period:
         raise TimingError("the kept samples span more than one period")
+    if drift is not None and not np.any(drift):
+        drift = None
+    if drift is not None:
+        drift = np.asarray(drift, dtype=float)
+        values = values - np.multiply.outer(times, drift / period)
     x = np.append(times, times[0] + period)
     y = np.vstack([values, values[:1]])
     spline = make_interp_spline(x, y, k=DEGREE, bc_type="periodic")
-    return PeriodicSpline(float(period), spline)
+    return PeriodicSpline(float(period), spline, drift)
 
 
 def uniform_grid(period: float, dt: float) -> np.ndarray:
