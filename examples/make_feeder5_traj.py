@@ -19,6 +19,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from cycles import hermite_cycle, smooth_cycle
 
 from kinetime.analytic import feeder5_fk, feeder5_ik
 from kinetime.robot import Robot
@@ -105,40 +106,6 @@ def _solve_r5(d1, r2, d4, r6, x_target) -> float:
     return brentq(f, grid[best], grid[best + 1], xtol=1e-14)
 
 
-def hermite_cycle(knots: np.ndarray, values: np.ndarray, dwell: np.ndarray, t: np.ndarray):
-    """Cyclic quintic Hermite through via points: C2, zero acceleration at the via points."""
-    n = len(knots)
-    period = N_SAMPLES
-    kk = np.concatenate([knots[-1:] - period, knots, knots[:1] + period])
-    vv = np.vstack([values[-1:], values, values[:1]])
-    vel = (vv[2:] - vv[:-2]) / (kk[2:] - kk[:-2])[:, None]
-    vel[dwell] = 0.0
-    out = np.empty((len(t), values.shape[1]))
-    for i in range(n):
-        a, b = knots[i], knots[(i + 1) % n] + (period if i == n - 1 else 0)
-        sel = ((t - a) % period) < (b - a)
-        h = b - a
-        s = ((t[sel] - a) % period) / h
-        h00 = 1 - 10 * s**3 + 15 * s**4 - 6 * s**5
-        h10 = s - 6 * s**3 + 8 * s**4 - 3 * s**5
-        h01 = 10 * s**3 - 15 * s**4 + 6 * s**5
-        h11 = -4 * s**3 + 7 * s**4 - 3 * s**5
-        p0, p1 = values[i], values[(i + 1) % n]
-        v0, v1 = vel[i], vel[(i + 1) % n]
-        out[sel] = (
-            h00[:, None] * p0 + h10[:, None] * h * v0 + h01[:, None] * p1 + h11[:, None] * h * v1
-        )
-    return out
-
-
-def smooth_cycle(values: np.ndarray, sigma: float) -> np.ndarray:
-    """Circular Gaussian smoothing of a cycle's samples (sigma in samples): C-infinity, periodic."""
-    n = len(values)
-    freq = np.fft.rfftfreq(n)
-    gain = np.exp(-0.5 * (2 * np.pi * freq * sigma) ** 2)
-    return np.fft.irfft(np.fft.rfft(values, axis=0) * gain[:, None], n=n, axis=0)
-
-
 def land_windows(q: np.ndarray, targets: np.ndarray) -> np.ndarray:
     """Warp time smoothly (two harmonics) so the tool crosses x = -+OPENING_X at ``targets``.
 
@@ -187,7 +154,7 @@ def make() -> Trajectory:
     """The cycle in the paper's input form, checked against the URDF's position and speed limits."""
     knots, joints, dwell = via_joints()
     k = np.arange(N_SAMPLES, dtype=float)
-    q = smooth_cycle(hermite_cycle(knots, joints, dwell, k), SMOOTHING)
+    q = smooth_cycle(hermite_cycle(knots, joints, dwell, k, N_SAMPLES), SMOOTHING)
     q = land_windows(q, np.array([530.5, 1846.5, 2305.5, 3552.5]))
     dt = PERIOD / N_SAMPLES
     robot = Robot(URDF)

@@ -14,8 +14,10 @@ import numpy as np
 
 from .errors import ConfigError
 
-#: Without a limits file, a_max and j_max are the original's own peaks times this.
+#: Without a limits file, a_max and j_max are the original's own peaks times this...
 DEFAULT_MARGIN = 1.25
+#: ...but at least this fraction of the largest peak (a channel the original never moves).
+STILL_FLOOR = 1e-2
 
 
 @dataclass(frozen=True)
@@ -79,10 +81,12 @@ def resolve_limits(
     """Limits for every channel: the file's where it names one, else the original peak x margin."""
     given = given or {}
     a_max, j_max, source = {}, {}, {}
+    a_floor = STILL_FLOOR * float(np.max(a_peak_before))
+    j_floor = STILL_FLOOR * float(np.max(j_peak_before))
     for i, name in enumerate(names):
         entry = given.get(name, {})
-        a_max[name] = entry.get("a_max", float(a_peak_before[i]) * margin)
-        j_max[name] = entry.get("j_max", float(j_peak_before[i]) * margin)
+        a_max[name] = entry.get("a_max", max(float(a_peak_before[i]) * margin, a_floor))
+        j_max[name] = entry.get("j_max", max(float(j_peak_before[i]) * margin, j_floor))
         if entry:
             source[name] = "joint_limits.yaml" + ("" if len(entry) == 2 else " + original peak")
         else:

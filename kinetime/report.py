@@ -186,8 +186,13 @@ def _standard_line(name: str, s: dict) -> str:
             f"min clearance {s['min_clearance']:.4f} m ({s['pair'][0]} ~ {s['pair'][1]}) at "
             f"t = {s['time']:.4f} s; margin {s['margin']:.3f} m"
         )
-    worst = max(s["channels"].items(), key=lambda kv: kv[1]["f2_ratio"], default=(None, {}))
+    worst = max(
+        s["channels"].items(),
+        key=lambda kv: kv[1]["f2_ratio"] if kv[1]["f2_ratio"] is not None else -1.0,
+        default=(None, {}),
+    )
     return (
-        f"f1, f2 within +{s['f_tolerance']:.0%}: worst f2 ratio {worst[1].get('f2_ratio', 0):.3f} "
+        f"f1, f2 within +{s['f_tolerance']:.0%}: worst f2 ratio "
+        f"{_num(worst[1].get('f2_ratio'))} "
         f"({worst[0]})" + (f"; failing {', '.join(s['failing'])}" if s["failing"] else "")
     )

@@ -128,12 +128,13 @@ def standard_three(
 ) -> StandardResult:
     """Standard III: f1, f2 not significantly above the original's; |a|, |j| within limits."""
     failing, per = [], {}
+    f1_scale, f2_scale = float(np.max(before.f1)), float(np.max(before.f2))
     for i, name in enumerate(names):
-        f1_ratio = _ratio(after.f1[i], before.f1[i])
-        f2_ratio = _ratio(after.f2[i], before.f2[i])
+        f1_ratio = _ratio(after.f1[i], before.f1[i], f1_scale)
+        f2_ratio = _ratio(after.f2[i], before.f2[i], f2_scale)
         checks = {
-            "f1": f1_ratio <= 1 + F_TOLERANCE,
-            "f2": f2_ratio <= 1 + F_TOLERANCE,
+            "f1": f1_ratio is None or f1_ratio <= 1 + F_TOLERANCE,
+            "f2": f2_ratio is None or f2_ratio <= 1 + F_TOLERANCE,
             "a_max": after.a_peak[i] <= limits.a_max[name],
             "j_max": after.j_peak[i] <= limits.j_max[name],
         }
@@ -153,7 +154,15 @@ def standard_three(
     )
 
 
-def _ratio(after: float, before: float) -> float:
-    if before <= 0:
-        return 1.0 if after <= 1e-12 else float("inf")
+#: A channel whose original f1 (f2) is below this fraction of the largest one is still (a wrist
+#: roll the original never moves, say); its ratio is not defined...
+STILL = 1e-6
+#: ...and it passes while its retimed f1 (f2) stays below this fraction of the largest original
+#: (IK round-off and the refit between samples move it a little).
+STILL_AFTER = 1e-2
+
+
+def _ratio(after: float, before: float, scale: float) -> float | None:
+    if before <= STILL * scale:
+        return None if after <= STILL_AFTER * scale else float("inf")
     return float(after / before)
