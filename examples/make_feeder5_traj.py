@@ -38,31 +38,35 @@ OPENING_X = 0.6
 # Via points in joint space: sample, D1 [m], R2 [deg], D4 [m], R5 [deg], R6 [deg], dwell.
 # A None R5 is solved so that the tool is exactly at x = -+OPENING_X there. Pick and place poses
 # are given in task space instead: ("at" | "above", (x, z), D4, R6 [deg]), solved with the
-# analytic IK, the tool pointing down and outwards 35 deg below the horizontal.
+# analytic IK, the tool pointing down and outwards 35 deg below the horizontal. The boom stays
+# above the horizontal (0 < R2 < 180 deg): with D4 and R6 given, a horizontal boom cannot move
+# the tool along x, and IK there would amplify any change of the path.
 PICK = (-3.0, PASS_LINE + 0.05)
 PLACE = (3.0, PASS_LINE + 0.05)
 LIFT = 0.18  # [m] straight up before moving along x
 SMOOTHING = 40.0  # [samples] Gaussian smoothing of the via-point motion (37 ms)
 VIA = [
-    (0.0, 1.30, 95.0, 0.03, -5.0, 5.0, False),  # wait pose above the column
-    (530.5, 1.30, 122.0, 0.05, None, 35.0, False),  # into station i-1's area
-    (860.0, 1.42, 176.0, 0.30, -28.0, 50.0, False),  # in the press opening
-    (1040.0, "above", PICK, 0.62, 35.0, None, False),  # above the part
-    (1150.0, "at", PICK, 0.62, 35.0, None, True),  # pick
-    (1210.0, "at", PICK, 0.62, 35.0, None, True),
-    (1320.0, "above", PICK, 0.62, 35.0, None, False),  # lifted
-    (1510.0, 1.42, 176.0, 0.30, -28.0, 50.0, False),
-    (1846.5, 1.30, 122.0, 0.05, None, 35.0, False),  # out of station i-1's area
-    (2076.0, 1.30, 90.0, 0.01, 0.0, 0.0, False),  # over the column
-    (2305.5, 1.30, 58.0, 0.05, None, -35.0, False),  # into station i's area
-    (2625.0, 1.42, 4.0, 0.30, 28.0, -50.0, False),
-    (2800.0, "above", PLACE, 0.62, -35.0, None, False),
-    (2910.0, "at", PLACE, 0.62, -35.0, None, True),  # place
-    (2970.0, "at", PLACE, 0.62, -35.0, None, True),
-    (3080.0, "above", PLACE, 0.62, -35.0, None, False),
-    (3255.0, 1.42, 4.0, 0.30, 28.0, -50.0, False),
-    (3552.5, 1.30, 58.0, 0.05, None, -35.0, False),  # out of station i's area
-    (3850.0, 1.30, 80.0, 0.03, 5.0, -5.0, False),  # slow empty return
+    (0.0, 1.80, 93.0, 0.10, -3.0, 3.0, True),  # wait pose above the column: a short rest
+    (110.0, 1.80, 97.0, 0.10, -7.0, 7.0, True),
+    (530.5, 1.85, 122.0, 0.15, None, 35.0, False),  # into station i-1's area
+    (880.0, 1.45, 170.0, 0.45, -10.0, 40.0, False),  # in the press opening
+    (1040.0, "above", PICK, 0.64, 35.0, None, False),  # above the part
+    (1150.0, "at", PICK, 0.64, 35.0, None, True),  # pick
+    (1210.0, "at", PICK, 0.64, 35.0, None, True),
+    (1320.0, "above", PICK, 0.64, 35.0, None, False),  # lifted
+    (1490.0, 1.45, 170.0, 0.45, -10.0, 40.0, False),
+    (1846.5, 1.85, 122.0, 0.15, None, 35.0, False),  # out of station i-1's area
+    (2076.0, 1.80, 90.0, 0.10, 0.0, 0.0, False),  # over the column
+    (2305.5, 1.85, 58.0, 0.15, None, -35.0, False),  # into station i's area
+    (2645.0, 1.45, 10.0, 0.45, 10.0, -40.0, False),
+    (2800.0, "above", PLACE, 0.64, -35.0, None, False),
+    (2910.0, "at", PLACE, 0.64, -35.0, None, True),  # place
+    (2970.0, "at", PLACE, 0.64, -35.0, None, True),
+    (3080.0, "above", PLACE, 0.64, -35.0, None, False),
+    (3235.0, 1.45, 10.0, 0.45, 10.0, -40.0, False),
+    (3552.5, 1.85, 58.0, 0.15, None, -35.0, False),  # out of station i's area
+    (3850.0, 1.80, 80.0, 0.10, 5.0, -5.0, False),  # the empty return
+    (3990.0, 1.80, 89.0, 0.10, 1.0, -1.0, True),  # at the wait pose
 ]
 
 

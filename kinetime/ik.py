@@ -75,6 +75,16 @@ class IKSolver:
             placement = d.oMf[fid]
             pos[i] = placement.translation
             rot[i] = placement.rotation
+        if not np.array_equal(robot.base, np.eye(4)):  # world-frame task: rotate all by the base
+            pos, rot = robot.to_world(pos, rot)
+            rb = robot.base[:3, :3]
+            jac6 = np.concatenate(
+                [
+                    np.einsum("ij,njk->nik", rb, jac6[:, :3]),
+                    np.einsum("ij,njk->nik", rb, jac6[:, 3:]),
+                ],
+                axis=1,
+            )
         rows = list(task.positions)
         err = [pos[:, i] - targets[:, k] for k, i in enumerate(task.positions)]
         k = len(task.positions)

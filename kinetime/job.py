@@ -45,37 +45,18 @@ class Job:
         """Run every stage; returns a :class:`~kinetime.pipeline.RetimeResult`."""
         from .pipeline import retime
 
-        if self.urdf is None:
-            return retime(
-                self.trajectory,
-                self.cell.line_period,
-                self.cell.die_areas,
-                self.cell.districts,
-                dt=self.dt,
-                limits=self.limits,
-            )
-        from .pipeline import retime_robot
-        from .robot import Robot
-        from .roles import resolve_roles
+        robot = None
+        if self.urdf is not None:
+            from .robot import Robot
 
-        robot = Robot(self.urdf, self.cell.tool, self.package_dirs)
-        roles = resolve_roles(
-            robot, self.trajectory.names, self.cell.redundant, self.cell.hold, self.cell.task
-        )
-        progress(
-            f"robot {robot.name}: task {','.join(roles.task.channels)}, redundant "
-            f"{','.join(roles.redundant) or 'none'}, IK for {','.join(roles.solved)}"
-        )
-        return retime_robot(
+            robot = Robot(self.urdf, self.cell.tool, self.package_dirs, self.cell.base.matrix())
+        return retime(
             self.trajectory,
-            robot,
-            roles,
-            self.cell.line_period,
-            self.cell.die_areas,
-            self.cell.districts,
+            self.cell,
+            robot=robot,
             dt=self.dt,
             limits=self.limits,
-            ik_seed=self.cell.ik_seed,
+            progress=progress,
         )
 
 

@@ -6,19 +6,22 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .cell import Cell
 from .errors import ConfigError
 from .ik import IKSolver
-from .limits import Limits, resolve_limits
-from .refit import Refit, original_spline, refit
+from .limits import Limits
+from .problem import Problem, prepare
+from .refit import Refit
 from .robot import Robot
-from .roles import Roles, joint_matrix
-from .spline import PeriodicSpline, fit_periodic, uniform_grid, winding
+from .roles import Roles, resolve_roles
+from .spline import PeriodicSpline, fit_periodic, uniform_grid
 from .standards import Metrics, StandardResult, measure, standard_one, standard_three
-from .timing import DieArea, DistrictParams, Timing, plan_timing
+from .timing import DieArea, DistrictParams, Timing
 from .trajectory import Trajectory
 
 
@@ -95,46 +98,213 @@ class _Clock:
 
 def retime(
     trajectory: Trajectory,
-    line_period: float,
-    die_areas: list[DieArea] | tuple[DieArea, ...],
-    districts: list[DistrictParams] | tuple[DistrictParams, ...] = (),
+    cell: Cell | None = None,
     *,
+    robot: Robot | None = None,
+    roles: Roles | None = None,
+    line_period: float | None = None,
+    die_areas: list[DieArea] | tuple[DieArea, ...] | None = None,
+    districts: list[DistrictParams] | tuple[DistrictParams, ...] | None = None,
     dt: float | None = None,
     limits: dict[str, dict[str, float]] | None = None,
+    tune: bool | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> RetimeResult:
-    """Retime every column of ``trajectory`` as an independent axis (no robot).
+    """Retime a cycle to the line period: the Python API behind ``kinetime retime``.
+
+    Without a robot every column is an independent axis. With one, the task channels and the
+    redundant joints are retimed and IK gives the other joints at every output sample; with
+    stations or neighbours in the cell, standard II is checked with FCL.
 
     Args:
         trajectory: one cycle, uniformly sampled.
+        cell: the cell file's content; the keyword arguments below override it.
+        robot: the robot (see :class:`~kinetime.robot.Robot`), or None.
+        roles: its joints' roles (see :func:`~kinetime.roles.resolve_roles`).
         line_period: P_S [s].
         die_areas: sample windows whose timing is kept.
-        districts: per-district allocation parameters, in cycle order after ``die_areas[0]``.
+        districts: per-district parameters, in cycle order after ``die_areas[0]``.
         dt: output grid step [s]; default the input's t_M.
-        limits: name -> {"a_max", "j_max"} from a limits file; others default to the original's
-            peaks times the margin.
+        limits: name -> {"a_max", "j_max"}; others default to the original's peaks x margin.
+        tune: choose the district parameters automatically (step 7); default the cell's.
+        progress: called with a short line per stage.
     """
+    say = progress or (lambda _m: None)
     clock = _Clock()
+    cell = cell or Cell()
+    over = {}
+    if line_period is not None:
+        over["line_period"] = line_period
+    if die_areas is not None:
+        over["die_areas"] = tuple(die_areas)
+    if districts is not None:
+        over["districts"] = tuple(districts)
+    if tune is not None:
+        over["tune"] = tune
+    cell = replace(cell, **over)
+    if cell.line_period is None:
+        raise ConfigError("no line period given; pass --line-period S or set line_period", "cell")
     dt_out = _output_step(dt, trajectory.dt)
-    timing = plan_timing(
-        trajectory.n_samples, trajectory.dt, line_period, list(die_areas), list(districts)
+    if robot is not None and roles is None:
+        roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
+    problem = prepare(trajectory, cell, robot, roles, limits)
+    clock.lap("prepare")
+    say(f"prepared the original cycle ({trajectory.n_samples} samples)")
+    tuning_report = None
+    params = list(cell.districts)
+    if cell.tune:
+        from .tuning import search
+
+        choice = search(problem, params, dt_out)
+        params, tuning_report = list(choice.params), choice.report
+        clock.lap("search")
+        say(f"searched {choice.report['candidates']} parameter sets")
+    result = finish(problem, params, dt_out, cell, clock, say)
+    if tuning_report is not None:
+        result.extra["tuning"] = tuning_report
+    return result
+
+
+def finish(
+    problem: Problem,
+    params: list[DistrictParams],
+    dt_out: float,
+    cell: Cell,
+    clock: _Clock | None = None,
+    say: Callable[[str], None] = lambda _m: None,
+) -> RetimeResult:
+    """The retime for chosen parameters: refit, IK at every output sample, the joints refitted,
+    metrics, standards I and III, and standard II where the cell has bodies to check."""
+    clock = clock or _Clock()
+    timing = problem.timing(params)
+    fitted_all = problem.refit(timing)
+    n_ch = problem.n_channels
+    fitted = Refit(
+        fitted_all.spline.columns(0, n_ch),
+        fitted_all.ignored,
+        fitted_all.ignored_displacement[:n_ch],
     )
-    clock.lap("timing")
-    fitted = refit(trajectory.values, timing)
-    before = original_spline(trajectory.values, trajectory.dt)
+    before = problem.original
     clock.lap("refit")
     grid = uniform_grid(timing.line_period, dt_out)
-    output = Trajectory(dt_out, trajectory.names, fitted.spline(grid))
-    clock.lap("resample")
-    group = make_group(trajectory.names, before, fitted.spline, trajectory.dt, dt_out)
-    lim = resolve_limits(
-        group.names, group.metrics_before.a_peak, group.metrics_before.j_peak, limits
+    on_grid = fitted_all.spline(grid)
+    ch_group = make_group(
+        problem.channels, before.columns(0, n_ch), fitted.spline, problem.trajectory.dt, dt_out
     )
+    jt_group = None
+    extra: dict = {"units": problem.units}
+    robot, roles = problem.robot, problem.roles
+    if robot is None:
+        output = Trajectory(dt_out, problem.channels, on_grid[:, :n_ch])
+    else:
+        solver = IKSolver(robot, roles.task, roles.solved)
+        targets, seeds = on_grid[:, : roles.task.dim], on_grid[:, n_ch:]
+        for k, name in enumerate(roles.redundant):
+            seeds[:, robot.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
+        solved = solver.solve(targets, seeds, grid)
+        joints_out = solved.values
+        clock.lap("ik")
+        say(f"IK at {len(grid)} output samples")
+        joint_spline = fit_periodic(grid, joints_out, timing.line_period, problem.drift[n_ch:])
+        fk_error, between = fk_check(
+            robot, roles.task, joints_out, targets, grid, joint_spline, fitted.spline
+        )
+        names = robot.joint_names
+        jt_group = make_group(
+            names,
+            before.columns(n_ch, n_ch + len(names)),
+            joint_spline,
+            problem.trajectory.dt,
+            dt_out,
+        )
+        output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
+        extra["robot"] = {
+            "urdf": str(robot.urdf),
+            "name": robot.name,
+            "tool": robot.tool_name,
+            "task": list(roles.task.channels),
+            "redundant": list(roles.redundant),
+            "solved": list(roles.solved),
+            "held": roles.held,
+            "input": roles.form,
+        }
+        extra["ik"] = {
+            "max_error": fk_error,
+            "max_error_between_samples": between,
+            "failures": 0,
+            "iterations": solved.iterations,
+            "tolerance": 1e-9,
+        }
+        clock.lap("fk_check")
+    mb = _merged(ch_group, jt_group, problem)
+    ma = _merged(ch_group, jt_group, problem, after=True)
     standards = {
-        "I": standard_one(group.names, group.metrics_before, group.metrics_after, lim),
-        "III": standard_three(group.names, group.metrics_before, group.metrics_after, lim),
+        "I": standard_one(problem.names, mb, ma, problem.limits),
+        "III": standard_three(problem.names, mb, ma, problem.limits),
     }
     clock.lap("metrics")
-    return RetimeResult(timing, fitted, output, group, None, lim, standards, {}, clock.total())
+    if robot is not None and (cell.stations or cell.neighbours):
+        from .collision import sweep
+        from .scene import build_scene
+
+        scene = build_scene(robot, joint_spline, cell, timing.line_period)
+        swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period)
+        standards["II"] = standard_two(swept)
+        extra["collision"] = collision_report(swept)
+        extra["_scene"] = scene
+        clock.lap("collision")
+        say(f"collision sweep: {swept.exact_queries} exact distance queries")
+    extra["die_areas_from"] = problem.die_areas_from
+    return RetimeResult(
+        timing,
+        fitted,
+        output,
+        ch_group,
+        jt_group,
+        problem.limits,
+        standards,
+        extra,
+        clock.total(),
+    )
+
+
+def standard_two(swept) -> StandardResult:
+    """Standard II's verdict and figures from a sweep."""
+    worst = swept.worst
+    figures = {
+        "min_clearance": None if worst is None else worst.clearance,
+        "pair": None if worst is None else [worst.a, worst.b],
+        "time": None if worst is None else worst.time,
+        "margin": swept.margin if worst is None else worst.margin,
+        "penetration": None if worst is None or worst.clearance >= 0 else -worst.clearance,
+        "failing": [[p.a, p.b] for p in swept.pairs if not p.ok],
+    }
+    return StandardResult(swept.passed, figures)
+
+
+def collision_report(swept) -> dict:
+    """The closest approach per body pair, and the rules applied."""
+    return {
+        "samples": swept.samples,
+        "exact_queries": swept.exact_queries,
+        "safety_margin": swept.margin,
+        "rules": [
+            {"a": r.a, "b": r.b, "margin": r.margin, "exclude": r.exclude, "reason": r.reason}
+            for r in swept.rules
+        ],
+        "pairs": [
+            {
+                "a": p.a,
+                "b": p.b,
+                "clearance": p.clearance,
+                "time": p.time,
+                "margin": p.margin,
+                "excluded": p.excluded,
+                "refined": p.exact,
+            }
+            for p in swept.pairs
+        ],
+    }
 
 
 def make_group(
@@ -148,147 +318,12 @@ def make_group(
     return Group(names, before, after, measure(before, dt_before), measure(after, dt_after))
 
 
-def retime_robot(
-    trajectory: Trajectory,
-    robot: Robot,
-    roles: Roles,
-    line_period: float,
-    die_areas: list[DieArea] | tuple[DieArea, ...],
-    districts: list[DistrictParams] | tuple[DistrictParams, ...] = (),
-    *,
-    dt: float | None = None,
-    limits: dict[str, dict[str, float]] | None = None,
-    ik_seed: dict[str, float] | None = None,
-) -> RetimeResult:
-    """Retime a robot's cycle: the task channels and redundant joints by the method, the other
-    joints by IK at every output sample, then every joint refitted and measured.
-
-    Args:
-        trajectory: joint-space input, or the task channels plus the redundant joints.
-        robot: the model.
-        roles: the joints' roles (see :func:`~kinetime.roles.resolve_roles`).
-        line_period, die_areas, districts, dt, limits: as for :func:`retime`.
-        ik_seed: joint name -> value whose IK branch the task-form input follows (default: the
-            middle of each joint's range).
-    """
-    clock = _Clock()
-    dt_out = _output_step(dt, trajectory.dt)
-    solver = IKSolver(robot, roles.task, roles.solved)
-    original_q = original_joints(trajectory, robot, roles, solver, ik_seed)
-    channels = channel_values(trajectory, robot, roles, original_q)
-    clock.lap("ik_original")
-    timing = plan_timing(
-        trajectory.n_samples, trajectory.dt, line_period, list(die_areas), list(districts)
-    )
-    clock.lap("timing")
-    n_ch = len(roles.channels)
-    samples = np.hstack([channels, original_q])
-    units = {**roles.task.units(), **{j.name: j.unit for j in robot.joints}}
-    angular = np.array([units[n] == "rad" for n in roles.channels + robot.joint_names])
-    drift = winding(samples, angular)
-    fitted_all = refit(samples, timing, drift)
-    fitted = Refit(
-        fitted_all.spline.columns(0, n_ch),
-        fitted_all.ignored,
-        fitted_all.ignored_displacement[:n_ch],
-    )
-    before = original_spline(samples, trajectory.dt, drift)
-    clock.lap("refit")
-    grid = uniform_grid(timing.line_period, dt_out)
-    on_grid = fitted_all.spline(grid)
-    targets, seeds = on_grid[:, : roles.task.dim], on_grid[:, n_ch:]
-    for k, name in enumerate(roles.redundant):
-        seeds[:, robot.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
-    solved = solver.solve(targets, seeds, grid)
-    joints_out = solved.values
-    clock.lap("ik")
-    joint_spline = fit_periodic(grid, joints_out, timing.line_period, drift[n_ch:])
-    fk_error, between = fk_check(
-        robot,
-        roles.task,
-        joints_out,
-        on_grid[:, : roles.task.dim],
-        grid,
-        joint_spline,
-        fitted.spline,
-    )
-    clock.lap("fk_check")
-    names = robot.joint_names
-    ch_group = make_group(
-        roles.channels, before.columns(0, n_ch), fitted.spline, trajectory.dt, dt_out
-    )
-    jt_group = make_group(
-        names, before.columns(n_ch, n_ch + len(names)), joint_spline, trajectory.dt, dt_out
-    )
-    all_names, mb, ma = _merge(ch_group, jt_group, roles.redundant)
-    lim = resolve_limits(all_names, mb.a_peak, mb.j_peak, limits)
-    standards = {
-        "I": standard_one(all_names, mb, ma, lim),
-        "III": standard_three(all_names, mb, ma, lim),
-    }
-    clock.lap("metrics")
-    output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
-    extra = {
-        "robot": {
-            "urdf": str(robot.urdf),
-            "name": robot.name,
-            "tool": robot.tool_name,
-            "task": list(roles.task.channels),
-            "redundant": list(roles.redundant),
-            "solved": list(roles.solved),
-            "held": roles.held,
-            "input": roles.form,
-        },
-        "ik": {
-            "max_error": fk_error,
-            "max_error_between_samples": between,
-            "failures": 0,
-            "iterations": solved.iterations,
-            "tolerance": 1e-9,
-        },
-        "units": units,
-    }
-    return RetimeResult(
-        timing, fitted, output, ch_group, jt_group, lim, standards, extra, clock.total()
-    )
-
-
-def original_joints(
-    trajectory: Trajectory,
-    robot: Robot,
-    roles: Roles,
-    solver: IKSolver,
-    ik_seed: dict[str, float] | None = None,
-) -> np.ndarray:
-    """Every joint of the original cycle, shape (n, n_joints): from the CSV, or by IK."""
-    q = joint_matrix(robot, roles, trajectory.names, trajectory.values)
-    if roles.form == "joints":
-        return q
-    start = robot.mid_values()
-    for name, value in (ik_seed or {}).items():
-        start[robot.joint_names.index(name)] = value
-    targets = trajectory.select(roles.task.channels).values
-    return solver.solve_path(targets, q, start, trajectory.times).values
-
-
-def channel_values(
-    trajectory: Trajectory, robot: Robot, roles: Roles, joints: np.ndarray
-) -> np.ndarray:
-    """The retimed channels of the original: task channels (FK of joint input) + redundant."""
-    if roles.form == "joints":
-        task = robot.task_values(joints, roles.task)
-    else:
-        task = trajectory.select(roles.task.channels).values
-    red = [robot.joint_names.index(n) for n in roles.redundant]
-    return np.hstack([task, joints[:, red]])
-
-
 def fk_check(
     robot, task, joints, targets, grid, joint_spline, channel_spline
 ) -> tuple[float, float]:
     """FK of the output joints against the retimed path: the largest task-space error at the
     output samples, and halfway between them (joint spline against channel spline)."""
-    at = np.abs(robot.task_values(joints, task) - targets).max()
+    at = np.abs(_wrap_task(robot.task_values(joints, task) - targets, task)).max()
     mid = grid + 0.5 * (grid[1] - grid[0])
     mid = mid[mid < channel_spline.period]
     path = channel_spline(mid)[:, : task.dim]
@@ -303,23 +338,21 @@ def _wrap_task(diff: np.ndarray, task) -> np.ndarray:
     return diff
 
 
-def _merge(channels: Group, joints: Group, redundant: tuple[str, ...]):
-    """Names and metrics of the channels and the joints not already among them."""
+def _merged(
+    channels: Group, joints: Group | None, problem: Problem, after: bool = False
+) -> Metrics:
+    """Metrics of the measured names: the channels, then the joints that are not channels."""
+    pick = (lambda g: g.metrics_after) if after else (lambda g: g.metrics_before)
+    if joints is None:
+        return pick(channels)
+    redundant = set(problem.roles.redundant)
     keep = [i for i, n in enumerate(joints.names) if n not in redundant]
-    names = channels.names + tuple(joints.names[i] for i in keep)
-
-    def cat(a: Metrics, b: Metrics) -> Metrics:
-        return Metrics(
-            *(
-                np.concatenate([getattr(a, f), getattr(b, f)[keep]])
-                for f in ("f1", "f2", "a_peak", "j_peak", "sharpness")
-            )
+    a, b = pick(channels), pick(joints)
+    return Metrics(
+        *(
+            np.concatenate([getattr(a, f), getattr(b, f)[keep]])
+            for f in ("f1", "f2", "a_peak", "j_peak", "sharpness")
         )
-
-    return (
-        names,
-        cat(channels.metrics_before, joints.metrics_before),
-        cat(channels.metrics_after, joints.metrics_after),
     )
 
 

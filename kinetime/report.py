@@ -65,7 +65,7 @@ def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> di
     }
     if result.joints is not None:
         doc["joints"] = _group(result.joints, result)
-    doc.update(result.extra)
+    doc.update({k: v for k, v in result.extra.items() if not k.startswith("_")})
     if units:
         doc["units"] = units
     return _clean(doc)

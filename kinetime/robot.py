@@ -88,11 +88,17 @@ class Robot:
     """
 
     def __init__(
-        self, urdf: str | Path, tool: str | None = None, package_dirs: tuple[Path, ...] = ()
+        self,
+        urdf: str | Path,
+        tool: str | None = None,
+        package_dirs: tuple[Path, ...] = (),
+        base: np.ndarray | None = None,
     ) -> None:
         import pinocchio as pin
 
         self.urdf = Path(urdf)
+        #: the robot's base in the world frame (4x4); task channels are world coordinates
+        self.base = np.eye(4) if base is None else np.asarray(base, dtype=float)
         self.package_dirs = package_search_dirs(self.urdf, package_dirs)
         try:
             self.model = pin.buildModelFromUrdf(str(self.urdf))
@@ -219,7 +225,41 @@ class Robot:
             placement = pin.updateFramePlacement(m, d, fid)
             pos[i] = placement.translation
             rot[i] = placement.rotation
-        return pos, rot
+        return self.to_world(pos, rot)
+
+    def to_world(self, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (n, 3) and rotations (n, 3, 3) from the model's frame to the world's."""
+        if np.array_equal(self.base, np.eye(4)):
+            return pos, rot
+        rb, tb = self.base[:3, :3], self.base[:3, 3]
+        return pos @ rb.T + tb, np.einsum("ij,njk->nik", rb, rot)
+
+    def link_placements(self, values: np.ndarray, links: list[str]) -> np.ndarray:
+        """World placements of links for many joint vectors.
+
+        Args:
+            values: joint values, shape (n, n_joints).
+            links: link names.
+
+        Returns:
+            shape (len(links), n, 4, 4).
+        """
+        import pinocchio as pin
+
+        m, d = self.model, self.data
+        ids = [m.getFrameId(name, pin.FrameType.BODY) for name in links]
+        values = np.atleast_2d(values)
+        out = np.zeros((len(links), len(values), 4, 4))
+        out[:, :, 3, 3] = 1.0
+        for i, v in enumerate(values):
+            pin.forwardKinematics(m, d, self.q(v))
+            for k, fid in enumerate(ids):
+                placement = pin.updateFramePlacement(m, d, fid)
+                out[k, i, :3, :3] = placement.rotation
+                out[k, i, :3, 3] = placement.translation
+        if not np.array_equal(self.base, np.eye(4)):
+            out = np.einsum("ij,knjl->knil", self.base, out)
+        return out
 
     def moved_axes(self, samples: int = 12, seed: int = 0) -> np.ndarray:
         """Which of the 6 task directions (vx vy vz wx wy wz, world) any joint moves, shape (6,)."""
@@ -234,6 +274,8 @@ class Robot:
             jac = pin.computeFrameJacobian(
                 self.model, self.data, q, self.tool_id, pin.LOCAL_WORLD_ALIGNED
             )
+            rb = self.base[:3, :3]
+            jac = np.vstack([rb @ jac[:3], rb @ jac[3:]])
             moved |= np.abs(jac).max(axis=1) > 1e-9
         return moved
 

@@ -24,7 +24,7 @@ F_TOLERANCE = 0.05
 SHARPNESS_WINDOW = 0.05
 
 #: Standard I: a jerk sample above this many times its neighbourhood's RMS is a sharp point...
-SHARPNESS_LIMIT = 3.0
+SHARPNESS_LIMIT = 4.5
 #: ...unless the original is already that sharp there; then the retimed may be this much sharper.
 SHARPNESS_SLACK = 1.2
 

@@ -309,3 +309,43 @@ def _check_ignored_fit(die_areas: list[DieArea], districts: list[District], n: i
                 f"{length + 1}; lower ignore below {max(length - 1, 0)} in its districts",
                 "districts",
             )
+
+
+def die_areas_from_x(tool_x: np.ndarray, ranges: list[tuple[str, float, float]]) -> list[DieArea]:
+    """Die-area windows where the tool's x is inside each station's range.
+
+    Args:
+        tool_x: the tool frame's x at every sample of the cycle [m], shape (n,).
+        ranges: (station name, x_min, x_max) [m], in the order the windows are wanted.
+
+    Returns:
+        One window per station: from the first sample inside to the last (cyclically).
+
+    Raises:
+        TimingError: the tool never enters a range, enters it more than once, or never leaves.
+    """
+    out = []
+    for name, lo, hi in ranges:
+        inside = (tool_x >= lo) & (tool_x <= hi)
+        if not inside.any():
+            raise TimingError(
+                f"station {name!r}: the tool never enters die_area_x = [{lo}, {hi}] (its x runs "
+                f"{tool_x.min():.3f} .. {tool_x.max():.3f} m); fix the range or give die_areas",
+                "die_area_x",
+            )
+        if inside.all():
+            raise TimingError(
+                f"station {name!r}: the tool never leaves die_area_x = [{lo}, {hi}]; narrow it",
+                "die_area_x",
+            )
+        starts = np.nonzero(inside & ~np.roll(inside, 1))[0]
+        ends = np.nonzero(inside & ~np.roll(inside, -1))[0]
+        if len(starts) != 1:
+            raise TimingError(
+                f"station {name!r}: the tool enters die_area_x = [{lo}, {hi}] {len(starts)} times "
+                f"(at samples {', '.join(map(str, starts[:5]))}); one visit per cycle is expected, "
+                "give die_areas as sample windows instead",
+                "die_area_x",
+            )
+        out.append(DieArea(int(starts[0]), int(ends[0])))
+    return out

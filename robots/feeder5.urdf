@@ -131,7 +131,7 @@
     <child link="boom"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.5235987756" upper="3.6651914292" effort="30000" velocity="5.0"/>
+    <limit lower="-0.5235987756" upper="3.6651914292" effort="30000" velocity="5.5"/>
   </joint>
   <!-- D4: telescopic boom, length 1.20 m + D4 -->
   <joint name="D4" type="prismatic">

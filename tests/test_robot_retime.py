@@ -106,13 +106,19 @@ def test_continuous_joints(tmp_path):
     assert np.allclose(result.column("joint1") + result.column("joint2"), roll, atol=1e-9)
     # inside die area [100, 400] the winding joint moves as it did originally (velocity to jerk
     # unchanged), and the cycle closes on itself with one turn
-    from kinetime.pipeline import retime_robot
+    from kinetime.pipeline import retime
     from kinetime.roles import resolve_roles
-    from kinetime.timing import DieArea
+    from kinetime.timing import DieArea, DistrictParams
 
     roles = resolve_roles(robot, traj.names, ("joint2",), None, ("roll",))
-    res = retime_robot(
-        traj, robot, roles, traj.period * 1.4, [DieArea(100, 400), DieArea(600, 900)]
+    res = retime(
+        traj,
+        robot=robot,
+        roles=roles,
+        line_period=traj.period * 1.4,
+        die_areas=[DieArea(100, 400), DieArea(600, 900)],
+        districts=[DistrictParams(sigma=1.5)] * 2,
+        tune=False,
     )
     before, after = res.joints.before, res.joints.after
     shift = res.timing.times[250] - 250 * traj.dt

@@ -1,0 +1,196 @@
+"""Collision geometry as python-fcl objects: a URDF's collision elements and the dies.
+
+Each :class:`Body` is one collision element: an FCL shape (boxes, cylinders, spheres) or a BVH
+mesh (meshes read with trimesh), its fixed transform in its link's frame, a bounding sphere for
+the sweep's screening, and a few points on its hull for the interference diagram.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .cell import Solid
+from .errors import ConfigError, RobotError
+from .robot import package_search_dirs
+
+
+@dataclass(frozen=True)
+class Body:
+    """One collision element.
+
+    Attributes:
+        name: "link" for a robot's element (with a suffix when a link has several), or the
+            die's name ("press-1.lower_die").
+        link: the URDF link it moves with, or None for a die.
+        kind: "box", "cylinder", "sphere" or "mesh".
+        geometry: the FCL collision geometry.
+        local: 4x4 transform of the geometry in the link (or placement) frame.
+        center: bounding sphere centre in the link frame [m], shape (3,).
+        radius: bounding sphere radius [m].
+        points: points on the hull in the link frame [m], shape (m, 3).
+        size: box edge lengths [m] (boxes only), for exact screening.
+    """
+
+    name: str
+    link: str | None
+    kind: str
+    geometry: object = field(repr=False)
+    local: np.ndarray = field(repr=False)
+    center: np.ndarray = field(repr=False)
+    radius: float = 0.0
+    points: np.ndarray = field(repr=False, default=None)
+    size: np.ndarray | None = field(repr=False, default=None)
+
+
+def _box_corners(size) -> np.ndarray:
+    s = 0.5 * np.asarray(size, dtype=float)
+    return np.array(
+        [[x, y, z] for x in (-s[0], s[0]) for y in (-s[1], s[1]) for z in (-s[2], s[2])]
+    )
+
+
+def _cylinder_points(radius: float, length: float, count: int = 12) -> np.ndarray:
+    a = np.linspace(0, 2 * np.pi, count, endpoint=False)
+    ring = np.column_stack([radius * np.cos(a), radius * np.sin(a), np.zeros(count)])
+    return np.vstack([ring + [0, 0, 0.5 * length], ring - [0, 0, 0.5 * length]])
+
+
+def _sphere_points(radius: float) -> np.ndarray:
+    return radius * np.vstack([np.eye(3), -np.eye(3)])
+
+
+def _transform(points: np.ndarray, tf: np.ndarray) -> np.ndarray:
+    return points @ tf[:3, :3].T + tf[:3, 3]
+
+
+def make_body(name, link, kind, dims, local, mesh=None) -> Body:
+    """Build a body from a primitive (``dims``: box size, (radius, length), (radius,)) or a
+    trimesh mesh, at ``local`` in its frame."""
+    import fcl
+
+    local = np.asarray(local, dtype=float)
+    size = None
+    if kind == "box":
+        geometry = fcl.Box(*dims)
+        pts = _box_corners(dims)
+        size = np.asarray(dims, dtype=float)
+    elif kind == "cylinder":
+        geometry = fcl.Cylinder(dims[0], dims[1])
+        pts = _cylinder_points(dims[0], dims[1])
+    elif kind == "sphere":
+        geometry = fcl.Sphere(dims[0])
+        pts = _sphere_points(dims[0])
+    elif kind == "mesh":
+        geometry = fcl.BVHModel()
+        verts = np.asarray(mesh.vertices, dtype=float)
+        faces = np.asarray(mesh.faces, dtype=np.int64)
+        geometry.beginModel(len(verts), len(faces))
+        geometry.addSubModel(verts, faces)
+        geometry.endModel()
+        hull = mesh.convex_hull.vertices if len(verts) > 64 else verts
+        pts = np.asarray(hull, dtype=float)
+    else:  # pragma: no cover - callers pass known kinds
+        raise ValueError(kind)
+    pts_link = _transform(pts, local)
+    lo, hi = pts_link.min(axis=0), pts_link.max(axis=0)
+    center = 0.5 * (lo + hi)
+    if kind == "sphere":
+        center, radius = local[:3, 3].copy(), float(dims[0])
+    elif kind == "cylinder":
+        center = local[:3, 3].copy()
+        radius = float(np.hypot(dims[0], 0.5 * dims[1]))
+    else:
+        radius = float(np.linalg.norm(pts_link - center, axis=1).max())
+    return Body(name, link, kind, geometry, local, center, radius, pts_link, size)
+
+
+def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:
+    """Every collision element of a URDF, in its link's frame (yourdfpy reads them); read once
+    per file and options, then shared (bodies are not changed after they are made)."""
+    urdf = Path(urdf).resolve()
+    return list(_robot_bodies(urdf, tuple(Path(p) for p in package_dirs), urdf.stat().st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=16)
+def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tuple[Body, ...]:
+    """Read the collision elements of a URDF.
+
+    Raises:
+        RobotError: a mesh file that cannot be found or read.
+    """
+    import yourdfpy
+
+    urdf = Path(urdf)
+    dirs = package_search_dirs(urdf, package_dirs)
+
+    def resolve(fname: str) -> str:
+        if fname.startswith("package://"):
+            rest = fname[len("package://") :]
+            for d in dirs:
+                cand = Path(d) / rest
+                if cand.is_file():
+                    return str(cand)
+            raise RobotError(
+                f"collision mesh {fname} not found; give --package-dir with the folder that "
+                f"holds package {rest.split('/')[0]!r}",
+                str(urdf),
+            )
+        if fname.startswith("file://"):
+            fname = fname[len("file://") :]
+        path = Path(fname) if Path(fname).is_absolute() else urdf.parent / fname
+        if not path.is_file():
+            raise RobotError(f"collision mesh {fname} not found (looked at {path})", str(urdf))
+        return str(path)
+
+    model = yourdfpy.URDF.load(
+        str(urdf), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+    )
+    bodies = []
+    for link in model.robot.links:
+        for i, col in enumerate(link.collisions):
+            name = link.name if len(link.collisions) == 1 else f"{link.name}#{i}"
+            local = col.origin if col.origin is not None else np.eye(4)
+            g = col.geometry
+            if g.box is not None:
+                bodies.append(make_body(name, link.name, "box", g.box.size, local))
+            elif g.cylinder is not None:
+                dims = (g.cylinder.radius, g.cylinder.length)
+                bodies.append(make_body(name, link.name, "cylinder", dims, local))
+            elif g.sphere is not None:
+                bodies.append(make_body(name, link.name, "sphere", (g.sphere.radius,), local))
+            elif g.mesh is not None:
+                mesh = load_mesh(resolve(g.mesh.filename), g.mesh.scale, str(urdf))
+                bodies.append(make_body(name, link.name, "mesh", None, local, mesh))
+    return tuple(bodies)
+
+
+def load_mesh(path: str | Path, scale=None, source: str | None = None):
+    """A triangle mesh (trimesh) from a file, scaled."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as exc:  # trimesh raises many kinds
+        raise ConfigError(f"mesh {path} cannot be read ({exc})", source) from None
+    if mesh.is_empty:
+        raise ConfigError(f"mesh {path} has no triangles", source)
+    if scale is not None:
+        mesh = mesh.copy()
+        mesh.apply_scale(np.broadcast_to(np.asarray(scale, dtype=float), 3))
+    return mesh
+
+
+def solid_body(solid: Solid, moving: bool = False) -> Body:
+    """A die as a body. A box's frame is its centre; a moving (upper) box's frame is its
+    underside's centre, so its placement's z is the press's underside height."""
+    if solid.mesh is not None:
+        mesh = load_mesh(solid.mesh, solid.scale, str(solid.mesh))
+        return make_body(solid.name, None, "mesh", None, np.eye(4), mesh)
+    local = np.eye(4)
+    if moving:
+        local[2, 3] = 0.5 * solid.size[2]
+    return make_body(solid.name, None, "box", solid.size, local)

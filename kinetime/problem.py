@@ -1,0 +1,201 @@
+"""A retime problem, prepared once: the original cycle's channels, joints, splines and metrics,
+its die areas and limits. Candidate district parameters are then evaluated cheaply against it
+(the search of step 7 does so many times); the pipeline finishes the chosen one.
+
+The retimed channels are the task channels plus the redundant joints (robot runs) or every
+column (robot-free runs). For a quick estimate of the joints, their original samples are refitted
+at the new sample times like the channels: each sample keeps its pose, so it keeps its joints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cell import Cell
+from .errors import TimingError
+from .ik import IKSolver
+from .limits import Limits, resolve_limits
+from .refit import Refit, original_spline, refit
+from .robot import Robot
+from .roles import Roles, joint_matrix
+from .spline import PeriodicSpline, winding
+from .standards import Metrics, measure
+from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing
+from .trajectory import Trajectory
+
+ANGLE_CHANNELS = ("roll", "pitch", "yaw")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything about the original cycle a retime needs.
+
+    Attributes:
+        trajectory: the input cycle.
+        line_period: P_S [s].
+        die_areas: the windows (given, or found from the stations' ``die_area_x``).
+        die_areas_from: "cell", "options" or "die_area_x".
+        channels: names of the retimed channels.
+        joint_names: every joint of the robot (empty without one).
+        samples: channels then joints at every original sample, (n, n_channels + n_joints).
+        drift: per column of ``samples``, the gain per cycle of winding angles.
+        units: name -> "m", "rad" or "" (robot-free columns of unknown unit).
+        original: the original cycle's spline of ``samples`` over P_M.
+        metrics: its metrics per column.
+        names: the measured names: channels, then the joints that are not channels.
+        limits: a_max, j_max of every measured name.
+        robot: the robot, or None.
+        roles: the joints' roles, or None.
+    """
+
+    trajectory: Trajectory
+    line_period: float
+    die_areas: tuple[DieArea, ...]
+    die_areas_from: str
+    channels: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    samples: np.ndarray = field(repr=False)
+    drift: np.ndarray = field(repr=False)
+    units: dict[str, str]
+    original: PeriodicSpline = field(repr=False)
+    metrics: Metrics = field(repr=False)
+    names: tuple[str, ...]
+    limits: Limits
+    robot: Robot | None = None
+    roles: Roles | None = None
+
+    @property
+    def n_channels(self) -> int:
+        return len(self.channels)
+
+    @property
+    def measured(self) -> np.ndarray:
+        """Column indices of ``samples`` that ``names`` measure, in that order."""
+        redundant = set(self.roles.redundant) if self.roles else set()
+        joints = [self.n_channels + i for i, n in enumerate(self.joint_names) if n not in redundant]
+        return np.array(list(range(self.n_channels)) + joints, dtype=int)
+
+    def timing(self, params: list[DistrictParams] | tuple[DistrictParams, ...]) -> Timing:
+        """Eq. (1)-(8) for these district parameters."""
+        t = self.trajectory
+        return plan_timing(t.n_samples, t.dt, self.line_period, list(self.die_areas), list(params))
+
+    def refit(self, timing: Timing) -> Refit:
+        """The retimed spline of every column of ``samples`` (joints: the quick estimate)."""
+        return refit(self.samples, timing, self.drift)
+
+    def evaluate(self, params, dt_out: float | None = None) -> tuple[Timing, Refit, Metrics]:
+        """Timing, refit and metrics of the measured columns for candidate parameters."""
+        timing = self.timing(params)
+        fitted = self.refit(timing)
+        after = measure(
+            fitted.spline.columns(0, self.samples.shape[1]), dt_out or self.trajectory.dt
+        )
+        return timing, fitted, _select(after, self.measured)
+
+
+def _select(m: Metrics, idx: np.ndarray) -> Metrics:
+    return Metrics(m.f1[idx], m.f2[idx], m.a_peak[idx], m.j_peak[idx], m.sharpness[idx])
+
+
+def prepare(
+    trajectory: Trajectory,
+    cell: Cell,
+    robot: Robot | None = None,
+    roles: Roles | None = None,
+    limits: dict[str, dict[str, float]] | None = None,
+    die_areas_from: str = "cell",
+) -> Problem:
+    """Read the original cycle: joints (IK of task-form input), channels, splines, metrics,
+    die areas (found from ``die_area_x`` when the cell gives no windows) and limits.
+
+    Raises:
+        KinetimeError: no die areas, unreachable poses, bad windows.
+    """
+    if robot is None:
+        channels = trajectory.names
+        joint_names: tuple[str, ...] = ()
+        samples = np.array(trajectory.values)
+        units = {n: ("rad" if n in ANGLE_CHANNELS else "m" if n in "xyz" else "") for n in channels}
+        tool_x = trajectory.column("x") if "x" in channels else None
+    else:
+        solver = IKSolver(robot, roles.task, roles.solved)
+        q = original_joints(trajectory, robot, roles, solver, cell.ik_seed)
+        chan = channel_values(trajectory, robot, roles, q)
+        channels = roles.channels
+        joint_names = robot.joint_names
+        samples = np.hstack([chan, q])
+        units = {**roles.task.units(), **{j.name: j.unit for j in robot.joints}}
+        tool_x = robot.tool_poses(q)[0][:, 0] if "x" not in roles.task.channels else chan[:, 0]
+    die_areas = tuple(cell.die_areas)
+    if not die_areas:
+        ranges = [(s.name, *s.die_area_x) for s in cell.stations if s.die_area_x is not None]
+        if not ranges:
+            raise TimingError(
+                "no die areas: give die_areas = [[enter, exit], ...] or --die-area START:END, "
+                "or die_area_x for the stations",
+                str(cell.path) if cell.path else "cell",
+            )
+        if tool_x is None:
+            raise TimingError(
+                "die_area_x needs the tool's x: an 'x' column or a robot", "die_area_x"
+            )
+        die_areas = tuple(die_areas_from_x(tool_x, ranges))
+        die_areas_from = "die_area_x"
+    angular = np.array([units.get(n) == "rad" for n in channels + joint_names])
+    drift = winding(samples, angular)
+    original = original_spline(samples, trajectory.dt, drift)
+    problem = Problem(
+        trajectory=trajectory,
+        line_period=float(cell.line_period),
+        die_areas=die_areas,
+        die_areas_from=die_areas_from,
+        channels=tuple(channels),
+        joint_names=tuple(joint_names),
+        samples=samples,
+        drift=drift,
+        units=units,
+        original=original,
+        metrics=measure(original, trajectory.dt),
+        names=(),
+        limits=Limits({}, {}, {}),
+        robot=robot,
+        roles=roles,
+    )
+    idx = problem.measured
+    names = tuple((problem.channels + problem.joint_names)[i] for i in idx)
+    m = _select(problem.metrics, idx)
+    lim = resolve_limits(names, m.a_peak, m.j_peak, limits)
+    return Problem(**{**problem.__dict__, "names": names, "limits": lim})
+
+
+def original_joints(
+    trajectory: Trajectory,
+    robot: Robot,
+    roles: Roles,
+    solver: IKSolver,
+    ik_seed: dict[str, float] | None = None,
+) -> np.ndarray:
+    """Every joint of the original cycle, shape (n, n_joints): from the CSV, or by IK."""
+    q = joint_matrix(robot, roles, trajectory.names, trajectory.values)
+    if roles.form == "joints":
+        return q
+    start = robot.mid_values()
+    for name, value in (ik_seed or {}).items():
+        start[robot.joint_names.index(name)] = value
+    targets = trajectory.select(roles.task.channels).values
+    return solver.solve_path(targets, q, start, trajectory.times).values
+
+
+def channel_values(
+    trajectory: Trajectory, robot: Robot, roles: Roles, joints: np.ndarray
+) -> np.ndarray:
+    """The retimed channels of the original: task channels (FK of joint input) + redundant."""
+    if roles.form == "joints":
+        task = robot.task_values(joints, roles.task)
+    else:
+        task = trajectory.select(roles.task.channels).values
+    red = [robot.joint_names.index(n) for n in roles.redundant]
+    return np.hstack([task, joints[:, red]])

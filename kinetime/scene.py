@@ -1,0 +1,124 @@
+"""The stamping cell as a scene: every body and its world placement at any line time.
+
+The retimed robot's links follow its joint splines; the lower dies stand still; each upper die
+follows its press (underside at z_ud(t)); each neighbour robot stands at its base pose with the
+retimed robot's joints at ``t + time_shift``. Plain data, no transport: the collision sweep and the
+viewer both read it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cell import Cell
+from .errors import ConfigError
+from .geometry import Body, robot_bodies, solid_body
+from .robot import Robot
+from .spline import PeriodicSpline
+
+
+@dataclass(frozen=True)
+class Track:
+    """A body and who owns it: "robot", a station's name or a neighbour's name."""
+
+    body: Body
+    owner: str
+
+    @property
+    def label(self) -> str:
+        return (
+            self.body.name
+            if self.owner == "robot" or self.body.link is None
+            else (f"{self.owner}/{self.body.name}")
+        )
+
+
+class Scene:
+    """Bodies and their world placements at any line time.
+
+    Args:
+        tracks: the bodies, the retimed robot's first.
+        placements: ``placements(times) -> (n_bodies, n_times, 4, 4)``: the world placement of
+            each body's frame (its link's frame for robot bodies, the die's placement frame).
+    """
+
+    def __init__(self, tracks: list[Track], placements: Callable[[np.ndarray], np.ndarray]):
+        self.tracks = tracks
+        self.placements = placements
+
+    @property
+    def robot(self) -> list[int]:
+        return [i for i, t in enumerate(self.tracks) if t.owner == "robot"]
+
+    @property
+    def others(self) -> list[int]:
+        return [i for i, t in enumerate(self.tracks) if t.owner != "robot"]
+
+
+def build_scene(
+    robot: Robot,
+    joints: PeriodicSpline,
+    cell: Cell,
+    line_period: float,
+    robot_bodies_: list[Body] | None = None,
+) -> Scene:
+    """The cell around the retimed robot.
+
+    Args:
+        robot: the retimed robot (its ``base`` in the world).
+        joints: its joint values over the line period, channels in ``robot.joint_names`` order.
+        cell: stations and neighbours.
+        line_period: P_S [s].
+        robot_bodies_: the robot's collision bodies, if already read.
+    """
+    bodies = (
+        robot_bodies_ if robot_bodies_ is not None else robot_bodies(robot.urdf, robot.package_dirs)
+    )
+    tracks = [Track(b, "robot") for b in bodies]
+    movers: list[tuple[Robot, float, list[int], list[str]]] = []  # robot, shift, track ids, links
+    movers.append((robot, 0.0, list(range(len(tracks))), [b.link for b in bodies]))
+    for nb in cell.neighbours:
+        other = Robot(nb.urdf or robot.urdf, None, robot.package_dirs, nb.base.matrix())
+        if other.joint_names != robot.joint_names:
+            raise ConfigError(
+                f"neighbour {nb.name!r}: its URDF's joints ({', '.join(other.joint_names)}) are "
+                f"not the retimed robot's ({', '.join(robot.joint_names)}); a neighbour runs the "
+                "same cycle, so give a robot with the same joints",
+                "neighbours",
+            )
+        nb_bodies = robot_bodies(other.urdf, robot.package_dirs)
+        start = len(tracks)
+        tracks += [Track(b, nb.name) for b in nb_bodies]
+        movers.append(
+            (other, nb.time_shift, list(range(start, len(tracks))), [b.link for b in nb_bodies])
+        )
+    static: list[tuple[int, np.ndarray]] = []
+    presses: list[tuple[int, np.ndarray, object]] = []
+    for st in cell.stations:
+        if st.lower_die is not None:
+            static.append((len(tracks), st.lower_die.pose.matrix()))
+            tracks.append(Track(solid_body(st.lower_die), st.name))
+        if st.upper_die is not None:
+            presses.append((len(tracks), st.upper_die.pose.matrix(), st.press))
+            tracks.append(Track(solid_body(st.upper_die, moving=True), st.name))
+
+    def placements(times: np.ndarray) -> np.ndarray:
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        out = np.zeros((len(tracks), len(times), 4, 4))
+        for who, shift, ids, links in movers:
+            values = joints((times + shift) % line_period)
+            unique = list(dict.fromkeys(links))
+            placed = who.link_placements(values, unique)
+            for i, link in zip(ids, links, strict=True):
+                out[i] = placed[unique.index(link)]
+        for i, pose in static:
+            out[i] = pose
+        for i, pose, press in presses:
+            out[i] = pose
+            out[i, :, 2, 3] = pose[2, 3] + press.underside(times, line_period)
+        return out
+
+    return Scene(tracks, placements)
