@@ -36,7 +36,8 @@ PASS_LINE = 1.50  # lower die top [m]
 OPENING_X = 0.6
 
 # Via points in joint space: sample, D1 [m], R2 [deg], D4 [m], R5 [deg], R6 [deg], dwell.
-# A None R5 is solved so that the tool is exactly at x = -+OPENING_X there. Pick and place poses
+# An R5 of ("-x" | "+x", hint) is solved, the root nearest hint [deg], for the tool at x =
+# -+OPENING_X there. Pick and place poses
 # are given in task space instead: ("at" | "above", (x, z), D4, R6 [deg]), solved with the
 # analytic IK, the tool pointing down and outwards 35 deg below the horizontal. The boom stays
 # above the horizontal (0 < R2 < 180 deg): with D4 and R6 given, a horizontal boom cannot move
@@ -44,29 +45,33 @@ OPENING_X = 0.6
 PICK = (-3.0, PASS_LINE + 0.05)
 PLACE = (3.0, PASS_LINE + 0.05)
 LIFT = 0.18  # [m] straight up before moving along x
-SMOOTHING = 40.0  # [samples] Gaussian smoothing of the via-point motion (37 ms)
+SMOOTHING = 120.0  # [samples] Gaussian smoothing of the via-point motion (110 ms)
 VIA = [
-    (0.0, 1.80, 93.0, 0.10, -3.0, 3.0, True),  # wait pose above the column: a short rest
-    (110.0, 1.80, 97.0, 0.10, -7.0, 7.0, True),
-    (530.5, 1.85, 122.0, 0.15, None, 35.0, False),  # into station i-1's area
-    (880.0, 1.45, 170.0, 0.45, -10.0, 40.0, False),  # in the press opening
-    (1040.0, "above", PICK, 0.64, 35.0, None, False),  # above the part
-    (1150.0, "at", PICK, 0.64, 35.0, None, True),  # pick
-    (1210.0, "at", PICK, 0.64, 35.0, None, True),
-    (1320.0, "above", PICK, 0.64, 35.0, None, False),  # lifted
-    (1490.0, 1.45, 170.0, 0.45, -10.0, 40.0, False),
-    (1846.5, 1.85, 122.0, 0.15, None, 35.0, False),  # out of station i-1's area
-    (2076.0, 1.80, 90.0, 0.10, 0.0, 0.0, False),  # over the column
-    (2305.5, 1.85, 58.0, 0.15, None, -35.0, False),  # into station i's area
-    (2645.0, 1.45, 10.0, 0.45, 10.0, -40.0, False),
-    (2800.0, "above", PLACE, 0.64, -35.0, None, False),
-    (2910.0, "at", PLACE, 0.64, -35.0, None, True),  # place
-    (2970.0, "at", PLACE, 0.64, -35.0, None, True),
-    (3080.0, "above", PLACE, 0.64, -35.0, None, False),
-    (3235.0, 1.45, 10.0, 0.45, 10.0, -40.0, False),
-    (3552.5, 1.85, 58.0, 0.15, None, -35.0, False),  # out of station i's area
-    (3850.0, 1.80, 80.0, 0.10, 5.0, -5.0, False),  # the empty return
-    (3990.0, 1.80, 89.0, 0.10, 1.0, -1.0, True),  # at the wait pose
+    (0.0, 1.30, 93.0, 0.10, -3.0, 3.0, True),  # wait pose above the column: a short rest
+    (110.0, 1.30, 97.0, 0.10, -7.0, 7.0, True),
+    (530.5, 1.30, 88.0, 0.05, ("-x", 30.0), 25.0, False),  # into station i-1's area
+    (680.0, 1.30, 117.0, 0.10, 63.0, 30.0, False),  # at the press: forearm level, tool at its edge
+    (840.0, 1.25, 150.0, 0.40, 30.0, 35.0, False),  # going in under the upper die
+    (1000.0, "above", PICK, 0.64, 35.0, None, False),  # above the part
+    (1070.0, "at", PICK, 0.64, 35.0, None, True),  # pick
+    (1140.0, "at", PICK, 0.64, 45.0, None, True),  # the crossbar tilts to peel the part off
+    (1220.0, "above", PICK, 0.64, 50.0, None, False),  # lifted
+    (1380.0, 1.25, 150.0, 0.40, 30.0, 35.0, False),
+    (1540.0, 1.30, 117.0, 0.10, 63.0, 30.0, False),  # out of the press
+    (1846.5, 1.30, 88.0, 0.05, ("-x", 30.0), 25.0, False),  # out of station i-1's area
+    (2076.0, 1.30, 90.0, 0.05, 0.0, 0.0, True),  # over the column
+    (2305.5, 1.30, 92.0, 0.05, ("+x", -30.0), -25.0, False),  # into station i's area
+    (2455.0, 1.30, 63.0, 0.10, -63.0, -30.0, False),
+    (2615.0, 1.25, 30.0, 0.40, -30.0, -35.0, False),
+    (2775.0, "above", PLACE, 0.64, -35.0, None, False),
+    (2845.0, "at", PLACE, 0.64, -45.0, None, True),  # place, the crossbar tilted
+    (2915.0, "at", PLACE, 0.64, -35.0, None, True),  # and levelled as it lets go
+    (2995.0, "above", PLACE, 0.64, -35.0, None, False),
+    (3155.0, 1.25, 30.0, 0.40, -30.0, -35.0, False),
+    (3315.0, 1.30, 63.0, 0.10, -63.0, -30.0, False),
+    (3552.5, 1.30, 92.0, 0.05, ("+x", -30.0), -25.0, False),  # out of station i's area
+    (3850.0, 1.30, 80.0, 0.10, 5.0, -5.0, False),  # the empty return
+    (3990.0, 1.30, 89.0, 0.10, 1.0, -1.0, True),  # at the wait pose
 ]
 
 
@@ -83,9 +88,9 @@ def via_joints() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             rows.append([d1, r2, d4, r5, r6_rad])
         else:
             d1, r2, r5, r6_rad = a, np.radians(b), c, np.radians(r6)
-            if r5 is None:
-                side = -1.0 if b > 90.0 else 1.0
-                r5 = _solve_r5(d1, r2, d4, r6_rad, side * OPENING_X)
+            if isinstance(r5, tuple):  # (side, hint): the elbow angle nearest hint [deg]
+                side = -1.0 if r5[0] == "-x" else 1.0
+                r5 = _solve_r5(d1, r2, d4, r6_rad, side * OPENING_X, np.radians(r5[1]))
             else:
                 r5 = np.radians(r5)
             rows.append([d1, r2, d4, r5, r6_rad])
@@ -94,8 +99,8 @@ def via_joints() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.array(knots), np.array(rows, dtype=float), np.array(dwell)
 
 
-def _solve_r5(d1, r2, d4, r6, x_target) -> float:
-    """The elbow angle that puts the tool at x = x_target, the other joints given."""
+def _solve_r5(d1, r2, d4, r6, x_target, hint: float = 0.0) -> float:
+    """The elbow angle nearest ``hint`` that puts the tool at x = x_target, the others given."""
     from scipy.optimize import brentq
 
     def f(r5):
@@ -106,7 +111,7 @@ def _solve_r5(d1, r2, d4, r6, x_target) -> float:
     idx = np.where(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
     if len(idx) == 0:
         raise SystemExit(f"no elbow angle puts the tool at x = {x_target}")
-    best = idx[np.argmin(np.abs(grid[idx]))]
+    best = idx[np.argmin(np.abs(grid[idx] - hint))]
     return brentq(f, grid[best], grid[best + 1], xtol=1e-14)
 
 

@@ -21,8 +21,10 @@ from .scene import Scene
 
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].
 NEAR = 0.30
-#: Golden-section steps of the continuous-time refinement around a pair's closest sample.
+#: Golden-section steps of the continuous-time refinement around a pair's closest samples.
 REFINE_STEPS = 14
+#: Local minima of a pair's sampled distance that are refined in continuous time.
+REFINE_MINIMA = 3
 
 
 @dataclass(frozen=True)
@@ -111,10 +113,15 @@ def _apply(place: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def _to_box(points: np.ndarray, place: np.ndarray, body: Body) -> np.ndarray:
-    """Distance from world points (n, k, 3) to a box body placed at (n, 4, 4) -> (n, k)."""
+    """Distance from world points (n, k, 3) to a box body placed at (n, 4, 4) -> (n, k).
+    Dies only translate (upper dies move up and down): one rotation serves every sample."""
     frame = place @ body.local
+    rot = frame[:, :3, :3]
     rel = points - frame[:, None, :3, 3]
-    loc = np.matmul(rel, frame[:, :3, :3])
+    if np.all(rot == rot[:1]):
+        loc = rel @ rot[0]
+    else:
+        loc = np.matmul(rel, rot)
     return np.linalg.norm(np.maximum(np.abs(loc) - 0.5 * body.size, 0.0), axis=2)
 
 
@@ -242,16 +249,31 @@ def sweep(
             refined = bound[best_k] < need + NEAR
             t_best, d_best = float(times[best_k]), best
             if refined:
-                for k, d in evaluated.items():
-                    if d <= best + slack:
-                        t, dd = _refine(scene, exact, a, b, times, k, d, period)
-                        if dd < d_best:
-                            t_best, d_best = t, dd
+                for k in _local_minima(evaluated, best + slack):
+                    t, dd = _refine(scene, exact, a, b, times, k, evaluated[k], period)
+                    if dd < d_best:
+                        t_best, d_best = t, dd
             results.append(
                 PairResult(ta.label, tb.label, d_best, t_best, need, _excluded(rule), refined)
             )
     results.sort(key=lambda p: p.clearance - p.margin)
     return SweepResult(results, len(times), exact.count, margin, tuple(rules))
+
+
+def _local_minima(
+    evaluated: dict[int, float], ceiling: float, most: int = REFINE_MINIMA
+) -> list[int]:
+    """The samples (at most ``most``, lowest first) whose distance is below ``ceiling`` and not
+    above that of an evaluated neighbour; of a flat run, its first sample."""
+    picks = []
+    for k in sorted(evaluated, key=evaluated.get):
+        d = evaluated[k]
+        if d > ceiling or len(picks) >= most:
+            break
+        left, right = evaluated.get(k - 1, np.inf), evaluated.get(k + 1, np.inf)
+        if d <= left and d <= right and all(abs(k - p) > 2 for p in picks):
+            picks.append(k)
+    return picks
 
 
 def _excluded(rule: PairRule | None) -> bool:
@@ -267,7 +289,7 @@ def _refine(scene, exact, a, b, times, k, d_k, period) -> tuple[float, float]:
 
     def f(t: float) -> float:
         tt = t % period if period else t
-        p = scene.placements(np.array([tt]))
+        p = scene.placements(np.array([tt]), {a, b})
         return exact(a, tracks[a].body, p[a, 0], b, tracks[b].body, p[b, 0])
 
     g = (np.sqrt(5) - 1) / 2

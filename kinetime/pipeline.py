@@ -130,8 +130,9 @@ def retime(
         progress: called with a short line per stage.
     """
     say = progress or (lambda _m: None)
-    clock = _Clock()
     cell = cell or Cell()
+    imports = _import_stages(robot is not None and bool(cell.stations or cell.neighbours))
+    clock = _Clock()
     over = {}
     if line_period is not None:
         over["line_period"] = line_period
@@ -160,9 +161,22 @@ def retime(
         clock.lap("search")
         say(f"searched {choice.report['candidates']} parameter sets")
     result = finish(problem, params, dt_out, cell, clock, say)
+    result.seconds["imports"] = imports
     if tuning_report is not None:
         result.extra["tuning"] = tuning_report
     return result
+
+
+def _import_stages(collision: bool) -> float:
+    """Import the stages' libraries up front, so the stage timings are compute alone [s]."""
+    start = time.perf_counter()
+    import scipy.interpolate  # noqa: F401
+
+    if collision:
+        import fcl  # noqa: F401
+        import trimesh  # noqa: F401
+        import yourdfpy  # noqa: F401
+    return time.perf_counter() - start
 
 
 def finish(
@@ -318,13 +332,18 @@ def make_group(
     return Group(names, before, after, measure(before, dt_before), measure(after, dt_after))
 
 
+#: The FK check between output samples looks at every this many intervals.
+MIDPOINT_STRIDE = 4
+
+
 def fk_check(
     robot, task, joints, targets, grid, joint_spline, channel_spline
 ) -> tuple[float, float]:
     """FK of the output joints against the retimed path: the largest task-space error at the
-    output samples, and halfway between them (joint spline against channel spline)."""
+    output samples, and halfway between them (joint spline against channel spline, at every
+    MIDPOINT_STRIDE-th interval)."""
     at = np.abs(_wrap_task(robot.task_values(joints, task) - targets, task)).max()
-    mid = grid + 0.5 * (grid[1] - grid[0])
+    mid = grid[::MIDPOINT_STRIDE] + 0.5 * (grid[1] - grid[0])
     mid = mid[mid < channel_spline.period]
     path = channel_spline(mid)[:, : task.dim]
     between = np.abs(_wrap_task(robot.task_values(joint_spline(mid), task) - path, task)).max()

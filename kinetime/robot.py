@@ -112,6 +112,14 @@ class Robot:
         self.name = self.model.name
         self.tool_name, self.tool_id = self._tool_frame(tool)
 
+    def with_base(self, base: np.ndarray) -> Robot:
+        """The same robot (model shared, data of its own) standing at another base (4x4)."""
+        other = object.__new__(Robot)
+        other.__dict__.update(self.__dict__)
+        other.base = np.asarray(base, dtype=float)
+        other.data = self.model.createData()
+        return other
+
     # -- joints -----------------------------------------------------------------------------
     def _driven_joints(self) -> tuple[Joint, ...]:
         m = self.model
@@ -247,18 +255,20 @@ class Robot:
         import pinocchio as pin
 
         m, d = self.model, self.data
-        ids = [m.getFrameId(name, pin.FrameType.BODY) for name in links]
+        frames = [m.frames[m.getFrameId(name, pin.FrameType.BODY)] for name in links]
+        joints = sorted({f.parentJoint for f in frames})
         values = np.atleast_2d(values)
-        out = np.zeros((len(links), len(values), 4, 4))
-        out[:, :, 3, 3] = 1.0
+        placed = [np.empty((len(values), 4, 4)) for _ in joints]
+        omi = d.oMi
         for i, v in enumerate(values):
             pin.forwardKinematics(m, d, self.q(v))
-            for k, fid in enumerate(ids):
-                placement = pin.updateFramePlacement(m, d, fid)
-                out[k, i, :3, :3] = placement.rotation
-                out[k, i, :3, 3] = placement.translation
+            for k, j in enumerate(joints):
+                placed[k][i] = omi[j].homogeneous
+        out = np.empty((len(links), len(values), 4, 4))
+        for k, f in enumerate(frames):
+            out[k] = placed[joints.index(f.parentJoint)] @ f.placement.homogeneous
         if not np.array_equal(self.base, np.eye(4)):
-            out = np.einsum("ij,knjl->knil", self.base, out)
+            out = np.matmul(self.base, out)
         return out
 
     def moved_axes(self, samples: int = 12, seed: int = 0) -> np.ndarray:

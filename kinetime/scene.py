@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -45,9 +46,14 @@ class Scene:
             each body's frame (its link's frame for robot bodies, the die's placement frame).
     """
 
-    def __init__(self, tracks: list[Track], placements: Callable[[np.ndarray], np.ndarray]):
+    def __init__(self, tracks: list[Track], placements: Callable[..., np.ndarray]) -> None:
         self.tracks = tracks
-        self.placements = placements
+        self._placements = placements
+
+    def placements(self, times: np.ndarray, only: set[int] | None = None) -> np.ndarray:
+        """World placements (n_bodies, n_times, 4, 4); with ``only``, just those bodies' are
+        filled (the others are left zero)."""
+        return self._placements(times, only)
 
     @property
     def robot(self) -> list[int]:
@@ -81,7 +87,11 @@ def build_scene(
     movers: list[tuple[Robot, float, list[int], list[str]]] = []  # robot, shift, track ids, links
     movers.append((robot, 0.0, list(range(len(tracks))), [b.link for b in bodies]))
     for nb in cell.neighbours:
-        other = Robot(nb.urdf or robot.urdf, None, robot.package_dirs, nb.base.matrix())
+        same = nb.urdf is None or Path(nb.urdf).resolve() == Path(robot.urdf).resolve()
+        if same:
+            other = robot.with_base(nb.base.matrix())
+        else:
+            other = Robot(nb.urdf, None, robot.package_dirs, nb.base.matrix())
         if other.joint_names != robot.joint_names:
             raise ConfigError(
                 f"neighbour {nb.name!r}: its URDF's joints ({', '.join(other.joint_names)}) are "
@@ -105,20 +115,24 @@ def build_scene(
             presses.append((len(tracks), st.upper_die.pose.matrix(), st.press))
             tracks.append(Track(solid_body(st.upper_die, moving=True), st.name))
 
-    def placements(times: np.ndarray) -> np.ndarray:
+    def placements(times: np.ndarray, only: set[int] | None = None) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))
         out = np.zeros((len(tracks), len(times), 4, 4))
         for who, shift, ids, links in movers:
-            values = joints((times + shift) % line_period)
-            unique = list(dict.fromkeys(links))
-            placed = who.link_placements(values, unique)
-            for i, link in zip(ids, links, strict=True):
-                out[i] = placed[unique.index(link)]
+            wanted = [k for k, i in enumerate(ids) if only is None or i in only]
+            if not wanted:
+                continue
+            unique = list(dict.fromkeys(links[k] for k in wanted))
+            placed = who.link_placements(joints((times + shift) % line_period), unique)
+            for k in wanted:
+                out[ids[k]] = placed[unique.index(links[k])]
         for i, pose in static:
-            out[i] = pose
+            if only is None or i in only:
+                out[i] = pose
         for i, pose, press in presses:
-            out[i] = pose
-            out[i, :, 2, 3] = pose[2, 3] + press.underside(times, line_period)
+            if only is None or i in only:
+                out[i] = pose
+                out[i, :, 2, 3] = pose[2, 3] + press.underside(times, line_period)
         return out
 
     return Scene(tracks, placements)

@@ -39,9 +39,9 @@ ROUNDS = 3
 #: Compute budget of the first stage [s]; it stops trying candidates past it.
 BUDGET = 0.2
 #: Candidates per district scored again with the joints from IK.
-TOP = 2
+TOP = 3
 #: The largest move of an ignored sample that a candidate may make [m or rad].
-MAX_IGNORED_MOVE = 0.02
+MAX_IGNORED_MOVE = 0.08
 
 
 @dataclass(frozen=True)
@@ -200,8 +200,11 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
         win = _Window(problem, d, _largest_ignore(problem, base, k))
         windows.append(win)
         scored = _district_search(win, d.params, totals, limits, counts, start)
-        finalists = sorted(scored, key=lambda p: scored[p].key)[:TOP]
-        finalists = list(dict.fromkeys([*finalists, d.params]))
+        # the least f2 overall, and the least rise of the worst channel (standard III is per
+        # channel: a joint that hardly moves elsewhere rises most)
+        by_sum = sorted(scored, key=lambda p: scored[p].key)[:TOP]
+        by_worst = sorted(scored, key=lambda p: scored[p].worst_key)[:TOP]
+        finalists = list(dict.fromkeys([*by_sum, *by_worst, d.params]))
         if solver is not None:
             scored = {p: _score(win, p, totals, limits, counts, solver, dt_out) for p in finalists}
         else:
@@ -254,6 +257,7 @@ class _Scored:
     a2: np.ndarray
     j2: np.ndarray
     moved: float
+    worst: float = 0.0  # the largest change of integral j^2 of one column over its total
 
     @property
     def key(self) -> tuple:
@@ -263,23 +267,31 @@ class _Scored:
             self.rel_a2,
         )
 
+    @property
+    def worst_key(self) -> tuple:
+        return (
+            self.violation > 0,
+            self.violation if self.violation > 0 else self.worst,
+            self.rel_j2,
+        )
+
 
 def _score(win, p, totals, limits, counts, solver=None, dt_out=None) -> _Scored:
     counts["ik" if solver is not None else "refit"] += 1
     try:
         a2, j2, ap, jp, sh, moved = win.score(p, solver, dt_out)
     except (IKError, ValueError):
-        return _Scored(np.inf, np.inf, np.inf, None, None, np.inf)
+        return _Scored(np.inf, np.inf, np.inf, None, None, np.inf, np.inf)
     lim_a, lim_j, allowed = limits
+    change = (j2 - win.orig_j2) / totals[1]
     excess = (
         np.maximum(ap / lim_a - 1, 0).sum()
         + np.maximum(jp / lim_j - 1, 0).sum()
         + np.maximum(sh / allowed - 1, 0).sum()
         + max(moved / MAX_IGNORED_MOVE - 1, 0)
     )
-    rel_j2 = float(np.sum((j2 - win.orig_j2) / totals[1]))
     rel_a2 = float(np.sum((a2 - win.orig_a2) / totals[0]))
-    return _Scored(float(excess), rel_j2, rel_a2, a2, j2, moved)
+    return _Scored(float(excess), float(np.sum(change)), rel_a2, a2, j2, moved, float(change.max()))
 
 
 def _district_search(win, given_p, totals, limits, counts, start) -> dict:
