@@ -202,6 +202,7 @@ def sweep(
     margin: float,
     rules: tuple[PairRule, ...] = (),
     period: float | None = None,
+    place: np.ndarray | None = None,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -218,8 +219,9 @@ def sweep(
         margin: the safety margin [m] of pairs no rule names.
         rules: per-pair margins and exclusions.
         period: the line period [s], for refining across the wrap.
+        place: ``scene.placements(times)`` if already computed.
     """
-    place = scene.placements(times)
+    place = scene.placements(times) if place is None else place
     screen = _Screen(scene, place)
     exact = _Exact()
     tracks = scene.tracks
@@ -308,3 +310,36 @@ def _refine(scene, exact, a, b, times, k, d_k, period) -> tuple[float, float]:
     if d_k <= d_best:
         return float(times[k]), d_k
     return float(t_best % period if period else t_best), d_best
+
+
+def interference(scene: Scene, times: np.ndarray, place: np.ndarray) -> dict[str, dict]:
+    """For each upper die: its underside over time, and the highest point of the retimed
+    robot inside the die's footprint (NaN when none is inside).
+
+    Returns:
+        die name -> {"time": [s], "underside": [m], "robot_top": [m]}.
+    """
+    out = {}
+    robot = scene.robot
+    hulls = [(_apply(place[i], scene.tracks[i].body.points)) for i in robot]
+    for i, track in enumerate(scene.tracks):
+        body = track.body
+        if track.role != "upper_die":
+            continue
+        frame = place[i] @ body.local
+        if body.size is None:  # a mesh die: its footprint is its bounding box
+            lo, hi = body.points.min(axis=0), body.points.max(axis=0)
+            half = 0.5 * (hi - lo)
+        else:
+            half = 0.5 * body.size
+        top = np.full(len(times), -np.inf)
+        for pts in hulls:
+            loc = np.matmul(pts - frame[:, None, :3, 3], frame[:, :3, :3])
+            inside = (np.abs(loc[:, :, 0]) <= half[0]) & (np.abs(loc[:, :, 1]) <= half[1])
+            top = np.maximum(top, np.where(inside, pts[:, :, 2], -np.inf).max(axis=1))
+        out[body.name] = {
+            "time": times,
+            "underside": place[i, :, 2, 3],
+            "robot_top": np.where(np.isfinite(top), top, np.nan),
+        }
+    return out

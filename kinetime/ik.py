@@ -155,7 +155,7 @@ class IKSolver:
         fixed: np.ndarray,
         start: np.ndarray,
         times: np.ndarray,
-        stride: int = 8,
+        stride: int = 32,
     ) -> IKResult:
         """Solve a sampled path without seeds: a continuation along every ``stride``-th sample
         from ``start`` (each warm-started from the one before), then all samples seeded by

@@ -26,5 +26,15 @@ def write_outputs(
         write_text_atomic(stage / "retimed.csv", format_csv(result.output))
         write_text_atomic(stage / "report.json", report_json(doc))
         write_text_atomic(stage / "report.txt", text)
+        if plots:
+            from .plots import write_plots
+
+            files = write_plots(result, stage / "plots")
+            progress(f"drew {len(files)} figures")
+        if html:
+            from .viewer import write_replay
+
+            write_replay(result, job, stage / "playback.html")
+            progress("wrote the standalone replay")
     progress(f"wrote {job.out_dir}")
     return text

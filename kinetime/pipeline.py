@@ -258,14 +258,16 @@ def finish(
     }
     clock.lap("metrics")
     if robot is not None and (cell.stations or cell.neighbours):
-        from .collision import sweep
+        from .collision import interference, sweep
         from .scene import build_scene
 
         scene = build_scene(robot, joint_spline, cell, timing.line_period)
-        swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period)
+        place = scene.placements(grid)
+        swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period, place)
         standards["II"] = standard_two(swept)
         extra["collision"] = collision_report(swept)
         extra["_scene"] = scene
+        extra["_interference"] = interference(scene, grid, place)
         clock.lap("collision")
         say(f"collision sweep: {swept.exact_queries} exact distance queries")
     extra["die_areas_from"] = problem.die_areas_from

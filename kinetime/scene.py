@@ -23,10 +23,12 @@ from .spline import PeriodicSpline
 
 @dataclass(frozen=True)
 class Track:
-    """A body and who owns it: "robot", a station's name or a neighbour's name."""
+    """A body, who owns it ("robot", a station's name or a neighbour's name) and its role:
+    "robot", "neighbour", "lower_die" or "upper_die"."""
 
     body: Body
     owner: str
+    role: str = "robot"
 
     @property
     def label(self) -> str:
@@ -101,7 +103,7 @@ def build_scene(
             )
         nb_bodies = robot_bodies(other.urdf, robot.package_dirs)
         start = len(tracks)
-        tracks += [Track(b, nb.name) for b in nb_bodies]
+        tracks += [Track(b, nb.name, "neighbour") for b in nb_bodies]
         movers.append(
             (other, nb.time_shift, list(range(start, len(tracks))), [b.link for b in nb_bodies])
         )
@@ -110,10 +112,10 @@ def build_scene(
     for st in cell.stations:
         if st.lower_die is not None:
             static.append((len(tracks), st.lower_die.pose.matrix()))
-            tracks.append(Track(solid_body(st.lower_die), st.name))
+            tracks.append(Track(solid_body(st.lower_die), st.name, "lower_die"))
         if st.upper_die is not None:
             presses.append((len(tracks), st.upper_die.pose.matrix(), st.press))
-            tracks.append(Track(solid_body(st.upper_die, moving=True), st.name))
+            tracks.append(Track(solid_body(st.upper_die, moving=True), st.name, "upper_die"))
 
     def placements(times: np.ndarray, only: set[int] | None = None) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))

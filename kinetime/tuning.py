@@ -39,7 +39,7 @@ ROUNDS = 3
 #: Compute budget of the first stage [s]; it stops trying candidates past it.
 BUDGET = 0.2
 #: Candidates per district scored again with the joints from IK.
-TOP = 3
+TOP = 2
 #: The largest move of an ignored sample that a candidate may make [m or rad].
 MAX_IGNORED_MOVE = 0.08
 

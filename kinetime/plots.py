@@ -1,0 +1,168 @@
+"""The figures of a retime, like the paper's Figs. 5-7, and the interference diagram.
+
+Displacement, velocity, acceleration and jerk over time, the original in red and the retimed in
+blue, over one cycle plus the return to the first die-area entry; die areas shaded. One figure
+for the task channels, one for the redundant joints, one for the other joints (robot-free runs:
+one for every channel). PNG files written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .files import write_atomic
+from .pipeline import RetimeResult
+
+ROWS = (
+    ("displacement", 0, ""),
+    ("velocity", 1, "/s"),
+    ("acceleration", 2, "/s²"),
+    ("jerk", 3, "/s³"),
+)
+
+
+def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
+    """Draw every figure into ``folder``; returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    units = result.extra.get("units", {})
+    robot = result.extra.get("robot")
+    groups = []
+    if robot is None:
+        groups.append(("channels", list(result.channels.names), result.channels))
+    else:
+        groups.append(("task", robot["task"], result.channels))
+        if robot["redundant"]:
+            groups.append(("redundant", robot["redundant"], result.channels))
+        groups.append(("joints", robot["solved"], result.joints))
+    written = []
+    for tag, names, group in groups:
+        fig = _motion_figure(plt, result, group, names, units, tag)
+        written.append(_save(plt, fig, folder / f"{tag}.png"))
+    inter = result.extra.get("_interference")
+    if inter:
+        written.append(
+            _save(plt, _interference_figure(plt, inter, result), folder / "interference.png")
+        )
+    return written
+
+
+def _save(plt, fig, path: Path) -> Path:
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
+    plt.close(fig)
+    return path
+
+
+def _window_times(result: RetimeResult) -> tuple[list, list]:
+    """Die areas as (start, end) times in the original and in the retimed cycle [s]."""
+    t = result.timing
+    n = t.n_samples
+    orig, new = [], []
+    ends = np.append(t.times, t.line_period)
+    for w in t.die_areas:
+        exit_ = w.exit if w.exit > w.enter else w.exit + n
+        orig.append((w.enter * t.dt, exit_ * t.dt))
+        k0, k1 = w.enter, exit_
+        t0 = ends[k0]
+        t1 = ends[k1] if k1 <= n else t.line_period + ends[k1 - n]
+        new.append((t0, t1))
+    return orig, new
+
+
+def _motion_figure(plt, result, group, names, units, tag):
+    t = result.timing
+    first_enter = t.die_areas[0].enter
+    span_orig = t.robot_period + first_enter * t.dt
+    span_new = t.line_period + float(np.append(t.times, t.line_period)[first_enter])
+    t_orig = np.linspace(0, span_orig, 900)
+    t_new = np.linspace(0, span_new, 900)
+    cols = [group.names.index(n) for n in names]
+    fig, axes = plt.subplots(
+        4, len(names), figsize=(3.6 * len(names) + 1, 9), squeeze=False, sharex="col"
+    )
+    orig_w, new_w = _window_times(result)
+    for c, (name, k) in enumerate(zip(names, cols, strict=True)):
+        unit = units.get(name, "")
+        for r, (label, order, suffix) in enumerate(ROWS):
+            ax = axes[r, c]
+            for a, b in new_w:
+                for shift in (0.0, t.line_period):
+                    ax.axvspan(a + shift, b + shift, color="0.9", lw=0)
+            ax.plot(
+                t_orig, group.before(t_orig, order)[:, k], color="tab:red", lw=1.0, label="original"
+            )
+            ax.plot(
+                t_new, group.after(t_new, order)[:, k], color="tab:blue", lw=1.0, label="retimed"
+            )
+            ax.set_xlim(0, max(span_orig, span_new))
+            ax.grid(alpha=0.3)
+            if c == 0:
+                ax.set_ylabel(label)
+            if r == 0:
+                ax.set_title(f"{name} [{unit}]" if unit else name)
+            ax.yaxis.set_major_formatter(plt.FormatStrFormatter("%.3g"))
+            ax.annotate(
+                f"{unit}{suffix}",
+                (0.99, 0.95),
+                xycoords="axes fraction",
+                ha="right",
+                va="top",
+                fontsize=7,
+                color="0.4",
+            )
+        axes[3, c].set_xlabel("t [s]")
+    axes[0, 0].legend(loc="lower left", fontsize=7)
+    titles = {
+        "task": "Task channels",
+        "redundant": "Redundant joints",
+        "joints": "Non-redundant joints (IK)",
+        "channels": "Channels",
+    }
+    fig.suptitle(
+        f"{titles.get(tag, tag)}: original (red, P_M = {t.robot_period:.4f} s) and retimed "
+        f"(blue, P_S = {t.line_period:.4f} s)\none cycle and on to the first die-area entry; "
+        "retimed die areas shaded",
+        fontsize=10,
+    )
+    return fig
+
+
+def _interference_figure(plt, inter, result):
+    fig, axes = plt.subplots(len(inter), 1, figsize=(10, 3.2 * len(inter)), squeeze=False)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.45)
+    for ax, (name, data) in zip(axes[:, 0], inter.items(), strict=True):
+        ax.plot(
+            data["time"], data["underside"], color="tab:gray", lw=1.5, label="upper die underside"
+        )
+        ax.plot(
+            data["time"],
+            data["robot_top"],
+            color="tab:blue",
+            lw=1.2,
+            label="highest robot point in the footprint",
+        )
+        gap = data["underside"] - data["robot_top"]
+        if np.any(np.isfinite(gap)):
+            k = int(np.nanargmin(gap))
+            ax.annotate(
+                f"closest {gap[k]:.3f} m",
+                (data["time"][k], data["robot_top"][k]),
+                textcoords="offset points",
+                xytext=(8, -14),
+                fontsize=8,
+            )
+        ax.set_title(name)
+        ax.set_ylabel("z [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8)
+    axes[-1, 0].set_xlabel("line time t [s]")
+    fig.suptitle(
+        "Interference diagram: each upper die against the retimed robot over one line period"
+    )
+    return fig
