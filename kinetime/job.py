@@ -27,7 +27,7 @@ class Job:
         cell: the cell file's content, command-line overrides applied.
         urdf: the robot, or None for the robot-free form.
         dt: output step [s], or None for the input's.
-        limits: name -> {"a_max", "j_max"} from a limits file.
+        limits: name -> {"a_max", "j_max"} from ``--limits`` (else the cell's file serves).
         out_dir: where the outputs go.
         package_dirs: where ``package://`` URIs resolve.
     """
@@ -107,8 +107,10 @@ def job_from_args(args: argparse.Namespace) -> Job:
             "no line period given; pass --line-period S or set line_period in cell.toml",
             str(cell_path),
         )
-    limits_path = getattr(args, "limits", None) or cell.limits
+    limits_path = getattr(args, "limits", None)
     limits = read_limits_file(limits_path) if limits_path else None
+    if cell.limits is not None and limits is None:
+        read_limits_file(cell.limits)  # checked now, before any stage runs
     out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
     if out_dir.resolve() == traj_path.parent.resolve():
         raise ConfigError("the output folder is the input's folder; choose another --out", "--out")

@@ -125,7 +125,8 @@ def retime(
         die_areas: sample windows whose timing is kept.
         districts: per-district parameters, in cycle order after ``die_areas[0]``.
         dt: output grid step [s]; default the input's t_M.
-        limits: name -> {"a_max", "j_max"}; others default to the original's peaks x margin.
+        limits: name -> {"a_max", "j_max"}; default the cell's limits file; names neither
+            gives default to the original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
         progress: called with a short line per stage.
     """
@@ -146,6 +147,10 @@ def retime(
     if cell.line_period is None:
         raise ConfigError("no line period given; pass --line-period S or set line_period", "cell")
     dt_out = _output_step(dt, trajectory.dt)
+    if limits is None and cell.limits is not None:
+        from .limits import read_limits_file
+
+        limits = read_limits_file(cell.limits)
     if robot is not None and roles is None:
         roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
     problem = prepare(trajectory, cell, robot, roles, limits)

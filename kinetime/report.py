@@ -131,6 +131,23 @@ def report_text(doc: dict) -> str:
             f"  {doc['refit']['ignored_samples']} samples ignored before the refit; the largest "
             f"move {disp[worst]:.3g} {units.get(worst, '')} ({worst})".rstrip()
         )
+    tuning = doc.get("tuning")
+    if tuning:
+        lines += [
+            "",
+            f"Step 7 search: {tuning['candidates']} candidates "
+            f"({tuning['candidates_with_ik']} with IK) in {tuning['seconds']:.2f} s; "
+            f"kept: {tuning['kept']}",
+            f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
+            f"given {tuning['f2_score_given']:.4f}",
+        ]
+        for row in tuning["districts"]:
+            c, g = row["chosen"], row["given"]
+            lines.append(
+                f"  district {row['district']}: sigma {c['sigma']:.3f} mu {c['mu']:.2f} ignore "
+                f"{c['ignore']}  (given: sigma {g['sigma']:.3f} mu {g['mu']:.2f} "
+                f"ignore {g['ignore']})"
+            )
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
     for title, key in (("channels", "channels"), ("joints", "joints")):
         if key in doc:

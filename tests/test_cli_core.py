@@ -32,7 +32,14 @@ def test_writes_the_outputs_and_the_report_keys(case, capsys):
     out = case.parent / "out"
     code = main(["retime", str(case), "--out", str(out), "-q"])
     assert code in (0, 1)
-    assert sorted(p.name for p in out.iterdir()) == ["report.json", "report.txt", "retimed.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "plots",
+        "report.json",
+        "report.txt",
+        "retimed.csv",
+    ]
+    assert [p.name for p in (out / "plots").iterdir()] == ["channels.png"]
+    assert (out / "plots" / "channels.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     doc = json.loads((out / "report.json").read_text())
     p = doc["period"]
     assert p["robot"] == pytest.approx(P_M_PAPER)
@@ -61,7 +68,7 @@ def test_writes_the_outputs_and_the_report_keys(case, capsys):
 
 
 def test_default_out_and_dt_option(case):
-    code = main(["retime", str(case), "--dt", "0.002", "-q", "--line-period", "6.0"])
+    code = main(["retime", str(case), "--dt", "0.002", "-q", "--line-period", "6.0", "--no-plots"])
     out = case.parent / "traj-retimed"
     assert code in (0, 1)
     doc = json.loads((out / "report.json").read_text())

@@ -1,0 +1,157 @@
+"""The main job as a user meets it: the README's command on the shipped feeder5 example."""
+
+import json
+import re
+import shutil
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from kinetime.cell import read_cell
+from kinetime.cli import main
+from kinetime.problem import prepare
+from kinetime.robot import Robot
+from kinetime.roles import resolve_roles
+from kinetime.trajectory import read_trajectory
+
+EXAMPLE = ROOT / "examples" / "feeder5"
+
+
+def readme_command() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## Quick start\n+```\n(.*?)```", text, re.S).group(1).splitlines()
+    assert len(block) == 2
+    run = block[0].split("&&")[1].split()
+    assert run[:2] == ["kinetime", "retime"]
+    return run[1:]
+
+
+@pytest.fixture(scope="module")
+def example_run(tmp_path_factory):
+    """The README's command, run through main() on a copy of the repository's example."""
+    root = tmp_path_factory.mktemp("repo")
+    shutil.copytree(ROOT / "robots", root / "robots")
+    shutil.copytree(
+        EXAMPLE, root / "examples" / "feeder5", ignore=shutil.ignore_patterns("*-retimed")
+    )
+    import os
+
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        code = main([*readme_command(), "-q"])
+    finally:
+        os.chdir(cwd)
+    out = root / "examples" / "feeder5" / "traj-retimed"
+    return code, out, json.loads((out / "report.json").read_text())
+
+
+def test_the_readme_command_exits_0_and_writes_everything(example_run):
+    code, out, doc = example_run
+    assert code == 0
+    assert {p.name for p in out.iterdir()} == {"retimed.csv", "report.json", "report.txt", "plots"}
+    assert {p.name for p in (out / "plots").iterdir()} == {
+        "task.png",
+        "redundant.png",
+        "joints.png",
+        "interference.png",
+    }
+    assert doc["passed"] is True
+    assert all(doc["standards"][k]["pass"] for k in ("I", "II", "III"))
+
+
+def test_periods_and_extra_times_are_the_papers(example_run):
+    _, _, doc = example_run
+    n, p_m, p_s = 4097, 3.75, 5.6881
+    t_m = p_m / n
+    n_in = (1846 - 531) + (3552 - 2306)
+    p_d = p_s - n_in * t_m  # Eq. (3)
+    assert doc["period"]["samples"] == n
+    assert doc["period"]["in_die_intervals"] == n_in
+    assert doc["period"]["P_d"] == pytest.approx(p_d, abs=1e-12)
+    assert doc["period"]["retimed"] == pytest.approx(p_s, abs=1e-12)
+    extra = [d["extra_time"] for d in doc["districts"]]
+    expected = [p_d * k / (n - n_in) - k * t_m for k in (460, 1076)]  # Eq. (8)
+    assert extra == pytest.approx(expected, abs=1e-12)
+    assert [round(e, 3) for e in extra] == [0.580, 1.358]  # the paper's 0.5801 and 1.3570
+    assert [(w["enter"], w["exit"]) for w in doc["die_areas"]] == [(531, 1846), (2306, 3552)]
+
+
+def test_smoothness_is_kept_for_every_channel_and_joint(example_run):
+    _, _, doc = example_run
+    for group in ("channels", "joints"):
+        for name, m in doc[group].items():
+            assert m["f1_after"] <= m["f1_before"], (group, name)
+            assert m["f2_after"] <= 1.05 * m["f2_before"], (group, name)
+    assert doc["ik"]["max_error"] < 1e-9 and doc["ik"]["failures"] == 0
+
+
+def test_retimed_csv_is_one_line_period_with_every_joint(example_run):
+    _, out, doc = example_run
+    traj = read_trajectory(out / "retimed.csv")
+    assert traj.names == ("D1", "R2", "D4", "R5", "R6", "x", "z", "pitch")
+    assert traj.dt == pytest.approx(3.75 / 4097, rel=1e-9)
+    assert traj.n_samples == int(np.ceil(5.6881 / traj.dt))
+    assert doc["standards"]["II"]["min_clearance"] >= 0.05
+
+
+def test_the_search_is_never_worse_than_the_papers_parameters(example_run):
+    _, _, doc = example_run
+    t = doc["tuning"]
+    assert t["f2_score_chosen"] <= t["f2_score_given"] + 1e-12
+    given = [r["given"] for r in t["districts"]]
+    assert given == [
+        {"mu": 0.0, "sigma": 3.2, "t_i": 8.0, "t_j": 8.0, "ignore": 200},
+        {"mu": 0.0, "sigma": 1.0, "t_i": 8.0, "t_j": 8.0, "ignore": 0},
+    ]
+
+
+def test_die_areas_from_die_area_x_fall_on_the_papers_windows():
+    cell = read_cell(EXAMPLE / "cell.toml")
+    cell = replace(cell, die_areas=())
+    traj = read_trajectory(EXAMPLE / "traj.csv")
+    robot = Robot(ROOT / "robots" / "feeder5.urdf")
+    roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
+    problem = prepare(traj, cell, robot, roles)
+    assert problem.die_areas_from == "die_area_x"
+    assert [(w.enter, w.exit) for w in problem.die_areas] == [(531, 1846), (2306, 3552)]
+
+
+def test_no_tune_runs_the_papers_parameters_exactly(tmp_path):
+    out = tmp_path / "out"
+    code = main(
+        [
+            "retime",
+            str(ROOT / "robots" / "feeder5.urdf"),
+            str(EXAMPLE / "traj.csv"),
+            "--no-tune",
+            "--out",
+            str(out),
+            "-q",
+            "--no-plots",
+        ]
+    )
+    doc = json.loads((out / "report.json").read_text())
+    assert code in (0, 1) and "tuning" not in doc
+    assert [(d["sigma"], d["ignored"]) for d in doc["districts"]] == [(3.2, 200), (1.0, 0)]
+
+
+def test_press7_example_runs(tmp_path):
+    out = tmp_path / "out"
+    code = main(
+        [
+            "retime",
+            str(ROOT / "robots" / "press7.urdf"),
+            str(ROOT / "examples" / "press7" / "traj.csv"),
+            "--out",
+            str(out),
+            "-q",
+            "--no-plots",
+        ]
+    )
+    doc = json.loads((out / "report.json").read_text())
+    assert code in (0, 1)
+    assert doc["robot"]["task"] == ["x", "y", "z", "roll", "pitch", "yaw"]
+    assert doc["robot"]["redundant"] == ["J7"] and doc["ik"]["max_error"] < 1e-9
