@@ -81,6 +81,21 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
     r.set_defaults(run=_cmd_retime)
+    v = sub.add_parser(
+        "view",
+        help="play a retimed cycle in meshcat (live, or as one standalone HTML file)",
+        description="Serve a meshcat viewer that loops the retimed cycle in real time with the "
+        "cell (dies moving with their presses, neighbours at their time shift); Ctrl-C stops it.",
+    )
+    v.add_argument("urdf", type=Path, help="the robot's URDF")
+    v.add_argument("retimed", type=Path, help="retimed.csv written by kinetime retime")
+    v.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the original)")
+    v.add_argument("--original", type=Path, help="the original trajectory: shown as a ghost")
+    v.add_argument("--html", type=Path, metavar="FILE", help="write a standalone replay, no server")
+    v.add_argument("--tool", help="tool frame")
+    v.add_argument("--package-dir", action="append", type=Path, default=[])
+    v.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
+    v.set_defaults(run=_cmd_view)
     return parser
 
 
@@ -146,6 +161,12 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         print(text, end="")
         print(f"kinetime: wrote {job.out_dir}")
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .viewing import view
+
+    return view(args)
 
 
 if __name__ == "__main__":  # pragma: no cover

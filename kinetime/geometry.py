@@ -33,6 +33,9 @@ class Body:
         radius: bounding sphere radius [m].
         points: points on the hull in the link frame [m], shape (m, 3).
         size: box edge lengths [m] (boxes only), for exact screening.
+        vertices: a mesh's vertices in its geometry frame [m], (m, 3) (meshes only).
+        faces: a mesh's triangles, (k, 3) (meshes only).
+        dims: a primitive's dimensions: box size, (radius, length), (radius,) [m].
     """
 
     name: str
@@ -44,6 +47,9 @@ class Body:
     radius: float = 0.0
     points: np.ndarray = field(repr=False, default=None)
     size: np.ndarray | None = field(repr=False, default=None)
+    vertices: np.ndarray | None = field(repr=False, default=None)
+    faces: np.ndarray | None = field(repr=False, default=None)
+    dims: tuple | None = None
 
 
 def _box_corners(size) -> np.ndarray:
@@ -73,7 +79,7 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
     import fcl
 
     local = np.asarray(local, dtype=float)
-    size = None
+    size = vertices = faces = None
     if kind == "box":
         geometry = fcl.Box(*dims)
         pts = _box_corners(dims)
@@ -86,12 +92,12 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         pts = _sphere_points(dims[0])
     elif kind == "mesh":
         geometry = fcl.BVHModel()
-        verts = np.asarray(mesh.vertices, dtype=float)
+        vertices = np.asarray(mesh.vertices, dtype=float)
         faces = np.asarray(mesh.faces, dtype=np.int64)
-        geometry.beginModel(len(verts), len(faces))
-        geometry.addSubModel(verts, faces)
+        geometry.beginModel(len(vertices), len(faces))
+        geometry.addSubModel(vertices, faces)
         geometry.endModel()
-        hull = mesh.convex_hull.vertices if len(verts) > 64 else verts
+        hull = mesh.convex_hull.vertices if len(vertices) > 64 else vertices
         pts = np.asarray(hull, dtype=float)
     else:  # pragma: no cover - callers pass known kinds
         raise ValueError(kind)
@@ -105,7 +111,10 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         radius = float(np.hypot(dims[0], 0.5 * dims[1]))
     else:
         radius = float(np.linalg.norm(pts_link - center, axis=1).max())
-    return Body(name, link, kind, geometry, local, center, radius, pts_link, size)
+    dims = None if kind == "mesh" else tuple(float(v) for v in dims)
+    return Body(
+        name, link, kind, geometry, local, center, radius, pts_link, size, vertices, faces, dims
+    )
 
 
 def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:

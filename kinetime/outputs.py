@@ -32,9 +32,10 @@ def write_outputs(
             files = write_plots(result, stage / "plots")
             progress(f"drew {len(files)} figures")
         if html:
-            from .viewer import write_replay
+            from .viewer import replay_of_result, standalone_html
 
-            write_replay(result, job, stage / "playback.html")
-            progress("wrote the standalone replay")
+            page = standalone_html(replay_of_result(result))
+            write_text_atomic(stage / "playback.html", page)
+            progress(f"wrote the standalone replay ({len(page) / 1e6:.1f} MB)")
     progress(f"wrote {job.out_dir}")
     return text

@@ -237,6 +237,7 @@ def finish(
             dt_out,
         )
         output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
+        extra["_robot"] = robot
         extra["robot"] = {
             "urdf": str(robot.urdf),
             "name": robot.name,

@@ -1,0 +1,77 @@
+"""``kinetime view``: read a retimed cycle (and the original) and replay it with its cell."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+
+import numpy as np
+
+from .cell import Cell, read_cell
+from .errors import ConfigError
+from .robot import Robot
+from .scene import build_scene
+from .spline import fit_periodic, winding
+from .trajectory import read_trajectory
+from .viewer import Player, build_replay, load, standalone_html, start_server, stop
+
+
+def view(args: argparse.Namespace) -> int:
+    robot = Robot(args.urdf, args.tool, tuple(args.package_dir))
+    retimed = read_trajectory(args.retimed)
+    missing = [j for j in robot.joint_names if j not in retimed.names]
+    if missing:
+        raise ConfigError(
+            f"has no column for joint(s) {', '.join(missing)}; give the retimed.csv that "
+            "kinetime retime wrote for this robot",
+            str(args.retimed),
+        )
+    cell_path = args.cell
+    if cell_path is None and args.original is not None:
+        beside = args.original.parent / "cell.toml"
+        cell_path = beside if beside.is_file() else None
+    cell = read_cell(cell_path) if cell_path is not None else Cell()
+    robot = robot.with_base(cell.base.matrix())
+    period = float(cell.line_period) if cell.line_period else retimed.period
+    q = retimed.select(robot.joint_names).values
+    angular = np.array([j.unit == "rad" for j in robot.joints])
+    joints = fit_periodic(retimed.times, q, period, winding(q, angular))
+    scene = build_scene(robot, joints, cell, period)
+    ghost = None
+    if args.original is not None:
+        ghost = original_scene(robot, args.original, cell)
+    replay = build_replay(scene, period, ghost=ghost)
+    if args.html is not None:
+        from .files import write_text_atomic
+
+        write_text_atomic(args.html, standalone_html(replay))
+        print(f"kinetime: wrote {args.html}")
+        return 0
+    vis = start_server()
+    try:
+        load(vis, replay)
+        print(f"kinetime: viewer at {vis.url()} (Ctrl-C stops it)", flush=True)
+        player = Player(replay, lambda path, tf: vis[path].set_transform(tf))
+        player.run(args.seconds)
+    except KeyboardInterrupt:
+        print("kinetime: stopped", file=sys.stderr)
+    finally:
+        stop(vis)
+    return 0
+
+
+def original_scene(robot: Robot, path, cell: Cell):
+    """The original cycle's robot alone (a ghost), with its period P_M [s]."""
+    from .ik import IKSolver
+    from .problem import original_joints
+    from .refit import original_spline
+    from .roles import resolve_roles
+
+    traj = read_trajectory(path)
+    roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
+    q = original_joints(traj, robot, roles, IKSolver(robot, roles.task, roles.solved), cell.ik_seed)
+    angular = np.array([j.unit == "rad" for j in robot.joints])
+    spline = original_spline(q, traj.dt, winding(q, angular))
+    bare = replace(cell, stations=(), neighbours=())
+    return build_scene(robot, spline, bare, traj.period), traj.period

@@ -1,0 +1,213 @@
+"""The replay: frames as plain data (no browser), the live server, and a real browser."""
+
+import shutil
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from kinetime.cell import read_cell
+from kinetime.pipeline import retime
+from kinetime.robot import Robot
+from kinetime.trajectory import read_trajectory
+from kinetime.viewer import Player, replay_of_result, standalone_html
+
+EXAMPLE = ROOT / "examples" / "feeder5"
+FEEDER5 = ROOT / "robots" / "feeder5.urdf"
+CHROMIUM = next(
+    (p for p in ("/usr/lib/chromium/chromium", shutil.which("chromium")) if p and Path(p).exists()),
+    None,
+)
+
+
+@pytest.fixture(scope="module")
+def result():
+    cell = read_cell(EXAMPLE / "cell.toml")
+    return retime(read_trajectory(EXAMPLE / "traj.csv"), cell, robot=Robot(FEEDER5), tune=False)
+
+
+@pytest.fixture(scope="module")
+def replay(result):
+    return replay_of_result(result, fps=20)
+
+
+def node(replay, path):
+    return [n.path for n in replay.nodes].index(path)
+
+
+def test_frames_put_every_robot_body_where_pinocchio_puts_it(result, replay):
+    robot = Robot(FEEDER5)
+    k = [0, 17, 63]
+    q = result.joints.after(replay.times[k])
+    tool = robot.link_placements(q, ["tool"])[0]
+    from kinetime.geometry import robot_bodies
+
+    local = next(b.local for b in robot_bodies(FEEDER5) if b.link == "tool")  # URDF origin
+    fix = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1.0]])  # y-axis cylinder
+    got = replay.transforms[k, node(replay, "kinetime/robot/tool")]
+    assert np.allclose(got, tool @ local @ fix, atol=1e-12)
+    boom = robot.link_placements(q, ["boom"])[0]
+    local = np.eye(4)
+    local[0, 3] = 0.6  # the boom box's centre in its link frame
+    assert np.allclose(
+        replay.transforms[k, node(replay, "kinetime/robot/boom")], boom @ local, atol=1e-12
+    )
+
+
+def test_upper_dies_at_the_crank_height_and_neighbours_at_their_shift(result, replay):
+    cell = read_cell(EXAMPLE / "cell.toml")
+    press = cell.stations[0].press
+    t = replay.times
+    z = replay.transforms[:, node(replay, "kinetime/press-1/press-1.upper_die"), 2, 3]
+    assert np.allclose(z, press.underside(t, cell.line_period) + 0.35, atol=1e-12)  # box centre
+    shift = cell.neighbours[0].time_shift
+    own = Robot(FEEDER5).link_placements(
+        result.joints.after((t + shift) % cell.line_period), ["tool"]
+    )[0]
+    nb = replay.transforms[:, node(replay, "kinetime/feeder-upstream/tool")]
+    assert np.allclose(nb[:, :3, 3], own[:, :3, 3] + [-6.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_the_original_is_a_translucent_ghost_on_its_own_clock(result, replay):
+    i = node(replay, "kinetime/original/tool")
+    assert replay.nodes[i].opacity < 1
+    q0 = result.joints.before(replay.times % result.timing.robot_period)
+    ghost = Robot(FEEDER5).link_placements(q0, ["tool"])[0]
+    assert np.allclose(replay.transforms[:, i, :3, 3], ghost[:, :3, 3], atol=1e-12)
+
+
+def test_player_runs_in_real_time_on_an_injected_clock(replay):
+    now = [0.0]
+    sent = []
+
+    def sleep(dt):
+        now[0] += dt
+
+    player = Player(
+        replay, lambda path, tf: sent.append((now[0], path)), clock=lambda: now[0], sleep=sleep
+    )
+    frames = player.run(duration=2.0)
+    step = replay.period / len(replay.times)
+    assert frames == pytest.approx(2.0 / step, abs=1)
+    assert len(sent) == frames * len(replay.nodes)
+    assert sent[-1][0] < 2.0
+
+
+def test_standalone_replay_is_one_small_file_without_network(replay):
+    page = standalone_html(replay)
+    assert len(page) < 5e6
+    import re
+
+    assert re.search(r'(src|href)="(https?:)?//', page) is None  # nothing fetched from a network
+    assert page.count("<script") >= 2 and "embedded-json" in page
+
+
+def test_kinetime_view_serves_and_stops_without_leaving_a_process(tmp_path):
+    retimed = tmp_path / "retimed.csv"
+    from kinetime.trajectory import write_trajectory
+
+    res = retime(
+        read_trajectory(EXAMPLE / "traj.csv"),
+        read_cell(EXAMPLE / "cell.toml"),
+        robot=Robot(FEEDER5),
+        tune=False,
+    )
+    write_trajectory(retimed, res.output)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "kinetime.cli",
+            "view",
+            str(FEEDER5),
+            str(retimed),
+            "--cell",
+            str(EXAMPLE / "cell.toml"),
+            "--seconds",
+            "6",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        url = line.split("viewer at ")[1].split()[0]
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert page.status == 200 and b"meshcat" in page.read().lower()
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    time.sleep(0.5)
+    with pytest.raises(OSError):
+        urllib.request.urlopen(url, timeout=2)
+
+
+@pytest.mark.skipif(
+    CHROMIUM is None, reason="no Chromium on this machine (apt-get install chromium)"
+)
+def test_real_browser_renders_the_replay_and_poses_match_pinocchio(tmp_path, result, replay):
+    from playwright.sync_api import sync_playwright
+
+    html = tmp_path / "playback.html"
+    html.write_text(standalone_html(replay))
+    args = [
+        "--no-sandbox",
+        "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+    ]
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=args, headless=True)
+        try:
+            page = browser.new_page(viewport={"width": 900, "height": 600})
+            page.goto(html.as_uri())
+            page.wait_for_function(
+                "() => window.viewer && viewer.scene_tree.find("
+                "['meshcat', 'kinetime', 'robot', 'tool']).object.children.length > 0",
+                timeout=30000,
+            )
+            page.wait_for_timeout(1500)
+            page.evaluate("() => { viewer.animator.pause(); viewer.set_dirty(); }")
+            shown = page.screenshot()
+            page.evaluate(
+                "() => { for (const who of ['robot', 'original']) "
+                "viewer.scene_tree.find(['meshcat', 'kinetime', who]).object.visible = false; "
+                "viewer.set_dirty(); }"
+            )
+            page.wait_for_timeout(300)
+            hidden = page.screenshot()
+            from io import BytesIO
+
+            from PIL import Image
+
+            a = np.asarray(Image.open(BytesIO(shown)).convert("L"), dtype=float)
+            b = np.asarray(Image.open(BytesIO(hidden)).convert("L"), dtype=float)
+            assert np.mean(np.abs(a - b) > 10) > 0.002  # the robot covers a clear share of the view
+            robot = Robot(FEEDER5)
+            for k in (5, 40):
+                t = float(replay.times[k])
+                pose = page.evaluate(
+                    """(t) => { viewer.animator.seek(t); viewer.animator.pause();
+                    const path = ['meshcat', 'kinetime', 'robot', 'tool'];
+                    const o = viewer.scene_tree.find(path).object;
+                    viewer.scene.updateMatrixWorld(true);
+                    const inv = viewer.scene.matrixWorld.clone().invert();
+                    return inv.multiply(o.matrixWorld).elements; }""",
+                    t,
+                )
+                m = np.array(pose).reshape(4, 4).T
+                fk = robot.link_placements(result.joints.after([t]), ["tool"])[0, 0]
+                assert np.abs(m[:3, 3] - fk[:3, 3]).max() < 1e-6
+        finally:
+            browser.close()
