@@ -208,7 +208,12 @@ def finish(
     grid = uniform_grid(timing.line_period, dt_out)
     on_grid = fitted_all.spline(grid)
     ch_group = make_group(
-        problem.channels, before.columns(0, n_ch), fitted.spline, problem.trajectory.dt, dt_out
+        problem.channels,
+        before.columns(0, n_ch),
+        fitted.spline,
+        problem.trajectory.dt,
+        dt_out,
+        _columns(problem.metrics, 0, n_ch),
     )
     jt_group = None
     extra: dict = {"units": problem.units}
@@ -235,6 +240,7 @@ def finish(
             joint_spline,
             problem.trajectory.dt,
             dt_out,
+            _columns(problem.metrics, n_ch, n_ch + len(names)),
         )
         output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
         extra["_robot"] = robot
@@ -269,12 +275,14 @@ def finish(
 
         scene = build_scene(robot, joint_spline, cell, timing.line_period)
         place = scene.placements(grid)
+        clock.lap("scene")
         swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period, place)
         standards["II"] = standard_two(swept)
         extra["collision"] = collision_report(swept)
         extra["_scene"] = scene
-        extra["_interference"] = interference(scene, grid, place)
         clock.lap("collision")
+        extra["_interference"] = interference(scene, grid, place)
+        clock.lap("interference")
         say(f"collision sweep: {swept.exact_queries} exact distance queries")
     extra["die_areas_from"] = problem.die_areas_from
     return RetimeResult(
@@ -335,9 +343,17 @@ def make_group(
     after: PeriodicSpline,
     dt_before: float,
     dt_after: float,
+    metrics_before: Metrics | None = None,
 ) -> Group:
-    """Measure a group of channels before and after."""
-    return Group(names, before, after, measure(before, dt_before), measure(after, dt_after))
+    """Measure a group of channels before (unless already measured) and after."""
+    mb = metrics_before if metrics_before is not None else measure(before, dt_before)
+    return Group(names, before, after, mb, measure(after, dt_after))
+
+
+def _columns(m: Metrics, start: int, stop: int) -> Metrics:
+    return Metrics(
+        *(getattr(m, f)[start:stop] for f in ("f1", "f2", "a_peak", "j_peak", "sharpness"))
+    )
 
 
 #: The FK check between output samples looks at every this many intervals.

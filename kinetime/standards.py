@@ -49,13 +49,21 @@ class Metrics:
 
 
 def measure(spline: PeriodicSpline, dt: float) -> Metrics:
-    """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness."""
+    """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness.
+
+    RMS values are exact (Gauss-Legendre on every knot span); peaks are taken at those nodes and
+    the knots; acceleration and jerk are evaluated once for both.
+    """
+    nodes, weights = spline.quadrature()
+    where = np.concatenate([nodes, spline.breakpoints()])
+    m = len(nodes)
+    acc, jerk = spline(where, 2), spline(where, 3)
     grid = np.arange(int(np.ceil(spline.period / dt - 1e-9))) * dt
     return Metrics(
-        f1=spline.rms(2),
-        f2=spline.rms(3),
-        a_peak=spline.peak(2),
-        j_peak=spline.peak(3),
+        f1=np.sqrt(weights @ acc[:m] ** 2 / spline.period),
+        f2=np.sqrt(weights @ jerk[:m] ** 2 / spline.period),
+        a_peak=np.abs(acc).max(axis=0),
+        j_peak=np.abs(jerk).max(axis=0),
         sharpness=sharpness(spline(grid, 3), dt),
     )
 

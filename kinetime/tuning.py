@@ -37,7 +37,7 @@ START_IGNORES = (0, 100, 200)
 #: Rounds of the coordinate search (steps halve each round).
 ROUNDS = 3
 #: Compute budget of the first stage [s]; it stops trying candidates past it.
-BUDGET = 0.2
+BUDGET = 0.15
 #: Candidates per district scored again with the joints from IK.
 TOP = 2
 #: The largest move of an ignored sample that a candidate may make [m or rad].

@@ -1,0 +1,38 @@
+"""The standard II sweep of one line period of the shipped example (6215 poses; the robot, two
+stations with both dies, two neighbours).
+
+Budget: 1.0 s. Run: python benchmarks/bench_sweep.py
+"""
+
+from _common import ROOT, best_of
+
+from kinetime.cell import read_cell
+from kinetime.collision import sweep
+from kinetime.pipeline import retime
+from kinetime.robot import Robot
+from kinetime.scene import build_scene
+from kinetime.trajectory import read_trajectory
+
+
+def main() -> None:
+    example = ROOT / "examples" / "feeder5"
+    cell = read_cell(example / "cell.toml")
+    robot = Robot(ROOT / "robots" / "feeder5.urdf")
+    result = retime(read_trajectory(example / "traj.csv"), cell, robot=robot)
+    grid = result.grid
+
+    def run():
+        scene = build_scene(robot, result.joints.after, cell, cell.line_period)
+        return sweep(scene, grid, cell.safety_margin, cell.pairs, cell.line_period)
+
+    seconds = best_of(run, repeat=5)
+    swept = run()
+    print(
+        f"sweep of one line period: {len(grid)} poses, {len(swept.pairs)} body pairs, "
+        f"{swept.exact_queries} exact FCL queries: {seconds:.3f} s (budget 1.0 s); "
+        f"min clearance {swept.worst.clearance:.4f} m ({swept.worst.a} ~ {swept.worst.b})"
+    )
+
+
+if __name__ == "__main__":
+    main()
