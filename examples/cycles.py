@@ -49,3 +49,21 @@ def smooth_cycle(values: np.ndarray, sigma: float) -> np.ndarray:
     freq = np.fft.rfftfreq(n)
     gain = np.exp(-0.5 * (2 * np.pi * freq * sigma) ** 2)
     return np.fft.irfft(np.fft.rfft(values, axis=0) * gain[:, None], n=n, axis=0)
+
+
+def check_limits(robot, q: np.ndarray, dt: float) -> None:
+    """Stop with a message when a joint leaves its range or exceeds its velocity limit.
+
+    Args:
+        robot: a :class:`kinetime.robot.Robot`.
+        q: joint samples, shape (n, n_joints), in the robot's joint order.
+        dt: the sample step [s].
+    """
+    speed = np.abs(np.gradient(q, dt, axis=0)).max(axis=0)
+    for i, j in enumerate(robot.joints):
+        if q[:, i].min() < j.lower or q[:, i].max() > j.upper:
+            raise SystemExit(f"{j.name} leaves its limits [{j.lower}, {j.upper}]")
+        if speed[i] > j.velocity:
+            raise SystemExit(
+                f"{j.name} peaks at {speed[i]:.2f}, over its velocity limit {j.velocity}"
+            )

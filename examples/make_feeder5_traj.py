@@ -19,7 +19,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from cycles import hermite_cycle, smooth_cycle
+from cycles import check_limits, hermite_cycle, smooth_cycle
 
 from kinetime.analytic import feeder5_fk, feeder5_ik
 from kinetime.robot import Robot
@@ -167,14 +167,7 @@ def make() -> Trajectory:
     q = land_windows(q, np.array([530.5, 1846.5, 2305.5, 3552.5]))
     dt = PERIOD / N_SAMPLES
     robot = Robot(URDF)
-    speed = np.abs(np.gradient(q, dt, axis=0)).max(axis=0)
-    for i, j in enumerate(robot.joints):
-        if q[:, i].min() < j.lower or q[:, i].max() > j.upper:
-            raise SystemExit(f"{j.name} leaves its limits [{j.lower}, {j.upper}]")
-        if speed[i] > j.velocity:
-            raise SystemExit(
-                f"{j.name} peaks at {speed[i]:.2f}, over its velocity limit {j.velocity}"
-            )
+    check_limits(robot, q, dt)
     x, z, phi = feeder5_fk(*q.T).T
     values = np.column_stack([x, z, -phi, q[:, 2], q[:, 4]])
     return Trajectory(dt, ("x", "z", "pitch", "D4", "R6"), values)

@@ -17,7 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from cycles import hermite_cycle, smooth_cycle
+from cycles import check_limits, hermite_cycle, smooth_cycle
 from scipy.optimize import least_squares
 
 from kinetime.robot import Robot
@@ -87,14 +87,7 @@ def make() -> Trajectory:
         SMOOTHING,
     )
     dt = PERIOD / N_SAMPLES
-    speed = np.abs(np.gradient(q, dt, axis=0)).max(axis=0)
-    for i, j in enumerate(robot.joints):
-        if q[:, i].min() < j.lower or q[:, i].max() > j.upper:
-            raise SystemExit(f"{j.name} leaves its limits [{j.lower}, {j.upper}]")
-        if speed[i] > j.velocity:
-            raise SystemExit(
-                f"{j.name} peaks at {speed[i]:.2f}, over its velocity limit {j.velocity}"
-            )
+    check_limits(robot, q, dt)
     return Trajectory(dt, robot.joint_names, q)
 
 
