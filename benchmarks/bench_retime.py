@@ -48,7 +48,8 @@ def main() -> None:
     stages = rows[0][3]["timing"]
     print(f"exit codes {sorted(codes)}")
     print(
-        f"compute (timing.total), 5 runs: median {total[2]:.3f} s, best {total[0]:.3f} s (budget 1.0 s)"
+        f"compute (timing.total), 5 runs: median {total[2]:.3f} s, best {total[0]:.3f} s "
+        "(budget 1.0 s)"
     )
     print("  stages of one run: " + ", ".join(f"{k} {v:.3f}" for k, v in stages.items()))
     print(f"whole command (interpreter, imports, figures): median {wall[2]:.2f} s (budget 5 s)")

@@ -75,6 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-tune", action="store_true", help="use the given district parameters exactly"
     )
     r.add_argument(
+        "--allocation",
+        choices=("normal", "optimal"),
+        default="normal",
+        help="normal: the paper's curve (searched unless --no-tune); optimal: a jerk-optimal "
+        "smooth allocation per district",
+    )
+    r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"
     )
     r.add_argument("--no-plots", action="store_true", help="do not draw the figures")

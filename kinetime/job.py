@@ -30,6 +30,7 @@ class Job:
         limits: name -> {"a_max", "j_max"} from ``--limits`` (else the cell's file serves).
         out_dir: where the outputs go.
         package_dirs: where ``package://`` URIs resolve.
+        allocation: "normal" or "optimal" (``--allocation``).
     """
 
     trajectory_path: Path
@@ -40,6 +41,7 @@ class Job:
     limits: dict[str, dict[str, float]] | None
     out_dir: Path
     package_dirs: tuple[Path, ...] = ()
+    allocation: str = "normal"
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
         """Run every stage; returns a :class:`~kinetime.pipeline.RetimeResult`."""
@@ -56,6 +58,7 @@ class Job:
             robot=robot,
             dt=self.dt,
             limits=self.limits,
+            allocation=self.allocation,
             progress=progress,
         )
 
@@ -123,4 +126,5 @@ def job_from_args(args: argparse.Namespace) -> Job:
         limits=limits,
         out_dir=out_dir,
         package_dirs=tuple(getattr(args, "package_dir", []) or []),
+        allocation=getattr(args, "allocation", "normal"),
     )

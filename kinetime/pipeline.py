@@ -108,6 +108,7 @@ def retime(
     dt: float | None = None,
     limits: dict[str, dict[str, float]] | None = None,
     tune: bool | None = None,
+    allocation: str = "normal",
     progress: Callable[[str], None] | None = None,
 ) -> RetimeResult:
     """Retime a cycle to the line period: the Python API behind ``kinetime retime``.
@@ -128,6 +129,8 @@ def retime(
         limits: name -> {"a_max", "j_max"}; default the cell's limits file; names neither
             gives default to the original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
+        allocation: "normal" (the paper's curve) or "optimal" (a jerk-optimal smooth shape
+            per district, see :mod:`~kinetime.optimal`; it replaces the search).
         progress: called with a short line per stage.
     """
     say = progress or (lambda _m: None)
@@ -158,7 +161,18 @@ def retime(
     say(f"prepared the original cycle ({trajectory.n_samples} samples)")
     tuning_report = None
     params = list(cell.districts)
-    if cell.tune:
+    if allocation not in ("normal", "optimal"):
+        raise ConfigError(
+            f"allocation {allocation!r} must be 'normal' or 'optimal'", "--allocation"
+        )
+    if allocation == "optimal":
+        from .optimal import optimise
+
+        choice = optimise(problem, params, dt_out)
+        params, tuning_report = list(choice.params), choice.report
+        clock.lap("search")
+        say(f"optimal allocation: {choice.report['candidates']} evaluations")
+    elif cell.tune:
         from .tuning import search
 
         choice = search(problem, params, dt_out)

@@ -45,6 +45,8 @@ def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> di
                 "t_i": d.params.t_i,
                 "t_j": d.params.t_j,
                 "ignored": int(d.params.ignore),
+                "allocation": "optimal" if d.params.shape else "normal",
+                "shape": list(d.params.shape),
             }
             for d in t.districts
         ],
@@ -119,6 +121,12 @@ def report_text(doc: dict) -> str:
         f"{'t_i':>6} {'t_j':>6} {'ignore':>6}",
     ]
     for d in doc["districts"]:
+        if d.get("allocation") == "optimal":
+            lines.append(
+                f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f}   "
+                f"optimal allocation, shape {', '.join(f'{c:.3f}' for c in d['shape'][1:])}"
+            )
+            continue
         lines.append(
             f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f} "
             f"{d['mu']:>6.2f} {d['sigma']:>6.3f} {d['t_i']:>6.2f} {d['t_j']:>6.2f} "

@@ -41,6 +41,8 @@ class DistrictParams:
         t_i: the curve's span to the left of 0.
         t_j: the curve's span to the right of 0.
         ignore: samples dropped on the die side of each end of the district before the refit.
+        shape: coefficients of the smooth allocation of :func:`smooth_weights` (the optimal
+            allocation); when given, they replace the normal curve.
     """
 
     mu: float = 0.0
@@ -48,6 +50,7 @@ class DistrictParams:
     t_i: float = 8.0
     t_j: float = 8.0
     ignore: int = 0
+    shape: tuple[float, ...] = ()
 
     def check(self, label: str) -> None:
         """Raise :class:`TimingError` naming ``label`` when a value is out of range."""
@@ -149,6 +152,31 @@ def normal_weights(n_intervals: int, params: DistrictParams) -> np.ndarray:
             f"[-{params.t_i}, {params.t_j}]; move mu inside the span or widen sigma"
         )
     return np.diff(cdf) / mass
+
+
+def smooth_weights(n_intervals: int, shape: tuple[float, ...] | np.ndarray) -> np.ndarray:
+    """A smooth allocation beyond the normal curve: ``w(x) ~ sin^2(pi x) exp(sum c_k P_k(2x-1))``
+    at the interval midpoints ``x = (I - 1/2) / n_k``, with Legendre polynomials P_k.
+
+    It is positive, starts and ends at zero with zero slope (so the district joins the die-area
+    timing without a jump in the intervals or their rate), and sums to 1.
+
+    Args:
+        n_intervals: n_k.
+        shape: the coefficients c_k (all zero: a raised-cosine bell).
+    """
+    x = (np.arange(n_intervals) + 0.5) / n_intervals
+    coefficients = np.asarray(shape, dtype=float)
+    log = np.polynomial.legendre.legval(2 * x - 1, coefficients) if len(coefficients) else 0 * x
+    w = np.sin(np.pi * x) ** 2 * np.exp(log - np.max(log))
+    return w / w.sum()
+
+
+def district_weights(n_intervals: int, params: DistrictParams) -> np.ndarray:
+    """The allocation of a district: its smooth shape when given, else the normal curve."""
+    if params.shape:
+        return smooth_weights(n_intervals, params.shape)
+    return normal_weights(n_intervals, params)
 
 
 def check_die_areas(die_areas: list[DieArea], n_samples: int, source: str = "die_areas") -> None:
@@ -280,7 +308,7 @@ def plan_timing(
         p.check(f"district {k} ({start}..{end})")
         n_k = end - start
         extra = p_d * n_k / district_intervals - n_k * dt
-        w = normal_weights(n_k, p)
+        w = district_weights(n_k, p)
         w.setflags(write=False)
         d = District(start, end, n_k, float(extra), p, w)
         intervals[d.interval_indices(n_samples)] += extra * w

@@ -25,7 +25,7 @@ from .errors import IKError, TimingError
 from .problem import Problem
 from .spline import _GL_NODES, _GL_WEIGHTS, DEGREE
 from .standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK, sharpness
-from .timing import District, DistrictParams, normal_weights
+from .timing import District, DistrictParams, district_weights
 
 #: Samples of the window beyond the largest ignored run on each side (inside the die areas).
 MARGIN = 80
@@ -80,7 +80,7 @@ class _Window:
     def times(self, params: DistrictParams) -> np.ndarray:
         """New times of the window's samples, 0 at the district's start [s]."""
         d, dt = self.district, self.dt
-        w = normal_weights(d.intervals, params)
+        w = district_weights(d.intervals, params)
         inside = np.concatenate([[0.0], np.cumsum(dt + d.extra_time * w)])
         before = (self.idx[self.idx < d.start] - d.start) * dt
         after = inside[-1] + (self.idx[self.idx > d.end] - d.end) * dt
@@ -182,8 +182,8 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
     base = problem.timing(given)  # the districts, their extra time, the given parameters
     m = problem.metrics
     cols = problem.measured
-    period_m, period_s = problem.trajectory.period, problem.line_period
-    totals = ((m.f1[cols] ** 2) * period_m, (m.f2[cols] ** 2) * period_m)
+    period_s = problem.line_period
+    totals = _totals(problem)
     limits = (
         np.array([problem.limits.a_max[n] for n in problem.names]),
         np.array([problem.limits.j_max[n] for n in problem.names]),
@@ -304,7 +304,7 @@ def _district_search(win, given_p, totals, limits, counts, start) -> dict:
         if p not in scored and time.perf_counter() - start < BUDGET:
             scored[p] = _score(win, p, totals, limits, counts)
 
-    add(given_p)
+    scored[given_p] = _score(win, given_p, totals, limits, counts)  # whatever the budget
     for sigma in START_SIGMAS:
         for ignore in START_IGNORES:
             add(replace(given_p, mu=0.0, sigma=sigma, ignore=min(ignore, win.ig_max)))
@@ -349,6 +349,14 @@ def _best_combination(per_district, windows, totals, m, cols, period_s):
     if best is None:
         return [g for g, _ in per_district], False
     return list(best), not best_key[0]
+
+
+def _totals(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Integral a^2 and j^2 of each measured column over the original cycle (1 for a column
+    that never moves, so relative changes stay finite)."""
+    m, cols, period = problem.metrics, problem.measured, problem.trajectory.period
+    a2, j2 = m.f1[cols] ** 2 * period, m.f2[cols] ** 2 * period
+    return np.where(a2 > 0, a2, 1.0), np.where(j2 > 0, j2, 1.0)
 
 
 def _combinations(options: list[list]) -> list[tuple]:

@@ -1,0 +1,53 @@
+"""The jerk-optimal allocation beyond the normal curve (--allocation optimal)."""
+
+import numpy as np
+import pytest
+from conftest import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
+
+from kinetime.cell import Cell
+from kinetime.optimal import optimise
+from kinetime.problem import prepare
+from kinetime.timing import DistrictParams, plan_timing, smooth_weights
+
+DT = P_M_PAPER / N_PAPER
+
+
+def test_smooth_weights_are_positive_sum_to_one_and_start_and_end_flat():
+    for shape in ((), (0.0, 0.7, -0.4, 0.2), (0.0, -2.0, 1.0)):
+        w = smooth_weights(460, shape)
+        assert np.all(w >= 0) and abs(w.sum() - 1) < 1e-14
+        assert w[0] < 1e-4 * w.max() and w[-1] < 1e-4 * w.max()
+        # zero slope at the ends: the first increments grow like x^2
+        assert w[1] / w[0] == pytest.approx(9.0, rel=0.03)
+    bell = smooth_weights(460, ())
+    assert bell[1] / bell[0] == pytest.approx(
+        (np.sin(1.5 * np.pi / 460) / np.sin(0.5 * np.pi / 460)) ** 2, rel=1e-12
+    )
+
+
+def test_increments_sum_to_the_extra_time_and_keep_the_die_areas():
+    shape = (0.0, 0.8, -0.3, 0.1, 0.05)
+    params = [DistrictParams(shape=shape), DistrictParams(shape=(0.0, -0.5))]
+    t = plan_timing(N_PAPER, DT, P_S_PAPER, WINDOWS_PAPER, params)
+    inc = t.intervals - DT
+    assert abs(inc.sum() - (P_S_PAPER - P_M_PAPER)) < 1e-12
+    assert np.all(inc >= 0)
+    die = np.r_[531:1846, 2306:3552]
+    assert np.array_equal(t.intervals[die], np.full(len(die), DT))
+    for d in t.districts:  # joins the die-area timing smoothly: increments start near zero
+        idx = d.interval_indices(N_PAPER)
+        assert inc[idx[0]] < 1e-3 * inc[idx].max() and inc[idx[-1]] < 1e-3 * inc[idx].max()
+        assert abs(inc[idx].sum() - d.extra_time) < 1e-12
+
+
+def test_beats_the_normal_curve_on_a_hand_made_case():
+    traj = smooth_cycle(channels=3)
+    cell = Cell(line_period=P_S_PAPER, die_areas=tuple(WINDOWS_PAPER))
+    problem = prepare(traj, cell)
+    choice = optimise(problem, list(PARAMS_PAPER), DT)
+    _, _, normal = problem.evaluate(list(PARAMS_PAPER))
+    _, fitted, best = problem.evaluate(list(choice.params))
+    before = problem.metrics.f2
+    assert np.sum(best.f2 / before) < np.sum(normal.f2 / before)  # smoother over the channels
+    assert choice.report["f2_score_chosen"] < choice.report["f2_score_given"]
+    assert len(fitted.ignored) == 0  # every sample keeps its value
