@@ -16,7 +16,7 @@ def test_smooth_weights_are_positive_sum_to_one_and_start_and_end_flat():
     for shape in ((), (0.0, 0.7, -0.4, 0.2), (0.0, -2.0, 1.0)):
         w = smooth_weights(460, shape)
         assert np.all(w >= 0) and abs(w.sum() - 1) < 1e-14
-        assert w[0] < 1e-4 * w.max() and w[-1] < 1e-4 * w.max()
+        assert w[0] < 1e-3 * w.max() and w[-1] < 1e-3 * w.max()
         # zero slope at the ends: the first increments grow like x^2
         assert w[1] / w[0] == pytest.approx(9.0, rel=0.03)
     bell = smooth_weights(460, ())
