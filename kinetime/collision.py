@@ -22,9 +22,9 @@ from .scene import Scene
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].
 NEAR = 0.30
 #: Golden-section steps of the continuous-time refinement around a pair's closest samples.
-REFINE_STEPS = 14
+REFINE_STEPS = 10
 #: Local minima of a pair's sampled distance that are refined in continuous time.
-REFINE_MINIMA = 3
+REFINE_MINIMA = 2
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,9 @@ START_SIGMAS = (1.0, 2.0, 3.2)
 START_IGNORES = (0, 100, 200)
 #: Rounds of the coordinate search (steps halve each round).
 ROUNDS = 3
-#: Compute budget of the first stage [s]; it stops trying candidates past it.
-BUDGET = 0.15
+#: Candidates a district's coordinate search may try (a count, not a time: the same input gives
+#: the same choice on any machine).
+MAX_CANDIDATES = 28
 #: Candidates per district scored again with the joints from IK.
 TOP = 2
 #: The largest move of an ignored sample that a candidate may make [m or rad].
@@ -134,7 +135,7 @@ class _Window:
         p = self.problem
         roles, robot = p.roles, p.robot
         n_ch = p.n_channels
-        step = dt_out or self.dt
+        step = 2 * (dt_out or self.dt)  # every other output sample: enough for the figures
         g = np.arange(t[0], t[-1], step)
         on = spline(g)
         seeds = on[:, n_ch:].copy()
@@ -199,11 +200,11 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
     for k, d in enumerate(base.districts):
         win = _Window(problem, d, _largest_ignore(problem, base, k))
         windows.append(win)
-        scored = _district_search(win, d.params, totals, limits, counts, start)
+        scored = _district_search(win, d.params, totals, limits, counts)
         # the least f2 overall, and the least rise of the worst channel (standard III is per
         # channel: a joint that hardly moves elsewhere rises most)
         by_sum = sorted(scored, key=lambda p: scored[p].key)[:TOP]
-        by_worst = sorted(scored, key=lambda p: scored[p].worst_key)[:TOP]
+        by_worst = sorted(scored, key=lambda p: scored[p].worst_key)[:1]
         finalists = list(dict.fromkeys([*by_sum, *by_worst, d.params]))
         if solver is not None:
             scored = {p: _score(win, p, totals, limits, counts, solver, dt_out) for p in finalists}
@@ -294,14 +295,14 @@ def _score(win, p, totals, limits, counts, solver=None, dt_out=None) -> _Scored:
     return _Scored(float(excess), float(np.sum(change)), rel_a2, a2, j2, moved, float(change.max()))
 
 
-def _district_search(win, given_p, totals, limits, counts, start) -> dict:
+def _district_search(win, given_p, totals, limits, counts) -> dict:
     """Coordinate search of one district's parameters; every candidate's score."""
     scored: dict[DistrictParams, _Scored] = {}
 
     def add(p: DistrictParams) -> None:
         if p.ignore > win.ig_max or p.ignore < 0 or abs(p.mu) >= 0.8 * min(p.t_i, p.t_j):
             return
-        if p not in scored and time.perf_counter() - start < BUDGET:
+        if p not in scored and len(scored) < MAX_CANDIDATES:
             scored[p] = _score(win, p, totals, limits, counts)
 
     scored[given_p] = _score(win, given_p, totals, limits, counts)  # whatever the budget
