@@ -76,11 +76,12 @@ def test_panda_seven_axes_one_redundant_fingers_held(tmp_path):
     assert np.all(
         result.column("panda_finger_joint1") == doc["robot"]["held"]["panda_finger_joint1"]
     )
-    # the redundant joint is the retimed channel, exactly
-    assert np.allclose(
-        result.column("panda_joint3"),
-        result.column("panda_joint3")[0] * 0 + result.column("panda_joint3"),
-    )
+    # the redundant joint is a retimed channel: it keeps the input's values (sample 0 at t = 0)
+    out = result.column("panda_joint3")
+    given = traj.column("panda_joint3")
+    assert out[0] == pytest.approx(given[0], abs=1e-9)
+    assert out.max() == pytest.approx(given.max(), abs=1e-4)
+    assert out.min() == pytest.approx(given.min(), abs=1e-4)
 
 
 def test_continuous_joints(tmp_path):
