@@ -7,7 +7,7 @@ Budget: 1.0 s. Run: python benchmarks/bench_sweep.py
 from _common import ROOT, best_of
 
 from kinetime.cell import read_cell
-from kinetime.collision import sweep
+from kinetime.collision import manager_minimum, sweep
 from kinetime.pipeline import retime
 from kinetime.robot import Robot
 from kinetime.scene import build_scene
@@ -31,6 +31,14 @@ def main() -> None:
         f"sweep of one line period: {len(grid)} poses, {len(swept.pairs)} body pairs, "
         f"{swept.exact_queries} exact FCL queries: {seconds:.3f} s (budget 1.0 s); "
         f"min clearance {swept.worst.clearance:.4f} m ({swept.worst.a} ~ {swept.worst.b})"
+    )
+
+    scene = build_scene(robot, result.joints.after, cell, cell.line_period)
+    seconds = best_of(lambda: manager_minimum(scene, grid), repeat=2)
+    closest = manager_minimum(scene, grid).min()
+    print(
+        f"the same poses with python-fcl's broad-phase managers (closest pair only, no per-pair "
+        f"table): {seconds:.3f} s; closest {closest:.4f} m"
     )
 
 

@@ -203,3 +203,22 @@ def test_bad_cell_files(tmp_path, doc, message):
     with pytest.raises(ConfigError) as info:
         parse_cell(doc, tmp_path / "cell.toml")
     assert message in str(info.value)
+
+
+def test_sweep_agrees_with_fcls_broad_phase_managers():
+    """Two methods: the sweep's per-pair minima against python-fcl's dynamic AABB tree managers
+    finding the closest pair at every sample, on the shipped example's cell."""
+    from kinetime.cell import read_cell
+    from kinetime.collision import manager_minimum
+    from kinetime.pipeline import retime
+    from kinetime.trajectory import read_trajectory
+
+    example = ROOT / "examples" / "feeder5"
+    cell = read_cell(example / "cell.toml")
+    res = retime(read_trajectory(example / "traj.csv"), cell, robot=Robot(FEEDER5), tune=False)
+    scene = res.extra["_scene"]
+    swept = sweep(scene, res.grid, cell.safety_margin, (), cell.line_period)
+    closest = min(p.clearance for p in swept.pairs)
+    by_managers = manager_minimum(scene, res.grid).min()
+    assert closest <= by_managers + 1e-9  # the sweep also looks between samples
+    assert by_managers - closest < 2e-3  # ... and finds the same closest approach
