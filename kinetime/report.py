@@ -115,6 +115,21 @@ def report_text(doc: dict) -> str:
         f"Robot period P_M  {p['robot']:.4f} s  ({p['samples']} samples of {p['dt'] * 1e3:.4f} ms)",
         f"Line period P_S   {p['line']:.4f} s   retimed cycle {p['retimed']:.4f} s",
         f"In-die intervals  {p['in_die_intervals']}   P_d (Eq. 3) {p['P_d']:.4f} s",
+    ]
+    windows = ", ".join(f"[{w['enter']}, {w['exit']}]" for w in doc["die_areas"])
+    found = {"die_area_x": "found from the stations' die_area_x"}.get(
+        doc.get("die_areas_from", ""), "as given"
+    )
+    lines.append(f"Die areas         {windows} ({found})")
+    robot = doc.get("robot")
+    if robot:
+        held = ", ".join(f"{k} = {v:.4g}" for k, v in robot["held"].items()) or "none"
+        lines.append(
+            f"Robot             {robot['name']} ({robot['input']} input): task "
+            f"{','.join(robot['task'])}; redundant {','.join(robot['redundant']) or 'none'}; "
+            f"IK for {','.join(robot['solved'])}; held {held}"
+        )
+    lines += [
         "",
         "Districts (Eq. 8; normal-curve allocation)",
         f"  {'start':>6} {'end':>6} {'n_k':>6} {'dP_k [s]':>9} {'mu':>6} {'sigma':>6} "
