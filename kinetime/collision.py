@@ -112,17 +112,26 @@ def _apply(place: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.matmul(points, place[:, :3, :3].transpose(0, 2, 1)) + place[:, None, :3, 3]
 
 
-def _to_box(points: np.ndarray, place: np.ndarray, body: Body) -> np.ndarray:
-    """Distance from world points (n, k, 3) to a box body placed at (n, 4, 4) -> (n, k).
-    Dies only translate (upper dies move up and down): one rotation serves every sample."""
-    frame = place @ body.local
-    rot = frame[:, :3, :3]
-    rel = points - frame[:, None, :3, 3]
-    if np.all(rot == rot[:1]):
-        loc = rel @ rot[0]
-    else:
-        loc = np.matmul(rel, rot)
-    return np.linalg.norm(np.maximum(np.abs(loc) - 0.5 * body.size, 0.0), axis=2)
+class _BoxFrames:
+    """A box body's frames over the samples: translations (n, 3) and one rotation (3, 3) when
+    it only translates (dies: the upper ones move up and down), else rotations (n, 3, 3)."""
+
+    def __init__(self, place: np.ndarray, body: Body) -> None:
+        frame = place @ body.local
+        self.t = frame[:, :3, 3]
+        rot = frame[:, :3, :3]
+        self.rot = rot[0] if np.all(rot == rot[:1]) else rot
+        self.half = 0.5 * body.size
+
+    def distance(self, points: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
+        """Distance from world points (n, k, 3) (at ``samples``, default all) -> (n, k)."""
+        t = self.t if samples is None else self.t[samples]
+        rel = points - t[:, None, :]
+        if self.rot.ndim == 2:
+            loc = rel @ self.rot
+        else:
+            loc = np.matmul(rel, self.rot if samples is None else self.rot[samples])
+        return np.linalg.norm(np.maximum(np.abs(loc) - self.half, 0.0), axis=2)
 
 
 class _Screen:
@@ -134,23 +143,27 @@ class _Screen:
         self.centers = {
             i: _apply(place[i], t.body.center[None, :])[:, 0] for i, t in enumerate(scene.tracks)
         }
+        self.boxes = {
+            i: _BoxFrames(place[i], t.body)
+            for i, t in enumerate(scene.tracks)
+            if t.body.kind == "box" and i in scene.others
+        }
 
     def coarse(self, a: int, b: int) -> np.ndarray:
         """Bound from the bodies' bounding spheres at every sample, shape (n,)."""
         ta, tb = self.scene.tracks[a].body, self.scene.tracks[b].body
-        if tb.kind == "box":
-            d = _to_box(self.centers[a][:, None, :], self.place[b], tb)[:, 0]
+        if b in self.boxes:
+            d = self.boxes[b].distance(self.centers[a][:, None, :])[:, 0]
             return np.maximum(d - ta.radius, 0.0)
         d = np.linalg.norm(self.centers[a] - self.centers[b], axis=1)
         return np.maximum(d - ta.radius - tb.radius, 0.0)
 
     def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
         """Bound from the sphere chains at the given samples, shape (len(samples),)."""
-        tb = self.scene.tracks[b].body
         ca, ra = self.covers[a]
         wa = _apply(self.place[a, samples], ca)
-        if tb.kind == "box":
-            d = _to_box(wa, self.place[b, samples], tb) - ra[None, :]
+        if b in self.boxes:
+            d = self.boxes[b].distance(wa, samples) - ra[None, :]
             return np.maximum(d.min(axis=1), 0.0)
         cb, rb = self.covers[b]
         wb = _apply(self.place[b, samples], cb)

@@ -103,20 +103,22 @@ class _Window:
         )
         if m == 0:
             drop[:] = False
-        spline = make_interp_spline(t[~drop], self.values[~drop], k=DEGREE)
-        n_ch = p.n_channels
+        # every column when IK needs the joints' samples as seeds, else the measured ones only
+        cols = slice(None) if solver is not None else self.cols
+        pick = self.cols if solver is not None else slice(None)
+        spline = make_interp_spline(t[~drop], self.values[~drop][:, cols], k=DEGREE)
+        n_ch = p.n_channels  # the channels come first in both column sets
         moved = (
             float(np.abs(spline(t[drop])[:, :n_ch] - self.values[drop, :n_ch]).max())
             if drop.any()
             else 0.0
         )
-        pos = {int(i): k for k, i in enumerate(self.idx)}
-        t0, t1 = t[pos[self.inner[0]]], t[pos[self.inner[1]]]
+        t0, t1 = t[self.inner[0] - self.idx[0]], t[self.inner[1] - self.idx[0]]
         knots = t[~drop]
         nodes, weights = _nodes(knots[(knots >= t0) & (knots <= t1)])
         grid = np.arange(t0, t1, self.dt)
-        acc, jerk = spline(nodes, 2)[:, self.cols], spline(nodes, 3)[:, self.cols]
-        jerk_grid = spline(grid, 3)[:, self.cols]
+        acc, jerk = spline(nodes, 2)[:, pick], spline(nodes, 3)[:, pick]
+        jerk_grid = spline(grid, 3)[:, pick]
         if solver is not None:
             acc, jerk, jerk_grid = self._with_ik(
                 spline, t, solver, dt_out, nodes, grid, acc, jerk, jerk_grid
