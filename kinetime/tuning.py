@@ -115,10 +115,14 @@ class _Window:
         )
         t0, t1 = t[self.inner[0] - self.idx[0]], t[self.inner[1] - self.idx[0]]
         knots = t[~drop]
-        nodes, weights = _nodes(knots[(knots >= t0) & (knots <= t1)])
+        inner = knots[(knots >= t0) & (knots <= t1)]
+        nodes, weights = _nodes(inner)
+        # one evaluation per derivative: the Gauss nodes, then a uniform grid for the sharpness
         grid = np.arange(t0, t1, self.dt)
-        acc, jerk = spline(nodes, 2)[:, pick], spline(nodes, 3)[:, pick]
-        jerk_grid = spline(grid, 3)[:, pick]
+        where = np.concatenate([nodes, grid])
+        acc = spline(where[: len(nodes)], 2)[:, pick]
+        both = spline(where, 3)[:, pick]
+        jerk, jerk_grid = both[: len(nodes)], both[len(nodes) :]
         if solver is not None:
             acc, jerk, jerk_grid = self._with_ik(
                 spline, t, solver, dt_out, nodes, grid, acc, jerk, jerk_grid
