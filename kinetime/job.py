@@ -85,6 +85,8 @@ def job_from_args(args: argparse.Namespace) -> Job:
     traj_path = Path(args.inputs[-1])
     if urdf is not None and not urdf.is_file():
         raise ConfigError("no such URDF file; give the robot's .urdf first", str(urdf))
+    if getattr(args, "html", False) and urdf is None:
+        raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     trajectory = read_trajectory(traj_path)
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
     if args.cell is not None or cell_path.is_file():

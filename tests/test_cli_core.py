@@ -98,6 +98,7 @@ def bad_cases():
         "malformed cell": ("cell", [], "cell.toml"),
         "unknown cell key": ("cell-key", [], "is not a known key"),
         "bad die-area text": (None, ["--die-area", "531-1846"], "START:END"),
+        "replay without a robot": (None, ["--html"], "a replay needs a robot"),
     }
 
 
