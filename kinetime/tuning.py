@@ -38,7 +38,7 @@ START_IGNORES = (0, 100, 200)
 ROUNDS = 3
 #: Candidates a district's coordinate search may try (a count, not a time: the same input gives
 #: the same choice on any machine).
-MAX_CANDIDATES = 28
+MAX_CANDIDATES = 22
 #: Candidates per district scored again with the joints from IK.
 TOP = 2
 #: The largest move of an ignored sample that a candidate may make [m or rad].
