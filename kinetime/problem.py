@@ -90,9 +90,7 @@ class Problem:
         """Timing, refit and metrics of the measured columns for candidate parameters."""
         timing = self.timing(params)
         fitted = self.refit(timing)
-        after = measure(
-            fitted.spline.columns(0, self.samples.shape[1]), dt_out or self.trajectory.dt
-        )
+        after = measure(fitted.spline, dt_out or self.trajectory.dt)
         return timing, fitted, _select(after, self.measured)
 
 
