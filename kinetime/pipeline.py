@@ -227,7 +227,7 @@ def finish(
         fitted.spline,
         problem.trajectory.dt,
         dt_out,
-        _columns(problem.metrics, 0, n_ch),
+        problem.metrics.take(slice(0, n_ch)),
     )
     jt_group = None
     extra: dict = {"units": problem.units}
@@ -254,7 +254,7 @@ def finish(
             joint_spline,
             problem.trajectory.dt,
             dt_out,
-            _columns(problem.metrics, n_ch, n_ch + len(names)),
+            problem.metrics.take(slice(n_ch, n_ch + len(names))),
         )
         output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
         extra["_robot"] = robot
@@ -364,12 +364,6 @@ def make_group(
     return Group(names, before, after, mb, measure(after, dt_after))
 
 
-def _columns(m: Metrics, start: int, stop: int) -> Metrics:
-    return Metrics(
-        *(getattr(m, f)[start:stop] for f in ("f1", "f2", "a_peak", "j_peak", "sharpness"))
-    )
-
-
 #: The FK check between output samples looks at every this many intervals.
 MIDPOINT_STRIDE = 4
 
@@ -404,13 +398,7 @@ def _merged(
         return pick(channels)
     redundant = set(problem.roles.redundant)
     keep = [i for i, n in enumerate(joints.names) if n not in redundant]
-    a, b = pick(channels), pick(joints)
-    return Metrics(
-        *(
-            np.concatenate([getattr(a, f), getattr(b, f)[keep]])
-            for f in ("f1", "f2", "a_peak", "j_peak", "sharpness")
-        )
-    )
+    return Metrics.concatenate([pick(channels), pick(joints).take(keep)])
 
 
 def _output_step(dt: float | None, dt_in: float) -> float:

@@ -91,11 +91,7 @@ class Problem:
         timing = self.timing(params)
         fitted = self.refit(timing)
         after = measure(fitted.spline, dt_out or self.trajectory.dt)
-        return timing, fitted, _select(after, self.measured)
-
-
-def _select(m: Metrics, idx: np.ndarray) -> Metrics:
-    return Metrics(m.f1[idx], m.f2[idx], m.a_peak[idx], m.j_peak[idx], m.sharpness[idx])
+        return timing, fitted, after.take(self.measured)
 
 
 def prepare(
@@ -164,7 +160,7 @@ def prepare(
     )
     idx = problem.measured
     names = tuple((problem.channels + problem.joint_names)[i] for i in idx)
-    m = _select(problem.metrics, idx)
+    m = problem.metrics.take(idx)
     lim = resolve_limits(names, m.a_peak, m.j_peak, limits)
     return Problem(**{**problem.__dict__, "names": names, "limits": lim})
 

@@ -206,6 +206,10 @@ class Robot:
                 q[j.iq] = v
         return q
 
+    def angular(self) -> np.ndarray:
+        """Which joints are angles [rad] (the others lengths [m]), shape (n_joints,)."""
+        return np.array([j.unit == "rad" for j in self.joints])
+
     def lower(self) -> np.ndarray:
         return np.array([j.lower for j in self.joints])
 

@@ -67,24 +67,7 @@ class PeriodicSpline:
 
     def quadrature(self) -> tuple[np.ndarray, np.ndarray]:
         """Gauss-Legendre nodes over one period and their weights [s], shapes (m,), (m,)."""
-        b = self.breakpoints()
-        half = 0.5 * np.diff(b)
-        mid = 0.5 * (b[1:] + b[:-1])
-        nodes = (mid[:, None] + half[:, None] * _GL_NODES[None, :]).ravel()
-        weights = (half[:, None] * _GL_WEIGHTS[None, :]).ravel()
-        return nodes, weights
-
-    def rms(self, order: int) -> np.ndarray:
-        """sqrt((1/P) integral over one period of (d^order/dt^order)^2 dt), shape (n_channels,)."""
-        nodes, weights = self.quadrature()
-        values = self(nodes, order)
-        return np.sqrt(weights @ values**2 / self.period)
-
-    def peak(self, order: int) -> np.ndarray:
-        """max |d^order/dt^order| over one period (knots and Gauss nodes), shape (n_channels,)."""
-        nodes, _ = self.quadrature()
-        t = np.concatenate([nodes, self.breakpoints()])
-        return np.max(np.abs(self(t, order)), axis=0)
+        return gauss_nodes(self.breakpoints())
 
 
 def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
@@ -102,6 +85,15 @@ def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
     after_last = 2 * values[-1] - values[-2]
     turns = np.round((after_last - values[0]) / (2 * np.pi))
     return np.where(np.asarray(angular, dtype=bool), turns * 2 * np.pi, 0.0)
+
+
+def gauss_nodes(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights [s] on every span between increasing ``breaks``: exact
+    for integrals of a^2 and j^2 of a quintic spline whose knots are among the breaks."""
+    half = 0.5 * np.diff(breaks)
+    mid = 0.5 * (breaks[1:] + breaks[:-1])
+    nodes = (mid[:, None] + half[:, None] * _GL_NODES[None, :]).ravel()
+    return nodes, (half[:, None] * _GL_WEIGHTS[None, :]).ravel()
 
 
 def fit_periodic(

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .limits import Limits
-from .spline import PeriodicSpline
+from .spline import PeriodicSpline, uniform_grid
 
 #: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
 F_TOLERANCE = 0.05
@@ -47,18 +47,30 @@ class Metrics:
     j_peak: np.ndarray
     sharpness: np.ndarray
 
+    def take(self, columns) -> Metrics:
+        """The figures of some channels (an index array or a slice)."""
+        return Metrics(*(getattr(self, f)[columns] for f in _FIELDS))
+
+    @staticmethod
+    def concatenate(parts: list[Metrics]) -> Metrics:
+        """The figures of several groups of channels, one after the other."""
+        return Metrics(*(np.concatenate([getattr(p, f) for p in parts]) for f in _FIELDS))
+
+
+_FIELDS = ("f1", "f2", "a_peak", "j_peak", "sharpness")
+
 
 def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness.
 
-    RMS values are exact (Gauss-Legendre on every knot span); peaks are taken at those nodes and
-    the knots; acceleration and jerk are evaluated once for both.
+    RMS values are exact (Gauss-Legendre on every knot span, :meth:`PeriodicSpline.quadrature`);
+    peaks are taken at those nodes and the knots; acceleration and jerk are evaluated once each.
     """
     nodes, weights = spline.quadrature()
     where = np.concatenate([nodes, spline.breakpoints()])
     m = len(nodes)
     acc, jerk = spline(where, 2), spline(where, 3)
-    grid = np.arange(int(np.ceil(spline.period / dt - 1e-9))) * dt
+    grid = uniform_grid(spline.period, dt)
     return Metrics(
         f1=np.sqrt(weights @ acc[:m] ** 2 / spline.period),
         f2=np.sqrt(weights @ jerk[:m] ** 2 / spline.period),

@@ -23,7 +23,7 @@ from scipy.interpolate import make_interp_spline
 
 from .errors import IKError, TimingError
 from .problem import Problem
-from .spline import _GL_NODES, _GL_WEIGHTS, DEGREE
+from .spline import DEGREE, gauss_nodes
 from .standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK, sharpness
 from .timing import District, DistrictParams, district_weights
 
@@ -116,7 +116,7 @@ class _Window:
         t0, t1 = t[self.inner[0] - self.idx[0]], t[self.inner[1] - self.idx[0]]
         knots = t[~drop]
         inner = knots[(knots >= t0) & (knots <= t1)]
-        nodes, weights = _nodes(inner)
+        nodes, weights = gauss_nodes(inner)
         # one evaluation per derivative: the Gauss nodes, then a uniform grid for the sharpness
         grid = np.arange(t0, t1, self.dt)
         where = np.concatenate([nodes, grid])
@@ -158,16 +158,10 @@ class _Window:
         return acc, jerk, jerk_grid
 
 
-def _nodes(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    half = 0.5 * np.diff(breaks)
-    mid = 0.5 * (breaks[1:] + breaks[:-1])
-    return (mid[:, None] + half[:, None] * _GL_NODES).ravel(), (half[:, None] * _GL_WEIGHTS).ravel()
-
-
 def _integrals(spline, t0: float, t1: float, cols: np.ndarray):
     knots = np.unique(spline.spline.t)
     inside = knots[(knots > t0) & (knots < t1)]
-    nodes, weights = _nodes(np.concatenate([[t0], inside, [t1]]))
+    nodes, weights = gauss_nodes(np.concatenate([[t0], inside, [t1]]))
     return weights @ spline(nodes, 2)[:, cols] ** 2, weights @ spline(nodes, 3)[:, cols] ** 2
 
 

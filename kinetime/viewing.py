@@ -6,8 +6,6 @@ import argparse
 import sys
 from dataclasses import replace
 
-import numpy as np
-
 from .cell import Cell, read_cell
 from .errors import ConfigError
 from .robot import Robot
@@ -35,8 +33,7 @@ def view(args: argparse.Namespace) -> int:
     robot = robot.with_base(cell.base.matrix())
     period = float(cell.line_period) if cell.line_period else retimed.period
     q = retimed.select(robot.joint_names).values
-    angular = np.array([j.unit == "rad" for j in robot.joints])
-    joints = fit_periodic(retimed.times, q, period, winding(q, angular))
+    joints = fit_periodic(retimed.times, q, period, winding(q, robot.angular()))
     scene = build_scene(robot, joints, cell, period)
     ghost = None
     if args.original is not None:
@@ -71,7 +68,6 @@ def original_scene(robot: Robot, path, cell: Cell):
     traj = read_trajectory(path)
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
     q = original_joints(traj, robot, roles, IKSolver(robot, roles.task, roles.solved), cell.ik_seed)
-    angular = np.array([j.unit == "rad" for j in robot.joints])
-    spline = original_spline(q, traj.dt, winding(q, angular))
+    spline = original_spline(q, traj.dt, winding(q, robot.angular()))
     bare = replace(cell, stations=(), neighbours=())
     return build_scene(robot, spline, bare, traj.period), traj.period

@@ -28,10 +28,10 @@ def test_exact_rms_of_a_sampled_sine():
     period, n = 2.0, 400
     w = 2 * np.pi / period
     t = np.arange(n) * period / n
-    s = fit_periodic(t, np.sin(w * t), period)
-    assert s.rms(2)[0] == pytest.approx(w**2 / np.sqrt(2), rel=1e-8)
-    assert s.rms(3)[0] == pytest.approx(w**3 / np.sqrt(2), rel=1e-7)
-    assert s.peak(3)[0] == pytest.approx(w**3, rel=1e-6)
+    m = measure(fit_periodic(t, np.sin(w * t), period), period / n)
+    assert m.f1[0] == pytest.approx(w**2 / np.sqrt(2), rel=1e-8)
+    assert m.f2[0] == pytest.approx(w**3 / np.sqrt(2), rel=1e-7)
+    assert m.j_peak[0] == pytest.approx(w**3, rel=1e-6)
 
 
 def test_uniform_grid_covers_one_cycle():
