@@ -6,8 +6,8 @@ Budget: 0.3 s. Run: python benchmarks/bench_ik.py
 import numpy as np
 from _common import ROOT, best_of
 
-from kinetime.ik import IKSolver
-from kinetime.robot import Robot
+from kinetime.robot.ik import IKSolver
+from kinetime.robot.model import Robot
 
 
 def main() -> None:

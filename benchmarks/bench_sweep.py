@@ -6,11 +6,11 @@ Budget: 1.0 s. Run: python benchmarks/bench_sweep.py
 
 from _common import ROOT, best_of
 
-from kinetime.cell import read_cell
-from kinetime.collision import manager_minimum, sweep
+from kinetime.cell.collision import manager_minimum, sweep
+from kinetime.cell.reader import read_cell
+from kinetime.cell.scene import build_scene
 from kinetime.pipeline import retime
-from kinetime.robot import Robot
-from kinetime.scene import build_scene
+from kinetime.robot.model import Robot
 from kinetime.trajectory import read_trajectory
 
 

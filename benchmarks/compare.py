@@ -33,11 +33,11 @@ from dataclasses import replace
 import numpy as np
 from _common import ROOT
 
-from kinetime.cell import Cell, read_cell
+from kinetime.cell.reader import Cell, read_cell
 from kinetime.problem import prepare
 from kinetime.refit import refit
-from kinetime.robot import Robot
-from kinetime.roles import resolve_roles
+from kinetime.robot.model import Robot
+from kinetime.robot.roles import resolve_roles
 from kinetime.spline import fit_periodic
 from kinetime.standards import measure
 from kinetime.timing import DieArea, DistrictParams
@@ -210,8 +210,8 @@ def ruckig_district(problem, d, duration):
 
 
 def run_case(name, problem, given) -> dict:
-    from kinetime.optimal import optimise
-    from kinetime.tuning import search
+    from kinetime.allocation.optimal import optimise
+    from kinetime.allocation.search import search
 
     dt_out = problem.trajectory.dt
     methods = {}

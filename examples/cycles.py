@@ -55,7 +55,7 @@ def check_limits(robot, q: np.ndarray, dt: float) -> None:
     """Stop with a message when a joint leaves its range or exceeds its velocity limit.
 
     Args:
-        robot: a :class:`kinetime.robot.Robot`.
+        robot: a :class:`kinetime.robot.model.Robot`.
         q: joint samples, shape (n, n_joints), in the robot's joint order.
         dt: the sample step [s].
     """

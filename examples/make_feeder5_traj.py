@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 from cycles import check_limits, hermite_cycle, smooth_cycle
+from feeder5_kinematics import feeder5_fk, feeder5_ik
 
-from kinetime.analytic import feeder5_fk, feeder5_ik
-from kinetime.robot import Robot
+from kinetime.robot.model import Robot
 from kinetime.spline import fit_periodic
 from kinetime.trajectory import Trajectory, write_trajectory
 

@@ -20,7 +20,7 @@ import numpy as np
 from cycles import check_limits, hermite_cycle, smooth_cycle
 from scipy.optimize import least_squares
 
-from kinetime.robot import Robot
+from kinetime.robot.model import Robot
 from kinetime.trajectory import Trajectory, write_trajectory
 
 URDF = Path(__file__).resolve().parents[1] / "robots" / "press7.urdf"

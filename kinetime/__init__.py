@@ -1,8 +1,9 @@
 """kinetime: local variable-period retiming of cyclic feeder-robot trajectories.
 
 The pipeline: read (:mod:`~kinetime.trajectory`), robot (:mod:`~kinetime.robot`), timing
-(:mod:`~kinetime.timing`), refit (:mod:`~kinetime.refit`), IK (:mod:`~kinetime.ik`), search
-(:mod:`~kinetime.tuning`), standards (:mod:`~kinetime.standards`, :mod:`~kinetime.collision`).
+(:mod:`~kinetime.timing`), refit (:mod:`~kinetime.refit`), IK (:mod:`~kinetime.robot.ik`),
+search (:mod:`~kinetime.allocation.search`), standards (:mod:`~kinetime.standards`,
+:mod:`~kinetime.cell.collision`).
 Heavy libraries load only when a stage needs them.
 """
 
@@ -32,7 +33,7 @@ def __getattr__(name: str):
 
         return KinetimeError
     if name == "Robot":
-        from .robot import Robot
+        from .robot.model import Robot
 
         return Robot
     if name in ("Trajectory", "read_trajectory"):
@@ -40,7 +41,7 @@ def __getattr__(name: str):
 
         return getattr(trajectory, name)
     if name == "read_cell":
-        from .cell import read_cell
+        from .cell.reader import read_cell
 
         return read_cell
     if name == "retime":

@@ -171,7 +171,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from .viewing import view
+    from .view.command import view
 
     return view(args)
 

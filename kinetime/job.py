@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .cell import Cell, read_cell
+from .cell.reader import Cell, read_cell
 from .errors import ConfigError
 from .limits import read_limits_file
 from .timing import DieArea
@@ -49,7 +49,7 @@ class Job:
 
         robot = None
         if self.urdf is not None:
-            from .robot import Robot
+            from .robot.model import Robot
 
             robot = Robot(self.urdf, self.cell.tool, self.package_dirs, self.cell.base.matrix())
         return retime(

@@ -32,7 +32,7 @@ def write_outputs(
             files = write_plots(result, stage / "plots")
             progress(f"drew {len(files)} figures")
         if html:
-            from .viewer import replay_of_result, standalone_html
+            from .view.replay import replay_of_result, standalone_html
 
             page = standalone_html(replay_of_result(result))
             write_text_atomic(stage / "playback.html", page)

@@ -11,14 +11,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .cell import Cell
+from .cell.reader import Cell
 from .errors import ConfigError
-from .ik import IKSolver
 from .limits import Limits
 from .problem import Problem, prepare
 from .refit import Refit
-from .robot import Robot
-from .roles import Roles, resolve_roles
+from .robot.ik import IKSolver
+from .robot.model import Robot
+from .robot.roles import Roles, resolve_roles
 from .spline import PeriodicSpline, fit_periodic, uniform_grid
 from .standards import Metrics, StandardResult, measure, standard_one, standard_three
 from .timing import DieArea, DistrictParams, Timing
@@ -121,7 +121,7 @@ def retime(
         trajectory: one cycle, uniformly sampled.
         cell: the cell file's content; the keyword arguments below override it.
         robot: the robot (see :class:`~kinetime.robot.Robot`), or None.
-        roles: its joints' roles (see :func:`~kinetime.roles.resolve_roles`).
+        roles: its joints' roles (see :func:`~kinetime.robot.roles.resolve_roles`).
         line_period: P_S [s].
         die_areas: sample windows whose timing is kept.
         districts: per-district parameters, in cycle order after ``die_areas[0]``.
@@ -130,7 +130,7 @@ def retime(
             gives default to the original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
         allocation: "normal" (the paper's curve) or "optimal" (a jerk-optimal smooth shape
-            per district, see :mod:`~kinetime.optimal`; it replaces the search).
+            per district, see :mod:`~kinetime.allocation.optimal`; it replaces the search).
         progress: called with a short line per stage.
     """
     say = progress or (lambda _m: None)
@@ -166,14 +166,14 @@ def retime(
             f"allocation {allocation!r} must be 'normal' or 'optimal'", "--allocation"
         )
     if allocation == "optimal":
-        from .optimal import optimise
+        from .allocation.optimal import optimise
 
         choice = optimise(problem, params, dt_out)
         params, tuning_report = list(choice.params), choice.report
         clock.lap("search")
         say(f"optimal allocation: {choice.report['candidates']} evaluations")
     elif cell.tune:
-        from .tuning import search
+        from .allocation.search import search
 
         choice = search(problem, params, dt_out)
         params, tuning_report = list(choice.params), choice.report
@@ -284,8 +284,8 @@ def finish(
     }
     clock.lap("metrics")
     if robot is not None and (cell.stations or cell.neighbours):
-        from .collision import interference, sweep
-        from .scene import build_scene
+        from .cell.collision import interference, sweep
+        from .cell.scene import build_scene
 
         scene = build_scene(robot, joint_spline, cell, timing.line_period)
         place = scene.placements(grid)

@@ -13,13 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cell import Cell
+from .cell.reader import Cell
 from .errors import TimingError
-from .ik import IKSolver
 from .limits import Limits, resolve_limits
 from .refit import Refit, original_spline, refit
-from .robot import Robot
-from .roles import Roles, joint_matrix
+from .robot.ik import IKSolver
+from .robot.model import Robot
+from .robot.roles import Roles, joint_matrix
 from .spline import PeriodicSpline, winding
 from .standards import Metrics, measure
 from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing

@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import P_M_PAPER, P_S_PAPER, smooth_cycle
+from helpers import P_M_PAPER, P_S_PAPER, smooth_cycle
 
 from kinetime.cli import main
 from kinetime.trajectory import read_trajectory, write_trajectory

@@ -3,15 +3,15 @@ the crank formula, time shifts and phases, penetrations, and bad cell files."""
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
-from kinetime.cell import Cell, Neighbour, PairRule, Pose, Solid, Station, parse_cell
-from kinetime.collision import sweep
+from kinetime.cell.collision import sweep
+from kinetime.cell.geometry import make_body, robot_bodies, solid_body
+from kinetime.cell.press import CrankPress
+from kinetime.cell.reader import Cell, Neighbour, PairRule, Pose, Solid, Station, parse_cell
+from kinetime.cell.scene import Scene, Track, build_scene
 from kinetime.errors import ConfigError
-from kinetime.geometry import make_body, robot_bodies, solid_body
-from kinetime.press import CrankPress
-from kinetime.robot import Robot
-from kinetime.scene import Scene, Track, build_scene
+from kinetime.robot.model import Robot
 from kinetime.spline import fit_periodic
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
@@ -208,8 +208,8 @@ def test_bad_cell_files(tmp_path, doc, message):
 def test_sweep_agrees_with_fcls_broad_phase_managers():
     """Two methods: the sweep's per-pair minima against python-fcl's dynamic AABB tree managers
     finding the closest pair at every sample, on the shipped example's cell."""
-    from kinetime.cell import read_cell
-    from kinetime.collision import manager_minimum
+    from kinetime.cell.collision import manager_minimum
+    from kinetime.cell.reader import read_cell
     from kinetime.pipeline import retime
     from kinetime.trajectory import read_trajectory
 

@@ -7,13 +7,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
-from kinetime.cell import read_cell
+from kinetime.cell.reader import read_cell
 from kinetime.cli import main
 from kinetime.problem import prepare
-from kinetime.robot import Robot
-from kinetime.roles import resolve_roles
+from kinetime.robot.model import Robot
+from kinetime.robot.roles import resolve_roles
 from kinetime.trajectory import read_trajectory
 
 EXAMPLE = ROOT / "examples" / "feeder5"

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from feeder5_kinematics import feeder5_fk, feeder5_ik
+from helpers import ROOT
 
-from kinetime.analytic import feeder5_fk, feeder5_ik
 from kinetime.errors import IKError
-from kinetime.ik import IKSolver
-from kinetime.robot import Robot
+from kinetime.robot.ik import IKSolver
+from kinetime.robot.model import Robot
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
 
@@ -70,7 +70,7 @@ def test_residual_decreases_quadratically(feeder5):
     for _ in range(4):
         err, jac = solver._evaluate(values, target, None)
         residuals.append(np.abs(err).max())
-        from kinetime.ik import _dls_step
+        from kinetime.robot.ik import _dls_step
 
         values[:, solver.free_index] += _dls_step(jac, err)
     assert residuals[1] < residuals[0] and residuals[2] < 10 * residuals[1] ** 2 + 1e-13

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
+from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
 
-from kinetime.cell import Cell
-from kinetime.optimal import optimise
+from kinetime.allocation.optimal import optimise
+from kinetime.cell.reader import Cell
 from kinetime.problem import prepare
 from kinetime.timing import DistrictParams, plan_timing, smooth_weights
 

@@ -4,11 +4,10 @@ import json
 
 import numpy as np
 import pytest
-from conftest import ROOT
-from robots_util import example_robot_data, joint_cycle, write_case
+from helpers import ROOT, example_robot_data, joint_cycle, write_case
 
 from kinetime.cli import main
-from kinetime.robot import Robot
+from kinetime.robot.model import Robot
 from kinetime.trajectory import read_trajectory
 
 CELL = """line_period = {period}
@@ -108,7 +107,7 @@ def test_continuous_joints(tmp_path):
     # inside die area [100, 400] the winding joint moves as it did originally (velocity to jerk
     # unchanged), and the cycle closes on itself with one turn
     from kinetime.pipeline import retime
-    from kinetime.roles import resolve_roles
+    from kinetime.robot.roles import resolve_roles
     from kinetime.timing import DieArea, DistrictParams
 
     roles = resolve_roles(robot, traj.names, ("joint2",), None, ("roll",))

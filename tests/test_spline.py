@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from conftest import P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
+from helpers import P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
 
 from kinetime.refit import original_spline, refit
 from kinetime.spline import fit_periodic, uniform_grid

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from conftest import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER
+from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER
 
 from kinetime.errors import TimingError
 from kinetime.timing import DieArea, DistrictParams, normal_weights, plan_timing

@@ -9,13 +9,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
-from kinetime.cell import read_cell
+from kinetime.cell.reader import read_cell
 from kinetime.pipeline import retime
-from kinetime.robot import Robot
+from kinetime.robot.model import Robot
 from kinetime.trajectory import read_trajectory
-from kinetime.viewer import Player, replay_of_result, standalone_html
+from kinetime.view.replay import Player, replay_of_result, standalone_html
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
@@ -45,7 +45,7 @@ def test_frames_put_every_robot_body_where_pinocchio_puts_it(result, replay):
     k = [0, 17, 63]
     q = result.joints.after(replay.times[k])
     tool = robot.link_placements(q, ["tool"])[0]
-    from kinetime.geometry import robot_bodies
+    from kinetime.cell.geometry import robot_bodies
 
     local = next(b.local for b in robot_bodies(FEEDER5) if b.link == "tool")  # URDF origin
     fix = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1.0]])  # y-axis cylinder

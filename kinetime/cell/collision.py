@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cell import PairRule
 from .geometry import Body
+from .model import PairRule
 from .scene import Scene
 
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].

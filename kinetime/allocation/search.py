@@ -21,11 +21,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from .errors import IKError, TimingError
-from .problem import Problem
-from .spline import DEGREE, gauss_nodes
-from .standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK, sharpness
-from .timing import District, DistrictParams, district_weights
+from ..errors import IKError, TimingError
+from ..problem import Problem
+from ..spline import DEGREE, gauss_nodes
+from ..standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK, sharpness
+from ..timing import District, DistrictParams, district_weights
 
 #: Samples of the window beyond the largest ignored run on each side (inside the die areas).
 MARGIN = 80
@@ -192,7 +192,7 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
     )
     solver = None
     if problem.robot is not None:
-        from .ik import IKSolver
+        from ..robot.ik import IKSolver
 
         solver = IKSolver(problem.robot, problem.roles.task, problem.roles.solved)
     counts = {"refit": 0, "ik": 0}

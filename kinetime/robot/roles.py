@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import RobotError
-from .robot import TASK_CHANNELS, Robot, Task, make_task
+from ..errors import RobotError
+from .model import Robot
+from .task import TASK_CHANNELS, Task, make_task
 
 
 @dataclass(frozen=True)

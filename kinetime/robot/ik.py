@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import IKError
-from .robot import Robot, Task, planar_angle
+from ..errors import IKError
+from .model import Robot
+from .task import Task, planar_angle
 
 #: A sample has converged when every task residual is at most this [m or rad]...
 TOLERANCE = 1e-9

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .cell import Cell
-from .errors import ConfigError
+from ..errors import ConfigError
+from ..robot.model import Robot
+from ..spline import PeriodicSpline
 from .geometry import Body, robot_bodies, solid_body
-from .robot import Robot
-from .spline import PeriodicSpline
+from .model import Cell
 
 
 @dataclass(frozen=True)

@@ -6,13 +6,13 @@ import argparse
 import sys
 from dataclasses import replace
 
-from .cell import Cell, read_cell
-from .errors import ConfigError
-from .robot import Robot
-from .scene import build_scene
-from .spline import fit_periodic, winding
-from .trajectory import read_trajectory
-from .viewer import Player, build_replay, load, standalone_html, start_server, stop
+from ..cell.reader import Cell, read_cell
+from ..cell.scene import build_scene
+from ..errors import ConfigError
+from ..robot.model import Robot
+from ..spline import fit_periodic, winding
+from ..trajectory import read_trajectory
+from .replay import Player, build_replay, load, standalone_html, start_server, stop
 
 
 def view(args: argparse.Namespace) -> int:
@@ -40,7 +40,7 @@ def view(args: argparse.Namespace) -> int:
         ghost = original_scene(robot, args.original, cell)
     replay = build_replay(scene, period, ghost=ghost)
     if args.html is not None:
-        from .files import write_text_atomic
+        from ..files import write_text_atomic
 
         write_text_atomic(args.html, standalone_html(replay))
         print(f"kinetime: wrote {args.html}")
@@ -60,10 +60,10 @@ def view(args: argparse.Namespace) -> int:
 
 def original_scene(robot: Robot, path, cell: Cell):
     """The original cycle's robot alone (a ghost), with its period P_M [s]."""
-    from .ik import IKSolver
-    from .problem import original_joints
-    from .refit import original_spline
-    from .roles import resolve_roles
+    from ..problem import original_joints
+    from ..refit import original_spline
+    from ..robot.ik import IKSolver
+    from ..robot.roles import resolve_roles
 
     traj = read_trajectory(path)
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .cell import Solid
-from .errors import ConfigError, RobotError
-from .robot import package_search_dirs
+from ..errors import ConfigError, RobotError
+from ..robot.model import package_search_dirs
+from .model import Solid
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,9 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import minimize
 
-from .problem import Problem
-from .timing import DistrictParams
-from .tuning import Choice, _largest_ignore, _params_dict, _totals, _whole_score, _Window
+from ..problem import Problem
+from ..timing import DistrictParams
+from .search import Choice, _largest_ignore, _params_dict, _totals, _whole_score, _Window
 
 #: Coefficients of the smooth shape (Legendre degrees 0 .. N-1; degree 0 only scales).
 COEFFICIENTS = 5

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigError
-from .scene import Scene
+from ..cell.scene import Scene
+from ..errors import ConfigError
 
 #: Frames per second of the replay.
 FPS = 30
@@ -247,8 +247,8 @@ class Player:
 
 def replay_of_result(result, fps: int = FPS, ghost: bool = True) -> Replay:
     """The replay of a retime: its cell scene (or the robot alone) and the original as a ghost."""
-    from .cell import Cell
-    from .scene import build_scene
+    from ..cell.reader import Cell
+    from ..cell.scene import build_scene
 
     robot = result.extra.get("_robot")
     if robot is None or result.joints is None:
