@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-from .cell.reader import Cell, read_cell
+from .cell import Cell, read_cell
 from .errors import ConfigError
 from .limits import read_limits_file
+from .resolve import apply_overrides, require_line_period, resolve_limits
 from .timing import DieArea
 from .trajectory import Trajectory, read_trajectory
 
@@ -27,7 +28,8 @@ class Job:
         cell: the cell file's content, command-line overrides applied.
         urdf: the robot, or None for the robot-free form.
         dt: output step [s], or None for the input's.
-        limits: name -> {"a_max", "j_max"} from ``--limits`` (else the cell's file serves).
+        limits: name -> {"a_max", "j_max"} from ``--limits``, else the cell's file (read here,
+            once), else None.
         out_dir: where the outputs go.
         package_dirs: where ``package://`` URIs resolve.
         allocation: "normal" or "optimal" (``--allocation``).
@@ -44,21 +46,17 @@ class Job:
     allocation: str = "normal"
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
-        """Run every stage; returns a :class:`~kinetime.pipeline.RetimeResult`."""
+        """Run every stage; returns a :class:`~kinetime.result.RetimeResult`."""
         from .pipeline import retime
 
-        robot = None
-        if self.urdf is not None:
-            from .robot.model import Robot
-
-            robot = Robot(self.urdf, self.cell.tool, self.package_dirs, self.cell.base.matrix())
         return retime(
             self.trajectory,
             self.cell,
-            robot=robot,
+            robot=self.urdf,
             dt=self.dt,
             limits=self.limits,
             allocation=self.allocation,
+            package_dirs=self.package_dirs,
             progress=progress,
         )
 
@@ -89,33 +87,19 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     trajectory = read_trajectory(traj_path)
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
-    if args.cell is not None or cell_path.is_file():
-        cell = read_cell(cell_path)
-    else:
-        cell = Cell()
-    overrides = {}
-    if args.line_period is not None:
-        overrides["line_period"] = args.line_period
-    if args.die_area:
-        overrides["die_areas"] = tuple(parse_die_area(a) for a in args.die_area)
-    if getattr(args, "no_tune", False):
-        overrides["tune"] = False
-    if getattr(args, "redundant", None):
-        overrides["redundant"] = tuple(n.strip() for n in args.redundant.split(",") if n.strip())
-    if getattr(args, "tool", None):
-        overrides["tool"] = args.tool
-    if getattr(args, "task", None):
-        overrides["task"] = tuple(n.strip() for n in args.task.split(",") if n.strip())
-    cell = replace(cell, **overrides)
-    if cell.line_period is None:
-        raise ConfigError(
-            "no line period given; pass --line-period S or set line_period in cell.toml",
-            str(cell_path),
-        )
+    cell = read_cell(cell_path) if args.cell is not None or cell_path.is_file() else Cell()
+    cell = apply_overrides(
+        cell,
+        line_period=args.line_period,
+        die_areas=[parse_die_area(a) for a in args.die_area or ()],
+        tune=False if getattr(args, "no_tune", False) else None,
+        redundant=_names(getattr(args, "redundant", None)),
+        tool=getattr(args, "tool", None),
+        task=_names(getattr(args, "task", None)),
+    )
+    require_line_period(cell, str(cell_path))
     limits_path = getattr(args, "limits", None)
-    limits = read_limits_file(limits_path) if limits_path else None
-    if cell.limits is not None and limits is None:
-        read_limits_file(cell.limits)  # checked now, before any stage runs
+    limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
     out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
     if out_dir.resolve() == traj_path.parent.resolve():
         raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
@@ -130,3 +114,10 @@ def job_from_args(args: argparse.Namespace) -> Job:
         package_dirs=tuple(getattr(args, "package_dir", []) or []),
         allocation=getattr(args, "allocation", "normal"),
     )
+
+
+def _names(text: str | None) -> tuple[str, ...] | None:
+    """``"A, B"`` -> ("A", "B"); None or empty -> None."""
+    if not text:
+        return None
+    return tuple(n.strip() for n in text.split(",") if n.strip()) or None

@@ -6,8 +6,8 @@ from collections.abc import Callable
 
 from .files import staged_folder, write_text_atomic
 from .job import Job
-from .pipeline import RetimeResult
 from .report import report_dict, report_json, report_text
+from .result import RetimeResult
 from .trajectory import format_csv
 
 
@@ -20,7 +20,7 @@ def write_outputs(
     html: bool = False,
 ) -> str:
     """Write retimed.csv, report.json, report.txt (and plots/, playback.html); return the text."""
-    doc = report_dict(result, units=result.extra.get("units"))
+    doc = report_dict(result)
     text = report_text(doc)
     with staged_folder(job.out_dir) as stage:
         write_text_atomic(stage / "retimed.csv", format_csv(result.output))

@@ -1,84 +1,41 @@
-"""The whole retime, stage by stage: timing, refit, IK, metrics, standards, collision.
+"""The whole retime, stage by stage: prepare, choose the parameters (step 7), retime the
+channels, solve the output joints, measure, judge standards I and III, check the clearances
+(standard II).
 
-:func:`retime` is the Python API the ``kinetime retime`` command is a thin shell over.
+:func:`retime` is the Python API the ``kinetime retime`` command is a thin shell over; each stage
+below is a function that takes only its part and returns typed values.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
-from .cell.reader import Cell
+from .cell.model import Cell
 from .errors import ConfigError
-from .limits import Limits
 from .problem import Problem, prepare
 from .refit import Refit
+from .resolve import apply_overrides, require_line_period, resolve_limits, resolve_robot
+from .result import CollisionCheck, Group, IKReport, RetimeResult
 from .robot.ik import IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, resolve_roles
 from .spline import PeriodicSpline, fit_periodic, uniform_grid
-from .standards import Metrics, StandardResult, measure, standard_one, standard_three
+from .standards import (
+    Metrics,
+    StandardResult,
+    measure,
+    standard_one,
+    standard_three,
+    standard_two,
+)
 from .timing import DieArea, DistrictParams, Timing
 from .trajectory import Trajectory
 
-
-@dataclass(frozen=True)
-class Group:
-    """Metrics of a group of channels (task channels, or joints) before and after.
-
-    Attributes:
-        names: channel or joint names.
-        before: the original cycle as a spline over P_M.
-        after: the retimed cycle as a spline over P_S.
-        metrics_before: f1, f2, peaks of ``before``.
-        metrics_after: the same of ``after``.
-    """
-
-    names: tuple[str, ...]
-    before: PeriodicSpline
-    after: PeriodicSpline
-    metrics_before: Metrics
-    metrics_after: Metrics
-
-
-@dataclass(frozen=True)
-class RetimeResult:
-    """What one retime produced.
-
-    Attributes:
-        timing: the new time of every sample, with the districts and their parameters.
-        refit: the retimed channels (task channels and redundant joints, or every column).
-        output: the retimed cycle on the uniform grid: every joint, then the task channels.
-        channels: metrics of the retimed channels.
-        joints: metrics of every joint (robot runs), else None.
-        limits: a_max, j_max of every channel and joint.
-        standards: "I", "II", "III" -> verdict and figures ("II" only with a cell to check).
-        extra: further report sections (ik, collision, tuning, robot), JSON-ready.
-        seconds: compute time per stage [s], and "total".
-    """
-
-    timing: Timing
-    refit: Refit
-    output: Trajectory
-    channels: Group
-    joints: Group | None
-    limits: Limits
-    standards: dict[str, StandardResult]
-    extra: dict = field(default_factory=dict)
-    seconds: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def passed(self) -> bool:
-        """True when every standard holds."""
-        return all(s.passed for s in self.standards.values())
-
-    @property
-    def grid(self) -> np.ndarray:
-        """The output times [s], shape (n_out,)."""
-        return self.output.times
+Say = Callable[[str], None]
 
 
 class _Clock:
@@ -100,7 +57,7 @@ def retime(
     trajectory: Trajectory,
     cell: Cell | None = None,
     *,
-    robot: Robot | None = None,
+    robot: Robot | str | Path | None = None,
     roles: Roles | None = None,
     line_period: float | None = None,
     die_areas: list[DieArea] | tuple[DieArea, ...] | None = None,
@@ -109,19 +66,23 @@ def retime(
     limits: dict[str, dict[str, float]] | None = None,
     tune: bool | None = None,
     allocation: str = "normal",
-    progress: Callable[[str], None] | None = None,
+    package_dirs: tuple[Path, ...] = (),
+    progress: Say | None = None,
 ) -> RetimeResult:
     """Retime a cycle to the line period: the Python API behind ``kinetime retime``.
 
     Without a robot every column is an independent axis. With one, the task channels and the
     redundant joints are retimed and IK gives the other joints at every output sample; with
-    stations or neighbours in the cell, standard II is checked with FCL.
+    stations or neighbours in the cell, standard II is checked with FCL. The cell's ``tool``,
+    ``base``, ``task``, ``hold``, ``redundant`` and ``ik_seed`` apply as in ``kinetime retime``.
 
     Args:
         trajectory: one cycle, uniformly sampled.
         cell: the cell file's content; the keyword arguments below override it.
-        robot: the robot (see :class:`~kinetime.robot.Robot`), or None.
-        roles: its joints' roles (see :func:`~kinetime.robot.roles.resolve_roles`).
+        robot: the robot (a :class:`~kinetime.robot.Robot`, whose explicitly given tool and
+            base win over the cell's, or a URDF path), or None.
+        roles: its joints' roles (default: :func:`~kinetime.robot.roles.resolve_roles` from the
+            trajectory's columns and the cell).
         line_period: P_S [s].
         die_areas: sample windows whose timing is kept.
         districts: per-district parameters, in cycle order after ``die_areas[0]``.
@@ -131,59 +92,54 @@ def retime(
         tune: choose the district parameters automatically (step 7); default the cell's.
         allocation: "normal" (the paper's curve) or "optimal" (a jerk-optimal smooth shape
             per district, see :mod:`~kinetime.allocation.optimal`; it replaces the search).
+        package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
         progress: called with a short line per stage.
     """
     say = progress or (lambda _m: None)
-    cell = cell or Cell()
+    cell = apply_overrides(
+        cell or Cell(), line_period=line_period, die_areas=die_areas, districts=districts, tune=tune
+    )
+    require_line_period(cell)
+    dt_out = _output_step(dt, trajectory.dt)
+    limits = resolve_limits(cell, limits)
+    if robot is not None:
+        robot = resolve_robot(robot, cell, package_dirs)
+        if roles is None:
+            roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
     imports = _import_stages(robot is not None and bool(cell.stations or cell.neighbours))
     clock = _Clock()
-    over = {}
-    if line_period is not None:
-        over["line_period"] = line_period
-    if die_areas is not None:
-        over["die_areas"] = tuple(die_areas)
-    if districts is not None:
-        over["districts"] = tuple(districts)
-    if tune is not None:
-        over["tune"] = tune
-    cell = replace(cell, **over)
-    if cell.line_period is None:
-        raise ConfigError("no line period given; pass --line-period S or set line_period", "cell")
-    dt_out = _output_step(dt, trajectory.dt)
-    if limits is None and cell.limits is not None:
-        from .limits import read_limits_file
-
-        limits = read_limits_file(cell.limits)
-    if robot is not None and roles is None:
-        roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
     problem = prepare(trajectory, cell, robot, roles, limits)
     clock.lap("prepare")
     say(f"prepared the original cycle ({trajectory.n_samples} samples)")
-    tuning_report = None
-    params = list(cell.districts)
+    choice = choose_parameters(problem, cell, allocation, dt_out, say)
+    if choice is not None:
+        clock.lap("search")
+    params = list(choice.params) if choice is not None else list(cell.districts)
+    result = finish(problem, params, dt_out, cell, clock, say, search=choice)
+    result.seconds["imports"] = imports
+    return result
+
+
+def choose_parameters(problem: Problem, cell: Cell, allocation: str, dt_out: float, say: Say):
+    """Step 7: the districts' parameters, or None when the cell's are used as given."""
     if allocation not in ("normal", "optimal"):
         raise ConfigError(
             f"allocation {allocation!r} must be 'normal' or 'optimal'", "--allocation"
         )
+    params = list(cell.districts)
     if allocation == "optimal":
         from .allocation.optimal import optimise
 
         choice = optimise(problem, params, dt_out)
-        params, tuning_report = list(choice.params), choice.report
-        clock.lap("search")
         say(f"optimal allocation: {choice.report['candidates']} evaluations")
-    elif cell.tune:
+        return choice
+    if cell.tune:
         from .allocation.search import search
 
         choice = search(problem, params, dt_out)
-        params, tuning_report = list(choice.params), choice.report
-        clock.lap("search")
         say(f"searched {choice.report['candidates']} parameter sets")
-    result = finish(problem, params, dt_out, cell, clock, say)
-    result.seconds["imports"] = imports
-    if tuning_report is not None:
-        result.extra["tuning"] = tuning_report
-    return result
+        return choice
+    return None
 
 
 def _import_stages(collision: bool) -> float:
@@ -204,11 +160,61 @@ def finish(
     dt_out: float,
     cell: Cell,
     clock: _Clock | None = None,
-    say: Callable[[str], None] = lambda _m: None,
+    say: Say = lambda _m: None,
+    search=None,
 ) -> RetimeResult:
-    """The retime for chosen parameters: refit, IK at every output sample, the joints refitted,
-    metrics, standards I and III, and standard II where the cell has bodies to check."""
+    """The retime for chosen parameters: retime the channels, solve and refit the joints,
+    measure, judge standards I and III, and check standard II where the cell has bodies."""
     clock = clock or _Clock()
+    timing, fitted_all, fitted = retime_channels(problem, params)
+    clock.lap("refit")
+    grid = uniform_grid(timing.line_period, dt_out)
+    on_grid = fitted_all.spline(grid)
+    n_ch = problem.n_channels
+    channels = measure_group(problem, problem.channels, 0, fitted.spline, dt_out)
+    robot, roles = problem.robot, problem.roles
+    joints, ik, joint_spline = None, None, None
+    if robot is None:
+        output = Trajectory(dt_out, problem.channels, on_grid[:, :n_ch])
+    else:
+        targets = on_grid[:, : roles.task.dim]
+        values, joint_spline, ik = solve_output_joints(
+            problem, timing, on_grid, grid, fitted.spline, clock, say
+        )
+        joints = measure_group(problem, robot.joint_names, n_ch, joint_spline, dt_out)
+        output = Trajectory(
+            dt_out, robot.joint_names + roles.task.channels, np.hstack([values, targets])
+        )
+        clock.lap("fk_check")
+    standards = judge_smoothness(problem, channels, joints)
+    clock.lap("metrics")
+    collision = None
+    if robot is not None and (cell.stations or cell.neighbours):
+        collision = check_clearance(robot, joint_spline, cell, timing.line_period, grid, clock)
+        standards["II"] = standard_two(collision.sweep)
+        say(f"collision sweep: {collision.sweep.exact_queries} exact distance queries")
+    return RetimeResult(
+        timing=timing,
+        refit=fitted,
+        output=output,
+        channels=channels,
+        joints=joints,
+        limits=problem.limits,
+        standards=standards,
+        units=problem.units,
+        die_areas_from=problem.die_areas_from,
+        robot=robot,
+        roles=roles,
+        ik=ik,
+        collision=collision,
+        search=search,
+        seconds=clock.total(),
+    )
+
+
+def retime_channels(problem: Problem, params: list[DistrictParams]) -> tuple[Timing, Refit, Refit]:
+    """Eq. (1)-(8) and the refit: the timing, the refit of every column (joints: the quick
+    estimate), and the refit of the retimed channels alone."""
     timing = problem.timing(params)
     fitted_all = problem.refit(timing)
     n_ch = problem.n_channels
@@ -217,151 +223,93 @@ def finish(
         fitted_all.ignored,
         fitted_all.ignored_displacement[:n_ch],
     )
-    before = problem.original
-    clock.lap("refit")
-    grid = uniform_grid(timing.line_period, dt_out)
-    on_grid = fitted_all.spline(grid)
-    ch_group = make_group(
-        problem.channels,
-        before.columns(0, n_ch),
-        fitted.spline,
-        problem.trajectory.dt,
-        dt_out,
-        problem.metrics.take(slice(0, n_ch)),
-    )
-    jt_group = None
-    extra: dict = {"units": problem.units}
+    return timing, fitted_all, fitted
+
+
+def solve_output_joints(
+    problem: Problem,
+    timing: Timing,
+    on_grid: np.ndarray,
+    grid: np.ndarray,
+    channel_spline: PeriodicSpline,
+    clock: _Clock,
+    say: Say,
+) -> tuple[np.ndarray, PeriodicSpline, IKReport]:
+    """IK at every output sample, the joints refitted over P_S, FK checked against the path.
+
+    Args:
+        on_grid: the refit of every column at the output times, (n_out, n_columns).
+        grid: the output times [s], (n_out,).
+        channel_spline: the retimed channels' spline.
+
+    Returns:
+        joint values (n_out, n_joints), their periodic spline, the FK check.
+    """
     robot, roles = problem.robot, problem.roles
-    if robot is None:
-        output = Trajectory(dt_out, problem.channels, on_grid[:, :n_ch])
-    else:
-        solver = IKSolver(robot, roles.task, roles.solved)
-        targets, seeds = on_grid[:, : roles.task.dim], on_grid[:, n_ch:]
-        for k, name in enumerate(roles.redundant):
-            seeds[:, robot.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
-        solved = solver.solve(targets, seeds, grid)
-        joints_out = solved.values
-        clock.lap("ik")
-        say(f"IK at {len(grid)} output samples")
-        joint_spline = fit_periodic(grid, joints_out, timing.line_period, problem.drift[n_ch:])
-        fk_error, between = fk_check(
-            robot, roles.task, joints_out, targets, grid, joint_spline, fitted.spline
-        )
-        names = robot.joint_names
-        jt_group = make_group(
-            names,
-            before.columns(n_ch, n_ch + len(names)),
-            joint_spline,
-            problem.trajectory.dt,
-            dt_out,
-            problem.metrics.take(slice(n_ch, n_ch + len(names))),
-        )
-        output = Trajectory(dt_out, names + roles.task.channels, np.hstack([joints_out, targets]))
-        extra["_robot"] = robot
-        extra["robot"] = {
-            "urdf": str(robot.urdf),
-            "name": robot.name,
-            "tool": robot.tool_name,
-            "task": list(roles.task.channels),
-            "redundant": list(roles.redundant),
-            "solved": list(roles.solved),
-            "held": roles.held,
-            "input": roles.form,
-        }
-        extra["ik"] = {
-            "max_error": fk_error,
-            "max_error_between_samples": between,
-            "failures": 0,
-            "iterations": solved.iterations,
-            "tolerance": 1e-9,
-        }
-        clock.lap("fk_check")
-    mb = _merged(ch_group, jt_group, problem)
-    ma = _merged(ch_group, jt_group, problem, after=True)
-    standards = {
-        "I": standard_one(problem.names, mb, ma, problem.limits),
-        "III": standard_three(problem.names, mb, ma, problem.limits),
-    }
-    clock.lap("metrics")
-    if robot is not None and (cell.stations or cell.neighbours):
-        from .cell.collision import interference, sweep
-        from .cell.scene import build_scene
-
-        scene = build_scene(robot, joint_spline, cell, timing.line_period)
-        place = scene.placements(grid)
-        clock.lap("scene")
-        swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period, place)
-        standards["II"] = standard_two(swept)
-        extra["collision"] = collision_report(swept)
-        extra["_scene"] = scene
-        clock.lap("collision")
-        extra["_interference"] = interference(scene, grid, place)
-        clock.lap("interference")
-        say(f"collision sweep: {swept.exact_queries} exact distance queries")
-    extra["die_areas_from"] = problem.die_areas_from
-    return RetimeResult(
-        timing,
-        fitted,
-        output,
-        ch_group,
-        jt_group,
-        problem.limits,
-        standards,
-        extra,
-        clock.total(),
+    n_ch = problem.n_channels
+    solver = IKSolver(robot, roles.task, roles.solved)
+    targets, seeds = on_grid[:, : roles.task.dim], on_grid[:, n_ch:]
+    for k, name in enumerate(roles.redundant):
+        seeds[:, robot.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
+    solved = solver.solve(targets, seeds, grid)
+    clock.lap("ik")
+    say(f"IK at {len(grid)} output samples")
+    joint_spline = fit_periodic(grid, solved.values, timing.line_period, problem.drift[n_ch:])
+    at, between = fk_check(
+        robot, roles.task, solved.values, targets, grid, joint_spline, channel_spline
     )
+    return solved.values, joint_spline, IKReport(at, between, solved.iterations, 1e-9)
 
 
-def standard_two(swept) -> StandardResult:
-    """Standard II's verdict and figures from a sweep."""
-    worst = swept.worst
-    figures = {
-        "min_clearance": None if worst is None else worst.clearance,
-        "pair": None if worst is None else [worst.a, worst.b],
-        "time": None if worst is None else worst.time,
-        "margin": swept.margin if worst is None else worst.margin,
-        "penetration": None if worst is None or worst.clearance >= 0 else -worst.clearance,
-        "failing": [[p.a, p.b] for p in swept.pairs if not p.ok],
-    }
-    return StandardResult(swept.passed, figures)
-
-
-def collision_report(swept) -> dict:
-    """The closest approach per body pair, and the rules applied."""
-    return {
-        "samples": swept.samples,
-        "exact_queries": swept.exact_queries,
-        "safety_margin": swept.margin,
-        "rules": [
-            {"a": r.a, "b": r.b, "margin": r.margin, "exclude": r.exclude, "reason": r.reason}
-            for r in swept.rules
-        ],
-        "pairs": [
-            {
-                "a": p.a,
-                "b": p.b,
-                "clearance": p.clearance,
-                "time": p.time,
-                "margin": p.margin,
-                "excluded": p.excluded,
-                "refined": p.exact,
-            }
-            for p in swept.pairs
-        ],
-    }
-
-
-def make_group(
-    names: tuple[str, ...],
-    before: PeriodicSpline,
-    after: PeriodicSpline,
-    dt_before: float,
-    dt_after: float,
-    metrics_before: Metrics | None = None,
+def measure_group(
+    problem: Problem, names: tuple[str, ...], first: int, after: PeriodicSpline, dt_out: float
 ) -> Group:
-    """Measure a group of channels before (unless already measured) and after."""
-    mb = metrics_before if metrics_before is not None else measure(before, dt_before)
-    return Group(names, before, after, mb, measure(after, dt_after))
+    """A group of columns of the problem (from column ``first``): the original's metrics, and
+    those of the retimed spline ``after``."""
+    cols = slice(first, first + len(names))
+    before = problem.original.columns(cols.start, cols.stop)
+    return Group(names, before, after, problem.metrics.take(cols), measure(after, dt_out))
+
+
+def judge_smoothness(
+    problem: Problem, channels: Group, joints: Group | None
+) -> dict[str, StandardResult]:
+    """Standards I and III over the measured names: the channels, then the joints that are not
+    channels (the redundant joints are channels)."""
+    if joints is None:
+        before, after = channels.metrics_before, channels.metrics_after
+    else:
+        redundant = set(problem.roles.redundant)
+        keep = [i for i, n in enumerate(joints.names) if n not in redundant]
+        before = Metrics.concatenate([channels.metrics_before, joints.metrics_before.take(keep)])
+        after = Metrics.concatenate([channels.metrics_after, joints.metrics_after.take(keep)])
+    return {
+        "I": standard_one(problem.names, before, after, problem.limits),
+        "III": standard_three(problem.names, before, after, problem.limits),
+    }
+
+
+def check_clearance(
+    robot: Robot,
+    joints: PeriodicSpline,
+    cell: Cell,
+    line_period: float,
+    grid: np.ndarray,
+    clock: _Clock,
+) -> CollisionCheck:
+    """Standard II's sweep: the scene over one line period, every body pair's closest
+    approach, and the interference diagram's data."""
+    from .cell.collision import interference, sweep
+    from .cell.scene import build_scene
+
+    scene = build_scene(robot, joints, cell, line_period)
+    place = scene.placements(grid)
+    clock.lap("scene")
+    swept = sweep(scene, grid, cell.safety_margin, cell.pairs, line_period, place)
+    clock.lap("collision")
+    data = interference(scene, grid, place)
+    clock.lap("interference")
+    return CollisionCheck(scene, swept, data)
 
 
 #: The FK check between output samples looks at every this many intervals.
@@ -387,18 +335,6 @@ def _wrap_task(diff: np.ndarray, task) -> np.ndarray:
     diff = diff.copy()
     diff[:, k:] = (diff[:, k:] + np.pi) % (2 * np.pi) - np.pi
     return diff
-
-
-def _merged(
-    channels: Group, joints: Group | None, problem: Problem, after: bool = False
-) -> Metrics:
-    """Metrics of the measured names: the channels, then the joints that are not channels."""
-    pick = (lambda g: g.metrics_after) if after else (lambda g: g.metrics_before)
-    if joints is None:
-        return pick(channels)
-    redundant = set(problem.roles.redundant)
-    keep = [i for i, n in enumerate(joints.names) if n not in redundant]
-    return Metrics.concatenate([pick(channels), pick(joints).take(keep)])
 
 
 def _output_step(dt: float | None, dt_in: float) -> float:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .files import write_atomic
-from .pipeline import RetimeResult
+from .result import RetimeResult
 
 ROWS = (
     ("displacement", 0, ""),
@@ -31,21 +31,21 @@ def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     folder = Path(folder)
-    units = result.extra.get("units", {})
-    robot = result.extra.get("robot")
+    units = result.units
+    roles = result.roles
     groups = []
-    if robot is None:
+    if roles is None:
         groups.append(("channels", list(result.channels.names), result.channels))
     else:
-        groups.append(("task", robot["task"], result.channels))
-        if robot["redundant"]:
-            groups.append(("redundant", robot["redundant"], result.channels))
-        groups.append(("joints", robot["solved"], result.joints))
+        groups.append(("task", list(roles.task.channels), result.channels))
+        if roles.redundant:
+            groups.append(("redundant", list(roles.redundant), result.channels))
+        groups.append(("joints", list(roles.solved), result.joints))
     written = []
     for tag, names, group in groups:
         fig = _motion_figure(plt, result, group, names, units, tag)
         written.append(_save(plt, fig, folder / f"{tag}.png"))
-    inter = result.extra.get("_interference")
+    inter = result.collision.interference if result.collision is not None else None
     if inter:
         written.append(
             _save(plt, _interference_figure(plt, inter, result), folder / "interference.png")

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
 import numpy as np
 
-from .pipeline import Group, RetimeResult
+from .result import Group, RetimeResult
 
 _METRIC_KEYS = (
     ("f1", "f1"),
@@ -18,7 +19,7 @@ _METRIC_KEYS = (
 )
 
 
-def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> dict:
+def report_dict(result: RetimeResult) -> dict:
     """The machine-readable report: the keys of DESIGN.md, and more."""
     t = result.timing
     doc = {
@@ -67,10 +68,56 @@ def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> di
     }
     if result.joints is not None:
         doc["joints"] = _group(result.joints, result)
-    doc.update({k: v for k, v in result.extra.items() if not k.startswith("_")})
-    if units:
-        doc["units"] = units
+    doc["units"] = result.units
+    if result.robot is not None:
+        doc["robot"] = _robot(result)
+    if result.ik is not None:
+        doc["ik"] = dataclasses.asdict(result.ik)
+    if result.collision is not None:
+        doc["collision"] = _collision(result.collision.sweep)
+    if result.search is not None:
+        doc["tuning"] = result.search.report
+    doc["die_areas_from"] = result.die_areas_from
     return _clean(doc)
+
+
+def _robot(result: RetimeResult) -> dict:
+    robot, roles = result.robot, result.roles
+    return {
+        "urdf": str(robot.urdf),
+        "name": robot.name,
+        "tool": robot.tool_name,
+        "task": list(roles.task.channels),
+        "redundant": list(roles.redundant),
+        "solved": list(roles.solved),
+        "held": roles.held,
+        "input": roles.form,
+    }
+
+
+def _collision(swept) -> dict:
+    """The closest approach per body pair, and the rules applied."""
+    return {
+        "samples": swept.samples,
+        "exact_queries": swept.exact_queries,
+        "safety_margin": swept.margin,
+        "rules": [
+            {"a": r.a, "b": r.b, "margin": r.margin, "exclude": r.exclude, "reason": r.reason}
+            for r in swept.rules
+        ],
+        "pairs": [
+            {
+                "a": p.a,
+                "b": p.b,
+                "clearance": p.clearance,
+                "time": p.time,
+                "margin": p.margin,
+                "excluded": p.excluded,
+                "refined": p.exact,
+            }
+            for p in swept.pairs
+        ],
+    }
 
 
 def _group(group: Group, result: RetimeResult) -> dict:

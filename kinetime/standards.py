@@ -4,6 +4,8 @@
 - Standard I: no sharp point on the velocity curve. On the uniform output grid the jerk stays within
   j_max, and no jerk sample stands far above its neighbourhood (the "sharpness": |j| over the local
   RMS of j in a window of +-SHARPNESS_WINDOW seconds).
+- Standard II (the verdict; the sweep is :mod:`~kinetime.cell.collision`): every body pair's
+  clearance at least its margin.
 - Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |a| <= a_max,
   |j| <= j_max.
 """
@@ -186,3 +188,21 @@ def _ratio(after: float, before: float, scale: float) -> float | None:
     if before <= STILL * scale:
         return None if after <= STILL_AFTER * scale else float("inf")
     return float(after / before)
+
+
+def standard_two(swept) -> StandardResult:
+    """Standard II: every body pair's clearance at least its margin over one line period.
+
+    Args:
+        swept: a :class:`~kinetime.cell.collision.SweepResult`.
+    """
+    worst = swept.worst
+    figures = {
+        "min_clearance": None if worst is None else worst.clearance,
+        "pair": None if worst is None else [worst.a, worst.b],
+        "time": None if worst is None else worst.time,
+        "margin": swept.margin if worst is None else worst.margin,
+        "penetration": None if worst is None or worst.clearance >= 0 else -worst.clearance,
+        "failing": [[p.a, p.b] for p in swept.pairs if not p.ok],
+    }
+    return StandardResult(swept.passed, figures)

@@ -216,7 +216,7 @@ def test_sweep_agrees_with_fcls_broad_phase_managers():
     example = ROOT / "examples" / "feeder5"
     cell = read_cell(example / "cell.toml")
     res = retime(read_trajectory(example / "traj.csv"), cell, robot=Robot(FEEDER5), tune=False)
-    scene = res.extra["_scene"]
+    scene = res.collision.scene
     swept = sweep(scene, res.grid, cell.safety_margin, (), cell.line_period)
     closest = min(p.clearance for p in swept.pairs)
     by_managers = manager_minimum(scene, res.grid).min()

@@ -66,6 +66,8 @@ class Robot:
         self.urdf = Path(urdf)
         #: the robot's base in the world frame (4x4); task channels are world coordinates
         self.base = np.eye(4) if base is None else np.asarray(base, dtype=float)
+        #: whether the caller chose the tool frame and the base (else a cell may set them)
+        self.tool_given, self.base_given = tool is not None, base is not None
         self.package_dirs = package_search_dirs(self.urdf, package_dirs)
         try:
             self.model = pin.buildModelFromUrdf(str(self.urdf))
@@ -81,9 +83,21 @@ class Robot:
 
     def with_base(self, base: np.ndarray) -> Robot:
         """The same robot (model shared, data of its own) standing at another base (4x4)."""
+        other = self._copy()
+        other.base = np.asarray(base, dtype=float)
+        other.base_given = True
+        return other
+
+    def with_tool(self, tool: str) -> Robot:
+        """The same robot (model shared, data of its own) with another tool frame."""
+        other = self._copy()
+        other.tool_name, other.tool_id = self._tool_frame(tool)
+        other.tool_given = True
+        return other
+
+    def _copy(self) -> Robot:
         other = object.__new__(Robot)
         other.__dict__.update(self.__dict__)
-        other.base = np.asarray(base, dtype=float)
         other.data = self.model.createData()
         return other
 

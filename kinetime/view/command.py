@@ -6,9 +6,10 @@ import argparse
 import sys
 from dataclasses import replace
 
-from ..cell.reader import Cell, read_cell
+from ..cell import Cell, read_cell
 from ..cell.scene import build_scene
 from ..errors import ConfigError
+from ..resolve import apply_overrides, resolve_robot
 from ..robot.model import Robot
 from ..spline import fit_periodic, winding
 from ..trajectory import read_trajectory
@@ -16,7 +17,13 @@ from .replay import Player, build_replay, load, standalone_html, start_server, s
 
 
 def view(args: argparse.Namespace) -> int:
-    robot = Robot(args.urdf, args.tool, tuple(args.package_dir))
+    cell_path = args.cell
+    if cell_path is None and args.original is not None:
+        beside = args.original.parent / "cell.toml"
+        cell_path = beside if beside.is_file() else None
+    cell = read_cell(cell_path) if cell_path is not None else Cell()
+    cell = apply_overrides(cell, tool=args.tool)
+    robot = resolve_robot(args.urdf, cell, tuple(args.package_dir))
     retimed = read_trajectory(args.retimed)
     missing = [j for j in robot.joint_names if j not in retimed.names]
     if missing:
@@ -25,12 +32,6 @@ def view(args: argparse.Namespace) -> int:
             "kinetime retime wrote for this robot",
             str(args.retimed),
         )
-    cell_path = args.cell
-    if cell_path is None and args.original is not None:
-        beside = args.original.parent / "cell.toml"
-        cell_path = beside if beside.is_file() else None
-    cell = read_cell(cell_path) if cell_path is not None else Cell()
-    robot = robot.with_base(cell.base.matrix())
     period = float(cell.line_period) if cell.line_period else retimed.period
     q = retimed.select(robot.joint_names).values
     joints = fit_periodic(retimed.times, q, period, winding(q, robot.angular()))

@@ -247,14 +247,17 @@ class Player:
 
 def replay_of_result(result, fps: int = FPS, ghost: bool = True) -> Replay:
     """The replay of a retime: its cell scene (or the robot alone) and the original as a ghost."""
-    from ..cell.reader import Cell
+    from ..cell.model import Cell
     from ..cell.scene import build_scene
 
-    robot = result.extra.get("_robot")
+    robot = result.robot
     if robot is None or result.joints is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     period = result.timing.line_period
-    scene = result.extra.get("_scene") or build_scene(robot, result.joints.after, Cell(), period)
+    if result.collision is not None:
+        scene = result.collision.scene
+    else:
+        scene = build_scene(robot, result.joints.after, Cell(), period)
     original = None
     if ghost:
         original = (

@@ -1,0 +1,84 @@
+"""One resolution of a retime's inputs for every entry point.
+
+The cell file says most of a run; the command line (or the Python API's keyword arguments)
+overrides some of it. :func:`apply_overrides` is the one place that does so, and
+:func:`resolve_robot` the one place that places a robot with the cell's ``tool`` and
+``base``/``base_rpy``, so ``kinetime retime``, ``kinetime view`` and :func:`kinetime.retime`
+see the same robot, roles and limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from .cell.model import Cell
+from .errors import ConfigError
+from .timing import DieArea, DistrictParams
+
+
+def apply_overrides(
+    cell: Cell,
+    *,
+    line_period: float | None = None,
+    die_areas: list[DieArea] | tuple[DieArea, ...] | None = None,
+    districts: list[DistrictParams] | tuple[DistrictParams, ...] | None = None,
+    tune: bool | None = None,
+    redundant: tuple[str, ...] | None = None,
+    tool: str | None = None,
+    task: tuple[str, ...] | None = None,
+) -> Cell:
+    """The cell with every given (not None, not empty) override in place of the file's value."""
+    given = {
+        "line_period": line_period,
+        "die_areas": tuple(die_areas) if die_areas else None,
+        "districts": tuple(districts) if districts is not None else None,
+        "tune": tune,
+        "redundant": tuple(redundant) if redundant else None,
+        "tool": tool or None,
+        "task": tuple(task) if task else None,
+    }
+    return replace(cell, **{k: v for k, v in given.items() if v is not None})
+
+
+def require_line_period(cell: Cell, source: str | None = None) -> float:
+    """P_S [s] of the cell; raises :class:`ConfigError` (naming ``source``, else the cell's
+    file) when neither the file nor an option gives it."""
+    if cell.line_period is None:
+        where = source or (str(cell.path) if cell.path else "cell")
+        raise ConfigError(
+            "no line period given; pass --line-period S or set line_period in cell.toml", where
+        )
+    return float(cell.line_period)
+
+
+def resolve_robot(robot, cell: Cell, package_dirs: tuple[Path, ...] = ()):
+    """The robot of a run, with the cell's tool frame and base where the caller set none.
+
+    Args:
+        robot: a URDF path, or a :class:`~kinetime.robot.Robot` (its own tool or base, when
+            given explicitly, win over the cell's).
+        cell: the cell (overrides applied).
+        package_dirs: where ``package://`` URIs resolve (URDF paths only).
+
+    Returns:
+        A :class:`~kinetime.robot.Robot` standing at its base in the world.
+    """
+    from .robot.model import Robot
+
+    if not isinstance(robot, Robot):
+        return Robot(robot, cell.tool, tuple(package_dirs), cell.base.matrix())
+    if cell.tool is not None and not robot.tool_given and cell.tool != robot.tool_name:
+        robot = robot.with_tool(cell.tool)
+    if not robot.base_given and cell.base != type(cell.base)():
+        robot = robot.with_base(cell.base.matrix())
+    return robot
+
+
+def resolve_limits(cell: Cell, limits: dict | None) -> dict | None:
+    """The limits table of a run: the given one, else the cell's file read once, else None."""
+    if limits is not None or cell.limits is None:
+        return limits
+    from .limits import read_limits_file
+
+    return read_limits_file(cell.limits)

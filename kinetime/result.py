@@ -1,0 +1,130 @@
+"""What a retime produces, as typed fields: :class:`RetimeResult` and the parts it is made of.
+
+The report (:mod:`~kinetime.report`), the figures (:mod:`~kinetime.plots`) and the replay
+(:mod:`~kinetime.view.replay`) read these fields; nothing rides in a dictionary under a private
+key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .limits import Limits
+from .refit import Refit
+from .spline import PeriodicSpline
+from .standards import Metrics, StandardResult
+from .timing import Timing
+from .trajectory import Trajectory
+
+if TYPE_CHECKING:  # the heavy stages load only when a run needs them
+    from .cell.collision import SweepResult
+    from .cell.scene import Scene
+    from .robot.model import Robot
+    from .robot.roles import Roles
+
+
+@dataclass(frozen=True)
+class Group:
+    """Metrics of a group of channels (task channels, or joints) before and after.
+
+    Attributes:
+        names: channel or joint names.
+        before: the original cycle as a spline over P_M.
+        after: the retimed cycle as a spline over P_S.
+        metrics_before: f1, f2, peaks of ``before``.
+        metrics_after: the same of ``after``.
+    """
+
+    names: tuple[str, ...]
+    before: PeriodicSpline
+    after: PeriodicSpline
+    metrics_before: Metrics
+    metrics_after: Metrics
+
+
+@dataclass(frozen=True)
+class IKReport:
+    """How well the output joints meet the retimed path (FK checked against it).
+
+    Attributes:
+        max_error: the largest task-space error at the output samples [m or rad].
+        max_error_between_samples: the same halfway between output samples (joint spline
+            against channel spline) [m or rad].
+        iterations: Gauss-Newton iterations the batched solve took.
+        tolerance: the solver's convergence tolerance [m or rad].
+        failures: samples where IK failed (a failure raises, so 0 in a finished run).
+    """
+
+    max_error: float
+    max_error_between_samples: float
+    iterations: int
+    tolerance: float
+    failures: int = 0
+
+
+@dataclass(frozen=True)
+class CollisionCheck:
+    """Standard II's inputs and findings: the scene, the sweep, the interference diagram.
+
+    Attributes:
+        scene: the bodies and their placements over the line period.
+        sweep: the closest approach of every body pair.
+        interference: per upper die, its underside and the highest robot point in its
+            footprint over time (see :func:`~kinetime.cell.collision.interference`).
+    """
+
+    scene: Scene
+    sweep: SweepResult
+    interference: dict[str, dict[str, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class RetimeResult:
+    """What one retime produced.
+
+    Attributes:
+        timing: the new time of every sample, with the districts and their parameters.
+        refit: the retimed channels (task channels and redundant joints, or every column).
+        output: the retimed cycle on the uniform grid: every joint, then the task channels.
+        channels: metrics of the retimed channels.
+        joints: metrics of every joint (robot runs), else None.
+        limits: a_max, j_max of every measured channel and joint.
+        standards: "I", "II", "III" -> verdict and figures ("II" only with a cell to check).
+        units: channel or joint name -> "m", "rad" or "" (robot-free columns of unknown unit).
+        die_areas_from: "cell" (windows given) or "die_area_x" (found from the stations).
+        robot: the robot at its base, or None for a robot-free run.
+        roles: its joints' roles, or None.
+        ik: the FK check of the output joints, or None.
+        collision: standard II's scene, sweep and interference data, or None.
+        search: the step-7 choice (its parameters and report), or None when not searched.
+        seconds: compute time per stage [s], "total", and "imports" timed apart.
+    """
+
+    timing: Timing
+    refit: Refit
+    output: Trajectory
+    channels: Group
+    joints: Group | None
+    limits: Limits
+    standards: dict[str, StandardResult]
+    units: dict[str, str]
+    die_areas_from: str = "cell"
+    robot: Robot | None = None
+    roles: Roles | None = None
+    ik: IKReport | None = None
+    collision: CollisionCheck | None = None
+    search: Any = None
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        """True when every standard holds."""
+        return all(s.passed for s in self.standards.values())
+
+    @property
+    def grid(self) -> np.ndarray:
+        """The output times [s], shape (n_out,)."""
+        return self.output.times
