@@ -17,6 +17,31 @@ from .replay import Player, build_replay, load, standalone_html, start_server, s
 
 
 def view(args: argparse.Namespace) -> int:
+    """``kinetime view``: serve the replay live until Ctrl-C (or ``--seconds``), or write it
+    as one standalone page (``--html``)."""
+    replay = view_replay(args)
+    if args.html is not None:
+        from ..files import write_text_atomic
+
+        write_text_atomic(args.html, standalone_html(replay))
+        print(f"kinetime: wrote {args.html}")
+        return 0
+    vis = start_server()
+    try:
+        load(vis, replay)
+        print(f"kinetime: viewer at {vis.url()} (Ctrl-C stops it)", flush=True)
+        player = Player(replay, lambda path, tf: vis[path].set_transform(tf))
+        player.run(args.seconds)
+    except KeyboardInterrupt:
+        print("kinetime: stopped", file=sys.stderr)
+    finally:
+        stop(vis)
+    return 0
+
+
+def view_replay(args: argparse.Namespace):
+    """The replay ``kinetime view`` shows: the retimed cycle in its cell (the cell's tool, base
+    and roles resolved as ``kinetime retime`` does), and the original as a ghost if given."""
     cell_path = args.cell
     if cell_path is None and args.original is not None:
         beside = args.original.parent / "cell.toml"
@@ -39,24 +64,7 @@ def view(args: argparse.Namespace) -> int:
     ghost = None
     if args.original is not None:
         ghost = original_scene(robot, args.original, cell)
-    replay = build_replay(scene, period, ghost=ghost)
-    if args.html is not None:
-        from ..files import write_text_atomic
-
-        write_text_atomic(args.html, standalone_html(replay))
-        print(f"kinetime: wrote {args.html}")
-        return 0
-    vis = start_server()
-    try:
-        load(vis, replay)
-        print(f"kinetime: viewer at {vis.url()} (Ctrl-C stops it)", flush=True)
-        player = Player(replay, lambda path, tf: vis[path].set_transform(tf))
-        player.run(args.seconds)
-    except KeyboardInterrupt:
-        print("kinetime: stopped", file=sys.stderr)
-    finally:
-        stop(vis)
-    return 0
+    return build_replay(scene, period, ghost=ghost)
 
 
 def original_scene(robot: Robot, path, cell: Cell):
