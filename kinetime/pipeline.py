@@ -20,6 +20,7 @@ from .problem import Problem, prepare
 from .refit import Refit
 from .resolve import apply_overrides, require_line_period, resolve_limits, resolve_robot
 from .result import CollisionCheck, Group, IKReport, RetimeResult
+from .robot.ik import TOLERANCE as IK_TOLERANCE
 from .robot.ik import IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, resolve_roles
@@ -258,7 +259,7 @@ def solve_output_joints(
     at, between = fk_check(
         robot, roles.task, solved.values, targets, grid, joint_spline, channel_spline
     )
-    return solved.values, joint_spline, IKReport(at, between, solved.iterations, 1e-9)
+    return solved.values, joint_spline, IKReport(at, between, solved.iterations, IK_TOLERANCE)
 
 
 def measure_group(

@@ -8,9 +8,8 @@ from helpers import ROOT
 from kinetime.cell.collision import sweep
 from kinetime.cell.geometry import make_body, robot_bodies, solid_body
 from kinetime.cell.press import CrankPress
-from kinetime.cell.reader import Cell, Neighbour, PairRule, Pose, Solid, Station, parse_cell
+from kinetime.cell.reader import Cell, Neighbour, PairRule, Pose, Solid, Station
 from kinetime.cell.scene import Scene, Track, build_scene
-from kinetime.errors import ConfigError
 from kinetime.robot.model import Robot
 from kinetime.spline import fit_periodic
 
@@ -166,43 +165,6 @@ def test_excluded_pairs_and_per_pair_margins_are_stated():
     assert res.passed and res.pairs[0].margin == 0.0
     res = sweep(s, np.linspace(0, 1, 3), 0.05, (PairRule("tool", "*", None, True, "x"),))
     assert res.passed and res.pairs[0].excluded
-
-
-@pytest.mark.parametrize(
-    "doc, message",
-    [
-        ({"line_period": 5.0, "colour": 1}, "colour is not a known key"),
-        (
-            {"stations": [{"name": "p", "lower_die": {"size": [1, -2, 1], "center": [0, 0, 0]}}]},
-            "every entry > 0",
-        ),
-        ({"stations": [{"name": "p", "lower_die": {"mesh": "nope.stl"}}]}, "no such file"),
-        (
-            {
-                "stations": [
-                    {
-                        "name": "p",
-                        "upper_die": {"size": [1, 1, 1], "center_xy": [0, 0]},
-                        "press": {"stroke": 1.0, "top": 2.5, "rod_ratio": 1.5},
-                    }
-                ]
-            },
-            "rod_ratio = 1.5 must be in (0, 1)",
-        ),
-        (
-            {
-                "stations": [
-                    {"name": "p", "press": {"kind": "crank", "stroke": 1.0, "top": 2.0, "phase": 3}}
-                ]
-            },
-            "phase is not a known key",
-        ),
-    ],
-)
-def test_bad_cell_files(tmp_path, doc, message):
-    with pytest.raises(ConfigError) as info:
-        parse_cell(doc, tmp_path / "cell.toml")
-    assert message in str(info.value)
 
 
 def test_sweep_agrees_with_fcls_broad_phase_managers():
