@@ -69,10 +69,10 @@ def test_ik_collision_timing_and_robot(doc):
     assert doc["ik"]["max_error"] <= doc["ik"]["tolerance"]
     pairs = doc["collision"]["pairs"]
     assert pairs and all({"a", "b", "clearance", "time", "margin"} <= set(p) for p in pairs)
-    assert (
-        min(p["clearance"] for p in pairs if not p["excluded"])
-        == doc["standards"]["II"]["min_clearance"]
-    )
+    checked = [p for p in pairs if not p["excluded"]]
+    worst = min(checked, key=lambda p: p["clearance"] - p["margin"])
+    assert [worst["a"], worst["b"]] == doc["standards"]["II"]["pair"]
+    assert worst["clearance"] == doc["standards"]["II"]["min_clearance"]
     assert doc["timing"]["total"] > 0 and "imports" in doc["timing"]
     assert doc["robot"]["tool"] == "tool" and doc["robot"]["redundant"] == ["D4", "R6"]
     assert doc["units"]["x"] == "m" and doc["units"]["R2"] == "rad"
