@@ -9,6 +9,7 @@ stderr, nothing written), 3 an internal error (a bug: please report it).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -106,6 +107,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: unwind (removing any stage folder) and exit 128 + signal."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(signum)
+
+
+def _terminate(signum: int, _frame) -> None:
+    raise Terminated(signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -114,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     from .errors import KinetimeError
 
+    previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
         return args.run(args)
     except KinetimeError as exc:
@@ -122,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("kinetime: interrupted", file=sys.stderr)
         return 130
+    except Terminated as exc:
+        print(f"kinetime: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
     except Exception as exc:  # a bug, not the user's fault: one line unless -v
         if getattr(args, "verbose", False):
             raise
@@ -131,6 +148,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 class Progress:
@@ -156,14 +176,16 @@ class Progress:
 
 
 def _cmd_retime(args: argparse.Namespace) -> int:
+    from .files import OutputFolder
     from .job import job_from_args
     from .outputs import write_outputs
 
     progress = Progress(args.quiet, args.verbose)
     job = job_from_args(args)
     progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
-    result = job.run(progress)
-    text = write_outputs(result, job, progress, plots=not args.no_plots, html=args.html)
+    with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
+        result = job.run(progress)
+        text = write_outputs(result, folder, progress, plots=not args.no_plots, html=args.html)
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {job.out_dir}")

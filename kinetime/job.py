@@ -12,6 +12,7 @@ from pathlib import Path
 
 from .cell import Cell, read_cell
 from .errors import ConfigError
+from .files import check_not_an_input
 from .limits import read_limits_file
 from .resolve import apply_overrides, require_line_period, resolve_limits
 from .timing import DieArea
@@ -103,6 +104,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
     out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
     if out_dir.resolve() == traj_path.parent.resolve():
         raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
+    check_not_an_input(out_dir, _input_files(traj_path, urdf, cell, limits_path), "--out")
     return Job(
         trajectory_path=traj_path,
         trajectory=trajectory,
@@ -121,3 +123,12 @@ def _names(text: str | None) -> tuple[str, ...] | None:
     if not text:
         return None
     return tuple(n.strip() for n in text.split(",") if n.strip()) or None
+
+
+def _input_files(traj: Path, urdf: Path | None, cell: Cell, limits: Path | None) -> list[Path]:
+    """Every file a run reads: the output folder must hold none of them."""
+    files = [traj, urdf, cell.path, cell.limits, limits]
+    for st in cell.stations:
+        files += [d.mesh for d in (st.lower_die, st.upper_die) if d is not None]
+    files += [nb.urdf for nb in cell.neighbours]
+    return [f for f in files if f is not None]

@@ -9,6 +9,7 @@ from dataclasses import replace
 from ..cell import Cell, read_cell
 from ..cell.scene import build_scene
 from ..errors import ConfigError
+from ..files import check_not_an_input, write_text_atomic
 from ..resolve import apply_overrides, resolve_robot
 from ..robot.model import Robot
 from ..spline import fit_periodic, winding
@@ -19,10 +20,11 @@ from .replay import Player, build_replay, load, standalone_html, start_server, s
 def view(args: argparse.Namespace) -> int:
     """``kinetime view``: serve the replay live until Ctrl-C (or ``--seconds``), or write it
     as one standalone page (``--html``)."""
+    if args.html is not None:
+        inputs = [args.urdf, args.retimed, args.original, _cell_path(args)]
+        check_not_an_input(args.html, inputs, "--html")
     replay = view_replay(args)
     if args.html is not None:
-        from ..files import write_text_atomic
-
         write_text_atomic(args.html, standalone_html(replay))
         print(f"kinetime: wrote {args.html}")
         return 0
@@ -42,10 +44,7 @@ def view(args: argparse.Namespace) -> int:
 def view_replay(args: argparse.Namespace):
     """The replay ``kinetime view`` shows: the retimed cycle in its cell (the cell's tool, base
     and roles resolved as ``kinetime retime`` does), and the original as a ghost if given."""
-    cell_path = args.cell
-    if cell_path is None and args.original is not None:
-        beside = args.original.parent / "cell.toml"
-        cell_path = beside if beside.is_file() else None
+    cell_path = _cell_path(args)
     cell = read_cell(cell_path) if cell_path is not None else Cell()
     cell = apply_overrides(cell, tool=args.tool)
     robot = resolve_robot(args.urdf, cell, tuple(args.package_dir))
@@ -65,6 +64,14 @@ def view_replay(args: argparse.Namespace):
     if args.original is not None:
         ghost = original_scene(robot, args.original, cell)
     return build_replay(scene, period, ghost=ghost)
+
+
+def _cell_path(args: argparse.Namespace):
+    """``--cell``, else the cell.toml beside the original, else None."""
+    if args.cell is None and args.original is not None:
+        beside = args.original.parent / "cell.toml"
+        return beside if beside.is_file() else None
+    return args.cell
 
 
 def original_scene(robot: Robot, path, cell: Cell):

@@ -1,0 +1,148 @@
+"""The output folder: checked before any stage runs, locked against a second run, published
+whole (old or new, never a mix), inputs never overwritten; kills leave a whole folder."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from helpers import ROOT
+
+from kinetime.cli import main
+from kinetime.files import OutputFolder
+
+#: The shipped example's task channels, retimed robot-free with the paper's parameters.
+CELL = """line_period = 5.6881
+die_areas = [[531, 1846], [2306, 3552]]
+tune = false
+[[districts]]
+sigma = 3.2
+ignore = 200
+[[districts]]
+sigma = 1.0
+"""
+NEW = {"retimed.csv", "report.json", "report.txt", "plots"}
+
+
+@pytest.fixture
+def case(tmp_path):
+    traj = tmp_path / "in" / "traj.csv"
+    traj.parent.mkdir()
+    traj.write_bytes((ROOT / "examples" / "feeder5" / "traj.csv").read_bytes())
+    (traj.parent / "cell.toml").write_text(CELL)
+    return traj
+
+
+def old_folder(out):
+    (out / "plots").mkdir(parents=True)
+    (out / "plots" / "stale.png").write_bytes(b"old")
+    (out / "playback.html").write_text("old")
+    (out / "report.json").write_text("{}")
+
+
+def test_a_rerun_replaces_the_whole_folder(case, tmp_path):
+    out = tmp_path / "out"
+    old_folder(out)
+    assert main(["retime", str(case), "--out", str(out), "-q"]) == 0
+    assert {p.name for p in out.iterdir()} == NEW  # no stale playback.html
+    assert [p.name for p in (out / "plots").iterdir()] == ["channels.png"]  # no stale.png
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in", "out"]  # no stage, no lock
+
+
+def test_a_second_run_into_a_locked_folder_is_refused(case, tmp_path, capsys):
+    out = tmp_path / "out"
+    with OutputFolder(out):
+        assert main(["retime", str(case), "--out", str(out), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"another kinetime run (pid {os.getpid()})" in err[0]
+    assert main(["retime", str(case), "--out", str(out), "-q"]) == 0  # free again
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda p: p.write_text("x"), "is a file, not a folder"),
+        (lambda p: p.symlink_to(p.parent / "nowhere"), "dangling symbolic link"),
+        (lambda p: (p.parent / "file").write_text("x"), "cannot be written"),
+    ],
+)
+def test_an_unwritable_location_is_refused_before_computing(case, tmp_path, capsys, make, message):
+    out = tmp_path / "out"
+    make(out)
+    target = tmp_path / "file" / "sub" if message == "cannot be written" else out
+    start = time.perf_counter()
+    assert main(["retime", str(case), "--out", str(target), "-q"]) == 2
+    assert time.perf_counter() - start < 1.0  # refused up front, not after the retime
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_an_output_folder_that_holds_an_input_is_refused(case, tmp_path, capsys):
+    before = case.read_bytes()
+    assert main(["retime", str(case), "--out", str(tmp_path), "-q"]) == 2
+    assert "holds the input" in capsys.readouterr().err
+    assert case.read_bytes() == before
+
+
+def test_view_html_never_overwrites_an_input(tmp_path, capsys):
+    urdf = tmp_path / "feeder5.urdf"
+    urdf.write_bytes((ROOT / "robots" / "feeder5.urdf").read_bytes())
+    retimed = tmp_path / "retimed.csv"
+    retimed.write_text("t,D1\n0,1\n")
+    before = urdf.read_bytes()
+    assert main(["view", str(urdf), str(retimed), "--html", str(urdf)]) == 2
+    assert "is the input" in capsys.readouterr().err
+    assert urdf.read_bytes() == before
+
+
+def test_a_failed_run_leaves_no_folder_behind(case, tmp_path):
+    out = tmp_path / "new" / "deeper" / "out"
+    bad = case.parent / "cell.toml"
+    bad.write_text(CELL.replace("3552]]", "9999]]"))  # a window past the cycle: exit 2 in a stage
+    assert main(["retime", str(case), "--out", str(out), "-q"]) == 2
+    assert not (tmp_path / "new").exists()
+
+
+def _run(case, out):
+    return subprocess.Popen(
+        [sys.executable, "-m", "kinetime.cli", "retime", str(case), "--out", str(out), "-q"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_a_kill_at_any_moment_leaves_the_old_folder_or_the_new_one(case, tmp_path, sig):
+    out = tmp_path / "out"
+    start = time.perf_counter()
+    assert _run(case, tmp_path / "timed").wait(60) == 0
+    whole = time.perf_counter() - start
+    old_folder(out)
+    # imports, reading, the stages, the figures, the files, the exchange, the exit
+    delays = [f * whole for f in (0.15, 0.4, 0.7, 0.9, 1.0)]
+    outcomes = set()
+    for delay in delays:
+        proc = _run(case, out)
+        time.sleep(delay)
+        proc.send_signal(sig)
+        code = proc.wait(30)
+        names = {p.name for p in out.iterdir()}
+        assert names in ({"plots", "playback.html", "report.json"}, NEW), (delay, names)
+        outcomes.add("new" if names == NEW else "old")
+        if sig == signal.SIGTERM and code != 0:
+            assert code == 128 + signal.SIGTERM
+            leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+            assert leftovers == []  # the stage and the lock are removed on SIGTERM
+        if names == NEW:
+            shutil.rmtree(out)
+            old_folder(out)
+    print(f"kill outcomes at {[round(d, 2) for d in delays]} s: {sorted(outcomes)}")
+    proc = _run(case, out)  # a run after the kills clears any stale stage and publishes
+    assert proc.wait(60) == 0
+    assert {p.name for p in out.iterdir()} == NEW
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    assert "old" in outcomes  # a kill before the exchange keeps the old folder whole
