@@ -17,8 +17,15 @@ from pathlib import Path
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with kinetime's error form: one line on stderr, the ``--help`` hint, exit 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"kinetime: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="kinetime",
         description="Retime a feeder robot's cyclic trajectory to the press line's period, "
         "stretching time only outside the die areas.",
@@ -84,6 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"
+    )
+    r.add_argument(
+        "--max-samples",
+        type=int,
+        default=250_000,
+        metavar="N",
+        help="the most input or output samples, a bound on work and memory (default 250000: "
+        "about 3 GB)",
     )
     r.add_argument("--no-plots", action="store_true", help="do not draw the figures")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")

@@ -14,9 +14,9 @@ from .cell import Cell, read_cell
 from .errors import ConfigError
 from .files import check_not_an_input
 from .limits import read_limits_file
-from .resolve import apply_overrides, require_line_period, resolve_limits
+from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
 from .timing import DieArea
-from .trajectory import Trajectory, read_trajectory
+from .trajectory import MAX_SAMPLES, Trajectory, read_trajectory
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,7 @@ class Job:
         out_dir: where the outputs go.
         package_dirs: where ``package://`` URIs resolve.
         allocation: "normal" or "optimal" (``--allocation``).
+        max_samples: the most input or output samples (``--max-samples``).
     """
 
     trajectory_path: Path
@@ -45,6 +46,7 @@ class Job:
     out_dir: Path
     package_dirs: tuple[Path, ...] = ()
     allocation: str = "normal"
+    max_samples: int = MAX_SAMPLES
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
         """Run every stage; returns a :class:`~kinetime.result.RetimeResult`."""
@@ -58,6 +60,7 @@ class Job:
             limits=self.limits,
             allocation=self.allocation,
             package_dirs=self.package_dirs,
+            max_samples=self.max_samples,
             progress=progress,
         )
 
@@ -86,7 +89,8 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError("no such URDF file; give the robot's .urdf first", str(urdf))
     if getattr(args, "html", False) and urdf is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
-    trajectory = read_trajectory(traj_path)
+    max_samples = getattr(args, "max_samples", MAX_SAMPLES)
+    trajectory = read_trajectory(traj_path, max_samples)
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
     cell = read_cell(cell_path) if args.cell is not None or cell_path.is_file() else Cell()
     cell = apply_overrides(
@@ -99,6 +103,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
         task=_names(getattr(args, "task", None)),
     )
     require_line_period(cell, str(cell_path))
+    output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
     limits_path = getattr(args, "limits", None)
     limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
     out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
@@ -115,6 +120,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
         out_dir=out_dir,
         package_dirs=tuple(getattr(args, "package_dir", []) or []),
         allocation=getattr(args, "allocation", "normal"),
+        max_samples=max_samples,
     )
 
 

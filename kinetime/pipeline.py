@@ -18,7 +18,12 @@ from .cell.model import Cell
 from .errors import ConfigError
 from .problem import Problem, prepare
 from .refit import Refit
-from .resolve import apply_overrides, require_line_period, resolve_limits, resolve_robot
+from .resolve import (
+    apply_overrides,
+    output_step,
+    resolve_limits,
+    resolve_robot,
+)
 from .result import CollisionCheck, Group, IKReport, RetimeResult
 from .robot.ik import TOLERANCE as IK_TOLERANCE
 from .robot.ik import IKSolver
@@ -34,7 +39,7 @@ from .standards import (
     standard_two,
 )
 from .timing import DieArea, DistrictParams, Timing
-from .trajectory import Trajectory
+from .trajectory import MAX_SAMPLES, Trajectory
 
 Say = Callable[[str], None]
 
@@ -68,6 +73,7 @@ def retime(
     tune: bool | None = None,
     allocation: str = "normal",
     package_dirs: tuple[Path, ...] = (),
+    max_samples: int = MAX_SAMPLES,
     progress: Say | None = None,
 ) -> RetimeResult:
     """Retime a cycle to the line period: the Python API behind ``kinetime retime``.
@@ -94,14 +100,14 @@ def retime(
         allocation: "normal" (the paper's curve) or "optimal" (a jerk-optimal smooth shape
             per district, see :mod:`~kinetime.allocation.optimal`; it replaces the search).
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
+        max_samples: the most output samples (a bound on work and memory).
         progress: called with a short line per stage.
     """
     say = progress or (lambda _m: None)
     cell = apply_overrides(
         cell or Cell(), line_period=line_period, die_areas=die_areas, districts=districts, tune=tune
     )
-    require_line_period(cell)
-    dt_out = _output_step(dt, trajectory.dt)
+    dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
     if robot is not None:
         robot = resolve_robot(robot, cell, package_dirs)
@@ -336,11 +342,3 @@ def _wrap_task(diff: np.ndarray, task) -> np.ndarray:
     diff = diff.copy()
     diff[:, k:] = (diff[:, k:] + np.pi) % (2 * np.pi) - np.pi
     return diff
-
-
-def _output_step(dt: float | None, dt_in: float) -> float:
-    if dt is None:
-        return dt_in
-    if not (np.isfinite(dt) and dt > 0):
-        raise ConfigError(f"--dt {dt} must be a positive step in seconds, e.g. --dt 0.001", "--dt")
-    return float(dt)

@@ -12,9 +12,12 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from .cell.model import Cell
-from .errors import ConfigError
+from .errors import ConfigError, TimingError
 from .timing import DieArea, DistrictParams
+from .trajectory import MIN_SAMPLES, Trajectory
 
 
 def apply_overrides(
@@ -82,3 +85,32 @@ def resolve_limits(cell: Cell, limits: dict | None) -> dict | None:
     from .limits import read_limits_file
 
     return read_limits_file(cell.limits)
+
+
+def output_step(trajectory: Trajectory, cell: Cell, dt: float | None, max_samples: int) -> float:
+    """The output grid step [s] (``dt``, default the input's t_M), after the cheap checks that
+    need no stage: P_S >= P_M, and an output grid of a sane size.
+
+    Raises:
+        TimingError: P_S < P_M.
+        ConfigError: a step that is not a positive number, or a grid of fewer than
+            MIN_SAMPLES or more than ``max_samples`` samples.
+    """
+    period = require_line_period(cell)
+    if period < trajectory.period * (1 - 1e-12):
+        raise TimingError(
+            f"line period P_S = {period:.6g} s is shorter than the robot's P_M = "
+            f"{trajectory.period:.6g} s; retiming only stretches: give P_S >= P_M"
+        )
+    step = trajectory.dt if dt is None else dt
+    if not (np.isfinite(step) and step > 0):
+        raise ConfigError(f"--dt {dt} must be a positive step in seconds, e.g. --dt 0.001", "--dt")
+    samples = period / step
+    if not MIN_SAMPLES <= samples <= max_samples:
+        raise ConfigError(
+            f"a step of {step:.6g} s gives {samples:.6g} output samples over P_S = {period:.6g} s; "
+            f"choose a step for {MIN_SAMPLES} to {max_samples} samples (--dt; more with "
+            "--max-samples)",
+            "--dt" if dt is not None else "line_period",
+        )
+    return float(step)

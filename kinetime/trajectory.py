@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +27,14 @@ MIN_SAMPLES = 16
 
 #: A last row equal to the first within this (absolute, per value) is the repeated start.
 REPEAT_TOLERANCE = 1e-9
+
+#: The most samples a trajectory (input or output) may have unless the user raises it
+#: (``--max-samples``): about 3 GB of working memory on the largest runs.
+MAX_SAMPLES = 250_000
+#: A CSV row longer than this many bytes on average is not a trajectory's row.
+MAX_ROW_BYTES = 4096
+#: The largest magnitude of any value: a time [s], a length [m] or an angle [rad].
+MAX_ABS_VALUE = 1e6
 
 
 @dataclass(frozen=True)
@@ -77,24 +86,32 @@ class Trajectory:
         return Trajectory(self.dt, tuple(names), self.values[:, idx])
 
 
-def read_trajectory(path: str | Path) -> Trajectory:
+def read_trajectory(path: str | Path, max_samples: int = MAX_SAMPLES) -> Trajectory:
     """Read and validate a trajectory CSV.
+
+    Args:
+        path: a regular file (not a folder, a FIFO or a device).
+        max_samples: the most samples accepted (see :data:`MAX_SAMPLES`).
 
     Raises:
         TrajectoryError: naming the file and what is wrong with it.
     """
     path = Path(path)
     src = str(path)
+    text = _read_text(path, max_samples, src)
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise TrajectoryError("no such file; give the path of a trajectory CSV", src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryError(f"cannot be read as text ({exc})", src) from None
-    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+        rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    except csv.Error as exc:
+        raise TrajectoryError(f"is not a valid CSV ({exc}); check the quotes", src) from None
     if not rows:
         raise TrajectoryError(
             "the file is empty; expected a header row 't,<channels>' and samples", src
+        )
+    if len(rows) - 1 > max_samples:
+        raise TrajectoryError(
+            f"{len(rows) - 1} samples, more than the {max_samples} accepted; resample the cycle "
+            "or raise --max-samples",
+            src,
         )
     header = [c.strip() for c in rows[0]]
     if header[0] != "t":
@@ -129,6 +146,38 @@ def read_trajectory(path: str | Path) -> Trajectory:
     return Trajectory(dt, tuple(header[1:]), values)
 
 
+def _read_text(path: Path, max_samples: int, src: str) -> str:
+    """The file's text, after checking it is a regular file of a plausible size."""
+    if path.is_dir():
+        raise TrajectoryError("is a folder; give the path of a trajectory CSV", src)
+    if path.exists() and not path.is_file():
+        raise TrajectoryError(
+            "is not a regular file (a FIFO, socket or device); give a CSV file", src
+        )
+    try:
+        size = path.stat().st_size
+        if size > max_samples * MAX_ROW_BYTES:
+            raise TrajectoryError(
+                f"is {size / 1e6:.0f} MB, too large for {max_samples} samples; resample the "
+                "cycle or raise --max-samples",
+                src,
+            )
+        return path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise TrajectoryError("no such file; give the path of a trajectory CSV", src) from None
+    except PermissionError:
+        raise TrajectoryError("cannot be read (permission denied)", src) from None
+    except UnicodeDecodeError:
+        raise TrajectoryError("is not UTF-8 text; save the CSV as UTF-8", src) from None
+    except OSError as exc:
+        raise TrajectoryError(f"cannot be read ({exc.strerror or exc})", src) from None
+
+
+#: A number as a CSV cell may write it: ASCII digits, an optional sign, point and exponent
+#: (Python's float() would also take "1_000", "inf" and non-ASCII digits).
+_NUMBER = re.compile(r"\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*", re.ASCII)
+
+
 def _parse_numbers(rows: list[list[str]], width: int, src: str) -> np.ndarray:
     data = np.empty((len(rows), width))
     for i, row in enumerate(rows):
@@ -138,16 +187,23 @@ def _parse_numbers(rows: list[list[str]], width: int, src: str) -> np.ndarray:
                 f"line {line} has {len(row)} values, expected {width} like the header", src
             )
         for j, cell in enumerate(row):
-            try:
-                data[i, j] = float(cell)
-            except ValueError:
-                raise TrajectoryError(
-                    f"line {line}, column {j + 1}: {cell.strip()!r} is not a number", src
-                ) from None
-            if not np.isfinite(data[i, j]):
+            if cell.strip().lower().lstrip("+-") in ("nan", "inf", "infinity"):
                 raise TrajectoryError(
                     f"line {line}, column {j + 1}: {cell.strip()!r} is not finite; "
                     "every value must be a finite number",
+                    src,
+                )
+            if not _NUMBER.fullmatch(cell):
+                raise TrajectoryError(
+                    f"line {line}, column {j + 1}: {cell.strip()[:40]!r} is not a number "
+                    "(digits, an optional sign, point and exponent)",
+                    src,
+                )
+            data[i, j] = value = float(cell)
+            if not abs(value) <= MAX_ABS_VALUE:
+                raise TrajectoryError(
+                    f"line {line}, column {j + 1}: {cell.strip()!r} is out of range (at most "
+                    f"{MAX_ABS_VALUE:g} in size: seconds, metres or radians)",
                     src,
                 )
     return data
@@ -172,12 +228,13 @@ def _uniform_interval(t: np.ndarray, src: str) -> float:
 
 
 def format_csv(traj: Trajectory, t: np.ndarray | None = None) -> str:
-    """The CSV text of a trajectory (``t`` defaults to k * dt), 12 significant digits."""
+    """The CSV text of a trajectory (``t`` defaults to k * dt), with the digits that read back
+    to the same float (17 significant): rounding would be amplified by the third derivative."""
     times = traj.times if t is None else np.asarray(t, dtype=float)
     table = np.column_stack([times, traj.values])
     out = io.StringIO()
     out.write(",".join(("t",) + traj.names) + "\n")
-    np.savetxt(out, table, delimiter=",", fmt="%.12g")
+    np.savetxt(out, table, delimiter=",", fmt="%.17g")
     return out.getvalue()
 
 

@@ -99,6 +99,18 @@ def bad_cases():
         "unknown cell key": ("cell-key", [], "is not a known key"),
         "bad die-area text": (None, ["--die-area", "531-1846"], "START:END"),
         "replay without a robot": (None, ["--html"], "a replay needs a robot"),
+        "underscored number": (lambda p: _set_value(p, 4, 2, "1_000"), [], "'1_000' is not a num"),
+        "non-ASCII digits": (lambda p: _set_value(p, 4, 2, "\u0661\u0662"), [], "is not a number"),
+        "huge value": (lambda p: _set_value(p, 5, 3, "1e300"), [], "'1e300' is out of range"),
+        "unterminated quote": (
+            lambda p: p.write_text(p.read_text() + '0.5,"' + "1" * 140_000 + "\n"),
+            [],
+            "not a valid CSV",
+        ),
+        "huge dt": (None, ["--dt", "1e300"], "output samples"),
+        "tiny dt": (None, ["--dt", "1e-300"], "output samples"),
+        "huge line period": (None, ["--line-period", "1e300"], "output samples"),
+        "too many samples": (None, ["--max-samples", "1000"], "more than the 1000 accepted"),
     }
 
 
@@ -142,3 +154,44 @@ def test_missing_line_period_names_the_fix(tmp_path, capsys):
     write_trajectory(traj, smooth_cycle(channels=1))
     assert main(["retime", str(traj), "--die-area", "531:1846"]) == 2
     assert "--line-period" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["folder", "fifo"])
+def test_a_trajectory_that_is_not_a_regular_file_is_refused_at_once(tmp_path, capsys, kind):
+    import os
+
+    path = tmp_path / "traj.csv"
+    if kind == "folder":
+        path.mkdir()
+    else:
+        os.mkfifo(path)  # reading it would block for ever
+    assert main(["retime", str(path), "--line-period", "6"]) == 2
+    err = capsys.readouterr().err
+    assert ("is a folder" if kind == "folder" else "not a regular file") in err
+
+
+def test_p_s_below_p_m_is_refused_before_any_stage(case, capsys, monkeypatch):
+    import kinetime.pipeline
+
+    def no_stage(*args, **kwargs):
+        raise AssertionError("a stage ran")
+
+    monkeypatch.setattr(kinetime.pipeline, "prepare", no_stage)
+    assert main(["retime", str(case), "--line-period", "3.0"]) == 2
+    assert "shorter than the robot" in capsys.readouterr().err
+
+
+def test_written_values_read_back_to_the_same_floats(tmp_path):
+    traj = smooth_cycle(channels=2)
+    write_trajectory(tmp_path / "t.csv", traj)
+    back = read_trajectory(tmp_path / "t.csv")
+    assert np.array_equal(back.values, traj.values)
+
+
+@pytest.mark.parametrize(
+    "argv", [["retime"], ["retime", "x.csv", "--dt", "abc"], ["frobnicate"], ["view", "a.urdf"]]
+)
+def test_usage_errors_are_one_line_with_the_help_hint(argv, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("kinetime: error: ") and "--help)" in err[0], err
