@@ -129,6 +129,17 @@ def test_two_bodies_of_one_name_are_refused(tmp_path):
         parse_cell(doc, tmp_path / "cell.toml")
 
 
+def _box(size):
+    return {"stations": [{"name": "p", "lower_die": {"size": size, "center": [0, 0, 1]}}]}
+
+
+def _table(**keys):
+    table = {"kind": "table", "angles_deg": [0.0, 90.0, 180.0, 270.0], "heights": [3, 2, 1.5, 2]}
+    table.update(keys)
+    die = {"size": [1, 1, 1], "center_xy": [0, 0]}
+    return {"stations": [{"name": "p", "upper_die": die, "press": table}]}
+
+
 @pytest.mark.parametrize(
     "doc, message",
     [
@@ -169,6 +180,15 @@ def test_two_bodies_of_one_name_are_refused(tmp_path):
         ({"districts": [{"ignore": 1.5}]}, "ignore = 1.5 must be a whole number"),
         ({"pairs": [{"a": "tool", "b": "x"}]}, "margin or exclude = true"),
         ({"stations": [{"name": "p", "die_area_x": [1.0, -1.0]}]}, "x_min < x_max"),
+        (_box([1e155, 1, 1]), "is implausibly large"),  # once a segfault in FCL
+        (_box([1e20, 1, 1]), "implausibly large for a size"),
+        (_table(heights=[3.0, 2.0, 1.5, True]), "heights = [3.0, 2.0, 1.5, True] must be a list"),
+        (_table(angles_deg=["0", "90", "180", "270"]), "must be a list of finite numbers"),
+        (_table(angles_deg=[[0], [90], [180], [270]]), "must be a list of finite numbers"),
+        (_table(angles_deg=[0.0, 90.0, 180.0, float("nan")]), "must be a list of finite numbers"),
+        (_table(angles_deg=[0.0, 120.0, 240.0, 400.0]), "one turn is < 360"),
+        ({"task": []}, "task = [] names nothing"),
+        ({"line_period": 1e300}, "implausibly large"),
     ],
 )
 def test_bad_cell_files(tmp_path, doc, message):

@@ -25,6 +25,17 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+#: The largest magnitude of any number in a cell file (lengths [m], times [s], angles [deg]).
+MAX_MAGNITUDE = 1e6
+#: The largest size of a die or box [m]: larger is a typo (and breaks FCL's arithmetic).
+MAX_SIZE = 1000.0
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 class _Table:
     """A TOML table being read: typed getters, and an error for every key left unread."""
 
@@ -51,18 +62,36 @@ class _Table:
             raise self.err(key, f"= {value!r} must be a finite number")
         if positive and not value > 0:
             raise self.err(key, f"= {value!r} must be > 0")
+        if abs(value) > MAX_MAGNITUDE:
+            raise self.err(key, f"= {value!r} is implausibly large (at most {MAX_MAGNITUDE:g})")
         return float(value)
 
     def vector(self, key: str, length: int, default: Any = None, *, positive: bool = False) -> Any:
         value = self.get(key, default)
         if value is None:
             return None
-        ok = isinstance(value, list) and len(value) == length
-        ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-        if not ok or not np.all(np.isfinite(value)):
+        if not (isinstance(value, list) and len(value) == length):
             raise self.err(key, f"= {value!r} must be a list of {length} numbers")
-        if positive and not all(v > 0 for v in value):
+        out = self.numbers(key, value)
+        if positive and not all(v > 0 for v in out):
             raise self.err(key, f"= {value!r} must have every entry > 0 (a size)")
+        if positive and max(out) > MAX_SIZE:
+            raise self.err(
+                key, f"= {value!r} is implausibly large for a size [m] (at most {MAX_SIZE:g})"
+            )
+        return out
+
+    def numbers(self, key: str, value: Any) -> tuple[float, ...]:
+        """A list of finite numbers of plausible magnitude (not booleans, strings or lists)."""
+        ok = isinstance(value, list) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        )
+        if not ok or not np.all(np.isfinite(value)):
+            raise self.err(key, f"= {_short(value)} must be a list of finite numbers")
+        if value and max(abs(v) for v in value) > MAX_MAGNITUDE:
+            raise self.err(
+                key, f"= {_short(value)} is implausibly large (at most {MAX_MAGNITUDE:g} in size)"
+            )
         return tuple(float(v) for v in value)
 
     def names(self, key: str) -> tuple[str, ...] | None:
@@ -73,6 +102,8 @@ class _Table:
             value = [v.strip() for v in value.split(",") if v.strip()]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
             raise self.err(key, f"= {value!r} must be a list of names")
+        if not value:
+            raise self.err(key, "= [] names nothing; name at least one, or leave the key out")
         return tuple(value)
 
     def string(self, key: str, default: str | None = None) -> str | None:
@@ -264,27 +295,34 @@ def _press(t: _Table | None) -> Press | None:
         if press.stroke is None or press.top is None:
             raise t.err("stroke", "and top are needed for a crank press [m]")
     elif kind == "table":
-        angles, times = t.get("angles_deg"), t.get("times")
-        heights = t.get("heights")
-        xs = angles if angles is not None else times
-        if xs is None or heights is None or (angles is not None and times is not None):
-            raise t.err("kind", "= 'table' needs heights and one of angles_deg or times")
-        if not (
-            isinstance(xs, list) and isinstance(heights, list) and len(xs) == len(heights) >= 4
-        ):
-            raise t.err("heights", "must be a list as long as angles_deg/times, at least 4 entries")
-        if not np.all(np.diff(np.asarray(xs, dtype=float)) > 0):
-            raise t.err("angles_deg" if angles is not None else "times", "must increase strictly")
-        press = TablePress(
-            tuple(map(float, angles)) if angles is not None else None,
-            tuple(map(float, times)) if times is not None else None,
-            tuple(map(float, heights)),
-            t.number("phase_deg", 0.0),
-        )
+        press = _table_press(t)
     else:
         raise t.err("kind", f"= {kind!r} must be 'crank' or 'table'")
     t.finish()
     return press
+
+
+def _table_press(t: _Table) -> TablePress:
+    """A servo press's table: heights at strictly increasing angles (within one turn) or
+    times (within one line period, checked when the period is known)."""
+    angles, times, heights = t.get("angles_deg"), t.get("times"), t.get("heights")
+    if heights is None or (angles is None) == (times is None):
+        raise t.err("kind", "= 'table' needs heights and one of angles_deg or times")
+    key = "angles_deg" if angles is not None else "times"
+    xs = t.numbers(key, angles if angles is not None else times)
+    ys = t.numbers("heights", heights)
+    if not len(xs) == len(ys) >= 4:
+        raise t.err("heights", "must be a list as long as angles_deg/times, at least 4 entries")
+    if not np.all(np.diff(xs) > 0):
+        raise t.err(key, "must increase strictly")
+    if angles is not None and not xs[-1] - xs[0] < 360.0:
+        raise t.err(key, f"= {_short(angles)} spans {xs[-1] - xs[0]:g} deg; one turn is < 360")
+    return TablePress(
+        xs if angles is not None else None,
+        xs if times is not None else None,
+        ys,
+        t.number("phase_deg", 0.0),
+    )
 
 
 def _station(t: _Table, root: Path) -> Station:
