@@ -181,7 +181,8 @@ def _table(**keys):
         ({"pairs": [{"a": "tool", "b": "x"}]}, "margin or exclude = true"),
         ({"stations": [{"name": "p", "die_area_x": [1.0, -1.0]}]}, "x_min < x_max"),
         (_box([1e155, 1, 1]), "is implausibly large"),  # once a segfault in FCL
-        (_box([1e20, 1, 1]), "implausibly large for a size"),
+        (_box([1e20, 1, 1]), "is implausibly large"),
+        (_box([2000.0, 1, 1]), "implausibly large for a size"),
         (_table(heights=[3.0, 2.0, 1.5, True]), "heights = [3.0, 2.0, 1.5, True] must be a list"),
         (_table(angles_deg=["0", "90", "180", "270"]), "must be a list of finite numbers"),
         (_table(angles_deg=[[0], [90], [180], [270]]), "must be a list of finite numbers"),
