@@ -197,15 +197,26 @@ def test_unknown_csv_column_lists_the_valid_names(tmp_path, capsys):
     )
 
 
-def test_urdf_that_does_not_load(tmp_path, capsys):
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("<robot name='x'><link name='a'/><joint name='j' type='revolute'>", "XML_ERROR"),
+        (  # urdfdom complains and still returns a model without the inertia: refused
+            (ROOT / "robots" / "feeder5.urdf").read_text().replace('xyz="0 0 0"', 'xyz="1e300"', 1),
+            "Parser found 1 elements but 3 expected",
+        ),
+    ],
+)
+def test_urdf_that_does_not_load(tmp_path, capfd, text, message):
     bad = tmp_path / "bad.urdf"
-    bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'>")
+    bad.write_text(text)
     q = joint_cycle(("j",), [0.0], [0.2])
     (tmp_path / "t").mkdir()
     code, _, out = run(tmp_path / "t", bad, q)
-    err = capsys.readouterr().err
+    err = capfd.readouterr().err  # the file descriptor: the C++ parser's lines too
     assert code == 2 and not out.exists()
-    assert "does not load as a URDF" in err and len(err.strip().splitlines()) == 1
+    assert len(err.strip().splitlines()) == 1, err
+    assert "is not a valid URDF" in err and message in err
 
 
 def test_unreachable_pose_exits_2(tmp_path, capsys):

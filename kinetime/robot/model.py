@@ -8,7 +8,11 @@ plane), a spatial one in 6-D.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
+import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,21 +65,13 @@ class Robot:
         package_dirs: tuple[Path, ...] = (),
         base: np.ndarray | None = None,
     ) -> None:
-        import pinocchio as pin
-
         self.urdf = Path(urdf)
         #: the robot's base in the world frame (4x4); task channels are world coordinates
         self.base = np.eye(4) if base is None else np.asarray(base, dtype=float)
         #: whether the caller chose the tool frame and the base (else a cell may set them)
         self.tool_given, self.base_given = tool is not None, base is not None
         self.package_dirs = package_search_dirs(self.urdf, package_dirs)
-        try:
-            self.model = pin.buildModelFromUrdf(str(self.urdf))
-        except (RuntimeError, ValueError) as exc:
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise RobotError(
-                f"does not load as a URDF ({first}); check the XML", str(self.urdf)
-            ) from None
+        self.model = load_model(self.urdf)
         self.data = self.model.createData()
         self.joints = self._driven_joints()
         self.name = self.model.name
@@ -289,6 +285,55 @@ class Robot:
         """Task channels of many joint vectors, angles unwrapped, shape (n, task.dim)."""
         pos, rot = self.tool_poses(values)
         return task_from_poses(pos, rot, task)
+
+
+def load_model(urdf: Path):
+    """The Pinocchio model of a URDF, with the C++ parser's complaints as one clear error.
+
+    urdfdom prints its errors to the process's stderr (and may still return a model with a link
+    or joint silently dropped); they are captured, and the first one is the message.
+
+    Raises:
+        RobotError: the file is not a readable URDF, or the parser reported an error.
+    """
+    import pinocchio as pin
+
+    urdf = Path(urdf)
+    if not urdf.is_file():
+        raise RobotError("no such URDF file; give the robot's .urdf", str(urdf))
+    try:
+        urdf.read_bytes()
+    except OSError as exc:
+        raise RobotError(f"cannot be read ({exc.strerror or exc})", str(urdf)) from None
+    failure = None
+    with captured_stderr() as said:
+        try:
+            model = pin.buildModelFromUrdf(str(urdf))
+        except (RuntimeError, ValueError) as exc:
+            failure = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    errors = [ln.strip() for ln in said() if ln.strip().startswith("Error:")]
+    if errors or failure:
+        first = errors[0][len("Error:") :].strip() if errors else failure
+        raise RobotError(f"is not a valid URDF ({first}); fix the XML", str(urdf))
+    return model
+
+
+@contextlib.contextmanager
+def captured_stderr():
+    """Capture what C or C++ code writes to file descriptor 2; yields a callable returning the
+    captured lines (after the block)."""
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as buffer:
+        os.dup2(buffer.fileno(), 2)
+        try:
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            buffer.seek(0)
+            lines.extend(buffer.read().decode(errors="replace").splitlines())
 
 
 _PACKAGE_URI = re.compile(r"package://([^/\"'\s]+)/")
