@@ -44,6 +44,8 @@ def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
         doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError("no such file; give a MoveIt joint_limits.yaml", str(path)) from None
+    except UnicodeDecodeError:
+        raise ConfigError("is not UTF-8 text; give a MoveIt joint_limits.yaml", str(path)) from None
     except (OSError, yaml.YAMLError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ConfigError(f"is not valid YAML ({first})", str(path)) from None
