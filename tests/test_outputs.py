@@ -146,3 +146,13 @@ def test_a_kill_at_any_moment_leaves_the_old_folder_or_the_new_one(case, tmp_pat
     assert {p.name for p in out.iterdir()} == NEW
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
     assert "old" in outcomes  # a kill before the exchange keeps the old folder whole
+
+
+@pytest.mark.parametrize("seconds", ["nan", "-1", "inf"])
+def test_view_seconds_must_be_a_positive_duration(seconds, capsys):
+    urdf, csv = (
+        str(ROOT / "robots" / "feeder5.urdf"),
+        str(ROOT / "examples" / "feeder5" / "traj.csv"),
+    )
+    assert main(["view", urdf, csv, "--seconds", seconds]) == 2  # nan once served for ever
+    assert "--seconds" in capsys.readouterr().err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import replace
 
@@ -20,6 +21,8 @@ from .replay import Player, build_replay, load, standalone_html, start_server, s
 def view(args: argparse.Namespace) -> int:
     """``kinetime view``: serve the replay live until Ctrl-C (or ``--seconds``), or write it
     as one standalone page (``--html``)."""
+    if args.seconds is not None and not (math.isfinite(args.seconds) and args.seconds > 0):
+        raise ConfigError(f"{args.seconds} must be a positive number of seconds", "--seconds")
     if args.html is not None:
         inputs = [args.urdf, args.retimed, args.original, _cell_path(args)]
         check_not_an_input(args.html, inputs, "--html")
