@@ -10,13 +10,13 @@ near is reported with the exact distance at its closest screened sample.
 
 from __future__ import annotations
 
-import fnmatch
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .geometry import Body
 from .model import PairRule
+from .rules import pair_rule
 from .scene import Scene
 
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].
@@ -77,16 +77,6 @@ class SweepResult:
     @property
     def passed(self) -> bool:
         return all(p.ok for p in self.pairs)
-
-
-def pair_rule(a: str, b: str, rules: tuple[PairRule, ...]) -> PairRule | None:
-    """The first rule whose patterns match the pair (either order)."""
-    for r in rules:
-        if (fnmatch.fnmatchcase(a, r.a) and fnmatch.fnmatchcase(b, r.b)) or (
-            fnmatch.fnmatchcase(a, r.b) and fnmatch.fnmatchcase(b, r.a)
-        ):
-            return r
-    return None
 
 
 def cover_spheres(body: Body) -> tuple[np.ndarray, np.ndarray]:

@@ -19,6 +19,7 @@ from ..robot.model import Robot
 from ..spline import PeriodicSpline
 from .geometry import Body, robot_bodies, solid_body
 from .model import Cell
+from .rules import check_rules
 
 
 @dataclass(frozen=True)
@@ -137,4 +138,5 @@ def build_scene(
                 out[i, :, 2, 3] = pose[2, 3] + press.underside(times, line_period)
         return out
 
+    check_rules([t.label for t in tracks], cell.pairs, str(cell.path or "cell"))
     return Scene(tracks, placements)

@@ -85,5 +85,5 @@ def original_scene(robot: Robot, path, cell: Cell):
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
     q = original_joints(traj, robot, roles, IKSolver(robot, roles.task, roles.solved), cell.ik_seed)
     spline = original_spline(q, traj.dt, winding(q, robot.angular()))
-    bare = replace(cell, stations=(), neighbours=())
+    bare = replace(cell, stations=(), neighbours=(), pairs=())
     return build_scene(robot, spline, bare, traj.period), traj.period
