@@ -200,6 +200,7 @@ def finish(
         collision = check_clearance(robot, joint_spline, cell, timing.line_period, grid, clock)
         standards["II"] = standard_two(collision.sweep)
         say(f"collision sweep: {collision.sweep.exact_queries} exact distance queries")
+    phases = find_press_phases(problem, timing, cell, collision)
     return RetimeResult(
         timing=timing,
         refit=fitted,
@@ -215,8 +216,22 @@ def finish(
         ik=ik,
         collision=collision,
         search=search,
+        press_phases=phases,
         seconds=clock.total(),
     )
+
+
+def find_press_phases(problem: Problem, timing: Timing, cell: Cell, collision) -> tuple:
+    """Each die area's line times and its station's press then (see
+    :mod:`~kinetime.cell.phases`); empty without stations."""
+    if not cell.stations:
+        return ()
+    from .cell.phases import press_phases, tool_x_of
+
+    x = tool_x_of(problem.robot, problem.channels, problem.samples)
+    found = problem.die_areas_from == "die_area_x"
+    under = collision.interference if collision is not None else None
+    return tuple(press_phases(timing, cell.stations, x, found, under, cell.safety_margin))
 
 
 def retime_channels(problem: Problem, params: list[DistrictParams]) -> tuple[Timing, Refit, Refit]:

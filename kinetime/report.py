@@ -78,6 +78,8 @@ def report_dict(result: RetimeResult) -> dict:
     if result.search is not None:
         doc["tuning"] = result.search.report
     doc["die_areas_from"] = result.die_areas_from
+    if result.press_phases:
+        doc["press_phases"] = [p.as_dict() for p in result.press_phases]
     return _clean(doc)
 
 
@@ -161,7 +163,9 @@ def report_text(doc: dict) -> str:
         "",
         f"Robot period P_M  {p['robot']:.4f} s  ({p['samples']} samples of {p['dt'] * 1e3:.4f} ms)",
         f"Line period P_S   {p['line']:.4f} s   retimed cycle {p['retimed']:.4f} s",
-        f"In-die intervals  {p['in_die_intervals']}   P_d (Eq. 3) {p['P_d']:.4f} s",
+        f"In-die intervals  n_in = {p['in_die_intervals']} (Eq. 2), kept at t_M",
+        f"District time     P_d = P_S - n_in t_M = {p['P_d']:.4f} s (Eq. 3): the time left "
+        "for the districts",
     ]
     windows = ", ".join(f"[{w['enter']}, {w['exit']}]" for w in doc["die_areas"])
     found = {"die_area_x": "found from the stations' die_area_x"}.get(
@@ -219,9 +223,10 @@ def report_text(doc: dict) -> str:
                 f"ignore {g['ignore']})"
             )
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
+    names = [n for key in ("channels", "joints") for n in doc.get(key, {})]
     for title, key in (("channels", "channels"), ("joints", "joints")):
         if key in doc:
-            lines += _table(title, doc[key], units)
+            lines += _table(title, doc[key], units, max([10, *map(len, names)]))
     lines += ["", "Standards"]
     for name, s in doc["standards"].items():
         verdict = "pass" if s["pass"] else "FAIL"
@@ -233,21 +238,26 @@ def report_text(doc: dict) -> str:
                 f"  {row['clearance']:>8.4f}  t = {row['time']:>7.4f}  {row['a']} ~ {row['b']}"
                 + ("" if row["margin"] is None else f"  (margin {row['margin']:.3f})")
             )
+    lines += press_phase_lines(doc.get("press_phases", []))
     lines.append("")
     lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
     return "\n".join(lines) + "\n"
 
 
-def _table(title: str, group: dict, units: dict) -> list[str]:
+def _table(title: str, group: dict, units: dict, width: int = 10) -> list[str]:
+    """Table II rows; the name column ``width`` wide, or as wide as the longest name here."""
+    width = max([width, len(title), *map(len, group)])
     out = [
-        f"  {title:<10} {'f1 before':>11} {'f1 after':>11} {'f2 before':>11} {'f2 after':>11} "
-        f"{'|a| peak':>10} {'a_max':>10} {'|j| peak':>10} {'j_max':>10}  unit (a; j)"
+        f"  {title:<{width}} {'f1 before':>11} {'f1 after':>11} {'f2 before':>11} "
+        f"{'f2 after':>11} {'|a| peak':>10} {'a_max':>10} {'|j| peak':>10} {'j_max':>10}  "
+        "unit (a; j)"
     ]
     for name, m in group.items():
         u = units.get(name, "")
         out.append(
-            f"  {name:<10} {m['f1_before']:>11.4g} {m['f1_after']:>11.4g} {m['f2_before']:>11.4g} "
-            f"{m['f2_after']:>11.4g} {m['a_peak_after']:>10.4g} {_num(m['a_max']):>10} "
+            f"  {name:<{width}} {m['f1_before']:>11.4g} {m['f1_after']:>11.4g} "
+            f"{m['f2_before']:>11.4g} {m['f2_after']:>11.4g} {m['a_peak_after']:>10.4g} "
+            f"{_num(m['a_max']):>10} "
             f"{m['j_peak_after']:>10.4g} {_num(m['j_max']):>10}  {u}/s^2; {u}/s^3"
         )
     return out
@@ -283,3 +293,55 @@ def _standard_line(name: str, s: dict) -> str:
         f"{_num(worst[1].get('f2_ratio'))} "
         f"({worst[0]})" + (f"; failing {', '.join(s['failing'])}" if s["failing"] else "")
     )
+
+
+def press_phase_lines(phases: list[dict]) -> list[str]:
+    """The press-phase section: each die area's retimed entry and exit in line time, the crank
+    angle (or table height) of its station's press then, and the press's open window."""
+    if not phases:
+        return []
+    out = [
+        "",
+        "Press phases at the die areas (line time t: 0 at sample 0 of the retimed cycle;",
+        "  crank angle theta(t) = phase_deg + 360 deg t / P_S [deg]; z_ud: the underside [m])",
+        f"  {'die area':<14} {'station':<12} {'by':<10}"
+        + "".join(
+            f" {label:>11} {'theta':>7} {'z_ud':>7}" for label in ("enter t [s]", "exit t [s]")
+        ),
+    ]
+    for ph in phases:
+        window = f"[{ph['enter']}, {ph['exit']}]"
+        row = f"  {window:<14} {ph['station'] or '-':<12} {ph['matched_by']:<10}"
+        for when in ("enter", "exit"):
+            state = ph[f"at_{when}"] or {}
+            row += f" {ph[f'{when}_time']:>11.4f} {_angle(state.get('angle_deg')):>7} "
+            row += f"{_num(state.get('underside')):>7}"
+        out.append(row)
+    for ph in phases:
+        out += _open_lines(ph)
+    return out
+
+
+def _open_lines(ph: dict) -> list[str]:
+    w = ph.get("open")
+    if not w:
+        return []
+    out = [
+        f"  {ph['station']}: the robot under its upper die {w['robot_start']:.4f} .. "
+        f"{w['robot_end']:.4f} s, highest point {w['robot_top']:.3f} m",
+        f"    open (z_ud above {w['height']:.3f} m: that + margin {w['margin']:.3f} m) "
+        f"{w['start']:.4f} .. {w['end']:.4f} s",
+    ]
+    r = w.get("phase_range_deg")
+    if r is not None and r[0] <= r[1]:
+        out.append(
+            f"    phase_deg {r[0]:.1f} .. {r[1]:.1f} keeps that visit inside it (set "
+            f"{ph['phase_deg']:.1f}; centred {w['centred_phase_deg']:.1f})"
+        )
+    elif r is not None:
+        out.append("    no phase_deg keeps that visit inside it: the press opens too briefly")
+    return out
+
+
+def _angle(v) -> str:
+    return "-" if v is None else f"{v:.1f}"

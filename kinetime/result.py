@@ -21,6 +21,7 @@ from .trajectory import Trajectory
 
 if TYPE_CHECKING:  # the heavy stages load only when a run needs them
     from .cell.collision import SweepResult
+    from .cell.phases import DieAreaPhase
     from .cell.scene import Scene
     from .robot.model import Robot
     from .robot.roles import Roles
@@ -100,6 +101,8 @@ class RetimeResult:
         ik: the FK check of the output joints, or None.
         collision: standard II's scene, sweep and interference data, or None.
         search: the step-7 choice (its parameters and report), or None when not searched.
+        press_phases: per die area, its line times and its station's press then
+            (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
         seconds: compute time per stage [s], "total", and "imports" timed apart.
     """
 
@@ -117,6 +120,7 @@ class RetimeResult:
     ik: IKReport | None = None
     collision: CollisionCheck | None = None
     search: Any = None
+    press_phases: tuple[DieAreaPhase, ...] = ()
     seconds: dict[str, float] = field(default_factory=dict)
 
     @property
