@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     r = sub.add_parser(
         "retime",
+        usage="%(prog)s [URDF] TRAJ.csv [options]",
         help="retime a trajectory to the line period",
         description="Retime TRAJ.csv (robot-free: every column an independent axis) or, with a "
         "URDF first, the robot's task channels and redundant joints, with IK for the others.",
@@ -42,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         "inputs",
         nargs="+",
         metavar="[URDF] TRAJ.csv",
-        help="robot URDF (optional) and trajectory CSV",
+        help="the robot's URDF (optional) and one trajectory CSV",
     )
     r.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the trajectory)")
     r.add_argument(

@@ -81,7 +81,9 @@ def job_from_args(args: argparse.Namespace) -> Job:
     """Read the inputs the command line names and check them together."""
     if len(args.inputs) > 2:
         raise ConfigError(
-            f"{len(args.inputs)} inputs given, expected [URDF] TRAJ.csv", "kinetime retime"
+            f"{len(args.inputs)} inputs given ({', '.join(args.inputs)}), expected [URDF] "
+            "TRAJ.csv: at most one URDF and one trajectory; retime each trajectory in its own run",
+            "kinetime retime",
         )
     urdf = Path(args.inputs[0]) if len(args.inputs) == 2 else None
     traj_path = Path(args.inputs[-1])
