@@ -202,12 +202,144 @@ def test_real_browser_renders_the_replay_and_poses_match_pinocchio(tmp_path, res
                     const path = ['meshcat', 'kinetime', 'robot', 'tool'];
                     const o = viewer.scene_tree.find(path).object;
                     viewer.scene.updateMatrixWorld(true);
-                    const inv = viewer.scene.matrixWorld.clone().invert();
+                    const cell = viewer.scene_tree.find(['meshcat', 'kinetime']).object;
+                    const inv = cell.matrixWorld.clone().invert();  // the cell's world frame
                     return inv.multiply(o.matrixWorld).elements; }""",
                     t,
                 )
                 m = np.array(pose).reshape(4, 4).T
                 fk = robot.link_placements(result.joints.after([t]), ["tool"])[0, 0]
                 assert np.abs(m[:3, 3] - fk[:3, 3]).max() < 1e-6
+        finally:
+            browser.close()
+
+
+# -- the camera ---------------------------------------------------------------------------------
+
+BROWSER_ARGS = [
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+#: Reads the camera from the page: the point its controls look at and its position, in the
+#: cell's world frame (the ``kinetime`` node's), and where the given world points land in the
+#: view (normalised device coordinates, -1 .. 1 across the page).
+CAMERA_JS = """(points) => {
+    viewer.animator.pause(); viewer.render();
+    const cell = viewer.scene_tree.find(['meshcat', 'kinetime']).object;
+    viewer.scene.updateMatrixWorld(true);
+    const toCell = cell.matrixWorld.clone().invert();
+    const V = viewer.camera.position.constructor;
+    const target = viewer.controls.target.clone();  // orbit controls look at this world point
+    const camera = new V(); viewer.camera.getWorldPosition(camera);
+    return {
+        target: target.clone().applyMatrix4(toCell).toArray(),
+        target_ndc: target.clone().project(viewer.camera).toArray(),
+        camera: camera.applyMatrix4(toCell).toArray(),
+        ndc: points.map(p => new V(...p).applyMatrix4(cell.matrixWorld)
+            .project(viewer.camera).toArray()),
+    };
+}"""
+
+
+def box_replay(centre, size, rotation=None):
+    """A replay of one box body (a 'cell' of one part) at a pose, over 4 frames."""
+    from kinetime.view.replay import Node, Replay
+
+    tf = np.tile(np.eye(4), (4, 1, 1, 1))
+    tf[:, 0, :3, :3] = np.eye(3) if rotation is None else rotation
+    tf[:, 0, :3, 3] = centre
+    tf[2, 0, 2, 3] += 0.1  # it moves up by 0.1 m in one frame
+    node = Node("kinetime/cell/part", "box", tuple(size), None, 0xCC3311, 1.0)
+    return Replay((node,), np.arange(4) * 0.25, tf, 1.0)
+
+
+def corners(lower, upper):
+    return [
+        [x, y, z]
+        for x in (lower[0], upper[0])
+        for y in (lower[1], upper[1])
+        for z in (lower[2], upper[2])
+    ]
+
+
+def test_the_bounding_box_holds_every_body_at_every_frame():
+    from kinetime.view.camera import bounding_box
+
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+    lower, upper = bounding_box(box_replay((10.0, 5.0, 2.0), (1.0, 0.6, 0.4), rz))
+    half_x = 0.5 * (c * 1.0 + s * 0.6)  # a box turned 30 deg about z
+    half_y = 0.5 * (s * 1.0 + c * 0.6)
+    assert lower == pytest.approx([10 - half_x, 5 - half_y, 1.8], abs=1e-12)
+    assert upper == pytest.approx([10 + half_x, 5 + half_y, 2.3], abs=1e-12)  # the lifted frame
+
+
+def test_the_camera_fits_the_box_exactly():
+    from kinetime.view.camera import MARGIN, frame_box
+
+    view = frame_box(np.array([9.5, 4.7, 1.8]), np.array([10.5, 5.3, 2.2]))
+    assert view.target == pytest.approx([10.0, 5.0, 2.0])
+    w = (view.position - view.target) / np.linalg.norm(view.position - view.target)
+    right = np.cross(-w, [0, 0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, -w)
+    tan_v = np.tan(np.radians(view.fov_deg) / 2)
+    worst = 0.0
+    for p in corners(view.lower, view.upper):
+        rel = np.asarray(p) - view.position
+        depth = -rel @ w
+        worst = max(
+            worst, abs(rel @ up) / (depth * tan_v), abs(rel @ right) / (depth * tan_v * 4 / 3)
+        )
+    assert worst == pytest.approx(1 / MARGIN, abs=1e-9)  # the tightest corner at the margin
+
+
+def open_page(browser, tmp_path, replay, first_body):
+    html = tmp_path / "playback.html"
+    html.write_text(standalone_html(replay))
+    page = browser.new_page(viewport={"width": 900, "height": 600})
+    page.goto(html.as_uri())
+    page.wait_for_function(
+        "(path) => window.viewer && viewer.scene_tree.find(path).object.children.length > 0",
+        arg=["meshcat", *first_body.split("/")],
+        timeout=30000,
+    )
+    page.wait_for_timeout(500)
+    return page
+
+
+@pytest.mark.skipif(
+    CHROMIUM is None, reason="no Chromium on this machine (apt-get install chromium)"
+)
+def test_real_browser_camera_looks_at_the_cells_bounding_box(tmp_path, replay):
+    from playwright.sync_api import sync_playwright
+
+    from kinetime.view.camera import bounding_box, frame_box
+
+    small = box_replay((10.0, 5.0, 2.0), (1.0, 0.6, 0.4))  # a 1 m cell far from the origin
+    cases = [(small, "kinetime/cell/part"), (replay, "kinetime/robot/tool")]
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS, headless=True)
+        try:
+            for rep, body in cases:
+                lower, upper = bounding_box(rep)
+                view = frame_box(lower, upper)
+                page = open_page(browser, tmp_path, rep, body)
+                seen = page.evaluate(CAMERA_JS, corners(lower, upper))
+                page.close()
+                assert seen["target"] == pytest.approx(0.5 * (lower + upper), abs=1e-6)
+                assert seen["target_ndc"][:2] == pytest.approx([0.0, 0.0], abs=1e-6)
+                assert seen["camera"] == pytest.approx(view.position, abs=1e-6)
+                ndc = np.array(seen["ndc"])[:, :2]
+                assert np.abs(ndc).max() <= 1.0  # the whole box is in view ...
+                assert np.abs(ndc).max() > 0.8  # ... and fills it on its tighter side
+                assert np.all(np.array(seen["ndc"])[:, 2] < 1.0)  # before the far plane
         finally:
             browser.close()

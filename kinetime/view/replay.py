@@ -148,12 +148,15 @@ def _meshcat_object(node: Node):
 
 
 def load(vis, replay: Replay) -> None:
-    """Put every body of the replay into a meshcat visualizer, at its first frame."""
+    """Put every body of the replay into a meshcat visualizer, at its first frame, with the
+    camera on the cell's bounding box (see :mod:`~kinetime.view.camera`)."""
+    from .camera import aim, bounding_box, frame_box
+
     for i, node in enumerate(replay.nodes):
         geom, material = _meshcat_object(node)
         vis[node.path].set_object(geom, material)
         vis[node.path].set_transform(replay.transforms[0, i])
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 3.0, 10.0])
+    aim(vis, frame_box(*bounding_box(replay)))
 
 
 def animate(vis, replay: Replay, play: bool = True, repetitions: int = 1000) -> None:
