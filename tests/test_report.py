@@ -146,3 +146,19 @@ def test_long_names_keep_table_two_in_columns():
         assert row.startswith(f"  {name} ")
         assert row[end - 1] != " " and row[end] == " "  # the f1 column ends under its header
         assert row[:end].split()[-1] == f"{res.channels.metrics_before.f1[names.index(name)]:.4g}"
+
+
+def test_the_readmes_press_phase_table_is_the_examples(result):
+    text = (ROOT / "README.md").read_text()
+    rows = [line for line in text.splitlines() if line.startswith("| 531..1846 |")]
+    rows += [line for line in text.splitlines() if line.startswith("| 2306..3552 |")]
+    assert len(rows) == 2
+    for row, ph in zip(rows, result.extra["press_phases"], strict=True):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[1] == ph["station"]
+        assert cells[2:6] == [
+            f"{ph['enter_time']:.4f}",
+            f"{ph['at_enter']['angle_deg']:.1f}",
+            f"{ph['exit_time']:.4f}",
+            f"{ph['at_exit']['angle_deg']:.1f}",
+        ]
