@@ -162,3 +162,25 @@ def test_the_readmes_press_phase_table_is_the_examples(result):
             f"{ph['exit_time']:.4f}",
             f"{ph['at_exit']['angle_deg']:.1f}",
         ]
+
+
+def test_a_servo_table_and_a_window_across_the_wrap():
+    from kinetime.cell.model import Station
+    from kinetime.cell.phases import press_phases
+    from kinetime.cell.press import TablePress
+    from kinetime.timing import DieArea, plan_timing
+
+    servo = TablePress(None, (0.0, 1.0, 2.0, 3.0, 4.0), (3.0, 2.6, 1.5, 2.4, 2.9))
+    station = Station("servo", None, None, None, servo)
+    windows = [DieArea(3552, 531), DieArea(1846, 2306)]  # the first wraps past the cycle's end
+    timing = plan_timing(4097, 3.75 / 4097, 5.6881, windows)
+    (first, second) = press_phases(timing, (station,), None, False)
+    assert (first.station, first.matched_by) == ("servo", "order")
+    assert second.station is None and second.at_enter is None  # no second station
+    assert first.enter_time == timing.times[3552] and first.exit_time == timing.times[531]
+    assert first.at_enter.angle_deg is None  # a table of times has no crank angle
+    want = servo.underside(np.array([first.exit_time]), 5.6881)[0]
+    assert first.at_exit.underside == pytest.approx(want, abs=1e-12)
+    assert first.at_enter.underside == pytest.approx(
+        servo.underside(np.array([timing.times[3552]]), 5.6881)[0], abs=1e-12
+    )
