@@ -153,7 +153,7 @@ def test_the_readmes_press_phase_table_is_the_examples(result):
     rows = [line for line in text.splitlines() if line.startswith("| 531..1846 |")]
     rows += [line for line in text.splitlines() if line.startswith("| 2306..3552 |")]
     assert len(rows) == 2
-    for row, ph in zip(rows, result.extra["press_phases"], strict=True):
+    for row, ph in zip(rows, phases_of(result), strict=True):
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert cells[1] == ph["station"]
         assert cells[2:6] == [
