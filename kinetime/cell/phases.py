@@ -167,17 +167,18 @@ def match_stations(
             (stations[i] if i < len(stations) else None, "order") for i in range(len(die_areas))
         ]
     n = len(tool_x)
+    placed = [(s, _die_x(s)) for s in stations if _die_x(s) is not None]
     out = []
-    for w in die_areas:
+    for k, w in enumerate(die_areas):
         middle = (w.enter + ((w.exit - w.enter) % n) // 2) % n
         x = float(tool_x[middle])
         inside = [s for s in ranged if s.die_area_x[0] <= x <= s.die_area_x[1]]
         if inside:
             out.append((inside[0], "tool x"))
-            continue
-        placed = [(s, _die_x(s)) for s in stations if _die_x(s) is not None]
-        best = min(placed, key=lambda sx: abs(sx[1] - x)) if placed else (None, None)
-        out.append((best[0], "tool x" if best[0] is not None else "order"))
+        elif placed:
+            out.append((min(placed, key=lambda sx: abs(sx[1] - x))[0], "tool x"))
+        else:  # no station has a range or a die to compare with
+            out.append((stations[k] if k < len(stations) else None, "order"))
     return out
 
 
@@ -298,7 +299,7 @@ def _runs_in(times, top, die_span, period) -> list[tuple[float, float, float]]:
     for first, last in _runs(inside):
         idx = np.arange(first, last + 1) % n
         t0 = times[first % n]
-        t1 = t0 + (last - first) * (period / n)
+        t1 = times[last % n] + period * (last // n)
         for k in (-1, 0, 1):
             a, b = t0 + k * period, t1 + k * period
             if a <= die_span[1] and b >= die_span[0]:
