@@ -329,16 +329,24 @@ def _open_lines(ph: dict) -> list[str]:
     out = [
         f"  {ph['station']}: the robot under its upper die {w['robot_start']:.4f} .. "
         f"{w['robot_end']:.4f} s, highest point {w['robot_top']:.3f} m",
-        f"    open (z_ud above {w['height']:.3f} m: that + margin {w['margin']:.3f} m) "
-        f"{w['start']:.4f} .. {w['end']:.4f} s",
     ]
+    if w["start"] is None:  # the underside never rises that high
+        out.append(
+            f"    never open: z_ud never rises above {w['height']:.3f} m (that + margin "
+            f"{w['margin']:.3f} m); no phase_deg keeps the visit clear"
+        )
+        return out
+    out.append(
+        f"    open (z_ud above {w['height']:.3f} m: that + margin {w['margin']:.3f} m) "
+        f"{w['start']:.4f} .. {w['end']:.4f} s"
+    )
     r = w.get("phase_range_deg")
-    if r is not None and r[0] <= r[1]:
+    if r is not None and None not in r and r[0] <= r[1]:
         out.append(
             f"    phase_deg {r[0]:.1f} .. {r[1]:.1f} keeps that visit inside it (set "
             f"{ph['phase_deg']:.1f}; centred {w['centred_phase_deg']:.1f})"
         )
-    elif r is not None:
+    elif r is not None and None not in r:
         out.append("    no phase_deg keeps that visit inside it: the press opens too briefly")
     return out
 

@@ -184,3 +184,18 @@ def test_a_servo_table_and_a_window_across_the_wrap():
     assert first.at_enter.underside == pytest.approx(
         servo.underside(np.array([timing.times[3552]]), 5.6881)[0], abs=1e-12
     )
+
+
+def test_a_press_that_never_opens_high_enough_is_said_not_crashed_on(cell):
+    # the robot's highest point under press-1 raised above the press's top (3.2 m)
+    cell = replace(
+        cell, stations=tuple(replace(s, press=replace(s.press, top=2.0)) for s in cell.stations)
+    )
+    res = retime(
+        read_trajectory(ROOT / "examples" / "feeder5" / "traj.csv"),
+        cell,
+        robot=Robot(ROOT / "robots" / "feeder5.urdf"),
+        tune=False,
+    )
+    text = report_text(report_dict(res))  # a TypeError on a None start once
+    assert "never open: z_ud never rises above" in text
