@@ -119,6 +119,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--tool", help="tool frame")
     v.add_argument("--package-dir", action="append", type=Path, default=[])
     v.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
+    v.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="the address the live viewer listens on (default 127.0.0.1: this machine only)",
+    )
     v.set_defaults(run=_cmd_view)
     return parser
 

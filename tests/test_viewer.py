@@ -1,6 +1,9 @@
 """The replay: frames as plain data (no browser), the live server, and a real browser."""
 
+import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -105,6 +108,64 @@ def test_standalone_replay_is_one_small_file_without_network(replay):
 
     assert re.search(r'(src|href)="(https?:)?//', page) is None  # nothing fetched from a network
     assert page.count("<script") >= 2 and "embedded-json" in page
+
+
+def test_the_standalone_page_needs_no_server_and_is_the_same_every_time(replay):
+    children = Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children")
+    before = children.read_text()
+    first = standalone_html(replay)
+    assert children.read_text() == before  # no meshcat server was started
+    assert standalone_html(replay) == first  # numbered ids: no uuid1 (MAC address, time)
+    assert re.search(r"[0-9a-f]{8}-[0-9a-f]{4}-1[0-9a-f]{3}-", first) is None
+
+
+def _listeners(port: int) -> set[str]:
+    """The local addresses listening on ``port`` (IPv4 and IPv6), from /proc/net."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, hex_port = local.rsplit(":", 1)
+            if state == "0A" and int(hex_port, 16) == port:
+                found.add(address)
+    return found
+
+
+def _start_view(tmp_path, *extra):
+    retimed = tmp_path / "retimed.csv"
+    from kinetime.trajectory import write_trajectory
+
+    cell = read_cell(EXAMPLE / "cell.toml")
+    res = retime(read_trajectory(EXAMPLE / "traj.csv"), cell, robot=Robot(FEEDER5), tune=False)
+    write_trajectory(retimed, res.output)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kinetime.cli", "view", str(FEEDER5), str(retimed), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    line = proc.stdout.readline()
+    return proc, line.split("viewer at ")[1].split()[0]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGKILL])
+def test_the_live_viewer_listens_on_localhost_only_and_dies_with_kinetime(tmp_path, sig):
+    proc, url = _start_view(tmp_path)
+    port = int(url.split(":")[2].split("/")[0])
+    try:
+        assert url.startswith("http://127.0.0.1:")
+        assert _listeners(port) == {"0100007F"}  # 127.0.0.1, not 0.0.0.0 nor [::]
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert page.status == 200
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    deadline = time.monotonic() + 10  # SIGKILL: the kernel tells the server its parent died
+    while _listeners(port) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _listeners(port) == set()
 
 
 def test_kinetime_view_serves_and_stops_without_leaving_a_process(tmp_path):

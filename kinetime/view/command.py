@@ -15,7 +15,8 @@ from ..resolve import apply_overrides, resolve_robot
 from ..robot.model import Robot
 from ..spline import fit_periodic, winding
 from ..trajectory import read_trajectory
-from .replay import Player, build_replay, load, standalone_html, start_server, stop
+from .replay import Player, build_replay, load, standalone_html
+from .server import start_server, stop
 
 
 def view(args: argparse.Namespace) -> int:
@@ -31,7 +32,7 @@ def view(args: argparse.Namespace) -> int:
         write_text_atomic(args.html, standalone_html(replay))
         print(f"kinetime: wrote {args.html}")
         return 0
-    vis = start_server()
+    vis = start_server(args.host)
     try:
         load(vis, replay)
         print(f"kinetime: viewer at {vis.url()} (Ctrl-C stops it)", flush=True)

@@ -173,45 +173,14 @@ def animate(vis, replay: Replay, play: bool = True, repetitions: int = 1000) -> 
 
 
 def standalone_html(replay: Replay) -> str:
-    """One self-contained HTML page (no network) that replays the cycle."""
-    with _server() as vis:
-        load(vis, replay)
-        animate(vis, replay, play=True)
-        return vis.static_html()
+    """One self-contained HTML page (no network, no server) that replays the cycle; the same
+    replay gives the same bytes (see :mod:`~kinetime.view.page`)."""
+    from .page import recording_visualizer
 
-
-class _server:
-    """A meshcat server for the duration of a ``with`` block; stopped cleanly afterwards
-    (``Visualizer.close()`` does not stop it in meshcat 0.3.2)."""
-
-    def __enter__(self):
-        self.vis = start_server()
-        return self.vis
-
-    def __exit__(self, *exc) -> None:
-        stop(self.vis)
-
-
-def start_server():
-    """A meshcat visualizer with its own server (on free ports: read ``vis.url()``), quiet."""
-    import contextlib
-    import io
-
-    import meshcat
-
-    with contextlib.redirect_stdout(io.StringIO()):
-        return meshcat.Visualizer()
-
-
-def stop(vis) -> None:
-    """Terminate a visualizer's server process and wait for it."""
-    proc = getattr(getattr(vis, "window", None), "server_proc", None)
-    if proc is not None and proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=5)
-        except Exception:  # pragma: no cover - a stuck server
-            proc.kill()
+    vis = recording_visualizer()
+    load(vis, replay)
+    animate(vis, replay, play=True)
+    return vis.window.html()
 
 
 class Player:
