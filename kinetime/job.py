@@ -51,7 +51,13 @@ class Job:
         if self.urdf is not None:
             from .robot.model import Robot
 
-            robot = Robot(self.urdf, self.cell.tool, self.package_dirs, self.cell.base.matrix())
+            robot = Robot(
+                self.urdf,
+                self.cell.tool,
+                self.package_dirs,
+                self.cell.base.matrix(),
+                columns=self.trajectory.names,
+            )
         return retime(
             self.trajectory,
             self.cell,

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import RobotError
 from .task import PLANES, POSITION, TASK_CHANNELS, Task, make_task, task_from_poses
+from .tool import body_names, chain_joints, default_tool, find_frame
 
 
 @dataclass(frozen=True)
@@ -50,8 +51,13 @@ class Robot:
 
     Args:
         urdf: path of the URDF.
-        tool: tool frame name; default a frame named "tool", else the last link.
+        tool: tool frame name as the URDF spells it (a link's name first, see
+            :func:`~kinetime.robot.tool.find_frame`); default the last link of the chain the
+            trajectory's ``columns`` drive (:func:`~kinetime.robot.tool.default_tool`), or
+            without columns a frame named "tool", else the last link.
         package_dirs: folders where ``package://`` URIs may resolve (besides the URDF's parents).
+        base: the robot's base in the world frame (4x4); default the identity.
+        columns: the trajectory's column names, for the default tool.
     """
 
     def __init__(
@@ -60,6 +66,7 @@ class Robot:
         tool: str | None = None,
         package_dirs: tuple[Path, ...] = (),
         base: np.ndarray | None = None,
+        columns: tuple[str, ...] | None = None,
     ) -> None:
         import pinocchio as pin
 
@@ -77,7 +84,9 @@ class Robot:
         self.data = self.model.createData()
         self.joints = self._driven_joints()
         self.name = self.model.name
-        self.tool_name, self.tool_id = self._tool_frame(tool)
+        #: True when the tool frame was named, not chosen by default
+        self.tool_given = tool is not None
+        self.tool_name, self.tool_id = self._tool_frame(tool, columns)
 
     def with_base(self, base: np.ndarray) -> Robot:
         """The same robot (model shared, data of its own) standing at another base (4x4)."""
@@ -125,25 +134,34 @@ class Robot:
             f"has no joint {name!r}; its joints are {', '.join(self.joint_names)}", str(self.urdf)
         )
 
-    def _tool_frame(self, tool: str | None) -> tuple[str, int]:
+    def _tool_frame(self, tool: str | None, columns: tuple[str, ...] | None) -> tuple[str, int]:
         m = self.model
-        names = [f.name for f in m.frames]
         if tool is not None:
-            if tool not in names:
-                links = [
-                    f.name for f in m.frames if f.type == __import__("pinocchio").FrameType.BODY
-                ]
-                raise RobotError(
-                    f"has no frame {tool!r} for --tool; its links are {', '.join(links)}",
-                    str(self.urdf),
-                )
-            return tool, m.getFrameId(tool)
-        if "tool" in names:
-            return "tool", m.getFrameId("tool")
-        import pinocchio as pin
+            return tool, find_frame(m, tool, str(self.urdf))
+        if columns:
+            fid = default_tool(m, tuple(columns))
+            return m.frames[fid].name, fid
+        if any(f.name == "tool" for f in m.frames):
+            return "tool", find_frame(m, "tool", str(self.urdf))
+        name = body_names(m)[-1]
+        return name, find_frame(m, name, str(self.urdf))
 
-        bodies = [f for f in m.frames if f.type == pin.FrameType.BODY]
-        return bodies[-1].name, m.getFrameId(bodies[-1].name)
+    @property
+    def chain(self) -> tuple[str, ...]:
+        """Names of the driven joints from the base to the tool frame, base first."""
+        return chain_joints(self.model, self.tool_id)
+
+    def visual_links(self) -> tuple[str, ...]:
+        """Links with a visual element in the URDF (the ones a body could hide behind)."""
+        import xml.etree.ElementTree as ET
+
+        try:
+            root = ET.parse(self.urdf).getroot()
+        except (OSError, ET.ParseError):
+            return ()
+        return tuple(
+            link.get("name", "") for link in root.iter("link") if link.find("visual") is not None
+        )
 
     # -- configurations -----------------------------------------------------------------------
     def neutral_values(self) -> np.ndarray:
