@@ -16,6 +16,7 @@ from .errors import ConfigError
 from .limits import Limits
 from .problem import Problem, prepare
 from .refit import Refit
+from .robot.ik import TOLERANCE as IK_TOLERANCE
 from .robot.ik import IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, resolve_roles
@@ -155,7 +156,9 @@ def retime(
 
         limits = read_limits_file(cell.limits)
     if robot is not None and roles is None:
-        roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
+        roles = resolve_roles(
+            robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
+        )
     problem = prepare(trajectory, cell, robot, roles, limits)
     clock.lap("prepare")
     say(f"prepared the original cycle ({trajectory.n_samples} samples)")
@@ -269,11 +272,12 @@ def finish(
             "input": roles.form,
         }
         extra["ik"] = {
-            "max_error": fk_error,
+            "max_error": float(solved.residual.max()),
+            "tolerance": IK_TOLERANCE,
+            "failures": int(np.sum(solved.residual > IK_TOLERANCE)),
+            "fk_error": fk_error,
             "max_error_between_samples": between,
-            "failures": 0,
             "iterations": solved.iterations,
-            "tolerance": 1e-9,
         }
         clock.lap("fk_check")
     mb = _merged(ch_group, jt_group, problem)
@@ -293,6 +297,10 @@ def finish(
         swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period, place)
         standards["II"] = standard_two(swept)
         extra["collision"] = collision_report(swept)
+        checked = {t.body.link for t in scene.tracks if t.owner == "robot"}
+        extra["collision"]["unchecked_links"] = [
+            n for n in robot.visual_links() if n not in checked
+        ]
         extra["_scene"] = scene
         clock.lap("collision")
         extra["_interference"] = interference(scene, grid, place)

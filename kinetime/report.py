@@ -172,13 +172,18 @@ def report_text(doc: dict) -> str:
                 f"ignore {g['ignore']})"
             )
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
+    held = set(robot["held"]) if robot else set()
     for title, key in (("channels", "channels"), ("joints", "joints")):
         if key in doc:
-            lines += _table(title, doc[key], units)
+            rows = {k: v for k, v in doc[key].items() if k not in held}
+            lines += _table(title, rows, units)
     lines += ["", "Standards"]
     for name, s in doc["standards"].items():
         verdict = "pass" if s["pass"] else "FAIL"
         lines.append(f"  {name:<4} {verdict}  {_standard_line(name, s)}")
+    still = doc["standards"].get("III", {}).get("still")
+    if still:
+        lines.append(f"  still in the original, judged only on staying still: {', '.join(still)}")
     if "collision" in doc and doc["collision"].get("pairs"):
         lines += ["", "Closest approach per body pair (clearance [m], at line time [s])"]
         for row in doc["collision"]["pairs"][:12]:
@@ -186,6 +191,9 @@ def report_text(doc: dict) -> str:
                 f"  {row['clearance']:>8.4f}  t = {row['time']:>7.4f}  {row['a']} ~ {row['b']}"
                 + ("" if row["margin"] is None else f"  (margin {row['margin']:.3f})")
             )
+    unchecked = doc.get("collision", {}).get("unchecked_links")
+    if unchecked:
+        lines.append(f"  not checked (no collision geometry): {', '.join(unchecked)}")
     lines.append("")
     lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
     return "\n".join(lines) + "\n"

@@ -3,7 +3,9 @@
 A CSV names URDF joints and/or task channels. When it names every joint that is not held, it is
 joint-space input: the task channels follow from FK. Otherwise it must give the task channels and
 the redundant joints (the paper's input form), and IK gives the others. Joints held still are those
-of the cell file's ``hold`` table and, for joint-space input, any the CSV does not name.
+of the cell file's ``hold`` table; for joint-space input, any the CSV does not name; for task-space
+input, every joint off the base-to-tool chain (the other arm, a head, gripper fingers), at its CSV
+value if the CSV gives it, else at its neutral value.
 """
 
 from __future__ import annotations
@@ -47,8 +49,18 @@ def resolve_roles(
     redundant: tuple[str, ...] | None,
     hold: dict[str, float] | None = None,
     task: tuple[str, ...] | None = None,
+    samples: np.ndarray | None = None,
 ) -> Roles:
     """Decide each joint's role from the CSV's columns and the user's choices.
+
+    Args:
+        robot: the model, with its tool frame.
+        columns: the trajectory's column names.
+        redundant: the redundant joints (retimed with the task channels).
+        hold: joint name -> value to hold it at [m or rad]; overrides every other role.
+        task: the task channels; default what the robot moves.
+        samples: the trajectory's values, shape (n, len(columns)): a joint off the tool's
+            chain is held at its CSV value (without them: at its neutral value).
 
     Raises:
         RobotError: an unknown name (listing the valid ones), a missing column, or a task whose
@@ -96,6 +108,7 @@ def resolve_roles(
                 f"{', '.join(missing)}; add those columns or change --redundant",
                 "trajectory",
             )
+        hold = {**_off_chain(robot, columns, redundant, samples), **hold}
     elif given_joints:
         form = "joints"
         neutral = dict(zip(joints, robot.neutral_values(), strict=True))
@@ -126,6 +139,42 @@ def resolve_roles(
             "--redundant",
         )
     return Roles(the_task, redundant, solved, {k: float(v) for k, v in hold.items()}, form)
+
+
+#: A CSV column of a joint off the tool's chain may vary by this much and still be held [m or rad].
+HELD_SPREAD = 1e-9
+
+
+def _off_chain(
+    robot: Robot,
+    columns: tuple[str, ...],
+    redundant: tuple[str, ...],
+    samples: np.ndarray | None,
+) -> dict[str, float]:
+    """The joints off the base-to-tool chain and the values they are held at.
+
+    Raises:
+        RobotError: the CSV moves such a joint (it cannot follow a column it is not retimed
+            with), naming it and the fix.
+    """
+    chain = set(robot.chain)
+    neutral = dict(zip(robot.joint_names, robot.neutral_values(), strict=True))
+    held = {}
+    for name in robot.joint_names:
+        if name in chain or name in redundant:
+            continue
+        held[name] = float(neutral[name])
+        if name in columns and samples is not None:
+            column = np.asarray(samples)[:, columns.index(name)]
+            if np.ptp(column) > HELD_SPREAD:
+                raise RobotError(
+                    f"joint {name!r} is not on the chain from the base to the tool "
+                    f"{robot.tool_name!r} but moves by {np.ptp(column):.3g} in the trajectory; "
+                    "add it to redundant to retime it with the task, or give it a constant column",
+                    "trajectory",
+                )
+            held[name] = float(column[0])
+    return held
 
 
 def joint_matrix(
