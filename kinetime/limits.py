@@ -16,8 +16,29 @@ from .errors import ConfigError
 
 #: Without a limits file, a_max and j_max are the original's own peaks times this...
 DEFAULT_MARGIN = 1.25
-#: ...but at least this fraction of the largest peak (a channel the original never moves).
+#: ...but at least this fraction of the largest peak (a channel the original barely moves).
 STILL_FLOOR = 1e-2
+
+#: A channel or joint is still when its original range is below this [m or rad]...
+STILL_RANGE = 1e-6
+#: ...or its original RMS jerk f2 is below this fraction of the largest original f2: what is
+#: left is noise (IK round-off, an angle's last bits), and the standards do not judge it.
+STILL_JERK = 1e-6
+
+
+def still(span: np.ndarray, f2: np.ndarray) -> np.ndarray:
+    """Which channels are still (see :data:`STILL_RANGE`, :data:`STILL_JERK`).
+
+    Args:
+        span: each channel's range over the original cycle [m or rad], shape (n_channels,).
+        f2: each channel's original RMS jerk [unit/s^3], shape (n_channels,).
+
+    Returns:
+        shape (n_channels,), bool.
+    """
+    span, f2 = np.asarray(span, dtype=float), np.asarray(f2, dtype=float)
+    scale = float(np.max(f2)) if f2.size else 0.0
+    return (span < STILL_RANGE) | (f2 <= STILL_JERK * scale)
 
 
 @dataclass(frozen=True)

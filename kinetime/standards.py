@@ -6,6 +6,9 @@
   RMS of j in a window of +-SHARPNESS_WINDOW seconds).
 - Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |a| <= a_max,
   |j| <= j_max.
+- Still channels (the original's range under ``limits.STILL_RANGE``, or its f2 under
+  ``limits.STILL_JERK`` of the largest f2) carry noise, not motion: I and III do not judge them,
+  but III fails when the retime makes one move (its range grows by more than STILL_RANGE).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .limits import Limits
+from .limits import STILL_RANGE, Limits, still
 from .spline import PeriodicSpline, uniform_grid
 
 #: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
@@ -39,6 +42,7 @@ class Metrics:
         a_peak: max |acceleration| [unit/s^2].
         j_peak: max |jerk| [unit/s^3].
         sharpness: max over the uniform grid of |j| / local RMS of j (dimensionless).
+        span: max - min of the values over the cycle [unit].
     """
 
     f1: np.ndarray
@@ -46,6 +50,12 @@ class Metrics:
     a_peak: np.ndarray
     j_peak: np.ndarray
     sharpness: np.ndarray
+    span: np.ndarray
+
+    @property
+    def still(self) -> np.ndarray:
+        """Which channels are still (noise, not motion), shape (n_channels,) bool."""
+        return still(self.span, self.f2)
 
     def take(self, columns) -> Metrics:
         """The figures of some channels (an index array or a slice)."""
@@ -57,7 +67,7 @@ class Metrics:
         return Metrics(*(np.concatenate([getattr(p, f) for p in parts]) for f in _FIELDS))
 
 
-_FIELDS = ("f1", "f2", "a_peak", "j_peak", "sharpness")
+_FIELDS = ("f1", "f2", "a_peak", "j_peak", "sharpness", "span")
 
 
 def measure(spline: PeriodicSpline, dt: float) -> Metrics:
@@ -69,7 +79,7 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     nodes, weights = spline.quadrature()
     where = np.concatenate([nodes, spline.breakpoints()])
     m = len(nodes)
-    acc, jerk = spline(where, 2), spline(where, 3)
+    pos, acc, jerk = spline(where), spline(where, 2), spline(where, 3)
     grid = uniform_grid(spline.period, dt)
     return Metrics(
         f1=np.sqrt(weights @ acc[:m] ** 2 / spline.period),
@@ -77,6 +87,7 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
         a_peak=np.abs(acc).max(axis=0),
         j_peak=np.abs(jerk).max(axis=0),
         sharpness=sharpness(spline(grid, 3), dt),
+        span=pos.max(axis=0) - pos.min(axis=0),
     )
 
 
@@ -112,24 +123,28 @@ class StandardResult:
 def standard_one(
     names: tuple[str, ...], before: Metrics, after: Metrics, limits: Limits
 ) -> StandardResult:
-    """Standard I: no jerk spike and jerk within j_max, per channel."""
+    """Standard I: no jerk spike and jerk within j_max, per channel that moves."""
     worst, failing = None, []
     per = {}
+    is_still = before.still
     for i, name in enumerate(names):
         allowed = max(SHARPNESS_LIMIT, SHARPNESS_SLACK * float(before.sharpness[i]))
-        ok = after.sharpness[i] <= allowed and after.j_peak[i] <= limits.j_max[name]
+        ok = bool(is_still[i]) or (
+            after.sharpness[i] <= allowed and after.j_peak[i] <= limits.j_max[name]
+        )
         per[name] = {
             "sharpness_before": float(before.sharpness[i]),
             "sharpness_after": float(after.sharpness[i]),
             "sharpness_allowed": allowed,
             "j_peak": float(after.j_peak[i]),
             "j_max": limits.j_max[name],
+            "still": bool(is_still[i]),
             "pass": bool(ok),
         }
         if not ok:
             failing.append(name)
         ratio = after.sharpness[i] / allowed
-        if worst is None or ratio > worst[1]:
+        if not is_still[i] and (worst is None or ratio > worst[1]):
             worst = (name, ratio)
     return StandardResult(
         not failing,
@@ -138,6 +153,7 @@ def standard_one(
             "worst": worst[0] if worst else None,
             "sharpness_limit": SHARPNESS_LIMIT,
             "window": SHARPNESS_WINDOW,
+            "still": [n for n, s in zip(names, is_still, strict=True) if s],
             "channels": per,
         },
     )
@@ -146,18 +162,24 @@ def standard_one(
 def standard_three(
     names: tuple[str, ...], before: Metrics, after: Metrics, limits: Limits
 ) -> StandardResult:
-    """Standard III: f1, f2 not significantly above the original's; |a|, |j| within limits."""
+    """Standard III: f1, f2 not significantly above the original's; |a|, |j| within limits;
+    a still channel stays still."""
     failing, per = [], {}
-    f1_scale, f2_scale = float(np.max(before.f1)), float(np.max(before.f2))
+    is_still = before.still
     for i, name in enumerate(names):
-        f1_ratio = _ratio(after.f1[i], before.f1[i], f1_scale)
-        f2_ratio = _ratio(after.f2[i], before.f2[i], f2_scale)
-        checks = {
-            "f1": f1_ratio is None or f1_ratio <= 1 + F_TOLERANCE,
-            "f2": f2_ratio is None or f2_ratio <= 1 + F_TOLERANCE,
-            "a_max": after.a_peak[i] <= limits.a_max[name],
-            "j_max": after.j_peak[i] <= limits.j_max[name],
-        }
+        if is_still[i]:
+            moved = float(after.span[i] - before.span[i])
+            checks = {"still": moved <= STILL_RANGE}
+            f1_ratio = f2_ratio = None
+        else:
+            f1_ratio = float(after.f1[i] / before.f1[i])
+            f2_ratio = float(after.f2[i] / before.f2[i])
+            checks = {
+                "f1": f1_ratio <= 1 + F_TOLERANCE,
+                "f2": f2_ratio <= 1 + F_TOLERANCE,
+                "a_max": after.a_peak[i] <= limits.a_max[name],
+                "j_max": after.j_peak[i] <= limits.j_max[name],
+            }
         per[name] = {
             "f1_ratio": f1_ratio,
             "f2_ratio": f2_ratio,
@@ -166,23 +188,18 @@ def standard_three(
             "j_peak": float(after.j_peak[i]),
             "j_max": limits.j_max[name],
             "limits_from": limits.source[name],
+            "still": bool(is_still[i]),
+            "span_before": float(before.span[i]),
+            "span_after": float(after.span[i]),
             "pass": all(checks.values()),
         }
         failing += [f"{name}.{k}" for k, ok in checks.items() if not ok]
     return StandardResult(
-        not failing, {"failing": failing, "f_tolerance": F_TOLERANCE, "channels": per}
+        not failing,
+        {
+            "failing": failing,
+            "f_tolerance": F_TOLERANCE,
+            "still": [n for n, s in zip(names, is_still, strict=True) if s],
+            "channels": per,
+        },
     )
-
-
-#: A channel whose original f1 (f2) is below this fraction of the largest one is still (a wrist
-#: roll the original never moves, say); its ratio is not defined...
-STILL = 1e-6
-#: ...and it passes while its retimed f1 (f2) stays below this fraction of the largest original
-#: (IK round-off and the refit between samples move it a little).
-STILL_AFTER = 1e-2
-
-
-def _ratio(after: float, before: float, scale: float) -> float | None:
-    if before <= STILL * scale:
-        return None if after <= STILL_AFTER * scale else float("inf")
-    return float(after / before)
