@@ -20,7 +20,7 @@ from .refit import Refit, original_spline, refit
 from .robot.ik import IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, joint_matrix
-from .spline import PeriodicSpline, winding
+from .spline import PeriodicSpline, fit_periodic, winding
 from .standards import Metrics, measure
 from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing
 from .trajectory import Trajectory
@@ -83,8 +83,44 @@ class Problem:
         return plan_timing(t.n_samples, t.dt, self.line_period, list(self.die_areas), list(params))
 
     def refit(self, timing: Timing) -> Refit:
-        """The retimed spline of every column of ``samples`` (joints: the quick estimate)."""
-        return refit(self.samples, timing, self.drift)
+        """The retimed spline of every column of ``samples`` (joints: the quick estimate).
+
+        The ignored samples are re-created by the refit, one channel at a time. When the
+        original holds a solved joint still, that is a tie between the task channels (press7's
+        wrist rolls J4, J6 stay 0 while its yaw follows atan2(y, x)) that channels re-created
+        one by one break, and IK would turn the still joints to meet the pose. Then the
+        ignored samples' poses are re-created through the joints: the FK of the joints'
+        refit at their new times, which holds the still joints still.
+        """
+        fitted = refit(self.samples, timing, self.drift)
+        if len(fitted.ignored) == 0 or not self.still_solved:
+            return fitted
+        return self._recreated_through_joints(timing, fitted)
+
+    @property
+    def still_solved(self) -> tuple[str, ...]:
+        """The joints IK solves that the original holds still (see ``limits.STILL_RANGE``)."""
+        if self.roles is None:
+            return ()
+        still = self.metrics.still[self.n_channels :]
+        return tuple(
+            n for n, s in zip(self.joint_names, still, strict=True) if s and n in self.roles.solved
+        )
+
+    def _recreated_through_joints(self, timing: Timing, fitted: Refit) -> Refit:
+        ignored, n_ch = fitted.ignored, self.n_channels
+        joints = fitted.spline(timing.times[ignored])[:, n_ch:]
+        red = [self.joint_names.index(n) for n in self.roles.redundant]
+        chan = np.hstack([self.robot.task_values(joints, self.roles.task), joints[:, red]])
+        original = self.samples[ignored, :n_ch]
+        angles = np.array([self.units.get(c) == "rad" for c in self.channels])
+        turns = np.round((original - chan) / (2 * np.pi)) * angles
+        values = np.array(self.samples, copy=True)
+        values[ignored, :n_ch] = chan + 2 * np.pi * turns
+        values[ignored, n_ch:] = joints
+        spline = fit_periodic(timing.times, values, timing.line_period, self.drift)
+        moved = np.abs(values[ignored] - self.samples[ignored]).max(axis=0)
+        return Refit(spline, ignored, moved)
 
     def evaluate(self, params, dt_out: float | None = None) -> tuple[Timing, Refit, Metrics]:
         """Timing, refit and metrics of the measured columns for candidate parameters."""
