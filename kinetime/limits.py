@@ -21,8 +21,9 @@ STILL_FLOOR = 1e-2
 
 #: A channel or joint is still when its original range is below this [m or rad]...
 STILL_RANGE = 1e-6
-#: ...or its original RMS jerk f2 is below this fraction of the largest original f2: what is
-#: left is noise (IK round-off, an angle's last bits), and the standards do not judge it.
+#: ...or its original RMS jerk f2 is below this fraction of the median original f2 (the median:
+#: one wild channel must not make the others still): what is left is noise (IK round-off, an
+#: angle's last bits), and the standards do not judge it.
 STILL_JERK = 1e-6
 
 
@@ -37,7 +38,7 @@ def still(span: np.ndarray, f2: np.ndarray) -> np.ndarray:
         shape (n_channels,), bool.
     """
     span, f2 = np.asarray(span, dtype=float), np.asarray(f2, dtype=float)
-    scale = float(np.max(f2)) if f2.size else 0.0
+    scale = float(np.median(f2)) if f2.size else 0.0
     return (span < STILL_RANGE) | (f2 <= STILL_JERK * scale)
 
 

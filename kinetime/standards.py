@@ -7,7 +7,7 @@
 - Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |a| <= a_max,
   |j| <= j_max.
 - Still channels (the original's range under ``limits.STILL_RANGE``, or its f2 under
-  ``limits.STILL_JERK`` of the largest f2) carry noise, not motion: I and III do not judge them,
+  ``limits.STILL_JERK`` of the median f2) carry noise, not motion: I and III do not judge them,
   but III fails when the retime makes one move (its range grows by more than STILL_RANGE).
 """
 

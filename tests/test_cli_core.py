@@ -31,7 +31,9 @@ def case(tmp_path):
 def test_writes_the_outputs_and_the_report_keys(case, capsys):
     out = case.parent / "out"
     code = main(["retime", str(case), "--out", str(out), "-q"])
-    assert code in (0, 1)
+    # the paper's fixed parameters on a cycle at speed at every district end: I and III fail,
+    # the outputs are written and marked
+    assert code == 1
     assert sorted(p.name for p in out.iterdir()) == [
         "plots",
         "report.json",
@@ -70,7 +72,7 @@ def test_writes_the_outputs_and_the_report_keys(case, capsys):
 def test_default_out_and_dt_option(case):
     code = main(["retime", str(case), "--dt", "0.002", "-q", "--line-period", "6.0", "--no-plots"])
     out = case.parent / "traj-retimed"
-    assert code in (0, 1)
+    assert code == 1  # fixed parameters, a cycle at speed at the district ends (see above)
     doc = json.loads((out / "report.json").read_text())
     assert doc["period"]["line"] == 6.0
     assert read_trajectory(out / "retimed.csv").n_samples == 3000

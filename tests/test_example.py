@@ -134,11 +134,11 @@ def test_no_tune_runs_the_papers_parameters_exactly(tmp_path):
         ]
     )
     doc = json.loads((out / "report.json").read_text())
-    assert code in (0, 1) and "tuning" not in doc
+    assert code == 0 and "tuning" not in doc
     assert [(d["sigma"], d["ignored"]) for d in doc["districts"]] == [(3.2, 200), (1.0, 0)]
 
 
-def test_press7_example_runs(tmp_path):
+def test_press7_example_exits_0_with_all_three_standards(tmp_path):
     out = tmp_path / "out"
     code = main(
         [
@@ -152,6 +152,19 @@ def test_press7_example_runs(tmp_path):
         ]
     )
     doc = json.loads((out / "report.json").read_text())
-    assert code in (0, 1)
+    assert code == 0, {k: v.get("failing") for k, v in doc["standards"].items()}
+    assert {k: v["pass"] for k, v in doc["standards"].items()} == {
+        "I": True,
+        "II": True,
+        "III": True,
+    }
     assert doc["robot"]["task"] == ["x", "y", "z", "roll", "pitch", "yaw"]
     assert doc["robot"]["redundant"] == ["J7"] and doc["ik"]["max_error"] < 1e-9
+    # the wrist rolls J4 and J6 are exactly 0 in the original: they stay still (not judged by
+    # I and III, which check they do not start to move)
+    assert doc["standards"]["III"]["still"] == ["roll", "J4", "J6"]
+    result = read_trajectory(out / "retimed.csv")
+    for joint in ("J4", "J6"):
+        assert np.abs(result.column(joint)).max() < 1e-6
+    ratios = [c["f2_ratio"] for c in doc["standards"]["III"]["channels"].values() if c["f2_ratio"]]
+    assert max(ratios) < 1.0

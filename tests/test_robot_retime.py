@@ -49,10 +49,11 @@ def test_ur5_six_axes_no_redundancy(tmp_path):
         robot.joint_names, [0.3, -1.2, 1.4, -1.6, -1.4, 0.2], [0.5, 0.3, 0.3, 0.3, 0.3, 0.4]
     )
     code, doc, out = run(tmp_path, urdf, traj)
-    assert code in (0, 1)
+    # the cell's fixed sigma on a sine cycle at speed at the district ends: I and III fail
+    assert code == 1 and not doc["standards"]["I"]["pass"] and not doc["standards"]["III"]["pass"]
     assert doc["robot"]["task"] == ["x", "y", "z", "roll", "pitch", "yaw"]
     assert doc["robot"]["redundant"] == [] and doc["robot"]["input"] == "joints"
-    assert doc["ik"]["max_error"] < 1e-6 and doc["ik"]["failures"] == 0
+    assert doc["ik"]["max_error"] <= doc["ik"]["tolerance"] and doc["ik"]["failures"] == 0
     assert tool_back_on_path(urdf, out, doc) < 1e-6
     assert set(doc["joints"]) == set(robot.joint_names)
     assert doc["period"]["retimed"] == pytest.approx(traj.period * 1.4, abs=1e-12)
@@ -66,12 +67,18 @@ def test_panda_seven_axes_one_redundant_fingers_held(tmp_path):
         arm, [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8], [0.4, 0.2, 0.3, 0.2, 0.3, 0.2, 0.3]
     )
     code, doc, out = run(tmp_path, urdf, traj, args=("--redundant", "panda_joint3"))
-    assert code in (0, 1)
+    assert code == 1 and not doc["standards"]["I"]["pass"]  # fixed sigma on a sine cycle
+    assert doc["robot"]["tool"] == "panda_hand_tcp"
     assert doc["robot"]["redundant"] == ["panda_joint3"]
     assert sorted(doc["robot"]["held"]) == ["panda_finger_joint1", "panda_finger_joint2"]
-    assert doc["ik"]["max_error"] < 1e-6
-    assert tool_back_on_path(urdf, out, doc) < 1e-6
+    assert doc["ik"]["max_error"] <= doc["ik"]["tolerance"] and doc["ik"]["failures"] == 0
+    assert tool_back_on_path(urdf, out, doc, doc["robot"]["tool"]) < 1e-6
     result = read_trajectory(out / "retimed.csv")
+    # held joints are named on the Robot line, not listed in Table II as rows of zeros
+    text = (out / "report.txt").read_text()
+    table = text[text.index("Table II") : text.index("Standards")]
+    assert "panda_finger_joint1" not in table and "panda_joint7" in table
+    assert "held panda_finger_joint1 = 0, panda_finger_joint2 = 0" in text
     assert np.all(
         result.column("panda_finger_joint1") == doc["robot"]["held"]["panda_finger_joint1"]
     )
@@ -97,7 +104,7 @@ def test_continuous_joints(tmp_path):
     traj = Trajectory(period / n, robot.joint_names, np.column_stack([q1, q2]))
     # the tool frame (link2's origin) is on joint2's axis: IK of joint1 for the link's roll
     code, doc, out = run(tmp_path, urdf, traj, args=("--task", "roll", "--redundant", "joint2"))
-    assert code in (0, 1), doc
+    assert code == 1 and not doc["standards"]["I"]["pass"]  # fixed sigma on a fast winding
     assert doc["robot"]["task"] == ["roll"] and doc["robot"]["solved"] == ["joint1"]
     assert doc["ik"]["max_error"] < 1e-9
     result = read_trajectory(out / "retimed.csv")
@@ -221,3 +228,29 @@ def test_unreachable_pose_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and not out.exists()
     assert "IK failed at t = " in err and "likely cause" in err
+
+
+def test_ignored_samples_keep_the_joints_the_original_holds_still():
+    """press7's wrist rolls J4, J6 are 0 all cycle, which ties its yaw to atan2(y, x); the
+    ignored samples re-created one channel at a time broke the tie and IK turned J4, J6."""
+    from kinetime.cell.reader import read_cell
+    from kinetime.pipeline import retime
+    from kinetime.timing import DistrictParams
+
+    example = ROOT / "examples" / "press7"
+    traj = read_trajectory(example / "traj.csv")
+    cell = read_cell(example / "cell.toml")
+    result = retime(
+        traj,
+        cell,
+        robot=Robot(ROOT / "robots" / "press7.urdf"),
+        districts=[DistrictParams(sigma=3.2, ignore=200)] * 2,
+        tune=False,
+    )
+    assert len(result.refit.ignored) == 800
+    out = result.output
+    for joint in ("J4", "J6"):
+        assert np.abs(out.column(joint)).max() < 1e-6
+    heading = np.unwrap(out.column("yaw") - np.arctan2(out.column("y"), out.column("x")))
+    assert np.ptp(heading) < 1e-9
+    assert result.standards["III"].figures["channels"]["J4"]["pass"]
