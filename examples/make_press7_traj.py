@@ -146,7 +146,7 @@ sigma = {sigma}
 {stations}
 # The cups take the part: the crossbar comes closer to the lower dies than the safety margin.
 [[pairs]]
-a = "crossbar"
+a = "crossbar#*"
 b = "*.lower_die"
 margin = 0.0
 reason = "the cups on the part at pick and place"

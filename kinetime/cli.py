@@ -9,6 +9,7 @@ stderr, nothing written), 3 an internal error (a bug: please report it).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -16,8 +17,15 @@ from pathlib import Path
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with kinetime's error form: one line on stderr, the ``--help`` hint, exit 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"kinetime: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="kinetime",
         description="Retime a feeder robot's cyclic trajectory to the press line's period, "
         "stretching time only outside the die areas.",
@@ -26,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     r = sub.add_parser(
         "retime",
+        usage="%(prog)s [URDF] TRAJ.csv [options]",
         help="retime a trajectory to the line period",
         description="Retime TRAJ.csv (robot-free: every column an independent axis) or, with a "
         "URDF first, the robot's task channels and redundant joints, with IK for the others.",
@@ -34,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         "inputs",
         nargs="+",
         metavar="[URDF] TRAJ.csv",
-        help="robot URDF (optional) and trajectory CSV",
+        help="the robot's URDF (optional) and one trajectory CSV",
     )
     r.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the trajectory)")
     r.add_argument(
@@ -84,6 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"
     )
+    r.add_argument(
+        "--max-samples",
+        type=int,
+        default=250_000,
+        metavar="N",
+        help="the most input or output samples, a bound on work and memory (default 250000: "
+        "about 3 GB)",
+    )
     r.add_argument("--no-plots", action="store_true", help="do not draw the figures")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
@@ -106,6 +123,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: unwind (removing any stage folder) and exit 128 + signal."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(signum)
+
+
+def _terminate(signum: int, _frame) -> None:
+    raise Terminated(signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -114,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     from .errors import KinetimeError
 
+    previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
         return args.run(args)
     except KinetimeError as exc:
@@ -122,6 +152,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("kinetime: interrupted", file=sys.stderr)
         return 130
+    except Terminated as exc:
+        print(f"kinetime: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
     except Exception as exc:  # a bug, not the user's fault: one line unless -v
         if getattr(args, "verbose", False):
             raise
@@ -131,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 class Progress:
@@ -156,14 +192,16 @@ class Progress:
 
 
 def _cmd_retime(args: argparse.Namespace) -> int:
+    from .files import OutputFolder
     from .job import job_from_args
     from .outputs import write_outputs
 
     progress = Progress(args.quiet, args.verbose)
     job = job_from_args(args)
     progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
-    result = job.run(progress)
-    text = write_outputs(result, job, progress, plots=not args.no_plots, html=args.html)
+    with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
+        result = job.run(progress)
+        text = write_outputs(result, folder, progress, plots=not args.no_plots, html=args.html)
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {job.out_dir}")

@@ -7,14 +7,16 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-from .cell.reader import Cell, read_cell
+from .cell import Cell, read_cell
 from .errors import ConfigError
+from .files import check_not_an_input
 from .limits import read_limits_file
+from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
 from .timing import DieArea
-from .trajectory import Trajectory, read_trajectory
+from .trajectory import MAX_SAMPLES, Trajectory, read_trajectory
 
 
 @dataclass(frozen=True)
@@ -27,10 +29,12 @@ class Job:
         cell: the cell file's content, command-line overrides applied.
         urdf: the robot, or None for the robot-free form.
         dt: output step [s], or None for the input's.
-        limits: name -> {"a_max", "j_max"} from ``--limits`` (else the cell's file serves).
+        limits: name -> {"a_max", "j_max"} from ``--limits``, else the cell's file (read here,
+            once), else None.
         out_dir: where the outputs go.
         package_dirs: where ``package://`` URIs resolve.
         allocation: "normal" or "optimal" (``--allocation``).
+        max_samples: the most input or output samples (``--max-samples``).
     """
 
     trajectory_path: Path
@@ -42,29 +46,21 @@ class Job:
     out_dir: Path
     package_dirs: tuple[Path, ...] = ()
     allocation: str = "normal"
+    max_samples: int = MAX_SAMPLES
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
-        """Run every stage; returns a :class:`~kinetime.pipeline.RetimeResult`."""
+        """Run every stage; returns a :class:`~kinetime.result.RetimeResult`."""
         from .pipeline import retime
 
-        robot = None
-        if self.urdf is not None:
-            from .robot.model import Robot
-
-            robot = Robot(
-                self.urdf,
-                self.cell.tool,
-                self.package_dirs,
-                self.cell.base.matrix(),
-                columns=self.trajectory.names,
-            )
         return retime(
             self.trajectory,
             self.cell,
-            robot=robot,
+            robot=self.urdf,
             dt=self.dt,
             limits=self.limits,
             allocation=self.allocation,
+            package_dirs=self.package_dirs,
+            max_samples=self.max_samples,
             progress=progress,
         )
 
@@ -85,7 +81,9 @@ def job_from_args(args: argparse.Namespace) -> Job:
     """Read the inputs the command line names and check them together."""
     if len(args.inputs) > 2:
         raise ConfigError(
-            f"{len(args.inputs)} inputs given, expected [URDF] TRAJ.csv", "kinetime retime"
+            f"{len(args.inputs)} inputs given ({', '.join(args.inputs)}), expected [URDF] "
+            "TRAJ.csv: at most one URDF and one trajectory; retime each trajectory in its own run",
+            "kinetime retime",
         )
     urdf = Path(args.inputs[0]) if len(args.inputs) == 2 else None
     traj_path = Path(args.inputs[-1])
@@ -93,38 +91,27 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError("no such URDF file; give the robot's .urdf first", str(urdf))
     if getattr(args, "html", False) and urdf is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
-    trajectory = read_trajectory(traj_path)
+    max_samples = getattr(args, "max_samples", MAX_SAMPLES)
+    trajectory = read_trajectory(traj_path, max_samples)
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
-    if args.cell is not None or cell_path.is_file():
-        cell = read_cell(cell_path)
-    else:
-        cell = Cell()
-    overrides = {}
-    if args.line_period is not None:
-        overrides["line_period"] = args.line_period
-    if args.die_area:
-        overrides["die_areas"] = tuple(parse_die_area(a) for a in args.die_area)
-    if getattr(args, "no_tune", False):
-        overrides["tune"] = False
-    if getattr(args, "redundant", None):
-        overrides["redundant"] = tuple(n.strip() for n in args.redundant.split(",") if n.strip())
-    if getattr(args, "tool", None):
-        overrides["tool"] = args.tool
-    if getattr(args, "task", None):
-        overrides["task"] = tuple(n.strip() for n in args.task.split(",") if n.strip())
-    cell = replace(cell, **overrides)
-    if cell.line_period is None:
-        raise ConfigError(
-            "no line period given; pass --line-period S or set line_period in cell.toml",
-            str(cell_path),
-        )
+    cell = read_cell(cell_path) if args.cell is not None or cell_path.is_file() else Cell()
+    cell = apply_overrides(
+        cell,
+        line_period=args.line_period,
+        die_areas=[parse_die_area(a) for a in args.die_area or ()],
+        tune=False if getattr(args, "no_tune", False) else None,
+        redundant=_names(getattr(args, "redundant", None)),
+        tool=getattr(args, "tool", None),
+        task=_names(getattr(args, "task", None)),
+    )
+    require_line_period(cell, str(cell_path))
+    output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
     limits_path = getattr(args, "limits", None)
-    limits = read_limits_file(limits_path) if limits_path else None
-    if cell.limits is not None and limits is None:
-        read_limits_file(cell.limits)  # checked now, before any stage runs
+    limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
     out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
     if out_dir.resolve() == traj_path.parent.resolve():
         raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
+    check_not_an_input(out_dir, _input_files(traj_path, urdf, cell, limits_path), "--out")
     return Job(
         trajectory_path=traj_path,
         trajectory=trajectory,
@@ -135,4 +122,21 @@ def job_from_args(args: argparse.Namespace) -> Job:
         out_dir=out_dir,
         package_dirs=tuple(getattr(args, "package_dir", []) or []),
         allocation=getattr(args, "allocation", "normal"),
+        max_samples=max_samples,
     )
+
+
+def _names(text: str | None) -> tuple[str, ...] | None:
+    """``"A, B"`` -> ("A", "B"); None or empty -> None."""
+    if not text:
+        return None
+    return tuple(n.strip() for n in text.split(",") if n.strip()) or None
+
+
+def _input_files(traj: Path, urdf: Path | None, cell: Cell, limits: Path | None) -> list[Path]:
+    """Every file a run reads: the output folder must hold none of them."""
+    files = [traj, urdf, cell.path, cell.limits, limits]
+    for st in cell.stations:
+        files += [d.mesh for d in (st.lower_die, st.upper_die) if d is not None]
+    files += [nb.urdf for nb in cell.neighbours]
+    return [f for f in files if f is not None]

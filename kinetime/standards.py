@@ -4,6 +4,8 @@
 - Standard I: no sharp point on the velocity curve. On the uniform output grid the jerk stays within
   j_max, and no jerk sample stands far above its neighbourhood (the "sharpness": |j| over the local
   RMS of j in a window of +-SHARPNESS_WINDOW seconds).
+- Standard II (the verdict; the sweep is :mod:`~kinetime.cell.collision`): every body pair's
+  clearance at least its margin.
 - Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |a| <= a_max,
   |j| <= j_max.
 - Still channels (the original's range under ``limits.STILL_RANGE``, or its f2 under
@@ -50,24 +52,34 @@ class Metrics:
     a_peak: np.ndarray
     j_peak: np.ndarray
     sharpness: np.ndarray
-    span: np.ndarray
+    span: np.ndarray | None = None
 
     @property
     def still(self) -> np.ndarray:
-        """Which channels are still (noise, not motion), shape (n_channels,) bool."""
-        return still(self.span, self.f2)
+        """Which channels are still (noise, not motion), shape (n_channels,) bool; without a
+        span (figures given by hand), by the jerk floor alone."""
+        span = np.full(len(self.f2), np.inf) if self.span is None else self.span
+        return still(span, self.f2)
 
     def take(self, columns) -> Metrics:
         """The figures of some channels (an index array or a slice)."""
-        return Metrics(*(getattr(self, f)[columns] for f in _FIELDS))
+        return Metrics(*(_part(getattr(self, f), columns) for f in _FIELDS))
 
     @staticmethod
     def concatenate(parts: list[Metrics]) -> Metrics:
         """The figures of several groups of channels, one after the other."""
-        return Metrics(*(np.concatenate([getattr(p, f) for p in parts]) for f in _FIELDS))
+        return Metrics(*(_joined([getattr(p, f) for p in parts]) for f in _FIELDS))
 
 
 _FIELDS = ("f1", "f2", "a_peak", "j_peak", "sharpness", "span")
+
+
+def _part(values: np.ndarray | None, columns):
+    return None if values is None else values[columns]
+
+
+def _joined(values: list) -> np.ndarray | None:
+    return None if any(v is None for v in values) else np.concatenate(values)
 
 
 def measure(spline: PeriodicSpline, dt: float) -> Metrics:
@@ -168,7 +180,8 @@ def standard_three(
     is_still = before.still
     for i, name in enumerate(names):
         if is_still[i]:
-            moved = float(after.span[i] - before.span[i])
+            spans = before.span is not None and after.span is not None
+            moved = float(after.span[i] - before.span[i]) if spans else 0.0
             checks = {"still": moved <= STILL_RANGE}
             f1_ratio = f2_ratio = None
         else:
@@ -189,8 +202,8 @@ def standard_three(
             "j_max": limits.j_max[name],
             "limits_from": limits.source[name],
             "still": bool(is_still[i]),
-            "span_before": float(before.span[i]),
-            "span_after": float(after.span[i]),
+            "span_before": None if before.span is None else float(before.span[i]),
+            "span_after": None if after.span is None else float(after.span[i]),
             "pass": all(checks.values()),
         }
         failing += [f"{name}.{k}" for k, ok in checks.items() if not ok]
@@ -203,3 +216,21 @@ def standard_three(
             "channels": per,
         },
     )
+
+
+def standard_two(swept) -> StandardResult:
+    """Standard II: every body pair's clearance at least its margin over one line period.
+
+    Args:
+        swept: a :class:`~kinetime.cell.collision.SweepResult`.
+    """
+    worst = swept.worst
+    figures = {
+        "min_clearance": None if worst is None else worst.clearance,
+        "pair": None if worst is None else [worst.a, worst.b],
+        "time": None if worst is None else worst.time,
+        "margin": swept.margin if worst is None else worst.margin,
+        "penetration": None if worst is None or worst.clearance >= 0 else -worst.clearance,
+        "failing": [[p.a, p.b] for p in swept.pairs if not p.ok],
+    }
+    return StandardResult(swept.passed, figures)

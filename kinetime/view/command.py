@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import replace
 
-from ..cell.reader import Cell, read_cell
+from ..cell import Cell, read_cell
 from ..cell.scene import build_scene
 from ..errors import ConfigError
+from ..files import check_not_an_input, write_text_atomic
+from ..resolve import apply_overrides, resolve_robot
 from ..robot.model import Robot
 from ..spline import fit_periodic, winding
 from ..trajectory import read_trajectory
@@ -16,32 +19,15 @@ from .replay import Player, build_replay, load, standalone_html, start_server, s
 
 
 def view(args: argparse.Namespace) -> int:
-    robot = Robot(args.urdf, args.tool, tuple(args.package_dir))
-    retimed = read_trajectory(args.retimed)
-    missing = [j for j in robot.joint_names if j not in retimed.names]
-    if missing:
-        raise ConfigError(
-            f"has no column for joint(s) {', '.join(missing)}; give the retimed.csv that "
-            "kinetime retime wrote for this robot",
-            str(args.retimed),
-        )
-    cell_path = args.cell
-    if cell_path is None and args.original is not None:
-        beside = args.original.parent / "cell.toml"
-        cell_path = beside if beside.is_file() else None
-    cell = read_cell(cell_path) if cell_path is not None else Cell()
-    robot = robot.with_base(cell.base.matrix())
-    period = float(cell.line_period) if cell.line_period else retimed.period
-    q = retimed.select(robot.joint_names).values
-    joints = fit_periodic(retimed.times, q, period, winding(q, robot.angular()))
-    scene = build_scene(robot, joints, cell, period)
-    ghost = None
-    if args.original is not None:
-        ghost = original_scene(robot, args.original, cell)
-    replay = build_replay(scene, period, ghost=ghost)
+    """``kinetime view``: serve the replay live until Ctrl-C (or ``--seconds``), or write it
+    as one standalone page (``--html``)."""
+    if args.seconds is not None and not (math.isfinite(args.seconds) and args.seconds > 0):
+        raise ConfigError(f"{args.seconds} must be a positive number of seconds", "--seconds")
     if args.html is not None:
-        from ..files import write_text_atomic
-
+        inputs = [args.urdf, args.retimed, args.original, _cell_path(args)]
+        check_not_an_input(args.html, inputs, "--html")
+    replay = view_replay(args)
+    if args.html is not None:
         write_text_atomic(args.html, standalone_html(replay))
         print(f"kinetime: wrote {args.html}")
         return 0
@@ -58,6 +44,39 @@ def view(args: argparse.Namespace) -> int:
     return 0
 
 
+def view_replay(args: argparse.Namespace):
+    """The replay ``kinetime view`` shows: the retimed cycle in its cell (the cell's tool, base
+    and roles resolved as ``kinetime retime`` does), and the original as a ghost if given."""
+    cell_path = _cell_path(args)
+    cell = read_cell(cell_path) if cell_path is not None else Cell()
+    cell = apply_overrides(cell, tool=args.tool)
+    robot = resolve_robot(args.urdf, cell, tuple(args.package_dir))
+    retimed = read_trajectory(args.retimed)
+    missing = [j for j in robot.joint_names if j not in retimed.names]
+    if missing:
+        raise ConfigError(
+            f"has no column for joint(s) {', '.join(missing)}; give the retimed.csv that "
+            "kinetime retime wrote for this robot",
+            str(args.retimed),
+        )
+    period = float(cell.line_period) if cell.line_period else retimed.period
+    q = retimed.select(robot.joint_names).values
+    joints = fit_periodic(retimed.times, q, period, winding(q, robot.angular()))
+    scene = build_scene(robot, joints, cell, period)
+    ghost = None
+    if args.original is not None:
+        ghost = original_scene(robot, args.original, cell)
+    return build_replay(scene, period, ghost=ghost)
+
+
+def _cell_path(args: argparse.Namespace):
+    """``--cell``, else the cell.toml beside the original, else None."""
+    if args.cell is None and args.original is not None:
+        beside = args.original.parent / "cell.toml"
+        return beside if beside.is_file() else None
+    return args.cell
+
+
 def original_scene(robot: Robot, path, cell: Cell):
     """The original cycle's robot alone (a ghost), with its period P_M [s]."""
     from ..problem import original_joints
@@ -69,5 +88,5 @@ def original_scene(robot: Robot, path, cell: Cell):
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
     q = original_joints(traj, robot, roles, IKSolver(robot, roles.task, roles.solved), cell.ik_seed)
     spline = original_spline(q, traj.dt, winding(q, robot.angular()))
-    bare = replace(cell, stations=(), neighbours=())
+    bare = replace(cell, stations=(), neighbours=(), pairs=())
     return build_scene(robot, spline, bare, traj.period), traj.period
