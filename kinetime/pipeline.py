@@ -110,9 +110,11 @@ def retime(
     dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
     if robot is not None:
-        robot = resolve_robot(robot, cell, package_dirs)
+        robot = resolve_robot(robot, cell, package_dirs, trajectory.names)
         if roles is None:
-            roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
+            roles = resolve_roles(
+                robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
+            )
     imports = _import_stages(robot is not None and bool(cell.stations or cell.neighbours))
     clock = _Clock()
     problem = prepare(trajectory, cell, robot, roles, limits)
@@ -280,7 +282,10 @@ def solve_output_joints(
     at, between = fk_check(
         robot, roles.task, solved.values, targets, grid, joint_spline, channel_spline
     )
-    return solved.values, joint_spline, IKReport(at, between, solved.iterations, IK_TOLERANCE)
+    residual = float(solved.residual.max())
+    failures = int(np.sum(solved.residual > IK_TOLERANCE))
+    report = IKReport(residual, between, solved.iterations, IK_TOLERANCE, failures, at)
+    return solved.values, joint_spline, report
 
 
 def measure_group(

@@ -75,6 +75,7 @@ def report_dict(result: RetimeResult) -> dict:
         doc["ik"] = dataclasses.asdict(result.ik)
     if result.collision is not None:
         doc["collision"] = _collision(result.collision.sweep)
+        doc["collision"]["unchecked_links"] = _unchecked(result.robot, result.collision.scene)
     if result.search is not None:
         doc["tuning"] = result.search.report
     doc["die_areas_from"] = result.die_areas_from
@@ -95,6 +96,12 @@ def _robot(result: RetimeResult) -> dict:
         "held": roles.held,
         "input": roles.form,
     }
+
+
+def _unchecked(robot, scene) -> list[str]:
+    """The robot's links with a visual but no collision element: drawn, never checked."""
+    checked = {t.body.link for t in scene.tracks if t.owner == "robot"}
+    return [n for n in robot.visual_links() if n not in checked]
 
 
 def _collision(swept) -> dict:
@@ -223,14 +230,19 @@ def report_text(doc: dict) -> str:
                 f"ignore {g['ignore']})"
             )
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
-    names = [n for key in ("channels", "joints") for n in doc.get(key, {})]
+    held = set(robot["held"]) if robot else set()
+    names = [n for key in ("channels", "joints") for n in doc.get(key, {}) if n not in held]
     for title, key in (("channels", "channels"), ("joints", "joints")):
         if key in doc:
-            lines += _table(title, doc[key], units, max([10, *map(len, names)]))
+            rows = {k: v for k, v in doc[key].items() if k not in held}
+            lines += _table(title, rows, units, max([10, *map(len, names)]))
     lines += ["", "Standards"]
     for name, s in doc["standards"].items():
         verdict = "pass" if s["pass"] else "FAIL"
         lines.append(f"  {name:<4} {verdict}  {_standard_line(name, s)}")
+    still = doc["standards"].get("III", {}).get("still")
+    if still:
+        lines.append(f"  still in the original, judged only on staying still: {', '.join(still)}")
     if "collision" in doc and doc["collision"].get("pairs"):
         lines += ["", "Closest approach per body pair (clearance [m], at line time [s])"]
         for row in doc["collision"]["pairs"][:12]:
@@ -238,6 +250,9 @@ def report_text(doc: dict) -> str:
                 f"  {row['clearance']:>8.4f}  t = {row['time']:>7.4f}  {row['a']} ~ {row['b']}"
                 + ("" if row["margin"] is None else f"  (margin {row['margin']:.3f})")
             )
+    unchecked = doc.get("collision", {}).get("unchecked_links")
+    if unchecked:
+        lines.append(f"  not checked (no collision geometry): {', '.join(unchecked)}")
     lines += press_phase_lines(doc.get("press_phases", []))
     lines.append("")
     lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")

@@ -55,7 +55,9 @@ def require_line_period(cell: Cell, source: str | None = None) -> float:
     return float(cell.line_period)
 
 
-def resolve_robot(robot, cell: Cell, package_dirs: tuple[Path, ...] = ()):
+def resolve_robot(
+    robot, cell: Cell, package_dirs: tuple[Path, ...] = (), columns: tuple[str, ...] = ()
+):
     """The robot of a run, with the cell's tool frame and base where the caller set none.
 
     Args:
@@ -63,6 +65,8 @@ def resolve_robot(robot, cell: Cell, package_dirs: tuple[Path, ...] = ()):
             given explicitly, win over the cell's).
         cell: the cell (overrides applied).
         package_dirs: where ``package://`` URIs resolve (URDF paths only).
+        columns: the trajectory's column names: with no tool named anywhere, the tool is the
+            last link of the chain they drive (:func:`~kinetime.robot.tool.default_tool`).
 
     Returns:
         A :class:`~kinetime.robot.Robot` standing at its base in the world.
@@ -70,9 +74,11 @@ def resolve_robot(robot, cell: Cell, package_dirs: tuple[Path, ...] = ()):
     from .robot.model import Robot
 
     if not isinstance(robot, Robot):
-        return Robot(robot, cell.tool, tuple(package_dirs), cell.base.matrix())
+        return Robot(robot, cell.tool, tuple(package_dirs), cell.base.matrix(), tuple(columns))
     if cell.tool is not None and not robot.tool_given and cell.tool != robot.tool_name:
         robot = robot.with_tool(cell.tool)
+    elif cell.tool is None and not robot.tool_given and columns:
+        robot = robot.with_default_tool(tuple(columns))
     if not robot.base_given and cell.base != type(cell.base)():
         robot = robot.with_base(cell.base.matrix())
     return robot

@@ -51,12 +51,15 @@ class IKReport:
     """How well the output joints meet the retimed path (FK checked against it).
 
     Attributes:
-        max_error: the largest task-space error at the output samples [m or rad].
+        max_error: the largest IK residual at the output samples, as the solver measures it
+            (position [m], rotation angle [rad]); at most ``tolerance`` unless a sample failed.
         max_error_between_samples: the same halfway between output samples (joint spline
             against channel spline) [m or rad].
         iterations: Gauss-Newton iterations the batched solve took.
         tolerance: the solver's convergence tolerance [m or rad].
         failures: samples where IK failed (a failure raises, so 0 in a finished run).
+        fk_error: the largest error of the task channels (FK of the output joints against the
+            retimed channels, angles as channels: roll, pitch, yaw) [m or rad].
     """
 
     max_error: float
@@ -64,6 +67,7 @@ class IKReport:
     iterations: int
     tolerance: float
     failures: int = 0
+    fk_error: float | None = None
 
 
 @dataclass(frozen=True)
