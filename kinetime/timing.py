@@ -1,59 +1,92 @@
-"""Die areas, districts and the normal-curve allocation of extra time: METHOD.md Eq. (1)-(8).
+"""Die areas, districts and the allocation of extra time: METHOD.md Eq. (1)-(8).
 
 Sample ``k`` of a cycle of ``n`` samples is at ``k * t_M``; interval ``k`` runs from sample ``k`` to
 sample ``k + 1`` (interval ``n - 1`` ends at sample 0 of the next cycle). A die area
-``[enter, exit]``
-holds the intervals ``enter .. exit - 1`` (cyclically); a district is a maximal run of intervals
+``[enter, exit]`` (:mod:`kinetime.die_area`) holds the intervals ``enter .. exit - 1``
+(cyclically); a district is a maximal run of intervals
 outside every die area. Die-area intervals keep ``t_M``; interval ``I`` of district ``k`` becomes
-``t_M + dP_k * w_I`` with ``w_I`` the share of the normal curve on its slice of ``[-t_i, t_j]``.
+``t_M + dP_k * w_I``. The weights ``w_I`` come from the district's :class:`Shape`: the paper's
+:class:`NormalCurve` (the share of the normal curve on each slice of ``[-t_i, t_j]``), or any
+other allocation's shape (see :mod:`kinetime.allocation`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from scipy.special import ndtr
 
+from .die_area import DieArea, check_die_areas, die_areas_from_x
 from .errors import TimingError
 
+__all__ = [
+    "DieArea",
+    "District",
+    "DistrictParams",
+    "NormalCurve",
+    "Shape",
+    "Timing",
+    "check_die_areas",
+    "die_areas_from_x",
+    "find_districts",
+    "ignored_samples",
+    "normal_weights",
+    "plan_timing",
+]
 
-@dataclass(frozen=True)
-class DieArea:
-    """A window of samples inside a die: intervals ``enter .. exit - 1`` (cyclic).
+
+@runtime_checkable
+class Shape(Protocol):
+    """How one district shares its extra time among its intervals: one type per allocation.
 
     Attributes:
-        enter: sample index where the tool enters, ``0 <= enter < n``.
-        exit: sample index where it leaves; ``exit <= enter`` means the window wraps.
+        kind: the allocation's name (``--allocation``), written as the district's ``allocation``.
     """
 
-    enter: int
-    exit: int
+    kind: ClassVar[str]
+
+    def weights(self, n_intervals: int) -> np.ndarray:
+        """w_I, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``."""
+        ...
+
+    def check(self, label: str) -> None:
+        """Raise :class:`TimingError` naming ``label`` when a value is out of range."""
+        ...
+
+    def report(self) -> dict:
+        """Its parameters, JSON-ready (the district's report fields)."""
+        ...
+
+    def text(self) -> str:
+        """Its parameters in a few words, for ``report.txt``."""
+        ...
 
 
 @dataclass(frozen=True)
-class DistrictParams:
-    """Shape of one district's time allocation (Eq. (4)-(7)) and its ignored samples.
+class NormalCurve:
+    """The paper's allocation, Eq. (4)-(7): the normal curve on ``[-t_i, t_j]``.
 
     Attributes:
         mu: mean of the normal curve, in the units of ``x`` (``-t_i .. t_j``).
         sigma: standard deviation of the curve, same units.
         t_i: the curve's span to the left of 0.
         t_j: the curve's span to the right of 0.
-        ignore: samples dropped on the die side of each end of the district before the refit.
-        shape: coefficients of the smooth allocation of :func:`smooth_weights` (the optimal
-            allocation); when given, they replace the normal curve.
     """
+
+    kind: ClassVar[str] = "normal"
 
     mu: float = 0.0
     sigma: float = 2.0
     t_i: float = 8.0
     t_j: float = 8.0
-    ignore: int = 0
-    shape: tuple[float, ...] = ()
+
+    def weights(self, n_intervals: int) -> np.ndarray:
+        """Eq. (5), (7): see :func:`normal_weights`."""
+        return normal_weights(n_intervals, self)
 
     def check(self, label: str) -> None:
-        """Raise :class:`TimingError` naming ``label`` when a value is out of range."""
         for name in ("mu", "sigma", "t_i", "t_j"):
             value = getattr(self, name)
             if not np.isfinite(value):
@@ -62,8 +95,59 @@ class DistrictParams:
             raise TimingError(f"{label}: sigma = {self.sigma} must be > 0")
         if not self.t_i + self.t_j > 0:
             raise TimingError(f"{label}: t_i + t_j = {self.t_i + self.t_j} must be > 0")
+
+    def report(self) -> dict:
+        return {"mu": self.mu, "sigma": self.sigma, "t_i": self.t_i, "t_j": self.t_j}
+
+    def text(self) -> str:
+        return (
+            f"normal curve mu {self.mu:.2f} sigma {self.sigma:.3f} t_i {self.t_i:.2f} "
+            f"t_j {self.t_j:.2f}"
+        )
+
+
+@dataclass(frozen=True, init=False)
+class DistrictParams:
+    """One district's allocation: the shape of its increments and its ignored samples.
+
+    ``DistrictParams(mu, sigma, t_i, t_j, ignore)`` is the paper's normal curve (each argument
+    defaulting to :class:`NormalCurve`'s); ``DistrictParams(shape=..., ignore=...)`` any other
+    allocation's shape.
+
+    Attributes:
+        shape: the allocation's shape (:class:`NormalCurve` or another :class:`Shape`).
+        ignore: samples dropped on the die side of each end of the district before the refit.
+    """
+
+    shape: Shape
+    ignore: int
+
+    def __init__(
+        self,
+        mu: float | None = None,
+        sigma: float | None = None,
+        t_i: float | None = None,
+        t_j: float | None = None,
+        ignore: int = 0,
+        *,
+        shape: Shape | None = None,
+    ) -> None:
+        curve = {"mu": mu, "sigma": sigma, "t_i": t_i, "t_j": t_j}
+        given = {k: v for k, v in curve.items() if v is not None}
+        if shape is not None and given:
+            raise TypeError(f"give either the normal curve's {sorted(given)} or a shape, not both")
+        object.__setattr__(self, "shape", shape if shape is not None else NormalCurve(**given))
+        object.__setattr__(self, "ignore", ignore)
+
+    def check(self, label: str) -> None:
+        """Raise :class:`TimingError` naming ``label`` when a value is out of range."""
+        self.shape.check(label)
         if int(self.ignore) != self.ignore or self.ignore < 0:
             raise TimingError(f"{label}: ignore = {self.ignore} must be a whole number >= 0")
+
+    def report(self) -> dict:
+        """The shape's report fields and ``ignore``, JSON-ready."""
+        return {**self.shape.report(), "ignore": int(self.ignore)}
 
 
 @dataclass(frozen=True)
@@ -89,6 +173,10 @@ class District:
     def interval_indices(self, n_samples: int) -> np.ndarray:
         """Indices of its intervals in the cycle, shape (intervals,)."""
         return np.arange(self.start, self.end) % n_samples
+
+    def end_sample(self, n_samples: int) -> int:
+        """``end`` as a sample of the cycle (``n`` itself when the district ends at the wrap)."""
+        return self.end if self.end == n_samples else self.end % n_samples
 
 
 @dataclass(frozen=True)
@@ -132,8 +220,17 @@ class Timing:
         """Sorted sample indices dropped before the refit, shape (n_ignored,)."""
         return ignored_samples(self.n_samples, self.districts)
 
+    def die_area_samples(self) -> np.ndarray:
+        """Sorted indices of the samples inside the die areas (ends included), shape (m,)."""
+        return np.unique(np.concatenate([w.samples(self.n_samples) for w in self.die_areas]))
 
-def normal_weights(n_intervals: int, params: DistrictParams) -> np.ndarray:
+    def time_of(self, k: int) -> float:
+        """The new time of sample index ``k``, which may be past the wrap (``k >= n``) [s]."""
+        turns, sample = divmod(int(k), self.n_samples)
+        return float(self.times[sample] + turns * self.line_period)
+
+
+def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
     """Eq. (5), (7): the share of the normal curve's area on each of ``n_intervals`` slices.
 
     Args:
@@ -154,80 +251,13 @@ def normal_weights(n_intervals: int, params: DistrictParams) -> np.ndarray:
     return np.diff(cdf) / mass
 
 
-def smooth_weights(n_intervals: int, shape: tuple[float, ...] | np.ndarray) -> np.ndarray:
-    """A smooth allocation beyond the normal curve: ``w(x) ~ sin^2(pi x) exp(sum c_k P_k(2x-1))``
-    at the interval midpoints ``x = (I - 1/2) / n_k``, with Legendre polynomials P_k.
-
-    It is positive, starts and ends at zero with zero slope (so the district joins the die-area
-    timing without a jump in the intervals or their rate), and sums to 1.
-
-    Args:
-        n_intervals: n_k.
-        shape: the coefficients c_k (all zero: a raised-cosine bell).
-    """
-    x = (np.arange(n_intervals) + 0.5) / n_intervals
-    coefficients = np.asarray(shape, dtype=float)
-    log = np.polynomial.legendre.legval(2 * x - 1, coefficients) if len(coefficients) else 0 * x
-    w = np.sin(np.pi * x) ** 2 * np.exp(log - np.max(log))
-    return w / w.sum()
-
-
-def district_weights(n_intervals: int, params: DistrictParams) -> np.ndarray:
-    """The allocation of a district: its smooth shape when given, else the normal curve."""
-    if params.shape:
-        return smooth_weights(n_intervals, params.shape)
-    return normal_weights(n_intervals, params)
-
-
-def check_die_areas(die_areas: list[DieArea], n_samples: int, source: str = "die_areas") -> None:
-    """Raise :class:`TimingError` unless the windows are inside the cycle and do not overlap.
-
-    ``enter`` must be a sample of the cycle (``0 .. n-1``); ``exit`` may be written past the wrap
-    (``n .. 2n-1``) or below ``enter``; a window spans fewer than ``n`` intervals.
-    """
-    if not die_areas:
-        raise TimingError("no die area given; give at least one window [enter, exit]", source)
-    for w in die_areas:
-        wrapped_ok = n_samples <= w.exit < w.enter + n_samples
-        if not (0 <= w.enter < n_samples and (0 <= w.exit < n_samples or wrapped_ok)):
-            raise TimingError(
-                f"window [{w.enter}, {w.exit}] is outside the cycle's samples 0..{n_samples - 1} "
-                "(an exit written past the wrap must stay below enter + n); give sample indices "
-                "of this trajectory",
-                source,
-            )
-        if not 0 < _unwrapped_exit(w, n_samples) - w.enter < n_samples:
-            raise TimingError(
-                f"window [{w.enter}, {w.exit}] spans no interval or the whole cycle; give enter "
-                "and exit of a part of it",
-                source,
-            )
-    order = sorted(die_areas, key=lambda w: w.enter)
-    for i, a in enumerate(order):
-        b = order[(i + 1) % len(order)]
-        b_enter = b.enter + (n_samples if i == len(order) - 1 else 0)
-        if _unwrapped_exit(a, n_samples) > b_enter:
-            raise TimingError(
-                f"windows [{a.enter}, {a.exit}] and [{b.enter}, {b.exit}] overlap; die areas must "
-                "not share intervals",
-                source,
-            )
-
-
-def _unwrapped_exit(w: DieArea, n_samples: int) -> int:
-    """``exit`` on the cycle after ``enter``: in ``(enter, enter + n]``, or beyond when invalid."""
-    if w.exit >= n_samples or w.exit > w.enter:
-        return w.exit
-    return w.exit + n_samples
-
-
 def find_districts(die_areas: list[DieArea], n_samples: int) -> list[tuple[int, int]]:
     """The (start, end) of each district, in cycle order after ``die_areas[0]``; ends may wrap."""
     first = die_areas[0]
     order = sorted(die_areas, key=lambda w: (w.enter - first.enter) % n_samples)
     spans = []
     for a, b in zip(order, order[1:] + order[:1], strict=True):
-        start = _unwrapped_exit(a, n_samples)
+        start = a.unwrapped_exit(n_samples)
         end = b.enter
         while end < start:
             end += n_samples
@@ -308,7 +338,7 @@ def plan_timing(
         p.check(f"district {k} ({start}..{end})")
         n_k = end - start
         extra = p_d * n_k / district_intervals - n_k * dt
-        w = district_weights(n_k, p)
+        w = p.shape.weights(n_k)
         w.setflags(write=False)
         d = District(start, end, n_k, float(extra), p, w)
         intervals[d.interval_indices(n_samples)] += extra * w
@@ -325,55 +355,11 @@ def plan_timing(
 def _check_ignored_fit(die_areas: list[DieArea], districts: list[District], n: int) -> None:
     """Ignored samples must leave each die area at least one kept interior sample."""
     for w in die_areas:
-        length = _unwrapped_exit(w, n) - w.enter
-        taken = sum(
-            int(d.params.ignore)
-            for d in districts
-            if d.start % n == w.exit % n or d.end % n == w.enter % n
-        )
+        length = w.length(n)
+        taken = sum(int(d.params.ignore) for d in districts if w.borders(d, n))
         if taken > length - 1:
             raise TimingError(
                 f"ignore drops {taken} samples of die area [{w.enter}, {w.exit}], which has only "
                 f"{length + 1}; lower ignore below {max(length - 1, 0)} in its districts",
                 "districts",
             )
-
-
-def die_areas_from_x(tool_x: np.ndarray, ranges: list[tuple[str, float, float]]) -> list[DieArea]:
-    """Die-area windows where the tool's x is inside each station's range.
-
-    Args:
-        tool_x: the tool frame's x at every sample of the cycle [m], shape (n,).
-        ranges: (station name, x_min, x_max) [m], in the order the windows are wanted.
-
-    Returns:
-        One window per station: from the first sample inside to the last (cyclically).
-
-    Raises:
-        TimingError: the tool never enters a range, enters it more than once, or never leaves.
-    """
-    out = []
-    for name, lo, hi in ranges:
-        inside = (tool_x >= lo) & (tool_x <= hi)
-        if not inside.any():
-            raise TimingError(
-                f"station {name!r}: the tool never enters die_area_x = [{lo}, {hi}] (its x runs "
-                f"{tool_x.min():.3f} .. {tool_x.max():.3f} m); fix the range or give die_areas",
-                "die_area_x",
-            )
-        if inside.all():
-            raise TimingError(
-                f"station {name!r}: the tool never leaves die_area_x = [{lo}, {hi}]; narrow it",
-                "die_area_x",
-            )
-        starts = np.nonzero(inside & ~np.roll(inside, 1))[0]
-        ends = np.nonzero(inside & ~np.roll(inside, -1))[0]
-        if len(starts) != 1:
-            raise TimingError(
-                f"station {name!r}: the tool enters die_area_x = [{lo}, {hi}] {len(starts)} times "
-                f"(at samples {', '.join(map(str, starts[:5]))}); one visit per cycle is expected, "
-                "give die_areas as sample windows instead",
-                "die_area_x",
-            )
-        out.append(DieArea(int(starts[0]), int(ends[0])))
-    return out

@@ -3,7 +3,7 @@ import pytest
 from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER
 
 from kinetime.errors import TimingError
-from kinetime.timing import DieArea, DistrictParams, normal_weights, plan_timing
+from kinetime.timing import DieArea, DistrictParams, NormalCurve, normal_weights, plan_timing
 
 DT = P_M_PAPER / N_PAPER
 
@@ -43,17 +43,17 @@ def test_increments_add_up_and_die_intervals_unchanged():
 
 
 def test_symmetric_district_weights_are_symmetric():
-    w = normal_weights(460, DistrictParams(0.0, 3.2, 8.0, 8.0))
+    w = normal_weights(460, NormalCurve(0.0, 3.2, 8.0, 8.0))
     assert np.allclose(w, w[::-1], rtol=0, atol=1e-15)
     assert abs(w.sum() - 1) < 1e-14
     assert np.argmax(w) in (229, 230)
-    w_shift = normal_weights(460, DistrictParams(2.0, 3.2, 8.0, 8.0))
+    w_shift = normal_weights(460, NormalCurve(2.0, 3.2, 8.0, 8.0))
     assert np.argmax(w_shift) == 287  # the slice holding x = 2: -8 + 287.5 * 16 / 460
 
 
 def test_hand_computed_four_interval_district():
     # x = -2, -1, 0, 1, 2 with sigma 1: Phi = .0227501319, .1586552539, .5, .8413447461, .9772498681
-    w = normal_weights(4, DistrictParams(0.0, 1.0, 2.0, 2.0))
+    w = normal_weights(4, NormalCurve(0.0, 1.0, 2.0, 2.0))
     mass = 0.9772498681 - 0.0227501319
     expected = np.array([0.1359051220, 0.3413447461, 0.3413447461, 0.1359051220]) / mass
     assert np.allclose(w, expected, rtol=0, atol=1e-9)
@@ -82,6 +82,8 @@ def test_wrapping_window_and_order_of_districts():
     "windows, message",
     [
         ([DieArea(531, 5000)], "outside the cycle"),
+        # past the wrap it would be sample 903, inside [531, 1846]: out of range, not an overlap
+        ([DieArea(531, 1846), DieArea(2351, 5000)], "outside the cycle"),
         ([DieArea(-1, 10)], "outside the cycle"),
         ([DieArea(100, 500), DieArea(400, 900)], "overlap"),
         ([DieArea(0, 2000), DieArea(2000, 0)], "no district"),
@@ -110,3 +112,42 @@ def test_ignored_samples_are_on_the_die_side():
     t = paper_timing()
     ignored = t.ignored_samples()
     assert np.array_equal(ignored, np.r_[1647:1847, 2306:2506])
+
+
+def test_an_exit_past_the_wrap_of_a_shorter_cycle_is_out_of_range():
+    """Issue 10 item 13: ``--die-area 2351:5000`` on 4000 samples is out of range."""
+    windows = [DieArea(531, 1846), DieArea(2351, 5000)]
+    with pytest.raises(TimingError, match=r"window \[2351, 5000\] is outside the cycle's samples"):
+        plan_timing(4000, 0.001, 6.0, windows)
+    # written past the wrap and stopping before the next enter, it is a valid wrapping window
+    t = plan_timing(4000, 0.001, 6.0, [DieArea(1846, 2351), DieArea(2500, 4400)])
+    assert [(d.start, d.end) for d in t.districts] == [(2351, 2500), (400, 1846)]
+
+
+def test_die_area_arithmetic_across_the_wrap():
+    n = 100
+    plain, below, past = DieArea(20, 30), DieArea(90, 10), DieArea(90, 110)
+    assert [w.unwrapped_exit(n) for w in (plain, below, past)] == [30, 110, 110]
+    assert [w.length(n) for w in (plain, below, past)] == [10, 20, 20]
+    assert np.array_equal(below.samples(n), np.r_[90:100, 0:11])
+    assert np.array_equal(below.samples(n), past.samples(n))
+    inside = below.contains(np.arange(n), n)
+    assert np.array_equal(np.nonzero(inside)[0], np.r_[0:11, 90:100])
+    assert plain.contains(130, n) and not plain.contains(31, n)
+    t = plan_timing(n, 0.01, 1.5, [plain, DieArea(60, 70)])
+    assert [plain.borders(d, n) for d in t.districts] == [True, True]
+    assert np.array_equal(t.die_area_samples(), np.r_[20:31, 60:71])
+    # the time of a sample past the wrap is one line period after that of its sample
+    assert t.time_of(n + 20) == pytest.approx(t.times[20] + 1.5, abs=1e-15)
+    assert t.districts[1].end == 120 and t.districts[1].end_sample(n) == 20
+
+
+def test_district_params_are_a_shape_and_ignored_samples():
+    p = DistrictParams(0.5, 3.2, 8.0, 8.0, 200)
+    assert p.shape == NormalCurve(0.5, 3.2, 8.0, 8.0) and p.ignore == 200
+    assert DistrictParams(sigma=1.5) == DistrictParams(shape=NormalCurve(sigma=1.5))
+    assert p.report() == {"mu": 0.5, "sigma": 3.2, "t_i": 8.0, "t_j": 8.0, "ignore": 200}
+    with pytest.raises(TypeError, match="not both"):
+        DistrictParams(sigma=2.0, shape=NormalCurve())
+    with pytest.raises(TimingError, match="sigma = -1.0 must be > 0"):
+        plan_timing(100, 0.01, 1.5, [DieArea(0, 10)], [DistrictParams(sigma=-1.0)])
