@@ -74,12 +74,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--no-tune", action="store_true", help="use the given district parameters exactly"
     )
+    from .allocation import ALLOCATIONS
+
     r.add_argument(
         "--allocation",
-        choices=("normal", "optimal"),
+        choices=tuple(ALLOCATIONS),
         default="normal",
-        help="normal: the paper's curve (searched unless --no-tune); optimal: a jerk-optimal "
-        "smooth allocation per district",
+        help="; ".join(f"{a.name}: {a.help}" for a in ALLOCATIONS.values()),
     )
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"
@@ -167,6 +168,10 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {job.out_dir}")
+    from .allocation.verdict import failed_figures  # the figures that failed, on stderr
+
+    for line in failed_figures(result.standards):
+        print(f"kinetime: standard {line}", file=sys.stderr)
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
 
 

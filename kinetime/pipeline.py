@@ -11,6 +11,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .allocation import get_allocation
+from .allocation.die_move import die_area_moves
 from .cell.reader import Cell
 from .errors import ConfigError
 from .limits import Limits
@@ -129,8 +131,9 @@ def retime(
         limits: name -> {"a_max", "j_max"}; default the cell's limits file; names neither
             gives default to the original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
-        allocation: "normal" (the paper's curve) or "optimal" (a jerk-optimal smooth shape
-            per district, see :mod:`~kinetime.allocation.optimal`; it replaces the search).
+        allocation: a name registered in :data:`kinetime.allocation.ALLOCATIONS`: "normal"
+            (the paper's curve, searched when ``tune``) or "optimal" (a jerk-optimal smooth
+            shape per district, see :mod:`~kinetime.allocation.optimal`).
         progress: called with a short line per stage.
     """
     say = progress or (lambda _m: None)
@@ -156,33 +159,20 @@ def retime(
         limits = read_limits_file(cell.limits)
     if robot is not None and roles is None:
         roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
+    chooser = get_allocation(allocation)  # --- allocation: known before any stage runs
     problem = prepare(trajectory, cell, robot, roles, limits)
     clock.lap("prepare")
     say(f"prepared the original cycle ({trajectory.n_samples} samples)")
-    tuning_report = None
-    params = list(cell.districts)
-    if allocation not in ("normal", "optimal"):
-        raise ConfigError(
-            f"allocation {allocation!r} must be 'normal' or 'optimal'", "--allocation"
-        )
-    if allocation == "optimal":
-        from .allocation.optimal import optimise
-
-        choice = optimise(problem, params, dt_out)
-        params, tuning_report = list(choice.params), choice.report
+    # --- allocation: the registered chooser gives the districts' parameters
+    choice = chooser.choose(problem, list(cell.districts), dt_out, cell.tune)
+    params = list(choice.params)
+    if choice.report is not None:
         clock.lap("search")
-        say(f"optimal allocation: {choice.report['candidates']} evaluations")
-    elif cell.tune:
-        from .allocation.search import search
-
-        choice = search(problem, params, dt_out)
-        params, tuning_report = list(choice.params), choice.report
-        clock.lap("search")
-        say(f"searched {choice.report['candidates']} parameter sets")
+        say(f"{allocation} allocation: {choice.report.candidates} candidates")
     result = finish(problem, params, dt_out, cell, clock, say)
     result.seconds["imports"] = imports
-    if tuning_report is not None:
-        result.extra["tuning"] = tuning_report
+    if choice.report is not None:
+        result.extra["tuning"] = choice.report.as_dict()
     return result
 
 
@@ -298,6 +288,10 @@ def finish(
         extra["_interference"] = interference(scene, grid, place)
         clock.lap("interference")
         say(f"collision sweep: {swept.exact_queries} exact distance queries")
+    # --- die-area motion (issue 10 item 4): the largest move inside the die areas, per channel
+    extra["die_area_move"] = die_area_moves(
+        problem, timing, fitted.spline, jt_group and jt_group.after
+    ).as_dict()
     extra["die_areas_from"] = problem.die_areas_from
     return RetimeResult(
         timing,

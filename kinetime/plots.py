@@ -62,16 +62,11 @@ def _save(plt, fig, path: Path) -> Path:
 def _window_times(result: RetimeResult) -> tuple[list, list]:
     """Die areas as (start, end) times in the original and in the retimed cycle [s]."""
     t = result.timing
-    n = t.n_samples
     orig, new = [], []
-    ends = np.append(t.times, t.line_period)
     for w in t.die_areas:
-        exit_ = w.exit if w.exit > w.enter else w.exit + n
+        exit_ = w.unwrapped_exit(t.n_samples)
         orig.append((w.enter * t.dt, exit_ * t.dt))
-        k0, k1 = w.enter, exit_
-        t0 = ends[k0]
-        t1 = ends[k1] if k1 <= n else t.line_period + ends[k1 - n]
-        new.append((t0, t1))
+        new.append((t.time_of(w.enter), t.time_of(exit_)))
     return orig, new
 
 

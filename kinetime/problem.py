@@ -13,11 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .cell.model import MAX_DIE_MOVE
 from .cell.reader import Cell
 from .errors import TimingError
 from .limits import Limits, resolve_limits
 from .refit import Refit, original_spline, refit
-from .robot.ik import IKSolver
+from .robot.ik import IKResult, IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, joint_matrix
 from .spline import PeriodicSpline, winding
@@ -26,6 +27,7 @@ from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timi
 from .trajectory import Trajectory
 
 ANGLE_CHANNELS = ("roll", "pitch", "yaw")
+POSITION_CHANNELS = ("x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,7 @@ class Problem:
         limits: a_max, j_max of every measured name.
         robot: the robot, or None.
         roles: the joints' roles, or None.
+        max_die_move: the largest move allowed inside the die areas, [m, rad].
     """
 
     trajectory: Trajectory
@@ -65,6 +68,7 @@ class Problem:
     limits: Limits
     robot: Robot | None = None
     roles: Roles | None = None
+    max_die_move: tuple[float, float] = MAX_DIE_MOVE
 
     @property
     def n_channels(self) -> int:
@@ -76,6 +80,31 @@ class Problem:
         redundant = set(self.roles.redundant) if self.roles else set()
         joints = [self.n_channels + i for i, n in enumerate(self.joint_names) if n not in redundant]
         return np.array(list(range(self.n_channels)) + joints, dtype=int)
+
+    def ik_solver(self) -> IKSolver:
+        """The IK solver of the non-redundant joints (robot runs only)."""
+        return IKSolver(self.robot, self.roles.task, self.roles.solved)
+
+    def solve_joints(
+        self, on_grid: np.ndarray, times: np.ndarray, solver: IKSolver | None = None
+    ) -> IKResult:
+        """Every joint by IK along retimed columns, as the pipeline makes the output joints.
+
+        Args:
+            on_grid: the retimed channels then joints at ``times``, shape (m, n_channels +
+                n_joints); the task channels are the targets, the redundant joints come from
+                their channels, the other joints' columns are the seeds.
+            times: [s], shape (m,), for error messages.
+            solver: a solver to reuse (else :meth:`ik_solver`).
+
+        Raises:
+            IKError: a sample did not converge.
+        """
+        roles, n_ch = self.roles, self.n_channels
+        seeds = np.array(on_grid[:, n_ch:], dtype=float)
+        for k, name in enumerate(roles.redundant):
+            seeds[:, self.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
+        return (solver or self.ik_solver()).solve(on_grid[:, : roles.task.dim], seeds, times)
 
     def timing(self, params: list[DistrictParams] | tuple[DistrictParams, ...]) -> Timing:
         """Eq. (1)-(8) for these district parameters."""
@@ -112,7 +141,7 @@ def prepare(
         channels = trajectory.names
         joint_names: tuple[str, ...] = ()
         samples = np.array(trajectory.values)
-        units = {n: ("rad" if n in ANGLE_CHANNELS else "m" if n in "xyz" else "") for n in channels}
+        units = {n: column_unit(n) for n in channels}
         tool_x = trajectory.column("x") if "x" in channels else None
     else:
         solver = IKSolver(robot, roles.task, roles.solved)
@@ -157,12 +186,18 @@ def prepare(
         limits=Limits({}, {}, {}),
         robot=robot,
         roles=roles,
+        max_die_move=tuple(cell.max_die_move),
     )
     idx = problem.measured
     names = tuple((problem.channels + problem.joint_names)[i] for i in idx)
     m = problem.metrics.take(idx)
     lim = resolve_limits(names, m.a_peak, m.j_peak, limits)
     return Problem(**{**problem.__dict__, "names": names, "limits": lim})
+
+
+def column_unit(name: str) -> str:
+    """The unit of a robot-free column: "rad" for roll, pitch, yaw, "m" for x, y, z, else ""."""
+    return "rad" if name in ANGLE_CHANNELS else "m" if name in POSITION_CHANNELS else ""
 
 
 def original_joints(

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from .allocation.verdict import failed_figures
 from .pipeline import Group, RetimeResult
 
 _METRIC_KEYS = (
@@ -37,16 +38,13 @@ def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> di
         "districts": [
             {
                 "start": d.start,
-                "end": d.end % t.n_samples if d.end != t.n_samples else d.end,
+                "end": d.end_sample(t.n_samples),
                 "intervals": d.intervals,
                 "extra_time": d.extra_time,
-                "mu": d.params.mu,
-                "sigma": d.params.sigma,
-                "t_i": d.params.t_i,
-                "t_j": d.params.t_j,
+                **d.params.shape.report(),
                 "ignored": int(d.params.ignore),
-                "allocation": "optimal" if d.params.shape else "normal",
-                "shape": list(d.params.shape),
+                "allocation": d.params.shape.kind,
+                "shape_text": d.params.shape.text(),
             }
             for d in t.districts
         ],
@@ -63,6 +61,7 @@ def report_dict(result: RetimeResult, units: dict[str, str] | None = None) -> di
         "channels": _group(result.channels, result),
         "standards": {k: v.as_dict() for k, v in result.standards.items()},
         "passed": result.passed,
+        "failed": failed_figures(result.standards),
         "timing": result.seconds,
     }
     if result.joints is not None:
@@ -129,48 +128,9 @@ def report_text(doc: dict) -> str:
             f"{','.join(robot['task'])}; redundant {','.join(robot['redundant']) or 'none'}; "
             f"IK for {','.join(robot['solved'])}; held {held}"
         )
-    lines += [
-        "",
-        "Districts (Eq. 8; normal-curve allocation)",
-        f"  {'start':>6} {'end':>6} {'n_k':>6} {'dP_k [s]':>9} {'mu':>6} {'sigma':>6} "
-        f"{'t_i':>6} {'t_j':>6} {'ignore':>6}",
-    ]
-    for d in doc["districts"]:
-        if d.get("allocation") == "optimal":
-            lines.append(
-                f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f}   "
-                f"optimal allocation, shape {', '.join(f'{c:.3f}' for c in d['shape'][1:])}"
-            )
-            continue
-        lines.append(
-            f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f} "
-            f"{d['mu']:>6.2f} {d['sigma']:>6.3f} {d['t_i']:>6.2f} {d['t_j']:>6.2f} "
-            f"{d['ignored']:>6}"
-        )
-    disp = doc["refit"]["ignored_displacement"]
-    if doc["refit"]["ignored_samples"]:
-        worst = max(disp, key=disp.get)
-        lines.append(
-            f"  {doc['refit']['ignored_samples']} samples ignored before the refit; the largest "
-            f"move {disp[worst]:.3g} {units.get(worst, '')} ({worst})".rstrip()
-        )
-    tuning = doc.get("tuning")
-    if tuning:
-        lines += [
-            "",
-            f"Step 7 search: {tuning['candidates']} candidates "
-            f"({tuning['candidates_with_ik']} with IK) in {tuning['seconds']:.2f} s; "
-            f"kept: {tuning['kept']}",
-            f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
-            f"given {tuning['f2_score_given']:.4f}",
-        ]
-        for row in tuning["districts"]:
-            c, g = row["chosen"], row["given"]
-            lines.append(
-                f"  district {row['district']}: sigma {c['sigma']:.3f} mu {c['mu']:.2f} ignore "
-                f"{c['ignore']}  (given: sigma {g['sigma']:.3f} mu {g['mu']:.2f} "
-                f"ignore {g['ignore']})"
-            )
+    lines += _districts_text(doc, units)
+    lines += _tuning_text(doc.get("tuning"))
+    lines += _die_move_text(doc.get("die_area_move"))
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
     for title, key in (("channels", "channels"), ("joints", "joints")):
         if key in doc:
@@ -188,7 +148,77 @@ def report_text(doc: dict) -> str:
             )
     lines.append("")
     lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
+    lines += [f"  failed: {f}" for f in doc.get("failed", [])]
     return "\n".join(lines) + "\n"
+
+
+def _districts_text(doc: dict, units: dict) -> list[str]:
+    """The districts (Eq. 8): extent, extra time, ignored samples and their allocation's shape."""
+    kinds = ", ".join(dict.fromkeys(d["allocation"] for d in doc["districts"]))
+    lines = [
+        "",
+        f"Districts (Eq. 8; {kinds} allocation)",
+        f"  {'start':>6} {'end':>6} {'n_k':>6} {'dP_k [s]':>9} {'ignore':>6}  shape",
+    ]
+    for d in doc["districts"]:
+        lines.append(
+            f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f} "
+            f"{d['ignored']:>6}  {d['shape_text']}"
+        )
+    disp = doc["refit"]["ignored_displacement"]
+    if doc["refit"]["ignored_samples"]:
+        worst = max(disp, key=disp.get)
+        lines.append(
+            f"  {doc['refit']['ignored_samples']} samples ignored before the refit; the largest "
+            f"move {disp[worst]:.3g} {units.get(worst, '')} ({worst})".rstrip()
+        )
+    return lines
+
+
+def _tuning_text(tuning: dict | None) -> list[str]:
+    """What the chooser of the allocation saw, and the verdict it predicted."""
+    if not tuning:
+        return []
+    predicted = tuning.get("predicted_standards_I_III")
+    lines = [
+        "",
+        f"Step 7 ({tuning.get('allocation', 'normal')} allocation): {tuning['candidates']} "
+        f"candidates ({tuning['candidates_with_ik']} with IK, "
+        f"{tuning.get('candidates_judged', 0)} judged whole) in {tuning['seconds']:.2f} s; "
+        f"kept: {tuning['kept']}",
+        f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
+        f"given {_num(tuning['f2_score_given'])}",
+    ]
+    if predicted is not None:
+        failures = "; ".join(tuning.get("predicted_failures") or [])
+        lines.append(
+            "  predicted: standards I, III and max_die_move "
+            + ("hold" if predicted else f"FAIL ({failures})")
+        )
+    for row in tuning["districts"]:
+        lines.append(
+            f"  district {row['district']}: {row['chosen_text']}  (given: {row['given_text']})"
+        )
+    return lines
+
+
+def _die_move_text(move: dict | None) -> list[str]:
+    """The largest die-area move per unit, its channel or joint, and max_die_move."""
+    if not move:
+        return []
+    parts = []
+    for unit, limit in move["limit"].items():
+        rows = [
+            (v["value"], name)
+            for group in ("channels", "joints")
+            for name, v in move[group].items()
+            if v["unit"] == unit
+        ]
+        if rows:
+            value, name = max(rows)
+            parts.append(f"{value:.3g} {unit} ({name}; max {limit:g} {unit})")
+    verdict = "within max_die_move" if move["within"] else "BEYOND max_die_move"
+    return ["", f"Die-area move     largest {', '.join(parts) or 'none'}: {verdict}"]
 
 
 def _table(title: str, group: dict, units: dict) -> list[str]:

@@ -4,10 +4,15 @@ import numpy as np
 import pytest
 from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
 
-from kinetime.allocation.optimal import optimise
+from kinetime.allocation.optimal import SmoothShape, optimise
 from kinetime.cell.reader import Cell
 from kinetime.problem import prepare
-from kinetime.timing import DistrictParams, plan_timing, smooth_weights
+from kinetime.timing import DistrictParams, plan_timing
+
+
+def smooth_weights(n, shape):
+    return SmoothShape(tuple(shape)).weights(n)
+
 
 DT = P_M_PAPER / N_PAPER
 
@@ -27,7 +32,10 @@ def test_smooth_weights_are_positive_sum_to_one_and_start_and_end_flat():
 
 def test_increments_sum_to_the_extra_time_and_keep_the_die_areas():
     shape = (0.0, 0.8, -0.3, 0.1, 0.05)
-    params = [DistrictParams(shape=shape), DistrictParams(shape=(0.0, -0.5))]
+    params = [
+        DistrictParams(shape=SmoothShape(shape)),
+        DistrictParams(shape=SmoothShape((0.0, -0.5))),
+    ]
     t = plan_timing(N_PAPER, DT, P_S_PAPER, WINDOWS_PAPER, params)
     inc = t.intervals - DT
     assert abs(inc.sum() - (P_S_PAPER - P_M_PAPER)) < 1e-12
@@ -49,5 +57,8 @@ def test_beats_the_normal_curve_on_a_hand_made_case():
     _, fitted, best = problem.evaluate(list(choice.params))
     before = problem.metrics.f2
     assert np.sum(best.f2 / before) < np.sum(normal.f2 / before)  # smoother over the channels
-    assert choice.report["f2_score_chosen"] < choice.report["f2_score_given"]
+    assert choice.report.f2_score_chosen < choice.report.f2_score_given
     assert len(fitted.ignored) == 0  # every sample keeps its value
+    # the verdict it predicts is the final run's: f1 and f2 of the channels, by the standards
+    assert choice.report.verdict.f2_score == pytest.approx(np.sum(best.f2 / before), rel=1e-12)
+    assert choice.report.verdict.die_move.largest() == {"m": 0.0, "rad": 0.0}  # unit-free columns

@@ -1,2 +1,27 @@
-"""Step 7 and the time allocation of each district: the paper's normal curve searched
-(:mod:`.search`) and the jerk-optimal smooth shape (:mod:`.optimal`)."""
+"""Step 7 and the time allocation of each district: one module per allocation, each registering
+an :class:`Allocation` (its districts' :class:`~kinetime.timing.Shape` and the chooser of their
+parameters) in :data:`ALLOCATIONS`, where the ``--allocation`` choices come from.
+
+- ``normal`` (:mod:`.normal`): the paper's normal curve, its parameters searched
+  (:mod:`.search`) unless ``--no-tune``;
+- ``optimal`` (:mod:`.optimal`): a jerk-optimal smooth shape per district.
+
+The choosers share :mod:`.scoring` (window refits, scores), :mod:`.verdict` (the final run's
+standards of a candidate) and :mod:`.die_move` (the die-area motion kept within
+``max_die_move``). A new allocation is one new module calling :func:`register`, plus its name in
+the import line below.
+"""
+
+from . import normal, optimal  # noqa: F401  (each registers itself)
+from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
+from .registry import ALLOCATIONS, get_allocation, register
+
+__all__ = [
+    "ALLOCATIONS",
+    "Allocation",
+    "Choice",
+    "ChoiceReport",
+    "DistrictChoice",
+    "get_allocation",
+    "register",
+]

@@ -1,24 +1,27 @@
-"""A jerk-optimal time allocation, beyond the paper's normal curve.
+"""A jerk-optimal time allocation, beyond the paper's normal curve (``--allocation optimal``).
 
-Each district's increments follow :func:`~kinetime.timing.smooth_weights`: a smooth positive
-shape with a few coefficients that starts and ends at zero with zero slope, so the district joins
-the die-area timing smoothly and no sample needs to be ignored; the increments sum to the
-district's extra time by construction. The coefficients minimise the district's integral of
-squared jerk over all channels and joints (each relative to its original total), scored on the
-same window refit as the search of step 7. Every sample keeps its value, like the paper.
+Each district's increments follow a :class:`SmoothShape`: a smooth positive shape with a few
+coefficients that starts and ends at zero with zero slope, so the district joins the die-area
+timing smoothly and no sample needs to be ignored; the increments sum to the district's extra
+time by construction. The coefficients minimise the district's integral of squared jerk over all
+channels and joints (each relative to its original total), scored on the same window refit as the
+search of step 7 (:mod:`.scoring`). Every sample keeps its value, like the paper.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-from scipy.optimize import minimize
 
-from ..problem import Problem
 from ..timing import DistrictParams
-from .search import Choice, _largest_ignore, _params_dict, _totals, _whole_score, _Window
+from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
+from .registry import register
+
+if TYPE_CHECKING:
+    from ..problem import Problem
 
 #: Coefficients of the smooth shape (Legendre degrees 0 .. N-1; degree 0 only scales).
 COEFFICIENTS = 5
@@ -26,22 +29,67 @@ COEFFICIENTS = 5
 MAX_EVALUATIONS = 220
 
 
-def optimise(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choice:
-    """The optimal allocation of every district (see the module's description)."""
+@dataclass(frozen=True)
+class SmoothShape:
+    """``w(x) ~ sin^2(pi x) exp(sum c_k P_k(2x - 1))`` at the interval midpoints
+    ``x = (I - 1/2) / n_k``, with Legendre polynomials P_k.
+
+    It is positive, starts and ends at zero with zero slope (so the district joins the die-area
+    timing without a jump in the intervals or their rate), and sums to 1.
+
+    Attributes:
+        coefficients: the c_k (none, or all zero: a raised-cosine bell).
+    """
+
+    kind: ClassVar[str] = "optimal"
+
+    coefficients: tuple[float, ...] = ()
+
+    def weights(self, n_intervals: int) -> np.ndarray:
+        """w_I, shape (n_intervals,), positive, summing to 1."""
+        x = (np.arange(n_intervals) + 0.5) / n_intervals
+        c = np.asarray(self.coefficients, dtype=float)
+        log = np.polynomial.legendre.legval(2 * x - 1, c) if len(c) else 0 * x
+        w = np.sin(np.pi * x) ** 2 * np.exp(log - np.max(log))
+        return w / w.sum()
+
+    def check(self, label: str) -> None:
+        from ..errors import TimingError
+
+        if not np.all(np.isfinite(self.coefficients)):
+            raise TimingError(f"{label}: shape coefficients {self.coefficients} must be finite")
+
+    def report(self) -> dict:
+        return {"shape": list(self.coefficients)}
+
+    def text(self) -> str:
+        return "smooth shape c " + ", ".join(f"{c:.3f}" for c in self.coefficients[1:])
+
+
+def optimise(
+    problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool = True
+) -> Choice:
+    """The optimal allocation of every district (see the module's description); ``tune`` is
+    not used: the shape is always optimised."""
+    from scipy.optimize import minimize
+
+    from .scoring import Window, largest_ignore, totals, whole_score
+    from .verdict import judge
+
     start = time.perf_counter()
     base = problem.timing(given)
-    total_a2, total_j2 = _totals(problem)
+    total_a2, total_j2 = totals(problem)
     chosen, rows, evaluations = [], [], 0
     for k, d in enumerate(base.districts):
-        win = _Window(problem, d, _largest_ignore(problem, base, k))
+        win = Window(problem, d, largest_ignore(problem, base, k))
 
         def objective(c, win=win, d=d):
             nonlocal evaluations
             evaluations += 1
-            p = replace(d.params, ignore=0, shape=(0.0, *map(float, c)))
-            a2, j2, *_ = win.score(p)
+            f = win.score(_smooth(d.params, c))
             return float(
-                np.sum((j2 - win.orig_j2) / total_j2) + 1e-3 * np.sum((a2 - win.orig_a2) / total_a2)
+                np.sum((f.j2 - win.orig_j2) / total_j2)
+                + 1e-3 * np.sum((f.a2 - win.orig_a2) / total_a2)
             )
 
         res = minimize(
@@ -50,33 +98,28 @@ def optimise(problem: Problem, given: list[DistrictParams], dt_out: float) -> Ch
             method="Powell",
             options={"maxfev": MAX_EVALUATIONS, "xtol": 1e-3, "ftol": 1e-6},
         )
-        p = replace(d.params, ignore=0, shape=(0.0, *map(float, res.x)))
-        chosen.append(p)
-        rows.append({"district": k, "shape": list(p.shape), "f2_change": float(res.fun)})
-    score = _whole_score(problem, chosen, dt_out)
-    return Choice(
-        tuple(chosen),
-        {
-            "allocation": "optimal",
-            "candidates": evaluations,
-            "candidates_with_ik": 0,
-            "seconds": time.perf_counter() - start,
-            "kept": "optimal",
-            "f2_score_chosen": score,
-            "f2_score_given": _whole_score(problem, [d.params for d in base.districts], dt_out),
-            "predicted_standards_I_III": None,
-            "districts": [
-                {
-                    "district": r["district"],
-                    "chosen": {**_params_dict(p), "shape": r["shape"]},
-                    "given": _params_dict(d.params),
-                    "f2_change_chosen": r["f2_change"],
-                    "f2_change_given": None,
-                    "ignored_move_chosen": 0.0,
-                }
-                for r, p, d in zip(rows, chosen, base.districts, strict=True)
-            ],
-            "note": "increments w ~ sin^2(pi x) exp(sum c_k P_k(2x - 1)), minimising the "
-            "relative integral of squared jerk over channels and joints; no ignored samples",
-        },
+        chosen.append(_smooth(d.params, res.x))
+        rows.append(DistrictChoice(k, chosen[-1], d.params, float(res.fun), None, None))
+    verdict = judge(problem, chosen, dt_out)
+    report = ChoiceReport(
+        allocation="optimal",
+        candidates=evaluations,
+        candidates_with_ik=0,
+        candidates_judged=1,
+        seconds=time.perf_counter() - start,
+        kept="optimal",
+        f2_score_chosen=verdict.f2_score,
+        f2_score_given=whole_score(problem, [d.params for d in base.districts], dt_out),
+        verdict=verdict,
+        districts=tuple(rows),
+        note="increments w ~ sin^2(pi x) exp(sum c_k P_k(2x - 1)), minimising the "
+        "relative integral of squared jerk over channels and joints; no ignored samples",
     )
+    return Choice(tuple(chosen), report)
+
+
+def _smooth(params: DistrictParams, c) -> DistrictParams:
+    return replace(params, ignore=0, shape=SmoothShape((0.0, *map(float, c))))
+
+
+OPTIMAL = register(Allocation("optimal", "a jerk-optimal smooth allocation per district", optimise))

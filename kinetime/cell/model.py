@@ -103,9 +103,17 @@ class PairRule:
     reason: str
 
 
+#: The default ``max_die_move``: the largest change inside the die areas [m, rad].
+MAX_DIE_MOVE = (0.01, 0.01)
+
+
 @dataclass(frozen=True)
 class Cell:
-    """Everything a cell file says; all optional except what the command needs."""
+    """Everything a cell file says; all optional except what the command needs.
+
+    ``max_die_move`` bounds how far any position (in [m]) and any angle (in [rad]) of the task
+    channels and the joints may move inside the die areas (only the ignored samples may move).
+    """
 
     path: Path | None = None
     line_period: float | None = None
@@ -123,3 +131,4 @@ class Cell:
     neighbours: tuple[Neighbour, ...] = ()
     pairs: tuple[PairRule, ...] = ()
     ik_seed: dict[str, float] = field(default_factory=dict)
+    max_die_move: tuple[float, float] = MAX_DIE_MOVE

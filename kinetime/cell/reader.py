@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..timing import DieArea, DistrictParams
-from .model import Cell, Neighbour, PairRule, Pose, Solid, Station
+from ..timing import DieArea, DistrictParams, NormalCurve
+from .model import MAX_DIE_MOVE, Cell, Neighbour, PairRule, Pose, Solid, Station
 from .press import CrankPress, Press, TablePress
 
 if sys.version_info >= (3, 11):
@@ -151,7 +151,7 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
     for t in top.tables("districts"):
         p = DistrictParams(
             mu=t.number("mu", 0.0),
-            sigma=t.number("sigma", DistrictParams.sigma, positive=True),
+            sigma=t.number("sigma", NormalCurve.sigma, positive=True),
             t_i=t.number("t_i", 8.0, positive=True),
             t_j=t.number("t_j", t.data.get("t_i", 8.0), positive=True),
             ignore=_whole(t, "ignore", 0),
@@ -185,6 +185,7 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
         neighbours=neighbours,
         pairs=pairs,
         ik_seed=ik_seed,
+        max_die_move=_max_die_move(top),
     )
     names = [s.name for s in stations] + [n.name for n in neighbours]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -194,6 +195,18 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
         )
     top.finish()
     return cell
+
+
+def _max_die_move(top: _Table) -> tuple[float, float]:
+    value = top.get("max_die_move", list(MAX_DIE_MOVE))
+    ok = isinstance(value, list) and len(value) == 2
+    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok or not all(np.isfinite(v) and v > 0 for v in value):
+        raise top.err(
+            "max_die_move",
+            f"= {value!r} must be [metres, radians], two positive numbers (e.g. [0.01, 0.01])",
+        )
+    return (float(value[0]), float(value[1]))
 
 
 def _whole(t: _Table, key: str, default: int) -> int:

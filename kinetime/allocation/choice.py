@@ -1,0 +1,135 @@
+"""What a chooser returns: the districts' parameters and what it saw (:class:`Choice`), and the
+interface every allocation implements (:class:`Allocation`)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from ..timing import DistrictParams
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+    from .verdict import Verdict
+
+
+@dataclass(frozen=True)
+class DistrictChoice:
+    """One district's chosen and given parameters, and their scores on its window.
+
+    Attributes:
+        district: its index, in cycle order.
+        chosen: the parameters chosen.
+        given: the parameters given (the cell's, or the defaults).
+        f2_change_chosen: change of integral j^2 over the original totals, summed over the
+            measured columns, of the chosen parameters (None when not scored).
+        f2_change_given: the same of the given ones.
+        die_move_chosen: the chosen parameters' largest move of an ignored sample on the window,
+            per unit {"m": .., "rad": ..} (None when not scored).
+    """
+
+    district: int
+    chosen: DistrictParams
+    given: DistrictParams
+    f2_change_chosen: float | None = None
+    f2_change_given: float | None = None
+    die_move_chosen: dict[str, float] | None = None
+
+    def as_dict(self) -> dict:
+        return {
+            "district": self.district,
+            "chosen": self.chosen.report(),
+            "given": self.given.report(),
+            "chosen_text": _text(self.chosen),
+            "given_text": _text(self.given),
+            "f2_change_chosen": self.f2_change_chosen,
+            "f2_change_given": self.f2_change_given,
+            "die_move_chosen": self.die_move_chosen,
+        }
+
+
+def _text(p: DistrictParams) -> str:
+    return f"{p.shape.text()}, ignore {int(p.ignore)}"
+
+
+@dataclass(frozen=True)
+class ChoiceReport:
+    """What a chooser saw.
+
+    Attributes:
+        allocation: its name.
+        candidates: parameter sets scored (window refits, and those with IK).
+        candidates_with_ik: of those, scored with the joints from IK.
+        candidates_judged: whole retimes judged by the final run's standards.
+        seconds: time taken [s].
+        kept: "chosen", or why another set was kept.
+        f2_score_chosen: sum over the measured names of f2 after / before, chosen parameters.
+        f2_score_given: the same of the given parameters.
+        verdict: the chosen parameters' verdict by the final run's standards I and III and
+            ``max_die_move`` (None when not judged).
+        districts: per district.
+        note: how the scores are made.
+    """
+
+    allocation: str
+    candidates: int
+    candidates_with_ik: int
+    candidates_judged: int
+    seconds: float
+    kept: str
+    f2_score_chosen: float
+    f2_score_given: float
+    verdict: Verdict | None
+    districts: tuple[DistrictChoice, ...]
+    note: str
+
+    def as_dict(self) -> dict:
+        """JSON-ready (the report's ``tuning`` section)."""
+        v = self.verdict
+        return {
+            "allocation": self.allocation,
+            "candidates": self.candidates,
+            "candidates_with_ik": self.candidates_with_ik,
+            "candidates_judged": self.candidates_judged,
+            "seconds": self.seconds,
+            "kept": self.kept,
+            "predicted_standards_I_III": None if v is None else v.passed,
+            "predicted_failures": None if v is None else v.failed,
+            "predicted_die_move": None if v is None else v.die_move.largest(),
+            "f2_score_chosen": self.f2_score_chosen,
+            "f2_score_given": self.f2_score_given,
+            "districts": [d.as_dict() for d in self.districts],
+            "note": self.note,
+        }
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The parameters chosen, and the chooser's report (None when nothing was chosen, e.g.
+    the given parameters run as they are with ``--no-tune``)."""
+
+    params: tuple[DistrictParams, ...]
+    report: ChoiceReport | None = None
+
+
+#: A chooser: (problem, given parameters per district, output step [s], tune) -> Choice.
+Chooser = Callable[["Problem", list[DistrictParams], float, bool], Choice]
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """A way of sharing each district's extra time among its intervals, as ``--allocation``
+    offers it: its districts' :class:`~kinetime.timing.Shape` and the chooser of their
+    parameters.
+
+    Attributes:
+        name: the ``--allocation`` choice (and each of its shapes' ``kind``).
+        help: one line for ``kinetime retime --help``.
+        choose: the chooser (see :data:`Chooser`); ``tune`` is the cell's ``tune``
+            (``--no-tune`` makes it False).
+    """
+
+    name: str
+    help: str
+    choose: Chooser

@@ -1,0 +1,42 @@
+"""The paper's allocation: each district's increments follow the normal curve, Eq. (4)-(7)
+(:class:`~kinetime.timing.NormalCurve`); its parameters are searched (step 7,
+:mod:`.search`), or run as given with ``--no-tune`` (refused beyond ``max_die_move``)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..timing import DistrictParams
+from .choice import Allocation, Choice
+from .registry import register
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+
+
+def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
+    """The searched parameters, or the given ones when ``tune`` is False.
+
+    Raises:
+        DieMoveError: untuned parameters whose ignored samples move the motion inside the die
+            areas beyond ``max_die_move``.
+    """
+    if tune:
+        from .search import search
+
+        return search(problem, given, dt_out)
+    if any(p.ignore for p in given):  # without ignored samples the die areas keep their samples
+        from .die_move import refuse_beyond
+        from .verdict import judge
+
+        refuse_beyond(judge(problem, given, dt_out).die_move)
+    return Choice(tuple(given))
+
+
+NORMAL = register(
+    Allocation(
+        "normal",
+        "the paper's normal curve per district (its sigma, mu, ignore searched unless --no-tune)",
+        choose,
+    )
+)
