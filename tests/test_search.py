@@ -3,6 +3,7 @@ and its predicted verdict is the final run's."""
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from helpers import P_S_PAPER, PARAMS_PAPER, ROOT, WINDOWS_PAPER, smooth_cycle
 
@@ -95,8 +96,14 @@ def test_the_predicted_verdict_is_the_final_runs_on_a_robot():
     assert tuning["predicted_failures"] == []
     assert tuning["predicted_die_move"] == result.extra["die_area_move"]["largest"]
     assert result.extra["die_area_move"]["within"]
-    # the search's verdict, recomputed: the same figures as the final run's
+    # the tool inside the die areas, from FK of the retimed joints at the die-area samples' new
+    # times, stays within the default max_die_move of the original tool path
     problem = _feeder5_problem(cell)
+    die = result.timing.die_area_samples()
+    robot, task = problem.robot, problem.roles.task
+    tool = robot.task_values(result.joints.after(result.timing.times[die]), task)
+    assert np.abs(tool - problem.samples[die, : task.dim]).max() <= 0.01
+    # the search's verdict, recomputed: the same figures as the final run's
     again = judge(problem, [d.params for d in result.timing.districts], problem.trajectory.dt)
     for name in ("I", "III"):
         final = result.standards[name].figures["channels"]
