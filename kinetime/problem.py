@@ -154,19 +154,7 @@ def prepare(
         tool_x = robot.tool_poses(q)[0][:, 0] if "x" not in roles.task.channels else chan[:, 0]
     die_areas = tuple(cell.die_areas)
     if not die_areas:
-        ranges = [(s.name, *s.die_area_x) for s in cell.stations if s.die_area_x is not None]
-        if not ranges:
-            raise TimingError(
-                "no die areas: give die_areas = [[enter, exit], ...] or --die-area START:END, "
-                "or die_area_x for the stations",
-                str(cell.path) if cell.path else "cell",
-            )
-        if tool_x is None:
-            raise TimingError(
-                "die_area_x needs the tool's x: an 'x' column or a robot", "die_area_x"
-            )
-        die_areas = tuple(die_areas_from_x(tool_x, ranges))
-        die_areas_from = "die_area_x"
+        die_areas, die_areas_from = _die_areas_from_stations(cell, tool_x), "die_area_x"
     angular = np.array([units.get(n) == "rad" for n in channels + joint_names])
     drift = winding(samples, angular)
     original = original_spline(samples, trajectory.dt, drift)
@@ -193,6 +181,20 @@ def prepare(
     m = problem.metrics.take(idx)
     lim = resolve_limits(names, m.a_peak, m.j_peak, limits)
     return Problem(**{**problem.__dict__, "names": names, "limits": lim})
+
+
+def _die_areas_from_stations(cell: Cell, tool_x: np.ndarray | None) -> tuple[DieArea, ...]:
+    """The windows where the tool's x is inside the stations' ``die_area_x``."""
+    ranges = [(s.name, *s.die_area_x) for s in cell.stations if s.die_area_x is not None]
+    if not ranges:
+        raise TimingError(
+            "no die areas: give die_areas = [[enter, exit], ...] or --die-area START:END, "
+            "or die_area_x for the stations",
+            str(cell.path) if cell.path else "cell",
+        )
+    if tool_x is None:
+        raise TimingError("die_area_x needs the tool's x: an 'x' column or a robot", "die_area_x")
+    return tuple(die_areas_from_x(tool_x, ranges))
 
 
 def column_unit(name: str) -> str:

@@ -304,14 +304,7 @@ def plan_timing(
         TimingError: bad windows, no district, P_S < P_M, bad parameters, ignored samples that
             would swallow a die area.
     """
-    if not (np.isfinite(line_period) and line_period > 0):
-        raise TimingError(f"line period P_S = {line_period} must be a positive number of seconds")
-    robot_period = n_samples * dt
-    if line_period < robot_period * (1 - 1e-12):
-        raise TimingError(
-            f"line period P_S = {line_period:.6g} s is shorter than the robot's P_M = "
-            f"{robot_period:.6g} s; retiming only stretches: give P_S >= P_M"
-        )
+    _check_line_period(line_period, n_samples * dt)
     check_die_areas(die_areas, n_samples)
     spans = find_districts(die_areas, n_samples)
     if not spans:
@@ -350,6 +343,17 @@ def plan_timing(
     return Timing(
         n_samples, dt, float(line_period), tuple(die_areas), tuple(districts), intervals, times
     )
+
+
+def _check_line_period(line_period: float, robot_period: float) -> None:
+    """P_S must be a positive time, at least P_M [s]: retiming only stretches."""
+    if not (np.isfinite(line_period) and line_period > 0):
+        raise TimingError(f"line period P_S = {line_period} must be a positive number of seconds")
+    if line_period < robot_period * (1 - 1e-12):
+        raise TimingError(
+            f"line period P_S = {line_period:.6g} s is shorter than the robot's P_M = "
+            f"{robot_period:.6g} s; retiming only stretches: give P_S >= P_M"
+        )
 
 
 def _check_ignored_fit(die_areas: list[DieArea], districts: list[District], n: int) -> None:
