@@ -74,13 +74,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--no-tune", action="store_true", help="use the given district parameters exactly"
     )
-    from .allocation import ALLOCATIONS
-
     r.add_argument(
         "--allocation",
-        choices=tuple(ALLOCATIONS),
+        choices=_AllocationNames(),
         default="normal",
-        help="; ".join(f"{a.name}: {a.help}" for a in ALLOCATIONS.values()),
+        metavar="NAME",
+        help="how each district's extra time is shared, one of the allocations registered in "
+        "kinetime.allocation: %(choices)s (default normal: the paper's curve, searched unless "
+        "--no-tune; optimal: a jerk-optimal smooth shape)",
     )
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"
@@ -105,6 +106,21 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
     v.set_defaults(run=_cmd_view)
     return parser
+
+
+class _AllocationNames:
+    """The ``--allocation`` choices: the names in :data:`kinetime.allocation.ALLOCATIONS`, read
+    only when argparse checks or lists them (the registry's modules load numpy)."""
+
+    def __iter__(self):
+        from .allocation import ALLOCATIONS
+
+        return iter(list(ALLOCATIONS))
+
+    def __contains__(self, name: object) -> bool:
+        from .allocation import ALLOCATIONS
+
+        return name in ALLOCATIONS
 
 
 def main(argv: list[str] | None = None) -> int:

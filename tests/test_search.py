@@ -83,6 +83,7 @@ def test_the_predicted_verdict_is_the_final_runs_on_a_robot():
     final report, figure for figure (a_max, j_max included)."""
     from kinetime.cell.reader import read_cell
     from kinetime.pipeline import retime
+    from kinetime.report import report_dict
     from kinetime.robot.model import Robot
     from kinetime.trajectory import read_trajectory
 
@@ -91,11 +92,12 @@ def test_the_predicted_verdict_is_the_final_runs_on_a_robot():
     result = retime(
         read_trajectory(example / "traj.csv"), cell, robot=Robot(ROOT / "robots" / "feeder5.urdf")
     )
-    tuning = result.extra["tuning"]
+    doc = report_dict(result)
+    tuning = doc["tuning"]
     assert tuning["predicted_standards_I_III"] is result.passed is True
     assert tuning["predicted_failures"] == []
-    assert tuning["predicted_die_move"] == result.extra["die_area_move"]["largest"]
-    assert result.extra["die_area_move"]["within"]
+    assert tuning["predicted_die_move"] == doc["die_area_move"]["largest"]
+    assert doc["die_area_move"]["within"]
     # the tool inside the die areas, from FK of the retimed joints at the die-area samples' new
     # times, stays within the default max_die_move of the original tool path
     problem = _feeder5_problem(cell)
