@@ -148,12 +148,15 @@ def _meshcat_object(node: Node):
 
 
 def load(vis, replay: Replay) -> None:
-    """Put every body of the replay into a meshcat visualizer, at its first frame."""
+    """Put every body of the replay into a meshcat visualizer, at its first frame, with the
+    camera on the cell's bounding box (see :mod:`~kinetime.view.camera`)."""
+    from .camera import aim, bounding_box, frame_box
+
     for i, node in enumerate(replay.nodes):
         geom, material = _meshcat_object(node)
         vis[node.path].set_object(geom, material)
         vis[node.path].set_transform(replay.transforms[0, i])
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 3.0, 10.0])
+    aim(vis, frame_box(*bounding_box(replay)))
 
 
 def animate(vis, replay: Replay, play: bool = True, repetitions: int = 1000) -> None:
@@ -247,14 +250,17 @@ class Player:
 
 def replay_of_result(result, fps: int = FPS, ghost: bool = True) -> Replay:
     """The replay of a retime: its cell scene (or the robot alone) and the original as a ghost."""
-    from ..cell.reader import Cell
+    from ..cell.model import Cell
     from ..cell.scene import build_scene
 
-    robot = result.extra.get("_robot")
+    robot = result.robot
     if robot is None or result.joints is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     period = result.timing.line_period
-    scene = result.extra.get("_scene") or build_scene(robot, result.joints.after, Cell(), period)
+    if result.collision is not None:
+        scene = result.collision.scene
+    else:
+        scene = build_scene(robot, result.joints.after, Cell(), period)
     original = None
     if ghost:
         original = (
