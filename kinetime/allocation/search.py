@@ -6,8 +6,9 @@ Each district is scored on its own window (:class:`~.scoring.Window`): a coordin
 the joints' samples refitted (cheap), the best few scored again with the joints from IK. The
 combinations of the districts' finalists are ranked by the standard III they predict; the best
 few are then judged whole by exactly the final run's standards (:func:`~.verdict.judge`), and so
-are the given (e.g. the paper's) parameters: the best verdict is kept, the least f2 score among
-equals, so the search never does worse than the given parameters. Should no judged set keep the
+are the given (e.g. the paper's) parameters unless a judged set already passes with a lower f2
+score: the best verdict is kept, the least f2 score among equals, so the search never does worse
+than the given parameters. Should no judged set keep the
 die areas within ``max_die_move``, the given parameters without ignored samples are judged too.
 
 ``max_die_move`` is a constraint on the finalists, the combinations and the verdict, not on the
@@ -30,7 +31,14 @@ from ..problem import Problem
 from ..standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK, STILL
 from ..timing import DistrictParams, NormalCurve
 from .choice import Choice, ChoiceReport, DistrictChoice
-from .scoring import Window, die_move_excess, largest_ignore, moves_by_unit, totals
+from .scoring import (
+    Window,
+    die_move_excess,
+    largest_ignore,
+    moves_by_unit,
+    totals,
+    whole_score,
+)
 from .verdict import Verdict, judge
 
 #: Starting shapes of the coordinate search: sigma (t_i = t_j = 8) and ignored samples.
@@ -162,7 +170,9 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
         verdicts[combo] = scorer.judge(combo)
         if verdicts[combo] is not None and verdicts[combo].passed:
             break
-    verdicts.setdefault(given_params, scorer.judge(given_params))
+    given_f2 = whole_score(problem, given_params, dt_out)
+    if _given_may_win(verdicts, given_params, given_f2):
+        verdicts.setdefault(given_params, scorer.judge(given_params))
     if not any(v is not None and v.die_move.within for v in verdicts.values()):
         # the last resort keeps every die-area sample: the die areas keep their motion
         kept_all = tuple(replace(g, ignore=0) for g in given_params)
@@ -173,7 +183,7 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
     chosen = min(judged, key=lambda c: judged[c].key())
     return Choice(
         chosen,
-        _report(per_district, chosen, judged, scorer, time.perf_counter() - start),
+        _report(per_district, chosen, judged, given_f2, scorer, time.perf_counter() - start),
     )
 
 
@@ -262,6 +272,13 @@ def _combinations(options: list[list]) -> list[tuple]:
     return out
 
 
+def _given_may_win(verdicts: dict, given: tuple, given_f2: float) -> bool:
+    """Whether the given parameters need judging: unless a judged set already passes everything
+    with an f2 score at most theirs (the score needs no IK; the verdict does)."""
+    passing = [v.f2_score for v in verdicts.values() if v is not None and v.passed]
+    return given not in verdicts and not (passing and min(passing) <= given_f2)
+
+
 def _kept(chosen: tuple, given: tuple, judged: dict) -> str:
     """Which parameters were kept, and why the given ones when they were."""
     others = [v for c, v in judged.items() if c != given]
@@ -274,7 +291,7 @@ def _kept(chosen: tuple, given: tuple, judged: dict) -> str:
     return "given (they did better on f2)"
 
 
-def _report(per_district, chosen, judged, scorer: _Scorer, seconds: float) -> ChoiceReport:
+def _report(per_district, chosen, judged, given_f2, scorer: _Scorer, seconds) -> ChoiceReport:
     given_params = tuple(g for g, _ in per_district)
     rows = []
     for k, ((given_p, scored), p) in enumerate(zip(per_district, chosen, strict=True)):
@@ -298,7 +315,7 @@ def _report(per_district, chosen, judged, scorer: _Scorer, seconds: float) -> Ch
         seconds=seconds,
         kept=_kept(chosen, given_params, judged),
         f2_score_chosen=judged[chosen].f2_score,
-        f2_score_given=judged[given_params].f2_score if given_params in judged else np.inf,
+        f2_score_given=given_f2,
         verdict=judged[chosen],
         districts=tuple(rows),
         note="t_i = t_j are kept (only t_i/sigma and mu/sigma shape the curve); f2 scores "
