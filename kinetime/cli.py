@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+#: Failing figures printed on stderr after a run (the report lists them all).
+SHOWN_FAILURES = 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -224,8 +226,11 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         print(f"kinetime: wrote {job.out_dir}")
     from .allocation.verdict import failed_figures  # the figures that failed, on stderr
 
-    for line in failed_figures(result.standards):
+    failed = failed_figures(result.standards)
+    for line in failed[:SHOWN_FAILURES]:
         print(f"kinetime: standard {line}", file=sys.stderr)
+    if len(failed) > SHOWN_FAILURES:
+        print(f"kinetime: and {len(failed) - SHOWN_FAILURES} more in report.txt", file=sys.stderr)
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
 
 
