@@ -242,7 +242,7 @@ def _tuning_text(tuning: dict | None) -> list[str]:
         f"{tuning.get('candidates_judged', 0)} judged whole) in {tuning['seconds']:.2f} s; "
         f"kept: {tuning['kept']}",
         f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
-        f"given {_num(tuning['f2_score_given'])}",
+        f"given {_score(tuning['f2_score_given'])}",
     ]
     if predicted is not None:
         failures = "; ".join(tuning.get("predicted_failures") or [])
@@ -255,6 +255,10 @@ def _tuning_text(tuning: dict | None) -> list[str]:
             f"  district {row['district']}: {row['chosen_text']}  (given: {row['given_text']})"
         )
     return lines
+
+
+def _score(v) -> str:
+    return "-" if v is None else f"{v:.4f}"
 
 
 def _die_move_text(move: dict | None) -> list[str]:
