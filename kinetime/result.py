@@ -20,6 +20,7 @@ from .timing import Timing
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:  # the heavy stages load only when a run needs them
+    from .allocation.die_move import DieAreaMove
     from .cell.collision import SweepResult
     from .cell.phases import DieAreaPhase
     from .cell.scene import Scene
@@ -105,6 +106,7 @@ class RetimeResult:
         ik: the FK check of the output joints, or None.
         collision: standard II's scene, sweep and interference data, or None.
         search: the step-7 choice (its parameters and report), or None when not searched.
+        die_move: the largest move inside the die areas per channel and joint, and the limit.
         press_phases: per die area, its line times and its station's press then
             (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
         seconds: compute time per stage [s], "total", and "imports" timed apart.
@@ -124,6 +126,7 @@ class RetimeResult:
     ik: IKReport | None = None
     collision: CollisionCheck | None = None
     search: Any = None
+    die_move: DieAreaMove | None = None
     press_phases: tuple[DieAreaPhase, ...] = ()
     seconds: dict[str, float] = field(default_factory=dict)
 

@@ -86,8 +86,9 @@ def test_every_key_is_read(full, tmp_path):
     assert c.limits == tmp_path / "limits" / "joint_limits.yaml"  # relative to the file
     assert c.hold == {"D1": 2.0} and c.ik_seed == {"R2": 1.2}
     first, second = c.districts
-    assert (first.sigma, first.ignore, first.mu) == (3.2, 20, 0.0)
-    assert (second.mu, second.t_i, second.t_j, second.ignore) == (0.5, 6.0, 6.0, 0)  # t_j = t_i
+    assert (first.shape.sigma, first.ignore, first.shape.mu) == (3.2, 20, 0.0)
+    s = second.shape
+    assert (s.mu, s.t_i, s.t_j, second.ignore) == (0.5, 6.0, 6.0, 0)  # t_j = t_i
     base = c.base.matrix()
     assert np.allclose(base[:3, 3], [0.5, 0.0, 0.1])
     assert np.allclose(base[:3, :3] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-12)  # yaw 90 deg

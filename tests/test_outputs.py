@@ -18,6 +18,7 @@ from kinetime.files import OutputFolder
 CELL = """line_period = 5.6881
 die_areas = [[531, 1846], [2306, 3552]]
 tune = false
+max_die_move = [0.02, 0.02]  # the paper's ignore = 200 moves the tool 15.7 mm in the die
 [[districts]]
 sigma = 3.2
 ignore = 200
