@@ -27,8 +27,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import IKError, TimingError
+from ..limits import still as still_channels
 from ..problem import Problem
-from ..standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK, STILL
+from ..standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK
 from ..timing import DistrictParams, NormalCurve
 from .choice import Choice, ChoiceReport, DistrictChoice
 from .scoring import (
@@ -245,7 +246,7 @@ def _ranked_combinations(per_district, windows, totals_, problem: Problem) -> li
     m, cols, period_s = problem.metrics, problem.measured, problem.line_period
     orig_a2 = sum(w.orig_a2 for w in windows)
     orig_j2 = sum(w.orig_j2 for w in windows)
-    still = m.f2[cols] <= STILL * m.f2[cols].max()
+    still = still_channels(m.span[cols], m.f2[cols])
     keyed = []
     for combo in _combinations([list(scored) for _, scored in per_district]):
         parts = [per_district[k][1][p] for k, p in enumerate(combo)]
