@@ -16,8 +16,16 @@ class KinetimeError(Exception):
     """
 
     def __init__(self, message: str, source: str | None = None) -> None:
-        self.source = source
+        self.source, self.message = source, message
         super().__init__(f"{source}: {message}" if source else message)
+
+    def naming(self, source: str) -> KinetimeError:
+        """The same error about ``source`` (a file's path) when it named the trajectory only
+        generically ("trajectory") or named no input at all."""
+        if self.source in (None, "trajectory"):
+            self.source = source
+            self.args = (f"{source}: {self.message}",)
+        return self
 
 
 class TrajectoryError(KinetimeError):

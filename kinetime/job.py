@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .cell import Cell, read_cell
-from .errors import ConfigError
+from .errors import ConfigError, KinetimeError
 from .files import check_not_an_input
 from .limits import read_limits_file
 from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
@@ -52,17 +52,20 @@ class Job:
         """Run every stage; returns a :class:`~kinetime.result.RetimeResult`."""
         from .pipeline import retime
 
-        return retime(
-            self.trajectory,
-            self.cell,
-            robot=self.urdf,
-            dt=self.dt,
-            limits=self.limits,
-            allocation=self.allocation,
-            package_dirs=self.package_dirs,
-            max_samples=self.max_samples,
-            progress=progress,
-        )
+        try:
+            return retime(
+                self.trajectory,
+                self.cell,
+                robot=self.urdf,
+                dt=self.dt,
+                limits=self.limits,
+                allocation=self.allocation,
+                package_dirs=self.package_dirs,
+                max_samples=self.max_samples,
+                progress=progress,
+            )
+        except KinetimeError as exc:  # "the trajectory" (or no input named) is this file
+            raise exc.naming(str(self.trajectory_path)) from None
 
 
 def parse_die_area(text: str) -> DieArea:

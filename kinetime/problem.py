@@ -15,7 +15,7 @@ import numpy as np
 
 from .cell.model import MAX_DIE_MOVE
 from .cell.reader import Cell
-from .errors import TimingError
+from .errors import IKError, RobotError, TimingError
 from .limits import Limits, resolve_limits
 from .refit import Refit, original_spline, refit
 from .robot.ik import IKResult, IKSolver
@@ -251,9 +251,18 @@ def original_joints(
         return q
     start = robot.mid_values()
     for name, value in (ik_seed or {}).items():
+        if name not in robot.joint_names:
+            raise RobotError(
+                f"ik_seed names {name!r}, not a joint of {robot.name}; its joints are "
+                f"{', '.join(robot.joint_names)}",
+                "ik_seed",
+            )
         start[robot.joint_names.index(name)] = value
     targets = trajectory.select(roles.task.channels).values
-    return solver.solve_path(targets, q, start, trajectory.times).values
+    try:
+        return solver.solve_path(targets, q, start, trajectory.times).values
+    except IKError as exc:  # a pose of the input the robot cannot take
+        raise exc.naming("trajectory") from None
 
 
 def channel_values(

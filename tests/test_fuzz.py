@@ -19,17 +19,17 @@ def test_mutated_inputs_give_exit_0_1_or_2_and_one_clear_line(tmp_path, seed):
     log = tmp_path / "fuzz.jsonl"
     proc = subprocess.run(
         [sys.executable, str(ROOT / "tests" / "fuzz_driver.py"), str(log), "--seed", str(seed)]
-        + ["--cases", "200", "--budget", "30"],
+        + ["--cases", "40", "--budget", "600"],
         cwd=ROOT,
         capture_output=True,
-        timeout=300,
+        timeout=900,
     )
     rows = [json.loads(line) for line in log.read_text().splitlines()]
     started = {r["case"]: r for r in rows if "target" in r}
     ended = {r["case"]: r for r in rows if "code" in r}
     last = max(started)
     assert proc.returncode == 0, f"the driver died ({proc.returncode}) in case {started[last]}"
-    assert len(ended) >= 20
+    assert len(ended) == 40
     problems = []
     for k, case in started.items():
         out = ended[k]
