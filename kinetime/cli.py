@@ -34,6 +34,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
+    _add_retime(sub)
+    _add_view(sub)
+    return parser
+
+
+def _add_retime(sub) -> None:
     r = sub.add_parser(
         "retime",
         usage="%(prog)s [URDF] TRAJ.csv [options]",
@@ -61,6 +67,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="die-area sample window, repeatable (overrides the cell file's die_areas)",
     )
+    _add_retime_outputs(r)
+    r.set_defaults(run=_cmd_retime)
+
+
+def _add_retime_outputs(r) -> None:
     r.add_argument(
         "--out", type=Path, help="output folder (default: <traj>-retimed beside the input)"
     )
@@ -71,7 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--limits", type=Path, help="MoveIt joint_limits.yaml with max_acceleration/max_jerk"
     )
     r.add_argument("--redundant", metavar="A,B", help="redundant joints (overrides the cell file)")
-    r.add_argument("--tool", help="tool frame (default: a frame named 'tool', else the last link)")
+    r.add_argument(
+        "--tool", help="tool frame: a link (default: the end of the chain the CSV's joints drive)"
+    )
     r.add_argument(
         "--task", metavar="x,z,pitch", help="task channels (default: what the robot moves)"
     )
@@ -100,15 +113,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--max-samples",
         type=int,
-        default=250_000,
         metavar="N",
-        help="the most input or output samples, a bound on work and memory (default 250000: "
-        "about 3 GB)",
+        help="the most input or output samples, a bound on work and memory (default 250000)",
     )
     r.add_argument("--no-plots", action="store_true", help="do not draw the figures")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
-    r.set_defaults(run=_cmd_retime)
+
+
+def _add_view(sub) -> None:
     v = sub.add_parser(
         "view",
         help="play a retimed cycle in meshcat (live, or as one standalone HTML file)",
@@ -129,7 +142,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="the address the live viewer listens on (default 127.0.0.1: this machine only)",
     )
     v.set_defaults(run=_cmd_view)
-    return parser
 
 
 class _AllocationNames:

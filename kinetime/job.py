@@ -16,7 +16,7 @@ from .files import check_not_an_input
 from .limits import read_limits_file
 from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
 from .timing import DieArea
-from .trajectory import MAX_SAMPLES, Trajectory, read_trajectory
+from .trajectory import MAX_SAMPLES, MIN_SAMPLES, Trajectory, read_trajectory
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,9 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError("no such URDF file; give the robot's .urdf first", str(urdf))
     if getattr(args, "html", False) and urdf is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
-    max_samples = getattr(args, "max_samples", MAX_SAMPLES)
+    max_samples = getattr(args, "max_samples", None) or MAX_SAMPLES
+    if max_samples < MIN_SAMPLES:
+        raise ConfigError(f"{max_samples} must be at least {MIN_SAMPLES}", "--max-samples")
     trajectory = read_trajectory(traj_path, max_samples)
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
     cell = read_cell(cell_path) if args.cell is not None or cell_path.is_file() else Cell()
