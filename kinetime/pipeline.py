@@ -111,12 +111,7 @@ def retime(
     )
     dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
-    if robot is not None:
-        robot = resolve_robot(robot, cell, package_dirs, trajectory.names)
-        if roles is None:
-            roles = resolve_roles(
-                robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
-            )
+    robot, roles = _robot_and_roles(trajectory, cell, robot, roles, package_dirs)
     imports = _import_stages(robot is not None and bool(cell.stations or cell.neighbours))
     clock = _Clock()
     get_allocation(allocation)  # --- allocation: an unknown name is refused before any stage
@@ -130,6 +125,18 @@ def retime(
     result = finish(problem, list(choice.params), dt_out, cell, clock, say, search=searched)
     result.seconds["imports"] = imports
     return result
+
+
+def _robot_and_roles(trajectory, cell, robot, roles, package_dirs):
+    """The robot placed as the cell says, and its joints' roles (as given, or resolved)."""
+    if robot is None:
+        return None, None
+    robot = resolve_robot(robot, cell, package_dirs, trajectory.names)
+    if roles is None:
+        roles = resolve_roles(
+            robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
+        )
+    return robot, roles
 
 
 def choose_parameters(

@@ -164,31 +164,8 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
     root = path.parent if path else Path.cwd()
     top = _Table(doc, "", src)
     line_period = top.number("line_period", positive=True)
-    windows = top.get("die_areas", [])
-    if not isinstance(windows, list):
-        raise top.err("die_areas", "must be a list of [enter, exit] sample windows")
-    die_areas = []
-    for w in windows:
-        if not (
-            isinstance(w, list)
-            and len(w) == 2
-            and all(isinstance(v, int) and not isinstance(v, bool) for v in w)
-        ):
-            raise top.err(
-                "die_areas", f"entry {w!r} must be [enter, exit], two whole sample indices"
-            )
-        die_areas.append(DieArea(int(w[0]), int(w[1])))
-    districts = []
-    for t in top.tables("districts"):
-        p = DistrictParams(
-            mu=t.number("mu", 0.0),
-            sigma=t.number("sigma", NormalCurve.sigma, positive=True),
-            t_i=t.number("t_i", 8.0, positive=True),
-            t_j=t.number("t_j", t.data.get("t_i", 8.0), positive=True),
-            ignore=_whole(t, "ignore", 0),
-        )
-        t.finish()
-        districts.append(p)
+    die_areas = _die_areas(top)
+    districts = [_district(t) for t in top.tables("districts")]
     hold = _number_table(top, "hold")
     ik_seed = _number_table(top, "ik_seed")
     limits = top.string("limits")
@@ -226,6 +203,36 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
         )
     top.finish()
     return cell
+
+
+def _die_areas(top: _Table) -> list[DieArea]:
+    windows = top.get("die_areas", [])
+    if not isinstance(windows, list):
+        raise top.err("die_areas", "must be a list of [enter, exit] sample windows")
+    out = []
+    for w in windows:
+        if not (
+            isinstance(w, list)
+            and len(w) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in w)
+        ):
+            raise top.err(
+                "die_areas", f"entry {w!r} must be [enter, exit], two whole sample indices"
+            )
+        out.append(DieArea(int(w[0]), int(w[1])))
+    return out
+
+
+def _district(t: _Table) -> DistrictParams:
+    p = DistrictParams(
+        mu=t.number("mu", 0.0),
+        sigma=t.number("sigma", NormalCurve.sigma, positive=True),
+        t_i=t.number("t_i", 8.0, positive=True),
+        t_j=t.number("t_j", t.data.get("t_i", 8.0), positive=True),
+        ignore=_whole(t, "ignore", 0),
+    )
+    t.finish()
+    return p
 
 
 def _max_die_move(top: _Table) -> tuple[float, float]:
