@@ -77,3 +77,17 @@ def test_ik_collision_timing_and_robot(doc):
     assert doc["robot"]["tool"] == "tool" and doc["robot"]["redundant"] == ["D4", "R6"]
     assert doc["units"]["x"] == "m" and doc["units"]["R2"] == "rad"
     assert "tuning" not in doc  # tune = false: the cell's parameters as given
+
+
+def test_the_report_is_the_same_on_every_run_but_for_its_timing(doc):
+    cell = read_cell(EXAMPLE / "cell.toml")
+    again = retime(
+        read_trajectory(EXAMPLE / "traj.csv"),
+        cell,
+        robot=ROOT / "robots" / "feeder5.urdf",
+        tune=False,
+    )
+    second = json.loads(report_json(report_dict(again)))
+    first = dict(doc)
+    assert first.pop("timing").keys() == second.pop("timing").keys()
+    assert first == second  # no time outside "timing" (tuning.seconds once was)

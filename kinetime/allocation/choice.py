@@ -85,14 +85,14 @@ class ChoiceReport:
     note: str
 
     def as_dict(self) -> dict:
-        """JSON-ready (the report's ``tuning`` section)."""
+        """JSON-ready (the report's ``tuning`` section; its time is the report's
+        ``timing.search``, so the rest of the report is the same on every run)."""
         v = self.verdict
         return {
             "allocation": self.allocation,
             "candidates": self.candidates,
             "candidates_with_ik": self.candidates_with_ik,
             "candidates_judged": self.candidates_judged,
-            "seconds": self.seconds,
             "kept": self.kept,
             "predicted_standards_I_III": None if v is None else v.passed,
             "predicted_failures": None if v is None else v.failed,

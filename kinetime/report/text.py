@@ -32,7 +32,7 @@ def report_text(doc: dict) -> str:
             f"IK for {','.join(robot['solved'])}; held {held}"
         )
     lines += _districts_text(doc, units)
-    lines += _tuning_text(doc.get("tuning"))
+    lines += _tuning_text(doc.get("tuning"), doc.get("timing", {}).get("search", 0.0))
     lines += _die_move_text(doc.get("die_area_move"))
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
     held = set(robot["held"]) if robot else set()
@@ -88,7 +88,7 @@ def _districts_text(doc: dict, units: dict) -> list[str]:
     return lines
 
 
-def _tuning_text(tuning: dict | None) -> list[str]:
+def _tuning_text(tuning: dict | None, seconds: float) -> list[str]:
     """What the chooser of the allocation saw, and the verdict it predicted."""
     if not tuning:
         return []
@@ -97,7 +97,7 @@ def _tuning_text(tuning: dict | None) -> list[str]:
         "",
         f"Step 7 ({tuning.get('allocation', 'normal')} allocation): {tuning['candidates']} "
         f"candidates ({tuning['candidates_with_ik']} with IK, "
-        f"{tuning.get('candidates_judged', 0)} judged whole) in {tuning['seconds']:.2f} s; "
+        f"{tuning.get('candidates_judged', 0)} judged whole) in {seconds:.2f} s; "
         f"kept: {tuning['kept']}",
         f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
         f"given {_score(tuning['f2_score_given'])}",
