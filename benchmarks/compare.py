@@ -173,8 +173,8 @@ def figure(doc, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    shown = [m for m in METHODS if m not in ("whole-cycle", "district-uniform")]
-    fig, ax = plt.subplots(figsize=(10, 3.8))
+    shown = [m for m in METHODS if m != "district-uniform"]
+    fig, ax = plt.subplots(figsize=(11, 3.8))
     width = 0.8 / len(shown)
     for k, m in enumerate(shown):
         ys = [c["methods"][m].get("f2", np.nan) for c in doc["cases"]]
@@ -185,7 +185,7 @@ def figure(doc, path) -> None:
     ax.set_ylabel("f2 after / before (mean)")
     ax.set_ylim(0, 2.5)
     ax.set_title("RMS jerk of the retimed cycle, by method (lower is smoother; clipped at 2.5)")
-    ax.legend(fontsize=7, ncol=4)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=90)
 
