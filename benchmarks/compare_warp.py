@@ -32,32 +32,41 @@ N_COEFFICIENTS = 10
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(6)
 
 
+class _Basis:
+    """Legendre terms P_1..P_m of ``2x - 1`` and their first two x-derivatives at fixed points
+    ``x`` (shape (k,)), so that the shape g and its derivatives are matrix products in c."""
+
+    def __init__(self, x: np.ndarray, m: int) -> None:
+        x = np.asarray(x, dtype=float)
+        u = 2 * x - 1
+        leg = np.polynomial.legendre
+        self.v0, self.v1, self.v2 = (np.zeros((len(x), m)) for _ in range(3))
+        for k, e in enumerate(np.eye(m + 1)[1:]):
+            self.v0[:, k] = leg.legval(u, e)
+            self.v1[:, k] = 2 * leg.legval(u, leg.legder(e))
+            self.v2[:, k] = 4 * leg.legval(u, leg.legder(e, 2))
+        self.b, self.slope = x * (1 - x), 1 - 2 * x
+
+    def terms(self, c: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """g, g', g'' (unnormalised) at the points, for coefficients c (m,) and order p."""
+        e = np.exp(self.v0 @ c)
+        d1, d2 = self.v1 @ c, self.v2 @ c
+        b, slope = self.b, self.slope
+        h0, h1 = b**p, p * b ** (p - 1) * slope
+        h2 = p * (p - 1) * b ** (p - 2) * slope**2 - 2 * p * b ** (p - 1)
+        return h0 * e, (h1 + h0 * d1) * e, (h2 + 2 * h1 * d1 + h0 * (d2 + d1**2)) * e
+
+
 def _shape(x: np.ndarray, coefficients, order: int) -> np.ndarray:
     """g(x) (unnormalised), shape like ``x``."""
-    c = np.concatenate(([0.0], np.asarray(coefficients, dtype=float)))
-    return (x * (1 - x)) ** order * np.exp(np.polynomial.legendre.legval(2 * x - 1, c))
-
-
-def _shape_derivatives(x: np.ndarray, coefficients, order: int) -> tuple[np.ndarray, ...]:
-    """g, g', g'' at ``x`` (unnormalised), each shaped like ``x``."""
-    c = np.concatenate(([0.0], np.asarray(coefficients, dtype=float)))
-    u = 2 * x - 1
-    e = np.exp(np.polynomial.legendre.legval(u, c))
-    d1 = 2 * np.polynomial.legendre.legval(u, np.polynomial.legendre.legder(c))
-    d2 = 4 * np.polynomial.legendre.legval(u, np.polynomial.legendre.legder(c, 2))
-    b = x * (1 - x)
-    h0 = b**order
-    h1 = order * b ** (order - 1) * (1 - 2 * x)
-    h2 = order * (order - 1) * b ** (order - 2) * (1 - 2 * x) ** 2 - 2 * order * b ** (order - 1)
-    return h0 * e, (h1 + h0 * d1) * e, (h2 + 2 * h1 * d1 + h0 * (d2 + d1**2)) * e
+    c = np.asarray(coefficients, dtype=float)
+    return _Basis(np.ravel(x), len(c)).terms(c, order)[0].reshape(np.shape(x))
 
 
 def shape_mass(coefficients, order: int = 3) -> float:
     """int_0^1 g(x) dx (Gauss-Legendre, 64 slices of 6 nodes)."""
-    edges = np.linspace(0.0, 1.0, 65)
-    half = 0.5 * np.diff(edges)
-    x = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * _NODES[None, :]
-    return float(np.sum(half[:, None] * _WEIGHTS[None, :] * _shape(x, coefficients, order)))
+    x, w = district_nodes(0.0, 64, 1 / 64)
+    return float(w @ _shape(x, coefficients, order))
 
 
 def warp_weights(n: int, coefficients=(), order: int = 3) -> np.ndarray:
@@ -88,7 +97,8 @@ def warp_rates(x: np.ndarray, extra: float, length: float, coefficients=(), orde
         x: positions in the district, 0 .. 1.
         extra: E [s]; length: L [s].
     """
-    g0, g1, g2 = _shape_derivatives(np.asarray(x, dtype=float), coefficients, order)
+    c = np.asarray(coefficients, dtype=float)
+    g0, g1, g2 = _Basis(np.asarray(x, dtype=float), len(c)).terms(c, order)
     mass = shape_mass(coefficients, order)
     k = extra / mass
     return 1 + k * g0 / length, k * g1 / length**2, k * g2 / length**3
@@ -120,20 +130,6 @@ def district_nodes(
     return where.ravel(), np.tile(half * gw, n)
 
 
-class _Basis:
-    """Legendre terms P_1..P_m of ``2x - 1`` and their first two x-derivatives at fixed points."""
-
-    def __init__(self, x: np.ndarray, m: int) -> None:
-        u = 2 * np.asarray(x, dtype=float) - 1
-        eye = np.eye(m + 1)[1:]
-        leg = np.polynomial.legendre
-        self.v0 = np.stack([leg.legval(u, e) for e in eye], axis=1)
-        self.v1 = np.stack([2 * leg.legval(u, leg.legder(e)) for e in eye], axis=1)
-        self.v2 = np.stack([4 * leg.legval(u, leg.legder(e, 2)) for e in eye], axis=1)
-        b = x * (1 - x)
-        self.b, self.slope = b, 1 - 2 * x
-
-
 def optimise_warp(original, columns, scale, start_time, n, dt, extra, order=3) -> np.ndarray:
     """The coefficients minimising the district's normalised jerk integral.
 
@@ -154,19 +150,11 @@ def optimise_warp(original, columns, scale, start_time, n, dt, extra, order=3) -
     at = _Basis((s - start_time) / length, N_COEFFICIENTS)
     mass_x, mass_w = district_nodes(0.0, 64, 1 / 64)
     mass = _Basis(mass_x, N_COEFFICIENTS)
-    p = order
 
     def cost(c: np.ndarray) -> float:
-        e = np.exp(at.v0 @ c)
-        d1, d2 = at.v1 @ c, at.v2 @ c
-        h0, h1 = at.b**p, p * at.b ** (p - 1) * at.slope
-        h2 = p * (p - 1) * at.b ** (p - 2) * at.slope**2 - 2 * p * at.b ** (p - 1)
-        k = extra / (mass_w @ (mass.b**p * np.exp(mass.v0 @ c)))
-        rates = (
-            1 + k * h0 * e / length,
-            k * (h1 + h0 * d1) * e / length**2,
-            k * (h2 + 2 * h1 * d1 + h0 * (d2 + d1**2)) * e / length**3,
-        )
+        g0, g1, g2 = at.terms(c, order)
+        k = extra / (mass_w @ mass.terms(c, order)[0])
+        rates = (1 + k * g0 / length, k * g1 / length**2, k * g2 / length**3)
         _, _, j = warped_derivatives(*derivs, rates)
         return float((weight * rates[0]) @ (j**2 @ scale))
 
