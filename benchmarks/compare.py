@@ -20,7 +20,7 @@ the measured columns of after / before), peak jerk (largest after / before), pat
 (nearest point, m and rad), jumps at the district ends, standards I-III; s: compute seconds,
 best of N in this run (the measurement not included).
 
-Run: python benchmarks/compare.py [--json FILE] [--readme] [--repeat N]
+Run: python benchmarks/compare.py [--json FILE] [--readme] [--repeat N] [--from-json FILE]
 (--readme rewrites the table in README.md and the figure docs/compare.png). Needs the bench
 extra: pip install -e '.[bench]'.
 """
@@ -179,7 +179,7 @@ def figure(doc, path) -> None:
     for k, m in enumerate(shown):
         ys = [c["methods"][m].get("f2", np.nan) for c in doc["cases"]]
         xs = np.arange(len(doc["cases"])) + (k - (len(shown) - 1) / 2) * width
-        ax.bar(xs, ys, width, label=m)
+        ax.bar(xs, ys, width, label=m, color=plt.cm.tab20(k / 20))
     ax.axhline(1.0, color="k", lw=0.8)
     ax.set_xticks(np.arange(len(doc["cases"])), [c["name"] for c in doc["cases"]])
     ax.set_ylabel("f2 after / before (mean)")
@@ -202,8 +202,13 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--readme", action="store_true", help="rewrite README.md's table and docs/compare.png"
     )
+    ap.add_argument("--from-json", help="take the figures from this earlier --json output")
     args = ap.parse_args(argv)
-    doc = {"cases": [run_case(c, args.repeat) for c in cm.cases()]}
+    if args.from_json:
+        with open(args.from_json) as f:
+            doc = json.load(f)
+    else:
+        doc = {"cases": [run_case(c, args.repeat) for c in cm.cases()]}
     text = table(doc)
     print(text)
     if args.json:
