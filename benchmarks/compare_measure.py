@@ -25,8 +25,11 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from kinetime.spline import PeriodicSpline, fit_periodic, gauss_nodes, uniform_grid
-from kinetime.standards import STILL, measure, standard_one, standard_three, standard_two
+from kinetime.standards import measure, standard_one, standard_three, standard_two
 
+#: A column whose original figure is below this fraction of the largest column's is still: it
+#: has no after / before ratio and is left out of the means.
+STILL = 1e-6
 #: Points of the original path per original interval for the nearest-point search.
 PATH_DENSITY = 8
 #: Nearest vertices of the densified path whose chords are searched.
@@ -52,7 +55,7 @@ class Samples:
 
 def mean_ratio(after: np.ndarray, before: np.ndarray) -> float:
     """The mean of after / before over the moving columns (a column whose ``before`` is below
-    ``kinetime.standards.STILL`` of the largest is still, and left out: it has no ratio)."""
+    STILL of the largest is still, and left out: it has no ratio)."""
     moving = before > STILL * before.max()
     return float(np.mean(after[moving] / before[moving]))
 
