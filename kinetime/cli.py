@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+#: Failing figures printed on stderr after a run (the report lists them all).
+SHOWN_FAILURES = 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     r = sub.add_parser(
         "retime",
+        usage="%(prog)s [URDF] TRAJ.csv [options]",
         help="retime a trajectory to the line period",
         description="Retime TRAJ.csv (robot-free: every column an independent axis) or, with a "
         "URDF first, the robot's task channels and redundant joints, with IK for the others.",
@@ -42,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
         "inputs",
         nargs="+",
         metavar="[URDF] TRAJ.csv",
-        help="robot URDF (optional) and trajectory CSV",
+        help="the robot's URDF (optional) and one trajectory CSV",
     )
     r.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the trajectory)")
     r.add_argument(
@@ -84,10 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--allocation",
-        choices=("normal", "optimal"),
+        choices=_AllocationNames(),
         default="normal",
-        help="normal: the paper's curve (searched unless --no-tune); optimal: a jerk-optimal "
-        "smooth allocation per district",
+        metavar="NAME",
+        help="how each district's extra time is shared, one of the allocations registered in "
+        "kinetime.allocation: %(choices)s (default normal: the paper's curve, searched unless "
+        "--no-tune; optimal: a jerk-optimal smooth shape)",
     )
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"
@@ -118,8 +123,28 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--tool", help="tool frame")
     v.add_argument("--package-dir", action="append", type=Path, default=[])
     v.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
+    v.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="the address the live viewer listens on (default 127.0.0.1: this machine only)",
+    )
     v.set_defaults(run=_cmd_view)
     return parser
+
+
+class _AllocationNames:
+    """The ``--allocation`` choices: the names in :data:`kinetime.allocation.ALLOCATIONS`, read
+    only when argparse checks or lists them (the registry's modules load numpy)."""
+
+    def __iter__(self):
+        from .allocation import ALLOCATIONS
+
+        return iter(list(ALLOCATIONS))
+
+    def __contains__(self, name: object) -> bool:
+        from .allocation import ALLOCATIONS
+
+        return name in ALLOCATIONS
 
 
 class Terminated(BaseException):
@@ -204,6 +229,13 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {job.out_dir}")
+    from .allocation.verdict import failed_figures  # the figures that failed, on stderr
+
+    failed = failed_figures(result.standards)
+    for line in failed[:SHOWN_FAILURES]:
+        print(f"kinetime: standard {line}", file=sys.stderr)
+    if len(failed) > SHOWN_FAILURES:
+        print(f"kinetime: and {len(failed) - SHOWN_FAILURES} more in report.txt", file=sys.stderr)
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
 
 

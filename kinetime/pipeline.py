@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .allocation import Choice, get_allocation
+from .allocation.die_move import die_area_moves
 from .cell.model import Cell
-from .errors import ConfigError
 from .problem import Problem, prepare
 from .refit import Refit
 from .resolve import (
@@ -97,8 +98,9 @@ def retime(
         limits: name -> {"a_max", "j_max"}; default the cell's limits file; names neither
             gives default to the original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
-        allocation: "normal" (the paper's curve) or "optimal" (a jerk-optimal smooth shape
-            per district, see :mod:`~kinetime.allocation.optimal`; it replaces the search).
+        allocation: a name registered in :data:`kinetime.allocation.ALLOCATIONS`: "normal"
+            (the paper's curve, searched when ``tune``) or "optimal" (a jerk-optimal smooth
+            shape per district, see :mod:`~kinetime.allocation.optimal`).
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
         max_samples: the most output samples (a bound on work and memory).
         progress: called with a short line per stage.
@@ -110,43 +112,35 @@ def retime(
     dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
     if robot is not None:
-        robot = resolve_robot(robot, cell, package_dirs)
+        robot = resolve_robot(robot, cell, package_dirs, trajectory.names)
         if roles is None:
-            roles = resolve_roles(robot, trajectory.names, cell.redundant, cell.hold, cell.task)
+            roles = resolve_roles(
+                robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
+            )
     imports = _import_stages(robot is not None and bool(cell.stations or cell.neighbours))
     clock = _Clock()
+    get_allocation(allocation)  # --- allocation: an unknown name is refused before any stage
     problem = prepare(trajectory, cell, robot, roles, limits)
     clock.lap("prepare")
     say(f"prepared the original cycle ({trajectory.n_samples} samples)")
     choice = choose_parameters(problem, cell, allocation, dt_out, say)
-    if choice is not None:
+    searched = choice if choice.report is not None else None
+    if searched is not None:
         clock.lap("search")
-    params = list(choice.params) if choice is not None else list(cell.districts)
-    result = finish(problem, params, dt_out, cell, clock, say, search=choice)
+    result = finish(problem, list(choice.params), dt_out, cell, clock, say, search=searched)
     result.seconds["imports"] = imports
     return result
 
 
-def choose_parameters(problem: Problem, cell: Cell, allocation: str, dt_out: float, say: Say):
-    """Step 7: the districts' parameters, or None when the cell's are used as given."""
-    if allocation not in ("normal", "optimal"):
-        raise ConfigError(
-            f"allocation {allocation!r} must be 'normal' or 'optimal'", "--allocation"
-        )
-    params = list(cell.districts)
-    if allocation == "optimal":
-        from .allocation.optimal import optimise
-
-        choice = optimise(problem, params, dt_out)
-        say(f"optimal allocation: {choice.report['candidates']} evaluations")
-        return choice
-    if cell.tune:
-        from .allocation.search import search
-
-        choice = search(problem, params, dt_out)
-        say(f"searched {choice.report['candidates']} parameter sets")
-        return choice
-    return None
+def choose_parameters(
+    problem: Problem, cell: Cell, allocation: str, dt_out: float, say: Say
+) -> Choice:
+    """Step 7: the districts' parameters from the registered allocation's chooser (its report
+    None when the cell's are used as given)."""
+    choice = get_allocation(allocation).choose(problem, list(cell.districts), dt_out, cell.tune)
+    if choice.report is not None:
+        say(f"{allocation} allocation: {choice.report.candidates} candidates")
+    return choice
 
 
 def _import_stages(collision: bool) -> float:
@@ -200,6 +194,7 @@ def finish(
         collision = check_clearance(robot, joint_spline, cell, timing.line_period, grid, clock)
         standards["II"] = standard_two(collision.sweep)
         say(f"collision sweep: {collision.sweep.exact_queries} exact distance queries")
+    phases = find_press_phases(problem, timing, cell, collision)
     return RetimeResult(
         timing=timing,
         refit=fitted,
@@ -215,8 +210,24 @@ def finish(
         ik=ik,
         collision=collision,
         search=search,
+        # --- die-area motion (issue 10 item 4): the largest move inside the die areas
+        die_move=die_area_moves(problem, timing, fitted.spline, joint_spline),
+        press_phases=phases,
         seconds=clock.total(),
     )
+
+
+def find_press_phases(problem: Problem, timing: Timing, cell: Cell, collision) -> tuple:
+    """Each die area's line times and its station's press then (see
+    :mod:`~kinetime.cell.phases`); empty without stations."""
+    if not cell.stations:
+        return ()
+    from .cell.phases import press_phases, tool_x_of
+
+    x = tool_x_of(problem.robot, problem.channels, problem.samples)
+    found = problem.die_areas_from == "die_area_x"
+    under = collision.interference if collision is not None else None
+    return tuple(press_phases(timing, cell.stations, x, found, under, cell.safety_margin))
 
 
 def retime_channels(problem: Problem, params: list[DistrictParams]) -> tuple[Timing, Refit, Refit]:
@@ -265,7 +276,10 @@ def solve_output_joints(
     at, between = fk_check(
         robot, roles.task, solved.values, targets, grid, joint_spline, channel_spline
     )
-    return solved.values, joint_spline, IKReport(at, between, solved.iterations, IK_TOLERANCE)
+    residual = float(solved.residual.max())
+    failures = int(np.sum(solved.residual > IK_TOLERANCE))
+    report = IKReport(residual, between, solved.iterations, IK_TOLERANCE, failures, at)
+    return solved.values, joint_spline, report
 
 
 def measure_group(

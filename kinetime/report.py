@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from .allocation.verdict import failed_figures
 from .result import Group, RetimeResult
 
 _METRIC_KEYS = (
@@ -38,16 +39,13 @@ def report_dict(result: RetimeResult) -> dict:
         "districts": [
             {
                 "start": d.start,
-                "end": d.end % t.n_samples if d.end != t.n_samples else d.end,
+                "end": d.end_sample(t.n_samples),
                 "intervals": d.intervals,
                 "extra_time": d.extra_time,
-                "mu": d.params.mu,
-                "sigma": d.params.sigma,
-                "t_i": d.params.t_i,
-                "t_j": d.params.t_j,
+                **d.params.shape.report(),
                 "ignored": int(d.params.ignore),
-                "allocation": "optimal" if d.params.shape else "normal",
-                "shape": list(d.params.shape),
+                "allocation": d.params.shape.kind,
+                "shape_text": d.params.shape.text(),
             }
             for d in t.districts
         ],
@@ -64,6 +62,7 @@ def report_dict(result: RetimeResult) -> dict:
         "channels": _group(result.channels, result),
         "standards": {k: v.as_dict() for k, v in result.standards.items()},
         "passed": result.passed,
+        "failed": failed_figures(result.standards),
         "timing": result.seconds,
     }
     if result.joints is not None:
@@ -75,9 +74,14 @@ def report_dict(result: RetimeResult) -> dict:
         doc["ik"] = dataclasses.asdict(result.ik)
     if result.collision is not None:
         doc["collision"] = _collision(result.collision.sweep)
+        doc["collision"]["unchecked_links"] = _unchecked(result.robot, result.collision.scene)
     if result.search is not None:
-        doc["tuning"] = result.search.report
+        doc["tuning"] = result.search.report.as_dict()
+    if result.die_move is not None:
+        doc["die_area_move"] = result.die_move.as_dict()
     doc["die_areas_from"] = result.die_areas_from
+    if result.press_phases:
+        doc["press_phases"] = [p.as_dict() for p in result.press_phases]
     return _clean(doc)
 
 
@@ -93,6 +97,12 @@ def _robot(result: RetimeResult) -> dict:
         "held": roles.held,
         "input": roles.form,
     }
+
+
+def _unchecked(robot, scene) -> list[str]:
+    """The robot's links with a visual but no collision element: drawn, never checked."""
+    checked = {t.body.link for t in scene.tracks if t.owner == "robot"}
+    return [n for n in robot.visual_links() if n not in checked]
 
 
 def _collision(swept) -> dict:
@@ -161,7 +171,9 @@ def report_text(doc: dict) -> str:
         "",
         f"Robot period P_M  {p['robot']:.4f} s  ({p['samples']} samples of {p['dt'] * 1e3:.4f} ms)",
         f"Line period P_S   {p['line']:.4f} s   retimed cycle {p['retimed']:.4f} s",
-        f"In-die intervals  {p['in_die_intervals']}   P_d (Eq. 3) {p['P_d']:.4f} s",
+        f"In-die intervals  n_in = {p['in_die_intervals']} (Eq. 2), kept at t_M",
+        f"District time     P_d = P_S - n_in t_M = {p['P_d']:.4f} s (Eq. 3): the time left "
+        "for the districts",
     ]
     windows = ", ".join(f"[{w['enter']}, {w['exit']}]" for w in doc["die_areas"])
     found = {"die_area_x": "found from the stations' die_area_x"}.get(
@@ -176,23 +188,52 @@ def report_text(doc: dict) -> str:
             f"{','.join(robot['task'])}; redundant {','.join(robot['redundant']) or 'none'}; "
             f"IK for {','.join(robot['solved'])}; held {held}"
         )
-    lines += [
+    lines += _districts_text(doc, units)
+    lines += _tuning_text(doc.get("tuning"))
+    lines += _die_move_text(doc.get("die_area_move"))
+    lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
+    held = set(robot["held"]) if robot else set()
+    names = [n for key in ("channels", "joints") for n in doc.get(key, {}) if n not in held]
+    for title, key in (("channels", "channels"), ("joints", "joints")):
+        if key in doc:
+            rows = {k: v for k, v in doc[key].items() if k not in held}
+            lines += _table(title, rows, units, max([10, *map(len, names)]))
+    lines += ["", "Standards"]
+    for name, s in doc["standards"].items():
+        verdict = "pass" if s["pass"] else "FAIL"
+        lines.append(f"  {name:<4} {verdict}  {_standard_line(name, s)}")
+    still = doc["standards"].get("III", {}).get("still")
+    if still:
+        lines.append(f"  still in the original, judged only on staying still: {', '.join(still)}")
+    if "collision" in doc and doc["collision"].get("pairs"):
+        lines += ["", "Closest approach per body pair (clearance [m], at line time [s])"]
+        for row in doc["collision"]["pairs"][:12]:
+            lines.append(
+                f"  {row['clearance']:>8.4f}  t = {row['time']:>7.4f}  {row['a']} ~ {row['b']}"
+                + ("" if row["margin"] is None else f"  (margin {row['margin']:.3f})")
+            )
+    unchecked = doc.get("collision", {}).get("unchecked_links")
+    if unchecked:
+        lines.append(f"  not checked (no collision geometry): {', '.join(unchecked)}")
+    lines += press_phase_lines(doc.get("press_phases", []))
+    lines.append("")
+    lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
+    lines += [f"  failed: {f}" for f in doc.get("failed", [])]
+    return "\n".join(lines) + "\n"
+
+
+def _districts_text(doc: dict, units: dict) -> list[str]:
+    """The districts (Eq. 8): extent, extra time, ignored samples and their allocation's shape."""
+    kinds = ", ".join(dict.fromkeys(d["allocation"] for d in doc["districts"]))
+    lines = [
         "",
-        "Districts (Eq. 8; normal-curve allocation)",
-        f"  {'start':>6} {'end':>6} {'n_k':>6} {'dP_k [s]':>9} {'mu':>6} {'sigma':>6} "
-        f"{'t_i':>6} {'t_j':>6} {'ignore':>6}",
+        f"Districts (Eq. 8; {kinds} allocation)",
+        f"  {'start':>6} {'end':>6} {'n_k':>6} {'dP_k [s]':>9} {'ignore':>6}  shape",
     ]
     for d in doc["districts"]:
-        if d.get("allocation") == "optimal":
-            lines.append(
-                f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f}   "
-                f"optimal allocation, shape {', '.join(f'{c:.3f}' for c in d['shape'][1:])}"
-            )
-            continue
         lines.append(
             f"  {d['start']:>6} {d['end']:>6} {d['intervals']:>6} {d['extra_time']:>9.4f} "
-            f"{d['mu']:>6.2f} {d['sigma']:>6.3f} {d['t_i']:>6.2f} {d['t_j']:>6.2f} "
-            f"{d['ignored']:>6}"
+            f"{d['ignored']:>6}  {d['shape_text']}"
         )
     disp = doc["refit"]["ignored_displacement"]
     if doc["refit"]["ignored_samples"]:
@@ -201,53 +242,73 @@ def report_text(doc: dict) -> str:
             f"  {doc['refit']['ignored_samples']} samples ignored before the refit; the largest "
             f"move {disp[worst]:.3g} {units.get(worst, '')} ({worst})".rstrip()
         )
-    tuning = doc.get("tuning")
-    if tuning:
-        lines += [
-            "",
-            f"Step 7 search: {tuning['candidates']} candidates "
-            f"({tuning['candidates_with_ik']} with IK) in {tuning['seconds']:.2f} s; "
-            f"kept: {tuning['kept']}",
-            f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
-            f"given {tuning['f2_score_given']:.4f}",
+    return lines
+
+
+def _tuning_text(tuning: dict | None) -> list[str]:
+    """What the chooser of the allocation saw, and the verdict it predicted."""
+    if not tuning:
+        return []
+    predicted = tuning.get("predicted_standards_I_III")
+    lines = [
+        "",
+        f"Step 7 ({tuning.get('allocation', 'normal')} allocation): {tuning['candidates']} "
+        f"candidates ({tuning['candidates_with_ik']} with IK, "
+        f"{tuning.get('candidates_judged', 0)} judged whole) in {tuning['seconds']:.2f} s; "
+        f"kept: {tuning['kept']}",
+        f"  f2 score (sum of f2 after / before): chosen {tuning['f2_score_chosen']:.4f}, "
+        f"given {_score(tuning['f2_score_given'])}",
+    ]
+    if predicted is not None:
+        failures = "; ".join(tuning.get("predicted_failures") or [])
+        lines.append(
+            "  predicted: standards I, III and max_die_move "
+            + ("hold" if predicted else f"FAIL ({failures})")
+        )
+    for row in tuning["districts"]:
+        lines.append(
+            f"  district {row['district']}: {row['chosen_text']}  (given: {row['given_text']})"
+        )
+    return lines
+
+
+def _score(v) -> str:
+    return "-" if v is None else f"{v:.4f}"
+
+
+def _die_move_text(move: dict | None) -> list[str]:
+    """The largest die-area move per unit, its channel or joint, and max_die_move."""
+    if not move:
+        return []
+    parts = []
+    for unit, limit in move["limit"].items():
+        rows = [
+            (v["value"], name)
+            for group in ("channels", "joints")
+            for name, v in move[group].items()
+            if v["unit"] == unit
         ]
-        for row in tuning["districts"]:
-            c, g = row["chosen"], row["given"]
-            lines.append(
-                f"  district {row['district']}: sigma {c['sigma']:.3f} mu {c['mu']:.2f} ignore "
-                f"{c['ignore']}  (given: sigma {g['sigma']:.3f} mu {g['mu']:.2f} "
-                f"ignore {g['ignore']})"
-            )
-    lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
-    for title, key in (("channels", "channels"), ("joints", "joints")):
-        if key in doc:
-            lines += _table(title, doc[key], units)
-    lines += ["", "Standards"]
-    for name, s in doc["standards"].items():
-        verdict = "pass" if s["pass"] else "FAIL"
-        lines.append(f"  {name:<4} {verdict}  {_standard_line(name, s)}")
-    if "collision" in doc and doc["collision"].get("pairs"):
-        lines += ["", "Closest approach per body pair (clearance [m], at line time [s])"]
-        for row in doc["collision"]["pairs"][:12]:
-            lines.append(
-                f"  {row['clearance']:>8.4f}  t = {row['time']:>7.4f}  {row['a']} ~ {row['b']}"
-                + ("" if row["margin"] is None else f"  (margin {row['margin']:.3f})")
-            )
-    lines.append("")
-    lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
-    return "\n".join(lines) + "\n"
+        if rows:
+            value, name = max(rows)
+            parts.append(f"{value:.3g} {unit} ({name}; max {limit:g} {unit})")
+    verdict = "within max_die_move" if move["within"] else "BEYOND max_die_move"
+    return ["", f"Die-area move     largest {', '.join(parts) or 'none'}: {verdict}"]
 
 
-def _table(title: str, group: dict, units: dict) -> list[str]:
+def _table(title: str, group: dict, units: dict, width: int = 10) -> list[str]:
+    """Table II rows; the name column ``width`` wide, or as wide as the longest name here."""
+    width = max([width, len(title), *map(len, group)])
     out = [
-        f"  {title:<10} {'f1 before':>11} {'f1 after':>11} {'f2 before':>11} {'f2 after':>11} "
-        f"{'|a| peak':>10} {'a_max':>10} {'|j| peak':>10} {'j_max':>10}  unit (a; j)"
+        f"  {title:<{width}} {'f1 before':>11} {'f1 after':>11} {'f2 before':>11} "
+        f"{'f2 after':>11} {'|a| peak':>10} {'a_max':>10} {'|j| peak':>10} {'j_max':>10}  "
+        "unit (a; j)"
     ]
     for name, m in group.items():
         u = units.get(name, "")
         out.append(
-            f"  {name:<10} {m['f1_before']:>11.4g} {m['f1_after']:>11.4g} {m['f2_before']:>11.4g} "
-            f"{m['f2_after']:>11.4g} {m['a_peak_after']:>10.4g} {_num(m['a_max']):>10} "
+            f"  {name:<{width}} {m['f1_before']:>11.4g} {m['f1_after']:>11.4g} "
+            f"{m['f2_before']:>11.4g} {m['f2_after']:>11.4g} {m['a_peak_after']:>10.4g} "
+            f"{_num(m['a_max']):>10} "
             f"{m['j_peak_after']:>10.4g} {_num(m['j_max']):>10}  {u}/s^2; {u}/s^3"
         )
     return out
@@ -283,3 +344,63 @@ def _standard_line(name: str, s: dict) -> str:
         f"{_num(worst[1].get('f2_ratio'))} "
         f"({worst[0]})" + (f"; failing {', '.join(s['failing'])}" if s["failing"] else "")
     )
+
+
+def press_phase_lines(phases: list[dict]) -> list[str]:
+    """The press-phase section: each die area's retimed entry and exit in line time, the crank
+    angle (or table height) of its station's press then, and the press's open window."""
+    if not phases:
+        return []
+    out = [
+        "",
+        "Press phases at the die areas (line time t: 0 at sample 0 of the retimed cycle;",
+        "  crank angle theta(t) = phase_deg + 360 deg t / P_S [deg]; z_ud: the underside [m])",
+        f"  {'die area':<14} {'station':<12} {'by':<10}"
+        + "".join(
+            f" {label:>11} {'theta':>7} {'z_ud':>7}" for label in ("enter t [s]", "exit t [s]")
+        ),
+    ]
+    for ph in phases:
+        window = f"[{ph['enter']}, {ph['exit']}]"
+        row = f"  {window:<14} {ph['station'] or '-':<12} {ph['matched_by']:<10}"
+        for when in ("enter", "exit"):
+            state = ph[f"at_{when}"] or {}
+            row += f" {ph[f'{when}_time']:>11.4f} {_angle(state.get('angle_deg')):>7} "
+            row += f"{_num(state.get('underside')):>7}"
+        out.append(row)
+    for ph in phases:
+        out += _open_lines(ph)
+    return out
+
+
+def _open_lines(ph: dict) -> list[str]:
+    w = ph.get("open")
+    if not w:
+        return []
+    out = [
+        f"  {ph['station']}: the robot under its upper die {w['robot_start']:.4f} .. "
+        f"{w['robot_end']:.4f} s, highest point {w['robot_top']:.3f} m",
+    ]
+    if w["start"] is None:  # the underside never rises that high
+        out.append(
+            f"    never open: z_ud never rises above {w['height']:.3f} m (that + margin "
+            f"{w['margin']:.3f} m); no phase_deg keeps the visit clear"
+        )
+        return out
+    out.append(
+        f"    open (z_ud above {w['height']:.3f} m: that + margin {w['margin']:.3f} m) "
+        f"{w['start']:.4f} .. {w['end']:.4f} s"
+    )
+    r = w.get("phase_range_deg")
+    if r is not None and None not in r and r[0] <= r[1]:
+        out.append(
+            f"    phase_deg {r[0]:.1f} .. {r[1]:.1f} keeps that visit inside it (set "
+            f"{ph['phase_deg']:.1f}; centred {w['centred_phase_deg']:.1f})"
+        )
+    elif r is not None and None not in r:
+        out.append("    no phase_deg keeps that visit inside it: the press opens too briefly")
+    return out
+
+
+def _angle(v) -> str:
+    return "-" if v is None else f"{v:.1f}"

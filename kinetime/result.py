@@ -20,7 +20,9 @@ from .timing import Timing
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:  # the heavy stages load only when a run needs them
+    from .allocation.die_move import DieAreaMove
     from .cell.collision import SweepResult
+    from .cell.phases import DieAreaPhase
     from .cell.scene import Scene
     from .robot.model import Robot
     from .robot.roles import Roles
@@ -50,12 +52,15 @@ class IKReport:
     """How well the output joints meet the retimed path (FK checked against it).
 
     Attributes:
-        max_error: the largest task-space error at the output samples [m or rad].
+        max_error: the largest IK residual at the output samples, as the solver measures it
+            (position [m], rotation angle [rad]); at most ``tolerance`` unless a sample failed.
         max_error_between_samples: the same halfway between output samples (joint spline
             against channel spline) [m or rad].
         iterations: Gauss-Newton iterations the batched solve took.
         tolerance: the solver's convergence tolerance [m or rad].
         failures: samples where IK failed (a failure raises, so 0 in a finished run).
+        fk_error: the largest error of the task channels (FK of the output joints against the
+            retimed channels, angles as channels: roll, pitch, yaw) [m or rad].
     """
 
     max_error: float
@@ -63,6 +68,7 @@ class IKReport:
     iterations: int
     tolerance: float
     failures: int = 0
+    fk_error: float | None = None
 
 
 @dataclass(frozen=True)
@@ -100,6 +106,9 @@ class RetimeResult:
         ik: the FK check of the output joints, or None.
         collision: standard II's scene, sweep and interference data, or None.
         search: the step-7 choice (its parameters and report), or None when not searched.
+        die_move: the largest move inside the die areas per channel and joint, and the limit.
+        press_phases: per die area, its line times and its station's press then
+            (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
         seconds: compute time per stage [s], "total", and "imports" timed apart.
     """
 
@@ -117,6 +126,8 @@ class RetimeResult:
     ik: IKReport | None = None
     collision: CollisionCheck | None = None
     search: Any = None
+    die_move: DieAreaMove | None = None
+    press_phases: tuple[DieAreaPhase, ...] = ()
     seconds: dict[str, float] = field(default_factory=dict)
 
     @property

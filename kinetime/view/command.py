@@ -15,7 +15,8 @@ from ..resolve import apply_overrides, resolve_robot
 from ..robot.model import Robot
 from ..spline import fit_periodic, winding
 from ..trajectory import read_trajectory
-from .replay import Player, build_replay, load, standalone_html, start_server, stop
+from .replay import Player, build_replay, load, standalone_html
+from .server import start_server, stop
 
 
 def view(args: argparse.Namespace) -> int:
@@ -31,7 +32,7 @@ def view(args: argparse.Namespace) -> int:
         write_text_atomic(args.html, standalone_html(replay))
         print(f"kinetime: wrote {args.html}")
         return 0
-    vis = start_server()
+    vis = start_server(args.host)
     try:
         load(vis, replay)
         print(f"kinetime: viewer at {vis.url()} (Ctrl-C stops it)", flush=True)
@@ -88,5 +89,5 @@ def original_scene(robot: Robot, path, cell: Cell):
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
     q = original_joints(traj, robot, roles, IKSolver(robot, roles.task, roles.solved), cell.ik_seed)
     spline = original_spline(q, traj.dt, winding(q, robot.angular()))
-    bare = replace(cell, stations=(), neighbours=())
+    bare = replace(cell, stations=(), neighbours=(), pairs=())
     return build_scene(robot, spline, bare, traj.period), traj.period
