@@ -1,0 +1,194 @@
+"""A path-exact allocation: a smooth time warp of each district, C3 at its ends
+(``--allocation warp``; the search of step 7 weighs it against the normal curve per district).
+
+A district of ``n`` intervals of ``t_M`` (length ``L = n t_M``) gets extra time ``E``. The warp
+maps original time ``s`` in ``[0, L]`` to new time ``T(s) = s + E W(s / L)``, with ``W`` a smooth
+blend, ``W(0) = 0``, ``W(1) = 1``, ``W' = g / int g >= 0`` and the shape
+
+    g(x) = x^p (1 - x)^p exp(sum_k c_k P_k(2x - 1)),  k = 1 .. len(c),
+
+with Legendre polynomials ``P_k``. ``p = 3`` makes ``g`` and its first two derivatives vanish at
+the district's ends, so ``T' = 1`` and ``T'' = T''' = 0`` there: the retimed motion joins the die
+areas with no jump of velocity, acceleration or jerk, and no sample needs to be ignored (the die
+areas keep every sample). With no coefficients ``W`` is the regularised incomplete beta function
+``I_x(p + 1, p + 1)``. Interval ``I`` gets ``t_M + E w_I`` with ``w_I = W(I / n) - W((I - 1) / n)``
+(METHOD.md's Eq. (6) with another shape). The coefficients (:data:`COEFFICIENTS` per district)
+minimise the district's jerk integral ``sum_c int j_c^2 dT / (P_M f2_c^2)`` over the measured
+columns, with ``j`` from the chain rule on the original spline (exact, no refit).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+from ..limits import still
+from ..timing import DistrictParams
+from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
+from .registry import register
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+    from ..timing import District
+
+#: Coefficients of the warp's shape per district, and the order p of its blend (C3 ends).
+COEFFICIENTS = 10
+ORDER = 3
+#: Gauss-Legendre nodes per original interval for the warp's integrals.
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(6)
+
+
+@dataclass(frozen=True)
+class WarpShape:
+    """A district's warp (see the module's description).
+
+    Attributes:
+        coefficients: the c_k, k = 1.. (none: the closed-form blend).
+        order: p (3: C3 at the district's ends; 4: C4).
+    """
+
+    kind: ClassVar[str] = "warp"
+
+    coefficients: tuple[float, ...] = ()
+    order: int = ORDER
+
+    def weights(self, n_intervals: int) -> np.ndarray:
+        """w_I, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``."""
+        from scipy.special import betainc
+
+        x = np.linspace(0.0, 1.0, n_intervals + 1)
+        if not self.coefficients:
+            blend = betainc(self.order + 1, self.order + 1, x)
+            return np.diff(blend) / (blend[-1] - blend[0])
+        half = 0.5 / n_intervals
+        nodes = (0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]
+        w = half * (self._g(nodes.ravel()).reshape(nodes.shape) @ _WEIGHTS)
+        return w / w.sum()
+
+    def _g(self, x: np.ndarray) -> np.ndarray:
+        c = np.asarray(self.coefficients, dtype=float)
+        return _Basis(x, len(c)).terms(c, self.order)[0]
+
+    def check(self, label: str) -> None:
+        from ..errors import TimingError
+
+        if not np.all(np.isfinite(self.coefficients)) or self.order < 3:
+            raise TimingError(f"{label}: warp coefficients must be finite and the order >= 3")
+
+    def report(self) -> dict:
+        return {"warp": list(self.coefficients), "order": self.order}
+
+    def text(self) -> str:
+        return f"C{self.order} warp, {len(self.coefficients)} coefficients (path exact)"
+
+
+class _Basis:
+    """Legendre terms P_1..P_m of ``2x - 1`` and their first two x-derivatives at fixed points
+    ``x`` (shape (k,)), so that the shape g and its derivatives are matrix products in c."""
+
+    def __init__(self, x: np.ndarray, m: int) -> None:
+        x = np.asarray(x, dtype=float)
+        u, leg = 2 * x - 1, np.polynomial.legendre
+        self.v0, self.v1, self.v2 = (np.zeros((len(x), m)) for _ in range(3))
+        for k, e in enumerate(np.eye(m + 1)[1:]):
+            self.v0[:, k] = leg.legval(u, e)
+            self.v1[:, k] = 2 * leg.legval(u, leg.legder(e))
+            self.v2[:, k] = 4 * leg.legval(u, leg.legder(e, 2))
+        self.b, self.slope = x * (1 - x), 1 - 2 * x
+
+    def terms(self, c: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """g, g', g'' (unnormalised) at the points, for coefficients c (m,) and order p."""
+        e = np.exp(self.v0 @ c)
+        d1, d2 = self.v1 @ c, self.v2 @ c
+        b, slope = self.b, self.slope
+        h0, h1 = b**p, p * b ** (p - 1) * slope
+        h2 = p * (p - 1) * b ** (p - 2) * slope**2 - 2 * p * b ** (p - 1)
+        return h0 * e, (h1 + h0 * d1) * e, (h2 + 2 * h1 * d1 + h0 * (d2 + d1**2)) * e
+
+
+def nodes_on(start: float, n: int, dt: float, per: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes [s] and weights [s], ``per`` on each of ``n`` intervals of ``dt``
+    from ``start``, shapes (n * per,)."""
+    gx, gw = np.polynomial.legendre.leggauss(per)
+    edges = start + np.arange(n + 1) * dt
+    where = (0.5 * (edges[1:] + edges[:-1]))[:, None] + 0.5 * dt * gx[None, :]
+    return where.ravel(), np.tile(0.5 * dt * gw, n)
+
+
+def warped_jerk(qs, qss, qsss, rates) -> np.ndarray:
+    """The jerk of ``q(s(T))`` from the original's derivatives in ``s`` (each (m, n_columns))
+    and the warp's T', T'', T''' at the same points (each (m,))."""
+    t1, t2, t3 = (r[:, None] for r in rates)
+    return (qsss * t1**2 - qs * t3 * t1 - 3 * t2 * qss * t1 + 3 * qs * t2**2) / t1**5
+
+
+def optimise_district(problem: Problem, district: District, order: int = ORDER) -> WarpShape:
+    """The warp of one district whose coefficients minimise its normalised jerk integral."""
+    from scipy.optimize import minimize
+
+    cols = problem.measured
+    m = problem.metrics.take(cols)
+    moving = ~still(m.span, m.f2)
+    scale = np.where(moving, 1 / (problem.trajectory.period * np.where(moving, m.f2, 1.0) ** 2), 0)
+    dt, n, extra = problem.trajectory.dt, district.intervals, district.extra_time
+    start = district.start * dt
+    s, weight = nodes_on(start, n, dt, per=3)
+    derivs = [problem.original(s, k)[:, cols] for k in (1, 2, 3)]
+    length = n * dt
+    at = _Basis((s - start) / length, COEFFICIENTS)
+    mass_x, mass_w = nodes_on(0.0, 64, 1 / 64)
+    mass = _Basis(mass_x, COEFFICIENTS)
+
+    def cost(c: np.ndarray) -> float:
+        g0, g1, g2 = at.terms(c, order)
+        k = extra / (mass_w @ mass.terms(c, order)[0])
+        rates = (1 + k * g0 / length, k * g1 / length**2, k * g2 / length**3)
+        return float((weight * rates[0]) @ (warped_jerk(*derivs, rates) ** 2 @ scale))
+
+    zero = np.zeros(COEFFICIENTS)
+    res = minimize(cost, zero, method="BFGS", options={"gtol": 1e-6, "maxiter": 300})
+    best = res.x if res.fun < cost(zero) else zero
+    return WarpShape(tuple(float(v) for v in best), order)
+
+
+def warped(problem: Problem, district: District) -> DistrictParams:
+    """The district's optimised warp as parameters (no ignored sample)."""
+    return DistrictParams(shape=optimise_district(problem, district), ignore=0)
+
+
+def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
+    """Every district warped (``tune`` is not used: the warp is always optimised)."""
+    from .scoring import whole_score
+    from .verdict import judge
+
+    start = time.perf_counter()
+    base = problem.timing(given)
+    chosen = tuple(warped(problem, d) for d in base.districts)
+    verdict = judge(problem, chosen, dt_out)
+    rows = tuple(
+        DistrictChoice(k, p, d.params, None, None, None)
+        for k, (p, d) in enumerate(zip(chosen, base.districts, strict=True))
+    )
+    report = ChoiceReport(
+        allocation="warp",
+        candidates=len(chosen),
+        candidates_with_ik=0,
+        candidates_judged=1,
+        seconds=time.perf_counter() - start,
+        kept="warp",
+        f2_score_chosen=verdict.f2_score,
+        f2_score_given=whole_score(problem, [d.params for d in base.districts], dt_out),
+        verdict=verdict,
+        districts=rows,
+        note="T(s) = s + E W(s/L), W' ~ x^3 (1-x)^3 exp(sum c_k P_k(2x - 1)): C3 at the "
+        "district ends, every sample kept, coefficients minimising the district's jerk",
+    )
+    return Choice(chosen, report)
+
+
+WARP = register(
+    Allocation("warp", "a path-exact C3 time warp per district, jerk-optimised", choose)
+)
