@@ -10,7 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
+from scipy.interpolate import BSpline
+from scipy.linalg import solve_banded
 
 from .errors import TimingError
 
@@ -121,10 +122,74 @@ def fit_periodic(
     if drift is not None:
         drift = np.asarray(drift, dtype=float)
         values = values - np.multiply.outer(times, drift / period)
-    x = np.append(times, times[0] + period)
-    y = np.vstack([values, values[:1]])
-    spline = make_interp_spline(x, y, k=DEGREE, bc_type="periodic")
+    knots = periodic_knots(np.append(times, times[0] + period))
+    coef = solve_periodic(knots, values)
+    spline = BSpline.construct_fast(knots, coef, DEGREE, extrapolate="periodic")
     return PeriodicSpline(float(period), spline, drift)
+
+
+def periodic_knots(x: np.ndarray) -> np.ndarray:
+    """The knots of the periodic spline through ``x`` (the last one ``x[0] + period``): ``x``
+    with DEGREE knots on either side continued periodically, shape (len(x) + 2 DEGREE,) (as
+    scipy's ``make_interp_spline(..., bc_type="periodic")`` places them for an odd degree)."""
+    k, dx = DEGREE, np.diff(x)
+    m = len(dx)
+    left = x[0] - np.cumsum(dx[::-1][np.arange(k) % m])
+    right = x[-1] + np.cumsum(dx[np.arange(k) % m])
+    return np.concatenate([left[::-1], x, right])
+
+
+def solve_periodic(knots: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Coefficients of the periodic quintic interpolant of every column, one banded solve.
+
+    The m = n_samples unknowns repeat with period m; the collocation matrix at the samples is
+    then cyclic with half-bandwidth 2: a banded part and two 2x2 corners (a rank-4 correction,
+    Sherman-Morrison-Woodbury). One banded LU solves for the correction's 4 columns and all the
+    value columns together; the 4x4 capacitance system is eliminated in numpy.
+
+    Args:
+        knots: from :func:`periodic_knots`, shape (m + 1 + 2 DEGREE,).
+        values: the samples at ``knots[DEGREE:-DEGREE-1]``, shape (m, n_channels).
+
+    Returns:
+        B-spline coefficients, shape (m + DEGREE, n_channels): periodic, ``c[j] = c[j mod m]``.
+    """
+    k, m = DEGREE, len(values)
+    x = knots[k : k + m]
+    design = BSpline.design_matrix(x, knots, k).tocoo()
+    rows, offset, vals = design.row, design.col - design.row - 2, design.data
+    inside = (np.abs(offset) <= 2) & (vals != 0.0)
+    rows, offset, vals = rows[inside], offset[inside], vals[inside]
+    cols = rows + offset  # unknown p is the coefficient of B_(p+2)
+    band = np.zeros((5, m))
+    direct = (cols >= 0) & (cols < m)
+    band[2 - offset[direct], cols[direct]] = vals[direct]
+    corner_cols = np.array([m - 2, m - 1, 0, 1])
+    u = np.zeros((m, 4))
+    for r, c, v in zip(rows[~direct], cols[~direct] % m, vals[~direct], strict=True):
+        u[r, int(np.nonzero(corner_cols == c)[0][0])] = v
+    solved = solve_banded((2, 2), band, np.hstack([u, values]), check_finite=False)
+    z, y = solved[:, :4], solved[:, 4:]
+    capacitance = np.eye(4) + z[corner_cols]
+    shifted = y - z @ _solve_small(capacitance, y[corner_cols])
+    return shifted[(np.arange(m + k) - 2) % m]
+
+
+def _solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Gaussian elimination with partial pivoting of a small dense system a x = b (no LAPACK
+    call: under load a tiny LAPACK solve can cost milliseconds)."""
+    a, b = a.copy(), b.copy()
+    n = len(a)
+    for i in range(n):
+        p = i + int(np.argmax(np.abs(a[i:, i])))
+        if p != i:
+            a[[i, p]], b[[i, p]] = a[[p, i]], b[[p, i]]
+        f = a[i + 1 :, i] / a[i, i]
+        a[i + 1 :] -= np.outer(f, a[i])
+        b[i + 1 :] -= np.outer(f, b[i])
+    for i in range(n - 1, -1, -1):
+        b[i] = (b[i] - a[i, i + 1 :] @ b[i + 1 :]) / a[i, i]
+    return b
 
 
 def uniform_grid(period: float, dt: float) -> np.ndarray:

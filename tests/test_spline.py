@@ -78,3 +78,45 @@ def test_die_area_motion_is_the_original_motion():
     for order in (1, 2):
         ref = o(tt, order)
         assert np.allclose(r.spline(tt + shift, order), ref, atol=1e-6 * np.abs(ref).max())
+
+
+def _scipy_periodic(times, values, period):
+    from scipy.interpolate import make_interp_spline
+
+    x = np.append(times, times[0] + period)
+    return make_interp_spline(x, np.vstack([values, values[:1]]), k=5, bc_type="periodic")
+
+
+@pytest.mark.parametrize("n, seed", [(7, 0), (9, 1), (60, 2), (1000, 3)])
+def test_banded_fit_equals_scipys_periodic_fit_on_random_data(n, seed):
+    rng = np.random.default_rng(seed)
+    period = 2.5
+    times = np.sort(rng.uniform(0, 2.0, n))
+    values = rng.normal(size=(n, 4)) * [1.0, 10.0, 1e-3, 100.0]
+    ours, ref = fit_periodic(times, values, period).spline, _scipy_periodic(times, values, period)
+    assert np.array_equal(ours.t.shape, ref.t.shape)
+    assert np.abs(ours.t - ref.t).max() <= 1e-12 * period
+    scale = np.abs(ref.c).max(axis=0)
+    assert np.all(np.abs(ours.c - ref.c).max(axis=0) <= 1e-12 * scale)
+
+
+def test_banded_fit_equals_scipys_on_the_example_retimed_at_the_papers_times():
+    """The real trajectory's columns at the retimed (non-uniform) sample times of the paper's
+    districts, kept samples only."""
+    from helpers import ROOT
+
+    from kinetime.trajectory import read_trajectory
+
+    traj = read_trajectory(ROOT / "examples" / "feeder5" / "traj.csv")
+    t = plan_timing(traj.n_samples, traj.dt, P_S_PAPER, WINDOWS_PAPER, PARAMS_PAPER)
+    keep = np.setdiff1d(np.arange(traj.n_samples), t.ignored_samples())
+    times, values = t.times[keep], traj.values[keep]
+    ours = fit_periodic(times, values, P_S_PAPER).spline
+    ref = _scipy_periodic(times, values, P_S_PAPER)
+    assert np.abs(ours.t - ref.t).max() <= 1e-12 * P_S_PAPER
+    scale = np.abs(ref.c).max(axis=0)
+    assert np.all(np.abs(ours.c - ref.c).max(axis=0) <= 1e-12 * scale)
+    grid = np.linspace(0, P_S_PAPER, 777)
+    for order in range(4):
+        r = ref(grid, nu=order)
+        assert np.abs(ours(grid, nu=order) - r).max() <= 1e-10 * np.abs(r).max()
