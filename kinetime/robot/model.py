@@ -185,7 +185,8 @@ class Robot:
 
     # -- kinematics ---------------------------------------------------------------------------
     def tool_poses(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tool frame positions and rotations for many joint vectors.
+        """Tool frame positions and rotations for many joint vectors (batched, see
+        :mod:`~kinetime.robot.kinematics`).
 
         Args:
             values: joint values, shape (n, n_joints).
@@ -193,18 +194,8 @@ class Robot:
         Returns:
             positions (n, 3) [m] and rotation matrices (n, 3, 3), world frame.
         """
-        import pinocchio as pin
-
-        m, d, fid = self.model, self.data, self.tool_id
-        values = np.atleast_2d(values)
-        pos = np.empty((len(values), 3))
-        rot = np.empty((len(values), 3, 3))
-        for i, v in enumerate(values):
-            pin.forwardKinematics(m, d, self.q(v))
-            placement = pin.updateFramePlacement(m, d, fid)
-            pos[i] = placement.translation
-            rot[i] = placement.rotation
-        return self.to_world(pos, rot)
+        placed = self._chain().frame_placements(values, [self.tool_id], self.base)[0]
+        return placed[:, :3, 3], placed[:, :3, :3]
 
     def to_world(self, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 3) and rotations (n, 3, 3) from the model's frame to the world's."""
@@ -225,22 +216,17 @@ class Robot:
         """
         import pinocchio as pin
 
-        m, d = self.model, self.data
-        frames = [m.frames[m.getFrameId(name, pin.FrameType.BODY)] for name in links]
-        joints = sorted({f.parentJoint for f in frames})
-        values = np.atleast_2d(values)
-        placed = [np.empty((len(values), 4, 4)) for _ in joints]
-        omi = d.oMi
-        for i, v in enumerate(values):
-            pin.forwardKinematics(m, d, self.q(v))
-            for k, j in enumerate(joints):
-                placed[k][i] = omi[j].homogeneous
-        out = np.empty((len(links), len(values), 4, 4))
-        for k, f in enumerate(frames):
-            out[k] = placed[joints.index(f.parentJoint)] @ f.placement.homogeneous
-        if not np.array_equal(self.base, np.eye(4)):
-            out = np.matmul(self.base, out)
-        return out
+        ids = [self.model.getFrameId(name, pin.FrameType.BODY) for name in links]
+        return self._chain().frame_placements(values, ids, self.base)
+
+    def _chain(self):
+        """The batched kinematics of the model (made once, shared by :meth:`with_base`)."""
+        chain = self.__dict__.get("_batched")
+        if chain is None:
+            from .kinematics import Chain
+
+            chain = self.__dict__["_batched"] = Chain(self.model)
+        return chain
 
     def moved_axes(self, samples: int = 12, seed: int = 0) -> np.ndarray:
         """Which of the 6 task directions (vx vy vz wx wy wz, world) any joint moves, shape (6,)."""
