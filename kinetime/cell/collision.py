@@ -2,29 +2,45 @@
 
 Every body of the retimed robot against every die (the upper dies at their press height at that
 moment) and every body of each neighbour (at its time-shifted pose). The sweep screens all pairs at
-all samples at once with bounding spheres (one per body, then a chain of smaller ones along each
-body), so python-fcl's exact distance runs only where a pair comes within :data:`NEAR` of touching;
-around each pair's closest sample it then refines in continuous time. A pair that never comes that
-near is reported with the exact distance at its closest screened sample.
+all samples at once (:mod:`~kinetime.cell.screen`: bounding spheres, then sphere chains and the
+dies' oriented boxes), so python-fcl's distance runs only where a pair comes within :data:`NEAR`
+of its margin. A mesh is measured first by its convex hull (``fcl.Convex``, GJK: a lower bound of
+the mesh's distance, and the exact one for a convex mesh); the exact mesh is queried only where
+the hull comes within :data:`BAND` of the margin. Around each pair's closest sample the sweep
+refines in continuous time. A pair that never comes that near is reported with its distance at its
+closest screened sample (the hull's, for a mesh: never more than the mesh's); the worst pair's
+figure is always on the exact geometry.
 """
 
 from __future__ import annotations
 
 import fnmatch
+import heapq
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .geometry import Body
+from .interference import interference
+from .managers import manager_minimum
 from .model import PairRule
 from .scene import Scene
+from .screen import Screen
+
+__all__ = ["PairResult", "SweepResult", "interference", "manager_minimum", "pair_rule", "sweep"]
 
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].
 NEAR = 0.30
+#: A non-convex mesh is queried exactly where its hull's distance is below margin + BAND [m].
+BAND = 0.05
 #: Golden-section steps of the continuous-time refinement around a pair's closest samples.
 REFINE_STEPS = 10
 #: Local minima of a pair's sampled distance that are refined in continuous time.
 REFINE_MINIMA = 2
+#: Seconds between progress lines (the first after one second).
+PROGRESS_EVERY = 1.0
 
 
 @dataclass(frozen=True)
@@ -39,7 +55,10 @@ class PairResult:
         margin: the clearance this pair needs [m].
         excluded: a rule drops the pair from standard II.
         exact: False when the pair never came within NEAR of its margin: the figure is then
-            the exact minimum over the samples, not refined between them.
+            the minimum over the samples, not refined between them.
+        measured: "exact" (primitives, convex meshes, or the exact mesh at the minimum) or
+            "hull" (a mesh's hull never came within BAND of the margin: the figure is the hull's
+            distance, a lower bound of the mesh's).
     """
 
     a: str
@@ -49,6 +68,7 @@ class PairResult:
     margin: float
     excluded: bool
     exact: bool
+    measured: str = "exact"
 
     @property
     def ok(self) -> bool:
@@ -57,13 +77,26 @@ class PairResult:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Standard II over one line period."""
+    """Standard II over one line period.
+
+    Attributes:
+        pairs: every robot-other pair, worst first.
+        samples: the sweep's samples.
+        exact_queries: python-fcl distance queries, all kinds.
+        margin: the safety margin [m].
+        rules: the pair rules applied.
+        mesh_queries: of those, queries on non-convex meshes' exact triangles.
+        geometry: body label -> what it was measured with ("box", "cylinder", "sphere",
+            "convex mesh (n triangles)", "hull + mesh (n triangles)").
+    """
 
     pairs: list[PairResult]
     samples: int
     exact_queries: int
     margin: float
     rules: tuple[PairRule, ...] = field(default=())
+    mesh_queries: int = 0
+    geometry: dict[str, str] = field(default_factory=dict)
 
     @property
     def checked(self) -> list[PairResult]:
@@ -89,117 +122,36 @@ def pair_rule(a: str, b: str, rules: tuple[PairRule, ...]) -> PairRule | None:
     return None
 
 
-def cover_spheres(body: Body) -> tuple[np.ndarray, np.ndarray]:
-    """A chain of spheres covering the body, in its frame: centres (k, 3), radii (k,)."""
-    if body.kind == "sphere":
-        return body.center[None, :], np.array([body.radius])
-    local = body.local
-    g = (body.points - local[:3, 3]) @ local[:3, :3]  # in the geometry frame: axis-aligned
-    lo, hi = g.min(axis=0), g.max(axis=0)
-    half, mid = 0.5 * (hi - lo), 0.5 * (hi + lo)
-    axis = int(np.argmax(half))
-    cross = float(np.sqrt(np.sum(np.delete(half, axis) ** 2)))
-    k = int(min(8, max(1, np.ceil(half[axis] / max(cross, 1e-3)))))
-    step = 2 * half[axis] / k
-    centers = np.tile(mid, (k, 1))
-    centers[:, axis] = lo[axis] + step * (np.arange(k) + 0.5)
-    radius = np.sqrt((0.5 * step) ** 2 + cross**2)
-    return centers @ local[:3, :3].T + local[:3, 3], np.full(k, radius)
-
-
-def _apply(place: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (k, 3) in a frame placed at (n, 4, 4) -> world (n, k, 3)."""
-    return np.matmul(points, place[:, :3, :3].transpose(0, 2, 1)) + place[:, None, :3, 3]
-
-
-class _BoxFrames:
-    """A box body's frames over the samples: translations (n, 3) and one rotation (3, 3) when
-    it only translates (dies: the upper ones move up and down), else rotations (n, 3, 3)."""
-
-    def __init__(self, place: np.ndarray, body: Body) -> None:
-        frame = place @ body.local
-        self.t = frame[:, :3, 3]
-        rot = frame[:, :3, :3]
-        self.rot = rot[0] if np.all(rot == rot[:1]) else rot
-        self.half = 0.5 * body.size
-
-    def distance(self, points: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
-        """Distance from world points (n, k, 3) (at ``samples``, default all) -> (n, k)."""
-        t = self.t if samples is None else self.t[samples]
-        rel = points - t[:, None, :]
-        if self.rot.ndim == 2:
-            loc = rel @ self.rot
-        else:
-            loc = np.matmul(rel, self.rot if samples is None else self.rot[samples])
-        return np.linalg.norm(np.maximum(np.abs(loc) - self.half, 0.0), axis=2)
-
-
-class _Screen:
-    """Lower bounds of pair distances, single bounding spheres first, then sphere chains."""
-
-    def __init__(self, scene: Scene, place: np.ndarray) -> None:
-        self.scene, self.place = scene, place
-        self.covers = {i: cover_spheres(t.body) for i, t in enumerate(scene.tracks)}
-        self.centers = {
-            i: _apply(place[i], t.body.center[None, :])[:, 0] for i, t in enumerate(scene.tracks)
-        }
-        self.boxes = {
-            i: _BoxFrames(place[i], t.body)
-            for i, t in enumerate(scene.tracks)
-            if t.body.kind == "box" and i in scene.others
-        }
-
-    def coarse(self, a: int, b: int) -> np.ndarray:
-        """Bound from the bodies' bounding spheres at every sample, shape (n,)."""
-        ta, tb = self.scene.tracks[a].body, self.scene.tracks[b].body
-        if b in self.boxes:
-            d = self.boxes[b].distance(self.centers[a][:, None, :])[:, 0]
-            return np.maximum(d - ta.radius, 0.0)
-        d = np.linalg.norm(self.centers[a] - self.centers[b], axis=1)
-        return np.maximum(d - ta.radius - tb.radius, 0.0)
-
-    def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
-        """Bound from the sphere chains at the given samples, shape (len(samples),)."""
-        ca, ra = self.covers[a]
-        wa = _apply(self.place[a, samples], ca)
-        if b in self.boxes:
-            d = self.boxes[b].distance(wa, samples) - ra[None, :]
-            return np.maximum(d.min(axis=1), 0.0)
-        cb, rb = self.covers[b]
-        wb = _apply(self.place[b, samples], cb)
-        d = np.linalg.norm(wa[:, :, None, :] - wb[:, None, :, :], axis=3)
-        return np.maximum((d - ra[None, :, None] - rb[None, None, :]).min(axis=(1, 2)), 0.0)
-
-    def step(self, i: int) -> float:
-        """The farthest any hull point of body i moves between two samples [m]."""
-        pts = _apply(self.place[i], self.scene.tracks[i].body.points)
-        return float(np.linalg.norm(np.diff(pts, axis=0), axis=2).max()) if len(pts) > 1 else 0.0
-
-
 class _Exact:
-    """python-fcl distance of two bodies at given placements (signed: < 0 inside)."""
+    """python-fcl distance of two bodies at given placements (signed: < 0 inside), on their
+    hulls (meshes' ``fcl.Convex``) or their exact geometry."""
 
     def __init__(self) -> None:
         import fcl
 
         self.fcl = fcl
         self.request = fcl.DistanceRequest(enable_signed_distance=True)
-        self.objects: dict[int, object] = {}
+        self.objects: dict[tuple[int, bool], object] = {}
         self.count = 0
+        self.mesh_count = 0
 
-    def obj(self, i: int, body: Body):
-        if i not in self.objects:
-            self.objects[i] = self.fcl.CollisionObject(body.geometry, self.fcl.Transform())
-        return self.objects[i]
+    def obj(self, i: int, body: Body, hull: bool):
+        key = (i, hull and body.hull is not None)
+        if key not in self.objects:
+            geometry = body.hull if key[1] else body.geometry
+            self.objects[key] = self.fcl.CollisionObject(geometry, self.fcl.Transform())
+        return self.objects[key]
 
-    def __call__(self, i: int, a: Body, pa: np.ndarray, j: int, b: Body, pb: np.ndarray) -> float:
+    def __call__(self, i, a: Body, pa, j, b: Body, pb, hull: bool = False) -> float:
         fcl = self.fcl
-        oa, ob = self.obj(i, a), self.obj(j, b)
+        oa, ob = self.obj(i, a, hull), self.obj(j, b, hull)
         ta = pa @ a.local
         tb = pb @ b.local
         oa.setTransform(fcl.Transform(ta[:3, :3], ta[:3, 3]))
         ob.setTransform(fcl.Transform(tb[:3, :3], tb[:3, 3]))
         self.count += 1
+        if not hull and not (a.convex and b.convex):
+            self.mesh_count += 1
         d = fcl.distance(oa, ob, self.request, fcl.DistanceResult())
         if d <= 0.0:  # inside: the penetration depth from the contacts
             res = fcl.CollisionResult()
@@ -209,6 +161,64 @@ class _Exact:
         return float(d)
 
 
+class _Pair:
+    """One robot-other pair: its bounds, its cached hull distances, the distance at any time."""
+
+    def __init__(self, scene, place, exact, a, b, need, bound, slack) -> None:
+        self.scene, self.place, self.exact = scene, place, exact
+        self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
+        ba, bb = scene.tracks[a].body, scene.tracks[b].body
+        self.bodies = (ba, bb)
+        self.two_level = not (ba.convex and bb.convex)
+        self.hulls: dict[int, float] = {}
+
+    def distance(self, pa, pb, hull: bool) -> float:
+        (ba, bb), a, b = self.bodies, self.a, self.b
+        return self.exact(a, ba, pa, b, bb, pb, hull=hull or not self.two_level)
+
+    def at_time(self, t: float, threshold: float) -> float:
+        """The pair's distance at line time ``t`` [s]: the hull's, the mesh's under threshold."""
+        p = self.scene.placements(np.array([t]), {self.a, self.b})
+        d = self.distance(p[self.a, 0], p[self.b, 0], hull=True)
+        if self.two_level and d < threshold:
+            d = self.distance(p[self.a, 0], p[self.b, 0], hull=False)
+        return d
+
+    def closest(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
+        """Branch and bound over the samples: the smallest distance, its sample, the distances
+        evaluated, and whether the figure is on the exact geometry.
+
+        Samples leave a heap in increasing order of their lower bound (the screen's, then the
+        hull's); a non-convex mesh is queried where its hull is below ``threshold`` [m]. It stops
+        when the next bound exceeds the best found, or margin + NEAR (+ the slack that lets the
+        refinement see every sample around the minimum)."""
+        bound, need, slack, place = self.bound, self.need, self.slack, self.place
+        cand = np.nonzero(bound <= need + NEAR + slack)[0]
+        if not len(cand):
+            cand = np.array([int(np.argmin(bound))])
+        heap = list(zip(bound[cand].tolist(), cand.tolist(), [0] * len(cand), strict=True))
+        heapq.heapify(heap)
+        best, best_k, values, on_mesh = np.inf, int(cand[0]), {}, {}
+        while heap:
+            lb, k, level = heapq.heappop(heap)
+            if values and lb > max(min(best, need + NEAR), 0.0) + slack:
+                break
+            pa, pb = place[self.a, k], place[self.b, k]
+            if level == 0:
+                if k not in self.hulls:
+                    self.hulls[k] = self.distance(pa, pb, hull=True)
+                d = self.hulls[k]
+                if self.two_level and d < threshold:
+                    heapq.heappush(heap, (d, k, 1))
+                    continue
+            else:
+                d = self.distance(pa, pb, hull=False)
+            values[k], on_mesh[k] = d, level == 1 or not self.two_level
+            if d < best:
+                best, best_k = d, k
+        return best, best_k, values, on_mesh[best_k]
+
+
 def sweep(
     scene: Scene,
     times: np.ndarray,
@@ -216,15 +226,18 @@ def sweep(
     rules: tuple[PairRule, ...] = (),
     period: float | None = None,
     place: np.ndarray | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
-    Per pair: bounds at every sample (bounding spheres, then sphere chains where those come
-    within margin + NEAR); exact distances in increasing order of the bound until the bound
-    exceeds the best exact distance found, or margin + NEAR (branch and bound: the minimum over
-    the samples is exact for every pair that comes that near, the deepest penetration too); then a
-    golden-section search in continuous time around every sample whose distance is within what
-    the bodies can close between two samples of that minimum.
+    Per pair: bounds at every sample (bounding spheres, then sphere chains and die boxes where
+    those come within margin + NEAR); distances in increasing order of the bound until the bound
+    exceeds the best distance found, or margin + NEAR (branch and bound: the minimum over the
+    samples is exact for every pair that comes that near, the deepest penetration too; meshes on
+    their hulls, the exact mesh within margin + BAND); then a golden-section search in
+    continuous time around every sample whose distance is within what the bodies can close
+    between two samples of that minimum. Finally the worst pair, if its figure is a hull's, is
+    measured again on the exact meshes.
 
     Args:
         scene: the bodies and their placements.
@@ -233,46 +246,80 @@ def sweep(
         rules: per-pair margins and exclusions.
         period: the line period [s], for refining across the wrap.
         place: ``scene.placements(times)`` if already computed.
+        progress: called with a short line every second once the sweep has run a second.
     """
     place = scene.placements(times) if place is None else place
-    screen = _Screen(scene, place)
-    exact = _Exact()
-    tracks = scene.tracks
+    screen, exact, tracks = Screen(scene, place), _Exact(), scene.tracks
     steps = {i: screen.step(i) for i in range(len(tracks))}
-    results = []
+    clock = _Progress(progress, len(scene.robot) * len(scene.others))
+    results, pairs = [], {}
     for a in scene.robot:
-        for b in scene.others:
+        coarse = screen.coarse(a, scene.others)
+        for row, b in enumerate(scene.others):
             ta, tb = tracks[a], tracks[b]
             rule = pair_rule(ta.label, tb.label, rules)
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
-            bound = screen.coarse(a, b)
+            slack = steps[a] + steps[b]
+            bound = coarse[row]
             near = np.nonzero(bound < need + NEAR)[0]
             if len(near):
                 bound[near] = screen.fine(a, b, near)
-            order = np.argsort(bound, kind="stable")
-            best, best_k, evaluated = np.inf, int(order[0]), {}
-            slack = steps[a] + steps[b]
-            for k in order:
-                # exact where the bound could still beat the best found (every overlapping
-                # sample when the pair penetrates; no further than NEAR past the margin)
-                if evaluated and bound[k] > max(min(best, need + NEAR), 0.0) + slack:
-                    break
-                d = exact(a, ta.body, place[a, k], b, tb.body, place[b, k])
-                evaluated[int(k)] = d
-                if d < best:
-                    best, best_k = d, int(k)
-            refined = bound[best_k] < need + NEAR
-            t_best, d_best = float(times[best_k]), best
-            if refined:
-                for k in _local_minima(evaluated, best + slack):
-                    t, dd = _refine(scene, exact, a, b, times, k, evaluated[k], period)
-                    if dd < d_best:
-                        t_best, d_best = t, dd
-            results.append(
-                PairResult(ta.label, tb.label, d_best, t_best, need, _excluded(rule), refined)
-            )
+            pair = _Pair(scene, place, exact, a, b, need, bound, slack)
+            result = _measure(pair, times, period, need + BAND, _excluded(rule))
+            pairs[len(results)] = pair
+            results.append(result)
+            clock.tick(exact)
+    _exact_worst(results, pairs, times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
-    return SweepResult(results, len(times), exact.count, margin, tuple(rules))
+    geometry = {t.label: t.body.geometry_kind for t in tracks}
+    return SweepResult(
+        results, len(times), exact.count, margin, tuple(rules), exact.mesh_count, geometry
+    )
+
+
+def _measure(pair: _Pair, times, period, threshold: float, excluded: bool) -> PairResult:
+    """A pair's closest approach: branch and bound, then the continuous-time refinement."""
+    best, best_k, evaluated, on_mesh = pair.closest(threshold)
+    refined = best < pair.need + NEAR
+    t_best, d_best = float(times[best_k]), best
+    if refined:
+        for k in _local_minima(evaluated, best + pair.slack):
+            t, dd = _refine(lambda t: pair.at_time(t, threshold), times, k, evaluated[k], period)
+            if dd < d_best:
+                t_best, d_best = t, dd
+    ta, tb = pair.scene.tracks[pair.a], pair.scene.tracks[pair.b]
+    measured = "exact" if on_mesh else "hull"
+    return PairResult(ta.label, tb.label, d_best, t_best, pair.need, excluded, refined, measured)
+
+
+def _exact_worst(results: list[PairResult], pairs: dict[int, _Pair], times, period) -> None:
+    """Measure on the exact meshes every pair whose hull figure is (still) the worst."""
+    while True:
+        checked = [i for i, p in enumerate(results) if not p.excluded]
+        if not checked:
+            return
+        i = min(checked, key=lambda i: results[i].clearance - results[i].margin)
+        if results[i].measured == "exact":
+            return
+        results[i] = _measure(pairs[i], times, period, np.inf, results[i].excluded)
+
+
+class _Progress:
+    """Progress lines of the sweep: pairs done, queries, seconds (none in the first second)."""
+
+    def __init__(self, say: Callable[[str], None] | None, total: int) -> None:
+        self.say, self.total, self.done = say, total, 0
+        self.start = self.last = time.perf_counter()
+
+    def tick(self, exact: _Exact) -> None:
+        self.done += 1
+        now = time.perf_counter()
+        if self.say is not None and now - self.last >= PROGRESS_EVERY:
+            self.last = now
+            self.say(
+                f"collision sweep: {self.done}/{self.total} pairs, {exact.count} distance "
+                f"queries ({exact.mesh_count} on meshes), {now - self.start:.0f} s"
+            )
 
 
 def _local_minima(
@@ -295,98 +342,27 @@ def _excluded(rule: PairRule | None) -> bool:
     return bool(rule is not None and rule.exclude)
 
 
-def _refine(scene, exact, a, b, times, k, d_k, period) -> tuple[float, float]:
-    """Golden-section search for the pair's minimum between the samples around ``k``."""
+def _refine(f, times, k, d_k, period) -> tuple[float, float]:
+    """Golden-section search of ``f(t)`` (the pair's distance at a line time) for the pair's
+    minimum between the samples around ``k``."""
     n = len(times)
     lo = times[k - 1] if k > 0 else (times[-1] - period if period else times[0])
     hi = times[k + 1] if k + 1 < n else (times[0] + period if period else times[-1])
-    tracks = scene.tracks
-
-    def f(t: float) -> float:
-        tt = t % period if period else t
-        p = scene.placements(np.array([tt]), {a, b})
-        return exact(a, tracks[a].body, p[a, 0], b, tracks[b].body, p[b, 0])
+    wrap = (lambda t: f(t % period)) if period else f
 
     g = (np.sqrt(5) - 1) / 2
     x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
-    f1, f2 = f(x1), f(x2)
+    f1, f2 = wrap(x1), wrap(x2)
     for _ in range(REFINE_STEPS):
         if f1 < f2:
             hi, x2, f2 = x2, x1, f1
             x1 = hi - g * (hi - lo)
-            f1 = f(x1)
+            f1 = wrap(x1)
         else:
             lo, x1, f1 = x1, x2, f2
             x2 = lo + g * (hi - lo)
-            f2 = f(x2)
+            f2 = wrap(x2)
     t_best, d_best = (x1, f1) if f1 < f2 else (x2, f2)
     if d_k <= d_best:
         return float(times[k]), d_k
     return float(t_best % period if period else t_best), d_best
-
-
-def interference(scene: Scene, times: np.ndarray, place: np.ndarray) -> dict[str, dict]:
-    """For each upper die: its underside over time, and the highest point of the retimed
-    robot inside the die's footprint (NaN when none is inside).
-
-    Returns:
-        die name -> {"time": [s], "underside": [m], "robot_top": [m]}.
-    """
-    out = {}
-    robot = scene.robot
-    hulls = [(_apply(place[i], scene.tracks[i].body.points)) for i in robot]
-    for i, track in enumerate(scene.tracks):
-        body = track.body
-        if track.role != "upper_die":
-            continue
-        frame = place[i] @ body.local
-        if body.size is None:  # a mesh die: its footprint is its bounding box
-            lo, hi = body.points.min(axis=0), body.points.max(axis=0)
-            half = 0.5 * (hi - lo)
-        else:
-            half = 0.5 * body.size
-        top = np.full(len(times), -np.inf)
-        for pts in hulls:
-            loc = np.matmul(pts - frame[:, None, :3, 3], frame[:, :3, :3])
-            inside = (np.abs(loc[:, :, 0]) <= half[0]) & (np.abs(loc[:, :, 1]) <= half[1])
-            top = np.maximum(top, np.where(inside, pts[:, :, 2], -np.inf).max(axis=1))
-        out[body.name] = {
-            "time": times,
-            "underside": place[i, :, 2, 3],
-            "robot_top": np.where(np.isfinite(top), top, np.nan),
-        }
-    return out
-
-
-def manager_minimum(scene: Scene, times: np.ndarray) -> np.ndarray:
-    """The smallest robot-to-other distance at each time, from python-fcl's broad-phase
-    managers (a dynamic AABB tree for the robot's bodies and one for the others).
-
-    The second method: per sample it moves every object and lets the two trees find the closest
-    pair. Slower in Python than :func:`sweep` (every object is moved at every sample), it serves
-    to cross-check it.
-
-    Returns:
-        shape (len(times),) [m] (0 where bodies touch or overlap).
-    """
-    import fcl
-
-    place = scene.placements(times)
-    objects = [fcl.CollisionObject(t.body.geometry, fcl.Transform()) for t in scene.tracks]
-    robot = fcl.DynamicAABBTreeCollisionManager()
-    robot.registerObjects([objects[i] for i in scene.robot])
-    robot.setup()
-    others = fcl.DynamicAABBTreeCollisionManager()
-    others.registerObjects([objects[i] for i in scene.others])
-    others.setup()
-    out = np.empty(len(times))
-    for k in range(len(times)):
-        for i, track in enumerate(scene.tracks):
-            tf = place[i, k] @ track.body.local
-            objects[i].setTransform(fcl.Transform(tf[:3, :3], tf[:3, 3]))
-        robot.update()
-        others.update()
-        data = fcl.DistanceData(request=fcl.DistanceRequest())
-        robot.distance(others, data, fcl.defaultDistanceCallback)
-        out[k] = max(data.result.min_distance, 0.0)
-    return out

@@ -1,8 +1,10 @@
 """Collision geometry as python-fcl objects: a URDF's collision elements and the dies.
 
 Each :class:`Body` is one collision element: an FCL shape (boxes, cylinders, spheres) or a BVH
-mesh (meshes read with trimesh), its fixed transform in its link's frame, a bounding sphere for
-the sweep's screening, and a few points on its hull for the interference diagram.
+mesh (meshes read with trimesh), its fixed transform in its link's frame, a bounding sphere and
+an oriented bounding box for the sweep's screening, and the points of its hull. A mesh also
+carries its convex hull as an ``fcl.Convex`` (exact distances by GJK; a lower bound of the mesh's
+distance, equal to it where the mesh is convex) and whether it is convex.
 """
 
 from __future__ import annotations
@@ -36,6 +38,10 @@ class Body:
         vertices: a mesh's vertices in its geometry frame [m], (m, 3) (meshes only).
         faces: a mesh's triangles, (k, 3) (meshes only).
         dims: a primitive's dimensions: box size, (radius, length), (radius,) [m].
+        hull: a mesh's convex hull as an ``fcl.Convex`` in the geometry frame (None otherwise).
+        convex: the geometry is convex (primitives; a mesh equal to its hull).
+        box: an oriented bounding box of the body in the link frame: its frame (4, 4) and half
+            extents (3,) [m].
     """
 
     name: str
@@ -50,6 +56,18 @@ class Body:
     vertices: np.ndarray | None = field(repr=False, default=None)
     faces: np.ndarray | None = field(repr=False, default=None)
     dims: tuple | None = None
+    hull: object = field(repr=False, default=None)
+    convex: bool = True
+    box: tuple[np.ndarray, np.ndarray] | None = field(repr=False, default=None)
+
+    @property
+    def geometry_kind(self) -> str:
+        """What the sweep measures this body with: the primitive, the convex mesh's hull, or
+        the hull with the exact mesh near contact."""
+        if self.kind != "mesh":
+            return self.kind
+        n = len(self.faces)
+        return f"convex mesh ({n} triangles)" if self.convex else f"hull + mesh ({n} triangles)"
 
 
 def _box_corners(size) -> np.ndarray:
@@ -97,10 +115,13 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         geometry.beginModel(len(vertices), len(faces))
         geometry.addSubModel(vertices, faces)
         geometry.endModel()
-        hull = mesh.convex_hull.vertices if len(vertices) > 64 else vertices
-        pts = np.asarray(hull, dtype=float)
+        hull_mesh = mesh.convex_hull
+        pts = np.asarray(hull_mesh.vertices if len(vertices) > 64 else vertices, dtype=float)
+        hull, convex = _convex(fcl, hull_mesh), _is_convex(mesh, hull_mesh)
     else:  # pragma: no cover - callers pass known kinds
         raise ValueError(kind)
+    if kind != "mesh":
+        hull, convex = None, True
     pts_link = _transform(pts, local)
     lo, hi = pts_link.min(axis=0), pts_link.max(axis=0)
     center = 0.5 * (lo + hi)
@@ -111,10 +132,59 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         radius = float(np.hypot(dims[0], 0.5 * dims[1]))
     else:
         radius = float(np.linalg.norm(pts_link - center, axis=1).max())
+    box = _oriented_box(kind, dims, local, pts_link)
     dims = None if kind == "mesh" else tuple(float(v) for v in dims)
     return Body(
-        name, link, kind, geometry, local, center, radius, pts_link, size, vertices, faces, dims
+        name,
+        link,
+        kind,
+        geometry,
+        local,
+        center,
+        radius,
+        pts_link,
+        size,
+        vertices,
+        faces,
+        dims,
+        hull,
+        convex,
+        box,
     )
+
+
+def _convex(fcl, hull_mesh):
+    """An ``fcl.Convex`` of a trimesh convex hull."""
+    f = np.asarray(hull_mesh.faces, dtype=np.int64)
+    flat = np.hstack([np.full((len(f), 1), 3), f]).ravel()
+    return fcl.Convex(np.asarray(hull_mesh.vertices, dtype=float), len(f), flat)
+
+
+def _is_convex(mesh, hull_mesh) -> bool:
+    """A closed mesh whose volume is its hull's (to 1e-6): distances to it are its hull's."""
+    return bool(
+        mesh.is_watertight and abs(hull_mesh.volume - mesh.volume) <= 1e-6 * hull_mesh.volume
+    )
+
+
+def _oriented_box(kind: str, dims, local: np.ndarray, pts_link: np.ndarray):
+    """A tight oriented box of the body in the link frame: (frame (4, 4), half extents (3,))."""
+    if kind == "box":
+        return local.copy(), 0.5 * np.asarray(dims, dtype=float)
+    if kind == "cylinder":
+        return local.copy(), np.array([dims[0], dims[0], 0.5 * dims[1]])
+    if kind == "sphere":
+        return local.copy(), np.full(3, float(dims[0]))
+    import trimesh
+
+    to_origin, extents = trimesh.bounds.oriented_bounds(pts_link)
+    frame = np.linalg.inv(to_origin)
+    aligned_lo, aligned_hi = pts_link.min(axis=0), pts_link.max(axis=0)
+    if np.prod(aligned_hi - aligned_lo) <= np.prod(extents):  # the link frame's box is as tight
+        frame = np.eye(4)
+        frame[:3, 3] = 0.5 * (aligned_lo + aligned_hi)
+        extents = aligned_hi - aligned_lo
+    return frame, 0.5 * np.asarray(extents, dtype=float)
 
 
 def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:

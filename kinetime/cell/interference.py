@@ -1,0 +1,68 @@
+"""The interference diagram's data: each upper die's underside over the line period, and the
+highest point of the retimed robot inside the die's footprint (the robot's hull points, placed a
+chunk of samples at a time)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .scene import Scene
+from .screen import place_points
+
+#: Samples placed at once (bounds the memory of the robot's placed hull points).
+CHUNK = 4096
+
+
+def interference(scene: Scene, times: np.ndarray, place: np.ndarray) -> dict[str, dict]:
+    """For each upper die: its underside over time, and the highest point of the retimed
+    robot inside the die's footprint (NaN when none is inside).
+
+    Returns:
+        die name -> {"time": [s], "underside": [m], "robot_top": [m]}.
+    """
+    dies = [i for i, t in enumerate(scene.tracks) if t.role == "upper_die"]
+    tops = np.full((len(dies), len(times)), -np.inf)
+    for s in range(0, len(times), CHUNK):
+        chunk = slice(s, s + CHUNK)
+        tops[:, chunk] = _robot_tops(scene, place[:, chunk], dies)
+    return {
+        scene.tracks[i].body.name: {
+            "time": times,
+            "underside": place[i, :, 2, 3],
+            "robot_top": np.where(np.isfinite(top), top, np.nan),
+        }
+        for i, top in zip(dies, tops, strict=True)
+    }
+
+
+def _footprint(body) -> np.ndarray:
+    """Half extents of a die's footprint in its frame [m], (3,): a box's, or a mesh's bounding
+    box."""
+    if body.size is None:
+        lo, hi = body.points.min(axis=0), body.points.max(axis=0)
+        return 0.5 * (hi - lo)
+    return 0.5 * body.size
+
+
+def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
+    """The highest robot hull point inside each die's footprint at each sample (-inf if none),
+    for placements (n_bodies, c, 4, 4) of a chunk of samples: shape (len(dies), c). Each body's
+    hull is placed only at the samples where its bounding sphere reaches into a footprint."""
+    frames = [place[d] @ scene.tracks[d].body.local for d in dies]
+    halves = [_footprint(scene.tracks[d].body) for d in dies]
+    top = np.full((len(dies), place.shape[1]), -np.inf)
+    for i in scene.robot:
+        body = scene.tracks[i].body
+        centre = place[i, :, :3, :3] @ body.center + place[i, :, :3, 3]
+        for k, (frame, half) in enumerate(zip(frames, halves, strict=True)):
+            # only where the body's bounding sphere reaches into the footprint
+            near = np.abs(np.einsum("ni,nij->nj", centre - frame[:, :3, 3], frame[:, :3, :2]))
+            near = np.nonzero(np.all(near <= half[:2] + body.radius, axis=1))[0]
+            if not len(near):
+                continue
+            pts = place_points(place[i, near], body.points)
+            loc = np.matmul(pts - frame[near, None, :3, 3], frame[near, :3, :2])
+            inside = (np.abs(loc[:, :, 0]) <= half[0]) & (np.abs(loc[:, :, 1]) <= half[1])
+            z = np.where(inside, pts[:, :, 2], -np.inf).max(axis=1)
+            top[k, near] = np.maximum(top[k, near], z)
+    return top
