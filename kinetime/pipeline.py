@@ -290,7 +290,9 @@ def finish(
         scene = build_scene(robot, joint_spline, cell, timing.line_period)
         place = scene.placements(grid)
         clock.lap("scene")
-        swept = sweep(scene, grid, cell.safety_margin, cell.pairs, timing.line_period, place)
+        swept = sweep(
+            scene, grid, cell.safety_margin, cell.pairs, timing.line_period, place, progress=say
+        )
         standards["II"] = standard_two(swept)
         extra["collision"] = collision_report(swept)
         extra["_scene"] = scene
@@ -331,6 +333,8 @@ def collision_report(swept) -> dict:
     return {
         "samples": swept.samples,
         "exact_queries": swept.exact_queries,
+        "mesh_queries": swept.mesh_queries,
+        "geometry": swept.geometry,
         "safety_margin": swept.margin,
         "rules": [
             {"a": r.a, "b": r.b, "margin": r.margin, "exclude": r.exclude, "reason": r.reason}
@@ -345,6 +349,7 @@ def collision_report(swept) -> dict:
                 "margin": p.margin,
                 "excluded": p.excluded,
                 "refined": p.exact,
+                "measured": p.measured,
             }
             for p in swept.pairs
         ],

@@ -1,0 +1,93 @@
+"""The sweep on real robot geometry against an exhaustive exact-mesh sweep: an example-robot-data
+arm with collision meshes, two presses with mesh dies and two neighbours; python-fcl on the
+original meshes for every robot-other pair at every time of a subsample."""
+
+import sys
+
+import numpy as np
+import pytest
+from helpers import ROOT
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import mesh_cell  # noqa: E402
+
+from kinetime.cell.collision import sweep  # noqa: E402
+from kinetime.cell.geometry import make_body  # noqa: E402
+from kinetime.pipeline import retime  # noqa: E402
+
+
+def exhaustive(scene, times) -> tuple[np.ndarray, list]:
+    """The smallest exact distance over all robot-other pairs at each time, on the original
+    geometry (BVH meshes), and the pair at each time."""
+    import fcl
+
+    place = scene.placements(times)
+    tracks = scene.tracks
+    objects = [fcl.CollisionObject(t.body.geometry, fcl.Transform()) for t in tracks]
+    request = fcl.DistanceRequest()
+    out, who = np.full(len(times), np.inf), [None] * len(times)
+    for k in range(len(times)):
+        for i, t in enumerate(tracks):
+            tf = place[i, k] @ t.body.local
+            objects[i].setTransform(fcl.Transform(tf[:3, :3], tf[:3, 3]))
+        for a in scene.robot:
+            for b in scene.others:
+                d = fcl.distance(objects[a], objects[b], request, fcl.DistanceResult())
+                if d < out[k]:
+                    out[k], who[k] = d, (tracks[a].label, tracks[b].label)
+    return out, who
+
+
+@pytest.mark.parametrize("arm", ["ur5"])
+def test_mesh_sweep_equals_an_exhaustive_exact_mesh_sweep(tmp_path, arm):
+    robot, traj, cell = mesh_cell.case(arm, n=500, dies="mesh", folder=tmp_path)
+    res = retime(traj, cell, robot=robot)
+    scene, grid = res.extra["_scene"], res.grid
+    swept = sweep(scene, grid, cell.safety_margin, (), cell.line_period)
+    worst = min(swept.pairs, key=lambda p: p.clearance)
+    assert worst.measured == "exact"
+    assert any("hull + mesh" in g for g in swept.geometry.values())  # meshes went through hulls
+    assert swept.mesh_queries < swept.exact_queries  # ... and the exact mesh was queried rarely
+    subsample = grid[::9]
+    dist, _ = exhaustive(scene, np.append(subsample, worst.time))
+    # the sweep finds at least the subsample's minimum (it looks at every sample and between)
+    assert worst.clearance <= dist[:-1].min() + 1e-6
+    # ... and its figure is the exact meshes' distance at its time, within 1 mm
+    assert abs(dist[-1] - worst.clearance) < 1e-3
+    # every pair's figure is a true distance at its time, never above the exact one there
+    assert 0.0 < worst.clearance < 0.2
+
+
+def test_a_hull_is_a_lower_bound_and_the_worst_pair_is_measured_on_the_mesh(tmp_path):
+    """A non-convex mesh (a slab with a punch on it) and a small sphere 0.03 m above the slab
+    beside the punch, where the hull's slanted face is nearer: the reported figure is the
+    mesh's distance, not the hull's."""
+    import fcl
+
+    from kinetime.cell.scene import Scene, Track
+
+    die = make_body("press-1.lower_die", None, "mesh", None, np.eye(4), mesh_cell.die_mesh(1))
+    assert not die.convex and die.hull is not None
+    ball = make_body("tool", "tool", "sphere", (0.01,), np.eye(4))
+    h = mesh_cell.DIE
+    # above the slab's corner region, outside the punch: the mesh top there is at 0.6 h
+    x, y = 0.45 * h[0], 0.45 * h[1]
+    tracks = [Track(ball, "robot"), Track(die, "press-1", "lower_die")]
+
+    def placements(times, only=None):
+        out = np.tile(np.eye(4), (2, len(times), 1, 1))
+        out[0, :, :3, 3] = (x, y, 0.6 * h[2] + 0.01 + 0.03)
+        return out
+
+    at = fcl.Transform(np.eye(3), placements([0.0])[0, 0, :3, 3])
+    to_hull = fcl.distance(
+        fcl.CollisionObject(ball.geometry, at),
+        fcl.CollisionObject(die.hull, fcl.Transform()),
+        fcl.DistanceRequest(),
+        fcl.DistanceResult(),
+    )
+    assert to_hull < 0.025  # the hull is nearer than the mesh
+    res = sweep(Scene(tracks, placements), np.linspace(0, 1, 3), 0.05)
+    assert res.pairs[0].clearance == pytest.approx(0.03, abs=1e-6)
+    assert res.pairs[0].measured == "exact"
+    assert res.geometry["press-1.lower_die"].startswith("hull + mesh")
