@@ -23,9 +23,9 @@ def run(name: str, dies: str, folder: Path, n: int = 3000) -> tuple[dict, dict]:
     start = time.perf_counter()
     res = retime(traj, cell, robot=robot)
     wall = time.perf_counter() - start
-    return res.seconds | {"wall": wall}, res.standards["II"].figures | {
-        "queries": res.extra["collision"]["exact_queries"]
-    }
+    coll = res.extra["collision"]
+    counts = {"queries": coll["exact_queries"], "mesh_queries": coll["mesh_queries"]}
+    return res.seconds | {"wall": wall}, res.standards["II"].figures | counts
 
 
 def main(names: list[str]) -> None:
@@ -36,7 +36,8 @@ def main(names: list[str]) -> None:
                 stages = ", ".join(f"{k} {v:.2f}" for k, v in sec.items() if v >= 0.01)
                 print(
                     f"{name:6s} {dies:4s} dies: timing.total {sec['total']:.2f} s; min clearance "
-                    f"{fig['min_clearance']:.4f} m {fig['pair']}; {fig['queries']} exact queries"
+                    f"{fig['min_clearance']:.4f} m {fig['pair']}; {fig['queries']} FCL queries "
+                    f"({fig['mesh_queries']} on meshes)"
                     f"\n    {stages}"
                 )
 

@@ -33,6 +33,7 @@ class Arm:
     centre: tuple[float, ...]
     lift: int = 1
     redundant: tuple[str, ...] = ()
+    hold: tuple[str, ...] = ()
 
 
 ARMS = {
@@ -45,6 +46,7 @@ ARMS = {
         (0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8, 0.02, 0.02),
         1,
         ("panda_joint3",),
+        ("panda_finger_joint1", "panda_finger_joint2"),
     ),
 }
 #: Clearance of the dies from the arm's reach [m] (so the minimum clearance is a few cm).
@@ -136,6 +138,7 @@ def case(
         line_period=period,
         tune=False,
         redundant=arm.redundant,
+        hold={name: float(arm.centre[robot.joint_names.index(name)]) for name in arm.hold},
         safety_margin=0.02,
         stations=tuple(stations),
         neighbours=nbs,

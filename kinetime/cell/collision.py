@@ -15,7 +15,6 @@ figure is always on the exact geometry.
 from __future__ import annotations
 
 import fnmatch
-import heapq
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -162,15 +161,26 @@ class _Exact:
 
 
 class _Pair:
-    """One robot-other pair: its bounds, its cached hull distances, the distance at any time."""
+    """One robot-other pair: its bounds, its cached hull distances, the distance at any time.
 
-    def __init__(self, scene, place, exact, a, b, need, bound, slack) -> None:
+    Samples where neither body moved since the previous one form a run with one distance (a
+    static pair is measured once). A hull distance measured at one sample bounds it at the
+    others: it changes by no more than the two bodies move in between (``reach``, the
+    cumulative motion [m], shape (n,))."""
+
+    def __init__(self, scene, place, exact, ab, need, bound, slack, still_motion) -> None:
+        (a, b), (still, motion) = ab, still_motion
         self.scene, self.place, self.exact = scene, place, exact
         self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
+        self.reach = np.concatenate([[0.0], np.cumsum(motion[a] + motion[b])])
         ba, bb = scene.tracks[a].body, scene.tracks[b].body
         self.bodies = (ba, bb)
         self.two_level = not (ba.convex and bb.convex)
         self.hulls: dict[int, float] = {}
+        moved = np.ones(len(bound), dtype=bool)
+        moved[1:] = ~(still[a] & still[b])
+        self.run = np.cumsum(moved) - 1  # run of every sample
+        self.starts = np.append(np.nonzero(moved)[0], len(bound))  # first sample of every run
 
     def distance(self, pa, pb, hull: bool) -> float:
         (ba, bb), a, b = self.bodies, self.a, self.b
@@ -188,35 +198,49 @@ class _Pair:
         """Branch and bound over the samples: the smallest distance, its sample, the distances
         evaluated, and whether the figure is on the exact geometry.
 
-        Samples leave a heap in increasing order of their lower bound (the screen's, then the
-        hull's); a non-convex mesh is queried where its hull is below ``threshold`` [m]. It stops
-        when the next bound exceeds the best found, or margin + NEAR (+ the slack that lets the
-        refinement see every sample around the minimum)."""
-        bound, need, slack, place = self.bound, self.need, self.slack, self.place
+        The run with the lowest lower bound is measured next: first its hull (a non-convex
+        mesh's exact distance follows where the hull is below ``threshold`` [m]); every hull
+        distance raises the bounds of all the other runs by what the bodies cannot move in
+        between. It stops when the lowest bound exceeds the best found, or margin + NEAR (+ the
+        slack that lets the refinement see every sample around the minimum)."""
+        bound, need, slack = self.bound, self.need, self.slack
         cand = np.nonzero(bound <= need + NEAR + slack)[0]
         if not len(cand):
             cand = np.array([int(np.argmin(bound))])
-        heap = list(zip(bound[cand].tolist(), cand.tolist(), [0] * len(cand), strict=True))
-        heapq.heapify(heap)
-        best, best_k, values, on_mesh = np.inf, int(cand[0]), {}, {}
-        while heap:
-            lb, k, level = heapq.heappop(heap)
-            if values and lb > max(min(best, need + NEAR), 0.0) + slack:
+        firsts = self.starts[np.unique(self.run[cand])]
+        low = bound[firsts].astype(float)  # lower bounds of the runs' distances
+        hull_known = np.zeros(len(firsts), dtype=bool)
+        reach = self.reach[firsts]
+        best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
+        while True:
+            i = int(np.argmin(low))
+            if not np.isfinite(low[i]) or (
+                values and low[i] > max(min(best, need + NEAR), 0.0) + slack
+            ):
                 break
-            pa, pb = place[self.a, k], place[self.b, k]
-            if level == 0:
-                if k not in self.hulls:
-                    self.hulls[k] = self.distance(pa, pb, hull=True)
-                d = self.hulls[k]
+            k = int(firsts[i])
+            if not hull_known[i]:
+                d = self._hull(k)
+                low = np.maximum(low, d - np.abs(reach - reach[i]))
+                hull_known[i] = True
                 if self.two_level and d < threshold:
-                    heapq.heappush(heap, (d, k, 1))
+                    low[i] = d
                     continue
             else:
-                d = self.distance(pa, pb, hull=False)
-            values[k], on_mesh[k] = d, level == 1 or not self.two_level
+                d = self.distance(self.place[self.a, k], self.place[self.b, k], hull=False)
+            values.update(dict.fromkeys(range(k, int(self.starts[self.run[k] + 1])), d))
+            on_mesh[k] = not self.two_level or not (self.hulls[int(self.run[k])] >= threshold)
+            low[i] = np.inf
             if d < best:
                 best, best_k = d, k
         return best, best_k, values, on_mesh[best_k]
+
+    def _hull(self, k: int) -> float:
+        """The hull distance at sample k (cached per run)."""
+        r = int(self.run[k])
+        if r not in self.hulls:
+            self.hulls[r] = self.distance(self.place[self.a, k], self.place[self.b, k], hull=True)
+        return self.hulls[r]
 
 
 def sweep(
@@ -250,7 +274,9 @@ def sweep(
     """
     place = scene.placements(times) if place is None else place
     screen, exact, tracks = Screen(scene, place), _Exact(), scene.tracks
-    steps = {i: screen.step(i) for i in range(len(tracks))}
+    motion = {i: screen.motion(i) for i in range(len(tracks))}
+    steps = {i: float(m.max()) if len(m) else 0.0 for i, m in motion.items()}
+    still = {i: np.all(place[i, 1:] == place[i, :-1], axis=(1, 2)) for i in range(len(tracks))}
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     results, pairs = [], {}
     for a in scene.robot:
@@ -264,7 +290,7 @@ def sweep(
             near = np.nonzero(bound < need + NEAR)[0]
             if len(near):
                 bound[near] = screen.fine(a, b, near)
-            pair = _Pair(scene, place, exact, a, b, need, bound, slack)
+            pair = _Pair(scene, place, exact, (a, b), need, bound, slack, (still, motion))
             result = _measure(pair, times, period, need + BAND, _excluded(rule))
             pairs[len(results)] = pair
             results.append(result)

@@ -119,15 +119,16 @@ class Screen:
         d = np.linalg.norm(wa[:, :, None, :] - wb[:, None, :, :], axis=3)
         return np.maximum((d - ra[None, :, None] - rb[None, None, :]).min(axis=(1, 2)), 0.0)
 
-    def step(self, i: int, chunk: int = 8192) -> float:
-        """The farthest any point of body i moves between two samples [m] (its hull points, or
-        its oriented box's corners when those are fewer: the farthest-moving point of a convex
-        set is a corner)."""
+    def motion(self, i: int, chunk: int = 8192) -> np.ndarray:
+        """The farthest any point of body i moves between consecutive samples [m], shape
+        (n - 1,) (from its hull points, or its oriented box's corners when those are fewer: the
+        farthest-moving point of a convex set is a corner). A distance to the body changes by no
+        more than that from one sample to the next."""
         body = self.scene.tracks[i].body
         pts = body.points if len(body.points) <= 24 else box_corners(body)
-        place, best = self.place[i], 0.0
+        place = self.place[i]
+        out = np.zeros(max(len(place) - 1, 0))
         for s in range(0, len(place) - 1, chunk):
             w = place_points(place[s : s + chunk + 1], pts)
-            if len(w) > 1:
-                best = max(best, float(np.linalg.norm(np.diff(w, axis=0), axis=2).max()))
-        return best
+            out[s : s + len(w) - 1] = np.linalg.norm(np.diff(w, axis=0), axis=2).max(axis=1)
+        return out
