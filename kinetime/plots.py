@@ -25,11 +25,6 @@ ROWS = (
 
 def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
     """Draw every figure into ``folder``; returns the files written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     folder = Path(folder)
     units = result.extra.get("units", {})
     robot = result.extra.get("robot")
@@ -43,19 +38,37 @@ def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
         groups.append(("joints", robot["solved"], result.joints))
     written = []
     for tag, names, group in groups:
-        fig = _motion_figure(plt, result, group, names, units, tag)
-        written.append(_save(plt, fig, folder / f"{tag}.png"))
+        fig = _motion_figure(result, group, names, units, tag)
+        written.append(_save(fig, folder / f"{tag}.png"))
     inter = result.extra.get("_interference")
     if inter:
-        written.append(
-            _save(plt, _interference_figure(plt, inter, result), folder / "interference.png")
-        )
+        written.append(_save(_interference_figure(inter), folder / "interference.png"))
     return written
 
 
-def _save(plt, fig, path: Path) -> Path:
+def _figure(width: float, height: float):
+    """A matplotlib Figure on its own Agg canvas (no pyplot state) [inches]."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _few_ticks(ax, x: bool = True) -> None:
+    """Three or four ticks on y, five on x (none where the row has no time labels): making and
+    drawing ticks is most of a figure's time."""
+    from matplotlib.ticker import FormatStrFormatter, MaxNLocator, NullLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(3))
+    ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+    ax.xaxis.set_major_locator(MaxNLocator(5) if x else NullLocator())
+    ax.tick_params(labelsize=7)
+
+
+def _save(fig, path: Path) -> Path:
     write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
-    plt.close(fig)
     return path
 
 
@@ -75,7 +88,7 @@ def _window_times(result: RetimeResult) -> tuple[list, list]:
     return orig, new
 
 
-def _motion_figure(plt, result, group, names, units, tag):
+def _motion_figure(result, group, names, units, tag):
     t = result.timing
     first_enter = t.die_areas[0].enter
     span_orig = t.robot_period + first_enter * t.dt
@@ -83,34 +96,32 @@ def _motion_figure(plt, result, group, names, units, tag):
     t_orig = np.linspace(0, span_orig, 900)
     t_new = np.linspace(0, span_new, 900)
     cols = [group.names.index(n) for n in names]
-    fig, axes = plt.subplots(
-        4, len(names), figsize=(3.6 * len(names) + 1, 9), squeeze=False, sharex="col"
-    )
-    orig_w, new_w = _window_times(result)
+    fig = _figure(3.6 * len(names) + 1, 9)
+    axes = fig.subplots(4, len(names), squeeze=False)
+    _, new_w = _window_times(result)
+    before = [group.before(t_orig, order) for _, order, _ in ROWS]
+    after = [group.after(t_new, order) for _, order, _ in ROWS]
     for c, (name, k) in enumerate(zip(names, cols, strict=True)):
         unit = units.get(name, "")
-        for r, (label, order, suffix) in enumerate(ROWS):
+        for r, (label, _order, suffix) in enumerate(ROWS):
             ax = axes[r, c]
             for a, b in new_w:
                 for shift in (0.0, t.line_period):
                     ax.axvspan(a + shift, b + shift, color="0.9", lw=0)
-            ax.plot(
-                t_orig, group.before(t_orig, order)[:, k], color="tab:red", lw=1.0, label="original"
-            )
-            ax.plot(
-                t_new, group.after(t_new, order)[:, k], color="tab:blue", lw=1.0, label="retimed"
-            )
+            ax.plot(t_orig, before[r][:, k], color="tab:red", lw=1.0, label="original")
+            ax.plot(t_new, after[r][:, k], color="tab:blue", lw=1.0, label="retimed")
             ax.set_xlim(0, max(span_orig, span_new))
             ax.grid(alpha=0.3)
+            _few_ticks(ax, x=r == 3)
             if c == 0:
                 ax.set_ylabel(label)
             if r == 0:
-                ax.set_title(f"{name} [{unit}]" if unit else name)
-            ax.yaxis.set_major_formatter(plt.FormatStrFormatter("%.3g"))
-            ax.annotate(
+                ax.set_title(f"{name} [{unit}]" if unit else name, fontsize=9)
+            ax.text(
+                0.99,
+                0.95,
                 f"{unit}{suffix}",
-                (0.99, 0.95),
-                xycoords="axes fraction",
+                transform=ax.transAxes,
                 ha="right",
                 va="top",
                 fontsize=7,
@@ -133,8 +144,9 @@ def _motion_figure(plt, result, group, names, units, tag):
     return fig
 
 
-def _interference_figure(plt, inter, result):
-    fig, axes = plt.subplots(len(inter), 1, figsize=(10, 3.2 * len(inter)), squeeze=False)
+def _interference_figure(inter):
+    fig = _figure(10, 3.2 * len(inter))
+    axes = fig.subplots(len(inter), 1, squeeze=False)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.45)
     for ax, (name, data) in zip(axes[:, 0], inter.items(), strict=True):
         ax.plot(
@@ -160,6 +172,7 @@ def _interference_figure(plt, inter, result):
         ax.set_title(name)
         ax.set_ylabel("z [m]")
         ax.grid(alpha=0.3)
+        _few_ticks(ax)
         ax.legend(loc="lower right", fontsize=8)
     axes[-1, 0].set_xlabel("line time t [s]")
     fig.suptitle(
