@@ -191,10 +191,8 @@ def _import_stages(collision: bool) -> float:
     start = time.perf_counter()
     import scipy.interpolate  # noqa: F401
 
-    if collision:
+    if collision:  # trimesh loads only for URDFs and dies with meshes
         import fcl  # noqa: F401
-        import trimesh  # noqa: F401
-        import yourdfpy  # noqa: F401
     return time.perf_counter() - start
 
 

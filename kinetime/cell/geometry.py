@@ -188,8 +188,9 @@ def _oriented_box(kind: str, dims, local: np.ndarray, pts_link: np.ndarray):
 
 
 def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:
-    """Every collision element of a URDF, in its link's frame (yourdfpy reads them); read once
-    per file and options, then shared (bodies are not changed after they are made)."""
+    """Every collision element of a URDF, in its link's frame (read from the XML; meshes with
+    trimesh); read once per file and options, then shared (bodies are not changed after they
+    are made)."""
     urdf = Path(urdf).resolve()
     return list(_robot_bodies(urdf, tuple(Path(p) for p in package_dirs), urdf.stat().st_mtime_ns))
 
@@ -201,8 +202,6 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
     Raises:
         RobotError: a mesh file that cannot be found or read.
     """
-    import yourdfpy
-
     urdf = Path(urdf)
     dirs = package_search_dirs(urdf, package_dirs)
 
@@ -225,26 +224,96 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
             raise RobotError(f"collision mesh {fname} not found (looked at {path})", str(urdf))
         return str(path)
 
-    model = yourdfpy.URDF.load(
-        str(urdf), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
-    )
     bodies = []
-    for link in model.robot.links:
-        for i, col in enumerate(link.collisions):
-            name = link.name if len(link.collisions) == 1 else f"{link.name}#{i}"
-            local = col.origin if col.origin is not None else np.eye(4)
-            g = col.geometry
-            if g.box is not None:
-                bodies.append(make_body(name, link.name, "box", g.box.size, local))
-            elif g.cylinder is not None:
-                dims = (g.cylinder.radius, g.cylinder.length)
-                bodies.append(make_body(name, link.name, "cylinder", dims, local))
-            elif g.sphere is not None:
-                bodies.append(make_body(name, link.name, "sphere", (g.sphere.radius,), local))
-            elif g.mesh is not None:
-                mesh = load_mesh(resolve(g.mesh.filename), g.mesh.scale, str(urdf))
-                bodies.append(make_body(name, link.name, "mesh", None, local, mesh))
+    for link, elements in collision_elements(urdf):
+        for i, (local, kind, dims, mesh_file) in enumerate(elements):
+            name = link if len(elements) == 1 else f"{link}#{i}"
+            if kind == "mesh":
+                mesh = load_mesh(resolve(mesh_file), dims, str(urdf))
+                bodies.append(make_body(name, link, "mesh", None, local, mesh))
+            else:
+                bodies.append(make_body(name, link, kind, dims, local))
     return tuple(bodies)
+
+
+def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
+    """The collision elements of every link of a URDF, in file order.
+
+    Returns:
+        (link name, [(origin (4, 4), kind, dims, mesh file or None), ...]) per link; kind is
+        "box" (dims: size), "cylinder" (radius, length), "sphere" (radius,) or "mesh" (dims: the
+        scale, or None).
+
+    Raises:
+        RobotError: XML that does not parse, or a number that does not read.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise RobotError(f"does not read as XML ({exc})", str(urdf)) from None
+    out = []
+    for link in root.findall("link"):
+        elements = []
+        for col in link.findall("collision"):
+            geometry = col.find("geometry")
+            shape = None if geometry is None else next(iter(geometry), None)
+            if shape is None or shape.tag not in ("box", "cylinder", "sphere", "mesh"):
+                continue
+            local = _origin(col.find("origin"), urdf)
+            if shape.tag == "box":
+                dims = _numbers(shape.get("size"), 3, urdf)
+            elif shape.tag == "cylinder":
+                dims = (_number(shape.get("radius"), urdf), _number(shape.get("length"), urdf))
+            elif shape.tag == "sphere":
+                dims = (_number(shape.get("radius"), urdf),)
+            else:
+                scale = shape.get("scale")
+                dims = None if scale is None else _scale(scale, urdf)
+            elements.append((local, shape.tag, dims, shape.get("filename")))
+        out.append((link.get("name"), elements))
+    return out
+
+
+def _origin(element, urdf) -> np.ndarray:
+    """An <origin xyz rpy> as a 4x4 transform (rpy: fixed-axis XYZ, R = Rz Ry Rx)."""
+    out = np.eye(4)
+    if element is None:
+        return out
+    xyz = _numbers(element.get("xyz", "0 0 0"), 3, urdf)
+    r, p, y = _numbers(element.get("rpy", "0 0 0"), 3, urdf)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    out[:3, :3] = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+    out[:3, 3] = xyz
+    return out
+
+
+def _numbers(text, count: int, urdf) -> tuple[float, ...]:
+    values = [_number(v, urdf) for v in (text or "").split()]
+    if len(values) != count:
+        raise RobotError(
+            f"expected {count} numbers in a collision element, read {text!r}", str(urdf)
+        )
+    return tuple(values)
+
+
+def _number(text, urdf) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise RobotError(
+            f"a collision element has {text!r} where a number is needed", str(urdf)
+        ) from None
+
+
+def _scale(text: str, urdf):
+    values = [_number(v, urdf) for v in text.split()]
+    return values[0] if len(values) == 1 else np.array(values)
 
 
 def load_mesh(path: str | Path, scale=None, source: str | None = None):

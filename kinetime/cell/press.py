@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 
 @dataclass(frozen=True)
@@ -63,6 +62,8 @@ class TablePress:
 
     def underside(self, t: np.ndarray, line_period: float) -> np.ndarray:
         """z_ud(t) [m], from the periodic spline of the table."""
+        from scipy.interpolate import CubicSpline
+
         t = np.asarray(t, dtype=float)
         if self.angles_deg is not None:
             x = np.asarray(self.angles_deg, dtype=float)
