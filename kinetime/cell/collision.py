@@ -278,29 +278,38 @@ def sweep(
     steps = {i: float(m.max()) if len(m) else 0.0 for i, m in motion.items()}
     still = {i: np.all(place[i, 1:] == place[i, :-1], axis=(1, 2)) for i in range(len(tracks))}
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
+    context = (scene, place, exact, screen, (still, motion))
     results, pairs = [], {}
     for a in scene.robot:
         coarse = screen.coarse(a, scene.others)
         for row, b in enumerate(scene.others):
-            ta, tb = tracks[a], tracks[b]
-            rule = pair_rule(ta.label, tb.label, rules)
+            rule = pair_rule(tracks[a].label, tracks[b].label, rules)
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
-            slack = steps[a] + steps[b]
-            bound = coarse[row]
-            near = np.nonzero(bound < need + NEAR)[0]
-            if len(near):
-                bound[near] = screen.fine(a, b, near)
-            pair = _Pair(scene, place, exact, (a, b), need, bound, slack, (still, motion))
+            key = (a, b, need, steps[a] + steps[b])
+            pair = _make_pair(context, key, coarse[row])
             result = _measure(pair, times, period, need + BAND, _excluded(rule))
-            pairs[len(results)] = pair
+            if result.measured != "exact":  # kept to be measured again if it is the worst
+                pairs[len(results)] = key
             results.append(result)
             clock.tick(exact)
-    _exact_worst(results, pairs, times, period)
+    _exact_worst(results, lambda i: _make_pair(context, pairs[i]), times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in tracks}
     return SweepResult(
         results, len(times), exact.count, margin, tuple(rules), exact.mesh_count, geometry
     )
+
+
+def _make_pair(context, key, coarse: np.ndarray | None = None) -> _Pair:
+    """A pair's bounds at every sample (coarse, then the chains where the coarse bound comes
+    within margin + NEAR) and its search state."""
+    scene, place, exact, screen, still_motion = context
+    a, b, need, slack = key
+    bound = screen.coarse(a, [b])[0] if coarse is None else coarse
+    near = np.nonzero(bound < need + NEAR)[0]
+    if len(near):
+        bound[near] = screen.fine(a, b, near)
+    return _Pair(scene, place, exact, (a, b), need, bound, slack, still_motion)
 
 
 def _measure(pair: _Pair, times, period, threshold: float, excluded: bool) -> PairResult:
@@ -318,8 +327,9 @@ def _measure(pair: _Pair, times, period, threshold: float, excluded: bool) -> Pa
     return PairResult(ta.label, tb.label, d_best, t_best, pair.need, excluded, refined, measured)
 
 
-def _exact_worst(results: list[PairResult], pairs: dict[int, _Pair], times, period) -> None:
-    """Measure on the exact meshes every pair whose hull figure is (still) the worst."""
+def _exact_worst(results: list[PairResult], pair: Callable[[int], _Pair], times, period) -> None:
+    """Measure on the exact meshes every pair whose hull figure is (still) the worst (``pair(i)``
+    rebuilds the search state of ``results[i]``)."""
     while True:
         checked = [i for i, p in enumerate(results) if not p.excluded]
         if not checked:
@@ -327,7 +337,7 @@ def _exact_worst(results: list[PairResult], pairs: dict[int, _Pair], times, peri
         i = min(checked, key=lambda i: results[i].clearance - results[i].margin)
         if results[i].measured == "exact":
             return
-        results[i] = _measure(pairs[i], times, period, np.inf, results[i].excluded)
+        results[i] = _measure(pair(i), times, period, np.inf, results[i].excluded)
 
 
 class _Progress:

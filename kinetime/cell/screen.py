@@ -19,11 +19,26 @@ CHAIN = 8
 
 
 def place_points(place: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (k, 3) in a frame placed at (n, 4, 4) -> world (n, k, 3), one matrix product."""
-    n, k = len(place), len(points)
-    rot = place[:, :3, :3].reshape(3 * n, 3)
-    world = (rot @ points.T).reshape(n, 3, k).transpose(0, 2, 1)
-    return world + place[:, None, :3, 3]
+    """Points (k, 3) in a frame placed at (n, 4, 4) -> world (n, k, 3).
+
+    Three broadcast multiply-adds, no BLAS call (a threaded BLAS on a loaded machine costs
+    milliseconds per call)."""
+    rot = place[:, None, :3, :3]  # (n, 1, 3, 3)
+    out = place[:, None, :3, 3] + rot[..., 0] * points[None, :, 0, None]
+    out += rot[..., 1] * points[None, :, 1, None]
+    out += rot[..., 2] * points[None, :, 2, None]
+    return out
+
+
+def to_frame(rel: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """World offsets (n, k, 3) into frames of rotation (3, 3) or (n, 3, 3): ``rel @ rot``
+    per sample, without BLAS."""
+    r = rot[None, None] if rot.ndim == 2 else rot[:, None]  # (., 1, 3, 3)
+    return (
+        rel[..., 0, None] * r[..., 0, :]
+        + rel[..., 1, None] * r[..., 1, :]
+        + (rel[..., 2, None] * r[..., 2, :])
+    )
 
 
 def cover_spheres(body: Body) -> tuple[np.ndarray, np.ndarray]:
@@ -64,10 +79,8 @@ class BoxFrames:
         """Distance from world points (n, k, 3) (at ``samples``, default all) -> (n, k) [m]."""
         t = self.t if samples is None else self.t[samples]
         rel = points - t[:, None, :]
-        if self.rot.ndim == 2:
-            loc = rel @ self.rot
-        else:
-            loc = np.matmul(rel, self.rot if samples is None else self.rot[samples])
+        rot = self.rot if self.rot.ndim == 2 or samples is None else self.rot[samples]
+        loc = to_frame(rel, rot)
         return np.linalg.norm(np.maximum(np.abs(loc) - self.half, 0.0), axis=2)
 
 
