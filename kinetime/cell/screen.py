@@ -19,26 +19,22 @@ CHAIN = 8
 
 
 def place_points(place: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (k, 3) in a frame placed at (n, 4, 4) -> world (n, k, 3).
+    """Points (k, 3) in a frame placed at (n, 4, 4) -> world (n, k, 3) (a view of
+    :func:`placed_components`)."""
+    return placed_components(place, points).transpose(2, 0, 1)
 
-    Three broadcast multiply-adds, no BLAS call (a threaded BLAS on a loaded machine costs
-    milliseconds per call)."""
-    rot = place[:, None, :3, :3]  # (n, 1, 3, 3)
-    out = place[:, None, :3, 3] + rot[..., 0] * points[None, :, 0, None]
-    out += rot[..., 1] * points[None, :, 1, None]
-    out += rot[..., 2] * points[None, :, 2, None]
+
+def placed_components(place: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (k, 3) in a frame placed at (n, 4, 4) -> world, shape (k, 3, n): each component a
+    run over the samples, computed by multiply-adds along them (no BLAS call: a threaded BLAS
+    on a loaded machine costs milliseconds per call)."""
+    rot = np.ascontiguousarray(place[:, :3, :3].transpose(1, 2, 0))  # (3, 3, n)
+    out = np.empty((len(points), 3, len(place)))
+    for i in range(3):
+        out[:, i] = place[None, :, i, 3] + points[:, 0, None] * rot[i, 0]
+        out[:, i] += points[:, 1, None] * rot[i, 1]
+        out[:, i] += points[:, 2, None] * rot[i, 2]
     return out
-
-
-def to_frame(rel: np.ndarray, rot: np.ndarray) -> np.ndarray:
-    """World offsets (n, k, 3) into frames of rotation (3, 3) or (n, 3, 3): ``rel @ rot``
-    per sample, without BLAS."""
-    r = rot[None, None] if rot.ndim == 2 else rot[:, None]  # (., 1, 3, 3)
-    return (
-        rel[..., 0, None] * r[..., 0, :]
-        + rel[..., 1, None] * r[..., 1, :]
-        + (rel[..., 2, None] * r[..., 2, :])
-    )
 
 
 def cover_spheres(body: Body) -> tuple[np.ndarray, np.ndarray]:
@@ -65,23 +61,33 @@ def box_corners(body: Body) -> np.ndarray:
 
 
 class BoxFrames:
-    """A die's oriented box over the samples: centres (n, 3) and one rotation (3, 3) when it
-    only translates (the upper dies move up and down), else rotations (n, 3, 3)."""
+    """A die's oriented box over the samples, component-major: centres (3, n) and one rotation
+    (3, 3) when it only translates (the upper dies move up and down), else rotations (3, 3, n)."""
 
     def __init__(self, place: np.ndarray, body: Body) -> None:
         frame_local, self.half = body.box
         frame = place @ frame_local
-        self.t = frame[:, :3, 3]
+        self.t = np.ascontiguousarray(frame[:, :3, 3].T)
         rot = frame[:, :3, :3]
-        self.rot = rot[0] if np.all(rot == rot[:1]) else rot
+        if np.all(rot == rot[:1]):
+            self.rot = rot[0]
+        else:
+            self.rot = np.ascontiguousarray(rot.transpose(1, 2, 0))
 
     def distance(self, points: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
-        """Distance from world points (n, k, 3) (at ``samples``, default all) -> (n, k) [m]."""
-        t = self.t if samples is None else self.t[samples]
-        rel = points - t[:, None, :]
-        rot = self.rot if self.rot.ndim == 2 or samples is None else self.rot[samples]
-        loc = to_frame(rel, rot)
-        return np.linalg.norm(np.maximum(np.abs(loc) - self.half, 0.0), axis=2)
+        """Distance [m] from world points given by component, (k, 3, m) at ``samples`` (default
+        all), to the box -> (k, m)."""
+        t = self.t if samples is None else self.t[:, samples]
+        rot = self.rot
+        if rot.ndim == 3 and samples is not None:
+            rot = rot[:, :, samples]
+        rel = [points[:, i] - t[i] for i in range(3)]
+        total = np.zeros(points.shape[::2])
+        for j in range(3):
+            loc = rel[0] * rot[0, j] + rel[1] * rot[1, j] + rel[2] * rot[2, j]
+            excess = np.maximum(np.abs(loc) - self.half[j], 0.0)
+            total += excess * excess
+        return np.sqrt(total)
 
 
 class Screen:
@@ -96,8 +102,8 @@ class Screen:
         self.scene, self.place = scene, place
         tracks = scene.tracks
         self.covers = {i: cover_spheres(t.body) for i, t in enumerate(tracks)}
-        self.centers = np.stack(
-            [place_points(place[i], t.body.center[None, :])[:, 0] for i, t in enumerate(tracks)]
+        self.centers = np.stack(  # (n_bodies, 3, n)
+            [placed_components(place[i], t.body.center[None, :])[0] for i, t in enumerate(tracks)]
         )
         self.radii = np.array([t.body.radius for t in tracks])
         self.boxes = {
@@ -109,28 +115,30 @@ class Screen:
     def coarse(self, a: int, others: list[int]) -> np.ndarray:
         """Bounds of body ``a`` against each of ``others`` at every sample, (len(others), n)."""
         ca = self.centers[a]
-        out = np.empty((len(others), len(ca)))
+        out = np.empty((len(others), ca.shape[1]))
         spheres = [j for j, b in enumerate(others) if b not in self.boxes]
         if spheres:
             idx = [others[j] for j in spheres]
-            d = np.linalg.norm(self.centers[idx] - ca[None], axis=2)
+            diff = self.centers[idx] - ca[None]
+            d = np.sqrt(np.einsum("bin,bin->bn", diff, diff))
             out[spheres] = d - self.radii[idx][:, None]
         for j, b in enumerate(others):
             if b in self.boxes:
-                out[j] = self.boxes[b].distance(ca[:, None, :])[:, 0]
+                out[j] = self.boxes[b].distance(ca[None])[0]
         return np.maximum(out - self.radii[a], 0.0)
 
     def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
         """Bounds from the sphere chains (a die's box) at the given samples, (len(samples),)."""
         ca, ra = self.covers[a]
-        wa = place_points(self.place[a, samples], ca)
+        wa = placed_components(self.place[a, samples], ca)  # (ka, 3, m)
         if b in self.boxes:
-            d = self.boxes[b].distance(wa, samples) - ra[None, :]
-            return np.maximum(d.min(axis=1), 0.0)
+            d = self.boxes[b].distance(wa, samples) - ra[:, None]
+            return np.maximum(d.min(axis=0), 0.0)
         cb, rb = self.covers[b]
-        wb = place_points(self.place[b, samples], cb)
-        d = np.linalg.norm(wa[:, :, None, :] - wb[:, None, :, :], axis=3)
-        return np.maximum((d - ra[None, :, None] - rb[None, None, :]).min(axis=(1, 2)), 0.0)
+        wb = placed_components(self.place[b, samples], cb)  # (kb, 3, m)
+        diff = wa[:, None] - wb[None]  # (ka, kb, 3, m)
+        d = np.sqrt(np.einsum("abim,abim->abm", diff, diff))
+        return np.maximum((d - ra[:, None, None] - rb[None, :, None]).min(axis=(0, 1)), 0.0)
 
     def motion(self, i: int, chunk: int = 8192) -> np.ndarray:
         """The farthest any point of body i moves between consecutive samples [m], shape
@@ -142,6 +150,7 @@ class Screen:
         place = self.place[i]
         out = np.zeros(max(len(place) - 1, 0))
         for s in range(0, len(place) - 1, chunk):
-            w = place_points(place[s : s + chunk + 1], pts)
-            out[s : s + len(w) - 1] = np.linalg.norm(np.diff(w, axis=0), axis=2).max(axis=1)
+            w = placed_components(place[s : s + chunk + 1], pts)  # (k, 3, c)
+            step = np.diff(w, axis=2)
+            out[s : s + w.shape[2] - 1] = np.sqrt(np.einsum("kjc,kjc->kc", step, step)).max(axis=0)
         return out
