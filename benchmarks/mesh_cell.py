@@ -159,15 +159,15 @@ def _die(name: str, dies: str, folder: Path | None, pose: Pose, moving: bool) ->
 
 
 def die_mesh(subdivisions: int = 3):
-    """A die of a few thousand triangles: a slab of the box die's size, a punch on its top
-    (on its underside for an upper die it hangs below; here it is inside the box's outline)."""
+    """A die of a few thousand triangles (3840 by default): a slab of the box die's size with a
+    punch on its top, inside the box's outline (not convex). Each subdivision quadruples the
+    triangles."""
     import trimesh
 
     slab = trimesh.creation.box((DIE[0], DIE[1], 0.6 * DIE[2]))
     slab.apply_translation((0, 0, 0.3 * DIE[2]))
     punch = trimesh.creation.box((0.5 * DIE[0], 0.6 * DIE[1], 0.4 * DIE[2]))
     punch.apply_translation((0, 0, 0.8 * DIE[2]))
-    mesh = trimesh.util.concatenate([slab, punch])
     for _ in range(subdivisions):
-        mesh = mesh.subdivide()
-    return mesh
+        slab, punch = slab.subdivide(), punch.subdivide()
+    return trimesh.util.concatenate([slab.subdivide(), punch])

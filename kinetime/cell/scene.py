@@ -20,6 +20,9 @@ from ..spline import PeriodicSpline
 from .geometry import Body, robot_bodies, solid_body
 from .model import Cell
 
+#: Samples placed at once (the kinematics' temporaries grow with it).
+CHUNK = 8192
+
 
 @dataclass(frozen=True)
 class Track:
@@ -125,9 +128,12 @@ def build_scene(
             if not wanted:
                 continue
             unique = list(dict.fromkeys(links[k] for k in wanted))
-            placed = who.link_placements(joints((times + shift) % line_period), unique)
-            for k in wanted:
-                out[ids[k]] = placed[unique.index(links[k])]
+            for s in range(0, len(times), CHUNK):  # bounded temporaries of the kinematics
+                span = slice(s, s + CHUNK)
+                values = joints((times[span] + shift) % line_period)
+                placed = who.link_placements(values, unique)
+                for k in wanted:
+                    out[ids[k], span] = placed[unique.index(links[k])]
         for i, pose in static:
             if only is None or i in only:
                 out[i] = pose
