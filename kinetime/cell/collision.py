@@ -279,19 +279,21 @@ def sweep(
     still = {i: np.all(place[i, 1:] == place[i, :-1], axis=(1, 2)) for i in range(len(tracks))}
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     context = (scene, place, exact, screen, (still, motion))
-    results, pairs = [], {}
-    for a in scene.robot:
-        coarse = screen.coarse(a, scene.others)
-        for row, b in enumerate(scene.others):
+    found: dict[tuple[int, int], PairResult] = {}
+    pairs = {}
+    for b in scene.others:  # one other body at a time: its box frames, then every robot body
+        for a in scene.robot:
             rule = pair_rule(tracks[a].label, tracks[b].label, rules)
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
             key = (a, b, need, steps[a] + steps[b])
-            pair = _make_pair(context, key, coarse[row])
-            result = _measure(pair, times, period, need + BAND, _excluded(rule))
-            if result.measured != "exact":  # kept to be measured again if it is the worst
-                pairs[len(results)] = key
-            results.append(result)
+            pair = _make_pair(context, key)
+            found[a, b] = _measure(pair, times, period, need + BAND, _excluded(rule))
+            if found[a, b].measured != "exact":  # kept to be measured again if it is the worst
+                pairs[a, b] = key
             clock.tick(exact)
+    order = [(a, b) for a in scene.robot for b in scene.others]
+    results = [found[ab] for ab in order]
+    pairs = {order.index(ab): key for ab, key in pairs.items()}
     _exact_worst(results, lambda i: _make_pair(context, pairs[i]), times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in tracks}

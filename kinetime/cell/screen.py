@@ -106,33 +106,41 @@ class Screen:
             [placed_components(place[i], t.body.center[None, :])[0] for i, t in enumerate(tracks)]
         )
         self.radii = np.array([t.body.radius for t in tracks])
-        self.boxes = {
-            i: BoxFrames(place[i], tracks[i].body)
+        self.boxed = {
+            i
             for i in scene.others
             if tracks[i].role in ("lower_die", "upper_die") or tracks[i].body.kind == "box"
         }
+        self._box: tuple[int, BoxFrames] | None = None  # the last one made
+
+    def box(self, i: int) -> BoxFrames:
+        """Body i's box over the samples (the last one made is kept: the sweep takes the other
+        bodies one at a time, so at most one box's frames are in memory)."""
+        if self._box is None or self._box[0] != i:
+            self._box = (i, BoxFrames(self.place[i], self.scene.tracks[i].body))
+        return self._box[1]
 
     def coarse(self, a: int, others: list[int]) -> np.ndarray:
         """Bounds of body ``a`` against each of ``others`` at every sample, (len(others), n)."""
         ca = self.centers[a]
         out = np.empty((len(others), ca.shape[1]))
-        spheres = [j for j, b in enumerate(others) if b not in self.boxes]
+        spheres = [j for j, b in enumerate(others) if b not in self.boxed]
         if spheres:
             idx = [others[j] for j in spheres]
             diff = self.centers[idx] - ca[None]
             d = np.sqrt(np.einsum("bin,bin->bn", diff, diff))
             out[spheres] = d - self.radii[idx][:, None]
         for j, b in enumerate(others):
-            if b in self.boxes:
-                out[j] = self.boxes[b].distance(ca[None])[0]
+            if b in self.boxed:
+                out[j] = self.box(b).distance(ca[None])[0]
         return np.maximum(out - self.radii[a], 0.0)
 
     def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
         """Bounds from the sphere chains (a die's box) at the given samples, (len(samples),)."""
         ca, ra = self.covers[a]
         wa = placed_components(self.place[a, samples], ca)  # (ka, 3, m)
-        if b in self.boxes:
-            d = self.boxes[b].distance(wa, samples) - ra[:, None]
+        if b in self.boxed:
+            d = self.box(b).distance(wa, samples) - ra[:, None]
             return np.maximum(d.min(axis=0), 0.0)
         cb, rb = self.covers[b]
         wb = placed_components(self.place[b, samples], cb)  # (kb, 3, m)
