@@ -23,7 +23,7 @@ main(["retime", "robots/feeder5.urdf", "examples/feeder5/traj.csv", "--dt", sys.
       "--out", sys.argv[2], "-q", "--no-plots"])
 doc = json.load(open(sys.argv[2] + "/report.json"))
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps({"timing": doc["timing"], "rss": rss, "samples": doc["period"]["samples"],
+print(json.dumps({"timing": doc["timing"], "rss": rss, "samples": doc["collision"]["samples"],
                   "clearance": doc["standards"]["II"]["min_clearance"]}))
 """
 
@@ -31,6 +31,7 @@ ARM = """
 import json, resource, sys
 sys.path.insert(0, "benchmarks")
 import mesh_cell
+from pathlib import Path
 from kinetime.pipeline import retime
 robot, traj, cell = mesh_cell.case("ur5", int(sys.argv[1]), sys.argv[2], Path(sys.argv[3]),
                                    int(sys.argv[4]))

@@ -222,3 +222,36 @@ def test_sweep_agrees_with_fcls_broad_phase_managers():
     by_managers = manager_minimum(scene, res.grid).min()
     assert closest <= by_managers + 1e-9  # the sweep also looks between samples
     assert by_managers - closest < 2e-3  # ... and finds the same closest approach
+
+
+def test_interference_diagram_equals_a_per_sample_reading_of_the_hulls():
+    """The highest robot hull point inside each upper die's footprint, sample by sample in plain
+    numpy, against the chunked and screened diagram data."""
+    from kinetime.cell.reader import read_cell
+    from kinetime.pipeline import retime
+    from kinetime.trajectory import read_trajectory
+
+    example = ROOT / "examples" / "feeder5"
+    cell = read_cell(example / "cell.toml")
+    res = retime(read_trajectory(example / "traj.csv"), cell, robot=Robot(FEEDER5), tune=False)
+    scene, inter = res.extra["_scene"], res.extra["_interference"]
+    ks = np.arange(0, len(res.grid), 37)
+    place = scene.placements(res.grid[ks])
+    for i, track in enumerate(scene.tracks):
+        if track.role != "upper_die":
+            continue
+        half = 0.5 * track.body.size
+        expected = np.full(len(ks), np.nan)
+        for n in range(len(ks)):
+            frame = place[i, n] @ track.body.local
+            for j in scene.robot:
+                body = scene.tracks[j].body
+                pts = body.points @ place[j, n, :3, :3].T + place[j, n, :3, 3]
+                loc = (pts - frame[:3, 3]) @ frame[:3, :3]
+                inside = np.all(np.abs(loc[:, :2]) <= half[:2], axis=1)
+                if inside.any():
+                    expected[n] = np.nanmax([expected[n], pts[inside, 2].max()])
+        got = inter[track.body.name]["robot_top"][ks]
+        assert np.array_equal(np.isnan(got), np.isnan(expected))
+        assert np.nanmax(np.abs(got - expected)) < 1e-12
+        assert np.isfinite(expected).sum() > 5  # the robot does reach under the die

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .scene import Scene
-from .screen import place_points
+from .screen import placed_components
 
 #: Samples placed at once (bounds the memory of the robot's placed hull points).
 CHUNK = 4096
@@ -60,9 +60,12 @@ def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
             near = np.nonzero(np.all(near <= half[:2] + body.radius, axis=1))[0]
             if not len(near):
                 continue
-            pts = place_points(place[i, near], body.points)
-            loc = np.matmul(pts - frame[near, None, :3, 3], frame[near, :3, :2])
-            inside = (np.abs(loc[:, :, 0]) <= half[0]) & (np.abs(loc[:, :, 1]) <= half[1])
-            z = np.where(inside, pts[:, :, 2], -np.inf).max(axis=1)
+            pts = placed_components(place[i, near], body.points)  # (k, 3, m)
+            rel = [pts[:, j] - frame[near, j, 3] for j in range(3)]
+            rot = frame[near, :3, :2]
+            loc_x = rel[0] * rot[:, 0, 0] + rel[1] * rot[:, 1, 0] + rel[2] * rot[:, 2, 0]
+            loc_y = rel[0] * rot[:, 0, 1] + rel[1] * rot[:, 1, 1] + rel[2] * rot[:, 2, 1]
+            inside = (np.abs(loc_x) <= half[0]) & (np.abs(loc_y) <= half[1])
+            z = np.where(inside, pts[:, 2], -np.inf).max(axis=0)
             top[k, near] = np.maximum(top[k, near], z)
     return top
