@@ -20,12 +20,12 @@ from kinetime.pipeline import retime
 
 def run(name: str, dies: str, folder: Path, n: int = 3000) -> tuple[dict, dict]:
     robot, traj, cell = mesh_cell.case(name, n, dies, folder)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = retime(traj, cell, robot=robot)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     coll = res.extra["collision"]
     counts = {"queries": coll["exact_queries"], "mesh_queries": coll["mesh_queries"]}
-    return res.seconds | {"wall": wall}, res.standards["II"].figures | counts
+    return res.seconds | {"wall": wall, "cpu": cpu}, res.standards["II"].figures | counts
 
 
 def main(names: list[str]) -> None:

@@ -9,6 +9,7 @@ distance, equal to it where the mesh is convex) and whether it is convex.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -336,9 +337,18 @@ def solid_body(solid: Solid, moving: bool = False) -> Body:
     """A die as a body. A box's frame is its centre; a moving (upper) box's frame is its
     underside's centre, so its placement's z is the press's underside height."""
     if solid.mesh is not None:
-        mesh = load_mesh(solid.mesh, solid.scale, str(solid.mesh))
-        return make_body(solid.name, None, "mesh", None, np.eye(4), mesh)
+        path = Path(solid.mesh).resolve()
+        body = _mesh_die(path, float(solid.scale), path.stat().st_mtime_ns)
+        return dataclasses.replace(body, name=solid.name)
     local = np.eye(4)
     if moving:
         local[2, 3] = 0.5 * solid.size[2]
     return make_body(solid.name, None, "box", solid.size, local)
+
+
+@functools.lru_cache(maxsize=16)
+def _mesh_die(path: Path, scale: float, _mtime: int) -> Body:
+    """A mesh die's body (its hull, oriented box and BVH made once per file: dies of a line
+    often share one mesh); named by the caller."""
+    mesh = load_mesh(path, scale, str(path))
+    return make_body("", None, "mesh", None, np.eye(4), mesh)
