@@ -24,7 +24,7 @@ def run(name: str, dies: str, folder: Path, n: int = 3000) -> tuple[dict, dict]:
     res = retime(traj, cell, robot=robot)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     coll = res.extra["collision"]
-    counts = {"queries": coll["exact_queries"], "mesh_queries": coll["mesh_queries"]}
+    counts = {"queries": coll["exact_queries"], "mesh_queries": coll.get("mesh_queries", "-")}
     return res.seconds | {"wall": wall, "cpu": cpu}, res.standards["II"].figures | counts
 
 
