@@ -155,10 +155,8 @@ def _import_stages(collision: bool) -> float:
     start = time.perf_counter()
     import scipy.interpolate  # noqa: F401
 
-    if collision:
+    if collision:  # trimesh loads only for URDFs and dies with meshes
         import fcl  # noqa: F401
-        import trimesh  # noqa: F401
-        import yourdfpy  # noqa: F401
     return time.perf_counter() - start
 
 
@@ -198,7 +196,7 @@ def finish(
     clock.lap("metrics")
     collision = None
     if robot is not None and (cell.stations or cell.neighbours):
-        collision = check_clearance(robot, joint_spline, cell, timing.line_period, grid, clock)
+        collision = check_clearance(robot, joint_spline, cell, timing.line_period, grid, clock, say)
         standards["II"] = standard_two(collision.sweep)
         say(f"collision sweep: {collision.sweep.exact_queries} exact distance queries")
     phases = find_press_phases(problem, timing, cell, collision)
@@ -324,16 +322,17 @@ def check_clearance(
     line_period: float,
     grid: np.ndarray,
     clock: _Clock,
+    say: Say = lambda _m: None,
 ) -> CollisionCheck:
     """Standard II's sweep: the scene over one line period, every body pair's closest
-    approach, and the interference diagram's data."""
+    approach, and the interference diagram's data (``say`` hears of a long sweep)."""
     from .cell.collision import interference, sweep
     from .cell.scene import build_scene
 
     scene = build_scene(robot, joints, cell, line_period)
     place = scene.placements(grid)
     clock.lap("scene")
-    swept = sweep(scene, grid, cell.safety_margin, cell.pairs, line_period, place)
+    swept = sweep(scene, grid, cell.safety_margin, cell.pairs, line_period, place, progress=say)
     clock.lap("collision")
     data = interference(scene, grid, place)
     clock.lap("interference")

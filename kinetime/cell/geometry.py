@@ -1,12 +1,15 @@
 """Collision geometry as python-fcl objects: a URDF's collision elements and the dies.
 
 Each :class:`Body` is one collision element: an FCL shape (boxes, cylinders, spheres) or a BVH
-mesh (meshes read with trimesh), its fixed transform in its link's frame, a bounding sphere for
-the sweep's screening, and a few points on its hull for the interference diagram.
+mesh (meshes read with trimesh), its fixed transform in its link's frame, a bounding sphere and
+an oriented bounding box for the sweep's screening, and the points of its hull. A mesh also
+carries its convex hull as an ``fcl.Convex`` (exact distances by GJK; a lower bound of the mesh's
+distance, equal to it where the mesh is convex) and whether it is convex.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +39,10 @@ class Body:
         vertices: a mesh's vertices in its geometry frame [m], (m, 3) (meshes only).
         faces: a mesh's triangles, (k, 3) (meshes only).
         dims: a primitive's dimensions: box size, (radius, length), (radius,) [m].
+        hull: a mesh's convex hull as an ``fcl.Convex`` in the geometry frame (None otherwise).
+        convex: the geometry is convex (primitives; a mesh equal to its hull).
+        box: an oriented bounding box of the body in the link frame: its frame (4, 4) and half
+            extents (3,) [m].
     """
 
     name: str
@@ -50,6 +57,18 @@ class Body:
     vertices: np.ndarray | None = field(repr=False, default=None)
     faces: np.ndarray | None = field(repr=False, default=None)
     dims: tuple | None = None
+    hull: object = field(repr=False, default=None)
+    convex: bool = True
+    box: tuple[np.ndarray, np.ndarray] | None = field(repr=False, default=None)
+
+    @property
+    def geometry_kind(self) -> str:
+        """What the sweep measures this body with: the primitive, the convex mesh's hull, or
+        the hull with the exact mesh near contact."""
+        if self.kind != "mesh":
+            return self.kind
+        n = len(self.faces)
+        return f"convex mesh ({n} triangles)" if self.convex else f"hull + mesh ({n} triangles)"
 
 
 def _box_corners(size) -> np.ndarray:
@@ -97,10 +116,13 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         geometry.beginModel(len(vertices), len(faces))
         geometry.addSubModel(vertices, faces)
         geometry.endModel()
-        hull = mesh.convex_hull.vertices if len(vertices) > 64 else vertices
-        pts = np.asarray(hull, dtype=float)
+        hull_mesh = mesh.convex_hull
+        pts = np.asarray(hull_mesh.vertices if len(vertices) > 64 else vertices, dtype=float)
+        hull, convex = _convex(fcl, hull_mesh), _is_convex(mesh, hull_mesh)
     else:  # pragma: no cover - callers pass known kinds
         raise ValueError(kind)
+    if kind != "mesh":
+        hull, convex = None, True
     pts_link = _transform(pts, local)
     lo, hi = pts_link.min(axis=0), pts_link.max(axis=0)
     center = 0.5 * (lo + hi)
@@ -111,15 +133,65 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         radius = float(np.hypot(dims[0], 0.5 * dims[1]))
     else:
         radius = float(np.linalg.norm(pts_link - center, axis=1).max())
+    box = _oriented_box(kind, dims, local, pts_link)
     dims = None if kind == "mesh" else tuple(float(v) for v in dims)
     return Body(
-        name, link, kind, geometry, local, center, radius, pts_link, size, vertices, faces, dims
+        name,
+        link,
+        kind,
+        geometry,
+        local,
+        center,
+        radius,
+        pts_link,
+        size,
+        vertices,
+        faces,
+        dims,
+        hull,
+        convex,
+        box,
     )
 
 
+def _convex(fcl, hull_mesh):
+    """An ``fcl.Convex`` of a trimesh convex hull."""
+    f = np.asarray(hull_mesh.faces, dtype=np.int64)
+    flat = np.hstack([np.full((len(f), 1), 3), f]).ravel()
+    return fcl.Convex(np.asarray(hull_mesh.vertices, dtype=float), len(f), flat)
+
+
+def _is_convex(mesh, hull_mesh) -> bool:
+    """A closed mesh whose volume is its hull's (to 1e-6): distances to it are its hull's."""
+    return bool(
+        mesh.is_watertight and abs(hull_mesh.volume - mesh.volume) <= 1e-6 * hull_mesh.volume
+    )
+
+
+def _oriented_box(kind: str, dims, local: np.ndarray, pts_link: np.ndarray):
+    """A tight oriented box of the body in the link frame: (frame (4, 4), half extents (3,))."""
+    if kind == "box":
+        return local.copy(), 0.5 * np.asarray(dims, dtype=float)
+    if kind == "cylinder":
+        return local.copy(), np.array([dims[0], dims[0], 0.5 * dims[1]])
+    if kind == "sphere":
+        return local.copy(), np.full(3, float(dims[0]))
+    import trimesh
+
+    to_origin, extents = trimesh.bounds.oriented_bounds(pts_link)
+    frame = np.linalg.inv(to_origin)
+    aligned_lo, aligned_hi = pts_link.min(axis=0), pts_link.max(axis=0)
+    if np.prod(aligned_hi - aligned_lo) <= np.prod(extents):  # the link frame's box is as tight
+        frame = np.eye(4)
+        frame[:3, 3] = 0.5 * (aligned_lo + aligned_hi)
+        extents = aligned_hi - aligned_lo
+    return frame, 0.5 * np.asarray(extents, dtype=float)
+
+
 def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:
-    """Every collision element of a URDF, in its link's frame (yourdfpy reads them); read once
-    per file and options, then shared (bodies are not changed after they are made)."""
+    """Every collision element of a URDF, in its link's frame (read from the XML; meshes with
+    trimesh); read once per file and options, then shared (bodies are not changed after they
+    are made)."""
     urdf = Path(urdf).resolve()
     return list(_robot_bodies(urdf, tuple(Path(p) for p in package_dirs), urdf.stat().st_mtime_ns))
 
@@ -131,8 +203,6 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
     Raises:
         RobotError: a mesh file that cannot be found or read.
     """
-    import yourdfpy
-
     urdf = Path(urdf)
     dirs = package_search_dirs(urdf, package_dirs)
 
@@ -155,26 +225,96 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
             raise RobotError(f"collision mesh {fname} not found (looked at {path})", str(urdf))
         return str(path)
 
-    model = yourdfpy.URDF.load(
-        str(urdf), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
-    )
     bodies = []
-    for link in model.robot.links:
-        for i, col in enumerate(link.collisions):
-            name = link.name if len(link.collisions) == 1 else f"{link.name}#{i}"
-            local = col.origin if col.origin is not None else np.eye(4)
-            g = col.geometry
-            if g.box is not None:
-                bodies.append(make_body(name, link.name, "box", g.box.size, local))
-            elif g.cylinder is not None:
-                dims = (g.cylinder.radius, g.cylinder.length)
-                bodies.append(make_body(name, link.name, "cylinder", dims, local))
-            elif g.sphere is not None:
-                bodies.append(make_body(name, link.name, "sphere", (g.sphere.radius,), local))
-            elif g.mesh is not None:
-                mesh = load_mesh(resolve(g.mesh.filename), g.mesh.scale, str(urdf))
-                bodies.append(make_body(name, link.name, "mesh", None, local, mesh))
+    for link, elements in collision_elements(urdf):
+        for i, (local, kind, dims, mesh_file) in enumerate(elements):
+            name = link if len(elements) == 1 else f"{link}#{i}"
+            if kind == "mesh":
+                mesh = load_mesh(resolve(mesh_file), dims, str(urdf))
+                bodies.append(make_body(name, link, "mesh", None, local, mesh))
+            else:
+                bodies.append(make_body(name, link, kind, dims, local))
     return tuple(bodies)
+
+
+def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
+    """The collision elements of every link of a URDF, in file order.
+
+    Returns:
+        (link name, [(origin (4, 4), kind, dims, mesh file or None), ...]) per link; kind is
+        "box" (dims: size), "cylinder" (radius, length), "sphere" (radius,) or "mesh" (dims: the
+        scale, or None).
+
+    Raises:
+        RobotError: XML that does not parse, or a number that does not read.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise RobotError(f"does not read as XML ({exc})", str(urdf)) from None
+    out = []
+    for link in root.findall("link"):
+        elements = []
+        for col in link.findall("collision"):
+            geometry = col.find("geometry")
+            shape = None if geometry is None else next(iter(geometry), None)
+            if shape is None or shape.tag not in ("box", "cylinder", "sphere", "mesh"):
+                continue
+            local = _origin(col.find("origin"), urdf)
+            if shape.tag == "box":
+                dims = _numbers(shape.get("size"), 3, urdf)
+            elif shape.tag == "cylinder":
+                dims = (_number(shape.get("radius"), urdf), _number(shape.get("length"), urdf))
+            elif shape.tag == "sphere":
+                dims = (_number(shape.get("radius"), urdf),)
+            else:
+                scale = shape.get("scale")
+                dims = None if scale is None else _scale(scale, urdf)
+            elements.append((local, shape.tag, dims, shape.get("filename")))
+        out.append((link.get("name"), elements))
+    return out
+
+
+def _origin(element, urdf) -> np.ndarray:
+    """An <origin xyz rpy> as a 4x4 transform (rpy: fixed-axis XYZ, R = Rz Ry Rx)."""
+    out = np.eye(4)
+    if element is None:
+        return out
+    xyz = _numbers(element.get("xyz", "0 0 0"), 3, urdf)
+    r, p, y = _numbers(element.get("rpy", "0 0 0"), 3, urdf)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    out[:3, :3] = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+    out[:3, 3] = xyz
+    return out
+
+
+def _numbers(text, count: int, urdf) -> tuple[float, ...]:
+    values = [_number(v, urdf) for v in (text or "").split()]
+    if len(values) != count:
+        raise RobotError(
+            f"expected {count} numbers in a collision element, read {text!r}", str(urdf)
+        )
+    return tuple(values)
+
+
+def _number(text, urdf) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise RobotError(
+            f"a collision element has {text!r} where a number is needed", str(urdf)
+        ) from None
+
+
+def _scale(text: str, urdf):
+    values = [_number(v, urdf) for v in text.split()]
+    return values[0] if len(values) == 1 else np.array(values)
 
 
 def load_mesh(path: str | Path, scale=None, source: str | None = None):
@@ -197,9 +337,18 @@ def solid_body(solid: Solid, moving: bool = False) -> Body:
     """A die as a body. A box's frame is its centre; a moving (upper) box's frame is its
     underside's centre, so its placement's z is the press's underside height."""
     if solid.mesh is not None:
-        mesh = load_mesh(solid.mesh, solid.scale, str(solid.mesh))
-        return make_body(solid.name, None, "mesh", None, np.eye(4), mesh)
+        path = Path(solid.mesh).resolve()
+        body = _mesh_die(path, float(solid.scale), path.stat().st_mtime_ns)
+        return dataclasses.replace(body, name=solid.name)
     local = np.eye(4)
     if moving:
         local[2, 3] = 0.5 * solid.size[2]
     return make_body(solid.name, None, "box", solid.size, local)
+
+
+@functools.lru_cache(maxsize=16)
+def _mesh_die(path: Path, scale: float, _mtime: int) -> Body:
+    """A mesh die's body (its hull, oriented box and BVH made once per file: dies of a line
+    often share one mesh); named by the caller."""
+    mesh = load_mesh(path, scale, str(path))
+    return make_body("", None, "mesh", None, np.eye(4), mesh)

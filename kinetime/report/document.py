@@ -119,6 +119,8 @@ def _collision(swept) -> dict:
     return {
         "samples": swept.samples,
         "exact_queries": swept.exact_queries,
+        "mesh_queries": swept.mesh_queries,
+        "geometry": swept.geometry,
         "safety_margin": swept.margin,
         "rules": [
             {"a": r.a, "b": r.b, "margin": r.margin, "exclude": r.exclude, "reason": r.reason}
@@ -133,6 +135,7 @@ def _collision(swept) -> dict:
                 "margin": p.margin,
                 "excluded": p.excluded,
                 "refined": p.exact,
+                "measured": p.measured,
             }
             for p in swept.pairs
         ],
