@@ -123,8 +123,27 @@ def retime(
     if searched is not None:
         clock.lap("search")
     result = finish(problem, list(choice.params), dt_out, cell, clock, say, search=searched)
+    if _warp_failed_clearance(result, allocation, cell):
+        # a warp keeps the path but moves when the robot is where: standard II decides
+        say("the warped districts fail standard II: searching the normal curve alone")
+        from .allocation.search import search
+
+        choice = search(problem, list(cell.districts), dt_out, warp=False)
+        clock.lap("search")
+        again = finish(problem, list(choice.params), dt_out, cell, clock, say, search=choice)
+        if again.standards["II"].passed:
+            result = again
     result.seconds["imports"] = imports
     return result
+
+
+def _warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:
+    """The searched (normal allocation) choice warps a district and fails standard II."""
+    from .allocation.warp import WarpShape
+
+    two = result.standards.get("II")
+    warped = any(isinstance(d.params.shape, WarpShape) for d in result.timing.districts)
+    return allocation == "normal" and cell.tune and warped and two is not None and not two.passed
 
 
 def _robot_and_roles(trajectory, cell, robot, roles, package_dirs):

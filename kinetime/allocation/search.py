@@ -41,6 +41,7 @@ from .scoring import (
     whole_score,
 )
 from .verdict import Verdict, judge
+from .warp import warped
 
 #: Starting shapes of the coordinate search: sigma (t_i = t_j = 8) and ignored samples.
 START_SIGMAS = (1.0, 2.0, 3.2)
@@ -147,13 +148,16 @@ class _Scorer:
             return None
 
 
-def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choice:
+def search(
+    problem: Problem, given: list[DistrictParams], dt_out: float, warp: bool = True
+) -> Choice:
     """Choose each district's parameters (see the module's description).
 
     Args:
         problem: the prepared original cycle.
         given: the cell's per-district parameters (the paper's, say), or none.
         dt_out: the output grid step [s].
+        warp: weigh each district's path-exact warp (:mod:`.warp`) against the normal curve.
     """
     start = time.perf_counter()
     base = problem.timing(given)  # the districts, their extra time, the given parameters
@@ -162,7 +166,7 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
     for k, d in enumerate(base.districts):
         win = Window(problem, d, largest_ignore(problem, base, k))
         windows.append(win)
-        per_district.append((d.params, _finalists(win, d.params, scorer, dt_out)))
+        per_district.append((d.params, _finalists(win, d.params, scorer, dt_out, warp)))
     given_params = tuple(g for g, _ in per_district)
     verdicts: dict[tuple, Verdict | None] = {}
     for combo in _ranked_combinations(per_district, windows, scorer.totals, problem):
@@ -188,14 +192,22 @@ def search(problem: Problem, given: list[DistrictParams], dt_out: float) -> Choi
     )
 
 
-def _finalists(win: Window, given_p: DistrictParams, scorer: _Scorer, dt_out: float) -> dict:
+def _finalists(
+    win: Window, given_p: DistrictParams, scorer: _Scorer, dt_out: float, warp: bool
+) -> dict:
     """A district's finalists and their scores: the least f2 overall, the least rise of the
-    worst column (standard III is per column: a joint that hardly moves elsewhere rises most)
-    and the given parameters; scored again with IK on robot runs."""
+    worst column (standard III is per column: a joint that hardly moves elsewhere rises most),
+    the given parameters and, with ``warp``, the district's path-exact warp
+    (:mod:`.warp`); scored again with IK on robot runs."""
     scored = _district_search(win, given_p, scorer)
     by_sum = sorted(scored, key=lambda p: scored[p].final_key)[:TOP]
     by_worst = sorted(scored, key=lambda p: scored[p].worst_key)[:1]
     finalists = list(dict.fromkeys([*by_sum, *by_worst, given_p]))
+    if warp:
+        warped_p = warped(win.problem, win.district)
+        finalists.append(warped_p)
+        if scorer.solver is None:
+            scored[warped_p] = scorer.score(win, warped_p)
     if scorer.solver is None:
         return {p: scored[p] for p in finalists}
     return {p: scorer.score(win, p, dt_out) for p in finalists}

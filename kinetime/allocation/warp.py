@@ -37,6 +37,9 @@ if TYPE_CHECKING:
 #: Coefficients of the warp's shape per district, and the order p of its blend (C3 ends).
 COEFFICIENTS = 10
 ORDER = 3
+#: Gauss-Legendre nodes per original interval for the optimiser's jerk integral (one: the
+#: midpoint rule; the verdict is judged exactly on the refit).
+NODES_PER_INTERVAL = 1
 #: Gauss-Legendre nodes per original interval for the warp's integrals.
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(6)
 
@@ -126,32 +129,82 @@ def warped_jerk(qs, qss, qsss, rates) -> np.ndarray:
 
 
 def optimise_district(problem: Problem, district: District, order: int = ORDER) -> WarpShape:
-    """The warp of one district whose coefficients minimise its normalised jerk integral."""
+    """The warp of one district whose coefficients minimise its normalised jerk integral
+    (BFGS on :class:`WarpCost`, with its exact gradient)."""
     from scipy.optimize import minimize
 
-    cols = problem.measured
-    m = problem.metrics.take(cols)
-    moving = ~still(m.span, m.f2)
-    scale = np.where(moving, 1 / (problem.trajectory.period * np.where(moving, m.f2, 1.0) ** 2), 0)
-    dt, n, extra = problem.trajectory.dt, district.intervals, district.extra_time
-    start = district.start * dt
-    s, weight = nodes_on(start, n, dt, per=3)
-    derivs = [problem.original(s, k)[:, cols] for k in (1, 2, 3)]
-    length = n * dt
-    at = _Basis((s - start) / length, COEFFICIENTS)
-    mass_x, mass_w = nodes_on(0.0, 64, 1 / 64)
-    mass = _Basis(mass_x, COEFFICIENTS)
-
-    def cost(c: np.ndarray) -> float:
-        g0, g1, g2 = at.terms(c, order)
-        k = extra / (mass_w @ mass.terms(c, order)[0])
-        rates = (1 + k * g0 / length, k * g1 / length**2, k * g2 / length**3)
-        return float((weight * rates[0]) @ (warped_jerk(*derivs, rates) ** 2 @ scale))
-
+    cost = WarpCost(problem, district, order)
     zero = np.zeros(COEFFICIENTS)
-    res = minimize(cost, zero, method="BFGS", options={"gtol": 1e-6, "maxiter": 300})
+    res = minimize(cost, zero, jac=cost.gradient, method="BFGS", options={"gtol": 1e-6})
     best = res.x if res.fun < cost(zero) else zero
     return WarpShape(tuple(float(v) for v in best), order)
+
+
+class WarpCost:
+    """A district's jerk integral ``sum_c int j_c^2 dT / (P_M f2_c^2)`` under the warp of
+    coefficients ``c`` (:data:`COEFFICIENTS`,), and its gradient, from the original spline's
+    derivatives by the chain rule (see the module's description)."""
+
+    def __init__(self, problem: Problem, district: District, order: int = ORDER) -> None:
+        cols = problem.measured
+        m = problem.metrics.take(cols)
+        moving = ~still(m.span, m.f2)
+        f2 = np.where(moving, m.f2, 1.0)
+        self.scale = np.where(moving, 1 / (problem.trajectory.period * f2**2), 0.0)
+        dt, n = problem.trajectory.dt, district.intervals
+        start = district.start * dt
+        s, self.weight = nodes_on(start, n, dt, per=NODES_PER_INTERVAL)
+        self.q1, self.q2, self.q3 = (problem.original(s, k)[:, cols] for k in (1, 2, 3))
+        self.length, self.extra, self.order = n * dt, district.extra_time, order
+        self.at = _Basis((s - start) / self.length, COEFFICIENTS)
+        mass_x, self.mass_w = nodes_on(0.0, 64, 1 / 64)
+        self.mass = _Basis(mass_x, COEFFICIENTS)
+
+    def _rates(self, c: np.ndarray):
+        g0, g1, g2 = self.at.terms(c, self.order)
+        k = self.extra / (self.mass_w @ self.mass.terms(c, self.order)[0])
+        L = self.length
+        return (1 + k * g0 / L, k * g1 / L**2, k * g2 / L**3), (g0, g1, g2), k
+
+    def __call__(self, c: np.ndarray) -> float:
+        rates, _, _ = self._rates(c)
+        jerk = warped_jerk(self.q1, self.q2, self.q3, rates)
+        return float((self.weight * rates[0]) @ (jerk**2 @ self.scale))
+
+    def gradient(self, c: np.ndarray) -> np.ndarray:
+        """dC/dc, shape (COEFFICIENTS,)."""
+        (t1, t2, t3), (g0, g1, g2), k = self._rates(c)
+        q1, q2, q3 = self.q1, self.q2, self.q3
+        a, b2, b3 = t1[:, None], t2[:, None], t3[:, None]
+        num = q3 * a**2 - q1 * b3 * a - 3 * b2 * q2 * a + 3 * q1 * b2**2
+        jerk = num / a**5
+        dj1 = (2 * q3 * a - q1 * b3 - 3 * b2 * q2) / a**5 - 5 * num / a**6
+        dj2 = (-3 * q2 * a + 6 * q1 * b2) / a**5
+        dj3 = -q1 / a**4
+        sj = 2 * jerk * self.scale
+        a1 = jerk**2 @ self.scale + t1 * np.sum(sj * dj1, axis=1)
+        a2, a3 = t1 * np.sum(sj * dj2, axis=1), t1 * np.sum(sj * dj3, axis=1)
+        dg0, dg1, dg2 = self._shape_gradient(c, g0, g1, g2)
+        gm0 = self.mass.terms(c, self.order)[0]
+        dk = -k * (self.mass_w * gm0) @ self.mass.v0 / (self.mass_w @ gm0)  # (m,)
+        L = self.length
+        dt1 = (np.outer(g0, dk) + k * dg0) / L
+        dt2 = (np.outer(g1, dk) + k * dg1) / L**2
+        dt3 = (np.outer(g2, dk) + k * dg2) / L**3
+        w = self.weight
+        return (w * a1) @ dt1 + (w * a2) @ dt2 + (w * a3) @ dt3
+
+    def _shape_gradient(self, c, g0, g1, g2):
+        """dg0/dc, dg1/dc, dg2/dc at the nodes, each (n_nodes, COEFFICIENTS)."""
+        at, p = self.at, self.order
+        e = np.exp(at.v0 @ c)[:, None]
+        d1 = (at.v1 @ c)[:, None]
+        b, slope = at.b[:, None], at.slope[:, None]
+        h0, h1 = b**p, p * b ** (p - 1) * slope
+        dg0 = g0[:, None] * at.v0
+        dg1 = g1[:, None] * at.v0 + h0 * e * at.v1
+        dg2 = g2[:, None] * at.v0 + (2 * h1 * at.v1 + h0 * (at.v2 + 2 * d1 * at.v1)) * e
+        return dg0, dg1, dg2
 
 
 def warped(problem: Problem, district: District) -> DistrictParams:
