@@ -90,16 +90,8 @@ def allocated(problem: Problem, timing: Timing, weights: list[np.ndarray]) -> Sa
 
 
 def warp_coefficients(problem: Problem, timing: Timing) -> list[np.ndarray]:
-    """The optimised warp's coefficients of every district."""
-    cols = problem.measured
-    f2 = problem.metrics.take(cols).f2
-    moving = f2 > 1e-9 * f2.max()
-    scale = np.where(moving, 1 / (timing.robot_period * np.where(moving, f2, 1.0) ** 2), 0.0)
-    dt = timing.dt
-    return [
-        optimise_warp(problem.original, cols, scale, d.start * dt, d.intervals, dt, d.extra_time)
-        for d in timing.districts
-    ]
+    """The optimised warp's coefficients of every district (kinetime's warp allocation)."""
+    return [optimise_warp(problem, d) for d in timing.districts]
 
 
 def warp(case: Case, order: int = 3, optimised: bool = False) -> Samples:

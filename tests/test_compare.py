@@ -115,19 +115,8 @@ def test_optimised_warp_lowers_the_jerk(small_case):
     floor = floor_row(p)
     assert floor["f2"] < opt["f2"] <= c3["f2"] + 1e-9
     assert opt["path_dev"] < 1e-6  # the path kept: only the refit between samples
-    timing = small_case.timing
-    d = timing.districts[0]
-    cols = p.measured
-    f2 = p.metrics.take(cols).f2
-    c = optimise_warp(
-        p.original,
-        cols,
-        1 / (3.75 * f2**2),
-        d.start * timing.dt,
-        d.intervals,
-        timing.dt,
-        d.extra_time,
-    )
+    d = small_case.timing.districts[0]
+    c = optimise_warp(p, d)
     w = warp_weights(d.intervals, c)
     assert np.all(w >= 0) and abs(w.sum() - 1) < 1e-12
 
