@@ -105,7 +105,8 @@ def _add_retime_outputs(r) -> None:
         metavar="NAME",
         help="how each district's extra time is shared, one of the allocations registered in "
         "kinetime.allocation: %(choices)s (default normal: the paper's curve, searched unless "
-        "--no-tune; optimal: a jerk-optimal smooth shape)",
+        "--no-tune, weighing each district's path-exact warp; optimal: a jerk-optimal smooth "
+        "shape; warp: every district warped)",
     )
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"

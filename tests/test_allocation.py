@@ -54,13 +54,13 @@ def uniform():
     del ALLOCATIONS["uniform"]
 
 
-def test_the_registry_offers_normal_and_optimal_on_the_command_line(capsys):
-    assert list(ALLOCATIONS) == ["normal", "optimal"]
+def test_the_registry_offers_its_allocations_on_the_command_line(capsys):
+    assert list(ALLOCATIONS) == ["normal", "optimal", "warp"]
     assert main(["retime", "--help"]) == 0
     help_text = " ".join(capsys.readouterr().out.split())
-    assert "kinetime.allocation: normal, optimal (default" in help_text
-    with pytest.raises(ConfigError, match="'warp' is not one of 'normal', 'optimal'"):
-        get_allocation("warp")
+    assert "kinetime.allocation: normal, optimal, warp (default" in help_text
+    with pytest.raises(ConfigError, match="'spline' is not one of 'normal', 'optimal', 'warp'"):
+        get_allocation("spline")
     with pytest.raises(ValueError, match="already registered"):
         register(Allocation("normal", "another", ALLOCATIONS["optimal"].choose))
 
@@ -90,7 +90,7 @@ def test_a_new_allocation_runs_through_the_api_and_the_command_line(uniform, tmp
     out = tmp_path / "out"
     argv = ["retime", str(tmp_path / "traj.csv"), "--out", str(out), "-q", "--no-plots"]
     assert main(["retime", "--help"]) == 0
-    assert "normal, optimal, uniform (default" in " ".join(capsys.readouterr().out.split())
+    assert "normal, optimal, warp, uniform (default" in " ".join(capsys.readouterr().out.split())
     # a jump of the intervals at every district end: sharp points, as the paper warns
     assert main([*argv, "--allocation", "uniform"]) == 1
     doc = json.loads((out / "report.json").read_text())
