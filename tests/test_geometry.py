@@ -78,3 +78,34 @@ def test_a_box_shaped_mesh_is_convex_and_a_slab_with_a_punch_is_not():
         [trimesh.creation.box((1, 1, 1)), trimesh.creation.box((0.5, 0.5, 3))]
     )
     assert not make_body("die", None, "mesh", None, np.eye(4), two).convex
+
+
+URDF_TEMPLATE = """<?xml version="1.0"?>
+{doctype}<robot name="r">
+  <link name="base"><collision><geometry>{geometry}</geometry></collision></link>
+</robot>
+"""
+
+
+@pytest.mark.parametrize(
+    "geometry, doctype, message",
+    [
+        ('<box size="-1 1 1"/>', "", "sizes must be positive"),
+        ('<sphere radius="1e300"/>', "", "not a finite number of plausible size"),
+        ("", "", "has a <collision> with no shape"),
+        ('<box size="1 1 1"/>', '<!DOCTYPE r [<!ENTITY a "aaaa">]>\n', "DOCTYPE or ENTITY"),
+        ('<mesh filename="package://pkg/../../secret/secret.stl"/>', "", "outside its package"),
+    ],
+)
+def test_bad_collision_geometry_is_a_clear_error(tmp_path, geometry, doctype, message):
+    from kinetime.cell.geometry import robot_bodies
+    from kinetime.errors import RobotError
+
+    (tmp_path / "secret").mkdir()
+    (tmp_path / "secret" / "secret.stl").write_text("solid s\nendsolid s\n")
+    pkg = tmp_path / "ws" / "pkg"
+    pkg.mkdir(parents=True)
+    urdf = pkg / "r.urdf"
+    urdf.write_text(URDF_TEMPLATE.format(geometry=geometry, doctype=doctype))
+    with pytest.raises(RobotError, match=message.replace("(", r"\(")):
+        robot_bodies(urdf)

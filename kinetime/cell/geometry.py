@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError, RobotError
 from ..robot.model import package_search_dirs
-from .model import Solid
+from .model import MAX_MAGNITUDE, MAX_SIZE, Solid
 
 
 @dataclass(frozen=True)
@@ -209,8 +209,15 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
     def resolve(fname: str) -> str:
         if fname.startswith("package://"):
             rest = fname[len("package://") :]
+            package = rest.split("/")[0]
             for d in dirs:
                 cand = Path(d) / rest
+                if not cand.resolve().is_relative_to((Path(d) / package).resolve()):
+                    raise RobotError(
+                        f"collision mesh {fname} points outside its package {package!r}; give "
+                        "a path inside the package",
+                        str(urdf),
+                    )
                 if cand.is_file():
                     return str(cand)
             raise RobotError(
@@ -251,7 +258,12 @@ def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
     import xml.etree.ElementTree as ET
 
     try:
-        root = ET.parse(urdf).getroot()
+        text = Path(urdf).read_text(encoding="utf-8", errors="replace")
+        if "<!DOCTYPE" in text or "<!ENTITY" in text:
+            raise RobotError(
+                "declares a DOCTYPE or ENTITY; a URDF needs none: remove it", str(urdf)
+            )
+        root = ET.fromstring(text)
     except (ET.ParseError, OSError) as exc:
         raise RobotError(f"does not read as XML ({exc})", str(urdf)) from None
     out = []
@@ -260,7 +272,13 @@ def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
         for col in link.findall("collision"):
             geometry = col.find("geometry")
             shape = None if geometry is None else next(iter(geometry), None)
-            if shape is None or shape.tag not in ("box", "cylinder", "sphere", "mesh"):
+            if shape is None:
+                raise RobotError(
+                    f"link {link.get('name')!r} has a <collision> with no shape in its "
+                    "<geometry>; give a box, cylinder, sphere or mesh, or remove it",
+                    str(urdf),
+                )
+            if shape.tag not in ("box", "cylinder", "sphere", "mesh"):
                 continue
             local = _origin(col.find("origin"), urdf)
             if shape.tag == "box":
@@ -272,6 +290,12 @@ def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
             else:
                 scale = shape.get("scale")
                 dims = None if scale is None else _scale(scale, urdf)
+            if shape.tag != "mesh" and not all(0 < v <= MAX_SIZE for v in dims):
+                raise RobotError(
+                    f"link {link.get('name')!r}: a collision {shape.tag} of size {list(dims)}; "
+                    f"sizes must be positive and at most {MAX_SIZE:g} m",
+                    str(urdf),
+                )
             elements.append((local, shape.tag, dims, shape.get("filename")))
         out.append((link.get("name"), elements))
     return out
@@ -305,11 +329,18 @@ def _numbers(text, count: int, urdf) -> tuple[float, ...]:
 
 def _number(text, urdf) -> float:
     try:
-        return float(text)
+        value = float(text)
     except (TypeError, ValueError):
         raise RobotError(
             f"a collision element has {text!r} where a number is needed", str(urdf)
         ) from None
+    if not abs(value) <= MAX_MAGNITUDE:
+        raise RobotError(
+            f"a collision element has {text!r}, not a finite number of plausible size (at most "
+            f"{MAX_MAGNITUDE:g})",
+            str(urdf),
+        )
+    return value
 
 
 def _scale(text: str, urdf):

@@ -13,6 +13,13 @@ import numpy as np
 from ..timing import DieArea, DistrictParams
 from .press import Press
 
+#: The largest magnitude of any number in a cell file or a URDF's collision element (lengths
+#: [m], times [s], angles [deg]).
+MAX_MAGNITUDE = 1e6
+#: The largest size of a die, box, cylinder or sphere [m]: larger is a typo (and breaks FCL's
+#: arithmetic).
+MAX_SIZE = 1000.0
+
 
 @dataclass(frozen=True)
 class Pose:

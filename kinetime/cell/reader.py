@@ -16,19 +16,23 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..timing import DieArea, DistrictParams, NormalCurve
-from .model import MAX_DIE_MOVE, Cell, Neighbour, PairRule, Pose, Solid, Station
+from .model import (
+    MAX_DIE_MOVE,
+    MAX_MAGNITUDE,
+    MAX_SIZE,
+    Cell,
+    Neighbour,
+    PairRule,
+    Pose,
+    Solid,
+    Station,
+)
 from .press import CrankPress, Press, TablePress
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
-
-
-#: The largest magnitude of any number in a cell file (lengths [m], times [s], angles [deg]).
-MAX_MAGNITUDE = 1e6
-#: The largest size of a die or box [m]: larger is a typo (and breaks FCL's arithmetic).
-MAX_SIZE = 1000.0
 
 
 def _short(value: Any) -> str:
