@@ -3,7 +3,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import example_robot_data
+from helpers import ROOT, example_robot_data
 
 from kinetime.errors import RobotError
 from kinetime.robot.model import Robot
@@ -83,3 +83,9 @@ def test_an_off_chain_joint_the_csv_moves_is_refused():
     samples[:, -1] = np.linspace(0.0, 0.5, 10)
     with pytest.raises(RobotError, match="'right_e1' is not on the chain .* moves by 0.5"):
         resolve_roles(robot, columns, ("left_e0",), None, None, samples)
+
+
+def test_a_task_column_the_robot_does_not_use_is_refused_not_dropped():
+    feeder5 = Robot(ROOT / "robots" / "feeder5.urdf")  # planar: x, z, pitch
+    with pytest.raises(RobotError, match="'y' is a task channel the task x,z,pitch does not use"):
+        resolve_roles(feeder5, ("x", "y", "z", "pitch", "D4", "R6"), ("D4", "R6"))

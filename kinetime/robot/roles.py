@@ -96,6 +96,14 @@ def resolve_roles(
         default = robot.default_task()
         if default.orientation == "planar":
             the_task = make_task(task, planar_axis=default.axis)
+    unused = [c for c in columns if c in TASK_CHANNELS and c not in the_task.channels]
+    if unused:
+        raise RobotError(
+            f"the trajectory's column {unused[0]!r} is a task channel the task "
+            f"{','.join(the_task.channels)} does not use, so it would be dropped; remove it or "
+            "choose the task with --task",
+            "trajectory",
+        )
     given_joints = [j for j in joints if j in columns]
     free = [j for j in joints if j not in hold]
     has_task = all(c in columns for c in the_task.channels)
