@@ -90,8 +90,10 @@ def job_from_args(args: argparse.Namespace) -> Job:
         )
     urdf = Path(args.inputs[0]) if len(args.inputs) == 2 else None
     traj_path = Path(args.inputs[-1])
-    if urdf is not None and not urdf.is_file():
-        raise ConfigError("no such URDF file; give the robot's .urdf first", str(urdf))
+    if urdf is not None:
+        from .robot.model import check_urdf_path
+
+        check_urdf_path(urdf)
     if getattr(args, "html", False) and urdf is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     max_samples = getattr(args, "max_samples", None) or MAX_SAMPLES

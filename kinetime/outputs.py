@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from .errors import ConfigError
 from .files import OutputFolder, write_text_atomic
 from .report import report_dict, report_json, report_text
 from .result import RetimeResult
@@ -23,6 +24,18 @@ def write_outputs(
     folder; return the report's text."""
     doc = report_dict(result)
     text = report_text(doc)
+    try:
+        _write(result, doc, text, folder, progress, plots, html)
+    except OSError as exc:  # no space left, a quota: the stage is removed, the old folder kept
+        reason = exc.strerror.lower() if exc.strerror else type(exc).__name__
+        raise ConfigError(
+            f"the outputs could not be written ({reason})", str(folder.final)
+        ) from None
+    folder.publish()
+    return text
+
+
+def _write(result, doc, text, folder: OutputFolder, progress, plots: bool, html: bool) -> None:
     stage = folder.stage
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
     write_text_atomic(stage / "report.json", report_json(doc))
@@ -38,5 +51,3 @@ def write_outputs(
         page = standalone_html(replay_of_result(result))
         write_text_atomic(stage / "playback.html", page)
         progress(f"wrote the standalone replay ({len(page) / 1e6:.1f} MB)")
-    folder.publish()
-    return text

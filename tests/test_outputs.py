@@ -157,3 +157,37 @@ def test_view_seconds_must_be_a_positive_duration(seconds, capsys):
     )
     assert main(["view", urdf, csv, "--seconds", seconds]) == 2  # nan once served for ever
     assert "--seconds" in capsys.readouterr().err
+
+
+@pytest.fixture
+def mount(tmp_path):
+    """A small tmpfs mounted at a folder (root only; skipped where mounting is not allowed)."""
+    point = tmp_path / "mnt"
+    point.mkdir()
+
+    def make(size: str):
+        done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(point)])
+        if done.returncode != 0:
+            pytest.skip("cannot mount a tmpfs here (needs root)")
+        return point
+
+    yield make
+    subprocess.run(["umount", str(point)], stderr=subprocess.DEVNULL)
+
+
+def test_an_output_folder_that_is_a_mount_point_is_filled_in_place(case, mount, capsys):
+    out = mount("64m")  # the folder itself cannot be renamed or exchanged (EBUSY)
+    (out / "stale.txt").write_text("old")
+    assert main(["retime", str(case), "--out", str(out), "-q"]) == 0
+    assert {p.name for p in out.iterdir()} == NEW
+
+
+def test_no_space_left_is_bad_input_and_keeps_the_old_folder(case, mount, tmp_path, capsys):
+    disk = mount("300k")  # room for the lock and a few files, not for the outputs
+    out = disk / "out"
+    old_folder(out)
+    assert main(["retime", str(case), "--out", str(out), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "could not be written (no space left on device)" in err[0], err
+    assert {p.name for p in out.iterdir()} == {"plots", "playback.html", "report.json"}
+    assert [p.name for p in disk.iterdir()] == ["out"]  # no stage, no lock left

@@ -298,6 +298,17 @@ class Robot:
         return task_from_poses(pos, rot, task)
 
 
+def check_urdf_path(urdf: Path) -> None:
+    """Raise :class:`RobotError` unless ``urdf`` is a regular file (not missing, a folder, a
+    FIFO or a device)."""
+    if urdf.is_dir():
+        raise RobotError("is a folder; give the robot's .urdf file", str(urdf))
+    if urdf.exists() and not urdf.is_file():
+        raise RobotError("is not a regular file (a FIFO or device); give a .urdf file", str(urdf))
+    if not urdf.is_file():
+        raise RobotError("no such URDF file; give the robot's .urdf", str(urdf))
+
+
 def load_model(urdf: Path):
     """The Pinocchio model of a URDF, with the C++ parser's complaints as one clear error.
 
@@ -310,8 +321,7 @@ def load_model(urdf: Path):
     import pinocchio as pin
 
     urdf = Path(urdf)
-    if not urdf.is_file():
-        raise RobotError("no such URDF file; give the robot's .urdf", str(urdf))
+    check_urdf_path(urdf)
     try:
         urdf.read_bytes()
     except OSError as exc:
