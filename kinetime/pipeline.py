@@ -190,8 +190,9 @@ def finish(
             problem, timing, on_grid, grid, fitted.spline, clock, say
         )
         joints = measure_group(problem, robot.joint_names, n_ch, joint_spline, dt_out)
+        columns = roles.task.to_columns(targets)  # the CSV's task columns (6-D: roll, pitch, yaw)
         output = Trajectory(
-            dt_out, robot.joint_names + roles.task.channels, np.hstack([values, targets])
+            dt_out, robot.joint_names + roles.task.columns, np.hstack([values, columns])
         )
         clock.lap("fk_check")
     standards = judge_smoothness(problem, channels, joints)
@@ -350,16 +351,9 @@ def fk_check(
     """FK of the output joints against the retimed path: the largest task-space error at the
     output samples, and halfway between them (joint spline against channel spline, at every
     MIDPOINT_STRIDE-th interval)."""
-    at = np.abs(_wrap_task(robot.task_values(joints, task) - targets, task)).max()
+    at = task.residual(task.difference(robot.task_values(joints, task), targets)).max()
     mid = grid[::MIDPOINT_STRIDE] + 0.5 * (grid[1] - grid[0])
     mid = mid[mid < channel_spline.period]
     path = channel_spline(mid)[:, : task.dim]
-    between = np.abs(_wrap_task(robot.task_values(joint_spline(mid), task) - path, task)).max()
+    between = task.residual(task.difference(robot.task_values(joint_spline(mid), task), path)).max()
     return float(at), float(between)
-
-
-def _wrap_task(diff: np.ndarray, task) -> np.ndarray:
-    k = len(task.positions)
-    diff = diff.copy()
-    diff[:, k:] = (diff[:, k:] + np.pi) % (2 * np.pi) - np.pi
-    return diff

@@ -9,7 +9,7 @@ at the new sample times like the channels: each sample keeps its pose, so it kee
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from .refit import Refit, original_spline, refit
 from .robot.ik import IKResult, IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, joint_matrix
+from .robot.tasks import Task
 from .spline import PeriodicSpline, fit_periodic, winding
 from .standards import Metrics, measure
 from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing
@@ -182,6 +183,7 @@ def prepare(
     else:
         solver = IKSolver(robot, roles.task, roles.solved)
         q = original_joints(trajectory, robot, roles, solver, cell.ik_seed)
+        roles = replace(roles, task=anchored_task(trajectory, robot, roles, q))
         chan = channel_values(trajectory, robot, roles, q)
         channels = roles.channels
         joint_names = robot.joint_names
@@ -245,24 +247,42 @@ def original_joints(
     solver: IKSolver,
     ik_seed: dict[str, float] | None = None,
 ) -> np.ndarray:
-    """Every joint of the original cycle, shape (n, n_joints): from the CSV, or by IK."""
+    """Every joint of the original cycle, shape (n, n_joints): from the CSV, or by IK.
+
+    Raises:
+        RobotError: the task's Jacobian w.r.t. the solved joints loses rank on the cycle.
+    """
     q = joint_matrix(robot, roles, trajectory.names, trajectory.values)
-    if roles.form == "joints":
-        return q
-    start = robot.mid_values()
-    for name, value in (ik_seed or {}).items():
-        if name not in robot.joint_names:
-            raise RobotError(
-                f"ik_seed names {name!r}, not a joint of {robot.name}; its joints are "
-                f"{', '.join(robot.joint_names)}",
-                "ik_seed",
-            )
-        start[robot.joint_names.index(name)] = value
-    targets = trajectory.select(roles.task.channels).values
-    try:
-        return solver.solve_path(targets, q, start, trajectory.times).values
-    except IKError as exc:  # a pose of the input the robot cannot take
-        raise exc.naming("trajectory") from None
+    if roles.form == "task":
+        start = robot.mid_values()
+        for name, value in (ik_seed or {}).items():
+            if name not in robot.joint_names:
+                raise RobotError(
+                    f"ik_seed names {name!r}, not a joint of {robot.name}; its joints are "
+                    f"{', '.join(robot.joint_names)}",
+                    "ik_seed",
+                )
+            start[robot.joint_names.index(name)] = value
+        targets = roles.task.from_columns(trajectory.select(roles.task.columns).values)
+        try:
+            q = solver.solve_path(targets, q, start, trajectory.times).values
+        except IKError as exc:  # a pose of the input the robot cannot take
+            raise exc.naming("trajectory") from None
+    solver.check_rank(q, trajectory.times)
+    return q
+
+
+#: A 6-D task's reference orientation is the mean of this many samples of the cycle (at most).
+ANCHOR_SAMPLES = 256
+
+
+def anchored_task(trajectory: Trajectory, robot: Robot, roles: Roles, joints: np.ndarray) -> Task:
+    """The task anchored to the original cycle (a 6-D task's reference orientation, and the
+    Euler angles its output starts from): from the CSV's task columns, or FK of the joints."""
+    if roles.form == "task":
+        return roles.task.anchored(trajectory.select(roles.task.columns).values)
+    step = max(1, len(joints) // ANCHOR_SAMPLES)
+    return roles.task.anchored(roles.task.columns_from_poses(*robot.tool_poses(joints[::step])))
 
 
 def channel_values(
@@ -272,6 +292,6 @@ def channel_values(
     if roles.form == "joints":
         task = robot.task_values(joints, roles.task)
     else:
-        task = trajectory.select(roles.task.channels).values
+        task = roles.task.from_columns(trajectory.select(roles.task.columns).values)
     red = [robot.joint_names.index(n) for n in roles.redundant]
     return np.hstack([task, joints[:, red]])

@@ -158,7 +158,9 @@ def test_press7_example_exits_0_with_all_three_standards(tmp_path):
         "II": True,
         "III": True,
     }
-    assert doc["robot"]["task"] == ["x", "y", "z", "roll", "pitch", "yaw"]
+    assert doc["robot"]["task"] == ["x", "y", "z", "rx", "ry", "rz"]
+    # retimed as a rotation vector about the cycle's mean orientation, written as roll, pitch, yaw
+    assert read_trajectory(out / "retimed.csv").names[-3:] == ("roll", "pitch", "yaw")
     assert doc["robot"]["redundant"] == ["J7"] and doc["ik"]["max_error"] < 1e-9
     # the wrist rolls J4 and J6 are exactly 0 in the original: they stay still (not judged by
     # I and III, which check they do not start to move)

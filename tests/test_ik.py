@@ -68,7 +68,7 @@ def test_residual_decreases_quadratically(feeder5):
     residuals = []
     values = seed.copy()
     for _ in range(4):
-        err, jac = solver._evaluate(values, target, None)
+        err, jac = solver._evaluate(values, target)
         residuals.append(np.abs(err).max())
         from kinetime.robot.ik import _dls_step
 

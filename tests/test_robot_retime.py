@@ -35,11 +35,10 @@ def tool_back_on_path(urdf, out, doc, tool=None):
     result = read_trajectory(out / "retimed.csv")
     joints = result.select(robot.joint_names).values
     pos, _ = robot.tool_poses(joints)
-    cols = doc["robot"]["task"]
+    cols = [c for c in doc["robot"]["task"] if c in ("x", "y", "z")]
     targets = result.select(cols).values
-    position_cols = [i for i, c in enumerate(cols) if c in "xyz"]
-    axes = ["xyz".index(c) for c in cols if c in "xyz"]
-    return np.abs(pos[:, axes] - targets[:, position_cols]).max()
+    axes = ["xyz".index(c) for c in cols]
+    return np.abs(pos[:, axes] - targets).max()
 
 
 def test_ur5_six_axes_no_redundancy(tmp_path):
@@ -51,7 +50,7 @@ def test_ur5_six_axes_no_redundancy(tmp_path):
     code, doc, out = run(tmp_path, urdf, traj)
     # the cell's fixed sigma on a sine cycle at speed at the district ends: I and III fail
     assert code == 1 and not doc["standards"]["I"]["pass"] and not doc["standards"]["III"]["pass"]
-    assert doc["robot"]["task"] == ["x", "y", "z", "roll", "pitch", "yaw"]
+    assert doc["robot"]["task"] == ["x", "y", "z", "rx", "ry", "rz"]
     assert doc["robot"]["redundant"] == [] and doc["robot"]["input"] == "joints"
     assert doc["ik"]["max_error"] <= doc["ik"]["tolerance"] and doc["ik"]["failures"] == 0
     assert tool_back_on_path(urdf, out, doc) < 1e-6

@@ -1,7 +1,9 @@
 """Numerical IK of the non-redundant joints (METHOD.md steps 4-5), with Pinocchio.
 
 Damped least squares on the joints being solved, the redundant and held joints fixed, joint limits
-enforced by clamping; converged when every task residual is at most 1e-9 (m or rad). Many samples
+enforced by clamping; converged when every task residual is at most 1e-9 (m or rad; a 6-D task's
+rotation error is the angle of ``log3(R R_target^T)``). The task form (:mod:`.tasks`) gives the
+errors and their Jacobian rows; the solver never asks which form it holds. Many samples
 are solved together: each iteration makes one pass of Pinocchio calls (Jacobian and tool placement
 per sample) and one batched linear solve. Warm starts keep the solution on the original's branch.
 """
@@ -12,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import IKError
+from ..errors import IKError, RobotError
 from .model import Robot
-from .task import Task, planar_angle
+from .tasks import Task
 
 #: A sample has converged when every task residual is at most this [m or rad]...
 TOLERANCE = 1e-9
@@ -26,6 +28,8 @@ MAX_ITERATIONS = 60
 DAMPING = 1e-10
 #: Largest step of one iteration, per joint [m or rad].
 MAX_STEP = 0.3
+#: A task Jacobian whose smallest singular value is below this times its largest has lost rank.
+RANK_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -60,11 +64,13 @@ class IKSolver:
         self.lower = robot.lower()[self.free_index]
         self.upper = robot.upper()[self.free_index]
 
-    def _evaluate(self, values: np.ndarray, targets: np.ndarray, target_rot):
-        """Residuals (n, dim) and Jacobians (n, dim, n_free) at joint values (n, n_joints)."""
+    def _kinematics(self, values: np.ndarray):
+        """Tool positions (n, 3) [m], rotations (n, 3, 3) and world-aligned frame Jacobians
+        restricted to the free joints (n, 6, n_free), in the world, at joint values (n, n_joints).
+        """
         import pinocchio as pin
 
-        robot, task = self.robot, self.task
+        robot = self.robot
         m, d, fid = robot.model, robot.data, robot.tool_id
         n = len(values)
         jac6 = np.empty((n, 6, m.nv))
@@ -76,6 +82,7 @@ class IKSolver:
             placement = d.oMf[fid]
             pos[i] = placement.translation
             rot[i] = placement.rotation
+        jac6 = jac6[:, :, self.free_v]
         if not np.array_equal(robot.base, np.eye(4)):  # world-frame task: rotate all by the base
             pos, rot = robot.to_world(pos, rot)
             rb = robot.base[:3, :3]
@@ -86,22 +93,12 @@ class IKSolver:
                 ],
                 axis=1,
             )
-        rows = list(task.positions)
-        err = [pos[:, i] - targets[:, k] for k, i in enumerate(task.positions)]
-        k = len(task.positions)
-        if task.orientation == "planar":
-            angle = planar_angle(rot, task.axis)
-            err.append(_wrap(angle - targets[:, k]))
-            rows.append(3 + task.axis)
-        elif task.orientation == "full":
-            from scipy.spatial.transform import Rotation
+        return pos, rot, jac6
 
-            rel = np.einsum("nij,nkj->nik", rot, target_rot)
-            rv = Rotation.from_matrix(rel).as_rotvec()
-            err += [rv[:, 0], rv[:, 1], rv[:, 2]]
-            rows += [3, 4, 5]
-        jac = jac6[:, rows][:, :, self.free_v]
-        return np.column_stack(err), jac
+    def _evaluate(self, values: np.ndarray, targets: np.ndarray):
+        """Errors (n, dim) and their Jacobians (n, dim, n_free) at joint values (n, n_joints)."""
+        pos, rot, jac6 = self._kinematics(values)
+        return self.task.error(pos, rot, targets), self.task.jacobian(pos, rot, jac6, targets)
 
     def solve(
         self, targets: np.ndarray, seed: np.ndarray, times: np.ndarray | None = None
@@ -109,7 +106,7 @@ class IKSolver:
         """Solve every sample from its own seed.
 
         Args:
-            targets: task values, shape (n, task.dim).
+            targets: task channel values, shape (n, task.dim) [m, rad].
             seed: joint values to start from, shape (n, n_joints); non-free joints stay as given.
             times: sample times [s] for error messages.
 
@@ -118,20 +115,13 @@ class IKSolver:
         """
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         values = np.array(seed, dtype=float, copy=True)
-        target_rot = None
-        if self.task.orientation == "full":
-            from scipy.spatial.transform import Rotation
-
-            k = len(self.task.positions)
-            target_rot = Rotation.from_euler("xyz", targets[:, k : k + 3]).as_matrix()
         active = np.arange(len(values))
         residual = np.full(len(values), np.inf)
         iterations = 0
         for iteration in range(1, MAX_ITERATIONS + 1):
             iterations = iteration
-            tr = None if target_rot is None else target_rot[active]
-            err, jac = self._evaluate(values[active], targets[active], tr)
-            res = np.abs(err).max(axis=1)
+            err, jac = self._evaluate(values[active], targets[active])
+            res = self.task.residual(err)
             residual[active] = res
             done = res <= POLISH
             active, err, jac = active[~done], err[~done], jac[~done]
@@ -140,15 +130,45 @@ class IKSolver:
             values[active[:, None], self.free_index] += _dls_step(jac, err)
             values[:, self.free_index] = np.clip(values[:, self.free_index], self.lower, self.upper)
         else:
-            err, jac = self._evaluate(
-                values[active], targets[active], None if target_rot is None else target_rot[active]
-            )
-            residual[active] = np.abs(err).max(axis=1)
-            failed = residual[active] > TOLERANCE
-            if np.any(failed):
-                bad = active[np.argmax(residual[active])]
-                raise self._failure(bad, values[bad], residual[bad], jac, times)
+            err, jac = self._evaluate(values[active], targets[active])
+            residual[active] = self.task.residual(err)
+            if np.any(residual[active] > TOLERANCE):
+                worst = int(np.argmax(residual[active]))
+                bad = active[worst]
+                raise self._failure(bad, values[bad], residual[bad], jac[worst], times)
         return IKResult(values, residual, iterations)
+
+    def check_rank(self, values: np.ndarray, times: np.ndarray) -> None:
+        """Refuse a task the solved joints cannot meet: its Jacobian with respect to them must
+        keep full rank at every sample.
+
+        Args:
+            values: joint values of the samples (e.g. the original cycle's), (n, n_joints).
+            times: their times [s].
+
+        Raises:
+            RobotError: the rank is lost (at the worst sample: its time, the rank, the channel
+                that does not move independently of the others).
+        """
+        pos, rot, jac6 = self._kinematics(np.atleast_2d(values))
+        jac = self.task.jacobian(pos, rot, jac6)
+        u, sv, _ = np.linalg.svd(jac)
+        ratio = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
+        lost = ratio < RANK_TOLERANCE
+        if not np.any(lost):
+            return
+        i = int(np.argmin(ratio))
+        rank = int(np.sum(sv[i] >= RANK_TOLERANCE * sv[i, 0]))
+        channel = self.task.channels[int(np.argmax(np.abs(u[i, :, -1])))]
+        first = float(times[np.argmax(lost)])
+        raise RobotError(
+            f"the task {','.join(self.task.columns)} cannot be met by the solved joints "
+            f"{', '.join(self.free)}: its Jacobian has rank {rank} of {self.task.dim} at "
+            f"{int(lost.sum())} of {len(lost)} samples (first at t = {first:.6f} s; {channel} "
+            "does not move independently of the other channels); give a task the robot can "
+            "move (--task), or other --redundant joints",
+            "--task",
+        )
 
     def solve_path(
         self,
@@ -189,6 +209,8 @@ class IKSolver:
         return self.solve(targets, seeds, times)
 
     def _failure(self, i, values, residual, jac, times) -> IKError:
+        """The error for sample ``i``: its joint values (n_joints,), residual and Jacobian
+        (dim, n_free) after the last iteration."""
         t = float(times[i]) if times is not None else float("nan")
         free = values[self.free_index]
         at_limit = [
@@ -197,7 +219,7 @@ class IKSolver:
             if np.isclose(free[k], self.lower[k], atol=1e-9)
             or np.isclose(free[k], self.upper[k], atol=1e-9)
         ]
-        sv = np.linalg.svd(jac[np.argmax(np.abs(jac).sum(axis=(1, 2)) >= 0)], compute_uv=False)
+        sv = np.linalg.svd(jac, compute_uv=False)
         if at_limit:
             cause = f"joint limit ({', '.join(at_limit)} at its limit)"
         elif sv[-1] < 1e-6 * max(sv[0], 1e-12):
@@ -226,7 +248,3 @@ def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
     step = -np.einsum("nji,nj->ni", jac, weights)
     big = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2 * np.pi) - np.pi

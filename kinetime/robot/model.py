@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotError
-from .task import PLANES, POSITION, TASK_CHANNELS, Task, make_task, task_from_poses
+from .tasks import PLANES, POSITION, TASK_CHANNELS, Task, make_task
 from .tool import body_names, chain_joints, default_tool, find_frame
 
 
@@ -307,9 +307,9 @@ class Robot:
         return make_task(TASK_CHANNELS)
 
     def task_values(self, values: np.ndarray, task: Task) -> np.ndarray:
-        """Task channels of many joint vectors, angles unwrapped, shape (n, task.dim)."""
+        """Task channels of many joint vectors along a path, angles continuous, (n, task.dim)."""
         pos, rot = self.tool_poses(values)
-        return task_from_poses(pos, rot, task)
+        return task.values(pos, rot)
 
 
 def load_model(urdf: Path):

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import RobotError
 from .model import Robot
-from .task import TASK_CHANNELS, Task, make_task
+from .tasks import TASK_CHANNELS, Task, make_task
 
 
 @dataclass(frozen=True)
@@ -91,14 +91,11 @@ def resolve_roles(
                 f"{', '.join(joints)}",
                 "hold",
             )
-    the_task = make_task(task) if task else robot.default_task()
-    if task and the_task.orientation == "planar":
-        default = robot.default_task()
-        if default.orientation == "planar":
-            the_task = make_task(task, planar_axis=default.axis)
+    default = robot.default_task()
+    the_task = make_task(task, planar_axis=default.plane_axis) if task else default
     given_joints = [j for j in joints if j in columns]
     free = [j for j in joints if j not in hold]
-    has_task = all(c in columns for c in the_task.channels)
+    has_task = all(c in columns for c in the_task.columns)
     if has_task and not set(free) <= set(given_joints):
         form = "task"
         missing = [c for c in redundant if c not in columns]
@@ -118,7 +115,7 @@ def resolve_roles(
     else:
         raise RobotError(
             f"the trajectory names no joint of {robot.name} and not all task channels "
-            f"({', '.join(the_task.channels)}); give the joints, or the task channels and the "
+            f"({', '.join(the_task.columns)}); give the joints, or the task channels and the "
             "redundant joints",
             "trajectory",
         )
@@ -130,7 +127,7 @@ def resolve_roles(
     solved = tuple(j for j in joints if j not in redundant and j not in hold)
     if len(solved) != the_task.dim:
         raise RobotError(
-            f"the task {','.join(the_task.channels)} has {the_task.dim} dimensions but "
+            f"the task {','.join(the_task.columns)} has {the_task.dim} dimensions but "
             f"{len(solved)} joints are left for IK ({', '.join(solved) or 'none'}; redundant: "
             f"{', '.join(redundant) or 'none'}; held: {', '.join(hold) or 'none'}); mark "
             f"{abs(len(solved) - the_task.dim)} joint(s) "

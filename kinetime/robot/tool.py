@@ -25,7 +25,7 @@ import difflib
 import re
 
 from ..errors import RobotError
-from .task import TASK_CHANNELS
+from .tasks import TASK_CHANNELS
 
 #: Names that say "tool frame" (case-insensitive search), preferred among equal chains.
 TOOL_NAMES = re.compile(r"tool|tcp|end_?effector|eef|ee_link", re.IGNORECASE)
