@@ -5,9 +5,10 @@ import pytest
 from feeder5_kinematics import feeder5_fk, feeder5_ik
 from helpers import ROOT
 
-from kinetime.errors import IKError
+from kinetime.errors import IKError, RobotError
 from kinetime.robot.ik import IKSolver
 from kinetime.robot.model import Robot
+from kinetime.robot.tasks import make_task
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
 
@@ -105,3 +106,45 @@ def test_unreachable_pose_names_time_residual_and_cause(feeder5):
     with pytest.raises(IKError, match=r"t = 0.250000 s: residual .* likely cause") as info:
         solver.solve(targets, seed, np.array([0.0, 0.25]))
     assert info.value.time == 0.25 and info.value.residual > 1.0
+
+
+RAIL_ARM = """<robot name="rail_arm">
+  <link name="base"/><link name="cart"/><link name="arm"/><link name="tool"/>
+  <joint name="rail" type="prismatic"><parent link="base"/><child link="cart"/>
+    <axis xyz="1 0 0"/><limit lower="-100" upper="100" effort="1" velocity="1"/></joint>
+  <joint name="shoulder" type="revolute"><parent link="cart"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="tip" type="fixed"><parent link="arm"/><child link="tool"/>
+    <origin xyz="0 0 1"/></joint>
+</robot>
+"""
+
+
+def test_failure_diagnoses_the_worst_samples_own_jacobian(tmp_path):
+    """Two samples fail: the first (t = 0) holds the 1 m arm straight up below a target at z = 5 m
+    (a singular Jacobian); the worst (t = 0.1 s) is 60 m down a rail it cannot travel in the
+    iterations (a regular Jacobian). The cause named is the worst sample's: not "singular"."""
+    (tmp_path / "rail.urdf").write_text(RAIL_ARM)
+    robot = Robot(tmp_path / "rail.urdf", tool="tool")
+    task = make_task(("x", "z"))
+    solver = IKSolver(robot, task, ("rail", "shoulder"))
+    seed = np.array([[0.0, 0.0], [0.0, 0.3]])  # the first: arm up, where it stays
+    targets = np.array([[0.0, 5.0], [60.0, 0.5]])
+    with pytest.raises(IKError, match=r"t = 0.100000 s: .* likely cause: out of reach") as info:
+        solver.solve(targets, seed, np.array([0.0, 0.1]))
+    assert info.value.cause == "out of reach" and info.value.residual > 40
+    with pytest.raises(IKError, match=r"t = 0.000000 s: .* likely cause: singular"):
+        solver.solve(targets[:1], seed[:1], np.array([0.0]))  # alone, the first one is singular
+
+
+def test_a_task_the_joints_cannot_meet_is_refused(tmp_path):
+    """The rail moves the tool in x only; the shoulder alone tilts it and moves it in z. So x and
+    pitch can be met by (rail, shoulder), z and pitch cannot: its Jacobian has rank 1 of 2."""
+    (tmp_path / "rail.urdf").write_text(RAIL_ARM)
+    robot = Robot(tmp_path / "rail.urdf", tool="tool")
+    ok = IKSolver(robot, make_task(("x", "pitch")), ("rail", "shoulder"))
+    values = np.column_stack([np.linspace(-1, 1, 50), np.linspace(-0.5, 0.5, 50)])
+    ok.check_rank(values, np.arange(50) * 0.01)
+    bad = IKSolver(robot, make_task(("z", "pitch")), ("rail", "shoulder"))
+    with pytest.raises(RobotError, match=r"task z,pitch cannot be met .* rank 1 of 2 at 50 of 50"):
+        bad.check_rank(values, np.arange(50) * 0.01)

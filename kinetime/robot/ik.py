@@ -28,8 +28,9 @@ MAX_ITERATIONS = 60
 DAMPING = 1e-10
 #: Largest step of one iteration, per joint [m or rad].
 MAX_STEP = 0.3
-#: A task Jacobian whose smallest singular value is below this times its largest has lost rank.
-RANK_TOLERANCE = 1e-6
+#: A task Jacobian whose smallest singular value is below this times its largest has lost rank
+#: (or so nearly that the joints would race); the examples' cycles stay above 0.04.
+RANK_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)
