@@ -8,6 +8,7 @@ from helpers import ROOT
 from kinetime.errors import IKError, RobotError
 from kinetime.robot.ik import IKSolver
 from kinetime.robot.model import Robot
+from kinetime.robot.rotations import wrap_angle
 from kinetime.robot.tasks import make_task
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
@@ -53,7 +54,7 @@ def test_numerical_ik_matches_the_analytic_inverse(feeder5):
         sel = branch == b
         ref = feeder5_ik(x[sel], z[sel], -pitch[sel], q[sel, 2], q[sel, 4], branch=b)
         got = result.values[sel][:, [0, 1, 3]]
-        got[:, 2] = (got[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        got[:, 2] = wrap_angle(got[:, 2])
         assert np.abs(got - ref).max() < 1e-9
     # redundant joints untouched
     assert np.array_equal(result.values[:, [2, 4]], q[:, [2, 4]])

@@ -11,7 +11,7 @@ from kinetime.cli import main
 from kinetime.errors import RobotError
 from kinetime.robot.ik import IKSolver
 from kinetime.robot.model import Robot
-from kinetime.robot.rotations import log3
+from kinetime.robot.rotations import log3, wrap_angle
 from kinetime.robot.tasks import FORMS, FullTask, PlanarTask, PositionTask, make_task
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
@@ -183,7 +183,7 @@ def test_a_new_form_is_one_class_and_one_registration(monkeypatch):
             return np.stack([d_pitch, d_yaw], axis=1)
 
         def angle_difference(self, a, b):
-            return (a - b + np.pi) % (2 * np.pi) - np.pi
+            return wrap_angle(a - b)
 
     monkeypatch.setitem(FORMS, "pointing", PointingTask)
     task = make_task(("x", "y", "z", "pitch", "yaw"))

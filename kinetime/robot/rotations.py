@@ -102,10 +102,10 @@ def matrix_to_rpy(rot: np.ndarray, start: np.ndarray | None = None) -> np.ndarra
 
     Each rotation has two triples, ``(r, p, y)`` and ``(r + pi, pi - p, y + pi)``, each up to whole
     turns; every sample takes the one nearest the sample before (the first: nearest ``start``,
-    else the one with ``|p| <= pi/2``), so a path through pitch +-90 deg keeps going. Yaw comes
-    first (in gimbal lock, ``cos p`` below :data:`GIMBAL_LOCK`, it keeps the value before), then
-    roll and pitch exactly for that yaw, so the angles give the rotation to ~1e-15 rad (~1e-10 in
-    lock) however near the lock.
+    else the one with ``|p| <= pi/2``, roll and yaw in ``(-pi, pi]``), so a path through pitch
+    +-90 deg keeps going. Yaw comes first (in gimbal lock, ``cos p`` below :data:`GIMBAL_LOCK`,
+    it keeps the value before), then roll and pitch exactly for that yaw, so the angles give the
+    rotation to ~1e-15 rad (~1e-10 in lock) however near the lock.
     """
     rot = np.asarray(rot, dtype=float).reshape(-1, 3, 3)
     locked = np.hypot(rot[:, 0, 0], rot[:, 1, 0]) < GIMBAL_LOCK
@@ -118,7 +118,10 @@ def matrix_to_rpy(rot: np.ndarray, start: np.ndarray | None = None) -> np.ndarra
         if locked[k]:
             y = prev[2] if prev is not None else 0.0
             pair = _roll_pitch(rot[k : k + 1], np.array([[y], [y + np.pi]]))[:, 0].tolist()
-        prev = pair[0] if prev is None else _nearest(pair, prev)
+        if prev is None:  # the |pitch| <= pi/2 triple, roll and yaw in (-pi, pi]
+            prev = [-float(wrap_angle(-a)) for a in pair[0]]
+        else:
+            prev = _nearest(pair, prev)
         out.append(prev)
     return np.array(out).reshape(-1, 3)
 
