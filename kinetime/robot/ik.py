@@ -153,14 +153,15 @@ class IKSolver:
         """
         pos, rot, jac6 = self._kinematics(np.atleast_2d(values))
         jac = self.task.jacobian(pos, rot, jac6)
-        u, sv, _ = np.linalg.svd(jac)
+        sv = np.linalg.svd(jac, compute_uv=False)
         ratio = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
         lost = ratio < RANK_TOLERANCE
         if not np.any(lost):
             return
         i = int(np.argmin(ratio))
         rank = int(np.sum(sv[i] >= RANK_TOLERANCE * sv[i, 0]))
-        channel = self.task.channels[int(np.argmax(np.abs(u[i, :, -1])))]
+        u = np.linalg.svd(jac[i])[0]
+        channel = self.task.channels[int(np.argmax(np.abs(u[:, -1])))]
         first = float(times[np.argmax(lost)])
         raise RobotError(
             f"the task {','.join(self.task.columns)} cannot be met by the solved joints "
