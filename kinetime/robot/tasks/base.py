@@ -121,12 +121,8 @@ class Task(ABC):
 
     def residual(self, error: np.ndarray) -> np.ndarray:
         """The size of each sample's :meth:`error` (n, dim): the largest of its position errors
-        [m] and its angle error [rad], shape (n,)."""
-        k = len(self.positions)
-        parts = [np.abs(error[:, :k]).max(axis=1, initial=0.0)]
-        if error.shape[1] > k:
-            parts.append(self.angle_residual(error[:, k:]))
-        return np.max(parts, axis=0)
+        [m] and its angle error [rad] (here: the largest component), shape (n,)."""
+        return np.abs(error).max(axis=1)
 
     # -- columns (CSV) --------------------------------------------------------------------------
     def from_columns(self, values: np.ndarray) -> np.ndarray:
@@ -164,10 +160,6 @@ class Task(ABC):
     @abstractmethod
     def angle_difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``a - b`` of angle channel values (n, k), shape (n, k) [rad]."""
-
-    def angle_residual(self, error: np.ndarray) -> np.ndarray:
-        """The size of each sample's angle error (n, k), shape (n,) [rad]."""
-        return np.abs(error).max(axis=1)
 
 
 def split_names(names: tuple[str, ...]) -> tuple[tuple[int, ...], tuple[str, ...]]:

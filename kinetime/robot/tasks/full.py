@@ -110,5 +110,8 @@ class FullTask(Task):
     def angle_difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return log3(exp3(a) @ exp3(b).transpose(0, 2, 1))
 
-    def angle_residual(self, error: np.ndarray) -> np.ndarray:
-        return np.linalg.norm(error, axis=1)
+    def residual(self, error: np.ndarray) -> np.ndarray:
+        """The largest position error [m] and the rotation angle ``|log3(R R_target^T)|`` [rad]."""
+        k = len(self.positions)
+        angle = np.linalg.norm(error[:, k:], axis=1)
+        return np.maximum(np.abs(error[:, :k]).max(axis=1, initial=0.0), angle)
