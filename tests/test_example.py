@@ -163,8 +163,9 @@ def test_press7_example_exits_0_with_all_three_standards(tmp_path):
     assert read_trajectory(out / "retimed.csv").names[-3:] == ("roll", "pitch", "yaw")
     assert doc["robot"]["redundant"] == ["J7"] and doc["ik"]["max_error"] < 1e-9
     # the wrist rolls J4 and J6 are exactly 0 in the original: they stay still (not judged by
-    # I and III, which check they do not start to move)
-    assert doc["standards"]["III"]["still"] == ["roll", "J4", "J6"]
+    # I and III, which check they do not start to move); the tool's orientation moves about
+    # all three axes of the rotation vector (as Euler angles, roll was still)
+    assert doc["standards"]["III"]["still"] == ["J4", "J6"]
     result = read_trajectory(out / "retimed.csv")
     for joint in ("J4", "J6"):
         assert np.abs(result.column(joint)).max() < 1e-6
