@@ -21,6 +21,7 @@ from scipy.interpolate import make_interp_spline
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
+from kinetime.allocation.warp import WarpShape
 from kinetime.cli import main
 from kinetime.robot.model import Robot
 from kinetime.timing import DieArea, DistrictParams, plan_timing
@@ -170,9 +171,12 @@ def new_times(doc: dict) -> np.ndarray:
     intervals = np.full(n, dt)
     for d in doc["districts"]:
         k, start = d["intervals"], d["start"]
-        x = -d["t_i"] + np.arange(k + 1) * (d["t_i"] + d["t_j"]) / k
-        cdf = ndtr((x - d["mu"]) / d["sigma"])
-        w = np.diff(cdf) / (cdf[-1] - cdf[0])
+        if d["allocation"] == "warp":  # the search chose the path-exact warp there
+            w = WarpShape(tuple(d["warp"]), d["order"]).weights(k)
+        else:  # Eq. (5), (7) by hand
+            x = -d["t_i"] + np.arange(k + 1) * (d["t_i"] + d["t_j"]) / k
+            cdf = ndtr((x - d["mu"]) / d["sigma"])
+            w = np.diff(cdf) / (cdf[-1] - cdf[0])
         intervals[(start + np.arange(k)) % n] = dt + d["extra_time"] * w
     return np.concatenate([[0.0], np.cumsum(intervals)[:-1]])
 
