@@ -17,6 +17,20 @@ N_PAPER = 4097
 P_M_PAPER = 3.75
 P_S_PAPER = 5.6881
 WINDOWS_PAPER = [DieArea(531, 1846), DieArea(2306, 3552)]
+#: A cell file with the paper's timing and district parameters, as given (no search).
+PAPER_CELL = """line_period = 5.6881
+die_areas = [[531, 1846], [2306, 3552]]
+tune = false
+[[districts]]
+sigma = 3.2
+ignore = 200
+[[districts]]
+sigma = 1.0
+"""
+#: The per-channel keys of report.json that DESIGN.md promises.
+METRIC_KEYS = frozenset(
+    f"{m}_{when}" for m in ("f1", "f2", "a_peak", "j_peak") for when in ("before", "after")
+)
 PARAMS_PAPER = [DistrictParams(0.0, 3.2, 8.0, 8.0, 200), DistrictParams(0.0, 1.0, 8.0, 8.0, 0)]
 
 

@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 import pytest
-from helpers import P_M_PAPER, P_S_PAPER, WINDOWS_PAPER, smooth_cycle
+from helpers import P_M_PAPER, P_S_PAPER, PAPER_CELL, WINDOWS_PAPER, smooth_cycle
 
 from kinetime.allocation import ALLOCATIONS, Allocation, Choice, get_allocation, register
 from kinetime.cli import main
@@ -119,10 +119,7 @@ def test_the_district_header_names_the_allocation_used(tmp_path):
 
 def test_normal_districts_report_the_curve_and_their_ignored_samples(tmp_path):
     write_trajectory(tmp_path / "traj.csv", smooth_cycle(channels=2))
-    (tmp_path / "cell.toml").write_text(
-        f"line_period = {P_S_PAPER}\ndie_areas = [[531, 1846], [2306, 3552]]\ntune = false\n"
-        "[[districts]]\nsigma = 3.2\nignore = 200\n[[districts]]\nsigma = 1.0\n"
-    )
+    (tmp_path / "cell.toml").write_text(PAPER_CELL)
     out = tmp_path / "out"
     main(["retime", str(tmp_path / "traj.csv"), "--out", str(out), "-q", "--no-plots"])
     doc = json.loads((out / "report.json").read_text())

@@ -4,20 +4,12 @@ import json
 
 import numpy as np
 import pytest
-from helpers import P_M_PAPER, P_S_PAPER, smooth_cycle
+from helpers import METRIC_KEYS, P_M_PAPER, P_S_PAPER, PAPER_CELL, smooth_cycle
 
 from kinetime.cli import main
 from kinetime.trajectory import read_trajectory, write_trajectory
 
-CELL = """line_period = 5.6881
-die_areas = [[531, 1846], [2306, 3552]]
-tune = false
-[[districts]]
-sigma = 3.2
-ignore = 200
-[[districts]]
-sigma = 1.0
-"""
+CELL = PAPER_CELL
 
 
 @pytest.fixture
@@ -50,16 +42,7 @@ def test_writes_the_outputs_and_the_report_keys(case, capsys):
     assert [d["intervals"] for d in doc["districts"]] == [460, 1076]
     assert [d["ignored"] for d in doc["districts"]] == [200, 0]
     for name in ("c0", "c1", "c2"):
-        assert set(doc["channels"][name]) >= {
-            "f1_before",
-            "f1_after",
-            "f2_before",
-            "f2_after",
-            "a_peak_before",
-            "a_peak_after",
-            "j_peak_before",
-            "j_peak_after",
-        }
+        assert set(doc["channels"][name]) >= METRIC_KEYS
     assert {"I", "III"} <= set(doc["standards"])
     assert doc["timing"]["total"] > 0
     out_traj = read_trajectory(out / "retimed.csv")

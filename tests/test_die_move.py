@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from helpers import P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
+from helpers import P_S_PAPER, PAPER_CELL, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
 
 from kinetime.allocation.die_move import DieAreaMove, DieMoveError, die_area_moves, refuse_beyond
 from kinetime.cell.model import Cell
@@ -62,15 +62,7 @@ def test_moves_are_bounded_by_unit():
         refuse_beyond(move)
 
 
-CELL = f"""line_period = {P_S_PAPER}
-die_areas = [[531, 1846], [2306, 3552]]
-tune = false
-[[districts]]
-sigma = 3.2
-ignore = 200
-[[districts]]
-sigma = 1.0
-"""
+CELL = PAPER_CELL
 
 
 def test_no_tune_beyond_max_die_move_is_refused_in_one_line(tmp_path, capsys):

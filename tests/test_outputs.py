@@ -9,22 +9,14 @@ import sys
 import time
 
 import pytest
-from helpers import ROOT
+from helpers import PAPER_CELL, ROOT
 
 from kinetime.cli import main
 from kinetime.files import OutputFolder
 
 #: The shipped example's task channels, retimed robot-free with the paper's parameters.
-CELL = """line_period = 5.6881
-die_areas = [[531, 1846], [2306, 3552]]
-tune = false
-max_die_move = [0.02, 0.02]  # the paper's ignore = 200 moves the tool 15.7 mm in the die
-[[districts]]
-sigma = 3.2
-ignore = 200
-[[districts]]
-sigma = 1.0
-"""
+#: The paper's ignore = 200 moves the tool 15.7 mm in the die: allowed here.
+CELL = PAPER_CELL.replace("tune = false\n", "tune = false\nmax_die_move = [0.02, 0.02]\n")
 NEW = {"retimed.csv", "report.json", "report.txt", "plots"}
 
 

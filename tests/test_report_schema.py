@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from helpers import ROOT
+from helpers import METRIC_KEYS, ROOT
 
 from kinetime.cell import read_cell
 from kinetime.pipeline import retime
@@ -12,16 +12,6 @@ from kinetime.trajectory import read_trajectory
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 NUMBER = (int, float)
-METRIC_KEYS = {
-    "f1_before",
-    "f1_after",
-    "f2_before",
-    "f2_after",
-    "a_peak_before",
-    "a_peak_after",
-    "j_peak_before",
-    "j_peak_after",
-}
 
 
 @pytest.fixture(scope="module")

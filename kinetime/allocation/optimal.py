@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from ..timing import DistrictParams
-from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
+from .choice import Allocation, Choice, DistrictChoice
 from .registry import register
 
 if TYPE_CHECKING:
@@ -73,8 +73,8 @@ def optimise(
     not used: the shape is always optimised."""
     from scipy.optimize import minimize
 
-    from .scoring import Window, largest_ignore, totals, whole_score
-    from .verdict import judge
+    from .scoring import Window, largest_ignore, totals
+    from .verdict import judged_choice
 
     start = time.perf_counter()
     base = problem.timing(given)
@@ -100,22 +100,18 @@ def optimise(
         )
         chosen.append(_smooth(d.params, res.x))
         rows.append(DistrictChoice(k, chosen[-1], d.params, float(res.fun), None, None))
-    verdict = judge(problem, chosen, dt_out)
-    report = ChoiceReport(
-        allocation="optimal",
-        candidates=evaluations,
-        candidates_with_ik=0,
-        candidates_judged=1,
-        seconds=time.perf_counter() - start,
-        kept="optimal",
-        f2_score_chosen=verdict.f2_score,
-        f2_score_given=whole_score(problem, [d.params for d in base.districts], dt_out),
-        verdict=verdict,
-        districts=tuple(rows),
-        note="increments w ~ sin^2(pi x) exp(sum c_k P_k(2x - 1)), minimising the "
-        "relative integral of squared jerk over channels and joints; no ignored samples",
+    return judged_choice(
+        problem,
+        "optimal",
+        tuple(chosen),
+        tuple(d.params for d in base.districts),
+        dt_out,
+        tuple(rows),
+        evaluations,
+        time.perf_counter() - start,
+        "increments w ~ sin^2(pi x) exp(sum c_k P_k(2x - 1)), minimising the relative "
+        "integral of squared jerk over channels and joints; no ignored samples",
     )
-    return Choice(tuple(chosen), report)
 
 
 def _smooth(params: DistrictParams, c) -> DistrictParams:

@@ -135,3 +135,42 @@ def _three(name: str, c: dict, tolerance: float) -> str:
     if not parts:  # a ratio left out of the JSON as not finite: still before, moving after
         parts.append("moves though the original holds it still")
     return f"III: {name} " + ", ".join(parts)
+
+
+def judged_choice(
+    problem: Problem,
+    allocation: str,
+    chosen: tuple[DistrictParams, ...],
+    given: tuple[DistrictParams, ...],
+    dt_out: float,
+    rows: tuple,
+    candidates: int,
+    seconds: float,
+    note: str,
+):
+    """The :class:`~.choice.Choice` of an allocation that sets every district itself (no
+    search among candidates): its parameters judged whole by the final run's standards.
+
+    Args:
+        allocation: its name; chosen, given: the districts' parameters, in cycle order.
+        rows: the per-district report rows (:class:`~.choice.DistrictChoice`).
+        candidates: evaluations the allocation made; seconds: its time [s]; note: its shape.
+    """
+    from .choice import Choice, ChoiceReport
+    from .scoring import whole_score
+
+    verdict = judge(problem, chosen, dt_out)
+    report = ChoiceReport(
+        allocation=allocation,
+        candidates=candidates,
+        candidates_with_ik=0,
+        candidates_judged=1,
+        seconds=seconds,
+        kept=allocation,
+        f2_score_chosen=verdict.f2_score,
+        f2_score_given=whole_score(problem, list(given), dt_out),
+        verdict=verdict,
+        districts=tuple(rows),
+        note=note,
+    )
+    return Choice(tuple(chosen), report)

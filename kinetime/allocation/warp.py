@@ -27,7 +27,7 @@ import numpy as np
 
 from ..limits import still
 from ..timing import DistrictParams
-from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
+from .choice import Allocation, Choice, DistrictChoice
 from .registry import register
 
 if TYPE_CHECKING:
@@ -214,32 +214,27 @@ def warped(problem: Problem, district: District) -> DistrictParams:
 
 def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
     """Every district warped (``tune`` is not used: the warp is always optimised)."""
-    from .scoring import whole_score
-    from .verdict import judge
+    from .verdict import judged_choice
 
     start = time.perf_counter()
     base = problem.timing(given)
     chosen = tuple(warped(problem, d) for d in base.districts)
-    verdict = judge(problem, chosen, dt_out)
     rows = tuple(
         DistrictChoice(k, p, d.params, None, None, None)
         for k, (p, d) in enumerate(zip(chosen, base.districts, strict=True))
     )
-    report = ChoiceReport(
-        allocation="warp",
-        candidates=len(chosen),
-        candidates_with_ik=0,
-        candidates_judged=1,
-        seconds=time.perf_counter() - start,
-        kept="warp",
-        f2_score_chosen=verdict.f2_score,
-        f2_score_given=whole_score(problem, [d.params for d in base.districts], dt_out),
-        verdict=verdict,
-        districts=rows,
-        note="T(s) = s + E W(s/L), W' ~ x^3 (1-x)^3 exp(sum c_k P_k(2x - 1)): C3 at the "
-        "district ends, every sample kept, coefficients minimising the district's jerk",
+    return judged_choice(
+        problem,
+        "warp",
+        chosen,
+        tuple(d.params for d in base.districts),
+        dt_out,
+        rows,
+        len(chosen),
+        time.perf_counter() - start,
+        "T(s) = s + E W(s/L), W' ~ x^3 (1-x)^3 exp(sum c_k P_k(2x - 1)): C3 at the district "
+        "ends, every sample kept, coefficients minimising the district's jerk",
     )
-    return Choice(chosen, report)
 
 
 WARP = register(
