@@ -28,6 +28,19 @@ CHROMIUM = next(
 )
 
 
+#: Debian's Chromium, headless, rendering WebGL in software.
+BROWSER_ARGS = [
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
 @pytest.fixture(scope="module")
 def result():
     cell = read_cell(EXAMPLE / "cell.toml")
@@ -218,18 +231,8 @@ def test_real_browser_renders_the_replay_and_poses_match_pinocchio(tmp_path, res
 
     html = tmp_path / "playback.html"
     html.write_text(standalone_html(replay))
-    args = [
-        "--no-sandbox",
-        "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-    ]
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=args, headless=True)
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS, headless=True)
         try:
             page = browser.new_page(viewport={"width": 900, "height": 600})
             page.goto(html.as_uri())
@@ -277,16 +280,6 @@ def test_real_browser_renders_the_replay_and_poses_match_pinocchio(tmp_path, res
 
 # -- the camera ---------------------------------------------------------------------------------
 
-BROWSER_ARGS = [
-    "--no-sandbox",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 
 #: Reads the camera from the page: the point its controls look at and its position, in the
 #: cell's world frame (the ``kinetime`` node's), and where the given world points land in the
