@@ -27,7 +27,6 @@ from .resolve import (
 )
 from .result import CollisionCheck, Group, IKReport, RetimeResult
 from .robot.ik import TOLERANCE as IK_TOLERANCE
-from .robot.ik import IKSolver
 from .robot.model import Robot
 from .robot.roles import Roles, resolve_roles
 from .spline import PeriodicSpline, fit_periodic, uniform_grid
@@ -290,11 +289,8 @@ def solve_output_joints(
     """
     robot, roles = problem.robot, problem.roles
     n_ch = problem.n_channels
-    solver = IKSolver(robot, roles.task, roles.solved)
-    targets, seeds = on_grid[:, : roles.task.dim], on_grid[:, n_ch:]
-    for k, name in enumerate(roles.redundant):
-        seeds[:, robot.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
-    solved = solver.solve(targets, seeds, grid)
+    targets = on_grid[:, : roles.task.dim]
+    solved = problem.solve_joints(on_grid, grid)
     clock.lap("ik")
     say(f"IK at {len(grid)} output samples")
     joint_spline = fit_periodic(grid, solved.values, timing.line_period, problem.drift[n_ch:])

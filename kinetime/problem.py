@@ -84,7 +84,7 @@ class Problem:
 
     def ik_solver(self) -> IKSolver:
         """The IK solver of the non-redundant joints (robot runs only)."""
-        return IKSolver(self.robot, self.roles.task, self.roles.solved)
+        return IKSolver.for_roles(self.robot, self.roles)
 
     def solve_joints(
         self, on_grid: np.ndarray, times: np.ndarray, solver: IKSolver | None = None
@@ -181,7 +181,7 @@ def prepare(
         units = {n: column_unit(n) for n in channels}
         tool_x = trajectory.column("x") if "x" in channels else None
     else:
-        solver = IKSolver(robot, roles.task, roles.solved)
+        solver = IKSolver.for_roles(robot, roles)
         q = original_joints(trajectory, robot, roles, solver, cell.ik_seed)
         roles = replace(roles, task=anchored_task(trajectory, robot, roles, q))
         chan = channel_values(trajectory, robot, roles, q)

@@ -57,6 +57,11 @@ class IKSolver:
         free: names of the joints to solve; their count must equal the task's dimension.
     """
 
+    @classmethod
+    def for_roles(cls, robot: Robot, roles) -> IKSolver:
+        """The solver of a run's non-redundant joints (:class:`~kinetime.robot.roles.Roles`)."""
+        return cls(robot, roles.task, roles.solved)
+
     def __init__(self, robot: Robot, task: Task, free: tuple[str, ...]) -> None:
         self.robot, self.task = robot, task
         self.free = tuple(free)

@@ -87,7 +87,7 @@ def original_scene(robot: Robot, path, cell: Cell):
 
     traj = read_trajectory(path)
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
-    q = original_joints(traj, robot, roles, IKSolver(robot, roles.task, roles.solved), cell.ik_seed)
+    q = original_joints(traj, robot, roles, IKSolver.for_roles(robot, roles), cell.ik_seed)
     spline = original_spline(q, traj.dt, winding(q, robot.angular()))
     bare = replace(cell, stations=(), neighbours=(), pairs=())
     return build_scene(robot, spline, bare, traj.period), traj.period
