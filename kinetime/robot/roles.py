@@ -67,40 +67,9 @@ def resolve_roles(
             dimension differs from the number of joints left to solve (giving the counts).
     """
     joints = robot.joint_names
-    valid = joints + TASK_CHANNELS
-    for name in columns:
-        if name not in valid:
-            raise RobotError(
-                f"the trajectory's column {name!r} is neither a joint of {robot.name} nor a task "
-                f"channel; valid names: {', '.join(valid)}",
-                "trajectory",
-            )
-    redundant = tuple(redundant or ())
-    for name in redundant:
-        if name not in joints:
-            raise RobotError(
-                f"redundant joint {name!r} is not a joint of {robot.name}; its joints are "
-                f"{', '.join(joints)}",
-                "--redundant",
-            )
-    hold = dict(hold or {})
-    for name in hold:
-        if name not in joints:
-            raise RobotError(
-                f"held joint {name!r} is not a joint of {robot.name}; its joints are "
-                f"{', '.join(joints)}",
-                "hold",
-            )
-    default = robot.default_task()
-    the_task = make_task(task, planar_axis=default.plane_axis) if task else default
-    unused = [c for c in columns if c in TASK_CHANNELS and c not in the_task.columns]
-    if unused:
-        raise RobotError(
-            f"the trajectory's column {unused[0]!r} is a task channel the task "
-            f"{','.join(the_task.columns)} does not use, so it would be dropped; remove it or "
-            "choose the task with --task",
-            "trajectory",
-        )
+    redundant, hold = tuple(redundant or ()), dict(hold or {})
+    _check_names(robot, columns, redundant, hold)
+    the_task = _task(robot, columns, task)
     given_joints = [j for j in joints if j in columns]
     free = [j for j in joints if j not in hold]
     has_task = all(c in columns for c in the_task.columns)
@@ -127,6 +96,48 @@ def resolve_roles(
             "redundant joints",
             "trajectory",
         )
+    solved = _solved(joints, the_task, redundant, hold)
+    return Roles(the_task, redundant, solved, {k: float(v) for k, v in hold.items()}, form)
+
+
+def _check_names(robot: Robot, columns, redundant, hold) -> None:
+    """Every column, redundant and held joint names something of the robot or the task."""
+    joints = robot.joint_names
+    valid = joints + TASK_CHANNELS
+    for name in columns:
+        if name not in valid:
+            raise RobotError(
+                f"the trajectory's column {name!r} is neither a joint of {robot.name} nor a task "
+                f"channel; valid names: {', '.join(valid)}",
+                "trajectory",
+            )
+    for names, what, source in ((redundant, "redundant", "--redundant"), (hold, "held", "hold")):
+        for name in names:
+            if name not in joints:
+                raise RobotError(
+                    f"{what} joint {name!r} is not a joint of {robot.name}; its joints are "
+                    f"{', '.join(joints)}",
+                    source,
+                )
+
+
+def _task(robot: Robot, columns, task) -> Task:
+    """The task (given, else what the robot moves); no task column of the CSV left unused."""
+    default = robot.default_task()
+    the_task = make_task(task, planar_axis=default.plane_axis) if task else default
+    unused = [c for c in columns if c in TASK_CHANNELS and c not in the_task.columns]
+    if unused:
+        raise RobotError(
+            f"the trajectory's column {unused[0]!r} is a task channel the task "
+            f"{','.join(the_task.columns)} does not use, so it would be dropped; remove it or "
+            "choose the task with --task",
+            "trajectory",
+        )
+    return the_task
+
+
+def _solved(joints, the_task: Task, redundant, hold) -> tuple[str, ...]:
+    """The joints IK solves: as many as the task's dimension, else a clear error."""
     clash = [j for j in redundant if j in hold]
     if clash:
         raise RobotError(
@@ -143,7 +154,7 @@ def resolve_roles(
             + " or change --task",
             "--redundant",
         )
-    return Roles(the_task, redundant, solved, {k: float(v) for k, v in hold.items()}, form)
+    return solved
 
 
 #: A CSV column of a joint off the tool's chain may vary by this much and still be held [m or rad].
