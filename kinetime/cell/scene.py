@@ -70,6 +70,22 @@ class Scene:
         return [i for i, t in enumerate(self.tracks) if t.owner != "robot"]
 
 
+def neighbour_robot(robot: Robot, nb) -> Robot:
+    """The neighbour's robot at its base: the retimed robot's model, or its own URDF's (with the
+    same joints: a neighbour runs the same cycle)."""
+    if nb.urdf is None or Path(nb.urdf).resolve() == Path(robot.urdf).resolve():
+        return robot.with_base(nb.base.matrix())
+    other = Robot(nb.urdf, None, robot.package_dirs, nb.base.matrix())
+    if other.joint_names != robot.joint_names:
+        raise ConfigError(
+            f"neighbour {nb.name!r}: its URDF's joints ({', '.join(other.joint_names)}) are "
+            f"not the retimed robot's ({', '.join(robot.joint_names)}); a neighbour runs the "
+            "same cycle, so give a robot with the same joints",
+            "neighbours",
+        )
+    return other
+
+
 def build_scene(
     robot: Robot,
     joints: PeriodicSpline,
@@ -93,18 +109,7 @@ def build_scene(
     movers: list[tuple[Robot, float, list[int], list[str]]] = []  # robot, shift, track ids, links
     movers.append((robot, 0.0, list(range(len(tracks))), [b.link for b in bodies]))
     for nb in cell.neighbours:
-        same = nb.urdf is None or Path(nb.urdf).resolve() == Path(robot.urdf).resolve()
-        if same:
-            other = robot.with_base(nb.base.matrix())
-        else:
-            other = Robot(nb.urdf, None, robot.package_dirs, nb.base.matrix())
-        if other.joint_names != robot.joint_names:
-            raise ConfigError(
-                f"neighbour {nb.name!r}: its URDF's joints ({', '.join(other.joint_names)}) are "
-                f"not the retimed robot's ({', '.join(robot.joint_names)}); a neighbour runs the "
-                "same cycle, so give a robot with the same joints",
-                "neighbours",
-            )
+        other = neighbour_robot(robot, nb)
         nb_bodies = robot_bodies(other.urdf, robot.package_dirs)
         start = len(tracks)
         tracks += [Track(b, nb.name, "neighbour") for b in nb_bodies]
