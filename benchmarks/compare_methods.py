@@ -113,16 +113,28 @@ def kinetime_samples(problem: Problem, params) -> Samples:
 
 
 def kinetime(case: Case, how: str) -> Samples:
-    """kinetime with the given parameters ("paper"), its search (the default of ``kinetime
-    retime``: "search") or the jerk-optimal allocation ("optimal")."""
+    """kinetime with the given parameters ("paper"), as ``kinetime retime`` decides by default
+    ("search": the search, weighing the warp, with standard II judged by the whole run) or the
+    jerk-optimal allocation ("optimal")."""
     from kinetime.allocation.optimal import optimise
-    from kinetime.allocation.search import search
+    from kinetime.pipeline import retime
 
     p, base, dt = case.problem, [replace(g) for g in case.given], case.problem.trajectory.dt
     if how == "paper":
         return kinetime_samples(p, base)
-    chooser = search if how == "search" else optimise
-    return kinetime_samples(p, list(chooser(p, base, dt).params))
+    if how == "optimal":
+        return kinetime_samples(p, list(optimise(p, base, dt).params))
+    cell = case.cell or Cell()
+    done = retime(
+        p.trajectory,
+        cell,
+        robot=p.robot,
+        roles=p.roles,
+        line_period=p.line_period,
+        die_areas=list(p.die_areas),
+        districts=base,
+    )
+    return kinetime_samples(p, [d.params for d in done.timing.districts])
 
 
 def peer(case: Case, which: str, acc_factors=None) -> Samples:
