@@ -89,3 +89,13 @@ def test_a_task_column_the_robot_does_not_use_is_refused_not_dropped():
     feeder5 = Robot(ROOT / "robots" / "feeder5.urdf")  # planar: x, z, pitch
     with pytest.raises(RobotError, match="'y' is a task channel the task x,z,pitch does not use"):
         resolve_roles(feeder5, ("x", "y", "z", "pitch", "D4", "R6"), ("D4", "R6"))
+
+
+def test_in_joint_form_a_joint_off_the_chain_follows_its_own_column():
+    # talos's left arm: all its joints given, the gripper's joint is off the tool's chain
+    robot = Robot(example_robot_data("talos_data/robots/talos_left_arm.urdf"))
+    columns = robot.joint_names
+    samples = np.tile(robot.neutral_values(), (20, 1)) + np.linspace(0, 0.1, 20)[:, None]
+    roles = resolve_roles(robot, columns, None, samples=samples)
+    assert roles.form == "joints" and roles.redundant == ("gripper_left_joint",)
+    assert "gripper_left_joint" not in roles.solved and len(roles.solved) == roles.task.dim

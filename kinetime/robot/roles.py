@@ -89,6 +89,11 @@ def resolve_roles(
         for j in joints:
             if j not in columns and j not in hold:
                 hold[j] = float(neutral[j])
+        # a joint off the tool's chain (a gripper, the other arm) follows its own column
+        chain = set(robot.chain)
+        redundant += tuple(
+            j for j in joints if j not in chain and j not in hold and j not in redundant
+        )
     else:
         raise RobotError(
             f"the trajectory names no joint of {robot.name} and not all task channels "
