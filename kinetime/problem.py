@@ -182,7 +182,7 @@ def prepare(
         tool_x = trajectory.column("x") if "x" in channels else None
     else:
         solver = IKSolver.for_roles(robot, roles)
-        q = original_joints(trajectory, robot, roles, solver, cell.ik_seed)
+        q = original_joints(trajectory, robot, roles, solver, cell.ik_seed, bool(cell.task))
         roles = replace(roles, task=anchored_task(trajectory, robot, roles, q))
         chan = channel_values(trajectory, robot, roles, q)
         channels = roles.channels
@@ -246,8 +246,13 @@ def original_joints(
     roles: Roles,
     solver: IKSolver,
     ik_seed: dict[str, float] | None = None,
+    task_given: bool = True,
 ) -> np.ndarray:
     """Every joint of the original cycle, shape (n, n_joints): from the CSV, or by IK.
+
+    The task must be one the solved joints can move at every sample when the user chose it
+    (``task_given``) or the CSV gives it; the robot's own task (joint-space input, no ``task``)
+    may cross a singularity, say a wrist's, on the given joints' way.
 
     Raises:
         RobotError: the task's Jacobian w.r.t. the solved joints loses rank on the cycle.
@@ -268,7 +273,8 @@ def original_joints(
             q = solver.solve_path(targets, q, start, trajectory.times).values
         except IKError as exc:  # a pose of the input the robot cannot take
             raise exc.naming("trajectory") from None
-    solver.check_rank(q, trajectory.times)
+    strict = task_given or roles.form == "task"
+    solver.check_rank(q, trajectory.times, lost_share=0.0 if strict else 0.5)
     return q
 
 

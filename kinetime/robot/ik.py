@@ -31,8 +31,6 @@ MAX_STEP = 0.3
 #: A task Jacobian whose smallest singular value is below this times its largest has lost rank
 #: (or so nearly that the joints would race); the examples' cycles stay above 0.04.
 RANK_TOLERANCE = 1e-4
-#: ...at more than this share of the samples, the task is one the joints cannot move.
-RANK_LOST_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -146,14 +144,15 @@ class IKSolver:
                 raise self._failure(bad, values[bad], residual[bad], jac[worst], times)
         return IKResult(values, residual, iterations)
 
-    def check_rank(self, values: np.ndarray, times: np.ndarray) -> None:
+    def check_rank(self, values: np.ndarray, times: np.ndarray, lost_share: float = 0.0) -> None:
         """Refuse a task the solved joints cannot meet: its Jacobian with respect to them must
-        keep full rank at all but at most :data:`RANK_LOST_SHARE` of the samples (a path may
-        pass a singularity, say a wrist's, and the damped IK goes through it).
+        keep full rank at all but at most ``lost_share`` of the samples (0 for a task the user
+        gives; joint-space input may cross a singularity, say a wrist's, on its way).
 
         Args:
             values: joint values of the samples (e.g. the original cycle's), (n, n_joints).
             times: their times [s].
+            lost_share: the share of samples that may lose the rank.
 
         Raises:
             RobotError: the rank is lost (at the worst sample: its time, the rank, the channel
@@ -164,8 +163,8 @@ class IKSolver:
         sv = np.linalg.svd(jac, compute_uv=False)
         ratio = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
         lost = ratio < RANK_TOLERANCE
-        if lost.mean() <= RANK_LOST_SHARE:  # a path may cross a singularity; a task that
-            return  # the joints cannot move loses the rank (nearly) everywhere
+        if not np.any(lost) or lost.mean() <= lost_share:
+            return
         i = int(np.argmin(ratio))
         rank = int(np.sum(sv[i] >= RANK_TOLERANCE * sv[i, 0]))
         u = np.linalg.svd(jac[i])[0]
