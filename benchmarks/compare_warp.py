@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinetime.allocation.warp import COEFFICIENTS as N_COEFFICIENTS
-from kinetime.allocation.warp import WarpShape, _Basis, nodes_on, optimise_district
+from kinetime.allocation.warp import LegendreBasis, WarpShape, nodes_on, optimise_district
 
 __all__ = [
     "N_COEFFICIENTS",
@@ -36,7 +36,7 @@ def shape_mass(coefficients, order: int = 3) -> float:
     """int_0^1 g(x) dx (Gauss-Legendre, 64 slices of 6 nodes)."""
     c = np.asarray(coefficients, dtype=float)
     x, w = nodes_on(0.0, 64, 1 / 64)
-    return float(w @ _Basis(x, len(c)).terms(c, order)[0])
+    return float(w @ LegendreBasis(x, len(c)).terms(c, order)[0])
 
 
 def warp_rates(x: np.ndarray, extra: float, length: float, coefficients=(), order: int = 3):
@@ -47,7 +47,7 @@ def warp_rates(x: np.ndarray, extra: float, length: float, coefficients=(), orde
         extra: E [s]; length: L [s].
     """
     c = np.asarray(coefficients, dtype=float)
-    g0, g1, g2 = _Basis(np.asarray(x, dtype=float), len(c)).terms(c, order)
+    g0, g1, g2 = LegendreBasis(np.asarray(x, dtype=float), len(c)).terms(c, order)
     k = extra / shape_mass(coefficients, order)
     return 1 + k * g0 / length, k * g1 / length**2, k * g2 / length**3
 

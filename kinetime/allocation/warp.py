@@ -73,7 +73,7 @@ class WarpShape:
 
     def _g(self, x: np.ndarray) -> np.ndarray:
         c = np.asarray(self.coefficients, dtype=float)
-        return _Basis(x, len(c)).terms(c, self.order)[0]
+        return LegendreBasis(x, len(c)).terms(c, self.order)[0]
 
     def check(self, label: str) -> None:
         from ..errors import TimingError
@@ -88,7 +88,7 @@ class WarpShape:
         return f"C{self.order} warp, {len(self.coefficients)} coefficients (path exact)"
 
 
-class _Basis:
+class LegendreBasis:
     """Legendre terms P_1..P_m of ``2x - 1`` and their first two x-derivatives at fixed points
     ``x`` (shape (k,)), so that the shape g and its derivatives are matrix products in c."""
 
@@ -156,9 +156,9 @@ class WarpCost:
         s, self.weight = nodes_on(start, n, dt, per=NODES_PER_INTERVAL)
         self.q1, self.q2, self.q3 = (problem.original(s, k)[:, cols] for k in (1, 2, 3))
         self.length, self.extra, self.order = n * dt, district.extra_time, order
-        self.at = _Basis((s - start) / self.length, COEFFICIENTS)
+        self.at = LegendreBasis((s - start) / self.length, COEFFICIENTS)
         mass_x, self.mass_w = nodes_on(0.0, 64, 1 / 64)
-        self.mass = _Basis(mass_x, COEFFICIENTS)
+        self.mass = LegendreBasis(mass_x, COEFFICIENTS)
 
     def _rates(self, c: np.ndarray):
         g0, g1, g2 = self.at.terms(c, self.order)
