@@ -8,9 +8,7 @@ the file.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -18,8 +16,6 @@ from ..errors import ConfigError
 from ..timing import DieArea, DistrictParams, NormalCurve
 from .model import (
     MAX_DIE_MOVE,
-    MAX_MAGNITUDE,
-    MAX_SIZE,
     Cell,
     Neighbour,
     PairRule,
@@ -28,117 +24,7 @@ from .model import (
     Station,
 )
 from .press import CrankPress, Press, TablePress
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-class _Table:
-    """A TOML table being read: typed getters, and an error for every key left unread."""
-
-    def __init__(self, data: Any, where: str, src: str) -> None:
-        if not isinstance(data, dict):
-            raise ConfigError(f"{where} must be a table", src)
-        self.data, self.where, self.src, self.used = data, where, src, set()
-
-    def _key(self, key: str) -> str:
-        return f"{self.where}.{key}" if self.where else key
-
-    def err(self, key: str, msg: str) -> ConfigError:
-        return ConfigError(f"{self._key(key)} {msg}", self.src)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        self.used.add(key)
-        return self.data.get(key, default)
-
-    def number(self, key: str, default: Any = None, *, positive: bool = False) -> Any:
-        value = self.get(key, default)
-        if value is None:
-            return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-            raise self.err(key, f"= {value!r} must be a finite number")
-        if positive and not value > 0:
-            raise self.err(key, f"= {value!r} must be > 0")
-        if abs(value) > MAX_MAGNITUDE:
-            raise self.err(key, f"= {value!r} is implausibly large (at most {MAX_MAGNITUDE:g})")
-        return float(value)
-
-    def vector(self, key: str, length: int, default: Any = None, *, positive: bool = False) -> Any:
-        value = self.get(key, default)
-        if value is None:
-            return None
-        if not (isinstance(value, list) and len(value) == length):
-            raise self.err(key, f"= {value!r} must be a list of {length} numbers")
-        out = self.numbers(key, value)
-        if positive and not all(v > 0 for v in out):
-            raise self.err(key, f"= {value!r} must have every entry > 0 (a size)")
-        if positive and max(out) > MAX_SIZE:
-            raise self.err(
-                key, f"= {value!r} is implausibly large for a size [m] (at most {MAX_SIZE:g})"
-            )
-        return out
-
-    def numbers(self, key: str, value: Any) -> tuple[float, ...]:
-        """A list of finite numbers of plausible magnitude (not booleans, strings or lists)."""
-        ok = isinstance(value, list) and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
-        )
-        if not ok or not np.all(np.isfinite(value)):
-            raise self.err(key, f"= {_short(value)} must be a list of finite numbers")
-        if value and max(abs(v) for v in value) > MAX_MAGNITUDE:
-            raise self.err(
-                key, f"= {_short(value)} is implausibly large (at most {MAX_MAGNITUDE:g} in size)"
-            )
-        return tuple(float(v) for v in value)
-
-    def names(self, key: str) -> tuple[str, ...] | None:
-        value = self.get(key)
-        if value is None:
-            return None
-        if isinstance(value, str):
-            value = [v.strip() for v in value.split(",") if v.strip()]
-        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            raise self.err(key, f"= {value!r} must be a list of names")
-        if not value:
-            raise self.err(key, "= [] names nothing; name at least one, or leave the key out")
-        return tuple(value)
-
-    def string(self, key: str, default: str | None = None) -> str | None:
-        value = self.get(key, default)
-        if value is not None and not isinstance(value, str):
-            raise self.err(key, f"= {value!r} must be a string")
-        return value
-
-    def boolean(self, key: str, default: bool) -> bool:
-        value = self.get(key, default)
-        if not isinstance(value, bool):
-            raise self.err(key, f"= {value!r} must be true or false")
-        return value
-
-    def table(self, key: str) -> _Table | None:
-        value = self.get(key)
-        return None if value is None else _Table(value, self._key(key), self.src)
-
-    def tables(self, key: str) -> list[_Table]:
-        value = self.get(key, [])
-        if not isinstance(value, list):
-            raise self.err(key, "must be an array of tables ([[" + key + "]])")
-        return [_Table(v, f"{self._key(key)}[{i}]", self.src) for i, v in enumerate(value)]
-
-    def finish(self) -> None:
-        unknown = sorted(set(self.data) - self.used)
-        if unknown:
-            known = ", ".join(sorted(self.used))
-            raise self.err(
-                unknown[0], f"is not a known key (known here: {known}); remove or rename it"
-            )
+from .toml import Table, load_toml, short
 
 
 def read_cell(path: str | Path) -> Cell:
@@ -148,17 +34,9 @@ def read_cell(path: str | Path) -> Cell:
         ConfigError: naming the file and the offending key.
     """
     path = Path(path)
-    src = str(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(
-            "no such cell file; give --cell FILE or put cell.toml beside the trajectory", src
-        ) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"is not valid TOML ({exc}); fix the syntax", src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot be read ({exc})", src) from None
+    doc = load_toml(
+        path, "no such cell file; give --cell FILE or put cell.toml beside the trajectory"
+    )
     return parse_cell(doc, path)
 
 
@@ -166,7 +44,7 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
     """Check a parsed cell document (see :func:`read_cell`); paths are relative to ``path``."""
     src = str(path) if path else "cell"
     root = path.parent if path else Path.cwd()
-    top = _Table(doc, "", src)
+    top = Table(doc, "", src)
     line_period = top.number("line_period", positive=True)
     die_areas = _die_areas(top)
     districts = [_district(t) for t in top.tables("districts")]
@@ -209,7 +87,7 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
     return cell
 
 
-def _die_areas(top: _Table) -> list[DieArea]:
+def _die_areas(top: Table) -> list[DieArea]:
     windows = top.get("die_areas", [])
     if not isinstance(windows, list):
         raise top.err("die_areas", "must be a list of [enter, exit] sample windows")
@@ -227,7 +105,7 @@ def _die_areas(top: _Table) -> list[DieArea]:
     return out
 
 
-def _district(t: _Table) -> DistrictParams:
+def _district(t: Table) -> DistrictParams:
     p = DistrictParams(
         mu=t.number("mu", 0.0),
         sigma=t.number("sigma", NormalCurve.sigma, positive=True),
@@ -239,7 +117,7 @@ def _district(t: _Table) -> DistrictParams:
     return p
 
 
-def _max_die_move(top: _Table) -> tuple[float, float]:
+def _max_die_move(top: Table) -> tuple[float, float]:
     value = top.get("max_die_move", list(MAX_DIE_MOVE))
     ok = isinstance(value, list) and len(value) == 2
     ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
@@ -251,14 +129,14 @@ def _max_die_move(top: _Table) -> tuple[float, float]:
     return (float(value[0]), float(value[1]))
 
 
-def _whole(t: _Table, key: str, default: int) -> int:
+def _whole(t: Table, key: str, default: int) -> int:
     value = t.get(key, default)
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise t.err(key, f"= {value!r} must be a whole number >= 0")
     return value
 
 
-def _number_table(top: _Table, key: str) -> dict[str, float]:
+def _number_table(top: Table, key: str) -> dict[str, float]:
     t = top.table(key)
     if t is None:
         return {}
@@ -267,13 +145,13 @@ def _number_table(top: _Table, key: str) -> dict[str, float]:
     return out
 
 
-def _pose(t: _Table, key: str, rpy_key: str) -> Pose:
+def _pose(t: Table, key: str, rpy_key: str) -> Pose:
     xyz = t.vector(key, 3, [0.0, 0.0, 0.0])
     rpy = t.vector(rpy_key, 3, [0.0, 0.0, 0.0])
     return Pose(xyz, rpy)
 
 
-def _solid(t: _Table | None, name: str, root: Path, moving: bool) -> Solid | None:
+def _solid(t: Table | None, name: str, root: Path, moving: bool) -> Solid | None:
     if t is None:
         return None
     mesh = t.string("mesh")
@@ -302,7 +180,7 @@ def _solid(t: _Table | None, name: str, root: Path, moving: bool) -> Solid | Non
     return Solid(name, size, None, Pose(center, rpy))
 
 
-def _press(t: _Table | None) -> Press | None:
+def _press(t: Table | None) -> Press | None:
     if t is None:
         return None
     kind = t.string("kind", "crank")
@@ -326,7 +204,7 @@ def _press(t: _Table | None) -> Press | None:
     return press
 
 
-def _table_press(t: _Table) -> TablePress:
+def _table_press(t: Table) -> TablePress:
     """A servo press's table: heights at strictly increasing angles (within one turn) or
     times (within one line period, checked when the period is known)."""
     angles, times, heights = t.get("angles_deg"), t.get("times"), t.get("heights")
@@ -340,7 +218,7 @@ def _table_press(t: _Table) -> TablePress:
     if not np.all(np.diff(xs) > 0):
         raise t.err(key, "must increase strictly")
     if angles is not None and not xs[-1] - xs[0] < 360.0:
-        raise t.err(key, f"= {_short(angles)} spans {xs[-1] - xs[0]:g} deg; one turn is < 360")
+        raise t.err(key, f"= {short(angles)} spans {xs[-1] - xs[0]:g} deg; one turn is < 360")
     return TablePress(
         xs if angles is not None else None,
         xs if times is not None else None,
@@ -349,7 +227,7 @@ def _table_press(t: _Table) -> TablePress:
     )
 
 
-def _station(t: _Table, root: Path) -> Station:
+def _station(t: Table, root: Path) -> Station:
     name = t.string("name")
     if not name:
         raise t.err("name", "is missing: name every station")
@@ -365,7 +243,7 @@ def _station(t: _Table, root: Path) -> Station:
     return Station(name, x, lower, upper, press)
 
 
-def _neighbour(t: _Table, i: int, root: Path) -> Neighbour:
+def _neighbour(t: Table, i: int, root: Path) -> Neighbour:
     urdf = t.string("urdf")
     urdf_path = (root / urdf) if urdf else None
     if urdf_path is not None and not urdf_path.is_file():
@@ -376,7 +254,7 @@ def _neighbour(t: _Table, i: int, root: Path) -> Neighbour:
     return n
 
 
-def _pair(t: _Table) -> PairRule:
+def _pair(t: Table) -> PairRule:
     a, b = t.string("a"), t.string("b")
     if not a or not b:
         raise t.err("a", "and b are needed: the two body name patterns of the pair")

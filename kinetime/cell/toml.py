@@ -1,0 +1,147 @@
+"""A TOML file read strictly: typed getters that name the file and the key, and an error for every
+key left unread. The cell reader (:mod:`~kinetime.cell.reader`) and the line reader
+(:mod:`~kinetime.line.reader`) read through it.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from .model import MAX_MAGNITUDE, MAX_SIZE
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+class Table:
+    """A TOML table being read: typed getters, and an error for every key left unread."""
+
+    def __init__(self, data: Any, where: str, src: str) -> None:
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where} must be a table", src)
+        self.data, self.where, self.src, self.used = data, where, src, set()
+
+    def _key(self, key: str) -> str:
+        return f"{self.where}.{key}" if self.where else key
+
+    def err(self, key: str, msg: str) -> ConfigError:
+        return ConfigError(f"{self._key(key)} {msg}", self.src)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self.used.add(key)
+        return self.data.get(key, default)
+
+    def number(self, key: str, default: Any = None, *, positive: bool = False) -> Any:
+        value = self.get(key, default)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+            raise self.err(key, f"= {value!r} must be a finite number")
+        if positive and not value > 0:
+            raise self.err(key, f"= {value!r} must be > 0")
+        if abs(value) > MAX_MAGNITUDE:
+            raise self.err(key, f"= {value!r} is implausibly large (at most {MAX_MAGNITUDE:g})")
+        return float(value)
+
+    def vector(self, key: str, length: int, default: Any = None, *, positive: bool = False) -> Any:
+        value = self.get(key, default)
+        if value is None:
+            return None
+        if not (isinstance(value, list) and len(value) == length):
+            raise self.err(key, f"= {value!r} must be a list of {length} numbers")
+        out = self.numbers(key, value)
+        if positive and not all(v > 0 for v in out):
+            raise self.err(key, f"= {value!r} must have every entry > 0 (a size)")
+        if positive and max(out) > MAX_SIZE:
+            raise self.err(
+                key, f"= {value!r} is implausibly large for a size [m] (at most {MAX_SIZE:g})"
+            )
+        return out
+
+    def numbers(self, key: str, value: Any) -> tuple[float, ...]:
+        """A list of finite numbers of plausible magnitude (not booleans, strings or lists)."""
+        ok = isinstance(value, list) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        )
+        if not ok or not np.all(np.isfinite(value)):
+            raise self.err(key, f"= {short(value)} must be a list of finite numbers")
+        if value and max(abs(v) for v in value) > MAX_MAGNITUDE:
+            raise self.err(
+                key, f"= {short(value)} is implausibly large (at most {MAX_MAGNITUDE:g} in size)"
+            )
+        return tuple(float(v) for v in value)
+
+    def names(self, key: str) -> tuple[str, ...] | None:
+        value = self.get(key)
+        if value is None:
+            return None
+        if isinstance(value, str):
+            value = [v.strip() for v in value.split(",") if v.strip()]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.err(key, f"= {value!r} must be a list of names")
+        if not value:
+            raise self.err(key, "= [] names nothing; name at least one, or leave the key out")
+        return tuple(value)
+
+    def string(self, key: str, default: str | None = None) -> str | None:
+        value = self.get(key, default)
+        if value is not None and not isinstance(value, str):
+            raise self.err(key, f"= {value!r} must be a string")
+        return value
+
+    def boolean(self, key: str, default: bool) -> bool:
+        value = self.get(key, default)
+        if not isinstance(value, bool):
+            raise self.err(key, f"= {value!r} must be true or false")
+        return value
+
+    def table(self, key: str) -> Table | None:
+        value = self.get(key)
+        return None if value is None else Table(value, self._key(key), self.src)
+
+    def tables(self, key: str) -> list[Table]:
+        value = self.get(key, [])
+        if not isinstance(value, list):
+            raise self.err(key, "must be an array of tables ([[" + key + "]])")
+        return [Table(v, f"{self._key(key)}[{i}]", self.src) for i, v in enumerate(value)]
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            known = ", ".join(sorted(self.used))
+            raise self.err(
+                unknown[0], f"is not a known key (known here: {known}); remove or rename it"
+            )
+
+
+def load_toml(path: Path, missing: str) -> dict:
+    """The parsed document of a TOML file.
+
+    Args:
+        path: the file.
+        missing: what to say when there is no such file (the fix).
+
+    Raises:
+        ConfigError: the file is missing, unreadable or not valid TOML.
+    """
+    src = str(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(missing, src) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"is not valid TOML ({exc}); fix the syntax", src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot be read ({exc})", src) from None
