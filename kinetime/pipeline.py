@@ -186,9 +186,11 @@ def finish(
     clock: _Clock | None = None,
     say: Say = lambda _m: None,
     search=None,
+    others: tuple = (),
 ) -> RetimeResult:
     """The retime for chosen parameters: retime the channels, solve and refit the joints,
-    measure, judge standards I and III, and check standard II where the cell has bodies."""
+    measure, judge standards I and III, and check standard II where the cell has bodies
+    (``others``: a line's other robots, :class:`~kinetime.cell.scene.RunningRobot`)."""
     clock = clock or _Clock()
     timing, fitted_all, fitted = retime_channels(problem, params)
     clock.lap("refit")
@@ -215,9 +217,12 @@ def finish(
     clock.lap("metrics")
     collision = None
     if robot is not None and (cell.stations or cell.neighbours):
-        collision = check_clearance(robot, joint_spline, cell, timing.line_period, grid, clock, say)
+        collision = check_clearance(
+            robot, joint_spline, cell, timing.line_period, grid, clock, say, others
+        )
         standards["II"] = standard_two(collision.sweep)
         say(f"collision sweep: {collision.sweep.exact_queries} exact distance queries")
+        cell = collision.cell
     phases = find_press_phases(problem, timing, cell, collision)
     return RetimeResult(
         timing=timing,
@@ -339,20 +344,36 @@ def check_clearance(
     grid: np.ndarray,
     clock: _Clock,
     say: Say = lambda _m: None,
+    others: tuple = (),
 ) -> CollisionCheck:
-    """Standard II's sweep: the scene over one line period, every body pair's closest
-    approach, and the interference diagram's data (``say`` hears of a long sweep)."""
+    """Standard II's sweep: the scene over one line period, the ``"auto"`` presses' phases
+    (:mod:`~kinetime.cell.phase_choice`), every body pair's closest approach, and the
+    interference diagram's data (``say`` hears of a long sweep).
+
+    Args:
+        others: a line's other robots, each running its own trajectory.
+    """
     from .cell.collision import interference, sweep
     from .cell.scene import build_scene
 
-    scene = build_scene(robot, joints, cell, line_period)
+    scene = build_scene(robot, joints, cell, line_period, others=others)
     place = scene.placements(grid)
     clock.lap("scene")
+    choices = ()
+    if any(st.auto_phase for st in cell.stations):
+        from .cell.phase_choice import choose_cell_phases
+
+        cell, choices = choose_cell_phases(scene, place, grid, cell, line_period)
+        scene = build_scene(robot, joints, cell, line_period, others=others)
+        dies = {i for i, t in enumerate(scene.tracks) if t.role == "upper_die"}
+        place[list(dies)] = scene.placements(grid, dies)[list(dies)]
+        clock.lap("phases")
+        say("press phases: " + ", ".join(f"{c.station} {c.phase_deg:.2f} deg" for c in choices))
     swept = sweep(scene, grid, cell.safety_margin, cell.pairs, line_period, place, progress=say)
     clock.lap("collision")
     data = interference(scene, grid, place)
     clock.lap("interference")
-    return CollisionCheck(scene, swept, data)
+    return CollisionCheck(scene, swept, data, cell, choices)
 
 
 #: The FK check between output samples looks at every this many intervals.

@@ -22,6 +22,8 @@ from .trajectory import Trajectory
 if TYPE_CHECKING:  # the heavy stages load only when a run needs them
     from .allocation.die_move import DieAreaMove
     from .cell.collision import SweepResult
+    from .cell.model import Cell
+    from .cell.phase_choice import PhaseChoice
     from .cell.phases import DieAreaPhase
     from .cell.scene import Scene
     from .robot.model import Robot
@@ -80,11 +82,15 @@ class CollisionCheck:
         sweep: the closest approach of every body pair.
         interference: per upper die, its underside and the highest robot point in its
             footprint over time (see :func:`~kinetime.cell.collision.interference`).
+        cell: the cell as checked: ``"auto"`` presses at their chosen phases.
+        phases: the choices of those phases, in station order.
     """
 
-    scene: Scene
+    scene: Scene | None
     sweep: SweepResult
     interference: dict[str, dict[str, np.ndarray]]
+    cell: Cell | None = None
+    phases: tuple[PhaseChoice, ...] = ()
 
 
 @dataclass(frozen=True)

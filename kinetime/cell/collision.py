@@ -241,6 +241,7 @@ def sweep(
     period: float | None = None,
     place: np.ndarray | None = None,
     progress: Callable[[str], None] | None = None,
+    refine: bool = True,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -261,6 +262,8 @@ def sweep(
         period: the line period [s], for refining across the wrap.
         place: ``scene.placements(times)`` if already computed.
         progress: called with a short line every second once the sweep has run a second.
+        refine: refine in continuous time (False: the minimum over the samples, for a sweep
+            repeated many times whose figure is checked again with refinement).
     """
     place = scene.placements(times) if place is None else place
     screen, exact, tracks = Screen(scene, place), _Exact(), scene.tracks
@@ -277,7 +280,7 @@ def sweep(
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
             key = (a, b, need, steps[a] + steps[b])
             pair = _make_pair(context, key)
-            found[a, b] = _measure(pair, times, period, need + BAND, _excluded(rule))
+            found[a, b] = _measure(pair, times, period, need + BAND, _excluded(rule), refine)
             if found[a, b].measured != "exact":  # kept to be measured again if it is the worst
                 pairs[a, b] = key
             clock.tick(exact)
@@ -304,10 +307,12 @@ def _make_pair(context, key, coarse: np.ndarray | None = None) -> _Pair:
     return _Pair(scene, place, exact, (a, b), need, bound, slack, still_motion)
 
 
-def _measure(pair: _Pair, times, period, threshold: float, excluded: bool) -> PairResult:
+def _measure(
+    pair: _Pair, times, period, threshold: float, excluded: bool, refine: bool = True
+) -> PairResult:
     """A pair's closest approach: branch and bound, then the continuous-time refinement."""
     best, best_k, evaluated, on_mesh = pair.closest(threshold)
-    refined = best < pair.need + NEAR
+    refined = refine and best < pair.need + NEAR
     t_best, d_best = float(times[best_k]), best
     if refined:
         for k in _local_minima(evaluated, best + pair.slack):

@@ -69,6 +69,8 @@ class Station:
         upper_die: the moving upper die, or None; for a box, ``pose.xyz[2]`` is ignored and the
             underside follows ``press``; for a mesh, its pose is at underside height 0.
         press: the stroke curve of the upper die.
+        auto_phase: ``phase_deg = "auto"``: the run chooses the press's phase (see
+            :mod:`~kinetime.cell.phase_choice`); ``press.phase_deg`` is 0 until then.
     """
 
     name: str
@@ -76,6 +78,7 @@ class Station:
     lower_die: Solid | None
     upper_die: Solid | None
     press: Press | None
+    auto_phase: bool = False
 
 
 @dataclass(frozen=True)

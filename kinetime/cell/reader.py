@@ -180,9 +180,20 @@ def _solid(t: Table | None, name: str, root: Path, moving: bool) -> Solid | None
     return Solid(name, size, None, Pose(center, rpy))
 
 
-def _press(t: Table | None) -> Press | None:
+def _phase(t: Table) -> tuple[float, bool]:
+    """A press's ``phase_deg`` [deg] and whether it is ``"auto"`` (chosen by the run; 0 until
+    then)."""
+    if t.data.get("phase_deg") == "auto":
+        t.get("phase_deg")
+        return 0.0, True
+    return t.number("phase_deg", 0.0), False
+
+
+def _press(t: Table | None) -> tuple[Press | None, bool]:
+    """The station's press and whether its phase is ``"auto"``."""
     if t is None:
-        return None
+        return None, False
+    phase, auto = _phase(t)
     kind = t.string("kind", "crank")
     if kind == "crank":
         ratio = t.number("rod_ratio", 0.2)
@@ -192,19 +203,21 @@ def _press(t: Table | None) -> Press | None:
             stroke=t.number("stroke", positive=True),
             rod_ratio=ratio,
             top=t.number("top"),
-            phase_deg=t.number("phase_deg", 0.0),
+            phase_deg=phase,
         )
         if press.stroke is None or press.top is None:
             raise t.err("stroke", "and top are needed for a crank press [m]")
     elif kind == "table":
-        press = _table_press(t)
+        press = _table_press(t, phase)
+        if auto and press.times is not None:
+            raise t.err("phase_deg", '= "auto" needs a crank or an angle table, not times')
     else:
         raise t.err("kind", f"= {kind!r} must be 'crank' or 'table'")
     t.finish()
-    return press
+    return press, auto
 
 
-def _table_press(t: Table) -> TablePress:
+def _table_press(t: Table, phase: float) -> TablePress:
     """A servo press's table: heights at strictly increasing angles (within one turn) or
     times (within one line period, checked when the period is known)."""
     angles, times, heights = t.get("angles_deg"), t.get("times"), t.get("heights")
@@ -223,7 +236,7 @@ def _table_press(t: Table) -> TablePress:
         xs if angles is not None else None,
         xs if times is not None else None,
         ys,
-        t.number("phase_deg", 0.0),
+        phase,
     )
 
 
@@ -236,11 +249,13 @@ def _station(t: Table, root: Path) -> Station:
         raise t.err("die_area_x", f"= {list(x)} must be [x_min, x_max] with x_min < x_max")
     lower = _solid(t.table("lower_die"), f"{name}.lower_die", root, moving=False)
     upper = _solid(t.table("upper_die"), f"{name}.upper_die", root, moving=True)
-    press = _press(t.table("press"))
+    press, auto = _press(t.table("press"))
     if upper is not None and press is None:
         raise t.err("press", "is missing: an upper die moves with its press; give [stations.press]")
+    if auto and upper is None:
+        raise t.err("press", 'phase_deg = "auto" needs an upper die to keep clear of')
     t.finish()
-    return Station(name, x, lower, upper, press)
+    return Station(name, x, lower, upper, press, auto)
 
 
 def _neighbour(t: Table, i: int, root: Path) -> Neighbour:

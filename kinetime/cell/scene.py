@@ -2,7 +2,8 @@
 
 The retimed robot's links follow its joint splines; the lower dies stand still; each upper die
 follows its press (underside at z_ud(t)); each neighbour robot stands at its base pose with the
-retimed robot's joints at ``t + time_shift``. Plain data, no transport: the collision sweep and the
+retimed robot's joints at ``t + time_shift``, and each of a line's other robots
+(:class:`RunningRobot`) with its own joints. Plain data, no transport: the collision sweep and the
 viewer both read it.
 """
 
@@ -70,6 +71,24 @@ class Scene:
         return [i for i, t in enumerate(self.tracks) if t.owner != "robot"]
 
 
+@dataclass(frozen=True)
+class RunningRobot:
+    """Another robot of a line, running its own retimed trajectory.
+
+    Attributes:
+        name: its name in reports (its tracks' owner).
+        robot: its model at its base in the world.
+        joints: its joints over the line period in its own time, in ``robot.joint_names`` order.
+        time_shift: its joints at this scene's time ``t`` are ``joints((t + time_shift) % P_S)``
+            [s].
+    """
+
+    name: str
+    robot: Robot
+    joints: PeriodicSpline
+    time_shift: float
+
+
 def neighbour_robot(robot: Robot, nb) -> Robot:
     """The neighbour's robot at its base: the retimed robot's model, or its own URDF's (with the
     same joints: a neighbour runs the same cycle)."""
@@ -92,6 +111,7 @@ def build_scene(
     cell: Cell,
     line_period: float,
     robot_bodies_: list[Body] | None = None,
+    others: tuple[RunningRobot, ...] = (),
 ) -> Scene:
     """The cell around the retimed robot.
 
@@ -101,20 +121,24 @@ def build_scene(
         cell: stations and neighbours.
         line_period: P_S [s].
         robot_bodies_: the robot's collision bodies, if already read.
+        others: a line's other robots, each with its own trajectory (role "neighbour").
     """
     bodies = (
         robot_bodies_ if robot_bodies_ is not None else robot_bodies(robot.urdf, robot.package_dirs)
     )
     tracks = [Track(b, "robot") for b in bodies]
-    movers: list[tuple[Robot, float, list[int], list[str]]] = []  # robot, shift, track ids, links
-    movers.append((robot, 0.0, list(range(len(tracks))), [b.link for b in bodies]))
-    for nb in cell.neighbours:
-        other = neighbour_robot(robot, nb)
-        nb_bodies = robot_bodies(other.urdf, robot.package_dirs)
+    movers: list[tuple] = []  # robot, joints, shift, track ids, links
+    movers.append((robot, joints, 0.0, list(range(len(tracks))), [b.link for b in bodies]))
+    running = [
+        (neighbour_robot(robot, nb), joints, nb.name, nb.time_shift) for nb in cell.neighbours
+    ]
+    running += [(o.robot, o.joints, o.name, o.time_shift) for o in others]
+    for other, spline, name, shift in running:
+        nb_bodies = robot_bodies(other.urdf, other.package_dirs)
         start = len(tracks)
-        tracks += [Track(b, nb.name, "neighbour") for b in nb_bodies]
+        tracks += [Track(b, name, "neighbour") for b in nb_bodies]
         movers.append(
-            (other, nb.time_shift, list(range(start, len(tracks))), [b.link for b in nb_bodies])
+            (other, spline, shift, list(range(start, len(tracks))), [b.link for b in nb_bodies])
         )
     static: list[tuple[int, np.ndarray]] = []
     presses: list[tuple[int, np.ndarray, object]] = []
@@ -129,14 +153,14 @@ def build_scene(
     def placements(times: np.ndarray, only: set[int] | None = None) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))
         out = np.zeros((len(tracks), len(times), 4, 4))
-        for who, shift, ids, links in movers:
+        for who, spline, shift, ids, links in movers:
             wanted = [k for k, i in enumerate(ids) if only is None or i in only]
             if not wanted:
                 continue
             unique = list(dict.fromkeys(links[k] for k in wanted))
             for s in range(0, len(times), CHUNK):  # bounded temporaries of the kinematics
                 span = slice(s, s + CHUNK)
-                values = joints((times[span] + shift) % line_period)
+                values = spline((times[span] + shift) % line_period)
                 placed = who.link_placements(values, unique)
                 for k in wanted:
                     out[ids[k], span] = placed[unique.index(links[k])]

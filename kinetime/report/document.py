@@ -52,7 +52,9 @@ def report_dict(result: RetimeResult) -> dict:
         doc["ik"] = dataclasses.asdict(result.ik)
     if result.collision is not None:
         doc["collision"] = _collision(result.collision.sweep)
-        doc["collision"]["unchecked_links"] = _unchecked(result.robot, result.collision.scene)
+        doc["collision"]["unchecked_links"] = _unchecked(result.robot)
+        if result.collision.phases:
+            doc["phase_choices"] = [c.as_dict() for c in result.collision.phases]
     if result.search is not None:
         doc["tuning"] = result.search.report.as_dict()
     if result.die_move is not None:
@@ -108,9 +110,11 @@ def _robot(result: RetimeResult) -> dict:
     }
 
 
-def _unchecked(robot, scene) -> list[str]:
+def _unchecked(robot) -> list[str]:
     """The robot's links with a visual but no collision element: drawn, never checked."""
-    checked = {t.body.link for t in scene.tracks if t.owner == "robot"}
+    from ..cell.geometry import robot_bodies
+
+    checked = {b.link for b in robot_bodies(robot.urdf, robot.package_dirs)}
     return [n for n in robot.visual_links() if n not in checked]
 
 

@@ -1,0 +1,349 @@
+"""Standard II made optimal: the phase of a press (``phase_deg = "auto"``) that keeps the robots
+serving it furthest clear of its upper die, and the range of phases that keeps them clear at all.
+
+The objective of a press is ``c(phase)``: the smallest clearance minus margin over every body of
+every robot that serves it against its upper die, over one line period. A phase moves only that
+die (a time shift of its stroke curve), so the presses are chosen one at a time, and the robots'
+placements are computed once: a phase costs one sweep of those robot bodies against one die.
+
+How the optimum is found:
+
+1. A surrogate from the distance history: the highest robot point under the die's footprint at
+   every sample (:func:`~kinetime.cell.interference.interference`) against the underside at that
+   phase, on a grid of :data:`SURROGATE_STEP_DEG`; vectorised over phases and samples.
+2. The exact objective (python-fcl, the sweep of :mod:`~kinetime.cell.collision` restricted to the
+   die and the samples where a robot body comes within reach of its footprint) maximised by
+   golden-section search in the surrogate's feasible run around its best phase, to
+   :data:`RESOLUTION_DEG`. ``c`` rises as the die's opening moves off the robot's entry and falls
+   as it moves onto its exit; it is unimodal there.
+3. The range: from the optimum outwards, the first phases where ``c`` falls below 0, bracketed in
+   steps of :data:`BRACKET_STEP_DEG` from the surrogate's edges and bisected to the resolution.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .collision import NEAR, sweep
+from .interference import interference
+from .model import PairRule, Station
+from .scene import Scene, Track
+
+#: The surrogate's grid of phases [deg].
+SURROGATE_STEP_DEG = 0.25
+#: The optimum and the range's ends are found to this [deg].
+RESOLUTION_DEG = 0.05
+#: Outward steps that bracket a range's end [deg] (at most 180 / this of them).
+BRACKET_STEP_DEG = 2.0
+#: Golden ratio's conjugate.
+_G = (np.sqrt(5.0) - 1.0) / 2.0
+
+
+@dataclass(frozen=True)
+class Visitor:
+    """One robot that goes near a press's upper die, in its own time frame.
+
+    Attributes:
+        name: the robot's name in reports ("" in a cell: its body names alone).
+        tracks: its bodies (role "robot").
+        placements: ``placements(times, only) -> (n_bodies, n, 4, 4)`` of its bodies at its
+            own times [s].
+        times: its sweep samples over one line period [s].
+        place: ``placements(times)``.
+        phase_offset_deg: the press's phase in this robot's time frame is the line's plus this
+            (``360 * offset / P_S`` for a robot that starts ``offset`` seconds into line time).
+    """
+
+    name: str
+    tracks: tuple[Track, ...]
+    placements: Callable[..., np.ndarray]
+    times: np.ndarray
+    place: np.ndarray
+    phase_offset_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class PhaseChoice:
+    """The chosen phase of one press.
+
+    Attributes:
+        station: the press's station.
+        phase_deg: the chosen phase, in [0, 360) [deg] (line time).
+        clearance: the smallest clearance minus margin at it [m] (exact; < 0: no phase keeps
+            every robot clear of this die).
+        pair: the binding robot body and die ("feeder/tool", "press-2.upper_die").
+        time: when, in line time [s].
+        range_deg: (low, high) phases that keep every pair at or above its margin, low <= chosen
+            <= high (high may pass 360); None when no phase does.
+        resolution_deg: the optimum's and the range ends' resolution [deg].
+        evaluations: exact sweeps run.
+    """
+
+    station: str
+    phase_deg: float
+    clearance: float
+    pair: tuple[str, str]
+    time: float
+    range_deg: tuple[float, float] | None
+    resolution_deg: float
+    evaluations: int
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {
+            "station": self.station,
+            "phase_deg": self.phase_deg,
+            "clearance_minus_margin": self.clearance,
+            "pair": list(self.pair),
+            "time": self.time,
+            "range_deg": None if self.range_deg is None else list(self.range_deg),
+            "resolution_deg": self.resolution_deg,
+            "evaluations": self.evaluations,
+            "method": "surrogate (highest robot point under the die) then golden section and "
+            "bisection on exact FCL sweeps",
+        }
+
+
+class PressObjective:
+    """``c(phase)`` of one press: exact per-robot sweeps against its upper die.
+
+    Args:
+        station: the press (its upper die and stroke curve).
+        visitors: the robots that serve it.
+        period: P_S [s].
+        margin: the safety margin [m] of pairs no rule names.
+        rules: the pair rules (labels as in the robots' own scenes: "tool", "press-2.upper_die").
+    """
+
+    def __init__(
+        self,
+        station: Station,
+        visitors: Sequence[Visitor],
+        period: float,
+        margin: float,
+        rules: tuple[PairRule, ...] = (),
+    ) -> None:
+        from .geometry import solid_body
+
+        self.station, self.period, self.margin, self.rules = station, period, margin, rules
+        self.die = Track(solid_body(station.upper_die, moving=True), station.name, "upper_die")
+        self.pose = station.upper_die.pose.matrix()
+        self.visitors = list(visitors)
+        self.near = [self._near(v) for v in self.visitors]
+        self.evaluations = 0
+        self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
+
+    def _press(self, phase_deg: float):
+        return replace(self.station.press, phase_deg=float(phase_deg))
+
+    def _die_place(self, times: np.ndarray, press) -> np.ndarray:
+        out = np.broadcast_to(self.pose, (len(times), 4, 4)).copy()
+        out[:, 2, 3] = self.pose[2, 3] + press.underside(times, self.period)
+        return out
+
+    def _near(self, v: Visitor) -> tuple[list[int], np.ndarray]:
+        """The robot bodies that ever come within reach (the largest margin + NEAR) of the die at
+        any phase, and the samples where one does: elsewhere no phase brings the die that near.
+        The die at every phase lies in its box swept over the stroke; the bodies' sphere chains
+        are measured against that box."""
+        from .screen import cover_spheres, placed_components
+
+        frame_local, half = self.die.body.box
+        lo, hi = self._stroke_range()
+        frame = self.pose @ frame_local
+        if not np.allclose(np.abs(frame[:3, 2]), [0.0, 0.0, 1.0]):  # a tilted die: no filter
+            return list(range(len(v.tracks))), np.arange(len(v.times))
+        centre = frame[:3, 3] + np.array([0.0, 0.0, 0.5 * (lo + hi)])
+        half = half + np.array([0.0, 0.0, 0.5 * (hi - lo)])
+        reach = max([self.margin] + [r.margin or 0.0 for r in self.rules]) + NEAR
+        keep, bodies = np.zeros(len(v.times), dtype=bool), []
+        for i, track in enumerate(v.tracks):
+            points, radii = cover_spheres(track.body)
+            world = placed_components(v.place[i], points)  # (k, 3, n)
+            excess = np.zeros(world.shape[::2])
+            for j in range(3):
+                loc = sum((world[:, m] - centre[m]) * frame[m, j] for m in range(3))
+                excess += np.maximum(np.abs(loc) - half[j], 0.0) ** 2
+            near = np.any(np.sqrt(excess) - radii[:, None] < reach, axis=0)
+            if near.any():
+                bodies.append(i)
+                keep |= near
+        return bodies, np.nonzero(keep)[0]
+
+    def _stroke_range(self) -> tuple[float, float]:
+        """The lowest and highest underside over a period (any phase) [m]."""
+        t = np.linspace(0.0, self.period, 3601)
+        z = self.station.press.underside(t, self.period)
+        return float(z.min()) - 1e-3, float(z.max()) + 1e-3
+
+    def _visitor_clearance(self, k: int, phase_deg: float):
+        v, (bodies, near) = self.visitors[k], self.near[k]
+        if not len(near):
+            return np.inf, ("", ""), 0.0
+        press = self._press(phase_deg + v.phase_offset_deg)
+        n_bodies = len(bodies)
+
+        def placements(times, only=None):
+            times = np.atleast_1d(np.asarray(times, dtype=float))
+            out = np.zeros((n_bodies + 1, len(times), 4, 4))
+            out[:n_bodies] = v.placements(times)[bodies]
+            out[n_bodies] = self._die_place(times, press)
+            return out
+
+        times = v.times[near]
+        robot = v.place[bodies][:, near]
+        place = np.concatenate([robot, self._die_place(times, press)[None]], axis=0)
+        scene = Scene([*(v.tracks[i] for i in bodies), self.die], placements)
+        worst = sweep(scene, times, self.margin, self.rules, None, place, refine=False).worst
+        if worst is None:  # every pair excluded
+            return np.inf, ("", ""), 0.0
+        t_line = (worst.time - v.phase_offset_deg / 360.0 * self.period) % self.period
+        body = f"{v.name}/{worst.a}" if v.name else worst.a
+        return worst.clearance - worst.margin, (body, worst.b), float(t_line)
+
+    def __call__(self, phase_deg: float) -> tuple[float, tuple[str, str], float]:
+        """(clearance minus margin [m], the binding pair, its line time [s]) at a line phase."""
+        key = round(float(phase_deg) % 360.0, 9)
+        if key not in self._cache:
+            self.evaluations += 1
+            found = [self._visitor_clearance(k, key) for k in range(len(self.visitors))]
+            self._cache[key] = min(found, key=lambda f: f[0])
+        return self._cache[key]
+
+    def value(self, phase_deg: float) -> float:
+        return self(phase_deg)[0]
+
+    def surrogate(self, phases_deg: np.ndarray) -> np.ndarray:
+        """The vertical clearance minus margin at each phase [m]: the underside against the
+        highest robot point under the die's footprint (-inf where never under: +inf)."""
+        out = np.full(len(phases_deg), np.inf)
+        for v in self.visitors:
+            scene = Scene([*v.tracks, self.die], None)
+            place = np.concatenate(
+                [v.place, self._die_place(v.times, self.station.press)[None]], axis=0
+            )
+            top = interference(scene, v.times, place)[self.die.body.name]["robot_top"]
+            under = np.isfinite(top)
+            if not under.any():
+                continue
+            t, top = v.times[under], top[under]
+            for i, phase in enumerate(phases_deg):
+                press = self._press(phase + v.phase_offset_deg)
+                gap = np.min(press.underside(t, self.period) + self.pose[2, 3] - top)
+                out[i] = min(out[i], gap - self.margin)
+        return out
+
+
+def choose_phase(objective: PressObjective) -> PhaseChoice:
+    """The phase that maximises the press's objective, and its feasible range (see the module's
+    docstring)."""
+    grid = np.arange(0.0, 360.0, SURROGATE_STEP_DEG)
+    surrogate = objective.surrogate(grid)
+    best = int(np.argmax(surrogate))
+    low, high = _run_around(surrogate >= 0, best, SURROGATE_STEP_DEG)
+    if not np.isfinite(surrogate[best]) or surrogate[best] < 0:
+        low, high = grid[best] - 20.0, grid[best] + 20.0
+    phase = _golden_max(objective.value, low - 3.0, high + 3.0)
+    value, pair, when = objective(phase)
+    phase_range = None
+    if value >= 0:
+        phase_range = (
+            _edge(objective.value, phase, min(low, phase), -1.0),
+            _edge(objective.value, phase, max(high, phase), +1.0),
+        )
+    return PhaseChoice(
+        objective.station.name,
+        float(phase % 360.0),
+        float(value),
+        pair,
+        when,
+        phase_range,
+        RESOLUTION_DEG,
+        objective.evaluations,
+    )
+
+
+def _run_around(mask: np.ndarray, i: int, step: float) -> tuple[float, float]:
+    """The cyclic run of True around index ``i`` as phases [deg] (low may be < 0)."""
+    n = len(mask)
+    if not mask[i]:
+        return i * step, i * step
+    lo = hi = i
+    while mask[(lo - 1) % n] and i - lo < n - 1:
+        lo -= 1
+    while mask[(hi + 1) % n] and hi - lo < n - 1:
+        hi += 1
+    return lo * step, hi * step
+
+
+def _golden_max(f: Callable[[float], float], lo: float, hi: float) -> float:
+    """Golden-section search of the largest ``f`` in [lo, hi], to RESOLUTION_DEG."""
+    x1, x2 = hi - _G * (hi - lo), lo + _G * (hi - lo)
+    f1, f2 = f(x1), f(x2)
+    while hi - lo > RESOLUTION_DEG:
+        if f1 >= f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - _G * (hi - lo)
+            f1 = f(x1)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + _G * (hi - lo)
+            f2 = f(x2)
+    return float(x1 if f1 >= f2 else x2)
+
+
+def _edge(f: Callable[[float], float], inside: float, guess: float, direction: float) -> float:
+    """The last phase from ``inside`` (f >= 0) in ``direction`` where f >= 0, to RESOLUTION_DEG:
+    bracketed from ``guess`` in steps of BRACKET_STEP_DEG, then bisected."""
+    good = inside
+    bad = guess if f(guess) < 0 else None
+    if bad is None:
+        good = guess
+        for _ in range(int(180.0 / BRACKET_STEP_DEG)):
+            step = good + direction * BRACKET_STEP_DEG
+            if f(step) < 0:
+                bad = step
+                break
+            good = step
+        else:
+            return float(good)
+    while abs(bad - good) > RESOLUTION_DEG:
+        mid = 0.5 * (good + bad)
+        if f(mid) >= 0:
+            good = mid
+        else:
+            bad = mid
+    return float(good)
+
+
+def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float):
+    """A cell's ``"auto"`` presses phased for its retimed robot.
+
+    Args:
+        scene: the cell's scene (the robot's placements do not depend on the phases).
+        place: ``scene.placements(times)``.
+        times: the sweep's samples [s].
+        cell: the cell; its stations with ``auto_phase`` are chosen.
+        period: P_S [s].
+
+    Returns:
+        The cell with those presses at their chosen phases, and the choices in station order.
+    """
+    ids = scene.robot
+
+    def placements(t, only=None):
+        return scene.placements(t, set(ids))[ids]
+
+    visitor = Visitor("", tuple(scene.tracks[i] for i in ids), placements, times, place[ids])
+    stations, choices = list(cell.stations), []
+    for i, st in enumerate(stations):
+        if st.auto_phase:
+            found = choose_phase(
+                PressObjective(st, [visitor], period, cell.safety_margin, cell.pairs)
+            )
+            stations[i] = replace(st, press=replace(st.press, phase_deg=found.phase_deg))
+            choices.append(found)
+    return replace(cell, stations=tuple(stations)), tuple(choices)
