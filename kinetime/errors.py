@@ -19,6 +19,10 @@ class KinetimeError(Exception):
         self.source, self.message = source, message
         super().__init__(f"{source}: {message}" if source else message)
 
+    def __reduce__(self):
+        # through a process pool or a Dask cluster with every attribute, whatever __init__ takes
+        return (_restore, (type(self), self.args, dict(self.__dict__)))
+
     def naming(self, source: str) -> KinetimeError:
         """The same error about ``source`` (a file's path) when it named the trajectory only
         generically ("trajectory") or named no input at all."""
@@ -26,6 +30,13 @@ class KinetimeError(Exception):
             self.source = source
             self.args = (f"{source}: {self.message}",)
         return self
+
+
+def _restore(cls: type, args: tuple, state: dict) -> KinetimeError:
+    err = Exception.__new__(cls)
+    err.args = args
+    err.__dict__.update(state)
+    return err
 
 
 class TrajectoryError(KinetimeError):

@@ -55,6 +55,7 @@ class Visitor:
         place: ``placements(times)``.
         phase_offset_deg: the press's phase in this robot's time frame is the line's plus this
             (``360 * offset / P_S`` for a robot that starts ``offset`` seconds into line time).
+        rules: its pair rules (its body names, the die's "station.upper_die").
     """
 
     name: str
@@ -63,6 +64,7 @@ class Visitor:
     times: np.ndarray
     place: np.ndarray
     phase_offset_deg: float = 0.0
+    rules: tuple[PairRule, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -114,8 +116,7 @@ class PressObjective:
         station: the press (its upper die and stroke curve).
         visitors: the robots that serve it.
         period: P_S [s].
-        margin: the safety margin [m] of pairs no rule names.
-        rules: the pair rules (labels as in the robots' own scenes: "tool", "press-2.upper_die").
+        margin: the safety margin [m] of pairs no rule names (each visitor has its rules).
     """
 
     def __init__(
@@ -124,11 +125,10 @@ class PressObjective:
         visitors: Sequence[Visitor],
         period: float,
         margin: float,
-        rules: tuple[PairRule, ...] = (),
     ) -> None:
         from .geometry import solid_body
 
-        self.station, self.period, self.margin, self.rules = station, period, margin, rules
+        self.station, self.period, self.margin = station, period, margin
         self.die = Track(solid_body(station.upper_die, moving=True), station.name, "upper_die")
         self.pose = station.upper_die.pose.matrix()
         self.visitors = list(visitors)
@@ -158,7 +158,7 @@ class PressObjective:
             return list(range(len(v.tracks))), np.arange(len(v.times))
         centre = frame[:3, 3] + np.array([0.0, 0.0, 0.5 * (lo + hi)])
         half = half + np.array([0.0, 0.0, 0.5 * (hi - lo)])
-        reach = max([self.margin] + [r.margin or 0.0 for r in self.rules]) + NEAR
+        reach = max([self.margin] + [r.margin or 0.0 for r in v.rules]) + NEAR
         keep, bodies = np.zeros(len(v.times), dtype=bool), []
         for i, track in enumerate(v.tracks):
             points, radii = cover_spheres(track.body)
@@ -197,10 +197,10 @@ class PressObjective:
         robot = v.place[bodies][:, near]
         place = np.concatenate([robot, self._die_place(times, press)[None]], axis=0)
         scene = Scene([*(v.tracks[i] for i in bodies), self.die], placements)
-        worst = sweep(scene, times, self.margin, self.rules, None, place, refine=False).worst
+        worst = sweep(scene, times, self.margin, v.rules, None, place, refine=False).worst
         if worst is None:  # every pair excluded
             return np.inf, ("", ""), 0.0
-        t_line = (worst.time - v.phase_offset_deg / 360.0 * self.period) % self.period
+        t_line = (worst.time + v.phase_offset_deg / 360.0 * self.period) % self.period
         body = f"{v.name}/{worst.a}" if v.name else worst.a
         return worst.clearance - worst.margin, (body, worst.b), float(t_line)
 
@@ -337,13 +337,12 @@ def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell,
     def placements(t, only=None):
         return scene.placements(t, set(ids))[ids]
 
-    visitor = Visitor("", tuple(scene.tracks[i] for i in ids), placements, times, place[ids])
+    tracks = tuple(scene.tracks[i] for i in ids)
+    visitor = Visitor("", tracks, placements, times, place[ids], 0.0, cell.pairs)
     stations, choices = list(cell.stations), []
     for i, st in enumerate(stations):
         if st.auto_phase:
-            found = choose_phase(
-                PressObjective(st, [visitor], period, cell.safety_margin, cell.pairs)
-            )
+            found = choose_phase(PressObjective(st, [visitor], period, cell.safety_margin))
             stations[i] = replace(st, press=replace(st.press, phase_deg=found.phase_deg))
             choices.append(found)
     return replace(cell, stations=tuple(stations)), tuple(choices)

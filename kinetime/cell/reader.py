@@ -40,11 +40,12 @@ def read_cell(path: str | Path) -> Cell:
     return parse_cell(doc, path)
 
 
-def parse_cell(doc: dict, path: Path | None = None) -> Cell:
-    """Check a parsed cell document (see :func:`read_cell`); paths are relative to ``path``."""
+def parse_cell(doc: dict, path: Path | None = None, where: str = "") -> Cell:
+    """Check a parsed cell document (see :func:`read_cell`); paths are relative to ``path``;
+    ``where`` prefixes the keys in messages (a line file's ``robots[0]``)."""
     src = str(path) if path else "cell"
     root = path.parent if path else Path.cwd()
-    top = Table(doc, "", src)
+    top = Table(doc, where, src)
     line_period = top.number("line_period", positive=True)
     die_areas = _die_areas(top)
     districts = [_district(t) for t in top.tables("districts")]
@@ -55,7 +56,7 @@ def parse_cell(doc: dict, path: Path | None = None) -> Cell:
     margin = top.number("safety_margin", 0.05)
     if margin < 0:
         raise top.err("safety_margin", f"= {margin} must be >= 0 [m]")
-    stations = tuple(_station(t, root) for t in top.tables("stations"))
+    stations = tuple(parse_station(t, root) for t in top.tables("stations"))
     neighbours = tuple(_neighbour(t, i, root) for i, t in enumerate(top.tables("neighbours")))
     pairs = tuple(_pair(t) for t in top.tables("pairs"))
     cell = Cell(
@@ -240,7 +241,8 @@ def _table_press(t: Table, phase: float) -> TablePress:
     )
 
 
-def _station(t: Table, root: Path) -> Station:
+def parse_station(t: Table, root: Path) -> Station:
+    """A ``[[stations]]`` table (a line file's ``[[presses]]``): its dies and press."""
     name = t.string("name")
     if not name:
         raise t.err("name", "is missing: name every station")

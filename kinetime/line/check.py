@@ -1,0 +1,142 @@
+"""Standard II for the whole line: the ``"auto"`` presses phased for every robot that serves
+them, then each robot's sweep against the dies of its presses and against the line's other robots,
+each running its own retimed trajectory from its own base.
+
+Every robot is checked in its own time frame (sample 0 of its retimed cycle at its own time 0):
+robot ``q`` at robot ``r``'s own time ``tau`` is at its own time ``tau + o_r - o_q`` (``o``: the
+offsets), and a press's phase there is the line's plus ``360 o_r / P_S``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..cell.phase_choice import PhaseChoice, PressObjective, Visitor, choose_phase
+from ..cell.phases import press_phases
+from ..cell.scene import RunningRobot, Track
+from ..result import RetimeResult
+from .model import Line
+
+Say = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Placed:
+    """A retimed robot's bodies over the line period, in its own time frame."""
+
+    tracks: tuple[Track, ...]
+    placements: Callable[..., np.ndarray]
+    place: np.ndarray
+
+
+def placed_robot(result: RetimeResult) -> Placed:
+    """The robot's collision bodies and their placements at its output samples."""
+    from ..cell.geometry import robot_bodies
+    from ..cell.scene import Scene
+
+    robot, joints = result.robot, result.joints.after
+    bodies = robot_bodies(robot.urdf, robot.package_dirs)
+    links = list(dict.fromkeys(b.link for b in bodies))
+    period = result.timing.line_period
+
+    def placements(times, only=None):
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        placed = robot.link_placements(joints(times % period), links)
+        return np.stack([placed[links.index(b.link)] for b in bodies])
+
+    scene = Scene([Track(b, "robot") for b in bodies], placements)
+    return Placed(tuple(scene.tracks), placements, placements(result.grid))
+
+
+def line_phases(
+    line: Line, period: float, results: dict[str, RetimeResult]
+) -> dict[str, PhaseChoice]:
+    """Every ``"auto"`` press's phase (line time) for all the robots that serve it: the phase
+    that maximises their smallest clearance minus margin against its upper die
+    (:func:`~kinetime.cell.phase_choice.choose_phase`)."""
+    placed = {}
+    out = {}
+    for press in line.presses:
+        if not press.auto_phase:
+            continue
+        visitors = []
+        for robot in line.served_by(press.name):
+            if robot.name not in placed:
+                placed[robot.name] = placed_robot(results[robot.name])
+            p = placed[robot.name]
+            offset_deg = 360.0 * robot.offset / period
+            grid = results[robot.name].grid
+            visitors.append(
+                Visitor(
+                    robot.name, p.tracks, p.placements, grid, p.place, offset_deg, robot.cell.pairs
+                )
+            )
+        objective = PressObjective(press, visitors, period, line.safety_margin)
+        out[press.name] = choose_phase(objective)
+    return out
+
+
+def others_of(line: Line, name: str, results: dict[str, RetimeResult]) -> tuple[RunningRobot, ...]:
+    """The line's other robots as robot ``name`` sees them: each at its base, on its own
+    retimed trajectory, shifted into ``name``'s time frame."""
+    me = line.robot(name)
+    return tuple(
+        RunningRobot(
+            r.name, results[r.name].robot, results[r.name].joints.after, me.offset - r.offset
+        )
+        for r in line.robots
+        if r.name != name
+    )
+
+
+def check_in_line(
+    result: RetimeResult,
+    line: Line,
+    name: str,
+    period: float,
+    phases: dict[str, float],
+    results: dict[str, RetimeResult],
+    say: Say = lambda _m: None,
+) -> RetimeResult:
+    """Robot ``name``'s standard II in the line: its presses at the line's phases, the other
+    robots on their own trajectories. The rest of its result is kept."""
+    cell = line.cell_for(name, period, phases)
+    return check_again(result, cell, others_of(line, name, results), say)
+
+
+def check_again(
+    result: RetimeResult, cell, others: tuple[RunningRobot, ...] = (), say: Say = lambda _m: None
+) -> RetimeResult:
+    """Standard II again for a finished retime, in another cell or beside other robots: the
+    sweep, the interference data and the press phases; the rest of the result is kept. Its
+    stage times are added under ``line.*``."""
+    from ..pipeline import _Clock, check_clearance
+    from ..standards import standard_two
+
+    clock = _Clock()
+    period = result.timing.line_period
+    joints = result.joints.after
+    collision = check_clearance(result.robot, joints, cell, period, result.grid, clock, say, others)
+    standards = {**result.standards, "II": standard_two(collision.sweep)}
+    timing = result.timing
+    samples = np.arange(timing.n_samples) * timing.dt
+    tool_x = result.robot.tool_poses(result.joints.before(samples))[0][:, 0]
+    phases = press_phases(
+        timing,
+        collision.cell.stations,
+        tool_x,
+        result.die_areas_from == "die_area_x",
+        collision.interference,
+        cell.safety_margin,
+    )
+    seconds = {**result.seconds, **{f"line.{k}": v for k, v in clock.total().items()}}
+    return replace(
+        result,
+        collision=collision,
+        standards=standards,
+        press_phases=tuple(phases),
+        seconds=seconds,
+    )

@@ -1,0 +1,157 @@
+"""Reading the line file (``line.toml``): the line period, the presses in line order and the
+robots that serve them.
+
+Every key is checked as in the cell file (:mod:`~kinetime.cell.reader`): an unknown key, a wrong
+type, a robot naming a press the line does not have, a press no robot serves, or two robots that
+unload (or load) the same press is a :class:`~kinetime.errors.ConfigError` naming the file and
+the key. Paths are relative to the file. A robot's table holds the cell file's keys for one
+robot (base, tool, roles, die areas, districts, limits, pairs, ...) and its place in the line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..cell.press import TablePress
+from ..cell.reader import parse_cell, parse_station
+from ..cell.toml import Table, load_toml
+from ..errors import ConfigError
+from .model import Line, LineRobot
+
+#: A robot's keys that are the line's, not its cell's.
+ROBOT_KEYS = ("name", "urdf", "trajectory", "unloads", "loads", "offset")
+#: Cell keys a robot of a line may not set: the line says them.
+LINE_OWNED = {
+    "line_period": "the line's period is the line file's `period`",
+    "stations": "presses belong to the line: list them under [[presses]]",
+    "neighbours": "the line's other robots are each robot's neighbours",
+}
+
+
+def read_line(path: str | Path) -> Line:
+    """Read and check a line file.
+
+    Raises:
+        ConfigError: naming the file and the offending key.
+    """
+    path = Path(path)
+    doc = load_toml(path, "no such line file; give the path of a line.toml")
+    return parse_line(doc, path)
+
+
+def is_line_file(path: str | Path) -> bool:
+    """True when a TOML file is a line file (it has ``[[robots]]``), not a cell file."""
+    try:
+        return "robots" in load_toml(Path(path), "")
+    except ConfigError:
+        return False
+
+
+def parse_line(doc: dict, path: Path) -> Line:
+    """Check a parsed line document (see :func:`read_line`)."""
+    src, root = str(path), path.parent
+    top = Table(doc, "", src)
+    period = _period(top)
+    margin = top.number("safety_margin", 0.05)
+    if margin < 0:
+        raise top.err("safety_margin", f"= {margin} must be >= 0 [m]")
+    presses = tuple(parse_station(t, root) for t in top.tables("presses"))
+    if not presses:
+        raise top.err("presses", "is missing: list the presses in line order as [[presses]]")
+    for i, p in enumerate(presses):
+        if isinstance(p.press, TablePress) and p.press.times is not None:
+            raise top.err(
+                f"presses[{i}].press",
+                "is a table of times; a line phases its presses by crank angle: give "
+                "kind = 'crank' or an angles_deg table",
+            )
+    _unique(top, "presses", [p.name for p in presses])
+    robots = tuple(_robot(t, path, margin) for t in top.tables("robots"))
+    if not robots:
+        raise top.err("robots", "is missing: list the robots as [[robots]]")
+    _unique(top, "robots", [r.name for r in robots])
+    _check_service(top, presses, robots)
+    top.finish()
+    return Line(path, period, presses, robots, margin)
+
+
+def _period(top: Table) -> float | None:
+    if top.data.get("period") == "auto":
+        top.get("period")
+        return None
+    value = top.number("period", positive=True)
+    if value is None:
+        raise top.err("period", 'is missing: give the line period in seconds, or "auto"')
+    return value
+
+
+def _robot(t: Table, path: Path, margin: float) -> LineRobot:
+    root = path.parent
+    name = t.string("name")
+    if not name:
+        raise t.err("name", "is missing: name every robot")
+    if "/" in name:
+        raise t.err("name", f"= {name!r} may not hold '/' (it separates robot and link)")
+    urdf = _file(t, "urdf", root, "its URDF")
+    trajectory = _file(t, "trajectory", root, "its own cycle's CSV")
+    unloads, loads = t.string("unloads"), t.string("loads")
+    if unloads is None and loads is None:
+        raise t.err("unloads", "and loads are both missing: name the press(es) the robot serves")
+    if unloads is not None and unloads == loads:
+        raise t.err("loads", f"= {loads!r} is also the press it unloads; name two presses")
+    offset = t.number("offset", 0.0)
+    for key, why in LINE_OWNED.items():
+        if key in t.data:
+            raise t.err(key, f"is not a robot's key: {why}")
+    own = {k: v for k, v in t.data.items() if k not in ROBOT_KEYS}
+    own.setdefault("safety_margin", margin)
+    t.used.update(own)
+    cell = parse_cell(own, path, where=t.where)
+    t.finish()
+    return LineRobot(name, urdf, trajectory, unloads, loads, offset, cell)
+
+
+def _file(t: Table, key: str, root: Path, what: str) -> Path:
+    value = t.string(key)
+    if not value:
+        raise t.err(key, f"is missing: give {what}, relative to the line file")
+    path = root / value
+    if not path.is_file():
+        raise t.err(key, f"= {value!r}: no such file {path}")
+    return path
+
+
+def _unique(top: Table, key: str, names: list[str]) -> None:
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise top.err(key, f"use the name {dup[0]!r} twice; name each once")
+
+
+def _check_service(top: Table, presses, robots) -> None:
+    """Every robot serves presses of the line; every press is served; no press has two
+    unloaders or two loaders (two robots in one die at once by construction)."""
+    names = [p.name for p in presses]
+    for i, r in enumerate(robots):
+        for key in ("unloads", "loads"):
+            press = getattr(r, key)
+            if press is not None and press not in names:
+                raise top.err(
+                    f"robots[{i}].{key}",
+                    f"= {press!r} is not a press of the line (presses: {', '.join(names)})",
+                )
+    for i, p in enumerate(presses):
+        if not any(p.name in r.presses for r in robots):
+            raise top.err(
+                f"presses[{i}]",
+                f"{p.name!r} is served by no robot; name it in a robot's unloads or loads, or "
+                "remove it",
+            )
+        for key in ("unloads", "loads"):
+            two = [r.name for r in robots if getattr(r, key) == p.name]
+            if len(two) > 1:
+                raise top.err(
+                    "robots",
+                    f"{two[0]!r} and {two[1]!r} both {key[:-1]} {p.name!r}: two robots would be "
+                    "in one die at once; give each press one robot that unloads it and one that "
+                    "loads it",
+                )

@@ -1,0 +1,175 @@
+"""A line at one period, stage by stage: every robot retimed to it (in parallel), the timetable
+of die-area visits, the ``"auto"`` presses phased for all their robots, and each robot's standard
+II against its presses and the line's other robots.
+
+:func:`run_line` is the Python API behind ``kinetime line``; :func:`retime_robot` is the task a
+worker runs.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from concurrent.futures import Executor
+from dataclasses import dataclass, field, replace
+
+from ..cell.phase_choice import PhaseChoice
+from ..errors import KinetimeError
+from ..result import RetimeResult
+from .check import check_in_line, line_phases
+from .executor import InProcess
+from .model import Line
+from .plan import Visit, check_one_robot_per_die, visits
+
+Say = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class LineResult:
+    """What a line run produced.
+
+    Attributes:
+        line: the line file's content.
+        period: P_S [s].
+        own_periods: robot -> its own cycle's period P_M [s].
+        robots: robot -> its retime, standard II as checked in the line.
+        phases: press -> its phase at line time 0 [deg] (chosen or given).
+        choices: press -> how an ``"auto"`` phase was chosen.
+        visits: every die-area visit in line time.
+        seconds: wall time per stage [s], and "total".
+    """
+
+    line: Line
+    period: float
+    own_periods: dict[str, float]
+    robots: dict[str, RetimeResult]
+    phases: dict[str, float]
+    choices: dict[str, PhaseChoice]
+    visits: list[Visit]
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(r.passed for r in self.robots.values())
+
+    @property
+    def bottleneck(self) -> str:
+        """The slowest robot: its own period is the shortest the line can run at."""
+        return max(self.own_periods, key=lambda n: (self.own_periods[n], n))
+
+    def failures(self) -> list[tuple[str, str]]:
+        """(robot, standard) of every standard that fails, robots in file order."""
+        return [
+            (name, key)
+            for name, result in self.robots.items()
+            for key, std in result.standards.items()
+            if not std.passed
+        ]
+
+
+def own_periods(line: Line) -> dict[str, float]:
+    """Every robot's own cycle period P_M [s] (its CSV read)."""
+    from ..trajectory import read_trajectory
+
+    out = {}
+    for robot in line.robots:
+        try:
+            out[robot.name] = read_trajectory(robot.trajectory).period
+        except KinetimeError as exc:
+            raise exc.naming(str(robot.trajectory)) from None
+    return out
+
+
+def line_period(line: Line, periods: dict[str, float], period: float | None = None) -> float:
+    """The period a run uses: ``period``, else the file's, else the slowest robot's own."""
+    from ..errors import TimingError
+
+    chosen = period if period is not None else line.period
+    if chosen is None:
+        return max(periods.values())
+    slowest = max(periods, key=periods.get)
+    if chosen < periods[slowest] * (1 - 1e-12):
+        raise TimingError(
+            f"line period {chosen:.6g} s is shorter than robot {slowest!r}'s own period "
+            f"{periods[slowest]:.6g} s; retiming only stretches: give a period >= that, or "
+            '"auto"',
+            str(line.path),
+        )
+    return float(chosen)
+
+
+#: A robot whose own period is within this fraction of the line's keeps its trajectory.
+SAME_PERIOD = 1e-9
+
+
+def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
+    """One robot retimed to the line period (the worker's task).
+
+    Its presses come without their dies: the die areas are found and the press phases read as
+    in its own cell, but standard II waits for the line's check, beside the other robots and
+    with the line's phases (:mod:`~kinetime.line.check`). A robot already at the line period
+    keeps its trajectory: no search, no ignored samples, so the refit passes through every
+    sample."""
+    from ..pipeline import retime
+    from ..timing import DistrictParams
+    from ..trajectory import read_trajectory
+
+    robot = line.robot(name)
+    cell = line.cell_for(name, period)
+    bare = tuple(
+        replace(st, lower_die=None, upper_die=None, auto_phase=False) for st in cell.stations
+    )
+    cell = replace(cell, stations=bare, pairs=())
+    try:
+        trajectory = read_trajectory(robot.trajectory)
+        if abs(period - trajectory.period) <= SAME_PERIOD * period:
+            keep = tuple(DistrictParams(ignore=0) for _ in cell.die_areas)
+            cell = replace(cell, tune=False, districts=keep)
+        result = retime(trajectory, cell, robot=robot.urdf)
+    except KinetimeError as exc:
+        raise exc.naming(str(robot.trajectory)) from None
+    return replace(result, collision=None)
+
+
+def run_line(
+    line: Line,
+    period: float | None = None,
+    pool: Executor | None = None,
+    say: Say = lambda _m: None,
+) -> LineResult:
+    """Retime every robot of ``line`` to one period and check the line.
+
+    Args:
+        line: the line.
+        period: P_S [s] (default the file's; ``"auto"`` there: the slowest robot's own).
+        pool: where the robots' retimes run (default: this process).
+        say: called with a short line per stage.
+
+    Raises:
+        KinetimeError: a robot's input is wrong, or two robots share a die area at once.
+    """
+    clock, start = {}, time.perf_counter()
+    periods = own_periods(line)
+    period = line_period(line, periods, period)
+    pool = pool or InProcess()
+    futures = {r.name: pool.submit(retime_robot, line, r.name, period) for r in line.robots}
+    results = {name: f.result() for name, f in futures.items()}
+    clock["retime"] = time.perf_counter() - start
+    say(f"retimed {len(results)} robots to {period:.4f} s")
+    found = visits(line, period, results)
+    check_one_robot_per_die(line, period, found)
+    mark = time.perf_counter()
+    choices = line_phases(line, period, results)
+    phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
+    phases.update({name: c.phase_deg for name, c in choices.items()})
+    clock["phases"] = time.perf_counter() - mark
+    if choices:
+        say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
+    mark = time.perf_counter()
+    checked = {
+        name: check_in_line(results[name], line, name, period, phases, results, say)
+        for name in results
+    }
+    clock["check"] = time.perf_counter() - mark
+    clock["total"] = time.perf_counter() - start
+    return LineResult(line, period, periods, checked, phases, choices, found, clock)
