@@ -1,4 +1,5 @@
-"""The command line: ``kinetime retime [URDF] TRAJ.csv`` and ``kinetime view``.
+"""The command line: ``kinetime retime [URDF] TRAJ.csv``, ``kinetime line LINE.toml`` and
+``kinetime view``.
 
 ``build_parser()`` is kept apart from ``main(argv) -> int`` so tests call ``main([...])``. Heavy
 libraries are imported inside the commands that need them. Exit status: 0 every standard holds,
@@ -35,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     _add_retime(sub)
+    _add_line(sub)
     _add_view(sub)
     return parser
 
@@ -120,6 +122,45 @@ def _add_retime_outputs(r) -> None:
     r.add_argument("--no-plots", action="store_true", help="do not draw the figures")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
+
+
+def _add_line(sub) -> None:
+    ln = sub.add_parser(
+        "line",
+        usage="%(prog)s LINE.toml [LINE.toml ...] [options]",
+        help="retime every robot of a press line to one period and check the line",
+        description="Retime every robot of each line file to the line period, choose the "
+        'presses\' "auto" phases for all their robots, and check standard II of every robot '
+        "against its presses and the other robots on their own trajectories.",
+    )
+    ln.add_argument("lines", nargs="+", type=Path, metavar="LINE.toml", help="line file(s)")
+    ln.add_argument(
+        "--out",
+        type=Path,
+        help="output folder (default: <file>-retimed beside each file; with several files, the "
+        "folder that holds one per file)",
+    )
+    ln.add_argument(
+        "--period", type=float, metavar="S", help="line period [s] (overrides the line file)"
+    )
+    ln.add_argument(
+        "--fastest",
+        action="store_true",
+        help="find the fastest line period at which every robot meets standards I-III (up to "
+        "--period or the file's period) and write the outputs at it",
+    )
+    ln.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: the cores)"
+    )
+    ln.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on an existing Dask distributed cluster (e.g. tcp://127.0.0.1:8786)",
+    )
+    ln.add_argument("--no-plots", action="store_true", help="do not draw the figures")
+    ln.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    ln.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
+    ln.set_defaults(run=_cmd_line)
 
 
 def _add_view(sub) -> None:
@@ -250,6 +291,16 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if len(failed) > SHOWN_FAILURES:
         print(f"kinetime: and {len(failed) - SHOWN_FAILURES} more in report.txt", file=sys.stderr)
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
+
+
+def _cmd_line(args: argparse.Namespace) -> int:
+    from .line.command import run
+
+    if args.workers is not None and args.scheduler is not None:
+        from .errors import ConfigError
+
+        raise ConfigError("give --workers or --scheduler, not both", "kinetime line")
+    return run(args, Progress(args.quiet, args.verbose))
 
 
 def _cmd_view(args: argparse.Namespace) -> int:

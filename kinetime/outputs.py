@@ -3,7 +3,9 @@ published as one step (see :class:`~kinetime.files.OutputFolder`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 from .errors import ConfigError
 from .files import OutputFolder, write_text_atomic
@@ -22,21 +24,36 @@ def write_outputs(
 ) -> str:
     """Write retimed.csv, report.json, report.txt (and plots/, playback.html) and publish the
     folder; return the report's text."""
-    doc = report_dict(result)
-    text = report_text(doc)
-    try:
-        _write(result, doc, text, folder, progress, plots, html)
-    except OSError as exc:  # no space left, a quota: the stage is removed, the old folder kept
-        reason = exc.strerror.lower() if exc.strerror else type(exc).__name__
-        raise ConfigError(
-            f"the outputs could not be written ({reason})", str(folder.final)
-        ) from None
+    with writing(folder):
+        text = write_result(result, folder.stage, progress, plots=plots, html=html)
     folder.publish()
     return text
 
 
-def _write(result, doc, text, folder: OutputFolder, progress, plots: bool, html: bool) -> None:
-    stage = folder.stage
+@contextmanager
+def writing(folder: OutputFolder) -> Iterator[None]:
+    """Turn a failed write (no space left, a quota) into a one-line error; the stage is removed
+    and the old folder kept."""
+    try:
+        yield
+    except OSError as exc:
+        reason = exc.strerror.lower() if exc.strerror else type(exc).__name__
+        raise ConfigError(
+            f"the outputs could not be written ({reason})", str(folder.final)
+        ) from None
+
+
+def write_result(
+    result: RetimeResult,
+    stage: Path,
+    progress: Callable[[str], None],
+    *,
+    plots: bool = True,
+    html: bool = False,
+) -> str:
+    """Write one retime's files into the folder ``stage``; return the report's text."""
+    doc = report_dict(result)
+    text = report_text(doc)
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
     write_text_atomic(stage / "report.json", report_json(doc))
     write_text_atomic(stage / "report.txt", text)
@@ -51,3 +68,4 @@ def _write(result, doc, text, folder: OutputFolder, progress, plots: bool, html:
         page = standalone_html(replay_of_result(result))
         write_text_atomic(stage / "playback.html", page)
         progress(f"wrote the standalone replay ({len(page) / 1e6:.1f} MB)")
+    return text

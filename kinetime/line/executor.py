@@ -37,8 +37,10 @@ def default_workers() -> int:
 
 
 @contextmanager
-def executor(workers: int | None = None, scheduler: str | None = None) -> Iterator[Executor]:
-    """The executor a line run fans out on.
+def executor(
+    workers: int | None = None, scheduler: str | None = None
+) -> Iterator[tuple[Executor, int]]:
+    """The executor a line run fans out on, and how many tasks it runs at once.
 
     Args:
         workers: local worker processes (default: the machine's cores; 1: this process).
@@ -48,23 +50,23 @@ def executor(workers: int | None = None, scheduler: str | None = None) -> Iterat
         ConfigError: a worker count below 1, Dask not installed, or no scheduler there.
     """
     if scheduler is not None:
-        with _dask(scheduler) as pool:
-            yield pool
+        with _dask(scheduler) as found:
+            yield found
         return
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise ConfigError(f"= {workers} must be at least 1", "--workers")
     if workers == 1:
-        yield InProcess()
+        yield InProcess(), 1
         return
     # fork: the workers start with kinetime, Pinocchio and FCL already imported
     context = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        yield pool
+        yield pool, workers
 
 
 @contextmanager
-def _dask(address: str) -> Iterator[Executor]:
+def _dask(address: str) -> Iterator[tuple[Executor, int]]:
     try:
         from distributed import Client
     except ImportError:
@@ -80,6 +82,9 @@ def _dask(address: str) -> Iterator[Executor]:
             "--scheduler",
         ) from None
     try:
-        yield client.get_executor()
+        width = max(
+            1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
+        )
+        yield client.get_executor(), width
     finally:
         client.close()

@@ -131,31 +131,39 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
     return replace(result, collision=None)
 
 
-def run_line(
-    line: Line,
-    period: float | None = None,
-    pool: Executor | None = None,
-    say: Say = lambda _m: None,
-) -> LineResult:
-    """Retime every robot of ``line`` to one period and check the line.
+@dataclass
+class Pending:
+    """A line whose robots' retimes are submitted (see :func:`submit_line`)."""
 
-    Args:
-        line: the line.
-        period: P_S [s] (default the file's; ``"auto"`` there: the slowest robot's own).
-        pool: where the robots' retimes run (default: this process).
-        say: called with a short line per stage.
+    line: Line
+    period: float
+    own_periods: dict[str, float]
+    futures: dict
+    start: float
 
-    Raises:
-        KinetimeError: a robot's input is wrong, or two robots share a die area at once.
-    """
-    clock, start = {}, time.perf_counter()
+
+def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
+    """Read the robots' own periods, fix the line period and submit every robot's retime to
+    ``pool`` (default: this process). Several lines can be submitted before any is finished."""
+    start = time.perf_counter()
     periods = own_periods(line)
     period = line_period(line, periods, period)
     pool = pool or InProcess()
     futures = {r.name: pool.submit(retime_robot, line, r.name, period) for r in line.robots}
-    results = {name: f.result() for name, f in futures.items()}
-    clock["retime"] = time.perf_counter() - start
-    say(f"retimed {len(results)} robots to {period:.4f} s")
+    return Pending(line, period, periods, futures, start)
+
+
+def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
+    """The submitted retimes collected, the timetable checked, the ``"auto"`` presses phased and
+    every robot checked beside the others.
+
+    Raises:
+        KinetimeError: a robot's input is wrong, or two robots share a die area at once.
+    """
+    line, period = pending.line, pending.period
+    results = {name: f.result() for name, f in pending.futures.items()}
+    clock = {"retime": time.perf_counter() - pending.start}
+    say(f"{line.path}: retimed {len(results)} robots to {period:.4f} s")
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
     mark = time.perf_counter()
@@ -171,5 +179,26 @@ def run_line(
         for name in results
     }
     clock["check"] = time.perf_counter() - mark
-    clock["total"] = time.perf_counter() - start
-    return LineResult(line, period, periods, checked, phases, choices, found, clock)
+    clock["total"] = time.perf_counter() - pending.start
+    return LineResult(line, period, pending.own_periods, checked, phases, choices, found, clock)
+
+
+def run_line(
+    line: Line,
+    period: float | None = None,
+    pool: Executor | None = None,
+    say: Say = lambda _m: None,
+) -> LineResult:
+    """Retime every robot of ``line`` to one period and check the line: the Python API behind
+    ``kinetime line``.
+
+    Args:
+        line: the line.
+        period: P_S [s] (default the file's; ``"auto"`` there: the slowest robot's own).
+        pool: where the robots' retimes run (default: this process).
+        say: called with a short line per stage.
+
+    Raises:
+        KinetimeError: a robot's input is wrong, or two robots share a die area at once.
+    """
+    return finish_line(submit_line(line, period, pool), say)

@@ -1,0 +1,101 @@
+"""``kinetime line LINE.toml [LINE.toml ...]``: every robot of each line retimed to its period,
+the presses phased, standard II checked beside the other robots; with ``--fastest``, the fastest
+period first. Several files share one pool and end with one summary table.
+
+Exit status as for ``kinetime retime``: 0 every robot of every line meets standards I-III, 1 a
+standard failed somewhere (outputs written and marked), 2 bad input (nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from contextlib import ExitStack
+from pathlib import Path
+
+from ..errors import ConfigError
+from ..files import OutputFolder, check_not_an_input
+from .model import Line
+
+EXIT_OK, EXIT_FAILED_STANDARD = 0, 1
+
+
+def out_dirs(args: argparse.Namespace, lines: list[Line]) -> list[Path]:
+    """Each line's output folder: ``<stem>-retimed`` beside its file; ``--out`` is that folder
+    for one file, and the folder that holds them for several."""
+    if args.out is None:
+        dirs = [ln.path.with_name(ln.path.stem + "-retimed") for ln in lines]
+    elif len(lines) == 1:
+        dirs = [args.out]
+    else:
+        dirs = [args.out / (ln.path.stem + "-retimed") for ln in lines]
+    if len({d.resolve() for d in dirs}) < len(dirs):
+        raise ConfigError(
+            "two line files have the same name, so their outputs would share a folder; rename "
+            "one or run them apart",
+            "kinetime line",
+        )
+    for d, ln in zip(dirs, lines, strict=True):
+        inputs = [ln.path] + [p for r in ln.robots for p in (r.urdf, r.trajectory, r.cell.limits)]
+        check_not_an_input(d, inputs, "--out")
+    return dirs
+
+
+def run(args: argparse.Namespace, progress) -> int:
+    """The command (``progress`` hears a short line per stage)."""
+    from .executor import executor
+    from .fastest import fastest_period
+    from .outputs import write_line
+    from .reader import read_line
+    from .run import finish_line, submit_line
+
+    if args.period is not None and not args.period > 0:
+        raise ConfigError(f"= {args.period} must be a positive number of seconds", "--period")
+    lines = [read_line(p) for p in args.lines]
+    dirs = out_dirs(args, lines)
+    with ExitStack() as stack:
+        folders = [stack.enter_context(OutputFolder(d)) for d in dirs]  # reserved up front
+        pool, width = stack.enter_context(executor(args.workers, args.scheduler))
+        periods, fastest = [args.period] * len(lines), [None] * len(lines)
+        if args.fastest:
+            for i, line in enumerate(lines):
+                found = fastest_period(line, pool, width, args.period, progress)
+                periods[i], fastest[i] = found.period, found.as_dict()
+                progress(f"{line.path}: fastest period {found.period:.4f} s ({found.binding})")
+        pending = [submit_line(ln, p, pool) for ln, p in zip(lines, periods, strict=True)]
+        results = []
+        for p, folder in zip(pending, folders, strict=True):
+            result = finish_line(p, progress)
+            text = write_line(
+                result, folder, progress, plots=not args.no_plots, fastest=fastest[len(results)]
+            )
+            results.append(result)
+            if not args.quiet:
+                print(text, end="")
+                print(f"kinetime: wrote {folder.final}")
+    if len(results) > 1 and not args.quiet:
+        print(summary(results, dirs))
+    for r in results:
+        for name, key in r.failures()[:3]:
+            print(f"kinetime: {r.line.path.name}: {name}: standard {key} fails", file=sys.stderr)
+    return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED_STANDARD
+
+
+def summary(results, dirs: list[Path]) -> str:
+    """One row per line file."""
+    rows = [
+        f"{'line file':<28} {'period':>8} {'SPM':>7}  {'holds':<5} {'bottleneck':<12} "
+        f"{'min clearance':>13}  output"
+    ]
+    for r, d in zip(results, dirs, strict=True):
+        worst = min(
+            (w for x in r.robots.values() if x.collision and (w := x.collision.sweep.worst)),
+            key=lambda w: w.clearance - w.margin,
+            default=None,
+        )
+        clr = f"{worst.clearance:13.4f}" if worst is not None else f"{'-':>13}"
+        rows.append(
+            f"{str(r.line.path):<28} {r.period:8.4f} {60 / r.period:7.3f}  "
+            f"{'yes' if r.passed else 'no':<5} {r.bottleneck:<12} {clr}  {d}"
+        )
+    return "\n".join(rows)

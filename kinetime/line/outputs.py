@@ -1,0 +1,38 @@
+"""Write a line run's outputs into one folder, published as one step: ``line.json``,
+``line.txt``, ``plots/timeline.png`` and one folder per robot with its usual outputs
+(retimed.csv, report.json, report.txt, plots/)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ..files import OutputFolder, write_atomic, write_text_atomic
+from ..outputs import write_result, writing
+from ..report.document import report_json
+from .report import line_dict, line_text
+from .run import LineResult
+
+
+def write_line(
+    result: LineResult,
+    folder: OutputFolder,
+    progress: Callable[[str], None],
+    *,
+    plots: bool = True,
+    fastest: dict | None = None,
+) -> str:
+    """Write every file into the folder's stage and publish it; return line.txt's text."""
+    doc = line_dict(result, fastest)
+    text = line_text(doc)
+    with writing(folder):
+        stage = folder.stage
+        for name, robot in result.robots.items():
+            write_result(robot, stage / name, progress, plots=plots)
+        write_text_atomic(stage / "line.json", report_json(doc))
+        write_text_atomic(stage / "line.txt", text)
+        if plots:
+            from .timeline import draw_timeline
+
+            write_atomic(stage / "plots" / "timeline.png", lambda p: draw_timeline(result, p))
+    folder.publish()
+    return text

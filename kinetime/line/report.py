@@ -1,0 +1,223 @@
+"""The line's report: ``line.json`` (machine-readable) and ``line.txt`` (the same, as a person
+reads it): the period and SPM, the bottleneck, each robot's standards and Table II summary, the
+presses' phases and their feasible ranges, the die-area visits, and the closest approach of every
+pair of machines. Times are line times.
+"""
+
+from __future__ import annotations
+
+from ..allocation.verdict import failed_figures
+from ..report.document import _clean, report_dict
+from .run import LineResult
+
+
+def line_dict(result: LineResult, fastest: dict | None = None) -> dict:
+    """line.json's content (``fastest``: the period search's findings, when run)."""
+    period = result.period
+    doc = {
+        "line": str(result.line.path.resolve()),
+        "period": {
+            "line": period,
+            "spm": 60.0 / period,
+            "given": "auto" if result.line.period is None else result.line.period,
+        },
+        "bottleneck": {
+            "robot": result.bottleneck,
+            "own_period": result.own_periods[result.bottleneck],
+            "spm_alone": 60.0 / result.own_periods[result.bottleneck],
+        },
+        "passed": result.passed,
+        "failed": [f"{name}: {f}" for name, r in result.robots.items() for f in _failed(r)],
+        "robots": {name: _robot(result, name) for name in result.robots},
+        "presses": {p.name: _press(result, p.name) for p in result.line.presses},
+        "phases": dict(result.phases),
+        "visits": [
+            {
+                "robot": v.robot,
+                "press": v.press,
+                "start": v.start,
+                "end": (v.start + v.duration) % period,
+                "duration": v.duration,
+            }
+            for v in result.visits
+        ],
+        "pairs": machine_pairs(result),
+        "timing": result.seconds,
+    }
+    if fastest is not None:
+        doc["fastest"] = fastest
+    return _clean(doc)
+
+
+def _failed(result) -> list[str]:
+    return failed_figures(result.standards)
+
+
+def _robot(result: LineResult, name: str) -> dict:
+    r, robot = result.robots[name], result.line.robot(name)
+    doc = report_dict(r)
+    ratios = {
+        key: [v[f"{key}_after"] / v[f"{key}_before"] for v in _measured(doc) if v[f"{key}_before"]]
+        for key in ("f1", "f2")
+    }
+    worst = r.collision.sweep.worst if r.collision is not None else None
+    return {
+        "folder": name,
+        "urdf": str(robot.urdf),
+        "trajectory": str(robot.trajectory),
+        "base": list(robot.cell.base.xyz),
+        "offset": robot.offset,
+        "unloads": robot.unloads,
+        "loads": robot.loads,
+        "own_period": result.own_periods[name],
+        "spm_alone": 60.0 / result.own_periods[name],
+        "retimed_period": r.timing.line_period,
+        "passed": r.passed,
+        "standards": {k: s.passed for k, s in r.standards.items()},
+        "failed": _failed(r),
+        "table_ii": {
+            "mean_f1_ratio": sum(ratios["f1"]) / len(ratios["f1"]) if ratios["f1"] else None,
+            "mean_f2_ratio": sum(ratios["f2"]) / len(ratios["f2"]) if ratios["f2"] else None,
+            "worst_f2_ratio": max(ratios["f2"]) if ratios["f2"] else None,
+        },
+        "min_clearance": None if worst is None else worst.clearance,
+        "closest_pair": None if worst is None else [f"{name}/{worst.a}", _other(worst.b)],
+        "closest_time": None if worst is None else (worst.time + robot.offset) % result.period,
+    }
+
+
+def _measured(doc: dict) -> list[dict]:
+    """Table II's entries that standards I and III judge: channels, then the solved joints."""
+    redundant = set(doc.get("robot", {}).get("redundant", ()))
+    held = set(doc.get("robot", {}).get("held", {}))
+    joints = [v for k, v in doc.get("joints", {}).items() if k not in redundant | held]
+    return list(doc["channels"].values()) + joints
+
+
+def _other(label: str) -> str:
+    """A sweep's other body as the line names it: "press-2.upper_die", "tender/forearm"."""
+    owner, _, body = label.partition("/")
+    return body if body.startswith(owner + ".") else label
+
+
+def _press(result: LineResult, name: str) -> dict:
+    station = result.line.press(name)
+    choice = result.choices.get(name)
+    out = {
+        "phase_deg": result.phases.get(name),
+        "auto": station.auto_phase,
+        "served_by": [r.name for r in result.line.served_by(name)],
+        "open_windows": [],
+    }
+    for robot in result.line.served_by(name):
+        r = result.robots[robot.name]
+        for p in r.press_phases:
+            if p.station == name and p.open is not None:
+                out["open_windows"].append(
+                    {
+                        "robot": robot.name,
+                        "height": p.open.height,
+                        "start": (p.open.start + robot.offset) % result.period,
+                        "end": (p.open.end + robot.offset) % result.period,
+                    }
+                )
+    if choice is not None:
+        out.update(choice.as_dict())
+        del out["station"]
+    return out
+
+
+def machine_pairs(result: LineResult) -> list[dict]:
+    """The closest approach of every pair of machines (robot-press and robot-robot) over the
+    line period, worst first: from each robot's sweep, the pair of bodies with the smallest
+    clearance minus margin (a robot pair seen from both robots is given once, its worse side)."""
+    found: dict[tuple[str, str], dict] = {}
+    for name, r in result.robots.items():
+        if r.collision is None:
+            continue
+        offset = result.line.robot(name).offset
+        for p in r.collision.sweep.pairs:
+            if p.excluded:
+                continue
+            owner = p.b.partition("/")[0]
+            key = tuple(sorted((name, owner))) if owner in result.robots else (name, owner)
+            entry = {
+                "machines": list(key),
+                "bodies": [f"{name}/{p.a}", _other(p.b)],
+                "clearance": p.clearance,
+                "margin": p.margin,
+                "time": (p.time + offset) % result.period,
+                "ok": p.ok,
+            }
+            old = found.get(key)
+            if old is None or p.clearance - p.margin < old["clearance"] - old["margin"]:
+                found[key] = entry
+    return sorted(found.values(), key=lambda e: e["clearance"] - e["margin"])
+
+
+def line_text(doc: dict) -> str:
+    """line.txt: the line at a glance."""
+    p, b = doc["period"], doc["bottleneck"]
+    lines = [
+        "kinetime line report",
+        "",
+        f"Line period       {p['line']:.4f} s  ({p['spm']:.3f} SPM; given: {p['given']})",
+        f"Bottleneck        {b['robot']}: its own period {b['own_period']:.4f} s "
+        f"({b['spm_alone']:.3f} SPM) is the shortest the line can run at",
+    ]
+    fastest = doc.get("fastest")
+    if fastest:
+        lines.append(
+            f"Fastest period    {fastest['period']:.4f} s ({fastest['spm']:.3f} SPM); just below "
+            f"it: {fastest['binding']}"
+        )
+    lines += ["", "Robots (times in line time)"]
+    lines.append(
+        f"  {'robot':<12} {'own P_M':>8} {'offset':>7}  I    II   III  {'mean f2':>8} "
+        f"{'worst f2':>8} {'min clr':>8}  closest"
+    )
+    for name, r in doc["robots"].items():
+        s, t = r["standards"], r["table_ii"]
+        flags = "  ".join(_flag(s.get(k)) for k in ("I", "II", "III"))
+        lines.append(
+            f"  {name:<12} {r['own_period']:8.4f} {r['offset']:7.3f}  {flags}  "
+            f"{_num(t['mean_f2_ratio'])} {_num(t['worst_f2_ratio'])} "
+            f"{_num(r['min_clearance'])}  {' ~ '.join(r['closest_pair'] or [])}"
+        )
+    lines += ["", "Presses (phase: crank angle at line time 0)"]
+    for name, pr in doc["presses"].items():
+        rng = pr.get("range_deg")
+        how = "chosen" if pr["auto"] else "given"
+        text = f"  {name:<10} phase {_num(pr['phase_deg'], 7, 2)} deg ({how})"
+        if pr["auto"]:
+            text += (
+                f"; keeps every pair clear for {rng[0]:.2f} .. {rng[1]:.2f} deg"
+                if rng
+                else "; no phase keeps every robot clear of its upper die"
+            )
+            text += f"; worst {' ~ '.join(pr['pair'])} {pr['clearance_minus_margin']:+.4f} m"
+        lines.append(text + f"; served by {', '.join(pr['served_by'])}")
+    lines += ["", "Die-area visits [s]"]
+    for v in doc["visits"]:
+        lines.append(
+            f"  {v['press']:<10} {v['robot']:<12} {v['start']:8.4f} .. {v['end']:8.4f}  "
+            f"({v['duration']:.4f} s)"
+        )
+    lines += ["", "Closest approach of every pair of machines [m]"]
+    for e in doc["pairs"]:
+        mark = "ok  " if e["ok"] else "FAIL"
+        lines.append(
+            f"  {mark} {e['clearance']:8.4f} (margin {e['margin']:.3f}) at t = {e['time']:.4f}  "
+            f"{' ~ '.join(e['bodies'])}"
+        )
+    verdict = "yes" if doc["passed"] else "no: " + "; ".join(doc["failed"][:3])
+    lines += ["", f"Every robot meets standards I-III: {verdict}", ""]
+    return "\n".join(lines)
+
+
+def _flag(passed) -> str:
+    return " -  " if passed is None else ("pass" if passed else "FAIL")[:4].ljust(3)
+
+
+def _num(value, width: int = 8, digits: int = 4) -> str:
+    return f"{'-':>{width}}" if value is None else f"{value:{width}.{digits}f}"
