@@ -8,11 +8,14 @@ How it searches:
 2. A scan upwards on a geometric grid of :data:`SCAN_STEP` (5%) steps up to the upper bound (the
    line file's period, else :data:`DEFAULT_SPAN` times the slowest own period), in batches as
    wide as the pool; it stops at the first period where the line holds.
-3. Trisection of the bracket between the last failing and the first holding grid period (two
-   periods per round, whatever the pool's width, so the answer does not depend on it), to
-   :data:`RESOLUTION` (1 ms). Inside that one grid step the search takes feasibility as monotone:
-   it keeps the smallest holding period it has seen and the largest failing one below it, and
-   reports what fails just below the answer.
+3. The bracket between the last failing and the first holding grid period is narrowed to
+   :data:`RESOLUTION` (1 ms), two periods per round whatever the pool's width (so the answer
+   does not depend on it): half a resolution either side of the root of the failing figure's
+   slack (the smallest separation of two robots' visits to one press [s], or the smallest
+   clearance minus margin [m]) by a secant between the bracket's ends, kept 2% inside it; the
+   bracket's thirds when the failing figure is a smoothness standard. Inside that one grid step
+   the search takes feasibility as monotone: it keeps the smallest holding period it has seen and
+   the largest failing one below it, and reports what fails just below the answer.
 
 Each trial is a whole line run (:func:`~kinetime.line.run.run_line`) at one period, in one
 worker; two robots in one die at once at that period is a failing trial, not an error.
@@ -39,11 +42,29 @@ Say = Callable[[str], None]
 @dataclass(frozen=True)
 class Trial:
     """The line at one period: holds, or the first thing that fails ("tender: II: clearance
-    ..." or the die-area conflict)."""
+    ..." or the die-area conflict).
+
+    Attributes:
+        period: the line period [s].
+        holds: every robot meets standards I-III.
+        failure: the first failure, or "".
+        kind: what failed: "separation" (two robots in one die), "clearance" (standard II),
+            "smoothness" (I or III), or "".
+        separation: the smallest time between two robots' visits to one press [s] (< 0: they
+            overlap), or None.
+        clearance: the line's smallest clearance minus margin [m], or None when not swept.
+    """
 
     period: float
     holds: bool
     failure: str = ""
+    kind: str = ""
+    separation: float | None = None
+    clearance: float | None = None
+
+    def slack(self, kind: str) -> float | None:
+        """The continuous figure behind ``kind`` (> 0 on the holding side), or None."""
+        return {"separation": self.separation, "clearance": self.clearance}.get(kind)
 
 
 @dataclass(frozen=True)
@@ -77,7 +98,8 @@ class Fastest:
             "upper": self.upper,
             "trials": [asdict(t) for t in self.trials],
             "method": "own period of the slowest robot, then a 5% geometric scan upwards, then "
-            "trisection to 1 ms of the first step where the line holds",
+            "the first holding step narrowed to 1 ms (secant on the failing figure's slack, "
+            "else trisection)",
         }
 
     @property
@@ -90,17 +112,24 @@ class Fastest:
 def trial(line: Line, period: float) -> Trial:
     """Run the line at ``period`` (the worker's task): holds, or the first failure."""
     from ..allocation.verdict import failed_figures
-    from .run import run_line
+    from .plan import smallest_separation, visits
+    from .run import finish_line, submit_line
 
+    pending = submit_line(line, period)
+    results = {name: f.result() for name, f in pending.futures.items()}
+    gap = smallest_separation(visits(line, period, results), period)
     try:
-        result = run_line(line, period)
+        result = finish_line(pending)
     except KinetimeError as exc:  # two robots in one die at this period
-        return Trial(period, False, exc.message)
+        return Trial(period, False, exc.message, "separation", gap)
+    worst = [r.collision.sweep.worst for r in result.robots.values() if r.collision is not None]
+    slack = min((w.clearance - w.margin for w in worst if w is not None), default=None)
     for name, r in result.robots.items():
         failed = failed_figures(r.standards)
         if failed:
-            return Trial(period, False, f"{name}: {failed[0]}")
-    return Trial(period, True)
+            kind = "clearance" if not r.standards["II"].passed else "smoothness"
+            return Trial(period, False, f"{name}: {failed[0]}", kind, gap, slack)
+    return Trial(period, True, "", "", gap, slack)
 
 
 def fastest_period(
@@ -154,13 +183,29 @@ def fastest_period(
         return Fastest(lower, None, tuple(trials), lower, upper)
     below = max((t for t in trials if not t.holds and t.period < first.period), key=_period)
     while first.period - below.period > RESOLUTION:
-        step = (first.period - below.period) / 3.0
-        for t in run([below.period + step, below.period + 2 * step]):
+        for t in run(_probes(below, first)):
             if t.holds and t.period < first.period:
                 first = t
                 break
             below = t
     return Fastest(first.period, below, tuple(trials), lower, upper)
+
+
+def _probes(below: Trial, first: Trial) -> list[float]:
+    """Two periods to try inside the bracket: around the root of the failing figure's slack
+    (a secant between the bracket's ends, half a resolution either side) when both ends have
+    that figure, else the bracket's thirds."""
+    lo, hi = below.period, first.period
+    a, b = below.slack(below.kind), first.slack(below.kind)
+    if a is not None and b is not None and b > a:
+        root = lo + (hi - lo) * (-a) / (b - a)
+        margin = 0.02 * (hi - lo)
+        root = min(max(root, lo + margin), hi - margin)
+        half = 0.5 * RESOLUTION
+        if hi - lo > 4 * RESOLUTION:
+            return [max(lo + half, root - half), min(hi - half, root + half)]
+    step = (hi - lo) / 3.0
+    return [lo + step, lo + 2 * step]
 
 
 def _period(t: Trial) -> float:

@@ -56,6 +56,29 @@ def visits(line: Line, period: float, results: dict[str, RetimeResult]) -> list[
     return out
 
 
+def separation(a: Visit, b: Visit, period: float) -> float:
+    """The time between two visits on the line's cycle [s]: from the end of one to the start of
+    the other, the shorter way round; minus their overlap when they overlap."""
+    overlap = a.covers(b, period)
+    if overlap > 0:
+        return -overlap
+    after_a = (b.start - (a.start + a.duration)) % period
+    after_b = (a.start - (b.start + b.duration)) % period
+    return min(after_a, after_b)
+
+
+def smallest_separation(found: list[Visit], period: float) -> float | None:
+    """The smallest :func:`separation` of two robots' visits to one press [s], or None when no
+    press has two robots."""
+    gaps = [
+        separation(a, b, period)
+        for i, a in enumerate(found)
+        for b in found[i + 1 :]
+        if a.press == b.press and a.robot != b.robot
+    ]
+    return min(gaps) if gaps else None
+
+
 def check_one_robot_per_die(line: Line, period: float, found: list[Visit]) -> None:
     """Raises :class:`ConfigError` when two robots are in one press's die area at once."""
     for i, a in enumerate(found):
