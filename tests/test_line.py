@@ -1,0 +1,207 @@
+"""The whole line (issue 12): examples/line with its two robots of different kinds, phases chosen
+for every robot of a press, real neighbours, the fastest period, bad line files."""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import ROOT
+
+from kinetime.cli import main
+from kinetime.line import read_line
+from kinetime.line.check import line_phases, placed_robot
+from kinetime.line.plan import Visit, separation
+from kinetime.line.run import retime_robot, run_line
+
+EXAMPLE = ROOT / "examples" / "line" / "line.toml"
+
+
+@pytest.fixture(scope="module")
+def line():
+    return read_line(EXAMPLE)
+
+
+@pytest.fixture(scope="module")
+def result(line):
+    return run_line(line)
+
+
+def test_every_robot_runs_at_the_line_period_and_keeps_its_die_areas(result, line):
+    assert result.passed
+    assert set(result.robots) == {"feeder", "tender"}
+    for name, r in result.robots.items():
+        assert abs(r.timing.line_period - result.period) < 1e-9
+        assert abs(r.joints.after.period - result.period) < 1e-9
+        dt = r.timing.dt
+        for w in r.timing.die_areas:
+            steps = np.diff(r.timing.times[w.enter : w.exit + 1])
+            assert np.allclose(steps, dt, rtol=0, atol=1e-12), name
+    # the two robots' own periods differ; the slowest sets the shortest period
+    assert result.own_periods["feeder"] == pytest.approx(3.75)
+    assert result.own_periods["tender"] == pytest.approx(7.0)
+    assert result.bottleneck == "tender"
+
+
+def test_visits_in_line_time_follow_the_offsets(result, line):
+    by = {(v.robot, v.press): v for v in result.visits}
+    tender = line.robot("tender")
+    own = result.robots["tender"].press_phases[0]
+    assert own.station == "press-2"
+    assert by["tender", "press-2"].start == pytest.approx((own.enter_time + tender.offset) % 9.0)
+    # the example is made so that the tender leaves press-2 0.3 s before the feeder comes in
+    gap = by["feeder", "press-2"].start - (
+        by["tender", "press-2"].start + by["tender", "press-2"].duration
+    )
+    assert gap == pytest.approx(0.3, abs=1e-4)  # the offset is written to 0.1 ms
+
+
+def test_separation_by_hand():
+    a, b = Visit("a", "p", 1.0, 2.0), Visit("b", "p", 3.5, 1.0)
+    assert separation(a, b, 10.0) == pytest.approx(0.5)
+    assert separation(a, Visit("b", "p", 2.5, 1.0), 10.0) == pytest.approx(-0.5)
+    # across the end of the cycle: 9.5 .. 10.5 = 0.5 against 0.2 .. 0.7 overlaps 0.3
+    assert separation(Visit("a", "p", 9.5, 1.0), Visit("b", "p", 0.2, 0.5), 10.0) == (
+        pytest.approx(-0.3)
+    )
+
+
+def test_chosen_phases_beat_a_brute_force_grid(result, line):
+    """press-2 is served by both robots: its choice is the best of a grid evaluated by brute
+    force (within the resolution), and the range agrees with the grid."""
+    from kinetime.cell.phase_choice import PressObjective, Visitor
+
+    choice = result.choices["press-2"]
+    visitors = []
+    for robot in line.served_by("press-2"):
+        r = result.robots[robot.name]
+        p = placed_robot(r)
+        offset = 360.0 * robot.offset / result.period
+        visitors.append(
+            Visitor(robot.name, p.tracks, p.placements, r.grid, p.place, offset, robot.cell.pairs)
+        )
+    objective = PressObjective(line.press("press-2"), visitors, result.period, 0.05)
+    grid = np.concatenate([np.arange(0.0, 360.0, 10.0), np.arange(150.0, 195.0, 1.0)])
+    values = np.array([objective.value(p) for p in grid])
+    # the die moves at most pi * stroke / P per second: 0.05 deg is under 1 mm
+    assert choice.clearance >= values.max() - 1e-3
+    low, high = choice.range_deg
+    inside = (grid > low + 0.1) & (grid < high - 0.1)
+    outside = (grid < low - 0.1) | (grid > high + 0.1)
+    assert inside.sum() >= 5 and np.all(values[inside] >= 0)
+    assert np.all(values[outside & (np.abs(grid - choice.phase_deg) < 60)] < 0)
+    # the final, refined sweep at the chosen phase agrees with the choice's figure
+    worst = min(
+        (r.collision.sweep.worst for r in result.robots.values()),
+        key=lambda w: w.clearance - w.margin,
+    )
+    assert worst.clearance - worst.margin == pytest.approx(choice.clearance, abs=2e-3)
+
+
+def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(tmp_path, line):
+    """The tender entering press-2 just as the feeder leaves it meets the feeder's arm: standard
+    II fails naming the pair of robots and the line time. Two feeders running the same cycle
+    from 6 m apart (the cell file's copies) never meet."""
+    text = EXAMPLE.read_text()
+    offset = line.robot("tender").offset
+    # the feeder's press-2 visit ends at 6.57 s; the tender's starts 3.73 - offset + new offset
+    late = (6.60 - 3.7305 + offset) % 9.0
+    text = re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", f"offset = {late:.4f}\n\\1", text)
+    crowded = _write_line(tmp_path, text)
+    r = run_line(read_line(crowded))
+    assert not r.robots["feeder"].standards["II"].passed
+    sweep = r.robots["feeder"].collision.sweep
+    met = [p for p in sweep.pairs if p.b.startswith("tender/") and not p.ok]
+    assert met, [(p.a, p.b, p.clearance) for p in sweep.pairs[:5]]
+    worst = min(met, key=lambda p: p.clearance - p.margin)
+    t_line = (worst.time + line.robot("feeder").offset) % r.period
+    assert 5.5 < t_line < 8.0
+    doc = json.loads((_run_cli(crowded, tmp_path / "out", 1)).read_text())
+    robot_pairs = [e for e in doc["pairs"] if sorted(e["machines"]) == ["feeder", "tender"]]
+    assert robot_pairs and not robot_pairs[0]["ok"]
+    assert robot_pairs[0]["clearance"] == pytest.approx(worst.clearance, abs=1e-9)
+    assert any("tender" in f for f in doc["failed"]) or any("feeder" in f for f in doc["failed"])
+
+
+def test_copies_in_lockstep_keep_clear(tmp_path):
+    """Two feeders, the second a copy of the first 6 m downstream (as the cell file's
+    neighbours are): it unloads press-2 while the first unloads press-1."""
+    text = (ROOT / "examples" / "line" / "line.toml").read_text()
+    head, _, robots = text.partition("[[robots]]")
+    feeder = "[[robots]]" + robots.split("[[robots]]")[1]
+    copy = feeder.replace('name = "feeder"', 'name = "feeder-2"').replace(
+        'unloads = "press-1"\nloads = "press-2"', 'unloads = "press-2"\nloads = "press-3"'
+    )
+    copy = copy.replace("offset = 0.0", "offset = 0.0\nbase = [6.0, 0.0, 0.0]")
+    path = _write_line(tmp_path, head + feeder + copy)
+    r = run_line(read_line(path))
+    sweep = r.robots["feeder"].collision.sweep
+    mutual = [p for p in sweep.pairs if p.b.startswith("feeder-2/")]
+    assert mutual and min(p.clearance for p in mutual) > 0.5
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda t: t.replace("safety_margin = 0.05", "safety_margin = 0.05\nspeed = 3"), "speed"),
+        (lambda t: t.replace('loads = "press-3"', 'loads = "press-9"'), "press-9"),
+        (lambda t: t.replace('loads = "press-3"', 'loads = "press-1"'), "press-3"),
+        (lambda t: t.replace('unloads = "press-2"', 'unloads = "press-1"'), "both unload"),
+        (
+            lambda t: re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", "offset = 3.5\n\\1", t),
+            "both in press-2",
+        ),
+    ],
+)
+def test_bad_line_files_exit_2_with_one_line(tmp_path, capsys, edit, message):
+    path = _write_line(tmp_path, edit(EXAMPLE.read_text()))
+    out = tmp_path / "out"
+    assert main(["line", str(path), "--out", str(out), "--workers", "1", "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+    assert not out.exists()
+
+
+def test_a_robot_at_the_line_period_keeps_its_trajectory(line):
+    from kinetime.trajectory import read_trajectory
+
+    r = retime_robot(line, "tender", 7.0)
+    original = read_trajectory(line.robot("tender").trajectory)
+    joints = [r.output.names.index(n) for n in original.names]
+    assert r.output.values.shape[0] == original.values.shape[0]
+    assert np.abs(r.output.values[:, joints] - original.values).max() < 1e-9
+
+
+def test_line_phases_for_one_robot_match_its_cell(result, line):
+    """press-1 has one robot: the line's choice equals the phase chosen for that robot's own
+    cell with phase_deg = "auto" (in its time frame: its offset is 0)."""
+    feeder = result.robots["feeder"]
+    again = line_phases(replace(line, presses=line.presses[:1]), result.period, result.robots)
+    assert again["press-1"].phase_deg == pytest.approx(result.phases["press-1"], abs=1e-9)
+    assert feeder.collision.cell.stations[0].press.phase_deg == pytest.approx(
+        result.phases["press-1"], abs=1e-9
+    )
+
+
+def _write_line(tmp_path: Path, text: str) -> Path:
+    """The example's line file rewritten into tmp_path, its relative paths made absolute."""
+    base = EXAMPLE.parent
+    text = re.sub(
+        r'(urdf|trajectory|limits) = "(\.\./[^"]+)"',
+        lambda m: f'{m.group(1)} = "{(base / m.group(2)).resolve()}"',
+        text,
+    )
+    path = tmp_path / "line.toml"
+    path.write_text(text)
+    return path
+
+
+def _run_cli(path: Path, out: Path, expected: int) -> Path:
+    assert main(["line", str(path), "--out", str(out), "--workers", "1", "-q", "--no-plots"]) == (
+        expected
+    )
+    return out / "line.json"
