@@ -112,6 +112,7 @@ def build_scene(
     line_period: float,
     robot_bodies_: list[Body] | None = None,
     others: tuple[RunningRobot, ...] = (),
+    time_shift: float = 0.0,
 ) -> Scene:
     """The cell around the retimed robot.
 
@@ -122,13 +123,16 @@ def build_scene(
         line_period: P_S [s].
         robot_bodies_: the robot's collision bodies, if already read.
         others: a line's other robots, each with its own trajectory (role "neighbour").
+        time_shift: the retimed robot's joints at scene time ``t`` are
+            ``joints((t + time_shift) % line_period)`` [s] (a line's playback runs the scene on
+            the line clock, where each robot is at its own time ``t - offset``).
     """
     bodies = (
         robot_bodies_ if robot_bodies_ is not None else robot_bodies(robot.urdf, robot.package_dirs)
     )
     tracks = [Track(b, "robot") for b in bodies]
     movers: list[tuple] = []  # robot, joints, shift, track ids, links
-    movers.append((robot, joints, 0.0, list(range(len(tracks))), [b.link for b in bodies]))
+    movers.append((robot, joints, time_shift, list(range(len(tracks))), [b.link for b in bodies]))
     running = [
         (neighbour_robot(robot, nb), joints, nb.name, nb.time_shift) for nb in cell.neighbours
     ]

@@ -22,12 +22,38 @@ from .server import start_server, stop
 def view(args: argparse.Namespace) -> int:
     """``kinetime view``: serve the replay live until Ctrl-C (or ``--seconds``), or write it
     as one standalone page (``--html``)."""
-    if args.seconds is not None and not (math.isfinite(args.seconds) and args.seconds > 0):
-        raise ConfigError(f"{args.seconds} must be a positive number of seconds", "--seconds")
+    _check_seconds(args.seconds)
     if args.html is not None:
         inputs = [args.urdf, args.retimed, args.original, _cell_path(args)]
         check_not_an_input(args.html, inputs, "--html")
-    replay = view_replay(args)
+    return show(view_replay(args), args)
+
+
+def view_line(args: argparse.Namespace) -> int:
+    """``kinetime view --line DIR``: every press and robot of a line at once, on the line clock,
+    from the folder ``kinetime line`` wrote; live, or one standalone page (``--html``).
+
+    Args:
+        args: ``line`` (the folder, a Path), ``html`` (Path or None), ``host``, ``seconds``
+            (None: until Ctrl-C) and ``package_dir`` (list of Paths), as for :func:`view`.
+    """
+    from .line import line_replay, read_line_folder
+
+    _check_seconds(args.seconds)
+    package_dirs = tuple(args.package_dir or ())
+    if args.html is not None:
+        check_not_an_input(args.html, read_line_folder(args.line).inputs, "--html")
+    return show(line_replay(args.line, package_dirs), args)
+
+
+def _check_seconds(seconds: float | None) -> None:
+    if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
+        raise ConfigError(f"{seconds} must be a positive number of seconds", "--seconds")
+
+
+def show(replay, args: argparse.Namespace) -> int:
+    """Write ``replay`` as one page to ``args.html``, or serve it live on ``args.host`` until
+    Ctrl-C (or ``args.seconds``); returns the exit code."""
     if args.html is not None:
         write_text_atomic(args.html, standalone_html(replay))
         print(f"kinetime: wrote {args.html}")
