@@ -170,8 +170,15 @@ def _add_view(sub) -> None:
         description="Serve a meshcat viewer that loops the retimed cycle in real time with the "
         "cell (dies moving with their presses, neighbours at their time shift); Ctrl-C stops it.",
     )
-    v.add_argument("urdf", type=Path, help="the robot's URDF")
-    v.add_argument("retimed", type=Path, help="retimed.csv written by kinetime retime")
+    v.add_argument("urdf", type=Path, nargs="?", help="the robot's URDF")
+    v.add_argument("retimed", type=Path, nargs="?", help="retimed.csv written by kinetime retime")
+    v.add_argument(
+        "--line",
+        type=Path,
+        metavar="DIR",
+        help="replay a whole line: the folder kinetime line wrote (every press and robot on the "
+        "line clock); no URDF or CSV then",
+    )
     v.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the original)")
     v.add_argument("--original", type=Path, help="the original trajectory: shown as a ghost")
     v.add_argument("--html", type=Path, metavar="FILE", help="write a standalone replay, no server")
@@ -304,6 +311,18 @@ def _cmd_line(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
+    from .errors import ConfigError
+
+    if args.line is not None:
+        if args.urdf is not None or args.retimed is not None:
+            raise ConfigError("give --line DIR alone, without a URDF or CSV", "kinetime view")
+        from .view.command import view_line
+
+        return view_line(args)
+    if args.urdf is None or args.retimed is None:
+        raise ConfigError(
+            "needs URDF and retimed.csv (or --line DIR for a whole line)", "kinetime view"
+        )
     from .view.command import view
 
     return view(args)

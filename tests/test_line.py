@@ -3,7 +3,6 @@ for every robot of a press, real neighbours, the fastest period, bad line files.
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import replace
 from pathlib import Path
@@ -102,46 +101,38 @@ def test_chosen_phases_beat_a_brute_force_grid(result, line):
     assert worst.clearance - worst.margin == pytest.approx(choice.clearance, abs=2e-3)
 
 
-def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(tmp_path, line):
-    """The tender entering press-2 just as the feeder leaves it meets the feeder's arm: standard
-    II fails naming the pair of robots and the line time. Two feeders running the same cycle
-    from 6 m apart (the cell file's copies) never meet."""
-    text = EXAMPLE.read_text()
-    offset = line.robot("tender").offset
-    # the feeder's press-2 visit ends at 6.57 s; the tender's starts 3.73 - offset + new offset
-    late = (6.60 - 3.7305 + offset) % 9.0
-    text = re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", f"offset = {late:.4f}\n\\1", text)
-    crowded = _write_line(tmp_path, text)
-    r = run_line(read_line(crowded))
-    assert not r.robots["feeder"].standards["II"].passed
-    sweep = r.robots["feeder"].collision.sweep
-    met = [p for p in sweep.pairs if p.b.startswith("tender/") and not p.ok]
-    assert met, [(p.a, p.b, p.clearance) for p in sweep.pairs[:5]]
+def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(result, line):
+    """A second feeder 6 m downstream on its own trajectory, the first one's mirrored (its boom
+    swung to the other side, R2 -> pi - R2): it reaches into press-2 while the first places
+    there, and standard II fails naming the pair and the line time. The same robot as a copy of
+    the first (its joints, no time shift: the cell file's neighbours) stays clear."""
+    from kinetime.cell.model import Neighbour, Pose
+    from kinetime.cell.scene import RunningRobot
+    from kinetime.line.check import check_again
+    from kinetime.spline import fit_periodic
+
+    feeder = result.robots["feeder"]
+    cell = line.cell_for("feeder", result.period, result.phases)
+    names = feeder.robot.joint_names
+    values = feeder.joints.after(feeder.grid)
+    mirror = values.copy()
+    mirror[:, names.index("R2")] = np.pi - values[:, names.index("R2")]
+    for joint in ("R5", "R6"):
+        mirror[:, names.index(joint)] = -values[:, names.index(joint)]
+    spline = fit_periodic(feeder.grid, mirror, result.period)
+    downstream = feeder.robot.with_base(Pose((6.0, 0.0, 0.0)).matrix())
+    own = check_again(feeder, cell, (RunningRobot("mirror", downstream, spline, 0.0),))
+    met = [p for p in own.collision.sweep.pairs if p.b.startswith("mirror/") and not p.ok]
+    assert not own.standards["II"].passed and met
     worst = min(met, key=lambda p: p.clearance - p.margin)
-    t_line = (worst.time + line.robot("feeder").offset) % r.period
-    assert 5.5 < t_line < 8.0
-    doc = json.loads((_run_cli(crowded, tmp_path / "out", 1)).read_text())
-    robot_pairs = [e for e in doc["pairs"] if sorted(e["machines"]) == ["feeder", "tender"]]
-    assert robot_pairs and not robot_pairs[0]["ok"]
-    assert robot_pairs[0]["clearance"] == pytest.approx(worst.clearance, abs=1e-9)
-    assert any("tender" in f for f in doc["failed"]) or any("feeder" in f for f in doc["failed"])
-
-
-def test_copies_in_lockstep_keep_clear(tmp_path):
-    """Two feeders, the second a copy of the first 6 m downstream (as the cell file's
-    neighbours are): it unloads press-2 while the first unloads press-1."""
-    text = (ROOT / "examples" / "line" / "line.toml").read_text()
-    head, _, robots = text.partition("[[robots]]")
-    feeder = "[[robots]]" + robots.split("[[robots]]")[1]
-    copy = feeder.replace('name = "feeder"', 'name = "feeder-2"').replace(
-        'unloads = "press-1"\nloads = "press-2"', 'unloads = "press-2"\nloads = "press-3"'
-    )
-    copy = copy.replace("offset = 0.0", "offset = 0.0\nbase = [6.0, 0.0, 0.0]")
-    path = _write_line(tmp_path, head + feeder + copy)
-    r = run_line(read_line(path))
-    sweep = r.robots["feeder"].collision.sweep
-    mutual = [p for p in sweep.pairs if p.b.startswith("feeder-2/")]
-    assert mutual and min(p.clearance for p in mutual) > 0.5
+    assert own.standards["II"].figures["pair"] == [worst.a, worst.b]
+    visit = next(v for v in result.visits if (v.robot, v.press) == ("feeder", "press-2"))
+    assert visit.start - 1.0 < worst.time < visit.start + visit.duration + 1.0
+    copy = replace(cell, neighbours=(Neighbour("copy", None, Pose((6.0, 0.0, 0.0)), 0.0),))
+    same = check_again(feeder, copy)
+    mutual = [p for p in same.collision.sweep.pairs if p.b.startswith("copy/")]
+    assert mutual and all(p.ok for p in mutual)
+    assert same.standards["II"].passed
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,72 @@
+"""``kinetime line`` through its pools: a local Dask cluster gives the same outputs as the default
+process pool (timings aside), and ``--fastest`` finds a period that holds with a failure 1% below
+it, as named."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from helpers import ROOT
+
+from kinetime.cli import main
+from kinetime.line import read_line
+from kinetime.line.executor import executor
+from kinetime.line.fastest import RESOLUTION, fastest_period, trial
+
+EXAMPLE = ROOT / "examples" / "line" / "line.toml"
+
+
+def _without_timing(doc):
+    if isinstance(doc, dict):
+        return {k: _without_timing(v) for k, v in doc.items() if k != "timing"}
+    if isinstance(doc, list):
+        return [_without_timing(v) for v in doc]
+    return doc
+
+
+def test_a_dask_cluster_gives_the_default_runs_outputs(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    local, remote = tmp_path / "local", tmp_path / "dask"
+    assert main(["line", str(EXAMPLE), "--out", str(local), "--no-plots", "-q"]) == 0
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        args = ["line", str(EXAMPLE), "--out", str(remote), "--no-plots", "-q"]
+        assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
+    one = json.loads((local / "line.json").read_text())
+    two = json.loads((remote / "line.json").read_text())
+    assert _without_timing(one) == _without_timing(two)
+    for robot in ("feeder", "tender"):
+        assert (local / robot / "retimed.csv").read_bytes() == (
+            remote / robot / "retimed.csv"
+        ).read_bytes()
+        a = json.loads((local / robot / "report.json").read_text())
+        b = json.loads((remote / robot / "report.json").read_text())
+        assert _without_timing(a) == _without_timing(b)
+
+
+def test_no_scheduler_there_is_one_line(tmp_path, capsys):
+    args = ["line", str(EXAMPLE), "--out", str(tmp_path / "o"), "-q"]
+    assert main([*args, "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--scheduler" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_fastest_period_holds_and_one_percent_below_fails():
+    line = read_line(EXAMPLE)
+    with executor(2) as (pool, width):
+        found = fastest_period(line, pool, width)
+    assert found.lower == pytest.approx(7.0)
+    assert found.lower < found.period < 9.0
+    at = [t for t in found.trials if t.period == found.period]
+    assert at and at[0].holds
+    assert found.below is not None and not found.below.holds
+    assert found.period - found.below.period <= RESOLUTION
+    below = trial(line, 0.99 * found.period)
+    assert not below.holds
+    # what binds just below is what fails 1% below: the two robots' visits to press-2 overlap
+    assert below.kind == found.below.kind == "separation"
+    assert "press-2" in below.failure and "press-2" in found.binding
+    assert found.below.separation < 0 < at[0].separation

@@ -1,0 +1,80 @@
+"""``phase_deg = "auto"`` in a cell file: the press phase chosen for the retimed robot, no worse
+than the phase the shipped example sets by hand, with its feasible range."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from helpers import ROOT
+
+from kinetime import retime
+from kinetime.cell.phase_choice import (
+    PressObjective,
+    Visitor,
+    _edge,
+    _golden_max,
+    _run_around,
+)
+from kinetime.cell.reader import parse_cell, read_cell
+from kinetime.cell.toml import tomllib
+from kinetime.trajectory import read_trajectory
+
+FEEDER = ROOT / "examples" / "feeder5"
+
+
+def test_auto_phases_beat_the_hand_set_ones():
+    text = (FEEDER / "cell.toml").read_text()
+    hand = {"press-1": 249.0, "press-2": 135.0}
+    auto = re.sub(r"phase_deg = [0-9.]+", 'phase_deg = "auto"', text)
+    cell = parse_cell(tomllib.loads(auto), FEEDER / "cell.toml")
+    assert all(st.auto_phase for st in cell.stations)
+    result = retime(read_trajectory(FEEDER / "traj.csv"), cell, robot=ROOT / "robots/feeder5.urdf")
+    choices = {c.station: c for c in result.collision.phases}
+    scene = result.collision.scene
+    ids = scene.robot
+    place = scene.placements(result.grid, set(ids))[ids]
+    tracks = tuple(scene.tracks[i] for i in ids)
+    visitor = Visitor(
+        "",
+        tracks,
+        lambda t, o=None: scene.placements(t, set(ids))[ids],
+        result.grid,
+        place,
+        0.0,
+        cell.pairs,
+    )
+    for st in cell.stations:
+        objective = PressObjective(st, [visitor], cell.line_period, cell.safety_margin)
+        chosen = choices[st.name]
+        assert chosen.clearance >= objective.value(hand[st.name])
+        low, high = chosen.range_deg
+        assert low < chosen.phase_deg < high
+        assert objective.value(low + 0.2) >= 0 and objective.value(high - 0.2) >= 0
+        assert objective.value(low - 0.5) < 0 and objective.value(high + 0.5) < 0
+        # the die in the checked cell is at the chosen phase
+        phased = next(s for s in result.collision.cell.stations if s.name == st.name)
+        assert phased.press.phase_deg == pytest.approx(chosen.phase_deg)
+    assert result.standards["II"].passed
+    shipped = read_cell(FEEDER / "cell.toml")
+    assert shipped.stations[0].auto_phase is False
+
+
+def test_search_helpers_by_hand():
+    f = lambda x: -((x - 1.234) ** 2)  # noqa: E731
+    assert _golden_max(f, -10.0, 10.0) == pytest.approx(1.234, abs=0.05)
+    g = lambda x: 3.0 - abs(x - 10.0)  # noqa: E731  (>= 0 on [7, 13])
+    assert _edge(g, 10.0, 12.0, +1.0) == pytest.approx(13.0, abs=0.05)
+    assert _edge(g, 10.0, 20.0, +1.0) == pytest.approx(13.0, abs=0.05)
+    assert _edge(g, 10.0, 8.0, -1.0) == pytest.approx(7.0, abs=0.05)
+    mask = np.zeros(8, dtype=bool)
+    mask[[7, 0, 1]] = True  # a run across the wrap
+    assert _run_around(mask, 0, 45.0) == (-45.0, 45.0)
+
+
+def test_auto_needs_an_upper_die():
+    with pytest.raises(Exception, match="upper die"):
+        parse_cell(
+            {"stations": [{"name": "p", "press": {"stroke": 1.0, "top": 3.0, "phase_deg": "auto"}}]}
+        )
