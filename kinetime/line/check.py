@@ -52,31 +52,38 @@ def placed_robot(result: RetimeResult) -> Placed:
 
 
 def line_phases(
-    line: Line, period: float, results: dict[str, RetimeResult]
+    line: Line, period: float, results: dict[str, RetimeResult], pool=None
 ) -> dict[str, PhaseChoice]:
     """Every ``"auto"`` press's phase (line time) for all the robots that serve it: the phase
     that maximises their smallest clearance minus margin against its upper die
-    (:func:`~kinetime.cell.phase_choice.choose_phase`)."""
-    placed = {}
-    out = {}
+    (:func:`~kinetime.cell.phase_choice.choose_phase`). One task per press on ``pool`` (default:
+    this process): a phase moves only its press's die."""
+    from .executor import InProcess
+
+    pool = pool or InProcess()
+    futures = {}
     for press in line.presses:
-        if not press.auto_phase:
-            continue
-        visitors = []
-        for robot in line.served_by(press.name):
-            if robot.name not in placed:
-                placed[robot.name] = placed_robot(results[robot.name])
-            p = placed[robot.name]
-            offset_deg = 360.0 * robot.offset / period
-            grid = results[robot.name].grid
-            visitors.append(
-                Visitor(
-                    robot.name, p.tracks, p.placements, grid, p.place, offset_deg, robot.cell.pairs
-                )
+        if press.auto_phase:
+            served = {r.name: results[r.name] for r in line.served_by(press.name)}
+            futures[press.name] = pool.submit(press_phase, line, period, press.name, served)
+    return {name: f.result() for name, f in futures.items()}
+
+
+def press_phase(
+    line: Line, period: float, press: str, results: dict[str, RetimeResult]
+) -> PhaseChoice:
+    """One press's phase for the robots that serve it (``results``: theirs), a worker's task."""
+    visitors = []
+    for robot in line.served_by(press):
+        r = results[robot.name]
+        p = placed_robot(r)
+        offset_deg = 360.0 * robot.offset / period
+        visitors.append(
+            Visitor(
+                robot.name, p.tracks, p.placements, r.grid, p.place, offset_deg, robot.cell.pairs
             )
-        objective = PressObjective(press, visitors, period, line.safety_margin)
-        out[press.name] = choose_phase(objective)
-    return out
+        )
+    return choose_phase(PressObjective(line.press(press), visitors, period, line.safety_margin))
 
 
 def others_of(line: Line, name: str, results: dict[str, RetimeResult]) -> tuple[RunningRobot, ...]:

@@ -140,6 +140,7 @@ class Pending:
     own_periods: dict[str, float]
     futures: dict
     start: float
+    pool: Executor
 
 
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
@@ -150,7 +151,7 @@ def submit_line(line: Line, period: float | None = None, pool: Executor | None =
     period = line_period(line, periods, period)
     pool = pool or InProcess()
     futures = {r.name: pool.submit(retime_robot, line, r.name, period) for r in line.robots}
-    return Pending(line, period, periods, futures, start)
+    return Pending(line, period, periods, futures, start, pool)
 
 
 def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
@@ -167,7 +168,7 @@ def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
     mark = time.perf_counter()
-    choices = line_phases(line, period, results)
+    choices = line_phases(line, period, results, pending.pool)
     phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
     phases.update({name: c.phase_deg for name, c in choices.items()})
     clock["phases"] = time.perf_counter() - mark
