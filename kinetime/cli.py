@@ -57,6 +57,12 @@ def _add_retime(sub) -> None:
     )
     r.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the trajectory)")
     r.add_argument(
+        "--robot",
+        metavar="NAME",
+        help="with --cell LINE.toml: retime that robot of the line alone, in the cell the line "
+        "gives it (its presses, settings and the line's period)",
+    )
+    r.add_argument(
         "--line-period",
         type=float,
         metavar="S",

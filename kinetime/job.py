@@ -101,7 +101,12 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError(f"{max_samples} must be at least {MIN_SAMPLES}", "--max-samples")
     trajectory = read_trajectory(traj_path, max_samples)
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
-    cell = read_cell(cell_path) if args.cell is not None or cell_path.is_file() else Cell()
+    if getattr(args, "robot", None) is not None or (args.cell is not None and _is_line(cell_path)):
+        cell = line_robot_cell(cell_path, getattr(args, "robot", None))
+    elif args.cell is not None or cell_path.is_file():
+        cell = read_cell(cell_path)
+    else:
+        cell = Cell()
     cell = apply_overrides(
         cell,
         line_period=args.line_period,
@@ -131,6 +136,30 @@ def job_from_args(args: argparse.Namespace) -> Job:
         allocation=getattr(args, "allocation", "normal"),
         max_samples=max_samples,
     )
+
+
+def _is_line(path: Path) -> bool:
+    from .line.reader import is_line_file
+
+    return is_line_file(path)
+
+
+def line_robot_cell(path: Path, name: str | None) -> Cell:
+    """One robot's cell from a line file (``--cell line.toml --robot NAME``): its presses,
+    settings and the line's period ("auto": the slowest robot's own)."""
+    from .line.reader import read_line
+    from .line.run import line_period, own_periods
+
+    if not _is_line(path):
+        raise ConfigError(f"{path} is not a line file (no [[robots]]); drop --robot", "--robot")
+    line = read_line(path)
+    names = [r.name for r in line.robots]
+    if name not in names:
+        given = f"{name!r} is not one of its robots" if name else "is a line file"
+        raise ConfigError(
+            f"{given}: name the robot with --robot NAME ({', '.join(names)})", str(path)
+        )
+    return line.cell_for(name, line_period(line, own_periods(line)))
 
 
 def _names(text: str | None) -> tuple[str, ...] | None:
