@@ -125,6 +125,11 @@ def _add_retime_outputs(r) -> None:
         metavar="N",
         help="the most input or output samples, a bound on work and memory (default 250000)",
     )
+    _add_chatter(r)
+
+
+def _add_chatter(r) -> None:
+    """The figures and progress options of the commands that write outputs."""
     r.add_argument("--no-plots", action="store_true", help="do not draw the figures")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
@@ -163,9 +168,7 @@ def _add_line(sub) -> None:
         metavar="ADDRESS",
         help="run on an existing Dask distributed cluster (e.g. tcp://127.0.0.1:8786)",
     )
-    ln.add_argument("--no-plots", action="store_true", help="do not draw the figures")
-    ln.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
-    ln.add_argument("-v", "--verbose", action="store_true", help="more progress detail")
+    _add_chatter(ln)
     ln.set_defaults(run=_cmd_line)
 
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..golden import golden_minimum
 from .geometry import Body
 from .interference import interference
 from .managers import manager_minimum
@@ -383,19 +384,7 @@ def _refine(f, times, k, d_k, period) -> tuple[float, float]:
     hi = times[k + 1] if k + 1 < n else (times[0] + period if period else times[-1])
     wrap = (lambda t: f(t % period)) if period else f
 
-    g = (np.sqrt(5) - 1) / 2
-    x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
-    f1, f2 = wrap(x1), wrap(x2)
-    for _ in range(REFINE_STEPS):
-        if f1 < f2:
-            hi, x2, f2 = x2, x1, f1
-            x1 = hi - g * (hi - lo)
-            f1 = wrap(x1)
-        else:
-            lo, x1, f1 = x1, x2, f2
-            x2 = lo + g * (hi - lo)
-            f2 = wrap(x2)
-    t_best, d_best = (x1, f1) if f1 < f2 else (x2, f2)
+    t_best, d_best = golden_minimum(wrap, lo, hi, REFINE_STEPS)
     if d_k <= d_best:
         return float(times[k]), d_k
     return float(t_best % period if period else t_best), d_best

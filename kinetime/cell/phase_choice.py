@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..golden import golden_minimum, steps_to
 from .collision import NEAR, sweep
 from .interference import interference
 from .model import PairRule, Station
@@ -38,8 +39,6 @@ SURROGATE_STEP_DEG = 0.25
 RESOLUTION_DEG = 0.05
 #: Outward steps that bracket a range's end [deg] (at most 180 / this of them).
 BRACKET_STEP_DEG = 2.0
-#: Golden ratio's conjugate.
-_G = (np.sqrt(5.0) - 1.0) / 2.0
 
 
 @dataclass(frozen=True)
@@ -281,18 +280,8 @@ def _run_around(mask: np.ndarray, i: int, step: float) -> tuple[float, float]:
 
 def _golden_max(f: Callable[[float], float], lo: float, hi: float) -> float:
     """Golden-section search of the largest ``f`` in [lo, hi], to RESOLUTION_DEG."""
-    x1, x2 = hi - _G * (hi - lo), lo + _G * (hi - lo)
-    f1, f2 = f(x1), f(x2)
-    while hi - lo > RESOLUTION_DEG:
-        if f1 >= f2:
-            hi, x2, f2 = x2, x1, f1
-            x1 = hi - _G * (hi - lo)
-            f1 = f(x1)
-        else:
-            lo, x1, f1 = x1, x2, f2
-            x2 = lo + _G * (hi - lo)
-            f2 = f(x2)
-    return float(x1 if f1 >= f2 else x2)
+    steps = steps_to(hi - lo, RESOLUTION_DEG)
+    return float(golden_minimum(lambda x: -f(x), lo, hi, steps)[0])
 
 
 def _edge(f: Callable[[float], float], inside: float, guess: float, direction: float) -> float:

@@ -177,17 +177,7 @@ def _press_row(ax, result: LineResult, station, base: float, colour: dict[str, s
             continue
         pieces = wrapped(visit.start, visit.duration, period)
         _bars(ax, pieces, base + 0.25, 0.3, color=colour[visit.robot], alpha=0.85, lw=0)
-        a, b = pieces[0]
-        ax.text(
-            0.5 * (a + b),
-            base + 0.4,
-            visit.robot,
-            ha="center",
-            va="center",
-            fontsize=6,
-            color="white",
-            clip_on=True,
-        )
+        _label(ax, pieces[0], base + 0.4, visit.robot, color="white")
 
 
 def _robot_row(ax, result: LineResult, name: str, base: float, colour: str) -> None:
@@ -203,14 +193,10 @@ def _robot_row(ax, result: LineResult, name: str, base: float, colour: str) -> N
             continue
         pieces = wrapped(visit.start, visit.duration, result.period)
         _bars(ax, pieces, base + 0.1, 0.6, color=colour, lw=0)
-        a, b = max(pieces, key=lambda p: p[1] - p[0])
-        ax.text(
-            0.5 * (a + b),
-            base + 0.4,
-            visit.press,
-            ha="center",
-            va="center",
-            fontsize=6,
-            color="white",
-            clip_on=True,
-        )
+        _label(ax, max(pieces, key=lambda p: p[1] - p[0]), base + 0.4, visit.press, color="white")
+
+
+def _label(ax, piece: tuple[float, float], y: float, text: str, **style) -> None:
+    """A small label centred on a bar's piece (a, b)."""
+    a, b = piece
+    ax.text(0.5 * (a + b), y, text, ha="center", va="center", fontsize=6, clip_on=True, **style)
