@@ -324,13 +324,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     if args.line is not None:
         if args.urdf is not None or args.retimed is not None:
-            raise ConfigError("give --line DIR alone, without a URDF or CSV", "kinetime view")
+            raise ConfigError(
+                "give --line DIR alone, without a URDF or CSV (see kinetime view --help)",
+                "kinetime view",
+            )
         from .view.command import view_line
 
         return view_line(args)
     if args.urdf is None or args.retimed is None:
         raise ConfigError(
-            "needs URDF and retimed.csv (or --line DIR for a whole line)", "kinetime view"
+            "needs URDF and retimed.csv, or --line DIR for a whole line (see kinetime view --help)",
+            "kinetime view",
         )
     from .view.command import view
 
