@@ -359,6 +359,16 @@ def check_clearance(
     scene = build_scene(robot, joints, cell, line_period, others=others)
     place = scene.placements(grid)
     clock.lap("scene")
+    shifts = ()
+    if any(nb.auto_shift for nb in cell.neighbours):
+        from .cell.shift_choice import choose_cell_shifts
+
+        cell, shifts = choose_cell_shifts(scene, place, grid, robot, joints, cell, line_period)
+        scene = build_scene(robot, joints, cell, line_period, others=others)
+        moved = [i for i, t in enumerate(scene.tracks) if t.role == "neighbour"]
+        place[moved] = scene.placements(grid, set(moved))[moved]
+        clock.lap("shifts")
+        say("time shifts: " + ", ".join(f"{c.name} {c.time_shift:.4f} s" for c in shifts))
     choices = ()
     if any(st.auto_phase for st in cell.stations):
         from .cell.phase_choice import choose_cell_phases
@@ -373,7 +383,7 @@ def check_clearance(
     clock.lap("collision")
     data = interference(scene, grid, place)
     clock.lap("interference")
-    return CollisionCheck(scene, swept, data, cell, choices)
+    return CollisionCheck(scene, swept, data, cell, choices, shifts)
 
 
 #: The FK check between output samples looks at every this many intervals.

@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # the heavy stages load only when a run needs them
     from .cell.phase_choice import PhaseChoice
     from .cell.phases import DieAreaPhase
     from .cell.scene import Scene
+    from .cell.shift_choice import ShiftChoice
     from .robot.model import Robot
     from .robot.roles import Roles
 
@@ -84,6 +85,7 @@ class CollisionCheck:
             footprint over time (see :func:`~kinetime.cell.collision.interference`).
         cell: the cell as checked: ``"auto"`` presses at their chosen phases.
         phases: the choices of those phases, in station order.
+        shifts: the choices of the ``"auto"`` neighbours' time shifts.
     """
 
     scene: Scene | None
@@ -91,6 +93,7 @@ class CollisionCheck:
     interference: dict[str, dict[str, np.ndarray]]
     cell: Cell | None = None
     phases: tuple[PhaseChoice, ...] = ()
+    shifts: tuple[ShiftChoice, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -90,12 +90,15 @@ class Neighbour:
         urdf: its URDF, or None for the same robot as the retimed one.
         base: its base pose in the world.
         time_shift: its joints at line time t are the retimed robot's at t + time_shift [s].
+        auto_shift: ``time_shift = "auto"``: the run chooses it (see
+            :mod:`~kinetime.cell.shift_choice`); ``time_shift`` is 0 until then.
     """
 
     name: str
     urdf: Path | None
     base: Pose
     time_shift: float
+    auto_shift: bool = False
 
 
 @dataclass(frozen=True)

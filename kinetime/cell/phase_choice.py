@@ -13,11 +13,11 @@ How the optimum is found:
    phase, on a grid of :data:`SURROGATE_STEP_DEG`; vectorised over phases and samples.
 2. The exact objective (python-fcl, the sweep of :mod:`~kinetime.cell.collision` restricted to the
    die and the samples where a robot body comes within reach of its footprint) maximised by
-   golden-section search in the surrogate's feasible run around its best phase, to
-   :data:`RESOLUTION_DEG`. ``c`` rises as the die's opening moves off the robot's entry and falls
-   as it moves onto its exit; it is unimodal there.
+   golden-section search in the surrogate's feasible run around its best phase, to 0.05 deg
+   (:func:`~kinetime.cell.circle.maximise_on_circle`). ``c`` rises as the die's opening moves off
+   the robot's entry and falls as it moves onto its exit; it is unimodal there.
 3. The range: from the optimum outwards, the first phases where ``c`` falls below 0, bracketed in
-   steps of :data:`BRACKET_STEP_DEG` from the surrogate's edges and bisected to the resolution.
+   2 deg steps from the surrogate's edges and bisected to the resolution.
 """
 
 from __future__ import annotations
@@ -27,18 +27,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..golden import golden_minimum, steps_to
+from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import NEAR, sweep
 from .interference import interference
 from .model import PairRule, Station
+from .press import CrankPress
 from .scene import Scene, Track
 
 #: The surrogate's grid of phases [deg].
 SURROGATE_STEP_DEG = 0.25
-#: The optimum and the range's ends are found to this [deg].
-RESOLUTION_DEG = 0.05
-#: Outward steps that bracket a range's end [deg] (at most 180 / this of them).
-BRACKET_STEP_DEG = 2.0
 
 
 @dataclass(frozen=True)
@@ -133,6 +130,7 @@ class PressObjective:
         self.visitors = list(visitors)
         self.near = [self._near(v) for v in self.visitors]
         self.evaluations = 0
+        self._top_cache: list | None = None
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
 
     def _press(self, phase_deg: float):
@@ -215,44 +213,53 @@ class PressObjective:
     def value(self, phase_deg: float) -> float:
         return self(phase_deg)[0]
 
-    def surrogate(self, phases_deg: np.ndarray) -> np.ndarray:
+    def surrogate(self, phases_deg: np.ndarray, offsets_deg=None) -> np.ndarray:
         """The vertical clearance minus margin at each phase [m]: the underside against the
-        highest robot point under the die's footprint (-inf where never under: +inf)."""
+        highest robot point under the die's footprint (+inf where no robot goes under).
+
+        Args:
+            phases_deg: line phases [deg].
+            offsets_deg: each visitor's phase offset [deg], default its own (a robot's offset
+                being chosen, :mod:`~kinetime.line.offsets`).
+        """
+        offsets = (
+            offsets_deg if offsets_deg is not None else [v.phase_offset_deg for v in self.visitors]
+        )
         out = np.full(len(phases_deg), np.inf)
-        for v in self.visitors:
-            scene = Scene([*v.tracks, self.die], None)
-            place = np.concatenate(
-                [v.place, self._die_place(v.times, self.station.press)[None]], axis=0
-            )
-            top = interference(scene, v.times, place)[self.die.body.name]["robot_top"]
-            under = np.isfinite(top)
-            if not under.any():
-                continue
-            t, top = v.times[under], top[under]
-            for i, phase in enumerate(phases_deg):
-                press = self._press(phase + v.phase_offset_deg)
-                gap = np.min(press.underside(t, self.period) + self.pose[2, 3] - top)
-                out[i] = min(out[i], gap - self.margin)
+        for (t, top), offset in zip(self._tops(), offsets, strict=True):
+            if len(t):
+                z = self._undersides(np.asarray(phases_deg, dtype=float) + offset, t)
+                out = np.minimum(out, (z + self.pose[2, 3] - top).min(axis=1) - self.margin)
         return out
+
+    def _tops(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per visitor, its samples under the die's footprint and its highest point there."""
+        if self._top_cache is None:
+            self._top_cache = []
+            for v in self.visitors:
+                scene = Scene([*v.tracks, self.die], None)
+                die = self._die_place(v.times, self.station.press)[None]
+                top = interference(scene, v.times, np.concatenate([v.place, die], axis=0))
+                top = top[self.die.body.name]["robot_top"]
+                under = np.isfinite(top)
+                self._top_cache.append((v.times[under], top[under]))
+        return self._top_cache
+
+    def _undersides(self, phases_deg: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The underside at times ``t`` for each phase, (n_phases, n_t) [m]."""
+        press = self.station.press
+        if isinstance(press, CrankPress):
+            theta = np.radians(phases_deg)[:, None] + (2 * np.pi / self.period) * t[None, :]
+            return press.top - press.slide(theta)
+        return np.stack([self._press(p).underside(t, self.period) for p in phases_deg])
 
 
 def choose_phase(objective: PressObjective) -> PhaseChoice:
     """The phase that maximises the press's objective, and its feasible range (see the module's
     docstring)."""
     grid = np.arange(0.0, 360.0, SURROGATE_STEP_DEG)
-    surrogate = objective.surrogate(grid)
-    best = int(np.argmax(surrogate))
-    low, high = _run_around(surrogate >= 0, best, SURROGATE_STEP_DEG)
-    if not np.isfinite(surrogate[best]) or surrogate[best] < 0:
-        low, high = grid[best] - 20.0, grid[best] + 20.0
-    phase = _golden_max(objective.value, low - 3.0, high + 3.0)
+    phase, phase_range = maximise_on_circle(objective.value, grid, objective.surrogate(grid), 3.0)
     value, pair, when = objective(phase)
-    phase_range = None
-    if value >= 0:
-        phase_range = (
-            _edge(objective.value, phase, min(low, phase), -1.0),
-            _edge(objective.value, phase, max(high, phase), +1.0),
-        )
     return PhaseChoice(
         objective.station.name,
         float(phase % 360.0),
@@ -263,49 +270,6 @@ def choose_phase(objective: PressObjective) -> PhaseChoice:
         RESOLUTION_DEG,
         objective.evaluations,
     )
-
-
-def _run_around(mask: np.ndarray, i: int, step: float) -> tuple[float, float]:
-    """The cyclic run of True around index ``i`` as phases [deg] (low may be < 0)."""
-    n = len(mask)
-    if not mask[i]:
-        return i * step, i * step
-    lo = hi = i
-    while mask[(lo - 1) % n] and i - lo < n - 1:
-        lo -= 1
-    while mask[(hi + 1) % n] and hi - lo < n - 1:
-        hi += 1
-    return lo * step, hi * step
-
-
-def _golden_max(f: Callable[[float], float], lo: float, hi: float) -> float:
-    """Golden-section search of the largest ``f`` in [lo, hi], to RESOLUTION_DEG."""
-    steps = steps_to(hi - lo, RESOLUTION_DEG)
-    return float(golden_minimum(lambda x: -f(x), lo, hi, steps)[0])
-
-
-def _edge(f: Callable[[float], float], inside: float, guess: float, direction: float) -> float:
-    """The last phase from ``inside`` (f >= 0) in ``direction`` where f >= 0, to RESOLUTION_DEG:
-    bracketed from ``guess`` in steps of BRACKET_STEP_DEG, then bisected."""
-    good = inside
-    bad = guess if f(guess) < 0 else None
-    if bad is None:
-        good = guess
-        for _ in range(int(180.0 / BRACKET_STEP_DEG)):
-            step = good + direction * BRACKET_STEP_DEG
-            if f(step) < 0:
-                bad = step
-                break
-            good = step
-        else:
-            return float(good)
-    while abs(bad - good) > RESOLUTION_DEG:
-        mid = 0.5 * (good + bad)
-        if f(mid) >= 0:
-            good = mid
-        else:
-            bad = mid
-    return float(good)
 
 
 def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float):

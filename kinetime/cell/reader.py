@@ -265,8 +265,11 @@ def _neighbour(t: Table, i: int, root: Path) -> Neighbour:
     urdf_path = (root / urdf) if urdf else None
     if urdf_path is not None and not urdf_path.is_file():
         raise t.err("urdf", f"= {urdf!r}: no such file {urdf_path}")
-    shift = t.number("time_shift", 0.0)
-    n = Neighbour(t.string("name", f"neighbour-{i + 1}"), urdf_path, _pose(t, "base", "rpy"), shift)
+    auto = t.data.get("time_shift") == "auto"
+    shift = 0.0 if auto else t.number("time_shift", 0.0)
+    t.used.add("time_shift")
+    name = t.string("name", f"neighbour-{i + 1}")
+    n = Neighbour(name, urdf_path, _pose(t, "base", "rpy"), shift, auto)
     t.finish()
     return n
 

@@ -55,6 +55,8 @@ def report_dict(result: RetimeResult) -> dict:
         doc["collision"]["unchecked_links"] = _unchecked(result.robot)
         if result.collision.phases:
             doc["phase_choices"] = [c.as_dict() for c in result.collision.phases]
+        if result.collision.shifts:
+            doc["shift_choices"] = [c.as_dict() for c in result.collision.shifts]
     if result.search is not None:
         doc["tuning"] = result.search.report.as_dict()
     if result.die_move is not None:

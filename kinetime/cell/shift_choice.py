@@ -1,0 +1,190 @@
+"""Time shifts chosen for clearance: a cell's neighbour with ``time_shift = "auto"``, and the
+robot-robot part of a line robot's ``offset = "auto"`` (:mod:`~kinetime.line.offsets`).
+
+The objective of a shift ``s`` is the smallest clearance minus margin between the robot's bodies
+and the other robot's, the other on its own trajectory (for a cell's neighbour, the robot's) at
+``t + s``. The robot's placements are computed once; each shift costs the other robot's FK and
+one sweep of the robot-other pairs. A shift is an angle of the line period (360 deg = P_S), so it
+is found as a phase is (:func:`~kinetime.cell.circle.maximise_on_circle`): a coarse scan of
+:data:`COARSE_STEPS` shifts on every :data:`COARSE_STRIDE`-th sample, golden-section search in the
+best run, the feasible range's ends bisected, to 0.05 deg of the period (under 1 ms at 5.7 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot.model import Robot
+from ..spline import PeriodicSpline
+from .circle import RESOLUTION_DEG, maximise_on_circle
+from .collision import sweep
+from .geometry import robot_bodies
+from .model import PairRule
+from .scene import Scene, Track
+
+#: Shifts of the coarse scan (every 360 / this deg of the period).
+COARSE_STEPS = 48
+#: The coarse scan looks at every this many samples.
+COARSE_STRIDE = 8
+
+
+@dataclass(frozen=True)
+class ShiftChoice:
+    """The chosen time shift of one other robot.
+
+    Attributes:
+        name: the neighbour (or line robot) whose shift was chosen.
+        time_shift: the chosen shift [s], in [0, P_S).
+        clearance: the smallest clearance minus margin at it [m] (< 0: no shift keeps clear).
+        pair: the binding bodies.
+        time: when [s] (the robot's time).
+        range: (low, high) shifts [s] that keep every pair at or above its margin, low <=
+            chosen <= high (high may pass P_S); None when none does.
+        resolution: the shift's and the range ends' resolution [s].
+        evaluations: exact sweeps run.
+    """
+
+    name: str
+    time_shift: float
+    clearance: float
+    pair: tuple[str, str]
+    time: float
+    range: tuple[float, float] | None
+    resolution: float
+    evaluations: int
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {
+            "name": self.name,
+            "time_shift": self.time_shift,
+            "clearance_minus_margin": self.clearance,
+            "pair": list(self.pair),
+            "time": self.time,
+            "range": None if self.range is None else list(self.range),
+            "resolution": self.resolution,
+            "evaluations": self.evaluations,
+        }
+
+
+class ShiftObjective:
+    """The smallest clearance minus margin between the robot and another robot at a shift.
+
+    Args:
+        tracks: the robot's bodies (owner "robot").
+        place: their placements at ``times``, (n_bodies, n, 4, 4).
+        placements: ``placements(times) ->`` the same at any times.
+        times: the sweep's samples [s].
+        name: the other robot's name (its bodies' owner).
+        other: the other robot at its base.
+        joints: its joints over the period, in its own time.
+        period: P_S [s].
+        margin: the safety margin [m]; rules: the pair rules.
+        base_shift: added to every shift [s] (a line robot's own offset, see
+            :mod:`~kinetime.line.offsets`).
+    """
+
+    def __init__(
+        self,
+        tracks: tuple[Track, ...],
+        place: np.ndarray,
+        placements,
+        times: np.ndarray,
+        name: str,
+        other: Robot,
+        joints: PeriodicSpline,
+        period: float,
+        margin: float,
+        rules: tuple[PairRule, ...] = (),
+        base_shift: float = 0.0,
+    ) -> None:
+        self.tracks, self.place, self.placements, self.times = tracks, place, placements, times
+        self.other, self.joints, self.period = other, joints, period
+        self.margin, self.rules, self.base_shift = margin, rules, base_shift
+        bodies = robot_bodies(other.urdf, other.package_dirs)
+        self.other_tracks = tuple(Track(b, name, "neighbour") for b in bodies)
+        self.links = list(dict.fromkeys(b.link for b in bodies))
+        self.evaluations = 0
+        self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
+
+    def _other_place(self, times: np.ndarray, shift: float) -> np.ndarray:
+        placed = self.other.link_placements(self.joints((times + shift) % self.period), self.links)
+        return np.stack([placed[self.links.index(t.body.link)] for t in self.other_tracks])
+
+    def __call__(self, angle_deg: float, stride: int = 1):
+        """(clearance minus margin [m], the binding pair, its time [s]) at the shift
+        ``angle_deg / 360 * P_S`` (+ the base shift), on every ``stride``-th sample."""
+        key = (round(float(angle_deg) % 360.0, 9), stride)
+        if key not in self._cache:
+            self.evaluations += 1
+            shift = self.base_shift + key[0] / 360.0 * self.period
+            times = self.times[::stride]
+
+            def placements(t, only=None):
+                t = np.atleast_1d(np.asarray(t, dtype=float))
+                return np.concatenate([self.placements(t), self._other_place(t, shift)])
+
+            place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
+            scene = Scene([*self.tracks, *self.other_tracks], placements)
+            worst = sweep(scene, times, self.margin, self.rules, None, place, refine=False).worst
+            found = (np.inf, ("", ""), 0.0)
+            if worst is not None:
+                found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
+            self._cache[key] = found
+        return self._cache[key]
+
+    def value(self, angle_deg: float) -> float:
+        return self(angle_deg)[0]
+
+
+def choose_shift(objective: ShiftObjective, name: str) -> ShiftChoice:
+    """The shift that keeps the two robots furthest apart, and its feasible range."""
+    grid = np.arange(COARSE_STEPS) * (360.0 / COARSE_STEPS)
+    coarse = np.array([objective(a, COARSE_STRIDE)[0] for a in grid])
+    angle, found = maximise_on_circle(objective.value, grid, coarse, 360.0 / COARSE_STEPS)
+    value, pair, when = objective(angle)
+    to_s = objective.period / 360.0
+    return ShiftChoice(
+        name,
+        float((angle % 360.0) * to_s),
+        float(value),
+        pair,
+        when,
+        None if found is None else (found[0] * to_s, found[1] * to_s),
+        RESOLUTION_DEG * to_s,
+        objective.evaluations,
+    )
+
+
+def choose_cell_shifts(
+    scene: Scene, place: np.ndarray, times: np.ndarray, robot, joints, cell, period: float
+):
+    """A cell's ``"auto"`` neighbours shifted for its retimed robot.
+
+    Returns:
+        The cell with those neighbours at their chosen shifts, and the choices.
+    """
+    from dataclasses import replace
+
+    from .scene import neighbour_robot
+
+    ids = scene.robot
+
+    def placements(t, only=None):
+        return scene.placements(t, set(ids))[ids]
+
+    tracks = tuple(scene.tracks[i] for i in ids)
+    neighbours, choices = list(cell.neighbours), []
+    for i, nb in enumerate(neighbours):
+        if nb.auto_shift:
+            other = neighbour_robot(robot, nb)
+            objective = ShiftObjective(
+                tracks, place[ids], placements, times, nb.name, other, joints,
+                period, cell.safety_margin, cell.pairs,
+            )  # fmt: skip
+            found = choose_shift(objective, nb.name)
+            neighbours[i] = replace(nb, time_shift=found.time_shift)
+            choices.append(found)
+    return replace(cell, neighbours=tuple(neighbours)), tuple(choices)
