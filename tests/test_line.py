@@ -196,3 +196,30 @@ def _run_cli(path: Path, out: Path, expected: int) -> Path:
         expected
     )
     return out / "line.json"
+
+
+def test_an_auto_offset_is_no_worse_than_the_hand_set_one(tmp_path, line, result):
+    """The tender's offset = "auto": the chosen offset's objective is at least that of the
+    example's hand-set offset (the tender out of press-2 0.3 s before the feeder comes in), and
+    the line holds with it."""
+    from kinetime.line.offsets import OffsetObjective
+
+    text = EXAMPLE.read_text()
+    text = re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", 'offset = "auto"\n\\1', text)
+    auto = read_line(_write_line(tmp_path, text))
+    assert auto.robot("tender").auto_offset
+    r = run_line(auto)
+    choice = r.offsets["tender"]
+    hand = line.robot("tender").offset
+    objective = OffsetObjective(auto, "tender", r.period, result.robots)
+    assert choice.clearance >= objective(360.0 * hand / r.period) - 1e-6
+    low, high = choice.range
+    assert low - 1e-9 <= choice.time_shift <= high + 1e-9
+    assert r.line.robot("tender").offset == pytest.approx(choice.time_shift)
+    assert r.passed
+
+
+def test_every_offset_auto_is_refused(tmp_path):
+    text = re.sub(r"offset = [0-9.]+", 'offset = "auto"', EXAMPLE.read_text())
+    with pytest.raises(Exception, match="fixed offset"):
+        read_line(_write_line(tmp_path, text))

@@ -73,3 +73,28 @@ def test_auto_needs_an_upper_die():
         parse_cell(
             {"stations": [{"name": "p", "press": {"stroke": 1.0, "top": 3.0, "phase_deg": "auto"}}]}
         )
+
+
+def test_an_auto_time_shift_is_no_worse_than_the_hand_set_one():
+    """The upstream neighbour's time_shift = "auto" in the shipped cell: the chosen shift keeps
+    it at least as far from the robot as the hand-set 1.8 s, inside the reported range."""
+    from kinetime.cell.shift_choice import ShiftObjective
+
+    text = (FEEDER / "cell.toml").read_text().replace("time_shift = 1.8", 'time_shift = "auto"')
+    cell = parse_cell(tomllib.loads(text), FEEDER / "cell.toml")
+    assert cell.neighbours[0].auto_shift and not cell.neighbours[1].auto_shift
+    result = retime(read_trajectory(FEEDER / "traj.csv"), cell, robot=ROOT / "robots/feeder5.urdf")
+    (choice,) = result.collision.shifts
+    scene, ids = result.collision.scene, result.collision.scene.robot
+    objective = ShiftObjective(
+        tuple(scene.tracks[i] for i in ids), scene.placements(result.grid, set(ids))[ids],
+        lambda t, o=None: scene.placements(t, set(ids))[ids], result.grid, choice.name,
+        result.robot.with_base(cell.neighbours[0].base.matrix()), result.joints.after,
+        cell.line_period, cell.safety_margin, cell.pairs,
+    )  # fmt: skip
+    assert choice.clearance >= objective.value(360.0 * 1.8 / cell.line_period) - 1e-9
+    low, high = choice.range
+    assert low <= choice.time_shift <= high or low <= choice.time_shift - cell.line_period <= high
+    upstream = next(n for n in result.collision.cell.neighbours if n.name == choice.name)
+    assert upstream.time_shift == pytest.approx(choice.time_shift)
+    assert result.standards["II"].passed

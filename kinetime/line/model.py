@@ -29,6 +29,8 @@ class LineRobot:
         offset: the line time [s] at which its retimed cycle starts.
         cell: its own settings as a cell (base, tool, roles, die areas, districts, limits,
             pairs, ...), without line period or stations.
+        auto_offset: ``offset = "auto"``: the line run chooses it
+            (:mod:`~kinetime.line.offsets`); ``offset`` is 0 until then.
     """
 
     name: str
@@ -38,6 +40,7 @@ class LineRobot:
     loads: str | None
     offset: float
     cell: Cell
+    auto_offset: bool = False
 
     @property
     def presses(self) -> tuple[str, ...]:

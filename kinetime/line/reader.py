@@ -70,6 +70,12 @@ def parse_line(doc: dict, path: Path) -> Line:
     if not robots:
         raise top.err("robots", "is missing: list the robots as [[robots]]")
     _unique(top, "robots", [r.name for r in robots])
+    if all(r.auto_offset for r in robots):
+        raise top.err(
+            "robots",
+            'all have offset = "auto": give one robot a fixed offset (the line clock\'s origin), '
+            "e.g. offset = 0",
+        )
     _check_service(top, presses, robots)
     top.finish()
     return Line(path, period, presses, robots, margin)
@@ -99,7 +105,9 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
         raise t.err("unloads", "and loads are both missing: name the press(es) the robot serves")
     if unloads is not None and unloads == loads:
         raise t.err("loads", f"= {loads!r} is also the press it unloads; name two presses")
-    offset = t.number("offset", 0.0)
+    auto = t.data.get("offset") == "auto"
+    offset = 0.0 if auto else t.number("offset", 0.0)
+    t.used.add("offset")
     for key, why in LINE_OWNED.items():
         if key in t.data:
             raise t.err(key, f"is not a robot's key: {why}")
@@ -108,7 +116,7 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     t.used.update(own)
     cell = parse_cell(own, path, where=t.where)
     t.finish()
-    return LineRobot(name, urdf, trajectory, unloads, loads, offset, cell)
+    return LineRobot(name, urdf, trajectory, unloads, loads, offset, cell, auto)
 
 
 def _file(t: Table, key: str, root: Path, what: str) -> Path:

@@ -67,6 +67,8 @@ def _robot(result: LineResult, name: str) -> dict:
         "trajectory": str(robot.trajectory),
         "base": list(robot.cell.base.xyz),
         "offset": robot.offset,
+        "offset_auto": robot.auto_offset,
+        "offset_range": _offset_range(result, name),
         "unloads": robot.unloads,
         "loads": robot.loads,
         "own_period": result.own_periods[name],
@@ -84,6 +86,12 @@ def _robot(result: LineResult, name: str) -> dict:
         "closest_pair": None if worst is None else [f"{name}/{worst.a}", _other(worst.b)],
         "closest_time": None if worst is None else (worst.time + robot.offset) % result.period,
     }
+
+
+def _offset_range(result: LineResult, name: str):
+    """The offsets [s] that keep the robot clear with the others fixed (an ``"auto"`` one)."""
+    choice = result.offsets.get(name)
+    return None if choice is None or choice.range is None else list(choice.range)
 
 
 def _measured(doc: dict) -> list[dict]:

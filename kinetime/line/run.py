@@ -37,6 +37,7 @@ class LineResult:
         choices: press -> how an ``"auto"`` phase was chosen.
         visits: every die-area visit in line time.
         seconds: wall time per stage [s], and "total".
+        offsets: robot -> how an ``"auto"`` offset was chosen (its ``time_shift``: the offset).
     """
 
     line: Line
@@ -47,6 +48,7 @@ class LineResult:
     choices: dict[str, PhaseChoice]
     visits: list[Visit]
     seconds: dict[str, float] = field(default_factory=dict)
+    offsets: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -165,6 +167,14 @@ def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
     results = {name: f.result() for name, f in pending.futures.items()}
     clock = {"retime": time.perf_counter() - pending.start}
     say(f"{line.path}: retimed {len(results)} robots to {period:.4f} s")
+    offsets = {}
+    if any(r.auto_offset for r in line.robots):
+        from .offsets import choose_offsets
+
+        mark = time.perf_counter()
+        line, offsets = choose_offsets(line, period, results)
+        clock["offsets"] = time.perf_counter() - mark
+        say("offsets: " + ", ".join(f"{n} {c.time_shift:.4f} s" for n, c in offsets.items()))
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
     mark = time.perf_counter()
@@ -181,7 +191,9 @@ def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
     }
     clock["check"] = time.perf_counter() - mark
     clock["total"] = time.perf_counter() - pending.start
-    return LineResult(line, period, pending.own_periods, checked, phases, choices, found, clock)
+    return LineResult(
+        line, period, pending.own_periods, checked, phases, choices, found, clock, offsets
+    )
 
 
 def run_line(
