@@ -70,3 +70,36 @@ def test_the_fastest_period_holds_and_one_percent_below_fails():
     assert below.kind == found.below.kind == "separation"
     assert "press-2" in below.failure and "press-2" in found.binding
     assert found.below.separation < 0 < at[0].separation
+
+
+def test_several_line_files_share_one_pool_and_one_table(tmp_path, capsys):
+    """Two die sets of one line (here the same file twice, under two names): one summary row
+    each, one output folder each, and the same results whatever the number of workers."""
+    import re
+
+    text = EXAMPLE.read_text()
+    base = EXAMPLE.parent
+    text = re.sub(
+        r'(urdf|trajectory|limits) = "(\.\./[^"]+)"',
+        lambda m: f'{m.group(1)} = "{(base / m.group(2)).resolve()}"',
+        text,
+    )
+    a, b = tmp_path / "die-set-a.toml", tmp_path / "die-set-b.toml"
+    a.write_text(text)
+    b.write_text(text)
+    out = tmp_path / "out"
+    argv = ["line", str(a), str(b), "--out", str(out), "--no-plots", "--workers", "2"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    table = printed[printed.rindex("line file") :].splitlines()
+    assert len(table) == 3 and "die-set-a.toml" in table[1] and "die-set-b.toml" in table[2]
+    assert all(" yes " in row for row in table[1:])
+    one = json.loads((out / "die-set-a-retimed" / "line.json").read_text())
+    two = json.loads((out / "die-set-b-retimed" / "line.json").read_text())
+    del one["line"], two["line"]
+    assert _without_timing(one) == _without_timing(two)
+    alone = tmp_path / "alone"
+    assert main(["line", str(a), "--out", str(alone), "--no-plots", "--workers", "1", "-q"]) == 0
+    three = json.loads((alone / "line.json").read_text())
+    del three["line"]
+    assert _without_timing(three) == _without_timing(one)
