@@ -243,6 +243,7 @@ def sweep(
     place: np.ndarray | None = None,
     progress: Callable[[str], None] | None = None,
     refine: bool = True,
+    motions: MotionCache | None = None,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -265,12 +266,14 @@ def sweep(
         progress: called with a short line every second once the sweep has run a second.
         refine: refine in continuous time (False: the minimum over the samples, for a sweep
             repeated many times whose figure is checked again with refinement).
+        motions: the motion of tracks whose placements repeat from sweep to sweep.
     """
     place = scene.placements(times) if place is None else place
     screen, exact, tracks = Screen(scene, place), _Exact(), scene.tracks
-    motion = {i: screen.motion(i) for i in range(len(tracks))}
+    moves = {i: _moves(screen, place, i, motions) for i in range(len(tracks))}
+    motion = {i: m for i, (m, _) in moves.items()}
+    still = {i: st for i, (_, st) in moves.items()}
     steps = {i: float(m.max()) if len(m) else 0.0 for i, m in motion.items()}
-    still = {i: np.all(place[i, 1:] == place[i, :-1], axis=(1, 2)) for i in range(len(tracks))}
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     context = (scene, place, exact, screen, (still, motion))
     found: dict[tuple[int, int], PairResult] = {}
@@ -294,6 +297,29 @@ def sweep(
     return SweepResult(
         results, len(times), exact.count, margin, tuple(rules), exact.mesh_count, geometry
     )
+
+
+class MotionCache:
+    """How far each of some tracks moves between samples, and where it stands still, kept
+    between sweeps that place those tracks the same way at the same times (a robot's bodies
+    while a die's phase or another robot's shift is searched).
+
+    Args:
+        ids: the tracks' indices in those sweeps' scenes.
+    """
+
+    def __init__(self, ids) -> None:
+        self.ids, self.found = set(ids), {}
+
+
+def _moves(screen: Screen, place: np.ndarray, i: int, cache: MotionCache | None):
+    """Track i's motion between samples and its stillness (from ``cache`` when it has them)."""
+    if cache is not None and i in cache.found:
+        return cache.found[i]
+    found = (screen.motion(i), np.all(place[i, 1:] == place[i, :-1], axis=(1, 2)))
+    if cache is not None and i in cache.ids:
+        cache.found[i] = found
+    return found
 
 
 def _make_pair(context, key, coarse: np.ndarray | None = None) -> _Pair:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .circle import RESOLUTION_DEG, maximise_on_circle
-from .collision import NEAR, sweep
+from .collision import NEAR, MotionCache, sweep
 from .interference import interference
 from .model import PairRule, Station
 from .press import CrankPress
@@ -131,6 +131,7 @@ class PressObjective:
         self.near = [self._near(v) for v in self.visitors]
         self.evaluations = 0
         self._top_cache: list | None = None
+        self._motions: dict[int, MotionCache] = {}
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
 
     def _press(self, phase_deg: float):
@@ -194,7 +195,10 @@ class PressObjective:
         robot = v.place[bodies][:, near]
         place = np.concatenate([robot, self._die_place(times, press)[None]], axis=0)
         scene = Scene([*(v.tracks[i] for i in bodies), self.die], placements)
-        worst = sweep(scene, times, self.margin, v.rules, None, place, refine=False).worst
+        motions = self._motions.setdefault(k, MotionCache(range(n_bodies)))
+        worst = sweep(
+            scene, times, self.margin, v.rules, None, place, refine=False, motions=motions
+        ).worst
         if worst is None:  # every pair excluded
             return np.inf, ("", ""), 0.0
         t_line = (worst.time + v.phase_offset_deg / 360.0 * self.period) % self.period

@@ -19,7 +19,7 @@ import numpy as np
 from ..robot.model import Robot
 from ..spline import PeriodicSpline
 from .circle import RESOLUTION_DEG, maximise_on_circle
-from .collision import sweep
+from .collision import MotionCache, sweep
 from .geometry import robot_bodies
 from .model import PairRule
 from .scene import Scene, Track
@@ -108,6 +108,7 @@ class ShiftObjective:
         self.links = list(dict.fromkeys(b.link for b in bodies))
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
+        self._motions: dict[int, MotionCache] = {}
 
     def _other_place(self, times: np.ndarray, shift: float) -> np.ndarray:
         placed = self.other.link_placements(self.joints((times + shift) % self.period), self.links)
@@ -128,7 +129,10 @@ class ShiftObjective:
 
             place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
             scene = Scene([*self.tracks, *self.other_tracks], placements)
-            worst = sweep(scene, times, self.margin, self.rules, None, place, refine=False).worst
+            motions = self._motions.setdefault(stride, MotionCache(range(len(self.tracks))))
+            worst = sweep(
+                scene, times, self.margin, self.rules, None, place, refine=False, motions=motions
+            ).worst
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
