@@ -181,8 +181,8 @@ def line_text(doc: dict) -> str:
         )
     lines += ["", "Robots (times in line time)"]
     lines.append(
-        f"  {'robot':<12} {'own P_M':>8} {'offset':>7}  I    II   III  {'mean f2':>8} "
-        f"{'worst f2':>8} {'min clr':>8}  closest"
+        f"  {'robot':<12} {'own P_M':>8} {'offset':>7}  {'I':<4}  {'II':<4}  {'III':<4}  "
+        f"{'mean f2':>8} {'worst f2':>8} {'min clr':>8}  closest"
     )
     for name, r in doc["robots"].items():
         s, t = r["standards"], r["table_ii"]
@@ -224,7 +224,7 @@ def line_text(doc: dict) -> str:
 
 
 def _flag(passed) -> str:
-    return " -  " if passed is None else ("pass" if passed else "FAIL")[:4].ljust(3)
+    return " -  " if passed is None else ("pass" if passed else "FAIL")
 
 
 def _num(value, width: int = 8, digits: int = 4) -> str:
