@@ -223,3 +223,19 @@ def test_every_offset_auto_is_refused(tmp_path):
     text = re.sub(r"offset = [0-9.]+", 'offset = "auto"', EXAMPLE.read_text())
     with pytest.raises(Exception, match="fixed offset"):
         read_line(_write_line(tmp_path, text))
+
+
+def test_visits_are_matched_to_presses_by_the_tool_not_by_order(tmp_path):
+    """A robot whose first die area is at the press it loads (its windows in the other order
+    than unloads, loads): each visit is at the press its tool is in."""
+    text = EXAMPLE.read_text()
+    head, _, robots = text.partition("[[robots]]")
+    feeder = "[[robots]]" + robots.split("[[robots]]")[0]
+    feeder = feeder.replace(
+        'unloads = "press-1"\nloads = "press-2"', 'unloads = "press-2"\nloads = "press-1"'
+    )
+    head = head[: head.index("[[presses]]", head.index('name = "press-2"'))]  # no press-3
+    line = read_line(_write_line(tmp_path, head + feeder))
+    result = retime_robot(line, "feeder", 9.0)
+    assert [p.station for p in result.press_phases] == ["press-1", "press-2"]
+    assert [p.matched_by for p in result.press_phases] == ["tool x", "tool x"]

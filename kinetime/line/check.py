@@ -114,6 +114,17 @@ def check_in_line(
     return check_again(result, cell, others_of(line, name, results), say)
 
 
+def phases_at(result: RetimeResult, stations, interference=None, margin: float = 0.0) -> tuple:
+    """The result's die areas matched to ``stations`` (by ``die_area_x``, else by the tool's x
+    against the dies), with those presses' states and open windows
+    (:func:`~kinetime.cell.phases.press_phases`)."""
+    timing = result.timing
+    samples = np.arange(timing.n_samples) * timing.dt
+    tool_x = result.robot.tool_poses(result.joints.before(samples))[0][:, 0]
+    found = result.die_areas_from == "die_area_x"
+    return tuple(press_phases(timing, stations, tool_x, found, interference, margin))
+
+
 def check_again(
     result: RetimeResult, cell, others: tuple[RunningRobot, ...] = (), say: Say = lambda _m: None
 ) -> RetimeResult:
@@ -128,22 +139,12 @@ def check_again(
     joints = result.joints.after
     collision = check_clearance(result.robot, joints, cell, period, result.grid, clock, say, others)
     standards = {**result.standards, "II": standard_two(collision.sweep)}
-    timing = result.timing
-    samples = np.arange(timing.n_samples) * timing.dt
-    tool_x = result.robot.tool_poses(result.joints.before(samples))[0][:, 0]
-    phases = press_phases(
-        timing,
-        collision.cell.stations,
-        tool_x,
-        result.die_areas_from == "die_area_x",
-        collision.interference,
-        cell.safety_margin,
-    )
+    phases = phases_at(result, collision.cell.stations, collision.interference, cell.safety_margin)
     seconds = {**result.seconds, **{f"line.{k}": v for k, v in clock.total().items()}}
     return replace(
         result,
         collision=collision,
         standards=standards,
-        press_phases=tuple(phases),
+        press_phases=phases,
         seconds=seconds,
     )

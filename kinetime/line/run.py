@@ -115,13 +115,14 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
     from ..pipeline import retime
     from ..timing import DistrictParams
     from ..trajectory import read_trajectory
+    from .check import phases_at
 
     robot = line.robot(name)
-    cell = line.cell_for(name, period)
+    full = line.cell_for(name, period)
     bare = tuple(
-        replace(st, lower_die=None, upper_die=None, auto_phase=False) for st in cell.stations
+        replace(st, lower_die=None, upper_die=None, auto_phase=False) for st in full.stations
     )
-    cell = replace(cell, stations=bare, pairs=())
+    cell = replace(full, stations=bare, pairs=())
     try:
         trajectory = read_trajectory(robot.trajectory)
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
@@ -130,7 +131,8 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
         result = retime(trajectory, cell, robot=robot.urdf)
     except KinetimeError as exc:
         raise exc.naming(str(robot.trajectory)) from None
-    return replace(result, collision=None)
+    # the die areas matched to the presses by their dies' places, not by order
+    return replace(result, collision=None, press_phases=phases_at(result, full.stations))
 
 
 @dataclass
