@@ -164,6 +164,13 @@ def _add_line(sub) -> None:
         "--workers", type=int, metavar="N", help="local worker processes (default: the cores)"
     )
     ln.add_argument(
+        "--package-dir",
+        action="append",
+        type=Path,
+        default=[],
+        help="where package:// URIs resolve (besides the line file's package_dirs)",
+    )
+    ln.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         help="run on an existing Dask distributed cluster (e.g. tcp://127.0.0.1:8786)",

@@ -40,9 +40,16 @@ def read_cell(path: str | Path) -> Cell:
     return parse_cell(doc, path)
 
 
-def parse_cell(doc: dict, path: Path | None = None, where: str = "") -> Cell:
+def parse_cell(
+    doc: dict,
+    path: Path | None = None,
+    where: str = "",
+    also: tuple[str, ...] = (),
+    hidden: tuple[str, ...] = (),
+) -> Cell:
     """Check a parsed cell document (see :func:`read_cell`); paths are relative to ``path``;
-    ``where`` prefixes the keys in messages (a line file's ``robots[0]``)."""
+    ``where`` prefixes the keys in messages (a line file's ``robots[0]``), whose list of known
+    keys adds ``also`` and leaves out ``hidden``."""
     src = str(path) if path else "cell"
     root = path.parent if path else Path.cwd()
     top = Table(doc, where, src)
@@ -84,7 +91,7 @@ def parse_cell(doc: dict, path: Path | None = None, where: str = "") -> Cell:
         raise ConfigError(
             f"the name {dup[0]!r} is used twice among stations and neighbours; name each once", src
         )
-    top.finish()
+    top.finish(also, hidden)
     return cell
 
 

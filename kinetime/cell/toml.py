@@ -117,12 +117,23 @@ class Table:
             raise self.err(key, "must be an array of tables ([[" + key + "]])")
         return [Table(v, f"{self._key(key)}[{i}]", self.src) for i, v in enumerate(value)]
 
-    def finish(self) -> None:
-        unknown = sorted(set(self.data) - self.used)
+    def finish(self, also: tuple[str, ...] = (), hidden: tuple[str, ...] = ()) -> None:
+        """Refuse the first key nobody read, naming the closest known key.
+
+        Args:
+            also: keys read elsewhere that the message lists as known (a line robot's own).
+            hidden: keys read here that the message leaves out (refused elsewhere).
+        """
+        unknown = sorted(set(self.data) - self.used - set(also))
         if unknown:
-            known = ", ".join(sorted(self.used))
+            import difflib
+
+            names = sorted((self.used | set(also)) - set(hidden))
+            close = difflib.get_close_matches(unknown[0], names, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
             raise self.err(
-                unknown[0], f"is not a known key (known here: {known}); remove or rename it"
+                unknown[0],
+                f"is not a known key ({hint}known here: {', '.join(names)}); remove or rename it",
             )
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 from contextlib import ExitStack
+from dataclasses import replace
 from pathlib import Path
 
 from ..errors import ConfigError
@@ -51,7 +52,9 @@ def run(args: argparse.Namespace, progress) -> int:
 
     if args.period is not None and not args.period > 0:
         raise ConfigError(f"= {args.period} must be a positive number of seconds", "--period")
+    extra = tuple(getattr(args, "package_dir", None) or ())
     lines = [read_line(p) for p in args.lines]
+    lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
     dirs = out_dirs(args, lines)
     with ExitStack() as stack:
         folders = [stack.enter_context(OutputFolder(d)) for d in dirs]  # reserved up front

@@ -105,7 +105,7 @@ class Fastest:
     @property
     def binding(self) -> str:
         if self.below is None:
-            return "the slowest robot's own period (retiming only stretches)"
+            return "the slowest robot's own period: retiming only stretches"
         return f"{self.below.failure} at {self.below.period:.4f} s"
 
 

@@ -58,6 +58,8 @@ class Line:
         presses: the presses in line order, each a station (dies, press, ``die_area_x``).
         robots: the robots in file order.
         safety_margin: the clearance every pair needs unless a rule says otherwise [m].
+        package_dirs: where the robots' ``package://`` URIs resolve (the file's
+            ``package_dirs`` and ``--package-dir``).
     """
 
     path: Path
@@ -65,6 +67,7 @@ class Line:
     presses: tuple[Station, ...]
     robots: tuple[LineRobot, ...]
     safety_margin: float = 0.05
+    package_dirs: tuple[Path, ...] = ()
 
     def press(self, name: str) -> Station:
         return next(p for p in self.presses if p.name == name)

@@ -27,7 +27,7 @@ def write_line(
     with writing(folder):
         stage = folder.stage
         for name, robot in result.robots.items():
-            write_result(robot, stage / name, progress, plots=plots)
+            write_result(robot, stage / name, lambda m, n=name: progress(f"{n}: {m}"), plots=plots)
         write_text_atomic(stage / "line.json", report_json(doc))
         write_text_atomic(stage / "line.txt", text)
         if plots:

@@ -77,8 +77,9 @@ def parse_line(doc: dict, path: Path) -> Line:
             "e.g. offset = 0",
         )
     _check_service(top, presses, robots)
+    dirs = top.names("package_dirs") or ()
     top.finish()
-    return Line(path, period, presses, robots, margin)
+    return Line(path, period, presses, robots, margin, tuple(root / d for d in dirs))
 
 
 def _period(top: Table) -> float | None:
@@ -114,7 +115,14 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     own = {k: v for k, v in t.data.items() if k not in ROBOT_KEYS}
     own.setdefault("safety_margin", margin)
     t.used.update(own)
-    cell = parse_cell(own, path, where=t.where)
+    cell = parse_cell(own, path, t.where, ROBOT_KEYS, tuple(LINE_OWNED))
+    if cell.die_areas and len(cell.die_areas) != len([p for p in (unloads, loads) if p]):
+        served = ", ".join(p for p in (unloads, loads) if p)
+        raise t.err(
+            "die_areas",
+            f"has {len(cell.die_areas)} windows but {name!r} serves {served}: give one window "
+            "per press it unloads or loads",
+        )
     t.finish()
     return LineRobot(name, urdf, trajectory, unloads, loads, offset, cell, auto)
 

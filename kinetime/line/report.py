@@ -95,11 +95,14 @@ def _offset_range(result: LineResult, name: str):
 
 
 def _measured(doc: dict) -> list[dict]:
-    """Table II's entries that standards I and III judge: channels, then the solved joints."""
+    """Table II's entries that standards I and III judge: channels, then the solved joints;
+    neither held nor still ones (a still channel's ratio is noise over noise)."""
     redundant = set(doc.get("robot", {}).get("redundant", ()))
-    held = set(doc.get("robot", {}).get("held", {}))
-    joints = [v for k, v in doc.get("joints", {}).items() if k not in redundant | held]
-    return list(doc["channels"].values()) + joints
+    skip = set(doc.get("robot", {}).get("held", {}))
+    skip |= set(doc["standards"].get("III", {}).get("still", ()))
+    channels = [v for k, v in doc["channels"].items() if k not in skip]
+    joints = [v for k, v in doc.get("joints", {}).items() if k not in redundant | skip]
+    return channels + joints
 
 
 def _other(label: str) -> str:
@@ -199,7 +202,7 @@ def line_text(doc: dict) -> str:
         text = f"  {name:<10} phase {_num(pr['phase_deg'], 7, 2)} deg ({how})"
         if pr["auto"]:
             text += (
-                f"; keeps every pair clear for {rng[0]:.2f} .. {rng[1]:.2f} deg"
+                f"; keeps every pair clear for {_angles(rng)}"
                 if rng
                 else "; no phase keeps every robot clear of its upper die"
             )
@@ -221,6 +224,13 @@ def line_text(doc: dict) -> str:
     verdict = "yes" if doc["passed"] else "no: " + "; ".join(doc["failed"][:3])
     lines += ["", f"Every robot meets standards I-III: {verdict}", ""]
     return "\n".join(lines)
+
+
+def _angles(rng) -> str:
+    """A range of angles in [0, 360), saying so when it runs across 0."""
+    low, high = rng[0] % 360.0, rng[1] % 360.0
+    across = " (across 0)" if high < low else ""
+    return f"{low:.2f} .. {high:.2f} deg{across}"
 
 
 def _flag(passed) -> str:

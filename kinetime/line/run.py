@@ -92,7 +92,7 @@ def line_period(line: Line, periods: dict[str, float], period: float | None = No
     slowest = max(periods, key=periods.get)
     if chosen < periods[slowest] * (1 - 1e-12):
         raise TimingError(
-            f"line period {chosen:.6g} s is shorter than robot {slowest!r}'s own period "
+            f"line period {chosen:.6g} s is shorter than the own period of robot {slowest!r}, "
             f"{periods[slowest]:.6g} s; retiming only stretches: give a period >= that, or "
             '"auto"',
             str(line.path),
@@ -128,8 +128,11 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
             keep = tuple(DistrictParams(ignore=0) for _ in cell.die_areas)
             cell = replace(cell, tune=False, districts=keep)
-        result = retime(trajectory, cell, robot=robot.urdf)
+        result = retime(trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs)
     except KinetimeError as exc:
+        if exc.source and exc.source.startswith("--"):  # an option's name: the robot's key
+            exc.source = f"{line.path}: robot {name!r}, {exc.source[2:]}"
+            exc.args = (f"{exc.source}: {exc.message}",)
         raise exc.naming(str(robot.trajectory)) from None
     # the die areas matched to the presses by their dies' places, not by order
     return replace(result, collision=None, press_phases=phases_at(result, full.stations))
