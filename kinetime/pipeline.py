@@ -122,12 +122,10 @@ def retime(
     if searched is not None:
         clock.lap("search")
     result = finish(problem, list(choice.params), dt_out, cell, clock, say, search=searched)
-    if _warp_failed_clearance(result, allocation, cell):
+    if _warp_failed_clearance(result, allocation, cell) and choice.without_warp is not None:
         # a warp keeps the path but moves when the robot is where: standard II decides
-        say("the warped districts fail standard II: searching the normal curve alone")
-        from .allocation.search import search
-
-        choice = search(problem, list(cell.districts), dt_out, warp=False)
+        say("the warped districts fail standard II: judging the normal curve's finalists alone")
+        choice = choice.without_warp()
         clock.lap("search")
         again = finish(problem, list(choice.params), dt_out, cell, clock, say, search=choice)
         if again.standards["II"].passed:

@@ -75,4 +75,9 @@ def test_the_search_weighs_the_warp_and_is_no_worse_for_it(problem):
     with_warp = search(p, list(cell.districts), dt)
     without = search(p, list(cell.districts), dt, warp=False)
     assert whole_score(p, with_warp.params, dt) <= whole_score(p, without.params, dt) + 1e-12
+    # the fallback of a run whose warps fail standard II: the same choice, nothing searched again
+    fallback = with_warp.without_warp()
+    assert fallback.params == without.params
+    assert fallback.report.f2_score_chosen == without.report.f2_score_chosen
+    assert without.without_warp is None
     assert "warp" in ALLOCATIONS

@@ -4,7 +4,7 @@ interface every allocation implements (:class:`Allocation`)."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from ..timing import DistrictParams
@@ -107,10 +107,19 @@ class ChoiceReport:
 @dataclass(frozen=True)
 class Choice:
     """The parameters chosen, and the chooser's report (None when nothing was chosen, e.g.
-    the given parameters run as they are with ``--no-tune``)."""
+    the given parameters run as they are with ``--no-tune``).
+
+    Attributes:
+        params: per district, in cycle order.
+        report: what the chooser saw, or None.
+        without_warp: the chooser's choice among its normal-curve candidates alone, made when
+            called (a run whose warped districts fail standard II falls back on it); None
+            when the chooser weighed no warp.
+    """
 
     params: tuple[DistrictParams, ...]
     report: ChoiceReport | None = None
+    without_warp: Callable[[], Choice] | None = field(default=None, repr=False, compare=False)
 
 
 #: A chooser: (problem, given parameters per district, output step [s], tune) -> Choice.

@@ -41,7 +41,7 @@ from .scoring import (
     whole_score,
 )
 from .verdict import Verdict, judge
-from .warp import warped
+from .warp import WarpShape, warped
 
 #: Starting shapes of the coordinate search: sigma (t_i = t_j = 8) and ignored samples.
 START_SIGMAS = (1.0, 2.0, 3.2)
@@ -157,7 +157,9 @@ def search(
         problem: the prepared original cycle.
         given: the cell's per-district parameters (the paper's, say), or none.
         dt_out: the output grid step [s].
-        warp: weigh each district's path-exact warp (:mod:`.warp`) against the normal curve.
+        warp: weigh each district's path-exact warp (:mod:`.warp`) against the normal curve;
+            the choice's ``without_warp`` then judges the normal-curve finalists alone (what
+            ``warp=False`` chooses, with no district searched again).
     """
     start = time.perf_counter()
     base = problem.timing(given)  # the districts, their extra time, the given parameters
@@ -167,6 +169,24 @@ def search(
         win = Window(problem, d, largest_ignore(problem, base, k))
         windows.append(win)
         per_district.append((d.params, _finalists(win, d.params, scorer, dt_out, warp)))
+    given_f2 = whole_score(problem, tuple(g for g, _ in per_district), dt_out)
+    choice = _choose(per_district, windows, scorer, given_f2, start)
+    if not warp:
+        return choice
+    normal = [
+        (g, {p: f for p, f in scored.items() if not isinstance(p.shape, WarpShape)})
+        for g, scored in per_district
+    ]
+    return replace(
+        choice,
+        without_warp=lambda: _choose(normal, windows, scorer, given_f2, time.perf_counter()),
+    )
+
+
+def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:
+    """The best-judged combination of the districts' finalists (see the module's
+    description); ``start`` is when the search began (perf_counter [s])."""
+    problem = scorer.problem
     given_params = tuple(g for g, _ in per_district)
     verdicts: dict[tuple, Verdict | None] = {}
     for combo in _ranked_combinations(per_district, windows, scorer.totals, problem):
@@ -175,7 +195,6 @@ def search(
         verdicts[combo] = scorer.judge(combo)
         if verdicts[combo] is not None and verdicts[combo].passed:
             break
-    given_f2 = whole_score(problem, given_params, dt_out)
     if _given_may_win(verdicts, given_params, given_f2):
         verdicts.setdefault(given_params, scorer.judge(given_params))
     if not any(v is not None and v.die_move.within for v in verdicts.values()):
