@@ -8,6 +8,8 @@ one for every channel). PNG files written atomically.
 
 from __future__ import annotations
 
+import struct
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -46,30 +48,48 @@ def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
     return written
 
 
+#: Colours of the original and the retimed curves, and of the shaded die areas.
+ORIGINAL, RETIMED, SHADE = "#d62728", "#1f77b4", "0.9"
+#: zlib level of the PNG files (1 of 9: fast, the files about 10% larger than at 6).
+COMPRESSION = 1
+DPI = 90
+
+
 def _figure(width: float, height: float):
     """A matplotlib Figure on its own Agg canvas (no pyplot state) [inches]."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height))
+    fig = Figure(figsize=(width, height), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
 
 
-def _few_ticks(ax, x: bool = True) -> None:
-    """Three or four ticks on y, five on x (none where the row has no time labels): making and
-    drawing ticks is most of a figure's time."""
-    from matplotlib.ticker import FormatStrFormatter, MaxNLocator, NullLocator
-
-    ax.yaxis.set_major_locator(MaxNLocator(3))
-    ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
-    ax.xaxis.set_major_locator(MaxNLocator(5) if x else NullLocator())
-    ax.tick_params(labelsize=7)
-
-
 def _save(fig, path: Path) -> Path:
-    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
+    """Draw ``fig`` and write it as an RGB PNG (zlib level :data:`COMPRESSION`, no row
+    filters: encoding took longer than drawing with Pillow's adaptive filters)."""
+    fig.canvas.draw()
+    rgb = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+    write_atomic(path, lambda tmp: Path(tmp).write_bytes(png_bytes(rgb)))
     return path
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """An 8-bit RGB image (height, width, 3) as PNG file content."""
+    height, width, _ = rgb.shape
+    rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # filter byte 0: none
+    rows[:, 1:] = rgb.reshape(height, -1)
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(rows.tobytes(), COMPRESSION))
+        + chunk(b"IEND", b"")
+    )
 
 
 def _window_times(result: RetimeResult) -> tuple[list, list]:
@@ -84,6 +104,10 @@ def _window_times(result: RetimeResult) -> tuple[list, list]:
 
 
 def _motion_figure(result, group, names, units, tag):
+    """Displacement .. jerk (rows) of each name (columns), original and retimed, in one
+    :class:`~kinetime.panels.PanelGrid`."""
+    from .panels import PanelGrid, value_range
+
     t = result.timing
     first_enter = t.die_areas[0].enter
     span_orig = t.robot_period + first_enter * t.dt
@@ -91,39 +115,41 @@ def _motion_figure(result, group, names, units, tag):
     t_orig = np.linspace(0, span_orig, 900)
     t_new = np.linspace(0, span_new, 900)
     cols = [group.names.index(n) for n in names]
+    before = [group.before(t_orig, order)[:, cols] for _, order, _ in ROWS]
+    after = [group.after(t_new, order)[:, cols] for _, order, _ in ROWS]
+    ranges = [
+        [value_range(np.concatenate([b[:, c], a[:, c]])) for c in range(len(cols))]
+        for b, a in zip(before, after, strict=True)
+    ]
     fig = _figure(3.6 * len(names) + 1, 9)
-    axes = fig.subplots(4, len(names), squeeze=False)
+    left = 0.11 if len(names) < 3 else 0.08
+    grid = PanelGrid(
+        fig.add_axes((left, 0.06, 0.98 - left, 0.82)), ranges, max(span_orig, span_new)
+    )
     _, new_w = _window_times(result)
-    before = [group.before(t_orig, order) for _, order, _ in ROWS]
-    after = [group.after(t_new, order) for _, order, _ in ROWS]
-    for c, (name, k) in enumerate(zip(names, cols, strict=True)):
-        unit = units.get(name, "")
-        for r, (label, _order, suffix) in enumerate(ROWS):
-            ax = axes[r, c]
-            for a, b in new_w:
-                for shift in (0.0, t.line_period):
-                    ax.axvspan(a + shift, b + shift, color="0.9", lw=0)
-            ax.plot(t_orig, before[r][:, k], color="tab:red", lw=1.0, label="original")
-            ax.plot(t_new, after[r][:, k], color="tab:blue", lw=1.0, label="retimed")
-            ax.set_xlim(0, max(span_orig, span_new))
-            ax.grid(alpha=0.3)
-            _few_ticks(ax, x=r == 3)
-            if c == 0:
-                ax.set_ylabel(label)
-            if r == 0:
-                ax.set_title(f"{name} [{unit}]" if unit else name, fontsize=9)
-            ax.text(
-                0.99,
-                0.95,
-                f"{unit}{suffix}",
-                transform=ax.transAxes,
-                ha="right",
-                va="top",
-                fontsize=7,
-                color="0.4",
-            )
-        axes[3, c].set_xlabel("t [s]")
-    axes[0, 0].legend(loc="lower left", fontsize=7)
+    grid.frame([(a + s, b + s) for a, b in new_w for s in (0.0, t.line_period)], SHADE)
+    every = [(r, c) for r in range(len(ROWS)) for c in range(len(cols))]
+    grid.plot(
+        [(r, c, t_orig, before[r][:, c]) for r, c in every],
+        color=ORIGINAL,
+        lw=1.0,
+        label="original",
+    )
+    grid.plot(
+        [(r, c, t_new, after[r][:, c]) for r, c in every], color=RETIMED, lw=1.0, label="retimed"
+    )
+    unit = [units.get(n, "") for n in names]
+    grid.label(
+        [f"{n} [{u}]" if u else n for n, u in zip(names, unit, strict=True)],
+        [label for label, _, _ in ROWS],
+        [[f"{u}{suffix}" for u in unit] for _, _, suffix in ROWS],
+    )
+    grid.ax.legend(
+        loc="lower left",
+        bbox_to_anchor=(0.0, grid.bottom(0)),
+        bbox_transform=grid.ax.transData,
+        fontsize=7,
+    )
     titles = {
         "task": "Task channels",
         "redundant": "Redundant joints",
@@ -140,36 +166,41 @@ def _motion_figure(result, group, names, units, tag):
 
 
 def _interference_figure(inter):
-    fig = _figure(10, 3.2 * len(inter))
-    axes = fig.subplots(len(inter), 1, squeeze=False)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.45)
-    for ax, (name, data) in zip(axes[:, 0], inter.items(), strict=True):
-        ax.plot(
-            data["time"], data["underside"], color="tab:gray", lw=1.5, label="upper die underside"
-        )
-        ax.plot(
-            data["time"],
-            data["robot_top"],
-            color="tab:blue",
-            lw=1.2,
-            label="highest robot point in the footprint",
-        )
-        gap = data["underside"] - data["robot_top"]
+    """Each upper die's underside and the highest robot point under it (one row a die)."""
+    from .panels import PanelGrid, value_range
+
+    items = list(inter.items())
+    t_end = max(float(d["time"][-1]) for _, d in items)
+    ranges = [[value_range(np.concatenate([d["underside"], d["robot_top"]]))] for _, d in items]
+    fig = _figure(10, 3.2 * len(items))
+    grid = PanelGrid(fig.add_axes((0.08, 0.1, 0.9, 0.78)), ranges, t_end)
+    grid.frame()
+    rows = list(enumerate(items))
+    grid.plot(
+        [(r, 0, d["time"], d["underside"]) for r, (_, d) in rows],
+        color="tab:gray",
+        lw=1.5,
+        label="upper die underside",
+    )
+    grid.plot(
+        [(r, 0, d["time"], d["robot_top"]) for r, (_, d) in rows],
+        color="tab:blue",
+        lw=1.2,
+        label="highest robot point in the footprint",
+    )
+    for r, (_, d) in rows:
+        gap = d["underside"] - d["robot_top"]
         if np.any(np.isfinite(gap)):
             k = int(np.nanargmin(gap))
-            ax.annotate(
+            grid.ax.annotate(
                 f"closest {gap[k]:.3f} m",
-                (data["time"][k], data["robot_top"][k]),
+                (grid.x(0, d["time"][k]), grid.y(r, 0, d["robot_top"][k])),
                 textcoords="offset points",
                 xytext=(8, -14),
                 fontsize=8,
             )
-        ax.set_title(name)
-        ax.set_ylabel("z [m]")
-        ax.grid(alpha=0.3)
-        _few_ticks(ax)
-        ax.legend(loc="lower right", fontsize=8)
-    axes[-1, 0].set_xlabel("line time t [s]")
+    grid.label([""], ["z [m]"] * len(items), [[name] for name, _ in items], "line time t [s]")
+    grid.ax.legend(loc="lower right", fontsize=8)
     fig.suptitle(
         "Interference diagram: each upper die against the retimed robot over one line period"
     )
