@@ -135,7 +135,7 @@ def optimise_district(problem: Problem, district: District, order: int = ORDER) 
 
     cost = WarpCost(problem, district, order)
     zero = np.zeros(COEFFICIENTS)
-    res = minimize(cost, zero, jac=cost.gradient, method="BFGS", options={"gtol": 1e-6})
+    res = minimize(cost.value_and_gradient, zero, jac=True, method="BFGS", options={"gtol": 1e-6})
     best = res.x if res.fun < cost(zero) else zero
     return WarpShape(tuple(float(v) for v in best), order)
 
@@ -173,6 +173,11 @@ class WarpCost:
 
     def gradient(self, c: np.ndarray) -> np.ndarray:
         """dC/dc, shape (COEFFICIENTS,)."""
+        return self.value_and_gradient(c)[1]
+
+    def value_and_gradient(self, c: np.ndarray) -> tuple[float, np.ndarray]:
+        """C and dC/dc together (the optimiser's one evaluation a point; C is bit for bit
+        :meth:`__call__`'s)."""
         (t1, t2, t3), (g0, g1, g2), k = self._rates(c)
         q1, q2, q3 = self.q1, self.q2, self.q3
         a, b2, b3 = t1[:, None], t2[:, None], t3[:, None]
@@ -182,7 +187,9 @@ class WarpCost:
         dj2 = (-3 * q2 * a + 6 * q1 * b2) / a**5
         dj3 = -q1 / a**4
         sj = 2 * jerk * self.scale
-        a1 = jerk**2 @ self.scale + t1 * np.sum(sj * dj1, axis=1)
+        per_node = jerk**2 @ self.scale
+        value = float((self.weight * t1) @ per_node)
+        a1 = per_node + t1 * np.sum(sj * dj1, axis=1)
         a2, a3 = t1 * np.sum(sj * dj2, axis=1), t1 * np.sum(sj * dj3, axis=1)
         dg0, dg1, dg2 = self._shape_gradient(c, g0, g1, g2)
         gm0 = self.mass.terms(c, self.order)[0]
@@ -192,7 +199,7 @@ class WarpCost:
         dt2 = (np.outer(g1, dk) + k * dg1) / L**2
         dt3 = (np.outer(g2, dk) + k * dg2) / L**3
         w = self.weight
-        return (w * a1) @ dt1 + (w * a2) @ dt2 + (w * a3) @ dt3
+        return value, (w * a1) @ dt1 + (w * a2) @ dt2 + (w * a3) @ dt3
 
     def _shape_gradient(self, c, g0, g1, g2):
         """dg0/dc, dg1/dc, dg2/dc at the nodes, each (n_nodes, COEFFICIENTS)."""
