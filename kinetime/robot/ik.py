@@ -82,10 +82,12 @@ class IKSolver:
         jac6 = np.empty((n, 6, m.nv))
         pos = np.empty((n, 3))
         rot = np.empty((n, 3, 3))
-        lwa = pin.LOCAL_WORLD_ALIGNED
-        for i in range(n):
-            jac6[i] = pin.computeFrameJacobian(m, d, robot.q(values[i]), fid, lwa)
-            placement = d.oMf[fid]
+        lwa, frames = pin.LOCAL_WORLD_ALIGNED, d.oMf
+        # joint values are Pinocchio's configuration unless a continuous joint takes (cos, sin)
+        configs = values if m.nq == len(robot.joints) else [robot.q(v) for v in values]
+        for i, q in enumerate(configs):
+            jac6[i] = pin.computeFrameJacobian(m, d, q, fid, lwa)
+            placement = frames[fid]
             pos[i] = placement.translation
             rot[i] = placement.rotation
         jac6 = jac6[:, :, self.free_v]
