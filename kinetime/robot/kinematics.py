@@ -118,9 +118,15 @@ class Chain:
         out[:, :, 3, 3] = 1.0
         for k, (j, local) in enumerate(frames):
             r, p = poses[j]
+            if np.array_equal(local, _IDENTITY):  # a link's frame is its joint's (exactly)
+                out[k, :, :3, :3], out[k, :, :3, 3] = r, p
+                continue
             out[k, :, :3, :3] = r @ local[:3, :3]
             out[k, :, :3, 3] = p + r @ local[:3, 3]
         return out
+
+
+_IDENTITY = np.eye(4)
 
 
 def _rotations(fixed: np.ndarray, axis: np.ndarray, theta: np.ndarray) -> np.ndarray:
