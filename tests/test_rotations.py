@@ -89,6 +89,41 @@ def test_matrix_to_rpy_through_straight_down_is_continuous_and_exact():
     )
 
 
+def _rpy_sample_by_sample(rot, start=None):
+    """matrix_to_rpy's definition, one sample at a time: the triple nearest the one before."""
+    from kinetime.robot.rotations import GIMBAL_LOCK, _nearest, _roll_pitch
+
+    out, prev = [], None if start is None else [float(v) for v in start]
+    for k in range(len(rot)):
+        one = rot[k : k + 1]
+        if np.hypot(one[0, 0, 0], one[0, 1, 0]) < GIMBAL_LOCK:
+            y = prev[2] if prev is not None else 0.0
+        else:
+            y = float(np.arctan2(one[0, 1, 0], one[0, 0, 0]))
+        pair = _roll_pitch(one, np.array([[y], [y + np.pi]]))[:, 0].tolist()
+        prev = [-float(wrap_angle(-a)) for a in pair[0]] if prev is None else _nearest(pair, prev)
+        out.append(prev)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("case", ["smooth", "through 90 deg", "locked", "flips at lock"])
+def test_matrix_to_rpy_at_once_is_the_sample_by_sample_choice_bit_for_bit(case):
+    rng = np.random.default_rng(len(case))
+    t = np.linspace(0, 1, 300)[:, None]
+    truth = rng.uniform(0.5, 6, 3) * np.sin(rng.uniform(1, 20, 3) * t + rng.uniform(0, 6, 3))
+    if case == "through 90 deg":
+        truth[:, 1] = np.pi / 2 * np.sin(3 * t[:, 0])
+    if case == "locked":
+        truth[:, 1] = np.pi / 2
+    if case == "flips at lock":
+        truth[150:, 1] = -np.pi / 2
+    rot = rpy_to_matrix(truth)
+    for start in (None, truth[0] + 0.05):
+        expected = _rpy_sample_by_sample(rot, start)
+        assert np.array_equal(matrix_to_rpy(rot, start), expected)
+    assert case != "smooth" or np.abs(expected).max() > np.pi  # whole turns were added
+
+
 def test_mean_rotation_and_continued_rotation_vectors():
     centre = exp3([[0.1, 0.2, 0.3]])[0]
     spread = exp3(np.array([[0.2, 0, 0], [-0.2, 0, 0], [0, 0.3, 0], [0, -0.3, 0]])) @ centre

@@ -108,22 +108,51 @@ def matrix_to_rpy(rot: np.ndarray, start: np.ndarray | None = None) -> np.ndarra
     rotation to ~1e-15 rad (~1e-10 in lock) however near the lock.
     """
     rot = np.asarray(rot, dtype=float).reshape(-1, 3, 3)
+    n = len(rot)
     locked = np.hypot(rot[:, 0, 0], rot[:, 1, 0]) < GIMBAL_LOCK
     yaw = np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
     both = np.stack([_roll_pitch(rot, yaw), _roll_pitch(rot, yaw + np.pi)], axis=1)  # (n, 2, 3)
-    candidates = both.tolist()
-    out = []
-    prev = None if start is None else [float(v) for v in start]
-    for k, pair in enumerate(candidates):
-        if locked[k]:
+    out = np.empty((n, 3))
+    prev = None if start is None else np.array(start, dtype=float).reshape(3)
+    k = 0
+    while k < n:
+        if locked[k]:  # yaw held: the two triples for the yaw before, one sample at a time
             y = prev[2] if prev is not None else 0.0
-            pair = _roll_pitch(rot[k : k + 1], np.array([[y], [y + np.pi]]))[:, 0].tolist()
-        if prev is None:  # the |pitch| <= pi/2 triple, roll and yaw in (-pi, pi]
-            prev = [-float(wrap_angle(-a)) for a in pair[0]]
-        else:
-            prev = _nearest(pair, prev)
-        out.append(prev)
-    return np.array(out).reshape(-1, 3)
+            pair = _roll_pitch(rot[k : k + 1], np.array([[y], [y + np.pi]]))[:, 0]
+            stop, out[k] = k + 1, _first_or_nearest(pair, prev)
+        else:  # a run of samples out of the lock, together
+            stop = k + int(np.argmax(locked[k:])) if locked[k:].any() else n
+            out[k:stop] = _follow(both[k:stop], prev)
+        prev, k = out[stop - 1], stop
+    return out
+
+
+def _first_or_nearest(pair: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+    """Of two triples (2, 3), the one nearest ``prev`` moved by whole turns; without ``prev``
+    the first with roll and yaw in (-pi, pi]."""
+    if prev is None:
+        return -wrap_angle(-pair[0])
+    return np.array(_nearest(pair.tolist(), [float(v) for v in prev]))
+
+
+def _follow(pairs: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+    """Each sample's triple of its two (``pairs``, (m, 2, 3)), moved by whole turns, nearest
+    the sample before's: :func:`_nearest` sample after sample, with the turns and distances
+    between neighbours' triples computed at once and only the choice of triple (a bit a
+    sample) made in order. Shape (m, 3)."""
+    first = _first_or_nearest(pairs[0], prev)
+    before, after = pairs[:-1, :, None, :], pairs[1:, None, :, :]  # triple b of k-1, c of k
+    turns = np.round((before - after) / _TWO_PI)  # (m - 1, b, c, 3)
+    distance = np.abs(after + _TWO_PI * turns - before).sum(axis=-1)
+    to_second = (distance[:, :, 1] < distance[:, :, 0]).tolist()  # ties keep the first
+    moved = pairs[0] + _TWO_PI * np.round((first - pairs[0]) / _TWO_PI)
+    branch = [int(np.argmin(np.abs(moved - first).sum(axis=-1)))]
+    for step in to_second:
+        branch.append(int(step[branch[-1]]))
+    b = np.array(branch)
+    k = np.arange(1, len(pairs))
+    whole = np.round((first - pairs[0, b[0]]) / _TWO_PI) + np.cumsum(turns[k - 1, b[:-1], b[1:]], 0)
+    return np.vstack([first, pairs[k, b[1:]] + _TWO_PI * whole])
 
 
 def _nearest(pair: list[list[float]], prev: list[float]) -> list[float]:
