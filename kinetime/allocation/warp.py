@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -59,21 +60,9 @@ class WarpShape:
     order: int = ORDER
 
     def weights(self, n_intervals: int) -> np.ndarray:
-        """w_I, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``."""
-        from scipy.special import betainc
-
-        x = np.linspace(0.0, 1.0, n_intervals + 1)
-        if not self.coefficients:
-            blend = betainc(self.order + 1, self.order + 1, x)
-            return np.diff(blend) / (blend[-1] - blend[0])
-        half = 0.5 / n_intervals
-        nodes = (0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]
-        w = half * (self._g(nodes.ravel()).reshape(nodes.shape) @ _WEIGHTS)
-        return w / w.sum()
-
-    def _g(self, x: np.ndarray) -> np.ndarray:
-        c = np.asarray(self.coefficients, dtype=float)
-        return LegendreBasis(x, len(c)).terms(c, self.order)[0]
+        """w_I, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1`` (read-only: made once for
+        each warp and district, as the search, its verdict and the final run time it alike)."""
+        return _warp_weights(self.coefficients, self.order, n_intervals)
 
     def check(self, label: str) -> None:
         from ..errors import TimingError
@@ -86,6 +75,26 @@ class WarpShape:
 
     def text(self) -> str:
         return f"C{self.order} warp, {len(self.coefficients)} coefficients (path exact)"
+
+
+@lru_cache(maxsize=32)
+def _warp_weights(coefficients: tuple[float, ...], order: int, n_intervals: int) -> np.ndarray:
+    """:meth:`WarpShape.weights`, computed."""
+    from scipy.special import betainc
+
+    x = np.linspace(0.0, 1.0, n_intervals + 1)
+    if not coefficients:
+        blend = betainc(order + 1, order + 1, x)
+        w = np.diff(blend) / (blend[-1] - blend[0])
+    else:
+        half = 0.5 / n_intervals
+        nodes = (0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]
+        c = np.asarray(coefficients, dtype=float)
+        g = LegendreBasis(nodes.ravel(), len(c)).terms(c, order)[0]
+        w = half * (g.reshape(nodes.shape) @ _WEIGHTS)
+        w = w / w.sum()
+    w.flags.writeable = False
+    return w
 
 
 class LegendreBasis:
