@@ -9,6 +9,7 @@ at the new sample times like the channels: each sample keeps its pose, so it kee
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -28,6 +29,8 @@ from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timi
 from .trajectory import Trajectory
 
 ANGLE_CHANNELS = ("roll", "pitch", "yaw")
+#: IK solves a problem keeps (see :attr:`Problem.solved`).
+KEPT_SOLVES = 4
 POSITION_CHANNELS = ("x", "y", "z")
 
 
@@ -52,6 +55,9 @@ class Problem:
         robot: the robot, or None.
         roles: the joints' roles, or None.
         max_die_move: the largest move allowed inside the die areas, [m, rad].
+        solved: the last few IK solves of :meth:`solve_joints`, keyed by their exact input
+            (the search's verdict of the chosen parameters solves the output grid the final
+            run then solves again).
     """
 
     trajectory: Trajectory
@@ -70,6 +76,7 @@ class Problem:
     robot: Robot | None = None
     roles: Roles | None = None
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
+    solved: list = field(default_factory=list, repr=False, compare=False)
 
     @property
     def n_channels(self) -> int:
@@ -98,14 +105,26 @@ class Problem:
             times: [s], shape (m,), for error messages.
             solver: a solver to reuse (else :meth:`ik_solver`).
 
+        A repeat of one of the last :data:`KEPT_SOLVES` solves (the same input, bit for bit)
+        returns that result again, its values read-only.
+
         Raises:
             IKError: a sample did not converge.
         """
+        on_grid, times = np.asarray(on_grid, dtype=float), np.asarray(times, dtype=float)
+        exact = hashlib.blake2b(np.ascontiguousarray(on_grid).tobytes() + times.tobytes())
+        key = (exact.digest(), id(self.robot), id(self.roles))
+        for known, result in self.solved:
+            if known == key:
+                return result
         roles, n_ch = self.roles, self.n_channels
         seeds = np.array(on_grid[:, n_ch:], dtype=float)
         for k, name in enumerate(roles.redundant):
             seeds[:, self.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
-        return (solver or self.ik_solver()).solve(on_grid[:, : roles.task.dim], seeds, times)
+        result = (solver or self.ik_solver()).solve(on_grid[:, : roles.task.dim], seeds, times)
+        result.values.flags.writeable = False
+        self.solved[:] = [*self.solved[1 - KEPT_SOLVES :], (key, result)]
+        return result
 
     def timing(self, params: list[DistrictParams] | tuple[DistrictParams, ...]) -> Timing:
         """Eq. (1)-(8) for these district parameters."""
