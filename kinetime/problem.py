@@ -9,7 +9,6 @@ at the new sample times like the channels: each sample keeps its pose, so it kee
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -18,6 +17,7 @@ from .cell.model import MAX_DIE_MOVE
 from .cell.reader import Cell
 from .errors import IKError, RobotError, TimingError
 from .limits import Limits, resolve_limits
+from .memo import Recent, digest, frozen
 from .refit import Refit, original_spline, refit
 from .robot.ik import IKResult, IKSolver
 from .robot.model import Robot
@@ -55,9 +55,8 @@ class Problem:
         robot: the robot, or None.
         roles: the joints' roles, or None.
         max_die_move: the largest move allowed inside the die areas, [m, rad].
-        solved: the last few IK solves of :meth:`solve_joints`, keyed by their exact input
-            (the search's verdict of the chosen parameters solves the output grid the final
-            run then solves again).
+        solved: the last few IK solves of :meth:`solve_joints`, by their exact input (see
+            :mod:`~kinetime.memo`).
     """
 
     trajectory: Trajectory
@@ -76,7 +75,7 @@ class Problem:
     robot: Robot | None = None
     roles: Roles | None = None
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
-    solved: list = field(default_factory=list, repr=False, compare=False)
+    solved: Recent = field(default_factory=lambda: Recent(KEPT_SOLVES), repr=False, compare=False)
 
     @property
     def n_channels(self) -> int:
@@ -112,18 +111,16 @@ class Problem:
             IKError: a sample did not converge.
         """
         on_grid, times = np.asarray(on_grid, dtype=float), np.asarray(times, dtype=float)
-        exact = hashlib.blake2b(np.ascontiguousarray(on_grid).tobytes() + times.tobytes())
-        key = (exact.digest(), id(self.robot), id(self.roles))
-        for known, result in self.solved:
-            if known == key:
-                return result
+        key = (digest(on_grid, times), id(self.robot), id(self.roles))
+        return self.solved.get(key, lambda: self._solve_joints(on_grid, times, solver))
+
+    def _solve_joints(self, on_grid, times, solver: IKSolver | None) -> IKResult:
         roles, n_ch = self.roles, self.n_channels
         seeds = np.array(on_grid[:, n_ch:], dtype=float)
         for k, name in enumerate(roles.redundant):
             seeds[:, self.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
         result = (solver or self.ik_solver()).solve(on_grid[:, : roles.task.dim], seeds, times)
-        result.values.flags.writeable = False
-        self.solved[:] = [*self.solved[1 - KEPT_SOLVES :], (key, result)]
+        frozen(result.values, result.residual)
         return result
 
     def timing(self, params: list[DistrictParams] | tuple[DistrictParams, ...]) -> Timing:

@@ -14,6 +14,7 @@ from scipy.interpolate import BSpline
 from scipy.linalg import solve_banded
 
 from .errors import TimingError
+from .memo import Recent, digest, frozen
 
 DEGREE = 5
 
@@ -108,9 +109,22 @@ def fit_periodic(
         period: P [s]; the sample after the last is the first one again at ``times[0] + period``
             (plus ``drift``).
         drift: per channel, the gain over one cycle of a winding angle (see :func:`winding`).
+
+    A fit of the same samples as one of the last few returns that spline again (read-only,
+    see :mod:`~kinetime.memo`).
     """
     times = np.asarray(times, dtype=float)
     values = np.asarray(values, dtype=float)
+    drift = None if drift is None else np.asarray(drift, dtype=float)
+    key = digest(times, values, float(period), drift)
+    return _FITS.get(key, lambda: _fit_periodic(times, values, float(period), drift))
+
+
+#: The last few fits (the final run refits what the search's verdict fitted).
+_FITS = Recent(4)
+
+
+def _fit_periodic(times, values, period: float, drift) -> PeriodicSpline:
     if values.ndim == 1:
         values = values[:, None]
     if len(times) <= DEGREE + 1:
@@ -120,12 +134,13 @@ def fit_periodic(
     if drift is not None and not np.any(drift):
         drift = None
     if drift is not None:
-        drift = np.asarray(drift, dtype=float)
+        drift = np.array(drift, dtype=float)  # a copy: the spline's own, read-only
         values = values - np.multiply.outer(times, drift / period)
     knots = periodic_knots(np.append(times, times[0] + period))
     coef = solve_periodic(knots, values)
     spline = BSpline.construct_fast(knots, coef, DEGREE, extrapolate="periodic")
-    return PeriodicSpline(float(period), spline, drift)
+    frozen(knots, coef, drift)
+    return PeriodicSpline(period, spline, drift)
 
 
 def periodic_knots(x: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .limits import STILL_RANGE, Limits, still
+from .memo import Recent, digest, frozen
 from .spline import PeriodicSpline, uniform_grid
 
 #: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
@@ -87,13 +88,25 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
 
     RMS values are exact (Gauss-Legendre on every knot span, :meth:`PeriodicSpline.quadrature`);
     peaks are taken at those nodes and the knots; acceleration and jerk are evaluated once each.
+    The figures of a spline equal bit for bit to one of the last few are those again
+    (read-only, see :mod:`~kinetime.memo`).
     """
+    s = spline.spline
+    key = digest(s.t, s.c, s.k, spline.period, spline.drift, float(dt))
+    return _MEASURED.get(key, lambda: _measure(spline, dt))
+
+
+#: The last few figures (the final run measures what the search's verdict measured).
+_MEASURED = Recent(4)
+
+
+def _measure(spline: PeriodicSpline, dt: float) -> Metrics:
     nodes, weights = spline.quadrature()
     where = np.concatenate([nodes, spline.breakpoints()])
     m = len(nodes)
     pos, acc, jerk = spline(where), spline(where, 2), spline(where, 3)
     grid = uniform_grid(spline.period, dt)
-    return Metrics(
+    out = Metrics(
         f1=np.sqrt(weights @ acc[:m] ** 2 / spline.period),
         f2=np.sqrt(weights @ jerk[:m] ** 2 / spline.period),
         a_peak=np.abs(acc).max(axis=0),
@@ -101,6 +114,8 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
         sharpness=sharpness(spline(grid, 3), dt),
         span=pos.max(axis=0) - pos.min(axis=0),
     )
+    frozen(*(getattr(out, f) for f in _FIELDS))
+    return out
 
 
 def sharpness(jerk: np.ndarray, dt: float) -> np.ndarray:
