@@ -43,6 +43,7 @@ class PanelGrid:
     def __init__(self, ax, ranges: Sequence[Sequence[tuple[float, float]]], t_end: float) -> None:
         self.ax, self.ranges, self.t_end = ax, [list(r) for r in ranges], float(t_end)
         self.rows, self.cols = len(self.ranges), len(self.ranges[0])
+        self._shifted: dict[tuple[float, float], object] = {}  # offset transforms, by shift
         ax.set_axis_off()
         ax.set_xlim(0, self.x(self.cols - 1, self.t_end))
         ax.set_ylim(0, self.bottom(0) + 1)
@@ -118,22 +119,19 @@ class PanelGrid:
         """Value ticks on every panel, time ticks and ``time_label`` under the bottom row,
         a title over each column, row labels left of the first, and ``corner[row][col]``
         (a unit, say) in each panel's top right."""
-        ax = self.ax
-        at = _Offsets(ax)
         small = {"fontsize": TICK_FONT}
-        bottom = self.bottom(self.rows - 1)
+        bottom, top = self.bottom(self.rows - 1), self.bottom(0) + 1
         for c in range(self.cols):
+            x0, x1 = self.x(c, 0.0), self.x(c, self.t_end)
             for r in range(self.rows):
                 for y, text in self.value_ticks(r, c):
-                    ax.text(
-                        self.x(c, 0), y, text, transform=at(-3, 0), ha="right", va="center", **small
-                    )
+                    self.text(x0, y, text, (-3, 0), ha="right", va="center", **small)
                 if corner is not None and corner[r][c]:
-                    ax.text(
-                        self.x(c, self.t_end),
+                    self.text(
+                        x1,
                         self.bottom(r) + 1,
                         corner[r][c],
-                        transform=at(-3, -3),
+                        (-3, -3),
                         ha="right",
                         va="top",
                         color="0.4",
@@ -141,52 +139,29 @@ class PanelGrid:
                         **small,
                     )
             for t in self.time_ticks():
-                ax.text(
-                    self.x(c, t),
-                    bottom,
-                    f"{t:.3g}",
-                    transform=at(0, -3),
-                    ha="center",
-                    va="top",
-                    **small,
-                )
-            middle = self.x(c, 0.5 * self.t_end)
-            ax.text(
-                middle, bottom, time_label, transform=at(0, -13), ha="center", va="top", fontsize=9
-            )
-            ax.text(
-                middle,
-                self.bottom(0) + 1,
-                titles[c],
-                transform=at(0, 4),
-                ha="center",
-                va="bottom",
-                fontsize=9,
-            )
+                self.text(self.x(c, t), bottom, f"{t:.3g}", (0, -3), ha="center", va="top", **small)
+            middle = 0.5 * (x0 + x1)
+            self.text(middle, bottom, time_label, (0, -13), ha="center", va="top", fontsize=9)
+            self.text(middle, top, titles[c], (0, 4), ha="center", va="bottom", fontsize=9)
         for r, text in enumerate(row_labels):
-            ax.text(
-                0,
+            self.text(
+                0.0,
                 self.bottom(r) + 0.5,
                 text,
-                transform=at(-38, 0),
+                (-38, 0),
                 rotation=90,
                 ha="center",
                 va="center",
                 fontsize=10,
             )
 
-
-class _Offsets:
-    """Data coordinates shifted by (dx, dy) points, one transform per shift."""
-
-    def __init__(self, ax) -> None:
-        self.ax, self.made = ax, {}
-
-    def __call__(self, dx: float, dy: float):
-        if (dx, dy) not in self.made:
+    def text(self, x: float, y: float, text: str, shift: tuple[float, float], **style) -> None:
+        """A text at (x, y) of the grid, shifted by ``shift`` (dx, dy) [pt]."""
+        if shift not in self._shifted:
             from matplotlib.transforms import offset_copy
 
-            self.made[dx, dy] = offset_copy(
-                self.ax.transData, fig=self.ax.figure, x=dx, y=dy, units="points"
+            ax = self.ax
+            self._shifted[shift] = offset_copy(
+                ax.transData, fig=ax.figure, x=shift[0], y=shift[1], units="points"
             )
-        return self.made[dx, dy]
+        self.ax.text(x, y, text, transform=self._shifted[shift], **style)
