@@ -1,6 +1,8 @@
 """The path-exact warp allocation: its increments, its optimiser's gradient, and the search
 weighing it against the normal curve."""
 
+import pickle
+
 import numpy as np
 import pytest
 from helpers import ROOT
@@ -80,4 +82,6 @@ def test_the_search_weighs_the_warp_and_is_no_worse_for_it(problem):
     assert fallback.params == without.params
     assert fallback.report.f2_score_chosen == without.report.f2_score_chosen
     assert without.without_warp is None
+    sent = pickle.loads(pickle.dumps(with_warp))  # as a line's worker returns its result
+    assert sent.params == with_warp.params and sent.without_warp is None
     assert "warp" in ALLOCATIONS

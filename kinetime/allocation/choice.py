@@ -121,6 +121,11 @@ class Choice:
     report: ChoiceReport | None = None
     without_warp: Callable[[], Choice] | None = field(default=None, repr=False, compare=False)
 
+    def __getstate__(self) -> dict:
+        """Pickled without ``without_warp`` (a closure over the search's windows): a result
+        sent between processes (say, a line's robots) keeps the choice, not its fallback."""
+        return {**self.__dict__, "without_warp": None}
+
 
 #: A chooser: (problem, given parameters per district, output step [s], tune) -> Choice.
 Chooser = Callable[["Problem", list[DistrictParams], float, bool], Choice]
