@@ -62,12 +62,13 @@ class PanelGrid:
         return self.bottom(row) + PAD + (1 - 2 * PAD) * (np.asarray(values) - lo) / (hi - lo)
 
     def value_ticks(self, row: int, col: int) -> list[tuple[float, str]]:
-        """A panel's value ticks: (y, label)."""
+        """A panel's value ticks, those inside its frame: (y, label)."""
         from matplotlib.ticker import MaxNLocator
 
         lo, hi = self.ranges[row][col]
+        margin = PAD / (1 - 2 * PAD) * (hi - lo)  # the panel shows its range and these margins
         values = MaxNLocator(VALUE_TICKS).tick_values(lo, hi)
-        values = values[(values >= lo) & (values <= hi)]
+        values = values[(values >= lo - margin) & (values <= hi + margin)]
         labels = [f"{v:.3g}" for v in values]
         return list(zip(self.y(row, col, values).tolist(), labels, strict=True))
 

@@ -53,6 +53,9 @@ ORIGINAL, RETIMED, SHADE = "#d62728", "#1f77b4", "0.9"
 #: zlib level of the PNG files (1 of 9: fast, the files about 10% larger than at 6).
 COMPRESSION = 1
 DPI = 90
+#: Left of the panels, for their value ticks and the row names [in]; title characters a
+#: figure's inch holds (10 pt).
+MARGIN_LEFT, TITLE_CHARS_PER_INCH = 0.9, 13
 
 
 def _figure(width: float, height: float):
@@ -121,11 +124,13 @@ def _motion_figure(result, group, names, units, tag):
         [value_range(np.concatenate([b[:, c], a[:, c]])) for c in range(len(cols))]
         for b, a in zip(before, after, strict=True)
     ]
-    fig = _figure(3.6 * len(names) + 1, 9)
-    left = 0.11 if len(names) < 3 else 0.08
-    grid = PanelGrid(
-        fig.add_axes((left, 0.06, 0.98 - left, 0.82)), ranges, max(span_orig, span_new)
-    )
+    width = 3.6 * len(names) + 1
+    fig = _figure(width, 9)
+    left = MARGIN_LEFT / width  # room for the value ticks and the row names [in]
+    title = _wrapped(_motion_title(tag, t), width)
+    top = 0.94 - 0.03 * (title.count("\n") + 1)  # below the title's lines
+    axes = fig.add_axes((left, 0.06, 0.98 - left, top - 0.06))
+    grid = PanelGrid(axes, ranges, max(span_orig, span_new))
     _, new_w = _window_times(result)
     grid.frame([(a + s, b + s) for a, b in new_w for s in (0.0, t.line_period)], SHADE)
     every = [(r, c) for r in range(len(ROWS)) for c in range(len(cols))]
@@ -150,19 +155,31 @@ def _motion_figure(result, group, names, units, tag):
         bbox_transform=grid.ax.transData,
         fontsize=7,
     )
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _motion_title(tag: str, t) -> str:
+    """A motion figure's title: what it shows, both periods [s]."""
     titles = {
         "task": "Task channels",
         "redundant": "Redundant joints",
         "joints": "Non-redundant joints (IK)",
         "channels": "Channels",
     }
-    fig.suptitle(
+    return (
         f"{titles.get(tag, tag)}: original (red, P_M = {t.robot_period:.4f} s) and retimed "
         f"(blue, P_S = {t.line_period:.4f} s)\none cycle and on to the first die-area entry; "
-        "retimed die areas shaded",
-        fontsize=10,
+        "retimed die areas shaded"
     )
-    return fig
+
+
+def _wrapped(text: str, width: float) -> str:
+    """``text``'s lines wrapped to a figure ``width`` [in] wide (a one-column figure)."""
+    import textwrap
+
+    chars = int(width * TITLE_CHARS_PER_INCH)
+    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
 
 
 def _interference_figure(inter):

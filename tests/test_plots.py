@@ -35,7 +35,8 @@ def test_a_panel_maps_its_range_inside_its_frame_and_columns_share_the_time():
     )
     assert grid.x(1, 0.0) == pytest.approx(5.0 * (1 + GAP_X)) and grid.x(0, 2.5) == 2.5
     ticks = grid.value_ticks(0, 0)
-    assert [label for _, label in ticks] == ["0", "3", "6"]  # -3 (of -3, 0, 3, 6) is outside
+    # of -3, 0, 3, 6: -3 is below the frame (which shows -2 - 8 * 0.07 / 0.86 = -2.65)
+    assert [label for _, label in ticks] == ["0", "3", "6"]
     assert ticks[1][0] == pytest.approx(grid.y(0, 0, 3.0))
     assert grid.time_ticks()[-1] <= 5.0 and grid.time_ticks()[0] == 0.0
     assert value_range(np.array([3.0, 3.0, np.nan])) == (2.0, 4.0)  # a constant: +-1
