@@ -3,7 +3,8 @@
 Displacement, velocity, acceleration and jerk over time, the original in red and the retimed in
 blue, over one cycle plus the return to the first die-area entry; die areas shaded. One figure
 for the task channels, one for the redundant joints, one for the other joints (robot-free runs:
-one for every channel). PNG files written atomically.
+one for every channel). Each figure is one Axes holding a :class:`~kinetime.panels.PanelGrid`
+(no pyplot state); PNG files (RGB, zlib level 1, no row filters) written atomically.
 """
 
 from __future__ import annotations
