@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -59,21 +60,9 @@ class WarpShape:
     order: int = ORDER
 
     def weights(self, n_intervals: int) -> np.ndarray:
-        """w_I, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``."""
-        from scipy.special import betainc
-
-        x = np.linspace(0.0, 1.0, n_intervals + 1)
-        if not self.coefficients:
-            blend = betainc(self.order + 1, self.order + 1, x)
-            return np.diff(blend) / (blend[-1] - blend[0])
-        half = 0.5 / n_intervals
-        nodes = (0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]
-        w = half * (self._g(nodes.ravel()).reshape(nodes.shape) @ _WEIGHTS)
-        return w / w.sum()
-
-    def _g(self, x: np.ndarray) -> np.ndarray:
-        c = np.asarray(self.coefficients, dtype=float)
-        return LegendreBasis(x, len(c)).terms(c, self.order)[0]
+        """w_I, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1`` (read-only: made once for
+        each warp and district, as the search, its verdict and the final run time it alike)."""
+        return _warp_weights(self.coefficients, self.order, n_intervals)
 
     def check(self, label: str) -> None:
         from ..errors import TimingError
@@ -86,6 +75,26 @@ class WarpShape:
 
     def text(self) -> str:
         return f"C{self.order} warp, {len(self.coefficients)} coefficients (path exact)"
+
+
+@lru_cache(maxsize=32)
+def _warp_weights(coefficients: tuple[float, ...], order: int, n_intervals: int) -> np.ndarray:
+    """:meth:`WarpShape.weights`, computed."""
+    from scipy.special import betainc
+
+    x = np.linspace(0.0, 1.0, n_intervals + 1)
+    if not coefficients:
+        blend = betainc(order + 1, order + 1, x)
+        w = np.diff(blend) / (blend[-1] - blend[0])
+    else:
+        half = 0.5 / n_intervals
+        nodes = (0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]
+        c = np.asarray(coefficients, dtype=float)
+        g = LegendreBasis(nodes.ravel(), len(c)).terms(c, order)[0]
+        w = half * (g.reshape(nodes.shape) @ _WEIGHTS)
+        w = w / w.sum()
+    w.flags.writeable = False
+    return w
 
 
 class LegendreBasis:
@@ -135,7 +144,7 @@ def optimise_district(problem: Problem, district: District, order: int = ORDER) 
 
     cost = WarpCost(problem, district, order)
     zero = np.zeros(COEFFICIENTS)
-    res = minimize(cost, zero, jac=cost.gradient, method="BFGS", options={"gtol": 1e-6})
+    res = minimize(cost.value_and_gradient, zero, jac=True, method="BFGS", options={"gtol": 1e-6})
     best = res.x if res.fun < cost(zero) else zero
     return WarpShape(tuple(float(v) for v in best), order)
 
@@ -173,6 +182,11 @@ class WarpCost:
 
     def gradient(self, c: np.ndarray) -> np.ndarray:
         """dC/dc, shape (COEFFICIENTS,)."""
+        return self.value_and_gradient(c)[1]
+
+    def value_and_gradient(self, c: np.ndarray) -> tuple[float, np.ndarray]:
+        """C and dC/dc together (the optimiser's one evaluation a point; C is bit for bit
+        :meth:`__call__`'s)."""
         (t1, t2, t3), (g0, g1, g2), k = self._rates(c)
         q1, q2, q3 = self.q1, self.q2, self.q3
         a, b2, b3 = t1[:, None], t2[:, None], t3[:, None]
@@ -182,7 +196,9 @@ class WarpCost:
         dj2 = (-3 * q2 * a + 6 * q1 * b2) / a**5
         dj3 = -q1 / a**4
         sj = 2 * jerk * self.scale
-        a1 = jerk**2 @ self.scale + t1 * np.sum(sj * dj1, axis=1)
+        per_node = jerk**2 @ self.scale
+        value = float((self.weight * t1) @ per_node)
+        a1 = per_node + t1 * np.sum(sj * dj1, axis=1)
         a2, a3 = t1 * np.sum(sj * dj2, axis=1), t1 * np.sum(sj * dj3, axis=1)
         dg0, dg1, dg2 = self._shape_gradient(c, g0, g1, g2)
         gm0 = self.mass.terms(c, self.order)[0]
@@ -192,7 +208,7 @@ class WarpCost:
         dt2 = (np.outer(g1, dk) + k * dg1) / L**2
         dt3 = (np.outer(g2, dk) + k * dg2) / L**3
         w = self.weight
-        return (w * a1) @ dt1 + (w * a2) @ dt2 + (w * a3) @ dt3
+        return value, (w * a1) @ dt1 + (w * a2) @ dt2 + (w * a3) @ dt3
 
     def _shape_gradient(self, c, g0, g1, g2):
         """dg0/dc, dg1/dc, dg2/dc at the nodes, each (n_nodes, COEFFICIENTS)."""
