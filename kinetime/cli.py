@@ -308,6 +308,8 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         print(f"kinetime: wrote {job.out_dir}")
     from .allocation.verdict import failed_figures  # the figures that failed, on stderr
 
+    for warning in result.warnings:
+        print(f"kinetime: warning: {warning}", file=sys.stderr)
     failed = failed_figures(result.standards)
     for line in failed[:SHOWN_FAILURES]:
         print(f"kinetime: standard {line}", file=sys.stderr)

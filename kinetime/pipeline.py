@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -131,7 +132,9 @@ def retime(
         if again.standards["II"].passed:
             result = again
     result.seconds["imports"] = imports
-    return result
+    from .rounding import rounding_warnings
+
+    return replace(result, warnings=tuple(rounding_warnings(trajectory, problem)))
 
 
 def _warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:

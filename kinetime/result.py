@@ -119,6 +119,8 @@ class RetimeResult:
         press_phases: per die area, its line times and its station's press then
             (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
         seconds: compute time per stage [s], "total", and "imports" timed apart.
+        warnings: what the user should know about the input (e.g. a CSV rounded so coarsely
+            that f2 measures the rounding, :mod:`~kinetime.rounding`).
     """
 
     timing: Timing
@@ -138,6 +140,7 @@ class RetimeResult:
     die_move: DieAreaMove | None = None
     press_phases: tuple[DieAreaPhase, ...] = ()
     seconds: dict[str, float] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     @property
     def passed(self) -> bool:

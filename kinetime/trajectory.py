@@ -2,7 +2,8 @@
 
 A trajectory CSV has a header row, a first column ``t`` [s] on a uniform grid, and one column per
 channel (URDF joint names in [m] or [rad], task channels ``x y z`` [m], ``roll pitch yaw`` [rad]).
-It holds one cycle; a last row that repeats the first is the start of the next cycle and is dropped.
+It holds one cycle; a last row that repeats the first is the start of the next cycle and is dropped
+(unless the robot dwells there: then it is a sample of the cycle).
 """
 
 from __future__ import annotations
@@ -134,7 +135,7 @@ def read_trajectory(path: str | Path, max_samples: int = MAX_SAMPLES) -> Traject
     data = _parse_numbers(rows[1:], len(header), src)
     t = data[:, 0]
     values = data[:, 1:]
-    if len(t) >= 2 and np.all(np.abs(values[-1] - values[0]) <= REPEAT_TOLERANCE):
+    if _repeats_the_start(values):
         t, values = t[:-1], values[:-1]
     n = len(t)
     if n < MIN_SAMPLES:
@@ -144,6 +145,17 @@ def read_trajectory(path: str | Path, max_samples: int = MAX_SAMPLES) -> Traject
         )
     dt = _uniform_interval(t, src)
     return Trajectory(dt, tuple(header[1:]), values)
+
+
+def _repeats_the_start(values: np.ndarray) -> bool:
+    """The last row is the next cycle's first: equal to the first row, and not the end of a
+    dwell (a robot that stands still across the cycle's end has its last rows equal too: that
+    row is a sample of the cycle, and dropping it would shorten P_M by one interval)."""
+    if len(values) < 3:
+        return False
+    same = np.all(np.abs(values[-1] - values[0]) <= REPEAT_TOLERANCE)
+    dwell = np.all(np.abs(values[-2] - values[-1]) <= REPEAT_TOLERANCE)
+    return bool(same and not dwell)
 
 
 def _read_text(path: Path, max_samples: int, src: str) -> str:

@@ -36,6 +36,18 @@ def test_a_last_row_repeating_the_first_is_dropped(tmp_path):
     assert read_trajectory(write(tmp_path, text)).n_samples == 20
 
 
+def test_a_dwell_across_the_cycles_end_keeps_its_last_row(tmp_path):
+    """A cycle that starts and ends standing still: its last rows equal the first, and the last
+    is a sample of the cycle (P_M = n t_M), not a repeated start."""
+    n, dt = 400, 0.01
+    k = np.arange(n)
+    x = np.where((k > 40) & (k < 360), np.sin(np.pi * (k - 40) / 320) ** 2, 0.0)
+    rows = ["t,x"] + [f"{i * dt:.6f},{v:.9f}" for i, v in zip(k, x, strict=True)]
+    traj = read_trajectory(write(tmp_path, "\n".join(rows)))
+    assert traj.n_samples == n
+    assert traj.period == pytest.approx(n * dt)
+
+
 def test_rounded_times_are_accepted_within_the_stated_tolerance(tmp_path):
     rows = ["t,x"] + [f"{k * 3.75 / 4097:.6f},{np.sin(k / 100):.6f}" for k in range(4097)]
     traj = read_trajectory(write(tmp_path, "\n".join(rows)))

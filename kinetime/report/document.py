@@ -42,6 +42,7 @@ def report_dict(result: RetimeResult) -> dict:
         "passed": result.passed,
         "failed": failed_figures(result.standards),
         "timing": result.seconds,
+        "warnings": list(result.warnings),
     }
     if result.joints is not None:
         doc["joints"] = _group(result.joints, result)

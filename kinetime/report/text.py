@@ -60,6 +60,8 @@ def report_text(doc: dict) -> str:
         lines.append(f"  not checked (no collision geometry): {', '.join(unchecked)}")
     lines += press_phase_lines(doc.get("press_phases", []))
     lines.append("")
+    for warning in doc.get("warnings", ()):
+        lines.append(f"Warning: {warning}")
     lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
     lines += [f"  failed: {f}" for f in doc.get("failed", [])]
     return "\n".join(lines) + "\n"
