@@ -39,6 +39,8 @@ BAND = 0.05
 REFINE_STEPS = 10
 #: Local minima of a pair's sampled distance that are refined in continuous time.
 REFINE_MINIMA = 2
+#: Without refinement (a phase or shift search's sweeps), a pair's minimum is found to this [m].
+SEARCH_TOLERANCE = 1e-3
 #: Seconds between progress lines (the first after one second).
 PROGRESS_EVERY = 1.0
 
@@ -163,6 +165,7 @@ class _Pair:
         (a, b), (still, motion) = ab, still_motion
         self.scene, self.place, self.exact = scene, place, exact
         self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
+        self.tolerance = 0.0
         self.reach = np.concatenate([[0.0], np.cumsum(motion[a] + motion[b])])
         ba, bb = scene.tracks[a].body, scene.tracks[b].body
         self.bodies = (ba, bb)
@@ -205,9 +208,7 @@ class _Pair:
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
         while True:
             i = int(np.argmin(low))
-            if not np.isfinite(low[i]) or (
-                values and low[i] > max(min(best, need + NEAR), 0.0) + slack
-            ):
+            if not np.isfinite(low[i]) or (values and low[i] > self._bar(best)):
                 break
             k = int(firsts[i])
             if not hull_known[i]:
@@ -225,6 +226,15 @@ class _Pair:
             if d < best:
                 best, best_k = d, k
         return best, best_k, values, on_mesh[best_k]
+
+    def _bar(self, best: float) -> float:
+        """The lower bound above which no sample is measured: the best distance found (capped at
+        margin + NEAR) plus the refinement's slack; for a search's sweep (``tolerance`` > 0), the
+        best less the tolerance while it is positive (a penetration is measured whole)."""
+        top = min(best, self.need + NEAR)
+        if self.tolerance > 0 and top > self.tolerance:
+            return top - self.tolerance
+        return max(top, 0.0) + self.slack
 
     def _hull(self, k: int) -> float:
         """The hull distance at sample k (cached per run)."""
@@ -284,6 +294,7 @@ def sweep(
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
             key = (a, b, need, steps[a] + steps[b])
             pair = _make_pair(context, key)
+            pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
             found[a, b] = _measure(pair, times, period, need + BAND, _excluded(rule), refine)
             if found[a, b].measured != "exact":  # kept to be measured again if it is the worst
                 pairs[a, b] = key
