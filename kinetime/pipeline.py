@@ -347,39 +347,23 @@ def check_clearance(
     say: Say = lambda _m: None,
     others: tuple = (),
 ) -> CollisionCheck:
-    """Standard II's sweep: the scene over one line period, the ``"auto"`` presses' phases
-    (:mod:`~kinetime.cell.phase_choice`), every body pair's closest approach, and the
-    interference diagram's data (``say`` hears of a long sweep).
+    """Standard II's sweep: the scene over one line period, the ``"auto"`` shifts and phases
+    (:mod:`~kinetime.cell.auto`), every body pair's closest approach, and the interference
+    diagram's data (``say`` hears of a long sweep).
 
     Args:
         others: a line's other robots, each running its own trajectory.
     """
+    from .cell.auto import choose_auto
     from .cell.collision import interference, sweep
     from .cell.scene import build_scene
 
     scene = build_scene(robot, joints, cell, line_period, others=others)
     place = scene.placements(grid)
     clock.lap("scene")
-    shifts = ()
-    if any(nb.auto_shift for nb in cell.neighbours):
-        from .cell.shift_choice import choose_cell_shifts
-
-        cell, shifts = choose_cell_shifts(scene, place, grid, robot, joints, cell, line_period)
-        scene = build_scene(robot, joints, cell, line_period, others=others)
-        moved = [i for i, t in enumerate(scene.tracks) if t.role == "neighbour"]
-        place[moved] = scene.placements(grid, set(moved))[moved]
-        clock.lap("shifts")
-        say("time shifts: " + ", ".join(f"{c.name} {c.time_shift:.4f} s" for c in shifts))
-    choices = ()
-    if any(st.auto_phase for st in cell.stations):
-        from .cell.phase_choice import choose_cell_phases
-
-        cell, choices = choose_cell_phases(scene, place, grid, cell, line_period)
-        scene = build_scene(robot, joints, cell, line_period, others=others)
-        dies = {i for i, t in enumerate(scene.tracks) if t.role == "upper_die"}
-        place[list(dies)] = scene.placements(grid, dies)[list(dies)]
-        clock.lap("phases")
-        say("press phases: " + ", ".join(f"{c.station} {c.phase_deg:.2f} deg" for c in choices))
+    cell, scene, shifts, choices = choose_auto(
+        scene, place, grid, robot, joints, cell, line_period, others, clock.lap, say
+    )
     swept = sweep(scene, grid, cell.safety_margin, cell.pairs, line_period, place, progress=say)
     clock.lap("collision")
     data = interference(scene, grid, place)

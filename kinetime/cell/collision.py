@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..golden import golden_minimum
 from .geometry import Body
 from .interference import interference
 from .managers import manager_minimum
 from .model import PairRule
+from .refine import local_minima, refine_between
 from .rules import pair_rule
 from .scene import Scene
 from .screen import Screen
@@ -35,10 +35,6 @@ __all__ = ["PairResult", "SweepResult", "interference", "manager_minimum", "pair
 NEAR = 0.30
 #: A non-convex mesh is queried exactly where its hull's distance is below margin + BAND [m].
 BAND = 0.05
-#: Golden-section steps of the continuous-time refinement around a pair's closest samples.
-REFINE_STEPS = 10
-#: Local minima of a pair's sampled distance that are refined in continuous time.
-REFINE_MINIMA = 2
 #: Without refinement (a phase or shift search's sweeps), a pair's minimum is found to this [m].
 SEARCH_TOLERANCE = 1e-3
 #: Seconds between progress lines (the first after one second).
@@ -353,8 +349,10 @@ def _measure(
     refined = refine and best < pair.need + NEAR
     t_best, d_best = float(times[best_k]), best
     if refined:
-        for k in _local_minima(evaluated, best + pair.slack):
-            t, dd = _refine(lambda t: pair.at_time(t, threshold), times, k, evaluated[k], period)
+        for k in local_minima(evaluated, best + pair.slack):
+            t, dd = refine_between(
+                lambda t: pair.at_time(t, threshold), times, k, evaluated[k], period
+            )
             if dd < d_best:
                 t_best, d_best = t, dd
     ta, tb = pair.scene.tracks[pair.a], pair.scene.tracks[pair.b]
@@ -393,35 +391,5 @@ class _Progress:
             )
 
 
-def _local_minima(
-    evaluated: dict[int, float], ceiling: float, most: int = REFINE_MINIMA
-) -> list[int]:
-    """The samples (at most ``most``, lowest first) whose distance is below ``ceiling`` and not
-    above that of an evaluated neighbour; of a flat run, its first sample."""
-    picks = []
-    for k in sorted(evaluated, key=evaluated.get):
-        d = evaluated[k]
-        if d > ceiling or len(picks) >= most:
-            break
-        left, right = evaluated.get(k - 1, np.inf), evaluated.get(k + 1, np.inf)
-        if d <= left and d <= right and all(abs(k - p) > 2 for p in picks):
-            picks.append(k)
-    return picks
-
-
 def _excluded(rule: PairRule | None) -> bool:
     return bool(rule is not None and rule.exclude)
-
-
-def _refine(f, times, k, d_k, period) -> tuple[float, float]:
-    """Golden-section search of ``f(t)`` (the pair's distance at a line time) for the pair's
-    minimum between the samples around ``k``."""
-    n = len(times)
-    lo = times[k - 1] if k > 0 else (times[-1] - period if period else times[0])
-    hi = times[k + 1] if k + 1 < n else (times[0] + period if period else times[-1])
-    wrap = (lambda t: f(t % period)) if period else f
-
-    t_best, d_best = golden_minimum(wrap, lo, hi, REFINE_STEPS)
-    if d_k <= d_best:
-        return float(times[k]), d_k
-    return float(t_best % period if period else t_best), d_best
