@@ -150,6 +150,16 @@ class Pending:
     pool: Executor
 
 
+def checked_robot(
+    line: Line, name: str, period: float, phases: dict[str, float], results: dict
+) -> RetimeResult:
+    """Robot ``name``'s standard II in the line (a worker's task,
+    :func:`~kinetime.line.check.check_in_line`); its scene left out (it holds FCL objects, and
+    the reports read the sweep)."""
+    result = check_in_line(results[name], line, name, period, phases, results)
+    return replace(result, collision=replace(result.collision, scene=None))
+
+
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
     """Read the robots' own periods, fix the line period and submit every robot's retime to
     ``pool`` (default: this process). Several lines can be submitted before any is finished."""
@@ -190,10 +200,11 @@ def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
     if choices:
         say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
     mark = time.perf_counter()
-    checked = {
-        name: check_in_line(results[name], line, name, period, phases, results, say)
+    futures = {
+        name: pending.pool.submit(checked_robot, line, name, period, phases, results)
         for name in results
     }
+    checked = {name: f.result() for name, f in futures.items()}
     clock["check"] = time.perf_counter() - mark
     clock["total"] = time.perf_counter() - pending.start
     return LineResult(

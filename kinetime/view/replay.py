@@ -226,10 +226,11 @@ def replay_of_result(result, fps: int = FPS, ghost: bool = True) -> Replay:
     if robot is None or result.joints is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     period = result.timing.line_period
-    if result.collision is not None:
+    if result.collision is not None and result.collision.scene is not None:
         scene = result.collision.scene
-    else:
-        scene = build_scene(robot, result.joints.after, Cell(), period)
+    else:  # the robot alone, or in the cell it was checked in (a line's robot)
+        cell = result.collision.cell if result.collision is not None else None
+        scene = build_scene(robot, result.joints.after, cell or Cell(), period)
     original = None
     if ghost:
         original = (
