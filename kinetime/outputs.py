@@ -50,17 +50,19 @@ def write_result(
     *,
     plots: bool = True,
     html: bool = False,
+    figures: dict[str, bytes] | None = None,
 ) -> str:
-    """Write one retime's files into the folder ``stage``; return the report's text."""
+    """Write one retime's files into the folder ``stage``; return the report's text.
+    ``figures``: the figures already drawn (name -> PNG content, e.g. by a line's worker)."""
     doc = report_dict(result)
     text = report_text(doc)
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
     write_text_atomic(stage / "report.json", report_json(doc))
     write_text_atomic(stage / "report.txt", text)
     if plots:
-        from .plots import write_plots
+        from .plots import draw_plots, write_pngs
 
-        files = write_plots(result, stage / "plots")
+        files = write_pngs(figures if figures is not None else draw_plots(result), stage / "plots")
         progress(f"drew {len(files)} figures")
     if html:
         from .view.replay import replay_of_result, standalone_html

@@ -28,7 +28,21 @@ ROWS = (
 
 def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
     """Draw every figure into ``folder``; returns the files written."""
-    folder = Path(folder)
+    return write_pngs(draw_plots(result), folder)
+
+
+def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
+    """Write drawn figures (name -> PNG content) into ``folder``, each atomically."""
+    written = []
+    for name, data in files.items():
+        path = Path(folder) / name
+        write_atomic(path, lambda tmp, data=data: Path(tmp).write_bytes(data))
+        written.append(path)
+    return written
+
+
+def draw_plots(result: RetimeResult) -> dict[str, bytes]:
+    """Every figure as PNG content, by file name ("task.png", "joints.png", ...)."""
     units = result.units
     roles = result.roles
     groups = []
@@ -39,14 +53,13 @@ def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
         if roles.redundant:
             groups.append(("redundant", list(roles.redundant), result.channels))
         groups.append(("joints", list(roles.solved), result.joints))
-    written = []
+    drawn = {}
     for tag, names, group in groups:
-        fig = _motion_figure(result, group, names, units, tag)
-        written.append(_save(fig, folder / f"{tag}.png"))
+        drawn[f"{tag}.png"] = _png(_motion_figure(result, group, names, units, tag))
     inter = result.collision.interference if result.collision is not None else None
     if inter:
-        written.append(_save(_interference_figure(inter), folder / "interference.png"))
-    return written
+        drawn["interference.png"] = _png(_interference_figure(inter))
+    return drawn
 
 
 #: Colours of the original and the retimed curves, and of the shaded die areas.
@@ -69,13 +82,11 @@ def _figure(width: float, height: float):
     return fig
 
 
-def _save(fig, path: Path) -> Path:
-    """Draw ``fig`` and write it as an RGB PNG (zlib level :data:`COMPRESSION`, no row
-    filters: encoding took longer than drawing with Pillow's adaptive filters)."""
+def _png(fig) -> bytes:
+    """Draw ``fig`` as RGB PNG content (zlib level :data:`COMPRESSION`, no row filters:
+    encoding took longer than drawing with Pillow's adaptive filters)."""
     fig.canvas.draw()
-    rgb = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
-    write_atomic(path, lambda tmp: Path(tmp).write_bytes(png_bytes(rgb)))
-    return path
+    return png_bytes(np.asarray(fig.canvas.buffer_rgba())[:, :, :3])
 
 
 def png_bytes(rgb: np.ndarray) -> bytes:

@@ -68,7 +68,7 @@ def run(args: argparse.Namespace, progress) -> int:
         pending = [submit_line(ln, p, pool) for ln, p in zip(lines, periods, strict=True)]
         results = []
         for p, folder in zip(pending, folders, strict=True):
-            result = finish_line(p, progress)
+            result = finish_line(p, progress, figures=not args.no_plots)
             text = write_line(
                 result, folder, progress, plots=not args.no_plots, fastest=fastest[len(results)]
             )

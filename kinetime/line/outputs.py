@@ -27,7 +27,8 @@ def write_line(
     with writing(folder):
         stage = folder.stage
         for name, robot in result.robots.items():
-            write_result(robot, stage / name, lambda m, n=name: progress(f"{n}: {m}"), plots=plots)
+            say = lambda m, n=name: progress(f"{n}: {m}")  # noqa: E731
+            write_result(robot, stage / name, say, plots=plots, figures=result.figures.get(name))
         write_text_atomic(stage / "line.json", report_json(doc))
         write_text_atomic(stage / "line.txt", text)
         if plots:

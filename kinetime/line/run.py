@@ -38,6 +38,7 @@ class LineResult:
         visits: every die-area visit in line time.
         seconds: wall time per stage [s], and "total".
         offsets: robot -> how an ``"auto"`` offset was chosen (its ``time_shift``: the offset).
+        figures: robot -> its figures (name -> PNG content), when the run drew them.
     """
 
     line: Line
@@ -49,6 +50,7 @@ class LineResult:
     visits: list[Visit]
     seconds: dict[str, float] = field(default_factory=dict)
     offsets: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -151,13 +153,18 @@ class Pending:
 
 
 def checked_robot(
-    line: Line, name: str, period: float, phases: dict[str, float], results: dict
-) -> RetimeResult:
+    line: Line, name: str, period: float, phases: dict[str, float], results: dict, figures: bool
+):
     """Robot ``name``'s standard II in the line (a worker's task,
-    :func:`~kinetime.line.check.check_in_line`); its scene left out (it holds FCL objects, and
-    the reports read the sweep)."""
+    :func:`~kinetime.line.check.check_in_line`), its scene left out (it holds FCL objects, and
+    the reports read the sweep), and its figures drawn (name -> PNG content) when asked."""
     result = check_in_line(results[name], line, name, period, phases, results)
-    return replace(result, collision=replace(result.collision, scene=None))
+    result = replace(result, collision=replace(result.collision, scene=None))
+    if not figures:
+        return result, None
+    from ..plots import draw_plots
+
+    return result, draw_plots(result)
 
 
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
@@ -171,9 +178,9 @@ def submit_line(line: Line, period: float | None = None, pool: Executor | None =
     return Pending(line, period, periods, futures, start, pool)
 
 
-def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
+def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = False) -> LineResult:
     """The submitted retimes collected, the timetable checked, the ``"auto"`` presses phased and
-    every robot checked beside the others.
+    every robot checked beside the others (its figures drawn there too with ``figures``).
 
     Raises:
         KinetimeError: a robot's input is wrong, or two robots share a die area at once.
@@ -201,14 +208,16 @@ def finish_line(pending: Pending, say: Say = lambda _m: None) -> LineResult:
         say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
     mark = time.perf_counter()
     futures = {
-        name: pending.pool.submit(checked_robot, line, name, period, phases, results)
+        name: pending.pool.submit(checked_robot, line, name, period, phases, results, figures)
         for name in results
     }
-    checked = {name: f.result() for name, f in futures.items()}
+    done = {name: f.result() for name, f in futures.items()}
+    checked = {name: r for name, (r, _) in done.items()}
+    drawn = {name: png for name, (_, png) in done.items() if png is not None}
     clock["check"] = time.perf_counter() - mark
     clock["total"] = time.perf_counter() - pending.start
     return LineResult(
-        line, period, pending.own_periods, checked, phases, choices, found, clock, offsets
+        line, period, pending.own_periods, checked, phases, choices, found, clock, offsets, drawn
     )
 
 
