@@ -222,13 +222,18 @@ def _interference_figure(inter):
         if np.any(np.isfinite(gap)):
             k = int(np.nanargmin(gap))
             grid.ax.annotate(
-                f"closest {gap[k]:.3f} m",
+                f"vertical gap {gap[k]:.3f} m",
                 (grid.x(0, d["time"][k]), grid.y(r, 0, d["robot_top"][k])),
                 textcoords="offset points",
                 xytext=(8, -14),
                 fontsize=8,
             )
-    grid.label([""], ["z [m]"] * len(items), [[name] for name, _ in items], "line time t [s]")
+    grid.label(
+        [""],
+        ["z [m]"] * len(items),
+        [[name] for name, _ in items],
+        "t [s] (the retimed cycle's time)",
+    )
     grid.ax.legend(loc="lower right", fontsize=8)
     fig.suptitle(
         "Interference diagram: each upper die against the retimed robot over one line period"

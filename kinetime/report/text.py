@@ -107,8 +107,8 @@ def _tuning_text(tuning: dict | None, seconds: float) -> list[str]:
     if predicted is not None:
         failures = "; ".join(tuning.get("predicted_failures") or [])
         lines.append(
-            "  predicted: standards I, III and max_die_move "
-            + ("hold" if predicted else f"FAIL ({failures})")
+            "  predicted: "
+            + ("standards I, III and max_die_move hold" if predicted else f"fails: {failures}")
         )
     for row in tuning["districts"]:
         lines.append(
