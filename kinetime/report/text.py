@@ -37,9 +37,11 @@ def report_text(doc: dict) -> str:
     lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
     held = set(robot["held"]) if robot else set()
     names = [n for key in ("channels", "joints") for n in doc.get(key, {}) if n not in held]
+    redundant = set(robot["redundant"]) if robot else set()
     for title, key in (("channels", "channels"), ("joints", "joints")):
         if key in doc:
-            rows = {k: v for k, v in doc[key].items() if k not in held}
+            skip = held | (redundant if key == "joints" else set())  # retimed: a channel above
+            rows = {k: v for k, v in doc[key].items() if k not in skip}
             lines += _table(title, rows, units, max([10, *map(len, names)]))
     lines += ["", "Standards"]
     for name, s in doc["standards"].items():
