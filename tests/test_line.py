@@ -13,7 +13,7 @@ from helpers import ROOT
 
 from kinetime.cli import main
 from kinetime.line import read_line
-from kinetime.line.check import line_phases, placed_robot
+from kinetime.line.check import placed_robot
 from kinetime.line.plan import Visit, separation
 from kinetime.line.run import retime_robot, run_line
 
@@ -167,15 +167,16 @@ def test_a_robot_at_the_line_period_keeps_its_trajectory(line):
     assert np.abs(r.output.values[:, joints] - original.values).max() < 1e-9
 
 
-def test_line_phases_for_one_robot_match_its_cell(result, line):
-    """press-1 has one robot: the line's choice equals the phase chosen for that robot's own
-    cell with phase_deg = "auto" (in its time frame: its offset is 0)."""
-    feeder = result.robots["feeder"]
-    again = line_phases(replace(line, presses=line.presses[:1]), result.period, result.robots)
-    assert again["press-1"].phase_deg == pytest.approx(result.phases["press-1"], abs=1e-9)
-    assert feeder.collision.cell.stations[0].press.phase_deg == pytest.approx(
-        result.phases["press-1"], abs=1e-9
-    )
+def test_each_robot_sees_the_line_phase_in_its_own_time(result, line):
+    """A press's phase in a robot's own frame is the line's plus 360 o / P_S: the tender
+    (offset 2.24 s) checks press-2 and press-3 at their line phases shifted by its offset, the
+    feeder (offset 0) at the line phases themselves."""
+    for name in ("feeder", "tender"):
+        offset = line.robot(name).offset
+        for st in result.robots[name].collision.cell.stations:
+            own = (result.phases[st.name] + 360.0 * offset / result.period) % 360.0
+            assert st.press.phase_deg == pytest.approx(own, abs=1e-9), (name, st.name)
+    assert line.robot("tender").offset > 1.0
 
 
 def _write_line(tmp_path: Path, text: str) -> Path:

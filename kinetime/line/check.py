@@ -35,7 +35,6 @@ class Placed:
 def placed_robot(result: RetimeResult) -> Placed:
     """The robot's collision bodies and their placements at its output samples."""
     from ..cell.geometry import robot_bodies
-    from ..cell.scene import Scene
 
     robot, joints = result.robot, result.joints.after
     bodies = robot_bodies(robot.urdf, robot.package_dirs)
@@ -47,8 +46,8 @@ def placed_robot(result: RetimeResult) -> Placed:
         placed = robot.link_placements(joints(times % period), links)
         return np.stack([placed[links.index(b.link)] for b in bodies])
 
-    scene = Scene([Track(b, "robot") for b in bodies], placements)
-    return Placed(tuple(scene.tracks), placements, placements(result.grid))
+    tracks = tuple(Track(b, "robot") for b in bodies)
+    return Placed(tracks, placements, placements(result.grid))
 
 
 def line_phases(
