@@ -10,7 +10,8 @@ The line runs at :data:`PERIOD` (both robots are retimed to it). Press-2 is shar
 takes the stamped part out, then the feeder puts the next blank in, both in one opening of the
 press. The feeder starts the line clock (offset 0); the tender's offset is chosen so that it
 leaves press-2's die area :data:`GAP` seconds before the feeder enters it (the visits' line
-times come from the retimes at the line period, Eq. (1)-(8)). Every press's phase is ``"auto"``:
+times come from the retimes at the line period, Eq. (1)-(8)); the line accepts no less than
+:data:`MIN_SEPARATION`. Every press's phase is ``"auto"``:
 ``kinetime line`` chooses it. Run from the repository root: ``python examples/make_line.py``.
 """
 
@@ -27,6 +28,8 @@ OUT = HERE / "line" / "line.toml"
 PERIOD = 9.0
 #: Between the tender's exit from press-2's die area and the feeder's entry [s].
 GAP = 0.3
+#: The least such time the line accepts (``min_separation``) [s].
+MIN_SEPARATION = 0.25
 #: Press centres along the line [m].
 PRESS_X = (-3.0, 3.0, 9.0)
 
@@ -36,6 +39,8 @@ HEADER = """# Made by examples/make_line.py: three crank presses and two robots 
 # Press-2 is shared: the tender unloads it, then the feeder loads it, in one opening.
 period = {period}
 safety_margin = 0.05
+# one robot out of a press's die area this long [s] before the next comes in
+min_separation = {min_separation}
 """
 
 PRESS = """
@@ -101,7 +106,8 @@ reason = "the cups on the part"
 
 def write(offset: float) -> None:
     presses = "".join(PRESS.format(i=i + 1, x=x) for i, x in enumerate(PRESS_X))
-    text = HEADER.format(period=PERIOD) + presses + ROBOTS.format(offset=f"{offset:.4f}")
+    header = HEADER.format(period=PERIOD, min_separation=MIN_SEPARATION)
+    text = header + presses + ROBOTS.format(offset=f"{offset:.4f}")
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(text, encoding="utf-8")
 

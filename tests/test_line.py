@@ -142,6 +142,7 @@ def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(result, l
         (lambda t: t.replace('loads = "press-3"', 'loads = "press-9"'), "press-9"),
         (lambda t: t.replace('loads = "press-3"', 'loads = "press-1"'), "press-3"),
         (lambda t: t.replace('unloads = "press-2"', 'unloads = "press-1"'), "both unload"),
+        (lambda t: t.replace("min_separation = 0.25", "min_separation = 0.5"), "only 0.3000 s apart"),
         (
             lambda t: re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", "offset = 3.5\n\\1", t),
             "both in press-2",

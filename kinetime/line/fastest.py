@@ -50,8 +50,8 @@ class Trial:
         failure: the first failure, or "".
         kind: what failed: "separation" (two robots in one die), "clearance" (standard II),
             "smoothness" (I or III), or "".
-        separation: the smallest time between two robots' visits to one press [s] (< 0: they
-            overlap), or None.
+        separation: the smallest time between two robots' visits to one press, less the line's
+            ``min_separation`` [s] (< 0: too close), or None.
         clearance: the line's smallest clearance minus margin [m], or None when not swept.
     """
 
@@ -118,6 +118,7 @@ def trial(line: Line, period: float) -> Trial:
     pending = submit_line(line, period)
     results = {name: f.result() for name, f in pending.futures.items()}
     gap = smallest_separation(visits(line, period, results), period)
+    gap = None if gap is None else gap - line.min_separation
     try:
         result = finish_line(pending)
     except KinetimeError as exc:  # two robots in one die at this period

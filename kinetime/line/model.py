@@ -60,6 +60,8 @@ class Line:
         safety_margin: the clearance every pair needs unless a rule says otherwise [m].
         package_dirs: where the robots' ``package://`` URIs resolve (the file's
             ``package_dirs`` and ``--package-dir``).
+        min_separation: the least time between one robot leaving a press's die area and the
+            next entering it [s].
     """
 
     path: Path
@@ -68,6 +70,7 @@ class Line:
     robots: tuple[LineRobot, ...]
     safety_margin: float = 0.05
     package_dirs: tuple[Path, ...] = ()
+    min_separation: float = 0.0
 
     def press(self, name: str) -> Station:
         return next(p for p in self.presses if p.name == name)

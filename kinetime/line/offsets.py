@@ -3,9 +3,9 @@ order, the others held.
 
 The objective of an offset ``o`` for robot ``r`` [m] is the smallest of:
 
-- the separation of its visits from the other robots' at every press they share, when they
-  overlap (an overlap of ``d`` seconds counts as ``-(1 + d)`` m: never chosen while any offset
-  keeps them apart);
+- the separation of its visits from the other robots' at every press they share, when it is
+  below the line's ``min_separation`` (``d`` seconds short counts as ``-(1 + d)`` m: never
+  chosen while any offset keeps them apart);
 - for each of its presses, the press's best vertical clearance minus margin over its phase (the
   surrogate of :class:`~kinetime.cell.phase_choice.PressObjective` with every robot that serves
   it, ``r`` at ``o``), or at its given phase when that is not ``"auto"``;
@@ -102,7 +102,7 @@ class OffsetObjective:
     def __call__(self, angle: float, stride: int = 1) -> float:
         """c at the offset ``angle / 360 * P_S`` [m], robot pairs on every ``stride``-th sample."""
         self.evaluations += 1
-        gap = self._separation(angle / 360.0 * self.period)
+        gap = self._separation(angle / 360.0 * self.period) - self.line.min_separation
         if gap < 0:
             return -1.0 + gap
         value = self._press_slack(angle)

@@ -80,7 +80,8 @@ def smallest_separation(found: list[Visit], period: float) -> float | None:
 
 
 def check_one_robot_per_die(line: Line, period: float, found: list[Visit]) -> None:
-    """Raises :class:`ConfigError` when two robots are in one press's die area at once."""
+    """Raises :class:`ConfigError` when two robots are in one press's die area at once, or
+    closer in time than the line's ``min_separation``."""
     for i, a in enumerate(found):
         for b in found[i + 1 :]:
             if a.press != b.press or a.robot == b.robot:
@@ -92,5 +93,14 @@ def check_one_robot_per_die(line: Line, period: float, found: list[Visit]) -> No
                     f"{overlap:.3f} s (line time {a.start:.3f} s and {b.start:.3f} s) at a line "
                     f"period of {period:.4f} s; change a robot's offset so that one leaves before "
                     "the other enters",
+                    str(line.path),
+                )
+            gap = separation(a, b, period)
+            if gap < line.min_separation:
+                raise ConfigError(
+                    f"robots {a.robot!r} and {b.robot!r} are only {gap:.4f} s apart in "
+                    f"{a.press}'s die area (line time {a.start:.3f} s and {b.start:.3f} s) at a "
+                    f"line period of {period:.4f} s; the line asks min_separation = "
+                    f"{line.min_separation:g} s: change a robot's offset",
                     str(line.path),
                 )

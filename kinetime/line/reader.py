@@ -78,8 +78,11 @@ def parse_line(doc: dict, path: Path) -> Line:
         )
     _check_service(top, presses, robots)
     dirs = top.names("package_dirs") or ()
+    gap = top.number("min_separation", 0.0)
+    if gap < 0:
+        raise top.err("min_separation", f"= {gap} must be >= 0 [s]")
     top.finish()
-    return Line(path, period, presses, robots, margin, tuple(root / d for d in dirs))
+    return Line(path, period, presses, robots, margin, tuple(root / d for d in dirs), gap)
 
 
 def _period(top: Table) -> float | None:
