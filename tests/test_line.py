@@ -3,6 +3,7 @@ for every robot of a press, real neighbours, the fastest period, bad line files.
 
 from __future__ import annotations
 
+import json
 import re
 from dataclasses import replace
 from pathlib import Path
@@ -142,7 +143,10 @@ def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(result, l
         (lambda t: t.replace('loads = "press-3"', 'loads = "press-9"'), "press-9"),
         (lambda t: t.replace('loads = "press-3"', 'loads = "press-1"'), "press-3"),
         (lambda t: t.replace('unloads = "press-2"', 'unloads = "press-1"'), "both unload"),
-        (lambda t: t.replace("min_separation = 0.25", "min_separation = 0.5"), "only 0.3000 s apart"),
+        (
+            lambda t: t.replace("min_separation = 0.25", "min_separation = 0.5"),
+            "only 0.3000 s apart",
+        ),
         (
             lambda t: re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", "offset = 3.5\n\\1", t),
             "both in press-2",
@@ -241,3 +245,10 @@ def test_visits_are_matched_to_presses_by_the_tool_not_by_order(tmp_path):
     result = retime_robot(line, "feeder", 9.0)
     assert [p.station for p in result.press_phases] == ["press-1", "press-2"]
     assert [p.matched_by for p in result.press_phases] == ["tool x", "tool x"]
+
+
+@pytest.mark.parametrize("name", ["..", ".", "a/b", "feeder\nx", ".hidden"])
+def test_a_robot_name_is_a_safe_folder_name(tmp_path, name):
+    text = EXAMPLE.read_text().replace('name = "feeder"', f"name = {json.dumps(name)}", 1)
+    with pytest.raises(Exception, match="output folder"):
+        read_line(_write_line(tmp_path, text))

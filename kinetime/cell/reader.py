@@ -286,6 +286,8 @@ def _pair(t: Table) -> PairRule:
     if not a or not b:
         raise t.err("a", "and b are needed: the two body name patterns of the pair")
     margin = t.number("margin")
+    if margin is not None and margin < 0:
+        raise t.err("margin", f"= {margin} must be >= 0 [m]; to drop the pair, set exclude = true")
     exclude = t.boolean("exclude", False)
     if (margin is None) == (not exclude):
         raise t.err("margin", "or exclude = true: give exactly one")

@@ -18,6 +18,9 @@ from contextlib import contextmanager
 
 from ..errors import ConfigError
 
+#: The most local worker processes.
+MAX_WORKERS = 256
+
 
 class InProcess(Executor):
     """Runs each task at once, in this process (``--workers 1``)."""
@@ -54,8 +57,12 @@ def executor(
             yield found
         return
     workers = default_workers() if workers is None else workers
-    if workers < 1:
-        raise ConfigError(f"= {workers} must be at least 1", "--workers")
+    if not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(
+            f"= {workers} must be 1 to {MAX_WORKERS} (this machine has {default_workers()} "
+            "cores; more workers than tasks only wait)",
+            "--workers",
+        )
     if workers == 1:
         yield InProcess(), 1
         return

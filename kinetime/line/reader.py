@@ -10,6 +10,7 @@ robot (base, tool, roles, die areas, districts, limits, pairs, ...) and its plac
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from ..cell.press import TablePress
@@ -18,6 +19,8 @@ from ..cell.toml import Table, load_toml
 from ..errors import ConfigError
 from .model import Line, LineRobot
 
+#: A robot's name: its output folder's (no path separators, no leading dot, printable).
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")
 #: A robot's keys that are the line's, not its cell's.
 ROBOT_KEYS = ("name", "urdf", "trajectory", "unloads", "loads", "offset")
 #: Cell keys a robot of a line may not set: the line says them.
@@ -78,6 +81,9 @@ def parse_line(doc: dict, path: Path) -> Line:
         )
     _check_service(top, presses, robots)
     dirs = top.names("package_dirs") or ()
+    for d in dirs:
+        if not (root / d).is_dir():
+            raise top.err("package_dirs", f"= {d!r}: no such folder {root / d}")
     gap = top.number("min_separation", 0.0)
     if gap < 0:
         raise top.err("min_separation", f"= {gap} must be >= 0 [s]")
@@ -100,8 +106,12 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     name = t.string("name")
     if not name:
         raise t.err("name", "is missing: name every robot")
-    if "/" in name:
-        raise t.err("name", f"= {name!r} may not hold '/' (it separates robot and link)")
+    if not _SAFE_NAME.fullmatch(name):
+        raise t.err(
+            "name",
+            f"= {name!r}: a robot's name is its output folder's: use letters, digits, '-', '_' "
+            "and '.', not starting with '.' (e.g. \"feeder-1\")",
+        )
     urdf = _file(t, "urdf", root, "its URDF")
     trajectory = _file(t, "trajectory", root, "its own cycle's CSV")
     unloads, loads = t.string("unloads"), t.string("loads")

@@ -206,7 +206,9 @@ def line_text(doc: dict) -> str:
                 if rng
                 else "; no phase keeps every robot clear of its upper die"
             )
-            text += f"; worst {' ~ '.join(pr['pair'])} {pr['clearance_minus_margin']:+.4f} m"
+            slack = pr["clearance_minus_margin"]
+            figure = "not measurable" if slack is None else f"{slack:+.4f} m"
+            text += f"; worst {' ~ '.join(p for p in pr['pair'] if p) or '-'} {figure}"
         lines.append(text + f"; served by {', '.join(pr['served_by'])}")
     lines += ["", "Die-area visits [s]"]
     for v in doc["visits"]:

@@ -25,6 +25,7 @@ def view(args: argparse.Namespace) -> int:
     _check_seconds(args.seconds)
     if args.html is not None:
         inputs = [args.urdf, args.retimed, args.original, _cell_path(args)]
+        check_page_path(args.html)
         check_not_an_input(args.html, inputs, "--html")
     return show(view_replay(args), args)
 
@@ -42,6 +43,7 @@ def view_line(args: argparse.Namespace) -> int:
     _check_seconds(args.seconds)
     package_dirs = tuple(args.package_dir or ())
     if args.html is not None:
+        check_page_path(args.html)
         check_not_an_input(args.html, read_line_folder(args.line).inputs, "--html")
     return show(line_replay(args.line, package_dirs), args)
 
@@ -49,6 +51,13 @@ def view_line(args: argparse.Namespace) -> int:
 def _check_seconds(seconds: float | None) -> None:
     if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
         raise ConfigError(f"{seconds} must be a positive number of seconds", "--seconds")
+
+
+def check_page_path(path) -> None:
+    """The standalone page's path must name a file (a missing one is written)."""
+    if path.is_dir():
+        example = path / "replay.html"
+        raise ConfigError(f"= {path} is a folder; give a file, e.g. {example}", "--html")
 
 
 def show(replay, args: argparse.Namespace) -> int:
