@@ -201,6 +201,7 @@ def _add_view(sub) -> None:
     v.add_argument("--tool", help="tool frame")
     v.add_argument("--package-dir", action="append", type=Path, default=[])
     v.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
+    v.add_argument("-v", "--verbose", action="store_true", help="tracebacks of internal errors")
     v.add_argument(
         "--host",
         default="127.0.0.1",

@@ -115,6 +115,11 @@ class OutputFolder:
             raise self._error("is a dangling symbolic link; remove it or choose another --out")
         if final.exists() and not final.is_dir():
             raise self._error("is a file, not a folder; choose another --out")
+        if final.is_dir() and any(final.iterdir()) and not _is_output(final):
+            raise self._error(
+                "exists and is not an output folder of kinetime (no report.json or line.json "
+                "in it), and would be replaced whole; choose a new folder, or empty that one"
+            )
         try:
             self._made = _make_parents(final.parent)
             self._lock()
@@ -202,6 +207,11 @@ class OutputFolder:
                     folder.rmdir()
                 except OSError:
                     break
+
+
+def _is_output(folder: Path) -> bool:
+    """A folder a kinetime run wrote (its report), so one that a new run may replace."""
+    return (folder / "report.json").is_file() or (folder / "line.json").is_file()
 
 
 def _make_parents(folder: Path) -> list[Path]:

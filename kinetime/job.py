@@ -147,10 +147,11 @@ def _is_line(path: Path) -> bool:
 def line_robot_cell(path: Path, name: str | None) -> Cell:
     """One robot's cell from a line file (``--cell line.toml --robot NAME``): its presses,
     settings and the line's period ("auto": the slowest robot's own)."""
+    from .cell.toml import load_toml
     from .line.reader import read_line
     from .line.run import line_period, own_periods
 
-    if not _is_line(path):
+    if "robots" not in load_toml(Path(path), "no such line file; give --cell LINE.toml"):
         raise ConfigError(f"{path} is not a line file (no [[robots]]); drop --robot", "--robot")
     line = read_line(path)
     names = [r.name for r in line.robots]

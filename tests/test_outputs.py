@@ -170,6 +170,7 @@ def mount(tmp_path):
 
 def test_an_output_folder_that_is_a_mount_point_is_filled_in_place(case, mount, capsys):
     out = mount("64m")  # the folder itself cannot be renamed or exchanged (EBUSY)
+    (out / "report.json").write_text("{}")  # an earlier run's outputs
     (out / "stale.txt").write_text("old")
     assert main(["retime", str(case), "--out", str(out), "-q"]) == 0
     assert {p.name for p in out.iterdir()} == NEW
@@ -184,3 +185,16 @@ def test_no_space_left_is_bad_input_and_keeps_the_old_folder(case, mount, tmp_pa
     assert len(err) == 1 and "could not be written (no space left on device)" in err[0], err
     assert {p.name for p in out.iterdir()} == {"plots", "playback.html", "report.json"}
     assert [p.name for p in disk.iterdir()] == ["out"]  # no stage, no lock left
+
+
+def test_a_folder_that_is_not_an_output_is_not_replaced(case, tmp_path, capsys):
+    """--out naming a folder of the user's (no report.json or line.json): exit 2, kept as it
+    was, rather than replaced whole."""
+    home = tmp_path / "home"
+    (home / "sub").mkdir(parents=True)
+    (home / "notes.txt").write_text("mine")
+    assert main(["retime", str(case), "--out", str(home), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not an output folder of kinetime" in err[0], err
+    assert sorted(p.name for p in home.iterdir()) == ["notes.txt", "sub"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["home", "in"]  # no stage, no lock

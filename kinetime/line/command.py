@@ -9,6 +9,7 @@ standard failed somewhere (outputs written and marked), 2 bad input (nothing wri
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from contextlib import ExitStack
 from dataclasses import replace
@@ -50,9 +51,12 @@ def run(args: argparse.Namespace, progress) -> int:
     from .reader import read_line
     from .run import finish_line, submit_line
 
-    if args.period is not None and not args.period > 0:
+    if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
         raise ConfigError(f"= {args.period} must be a positive number of seconds", "--period")
     extra = tuple(getattr(args, "package_dir", None) or ())
+    for folder in extra:
+        if not Path(folder).is_dir():
+            raise ConfigError(f"{folder} is not a folder", "--package-dir")
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
     dirs = out_dirs(args, lines)

@@ -21,6 +21,8 @@ from .model import Line, LineRobot
 
 #: A robot's name: its output folder's (no path separators, no leading dot, printable).
 _SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")
+#: Names of the line's own outputs, which no robot's folder may take.
+RESERVED = ("line.json", "line.txt", "plots")
 #: A robot's keys that are the line's, not its cell's.
 ROBOT_KEYS = ("name", "urdf", "trajectory", "unloads", "loads", "offset")
 #: Cell keys a robot of a line may not set: the line says them.
@@ -106,6 +108,8 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     name = t.string("name")
     if not name:
         raise t.err("name", "is missing: name every robot")
+    if name in RESERVED:
+        raise t.err("name", f"= {name!r} is a file of the line's outputs; name the robot otherwise")
     if not _SAFE_NAME.fullmatch(name):
         raise t.err(
             "name",
@@ -115,6 +119,9 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     urdf = _file(t, "urdf", root, "its URDF")
     trajectory = _file(t, "trajectory", root, "its own cycle's CSV")
     unloads, loads = t.string("unloads"), t.string("loads")
+    for key, press in (("unloads", unloads), ("loads", loads)):
+        if press is not None and not press.strip():
+            raise t.err(key, f"= {press!r} names no press; name one, or leave the key out")
     if unloads is None and loads is None:
         raise t.err("unloads", "and loads are both missing: name the press(es) the robot serves")
     if unloads is not None and unloads == loads:

@@ -8,6 +8,7 @@ worker runs.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor
@@ -92,6 +93,8 @@ def line_period(line: Line, periods: dict[str, float], period: float | None = No
     if chosen is None:
         return max(periods.values())
     slowest = max(periods, key=periods.get)
+    if not math.isfinite(chosen) or chosen <= 0:
+        raise TimingError(f"period = {chosen} must be a positive number of seconds", str(line.path))
     if chosen < periods[slowest] * (1 - 1e-12):
         raise TimingError(
             f"line period {chosen:.6g} s is shorter than the own period of robot {slowest!r}, "
@@ -104,6 +107,18 @@ def line_period(line: Line, periods: dict[str, float], period: float | None = No
 
 #: A robot whose own period is within this fraction of the line's keeps its trajectory.
 SAME_PERIOD = 1e-9
+
+
+#: Endings of the files an error may name (else its source is a key or an option).
+_FILES = (".toml", ".csv", ".urdf", ".yaml", ".yml", ".json", ".stl", ".obj", ".dae")
+
+
+def _a_key(source: str | None) -> bool:
+    """An error's source is a key (``die_areas``, ``pairs[1].b``) or an option (``--redundant``),
+    not a file."""
+    if not source or source == "trajectory":
+        return False
+    return "/" not in source and not source.lower().endswith(_FILES)
 
 
 def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
@@ -132,8 +147,8 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
             cell = replace(cell, tune=False, districts=keep)
         result = retime(trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs)
     except KinetimeError as exc:
-        if exc.source and exc.source.startswith("--"):  # an option's name: the robot's key
-            exc.source = f"{line.path}: robot {name!r}, {exc.source[2:]}"
+        if _a_key(exc.source):  # a key or an option's name: the robot's key in the line file
+            exc.source = f"{line.path}: robot {name!r}, {(exc.source or '').lstrip('-')}"
             exc.args = (f"{exc.source}: {exc.message}",)
         raise exc.naming(str(robot.trajectory)) from None
     # the die areas matched to the presses by their dies' places, not by order

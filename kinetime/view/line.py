@@ -84,6 +84,11 @@ def read_line_folder(folder: Path) -> LineFolder:
         ) from None
     if not (np.isfinite(period) and period > 0):
         raise ConfigError(f"period.line = {period} is not a positive number of seconds", src)
+    numbers = {f"phases.{k}": v for k, v in phases.items()}
+    numbers.update({f"robots.{k}.offset": o for k, (_, o) in robots.items()})
+    for key, value in numbers.items():
+        if not np.isfinite(value):
+            raise ConfigError(f"{key} = {value} is not a finite number; {_RERUN}", src)
     line = line if line.is_absolute() else folder / line
     if not line.is_file():
         raise ConfigError(
