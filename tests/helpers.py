@@ -74,3 +74,21 @@ def write_case(folder: Path, traj: Trajectory, cell: str) -> Path:
     write_trajectory(path, traj)
     (folder / "cell.toml").write_text(cell)
     return path
+
+
+def feeder5_problem():
+    """The shipped feeder5 example prepared (its cell, trajectory, robot and roles), and its
+    cell."""
+    from kinetime.cell import read_cell
+    from kinetime.problem import prepare
+    from kinetime.resolve import resolve_limits
+    from kinetime.robot.model import Robot
+    from kinetime.robot.roles import resolve_roles
+    from kinetime.trajectory import read_trajectory
+
+    example = ROOT / "examples" / "feeder5"
+    cell = read_cell(example / "cell.toml")
+    traj = read_trajectory(example / "traj.csv")
+    robot = Robot(ROOT / "robots" / "feeder5.urdf")
+    roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task, traj.values)
+    return prepare(traj, cell, robot, roles, resolve_limits(cell, None)), cell

@@ -3,26 +3,17 @@ search's verdict and the final run solve the chosen parameters' output grid alik
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, feeder5_problem
 
-from kinetime.cell import read_cell
-from kinetime.problem import KEPT_SOLVES, prepare
-from kinetime.resolve import resolve_limits
-from kinetime.robot.model import Robot
-from kinetime.robot.roles import resolve_roles
+from kinetime.problem import KEPT_SOLVES
 from kinetime.spline import uniform_grid
-from kinetime.trajectory import read_trajectory
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 
 
 @pytest.fixture(scope="module")
 def problem():
-    cell = read_cell(EXAMPLE / "cell.toml")
-    traj = read_trajectory(EXAMPLE / "traj.csv")
-    robot = Robot(ROOT / "robots" / "feeder5.urdf")
-    roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task, traj.values)
-    return prepare(traj, cell, robot, roles, resolve_limits(cell, None))
+    return feeder5_problem()[0]
 
 
 def test_a_repeated_solve_is_the_same_result_and_another_input_is_solved(problem):

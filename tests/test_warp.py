@@ -5,30 +5,20 @@ import pickle
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, feeder5_problem
 
 from kinetime.allocation import ALLOCATIONS
 from kinetime.allocation.scoring import whole_score
 from kinetime.allocation.search import search
 from kinetime.allocation.warp import WarpCost, WarpShape, optimise_district
-from kinetime.cell import read_cell
 from kinetime.pipeline import retime
-from kinetime.problem import prepare
-from kinetime.resolve import resolve_limits
-from kinetime.robot.model import Robot
-from kinetime.robot.roles import resolve_roles
-from kinetime.trajectory import read_trajectory
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 
 
 @pytest.fixture(scope="module")
 def problem():
-    cell = read_cell(EXAMPLE / "cell.toml")
-    traj = read_trajectory(EXAMPLE / "traj.csv")
-    robot = Robot(ROOT / "robots" / "feeder5.urdf")
-    roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task, traj.values)
-    return prepare(traj, cell, robot, roles, resolve_limits(cell, None)), cell
+    return feeder5_problem()
 
 
 @pytest.mark.parametrize("coefficients", [(), (0.3, -0.5, 0.2)])
