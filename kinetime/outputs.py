@@ -13,6 +13,9 @@ from .report import report_dict, report_json, report_text
 from .result import RetimeResult
 from .trajectory import format_csv
 
+#: Figures drawn (name -> PNG content), or a call that waits for them.
+Figures = dict[str, bytes] | Callable[[], dict[str, bytes]]
+
 
 def write_outputs(
     result: RetimeResult,
@@ -21,11 +24,12 @@ def write_outputs(
     *,
     plots: bool = True,
     html: bool = False,
+    figures: Figures | None = None,
 ) -> str:
     """Write retimed.csv, report.json, report.txt (and plots/, playback.html) and publish the
-    folder; return the report's text."""
+    folder; return the report's text. ``figures``: as :func:`write_result` takes them."""
     with writing(folder):
-        text = write_result(result, folder.stage, progress, plots=plots, html=html)
+        text = write_result(result, folder.stage, progress, plots=plots, html=html, figures=figures)
     folder.publish()
     return text
 
@@ -50,10 +54,12 @@ def write_result(
     *,
     plots: bool = True,
     html: bool = False,
-    figures: dict[str, bytes] | None = None,
+    figures: Figures | None = None,
 ) -> str:
     """Write one retime's files into the folder ``stage``; return the report's text.
-    ``figures``: the figures already drawn (name -> PNG content, e.g. by a line's worker)."""
+    ``figures``: the figures already drawn (name -> PNG content, e.g. by a line's worker), or
+    a call that waits for them (:class:`~kinetime.figure_workers.FigureWorker`), made once the
+    text files are written; default: drawn here."""
     doc = report_dict(result)
     text = report_text(doc)
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
@@ -62,7 +68,11 @@ def write_result(
     if plots:
         from .plots import draw_plots, write_pngs
 
-        files = write_pngs(figures if figures is not None else draw_plots(result), stage / "plots")
+        if figures is None:
+            drawn = draw_plots(result)
+        else:
+            drawn = figures() if callable(figures) else figures
+        files = write_pngs(drawn, stage / "plots")
         progress(f"drew {len(files)} figures")
     if html:
         from .view.replay import replay_of_result, standalone_html

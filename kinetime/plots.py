@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import struct
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,47 @@ def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
 
 def draw_plots(result: RetimeResult) -> dict[str, bytes]:
     """Every figure as PNG content, by file name ("task.png", "joints.png", ...)."""
+    return {spec.name: render(spec) for spec in figure_specs(result)}
+
+
+@dataclass(frozen=True)
+class MotionSpec:
+    """What a motion figure shows, in plain arrays (picklable: a worker process draws it).
+
+    Attributes:
+        name: its file name.
+        title: the title's text, wrapped.
+        width: its width [in].
+        labels: each column's label (name and unit); units: each column's unit.
+        t_orig, t_new: the original's and the retimed curve's times [s], shape (m,).
+        before, after: per row (displacement .. jerk), shape (m, n_columns).
+        shaded: the retimed die areas (start, end) [s].
+        t_end: every panel's time range [s].
+    """
+
+    name: str
+    title: str
+    width: float
+    labels: list[str]
+    units: list[str]
+    t_orig: np.ndarray
+    t_new: np.ndarray
+    before: list[np.ndarray]
+    after: list[np.ndarray]
+    shaded: list[tuple[float, float]]
+    t_end: float
+
+
+@dataclass(frozen=True)
+class InterferenceSpec:
+    """The interference diagram's data: per upper die, "time", "underside", "robot_top"."""
+
+    name: str
+    dies: list[tuple[str, dict]]
+
+
+def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
+    """What every figure of ``result`` shows (numpy only: no matplotlib here)."""
     units = result.units
     roles = result.roles
     groups = []
@@ -53,13 +95,20 @@ def draw_plots(result: RetimeResult) -> dict[str, bytes]:
         if roles.redundant:
             groups.append(("redundant", list(roles.redundant), result.channels))
         groups.append(("joints", list(roles.solved), result.joints))
-    drawn = {}
-    for tag, names, group in groups:
-        drawn[f"{tag}.png"] = _png(_motion_figure(result, group, names, units, tag))
+    specs: list[MotionSpec | InterferenceSpec] = [
+        _motion_spec(result, group, names, units, tag) for tag, names, group in groups
+    ]
     inter = result.collision.interference if result.collision is not None else None
     if inter:
-        drawn["interference.png"] = _png(_interference_figure(inter))
-    return drawn
+        specs.append(InterferenceSpec("interference.png", list(inter.items())))
+    return specs
+
+
+def render(spec: MotionSpec | InterferenceSpec) -> bytes:
+    """One figure as PNG content."""
+    if isinstance(spec, MotionSpec):
+        return _png(_draw_motion(spec))
+    return _png(_interference_figure(spec.dies))
 
 
 #: Colours of the original and the retimed curves, and of the shaded die areas.
@@ -119,10 +168,12 @@ def _window_times(result: RetimeResult) -> tuple[list, list]:
 
 
 def _motion_figure(result, group, names, units, tag):
-    """Displacement .. jerk (rows) of each name (columns), original and retimed, in one
-    :class:`~kinetime.panels.PanelGrid`."""
-    from .panels import PanelGrid, value_range
+    """The motion figure of ``names`` of ``group`` (a matplotlib Figure)."""
+    return _draw_motion(_motion_spec(result, group, names, units, tag))
 
+
+def _motion_spec(result, group, names, units, tag) -> MotionSpec:
+    """Displacement .. jerk (rows) of each name (columns), original and retimed."""
     t = result.timing
     first_enter = t.die_areas[0].enter
     span_orig = t.robot_period + first_enter * t.dt
@@ -130,36 +181,56 @@ def _motion_figure(result, group, names, units, tag):
     t_orig = np.linspace(0, span_orig, 900)
     t_new = np.linspace(0, span_new, 900)
     cols = [group.names.index(n) for n in names]
-    before = [group.before(t_orig, order)[:, cols] for _, order, _ in ROWS]
-    after = [group.after(t_new, order)[:, cols] for _, order, _ in ROWS]
+    unit = [units.get(n, "") for n in names]
+    width = 3.6 * len(names) + 1
+    _, new_w = _window_times(result)
+    return MotionSpec(
+        name=f"{tag}.png",
+        title=_wrapped(_motion_title(tag, t), width),
+        width=width,
+        labels=[f"{n} [{u}]" if u else n for n, u in zip(names, unit, strict=True)],
+        units=unit,
+        t_orig=t_orig,
+        t_new=t_new,
+        before=[group.before(t_orig, order)[:, cols] for _, order, _ in ROWS],
+        after=[group.after(t_new, order)[:, cols] for _, order, _ in ROWS],
+        shaded=[(a + s, b + s) for a, b in new_w for s in (0.0, t.line_period)],
+        t_end=max(span_orig, span_new),
+    )
+
+
+def _draw_motion(spec: MotionSpec):
+    """A motion figure: one :class:`~kinetime.panels.PanelGrid`, rows displacement .. jerk."""
+    from .panels import PanelGrid, value_range
+
+    before, after, n_cols = spec.before, spec.after, len(spec.labels)
     ranges = [
-        [value_range(np.concatenate([b[:, c], a[:, c]])) for c in range(len(cols))]
+        [value_range(np.concatenate([b[:, c], a[:, c]])) for c in range(n_cols)]
         for b, a in zip(before, after, strict=True)
     ]
-    width = 3.6 * len(names) + 1
-    fig = _figure(width, 9)
-    left = MARGIN_LEFT / width  # room for the value ticks and the row names [in]
-    title = _wrapped(_motion_title(tag, t), width)
-    top = 0.94 - 0.03 * (title.count("\n") + 1)  # below the title's lines
+    fig = _figure(spec.width, 9)
+    left = MARGIN_LEFT / spec.width  # room for the value ticks and the row names [in]
+    top = 0.94 - 0.03 * (spec.title.count("\n") + 1)  # below the title's lines
     axes = fig.add_axes((left, 0.06, 0.98 - left, top - 0.06))
-    grid = PanelGrid(axes, ranges, max(span_orig, span_new))
-    _, new_w = _window_times(result)
-    grid.frame([(a + s, b + s) for a, b in new_w for s in (0.0, t.line_period)], SHADE)
-    every = [(r, c) for r in range(len(ROWS)) for c in range(len(cols))]
+    grid = PanelGrid(axes, ranges, spec.t_end)
+    grid.frame(spec.shaded, SHADE)
+    every = [(r, c) for r in range(len(ROWS)) for c in range(n_cols)]
     grid.plot(
-        [(r, c, t_orig, before[r][:, c]) for r, c in every],
+        [(r, c, spec.t_orig, before[r][:, c]) for r, c in every],
         color=ORIGINAL,
         lw=1.0,
         label="original",
     )
     grid.plot(
-        [(r, c, t_new, after[r][:, c]) for r, c in every], color=RETIMED, lw=1.0, label="retimed"
+        [(r, c, spec.t_new, after[r][:, c]) for r, c in every],
+        color=RETIMED,
+        lw=1.0,
+        label="retimed",
     )
-    unit = [units.get(n, "") for n in names]
     grid.label(
-        [f"{n} [{u}]" if u else n for n, u in zip(names, unit, strict=True)],
+        spec.labels,
         [label for label, _, _ in ROWS],
-        [[f"{u}{suffix}" for u in unit] for _, _, suffix in ROWS],
+        [[f"{u}{suffix}" for u in spec.units] for _, _, suffix in ROWS],
     )
     grid.ax.legend(
         loc="lower left",
@@ -167,7 +238,7 @@ def _motion_figure(result, group, names, units, tag):
         bbox_transform=grid.ax.transData,
         fontsize=7,
     )
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(spec.title, fontsize=10)
     return fig
 
 
@@ -194,11 +265,10 @@ def _wrapped(text: str, width: float) -> str:
     return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
 
 
-def _interference_figure(inter):
+def _interference_figure(items: list[tuple[str, dict]]):
     """Each upper die's underside and the highest robot point under it (one row a die)."""
     from .panels import PanelGrid, value_range
 
-    items = list(inter.items())
     t_end = max(float(d["time"][-1]) for _, d in items)
     ranges = [[value_range(np.concatenate([d["underside"], d["robot_top"]]))] for _, d in items]
     fig = _figure(10, 3.2 * len(items))

@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import forking
 from ..errors import IKError, TimingError
 from ..limits import still as still_channels
 from ..problem import Problem
@@ -164,12 +165,30 @@ def search(
     start = time.perf_counter()
     base = problem.timing(given)  # the districts, their extra time, the given parameters
     scorer = _Scorer(problem, dt_out)
-    per_district, windows = [], []
-    for k, d in enumerate(base.districts):
-        win = Window(problem, d, largest_ignore(problem, base, k))
-        windows.append(win)
-        per_district.append((d.params, _finalists(win, d.params, scorer, dt_out, warp)))
-    given_f2 = whole_score(problem, tuple(g for g, _ in per_district), dt_out)
+    districts = base.districts
+    windows = [
+        Window(problem, d, largest_ignore(problem, base, k)) for k, d in enumerate(districts)
+    ]
+    given_params = tuple(d.params for d in districts)
+
+    def lane(ks: list[int], with_given: bool):
+        """The finalists of districts ``ks`` (and the given parameters' f2 score), with what
+        this lane's scorer counted."""
+        before = dict(scorer.counts)
+        found = {k: _finalists(windows[k], districts[k].params, scorer, dt_out, warp) for k in ks}
+        given_f2 = whole_score(problem, given_params, dt_out) if with_given else None
+        return found, given_f2, {c: scorer.counts[c] - before[c] for c in before}
+
+    # two lanes of about equal work (a window's work grows with its samples): the second runs in
+    # a forked process where one can (kinetime.forking), with the same results either way
+    counted = dict(scorer.counts)
+    mine, theirs = _lanes([len(w.idx) for w in windows])
+    other = forking.fork_call(lambda: lane(theirs, with_given=True))
+    found, _, mine_counted = lane(mine, with_given=False)
+    found_other, given_f2, theirs_counted = other()
+    found.update(found_other)
+    scorer.counts = {c: counted[c] + mine_counted[c] + theirs_counted[c] for c in counted}
+    per_district = [(d.params, found[k]) for k, d in enumerate(districts)]
     choice = _choose(per_district, windows, scorer, given_f2, start)
     if not warp:
         return choice
@@ -181,6 +200,18 @@ def search(
         choice,
         without_warp=lambda: _choose(normal, windows, scorer, given_f2, time.perf_counter()),
     )
+
+
+def _lanes(work: list[int]) -> tuple[list[int], list[int]]:
+    """Districts in two lanes of about equal total ``work``: the largest first, each to the
+    lane with less so far. Returns (this process's, the other's)."""
+    lanes: tuple[list[int], list[int]] = ([], [])
+    loads = [0, 0]
+    for k in sorted(range(len(work)), key=lambda k: -work[k]):
+        lane = 0 if loads[0] <= loads[1] else 1
+        lanes[lane].append(k)
+        loads[lane] += work[k]
+    return lanes[0], sorted(lanes[1])
 
 
 def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:

@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
+from .. import forking
 from ..errors import ConfigError
 
 #: The most local worker processes.
@@ -63,12 +64,16 @@ def executor(
             "cores; more workers than tasks only wait)",
             "--workers",
         )
-    if workers == 1:
+    if workers == 1:  # one process: no retime forks a helper process either
+        forking.disable()
         yield InProcess(), 1
         return
-    # fork: the workers start with kinetime, Pinocchio and FCL already imported
+    # fork: the workers start with kinetime, Pinocchio and FCL already imported; each worker
+    # retimes in its own process alone (the pool shares out the cores)
     context = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=forking.disable
+    ) as pool:
         yield pool, workers
 
 

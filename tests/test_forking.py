@@ -1,0 +1,135 @@
+"""Work in a forked process (kinetime.forking): results and errors come back, a lost worker is
+said, and the two users (the search's second lane, the figure worker) give exactly what the
+same work gives in this process."""
+
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+from helpers import ROOT, feeder5_problem
+
+from kinetime import forking
+
+
+@pytest.fixture
+def forks():
+    """Forking as on a command's run: needs Linux, two cores and no other thread here."""
+    if not forking.available():
+        why = "other threads in this process" if threading.active_count() > 1 else "one core"
+        pytest.skip(f"no fork here ({why})")
+
+
+@pytest.fixture
+def serial(monkeypatch):
+    monkeypatch.setattr(forking, "_enabled", False)
+
+
+def test_a_forked_call_sees_this_process_memory_and_sends_its_result_back(forks):
+    data = np.arange(1_000_000, dtype=float)  # not sent: the child has it by fork
+    wait = forking.fork_call(lambda: (os.getpid(), float(data.sum()), data[::250_000] * 2))
+    pid, total, part = wait()
+    assert pid != os.getpid()
+    assert total == 499999500000.0
+    assert np.array_equal(part, [0.0, 500000.0, 1000000.0, 1500000.0])
+
+
+def test_a_child_error_is_raised_here_with_its_type_and_message(forks):
+    def fails():
+        raise ValueError("no such district")
+
+    with pytest.raises(ValueError, match="no such district"):
+        forking.fork_call(fails)()
+
+
+class _NeedsTwo(Exception):
+    def __init__(self, a, b):
+        super().__init__(f"{a} and {b}")
+
+
+def test_an_error_that_cannot_be_rebuilt_comes_back_as_its_text(forks):
+    def fails():
+        raise _NeedsTwo("x", "y")
+
+    with pytest.raises(RuntimeError, match="x and y"):
+        forking.fork_call(fails)()
+
+
+def test_without_fork_the_call_runs_here_when_waited_for(serial):
+    ran = []
+    wait = forking.fork_call(lambda: ran.append(os.getpid()) or 7)
+    assert ran == []  # not yet: it runs when its result is asked for
+    assert wait() == 7 and ran == [os.getpid()]
+
+
+def test_a_worker_runs_calls_in_order_and_a_killed_one_is_said(forks):
+    with forking.Worker() as worker:
+        worker.submit(divmod, 17, 5)
+        worker.submit(os.getpid)
+        assert worker.receive() == (3, 2)
+        assert worker.receive() == worker.pid != os.getpid()
+        os.kill(worker.pid, signal.SIGKILL)
+        os.waitpid(worker.pid, 0)
+        with pytest.raises(forking.WorkerLost, match=str(worker.pid)):
+            worker.receive()
+
+
+def test_a_line_worker_does_not_fork(monkeypatch):
+    monkeypatch.setattr(forking, "_enabled", True)
+    forking.disable()
+    assert not forking.available()
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return feeder5_problem()
+
+
+def test_the_search_chooses_the_same_with_its_second_lane_forked_or_not(problem, monkeypatch):
+    """The example's two districts: the smaller district and the given parameters' f2 score run
+    in the forked lane; the choice, its scores and the counts are those of one process."""
+    from kinetime.allocation.search import _lanes, search
+
+    prob, cell = problem
+    dt = prob.trajectory.dt
+    if not forking.available():
+        pytest.skip("no fork here")
+    forked = search(prob, list(cell.districts), dt)
+    monkeypatch.setattr(forking, "_enabled", False)
+    alone = search(prob, list(cell.districts), dt)
+    assert forked.params == alone.params
+    a, b = forked.report, alone.report
+    assert (a.candidates, a.candidates_with_ik, a.candidates_judged) == (
+        b.candidates,
+        b.candidates_with_ik,
+        b.candidates_judged,
+    ) == (52, 8, 1)
+    assert a.f2_score_given == b.f2_score_given and a.f2_score_chosen == b.f2_score_chosen
+    assert [r.f2_change_chosen for r in a.districts] == [r.f2_change_chosen for r in b.districts]
+    # the districts have 460 and 1076 intervals: the larger stays here
+    assert _lanes([460, 1076]) == ([1], [0])
+    assert _lanes([5, 4, 3, 2]) == ([0, 3], [1, 2])
+
+
+def test_the_figure_worker_draws_what_this_process_draws(forks):
+    from kinetime.cell import read_cell
+    from kinetime.figure_workers import FigureWorker
+    from kinetime.pipeline import retime
+    from kinetime.plots import draw_plots
+    from kinetime.trajectory import read_trajectory
+
+    example = ROOT / "examples" / "feeder5"
+    with FigureWorker() as figures:
+        assert figures.worker is not None
+        result = retime(
+            read_trajectory(example / "traj.csv"),
+            read_cell(example / "cell.toml"),
+            robot=ROOT / "robots" / "feeder5.urdf",
+        )
+        drawn = figures.draw(result)()
+        here = draw_plots(result)
+        assert drawn == here  # byte for byte
+        os.kill(figures.worker.pid, signal.SIGKILL)  # lost: the figures are drawn here instead
+        os.waitpid(figures.worker.pid, 0)
+        assert figures.draw(result)() == here
