@@ -5,9 +5,10 @@ both alike.
 Run: python benchmarks/before_after.py OLD_TREE [NEW_TREE] [--runs 5] [--example press7]
 [-- extra retime args]
 (each tree a checkout holding ``kinetime/``; NEW_TREE defaults to this one). Prints, per tree,
-the median and best ``timing.total``, the median of every stage, the whole command's wall time,
-its CPU time (user + system: less sensitive to load than wall time), peak memory, and the
-figures' time (``write_plots``; matplotlib's import apart).
+the median and best ``timing.total``, the median of every stage, the whole command's wall time
+and what of it is outside the compute (the interpreter's start, imports, outputs and figures),
+its CPU time (user + system, forked processes included: less sensitive to load than wall time)
+and peak memory (the main process's, and the largest forked process's).
 """
 
 from __future__ import annotations
@@ -25,23 +26,12 @@ from pathlib import Path
 from _common import ROOT
 
 PROBE = """
-import resource, sys, time
-import kinetime.plots
-draw, seconds = kinetime.plots.write_plots, [0.0, 0.0]
-
-def timed(*args, **kwargs):  # matplotlib's import, then the figures
-    start = time.perf_counter()
-    import matplotlib.backends.backend_agg, matplotlib.figure
-    seconds[0] = time.perf_counter() - start
-    out = draw(*args, **kwargs)
-    seconds[1] = time.perf_counter() - start - seconds[0]
-    return out
-
-kinetime.plots.write_plots = timed
+import resource, sys
 from kinetime.cli import main
 code = main(sys.argv[1:])
-r = resource.getrusage(resource.RUSAGE_SELF)
-print("probe", r.ru_maxrss, r.ru_utime + r.ru_stime, *seconds, file=sys.stderr)
+me, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+cpu = me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+print("probe", me.ru_maxrss, kids.ru_maxrss, cpu, file=sys.stderr)
 sys.exit(code)
 """
 
@@ -59,15 +49,14 @@ def run(tree: Path, out: Path, extra: list[str], example: str = "feeder5") -> di
         text=True,
     )
     wall = time.perf_counter() - start
-    rss_kb, cpu, mpl, figures = proc.stderr.split("probe")[-1].split()[:4]
+    rss_kb, worker_rss_kb, cpu = proc.stderr.split("probe")[-1].split()[:3]
     doc = json.loads((out / "report.json").read_text())
     return {
         "wall": wall,
         "cpu": float(cpu),
         "rss": int(rss_kb) / 1024,
+        "worker_rss": int(worker_rss_kb) / 1024,
         "timing": doc["timing"],
-        "figures": float(figures),
-        "mpl": float(mpl),
     }
 
 
@@ -75,13 +64,14 @@ def summary(rows: list[dict]) -> str:
     med = statistics.median
     total = [r["timing"]["total"] for r in rows]
     stages = {k: med(r["timing"].get(k, 0.0) for r in rows) for k in rows[0]["timing"]}
-    figures = med(r["figures"] for r in rows)
+    outside = med(r["wall"] - r["timing"]["total"] for r in rows)
     return (
         f"timing.total median {med(total):.3f} s (best {min(total):.3f}); whole command wall "
-        f"median {med(r['wall'] for r in rows):.2f} s (best {min(r['wall'] for r in rows):.2f}),"
-        f" CPU median {med(r['cpu'] for r in rows):.2f} s; peak RSS "
-        f"{max(r['rss'] for r in rows):.0f} MB; figures median {figures:.3f} s (+ matplotlib's "
-        f"import {med(r['mpl'] for r in rows):.3f} s)\n    stage medians: "
+        f"median {med(r['wall'] for r in rows):.2f} s (best {min(r['wall'] for r in rows):.2f};"
+        f" outside the compute: start, imports, outputs and figures {outside:.2f} s), CPU "
+        f"(with forked processes) median {med(r['cpu'] for r in rows):.2f} s; peak RSS "
+        f"{max(r['rss'] for r in rows):.0f} MB (a forked process "
+        f"{max(r['worker_rss'] for r in rows):.0f} MB)\n    stage medians: "
         + ", ".join(f"{k} {v:.3f}" for k, v in stages.items())
     )
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 from ..errors import TimingError
 from ..problem import Problem
@@ -122,11 +122,11 @@ class Window:
             spline = make_interp_spline(t[~drop], self.values[~drop], k=DEGREE)
             g = np.arange(t[0], t[-1], 2 * (dt_out or self.dt))  # every other output sample
             q = self.problem.solve_joints(spline(g), g, solver).values
-            joints = make_interp_spline(g, q, k=DEGREE)
-            acc = self._measured(spline, joints, nodes, 2)
-            jerk = self._measured(spline, joints, nodes, 3)
-            jerk_grid = self._measured(spline, joints, grid, 3)
-            at_drop = self._measured(spline, joints, t[drop], 0)
+            measured = self._measured_splines(spline, make_interp_spline(g, q, k=DEGREE))
+            acc = self._measured(measured, nodes, 2)
+            jerk = self._measured(measured, nodes, 3)
+            jerk_grid = self._measured(measured, grid, 3)
+            at_drop = self._measured(measured, t[drop], 0)
         moves = np.zeros(len(self.cols))
         if drop.any():
             moves = np.abs(at_drop - self.values[drop][:, self.cols]).max(axis=0)
@@ -139,12 +139,24 @@ class Window:
             moves,
         )
 
-    def _measured(self, spline, joints, where: np.ndarray, order: int) -> np.ndarray:
-        """Derivative ``order`` of the measured columns at ``where``, the joints' from IK."""
+    def _measured_splines(self, spline: BSpline, joints: BSpline) -> tuple[BSpline, BSpline]:
+        """The measured channels' part of the refit and the measured joints' part of the
+        joints' fit (each evaluated for its measured columns alone)."""
         n_ch = self.problem.n_channels
-        values = spline(where, order)[:, self.cols]
         is_joint = self.cols >= n_ch
-        values[:, is_joint] = joints(where, order)[:, self.cols[is_joint] - n_ch]
+        channels = self.cols[~is_joint]
+        return (
+            BSpline.construct_fast(spline.t, spline.c[:, channels], DEGREE),
+            BSpline.construct_fast(joints.t, joints.c[:, self.cols[is_joint] - n_ch], DEGREE),
+        )
+
+    def _measured(self, splines, where: np.ndarray, order: int) -> np.ndarray:
+        """Derivative ``order`` of the measured columns at ``where``, the joints' from IK."""
+        channels, joints = splines
+        is_joint = self.cols >= self.problem.n_channels
+        values = np.empty((len(where), len(self.cols)))
+        values[:, ~is_joint] = channels(where, order)
+        values[:, is_joint] = joints(where, order)
         return values
 
 
