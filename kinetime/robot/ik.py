@@ -4,8 +4,17 @@ Damped least squares on the joints being solved, the redundant and held joints f
 enforced by clamping; converged when every task residual is at most 1e-9 (m or rad; a 6-D task's
 rotation error is the angle of ``log3(R R_target^T)``). The task form (:mod:`.tasks`) gives the
 errors and their Jacobian rows; the solver never asks which form it holds. Many samples
-are solved together: each iteration makes one pass of Pinocchio calls (Jacobian and tool placement
-per sample) and one batched linear solve. Warm starts keep the solution on the original's branch.
+are solved together: each iteration evaluates the tool poses and Jacobians of all of them at once
+(:meth:`~kinetime.robot.kinematics.Chain.frame_jacobian`; a few samples call Pinocchio one by one,
+which is faster there) and makes one batched linear solve. Warm starts keep the solution on the
+original's branch.
+
+A path without seeds is solved by a continuation along every ``stride``-th sample, each step's
+guess extrapolated from the two before. The steps depend on one another; they are not taken one
+at a time but guessed (a coarser continuation, interpolated) and then checked all at once: every
+step is solved from the guess the steps before it give, and the guesses are kept up to the first
+step whose solution differs from them; from there the guessing starts again. The result is the
+step-by-step continuation's.
 """
 
 from __future__ import annotations
@@ -31,6 +40,24 @@ MAX_STEP = 0.3
 #: A task Jacobian whose smallest singular value is below this times its largest has lost rank
 #: (or so nearly that the joints would race); the examples' cycles stay above 0.04.
 RANK_TOLERANCE = 1e-4
+#: Batches of at least this many samples take the batched kinematics; smaller ones (a
+#: continuation's single steps) call Pinocchio sample by sample, faster for so few (measured:
+#: the two cost the same at about 30 samples on feeder5, 100 on press7).
+BATCHED_FROM = 48
+#: A continuation is first guessed along every this-many-th of its steps (see the module)...
+SPECULATION = 4
+#: ...each of those solved only this far [m or rad] (the guesses need the branch, not digits)...
+GUESS_TOLERANCE = 1e-6
+#: ...and the guesses, then the check, solved in at most this many iterations at once; a step
+#: the check leaves unsolved is solved alone, as the step-by-step continuation solves it.
+SPECULATIVE_ITERATIONS = 8
+#: A continuation step's solution agrees with its guess when no free joint differs by more than
+#: this [m or rad] (the solutions of one root differ by about 1e-12; distinct roots by far more).
+AGREEMENT = 1e-9
+
+
+#: Identity matrices: the base of a robot at the world's origin (4, 4), the damping's (6, 6).
+_NO_BASE, _IDENTITY = np.eye(4), np.eye(6)
 
 
 @dataclass(frozen=True)
@@ -67,6 +94,7 @@ class IKSolver:
         self.free = tuple(free)
         self.free_index = np.array([robot.joint_names.index(n) for n in free], dtype=int)
         self.free_v = np.array([robot.joint(n).iv for n in free], dtype=int)
+        self.free_ids = [int(robot.model.getJointId(n)) for n in free]
         self.lower = robot.lower()[self.free_index]
         self.upper = robot.upper()[self.free_index]
 
@@ -74,33 +102,28 @@ class IKSolver:
         """Tool positions (n, 3) [m], rotations (n, 3, 3) and world-aligned frame Jacobians
         restricted to the free joints (n, 6, n_free), in the world, at joint values (n, n_joints).
         """
+        robot = self.robot
+        n = len(values)
+        if n >= BATCHED_FROM:
+            return robot._chain().frame_jacobian(values, robot.tool_id, self.free_ids, robot.base)
         import pinocchio as pin
 
-        robot = self.robot
-        m, d, fid = robot.model, robot.data, robot.tool_id
-        n = len(values)
-        jac6 = np.empty((n, 6, m.nv))
+        m, d, fid, free = robot.model, robot.data, robot.tool_id, self.free_v
+        jac6 = np.empty((n, 6, len(free)))
         pos = np.empty((n, 3))
         rot = np.empty((n, 3, 3))
         lwa, frames = pin.LOCAL_WORLD_ALIGNED, d.oMf
         # joint values are Pinocchio's configuration unless a continuous joint takes (cos, sin)
         configs = values if m.nq == len(robot.joints) else [robot.q(v) for v in values]
         for i, q in enumerate(configs):
-            jac6[i] = pin.computeFrameJacobian(m, d, q, fid, lwa)
+            jac6[i] = pin.computeFrameJacobian(m, d, q, fid, lwa)[:, free]
             placement = frames[fid]
             pos[i] = placement.translation
             rot[i] = placement.rotation
-        jac6 = jac6[:, :, self.free_v]
-        if not np.array_equal(robot.base, np.eye(4)):  # world-frame task: rotate all by the base
+        if not (robot.base == _NO_BASE).all():  # world-frame task: rotate all by the base
             pos, rot = robot.to_world(pos, rot)
             rb = robot.base[:3, :3]
-            jac6 = np.concatenate(
-                [
-                    np.einsum("ij,njk->nik", rb, jac6[:, :3]),
-                    np.einsum("ij,njk->nik", rb, jac6[:, 3:]),
-                ],
-                axis=1,
-            )
+            jac6 = np.concatenate([rb @ jac6[:, :3], rb @ jac6[:, 3:]], axis=1)
         return pos, rot, jac6
 
     def _evaluate(self, values: np.ndarray, targets: np.ndarray):
@@ -122,29 +145,41 @@ class IKSolver:
             IKError: a sample did not converge; names its time, residual and likely cause.
         """
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
+        values, residual, iterations, stuck, jac = self._newton(targets, seed)
+        if np.any(residual[stuck] > TOLERANCE):
+            worst = int(np.argmax(residual[stuck]))
+            bad = stuck[worst]
+            raise self._failure(bad, values[bad], residual[bad], jac[worst], times)
+        return IKResult(values, residual, iterations)
+
+    def _newton(
+        self,
+        targets: np.ndarray,
+        seed: np.ndarray,
+        iterations_at_most: int = MAX_ITERATIONS,
+        polish: float = POLISH,
+    ):
+        """The iterations of :meth:`solve`, without the verdict: joint values (n, n_joints),
+        residuals (n,), the iterations made, the samples still above ``polish`` after
+        ``iterations_at_most`` (indices, (k,)) and their last Jacobians (k, dim, n_free)."""
         values = np.array(seed, dtype=float, copy=True)
         active = np.arange(len(values))
         residual = np.full(len(values), np.inf)
         iterations = 0
-        for iteration in range(1, MAX_ITERATIONS + 1):
+        for iteration in range(1, iterations_at_most + 1):
             iterations = iteration
             err, jac = self._evaluate(values[active], targets[active])
             res = self.task.residual(err)
             residual[active] = res
-            done = res <= POLISH
+            done = res <= polish
             active, err, jac = active[~done], err[~done], jac[~done]
             if len(active) == 0:
-                break
+                return values, residual, iterations, active, jac
             values[active[:, None], self.free_index] += _dls_step(jac, err)
             values[:, self.free_index] = np.clip(values[:, self.free_index], self.lower, self.upper)
-        else:
-            err, jac = self._evaluate(values[active], targets[active])
-            residual[active] = self.task.residual(err)
-            if np.any(residual[active] > TOLERANCE):
-                worst = int(np.argmax(residual[active]))
-                bad = active[worst]
-                raise self._failure(bad, values[bad], residual[bad], jac[worst], times)
-        return IKResult(values, residual, iterations)
+        err, jac = self._evaluate(values[active], targets[active])
+        residual[active] = self.task.residual(err)
+        return values, residual, iterations, active, jac
 
     def check_rank(self, values: np.ndarray, times: np.ndarray, lost_share: float = 0.0) -> None:
         """Refuse a task the solved joints cannot meet: its Jacobian with respect to them must
@@ -162,14 +197,18 @@ class IKSolver:
         """
         pos, rot, jac6 = self._kinematics(np.atleast_2d(values))
         jac = self.task.jacobian(pos, rot, jac6)
-        sv = np.linalg.svd(jac, compute_uv=False)
-        ratio = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
+        unsure = np.flatnonzero(~_surely_full_rank(jac))  # singular values only there
+        if len(unsure) == 0:
+            return
+        sv = np.linalg.svd(jac[unsure], compute_uv=False)
+        ratio = np.full(len(jac), np.inf)  # the others' are above the tolerance
+        ratio[unsure] = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
         lost = ratio < RANK_TOLERANCE
         if not np.any(lost) or lost.mean() <= lost_share:
             return
         i = int(np.argmin(ratio))
-        rank = int(np.sum(sv[i] >= RANK_TOLERANCE * sv[i, 0]))
-        u = np.linalg.svd(jac[i])[0]
+        u, sv_i, _ = np.linalg.svd(jac[i])
+        rank = int(np.sum(sv_i >= RANK_TOLERANCE * sv_i[0]))
         channel = self.task.channels[int(np.argmax(np.abs(u[:, -1])))]
         first = float(times[np.argmax(lost)])
         raise RobotError(
@@ -202,22 +241,95 @@ class IKSolver:
         n = len(targets)
         coarse = np.arange(0, n, stride)
         seeds = np.array(fixed, dtype=float, copy=True)
-        current = np.array(start, dtype=float)
-        solved = np.empty((len(coarse), len(self.free_index)))
-        for j, i in enumerate(coarse):
-            guess = seeds[i].copy()
-            if j >= 2:
-                guess[self.free_index] = 2 * solved[j - 1] - solved[j - 2]
-            else:
-                guess[self.free_index] = current[self.free_index]
-            guess[self.free_index] = np.clip(guess[self.free_index], self.lower, self.upper)
-            r = self.solve(targets[i : i + 1], guess[None, :], times[i : i + 1])
-            solved[j] = r.values[0, self.free_index]
-            current = r.values[0]
+        solved = self._continuation(targets[coarse], seeds[coarse], start, times[coarse])
         for c in range(len(self.free_index)):
             seeds[:, self.free_index[c]] = np.interp(np.arange(n), coarse, solved[:, c])
         seeds[coarse[:, None], self.free_index] = solved
         return self.solve(targets, seeds, times)
+
+    def _continuation(
+        self, targets: np.ndarray, fixed: np.ndarray, start: np.ndarray, times: np.ndarray
+    ) -> np.ndarray:
+        """The free joints (m, n_free) of a continuation along m samples: sample 0 solved from
+        ``start``, sample 1 from sample 0, sample j from ``2 q[j-1] - q[j-2]`` (clipped to the
+        limits), the non-free joints as ``fixed`` (m, n_joints) gives them.
+
+        The steps are guessed, then checked together (see the module): a round keeps the
+        guesses up to the first step that does not reproduce its guess, and that step's solution
+        (it was solved from kept steps); so every round keeps at least one step, and the result
+        is the step-by-step continuation's.
+
+        Raises:
+            IKError: the first step that does not converge.
+        """
+        m, free = len(targets), self.free_index
+        solved = np.empty((m, len(free)))
+        done, spread = 0, SPECULATION
+        while done < m:
+            guessed = self._guess_steps(targets, fixed, start, solved, done, spread)
+            path = np.concatenate([solved[:done], guessed])
+            seeds = fixed[done:].copy()
+            seeds[:, free] = self._step_guesses(path, start, done)
+            values, residual, *_ = self._newton(targets[done:], seeds, SPECULATIVE_ITERATIONS)
+            agree = (residual <= POLISH) & (
+                np.abs(values[:, free] - guessed).max(axis=1) <= AGREEMENT
+            )
+            kept = int(np.argmin(agree)) if not agree.all() else len(agree)
+            solved[done : done + kept] = values[:kept, free]
+            if kept < len(agree):  # the step-by-step continuation's step, from kept steps
+                i = done + kept
+                if residual[kept] <= POLISH:  # as the step-by-step continuation stopped
+                    solved[i] = values[kept, free]
+                else:  # more iterations, or the step's failure
+                    one = self.solve(targets[i : i + 1], seeds[kept : kept + 1], times[i : i + 1])
+                    solved[i] = one.values[0, free]
+                kept += 1
+                spread = max(1, spread // 2)
+            done += kept
+        return solved
+
+    def _step_guesses(self, path: np.ndarray, start: np.ndarray, first: int) -> np.ndarray:
+        """The continuation's guess of each step from ``first`` on, from the steps before it in
+        ``path`` (m, n_free): shape (m - first, n_free)."""
+        before = np.concatenate(
+            [start[None, self.free_index], path[:1], 2 * path[1:-1] - path[:-2]]
+        )
+        return np.clip(before[first : len(path)], self.lower, self.upper)
+
+    def _guess_steps(
+        self,
+        targets: np.ndarray,
+        fixed: np.ndarray,
+        start: np.ndarray,
+        solved: np.ndarray,
+        done: int,
+        spread: int,
+    ) -> np.ndarray:
+        """Guessed solutions (m - done, n_free) of the continuation's steps from ``done`` on,
+        ``solved[:done]`` kept: a continuation along every ``spread``-th step (and the last),
+        then every step solved from those interpolated. A step that does not converge keeps its
+        last iterate (the check refuses it)."""
+        m, free = len(targets), self.free_index
+        top = np.unique(np.append(np.arange(done, m, spread), m - 1))
+        known_at, known = list(range(max(0, done - 2), done)), list(solved[max(0, done - 2) : done])
+        for i in top:
+            if len(known) >= 2:  # extrapolated from the two steps before, as far as this one
+                (i0, q0), (i1, q1) = zip(known_at[-2:], known[-2:], strict=True)
+                guess = q1 + (q1 - q0) * (i - i1) / (i1 - i0)
+            else:
+                guess = known[-1] if known else start[free]
+            seed = fixed[i].copy()
+            seed[free] = np.clip(guess, self.lower, self.upper)
+            values = self._newton(
+                targets[i : i + 1], seed[None, :], SPECULATIVE_ITERATIONS, GUESS_TOLERANCE
+            )[0]
+            known_at.append(int(i))
+            known.append(values[0, free])
+        at, values = np.array(known_at[-len(top) :]), np.array(known[-len(top) :])
+        seeds = fixed[done:].copy()
+        for c in range(len(free)):
+            seeds[:, free[c]] = np.interp(np.arange(done, m), at, values[:, c])
+        return self._newton(targets[done:], seeds, SPECULATIVE_ITERATIONS)[0][:, free]
 
     def _failure(self, i, values, residual, jac, times) -> IKError:
         """The error for sample ``i``: its joint values (n_joints,), residual and Jacobian
@@ -247,15 +359,30 @@ class IKSolver:
         )
 
 
+def _surely_full_rank(jac: np.ndarray) -> np.ndarray:
+    """Which Jacobians (n, dim, n_free) keep a ratio of extreme singular values of at least
+    RANK_TOLERANCE, by a bound that needs no SVD (shape (n,); False: maybe not).
+
+    The squared ratio is at least det(G) / trace(G)^dim (G = J J^T, whose eigenvalues are the
+    squared singular values: det(G) <= s_min^2 s_max^(2 dim - 2), trace(G) >= s_max^2). The
+    bound must clear twice the squared tolerance, far more than det's rounding there (about
+    1e-8 relative) needs.
+    """
+    gram = jac @ jac.transpose(0, 2, 1)
+    with np.errstate(all="ignore"):
+        bound = np.linalg.det(gram) / np.trace(gram, axis1=1, axis2=2) ** jac.shape[1]
+    return bound >= 2 * RANK_TOLERANCE**2
+
+
 def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
     """Damped least-squares steps dq = -J^T (J J^T + l^2 I)^-1 e, batched, clipped to MAX_STEP."""
-    n, dim, _ = jac.shape
+    dim = jac.shape[1]
     scale = np.abs(jac).max(axis=(1, 2))[:, None, None] + 1e-12
-    jjt = jac @ jac.transpose(0, 2, 1) + (DAMPING * scale) ** 2 * np.eye(dim)
+    jjt = jac @ jac.transpose(0, 2, 1) + (DAMPING * scale) ** 2 * _IDENTITY[:dim, :dim]
     try:
-        weights = np.linalg.solve(jjt, err[:, :, None])[:, :, 0]
+        weights = np.linalg.solve(jjt, err[:, :, None])
     except np.linalg.LinAlgError:  # an exactly singular Jacobian: least squares instead
-        weights = np.einsum("nij,nj->ni", np.linalg.pinv(jjt), err)
-    step = -np.einsum("nji,nj->ni", jac, weights)
+        weights = np.linalg.pinv(jjt) @ err[:, :, None]
+    step = -(jac.transpose(0, 2, 1) @ weights)[:, :, 0]
     big = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))
