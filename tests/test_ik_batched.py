@@ -155,6 +155,25 @@ def test_continuation_fails_where_the_step_by_step_one_fails():
     assert got.value.cause == expected.value.cause
 
 
+def test_seeds_interpolate_through_the_steps():
+    """The seeds' curve passes through the continuation's steps, follows a straight line exactly
+    and a smooth one closer than straight lines (here a sine, known at uneven indices), and
+    holds the end values outside."""
+    at = np.array([0, 32, 64, 96, 128, 150])
+    x = np.arange(-5, 160)
+    line = np.column_stack([0.3 * at - 1.0, -0.02 * at])
+    got = ik._interpolated(at, line, x)
+    inside = (x >= 0) & (x <= 150)
+    assert np.abs(got[inside] - np.column_stack([0.3 * x - 1.0, -0.02 * x])[inside]).max() < 1e-12
+    assert np.array_equal(got[x < 0], np.repeat(line[:1], 5, axis=0))
+    assert np.array_equal(got[x > 150], np.repeat(line[-1:], 9, axis=0))
+    assert np.abs(ik._interpolated(at, line, at) - line).max() < 1e-15
+    wave = np.sin(at / 30.0)[:, None]
+    cubic = np.abs(ik._interpolated(at, wave, x[inside])[:, 0] - np.sin(x[inside] / 30.0)).max()
+    linear = np.abs(np.interp(x[inside], at, wave[:, 0]) - np.sin(x[inside] / 30.0)).max()
+    assert cubic < 0.5 * linear
+
+
 def test_rank_screen_passes_only_full_rank_jacobians():
     """The screen that spares the SVD never passes a Jacobian whose singular values' ratio is
     below the tolerance, for ratios spread across it (1e-6 to 1e-2) and square sizes 1 to 6;

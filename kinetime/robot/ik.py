@@ -242,8 +242,7 @@ class IKSolver:
         coarse = np.arange(0, n, stride)
         seeds = np.array(fixed, dtype=float, copy=True)
         solved = self._continuation(targets[coarse], seeds[coarse], start, times[coarse])
-        for c in range(len(self.free_index)):
-            seeds[:, self.free_index[c]] = np.interp(np.arange(n), coarse, solved[:, c])
+        seeds[:, self.free_index] = _interpolated(coarse, solved, np.arange(n))
         seeds[coarse[:, None], self.free_index] = solved
         return self.solve(targets, seeds, times)
 
@@ -320,16 +319,27 @@ class IKSolver:
                 guess = known[-1] if known else start[free]
             seed = fixed[i].copy()
             seed[free] = np.clip(guess, self.lower, self.upper)
-            values = self._newton(
-                targets[i : i + 1], seed[None, :], SPECULATIVE_ITERATIONS, GUESS_TOLERANCE
-            )[0]
             known_at.append(int(i))
-            known.append(values[0, free])
+            known.append(self._guess_one(targets[i], seed))
         at, values = np.array(known_at[-len(top) :]), np.array(known[-len(top) :])
         seeds = fixed[done:].copy()
-        for c in range(len(free)):
-            seeds[:, free[c]] = np.interp(np.arange(done, m), at, values[:, c])
+        seeds[:, free] = _interpolated(at, values, np.arange(done, m))
         return self._newton(targets[done:], seeds, SPECULATIVE_ITERATIONS)[0][:, free]
+
+    def _guess_one(self, target: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        """One sample's free joints (n_free,) solved to GUESS_TOLERANCE from ``seed``
+        (n_joints,) in at most SPECULATIVE_ITERATIONS: :meth:`_newton`'s steps for a single
+        sample, without the bookkeeping of many."""
+        values, target, free = seed[None, :].copy(), target[None, :], self.free_index
+        for _ in range(SPECULATIVE_ITERATIONS):
+            pos, rot, jac6 = self._kinematics(values)
+            err = self.task.error(pos, rot, target)
+            if self.task.residual(err)[0] <= GUESS_TOLERANCE:
+                break
+            jac = self.task.jacobian(pos, rot, jac6, target)
+            step = values[0, free] + _dls_step(jac, err)[0]
+            values[0, free] = np.minimum(np.maximum(step, self.lower), self.upper)
+        return values[0, free]
 
     def _failure(self, i, values, residual, jac, times) -> IKError:
         """The error for sample ``i``: its joint values (n_joints,), residual and Jacobian
@@ -357,6 +367,32 @@ class IKSolver:
             float(residual),
             cause.split(" (")[0],
         )
+
+
+def _interpolated(at: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Values (m, k) known at increasing sample indices ``at`` (m,), interpolated at ``x`` (n,):
+    a cubic Hermite curve through them (Catmull-Rom: the slope at a point is the chord's between
+    its neighbours; one-sided at the ends), held at the end values outside; shape (n, k). Closer
+    to a smooth path's solutions than straight lines (the shipped example's samples then take
+    one Newton iteration fewer)."""
+    at, values = np.asarray(at, dtype=float), np.asarray(values, dtype=float)
+    if len(at) == 1:
+        return np.repeat(values, len(x), axis=0)
+    ahead = np.vstack(
+        [values[1:2] - values[:1], values[2:] - values[:-2], values[-1:] - values[-2:-1]]
+    )
+    wide = np.concatenate([at[1:2] - at[:1], at[2:] - at[:-2], at[-1:] - at[-2:-1]])
+    slope = ahead / wide[:, None]
+    seg = np.clip(np.searchsorted(at, x, side="right") - 1, 0, len(at) - 2)
+    h = at[seg + 1] - at[seg]
+    u = np.clip((x - at[seg]) / h, 0.0, 1.0)[:, None]
+    u2, u3 = u * u, u * u * u
+    return (
+        (2 * u3 - 3 * u2 + 1) * values[seg]
+        + (u3 - 2 * u2 + u) * h[:, None] * slope[seg]
+        + (-2 * u3 + 3 * u2) * values[seg + 1]
+        + (u3 - u2) * h[:, None] * slope[seg + 1]
+    )
 
 
 def _surely_full_rank(jac: np.ndarray) -> np.ndarray:
