@@ -242,7 +242,8 @@ class IKSolver:
         coarse = np.arange(0, n, stride)
         seeds = np.array(fixed, dtype=float, copy=True)
         solved = self._continuation(targets[coarse], seeds[coarse], start, times[coarse])
-        seeds[:, self.free_index] = _interpolated(coarse, solved, np.arange(n))
+        for c in range(len(self.free_index)):  # straight lines: the same seeds as step by step
+            seeds[:, self.free_index[c]] = np.interp(np.arange(n), coarse, solved[:, c])
         seeds[coarse[:, None], self.free_index] = solved
         return self.solve(targets, seeds, times)
 
@@ -373,8 +374,8 @@ def _interpolated(at: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarr
     """Values (m, k) known at increasing sample indices ``at`` (m,), interpolated at ``x`` (n,):
     a cubic Hermite curve through them (Catmull-Rom: the slope at a point is the chord's between
     its neighbours; one-sided at the ends), held at the end values outside; shape (n, k). Closer
-    to a smooth path's solutions than straight lines (the shipped example's samples then take
-    one Newton iteration fewer)."""
+    to a smooth path's solutions than straight lines (the guesses then take an iteration
+    fewer)."""
     at, values = np.asarray(at, dtype=float), np.asarray(values, dtype=float)
     if len(at) == 1:
         return np.repeat(values, len(x), axis=0)
@@ -416,9 +417,9 @@ def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
     scale = np.abs(jac).max(axis=(1, 2))[:, None, None] + 1e-12
     jjt = jac @ jac.transpose(0, 2, 1) + (DAMPING * scale) ** 2 * _IDENTITY[:dim, :dim]
     try:
-        weights = np.linalg.solve(jjt, err[:, :, None])
+        weights = np.linalg.solve(jjt, err[:, :, None])[:, :, 0]
     except np.linalg.LinAlgError:  # an exactly singular Jacobian: least squares instead
-        weights = np.linalg.pinv(jjt) @ err[:, :, None]
-    step = -(jac.transpose(0, 2, 1) @ weights)[:, :, 0]
+        weights = np.einsum("nij,nj->ni", np.linalg.pinv(jjt), err)
+    step = -np.einsum("nji,nj->ni", jac, weights)
     big = np.abs(step).max(axis=1, keepdims=True)
     return step * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))
