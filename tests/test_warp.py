@@ -10,7 +10,16 @@ from helpers import ROOT, feeder5_problem
 from kinetime.allocation import ALLOCATIONS
 from kinetime.allocation.scoring import whole_score
 from kinetime.allocation.search import search
-from kinetime.allocation.warp import WarpCost, WarpShape, optimise_district
+from kinetime.allocation.warp import (
+    COEFFICIENTS,
+    LegendreBasis,
+    WarpCost,
+    WarpShape,
+    nodes_on,
+    optimise_district,
+    warped_jerk,
+)
+from kinetime.limits import still
 from kinetime.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
@@ -40,6 +49,40 @@ def test_the_gradient_is_the_cost_s_derivative(problem):
     h = 1e-6
     fd = np.array([(cost(c + e) - cost(c - e)) / (2 * h) for e in np.eye(10) * h])
     assert np.abs(cost.gradient(c) - fd).max() <= 1e-6 * np.abs(fd).max()
+
+
+def test_the_legendre_terms_and_their_derivatives_are_numpy_s():
+    x = np.linspace(0.0, 1.0, 37)
+    basis = LegendreBasis(x, 10)
+    leg = np.polynomial.legendre
+    for k, e in enumerate(np.eye(11)[1:]):  # P_1 .. P_10 of 2x - 1, d/dx = 2 d/du
+        for v, d in ((basis.v0, 0), (basis.v1, 1), (basis.v2, 2)):
+            want = 2.0**d * leg.legval(2 * x - 1, leg.legder(e, d))
+            assert np.abs(v[:, k] - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
+
+
+def test_the_cost_is_the_scaled_sum_of_the_warped_jerks_squared(problem):
+    """The Gram-matrix form equals the chain rule's jerk of every moving column at the
+    midpoints of the district's intervals, summed as the docstring says."""
+    p = problem[0]
+    d = p.timing([]).districts[1]
+    c = 0.3 * np.random.default_rng(1).standard_normal(COEFFICIENTS)
+    dt, n = p.trajectory.dt, d.intervals
+    s, weight = nodes_on(d.start * dt, n, dt, per=1)  # the midpoints, weight dt
+    assert np.allclose(s, d.start * dt + (np.arange(n) + 0.5) * dt, rtol=0, atol=1e-14)
+    assert np.all(weight == dt)
+    length = n * dt
+    cols = p.measured
+    m = p.metrics.take(cols)
+    scale = np.where(still(m.span, m.f2), 0.0, 1 / (p.trajectory.period * m.f2**2))
+    g0, g1, g2 = LegendreBasis((s - d.start * dt) / length, COEFFICIENTS).terms(c, 3)
+    mass_x, mass_w = nodes_on(0.0, 64, 1 / 64)
+    k = d.extra_time / (mass_w @ LegendreBasis(mass_x, COEFFICIENTS).terms(c, 3)[0])
+    rates = (1 + k * g0 / length, k * g1 / length**2, k * g2 / length**3)
+    jerk = warped_jerk(*(p.original(s, o)[:, cols] for o in (1, 2, 3)), rates)
+    want = dt * rates[0] @ (jerk**2 @ scale)
+    assert np.count_nonzero(scale) >= 2
+    assert WarpCost(p, d)(c) == pytest.approx(want, rel=1e-12)
 
 
 def test_the_optimised_warp_beats_the_closed_form_blend(problem):

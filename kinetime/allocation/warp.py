@@ -88,13 +88,31 @@ def _warp_weights(coefficients: tuple[float, ...], order: int, n_intervals: int)
         w = np.diff(blend) / (blend[-1] - blend[0])
     else:
         half = 0.5 / n_intervals
-        nodes = (0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]
+        nodes = ((0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]).ravel()
         c = np.asarray(coefficients, dtype=float)
-        g = LegendreBasis(nodes.ravel(), len(c)).terms(c, order)[0]
-        w = half * (g.reshape(nodes.shape) @ _WEIGHTS)
+        g = (nodes * (1 - nodes)) ** order * np.exp(_legendre(nodes, len(c), 0)[0] @ c)
+        w = half * (g.reshape(n_intervals, len(_NODES)) @ _WEIGHTS)
         w = w / w.sum()
     w.flags.writeable = False
     return w
+
+
+def _legendre(x: np.ndarray, m: int, derivatives: int = 2) -> list[np.ndarray]:
+    """P_1..P_m of ``u = 2x - 1`` and their first ``derivatives`` x-derivatives at ``x``
+    (shape (k,)): a list of arrays of shape (k, m), by the three-term recurrences
+    ``(j + 1) P_{j+1} = (2j + 1) u P_j - j P_{j-1}`` and
+    ``P'_{j+1} = P'_{j-1} + (2j + 1) P_j`` (in u; d/dx = 2 d/du)."""
+    u = 2 * np.asarray(x, dtype=float) - 1
+    out = [np.empty((len(u), m)) for _ in range(derivatives + 1)]
+    prev = [np.ones_like(u), np.zeros_like(u), np.zeros_like(u)]  # P_0 and its derivatives
+    cur = [u, np.ones_like(u), np.zeros_like(u)]  # P_1
+    for j in range(1, m + 1):
+        for d in range(derivatives + 1):
+            out[d][:, j - 1] = cur[d] * 2.0**d
+        nxt = [((2 * j + 1) * u * cur[0] - j * prev[0]) / (j + 1)]
+        nxt += [prev[d] + (2 * j + 1) * cur[d - 1] for d in (1, 2)]
+        prev, cur = cur, nxt
+    return out
 
 
 class LegendreBasis:
@@ -103,21 +121,20 @@ class LegendreBasis:
 
     def __init__(self, x: np.ndarray, m: int) -> None:
         x = np.asarray(x, dtype=float)
-        u, leg = 2 * x - 1, np.polynomial.legendre
-        self.v0, self.v1, self.v2 = (np.zeros((len(x), m)) for _ in range(3))
-        for k, e in enumerate(np.eye(m + 1)[1:]):
-            self.v0[:, k] = leg.legval(u, e)
-            self.v1[:, k] = 2 * leg.legval(u, leg.legder(e))
-            self.v2[:, k] = 4 * leg.legval(u, leg.legder(e, 2))
+        self.v0, self.v1, self.v2 = _legendre(x, m)
         self.b, self.slope = x * (1 - x), 1 - 2 * x
+
+    def blend(self, p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """h = b^p and its first two x-derivatives at the points (independent of c)."""
+        b, slope = self.b, self.slope
+        h0, h1 = b**p, p * b ** (p - 1) * slope
+        return h0, h1, p * (p - 1) * b ** (p - 2) * slope**2 - 2 * p * b ** (p - 1)
 
     def terms(self, c: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """g, g', g'' (unnormalised) at the points, for coefficients c (m,) and order p."""
         e = np.exp(self.v0 @ c)
         d1, d2 = self.v1 @ c, self.v2 @ c
-        b, slope = self.b, self.slope
-        h0, h1 = b**p, p * b ** (p - 1) * slope
-        h2 = p * (p - 1) * b ** (p - 2) * slope**2 - 2 * p * b ** (p - 1)
+        h0, h1, h2 = self.blend(p)
         return h0 * e, (h1 + h0 * d1) * e, (h2 + 2 * h1 * d1 + h0 * (d2 + d1**2)) * e
 
 
@@ -152,75 +169,90 @@ def optimise_district(problem: Problem, district: District, order: int = ORDER) 
 class WarpCost:
     """A district's jerk integral ``sum_c int j_c^2 dT / (P_M f2_c^2)`` under the warp of
     coefficients ``c`` (:data:`COEFFICIENTS`,), and its gradient, from the original spline's
-    derivatives by the chain rule (see the module's description)."""
+    derivatives by the chain rule (see the module's description).
+
+    The midpoint rule on the district's intervals. At node i, ``T' = 1 + kappa g``,
+    ``T'' = kappa g' / L``, ``T''' = kappa g'' / L^2`` with ``kappa = E / (L int_0^1 g)``;
+    with ``r2 = T'' / T'`` and ``r3 = T''' / T'`` the jerk of column c is
+    ``(q'''_c + beta q'_c + delta q''_c) / T'^3`` where ``beta = 3 r2^2 - r3``,
+    ``delta = -3 r2`` (:func:`warped_jerk`). So ``T' sum_c scale_c j_c^2`` is
+    ``v M_i v / T'^5`` with ``v = (1, beta, delta)`` and ``M_i`` the scaled Gram matrix of
+    ``(q''', q', q'')`` at the node (3 x 3), made once: no evaluation touches the columns.
+    """
 
     def __init__(self, problem: Problem, district: District, order: int = ORDER) -> None:
         cols = problem.measured
         m = problem.metrics.take(cols)
-        moving = ~still(m.span, m.f2)
-        f2 = np.where(moving, m.f2, 1.0)
-        self.scale = np.where(moving, 1 / (problem.trajectory.period * f2**2), 0.0)
+        moving = ~still(m.span, m.f2)  # still columns weigh nothing
+        scale = 1 / (problem.trajectory.period * m.f2[moving] ** 2)
         dt, n = problem.trajectory.dt, district.intervals
         start = district.start * dt
-        s, self.weight = nodes_on(start, n, dt, per=NODES_PER_INTERVAL)
-        self.q1, self.q2, self.q3 = (problem.original(s, k)[:, cols] for k in (1, 2, 3))
-        self.length, self.extra, self.order = n * dt, district.extra_time, order
-        self.at = LegendreBasis((s - start) / self.length, COEFFICIENTS)
-        mass_x, self.mass_w = nodes_on(0.0, 64, 1 / 64)
-        self.mass = LegendreBasis(mass_x, COEFFICIENTS)
-
-    def _rates(self, c: np.ndarray):
-        g0, g1, g2 = self.at.terms(c, self.order)
-        k = self.extra / (self.mass_w @ self.mass.terms(c, self.order)[0])
-        L = self.length
-        return (1 + k * g0 / L, k * g1 / L**2, k * g2 / L**3), (g0, g1, g2), k
+        s, weight = nodes_on(start, n, dt, per=NODES_PER_INTERVAL)
+        q1, q2, q3 = (problem.original(s, k)[:, cols[moving]] for k in (1, 2, 3))
+        q = np.stack([q3, q1, q2])  # (3, n_nodes, n_moving)
+        gram = np.einsum("inc,jnc->ijn", q * scale, q)  # (3, 3, n_nodes)
+        self._gram = (gram[0, 0], gram[0, 1], gram[0, 2], gram[1, 1], gram[1, 2], gram[2, 2])
+        self.n, self.length, self.extra, self.order = n, n * dt, district.extra_time, order
+        at = LegendreBasis((s - start) / self.length, COEFFICIENTS)
+        self._h = at.blend(order)
+        mass_v0, self._mass_h = _mass(order)
+        #: v0, v1, v2 at the nodes and v0 at the mass nodes, (3 n_nodes + n_mass, m); column
+        #: major, the faster layout for both of an evaluation's products
+        self._basis = np.asfortranarray(np.concatenate([at.v0, at.v1, at.v2, mass_v0]))
+        self._weight = (weight, weight / self.length, weight / self.length**2)
 
     def __call__(self, c: np.ndarray) -> float:
-        rates, _, _ = self._rates(c)
-        jerk = warped_jerk(self.q1, self.q2, self.q3, rates)
-        return float((self.weight * rates[0]) @ (jerk**2 @ self.scale))
+        return self.value_and_gradient(c)[0]
 
     def gradient(self, c: np.ndarray) -> np.ndarray:
         """dC/dc, shape (COEFFICIENTS,)."""
         return self.value_and_gradient(c)[1]
 
     def value_and_gradient(self, c: np.ndarray) -> tuple[float, np.ndarray]:
-        """C and dC/dc together (the optimiser's one evaluation a point; C is bit for bit
-        :meth:`__call__`'s)."""
-        (t1, t2, t3), (g0, g1, g2), k = self._rates(c)
-        q1, q2, q3 = self.q1, self.q2, self.q3
-        a, b2, b3 = t1[:, None], t2[:, None], t3[:, None]
-        num = q3 * a**2 - q1 * b3 * a - 3 * b2 * q2 * a + 3 * q1 * b2**2
-        jerk = num / a**5
-        dj1 = (2 * q3 * a - q1 * b3 - 3 * b2 * q2) / a**5 - 5 * num / a**6
-        dj2 = (-3 * q2 * a + 6 * q1 * b2) / a**5
-        dj3 = -q1 / a**4
-        sj = 2 * jerk * self.scale
-        per_node = jerk**2 @ self.scale
-        value = float((self.weight * t1) @ per_node)
-        a1 = per_node + t1 * np.sum(sj * dj1, axis=1)
-        a2, a3 = t1 * np.sum(sj * dj2, axis=1), t1 * np.sum(sj * dj3, axis=1)
-        dg0, dg1, dg2 = self._shape_gradient(c, g0, g1, g2)
-        gm0 = self.mass.terms(c, self.order)[0]
-        dk = -k * (self.mass_w * gm0) @ self.mass.v0 / (self.mass_w @ gm0)  # (m,)
-        L = self.length
-        dt1 = (np.outer(g0, dk) + k * dg0) / L
-        dt2 = (np.outer(g1, dk) + k * dg1) / L**2
-        dt3 = (np.outer(g2, dk) + k * dg2) / L**3
-        w = self.weight
-        return value, (w * a1) @ dt1 + (w * a2) @ dt2 + (w * a3) @ dt3
+        """C and dC/dc, shape (COEFFICIENTS,), together (the optimiser's one evaluation a
+        point)."""
+        n = self.n
+        z = self._basis @ c
+        e, d1, d2 = np.exp(z[:n]), z[n : 2 * n], z[2 * n : 3 * n]
+        mass = self._mass_h * np.exp(z[3 * n :])
+        total = mass.sum()
+        kappa = self.extra / (self.length * total)
+        h0, h1, h2 = self._h
+        g0 = h0 * e
+        g1 = (h1 + h0 * d1) * e
+        g2 = (h2 + 2 * h1 * d1 + h0 * (d2 + d1 * d1)) * e
+        t1 = 1 + kappa * g0
+        inv = 1 / t1
+        r2, r3 = (kappa / self.length * inv) * g1, (kappa / self.length**2 * inv) * g2
+        beta, delta = 3 * r2 * r2 - r3, -3 * r2
+        maa, mab, mad, mbb, mbd, mdd = self._gram
+        half_b = mab + mbb * beta + mbd * delta  # dQ/dbeta / 2 with Q = v M v
+        half_d = mad + mbd * beta + mdd * delta
+        inv5 = inv * inv
+        inv5 *= inv5 * inv
+        per_node = (maa + beta * (half_b + mab) + delta * (half_d + mad)) * inv5
+        w, w_l, w_l2 = self._weight
+        value = float(w @ per_node)
+        # d per_node / d(T', T'', T'''), weighted: through v, then through g (c) and kappa (c)
+        qb, qd = (2 * inv5 * inv) * half_b, (2 * inv5 * inv) * half_d
+        a1 = w * (qb * (r3 - 6 * r2 * r2) + 3 * qd * r2 - 5 * inv * per_node)
+        a2 = w_l * (6 * r2 * qb - 3 * qd)
+        a3 = -w_l2 * qb
+        b0 = a1 * g0 + a2 * g1 + a3 * g2
+        coef = np.concatenate([b0, a2 * g0 + 2 * a3 * g1, a3 * g0, (-b0.sum() / total) * mass])
+        return value, kappa * (coef @ self._basis)
 
-    def _shape_gradient(self, c, g0, g1, g2):
-        """dg0/dc, dg1/dc, dg2/dc at the nodes, each (n_nodes, COEFFICIENTS)."""
-        at, p = self.at, self.order
-        e = np.exp(at.v0 @ c)[:, None]
-        d1 = (at.v1 @ c)[:, None]
-        b, slope = at.b[:, None], at.slope[:, None]
-        h0, h1 = b**p, p * b ** (p - 1) * slope
-        dg0 = g0[:, None] * at.v0
-        dg1 = g1[:, None] * at.v0 + h0 * e * at.v1
-        dg2 = g2[:, None] * at.v0 + (2 * h1 * at.v1 + h0 * (at.v2 + 2 * d1 * at.v1)) * e
-        return dg0, dg1, dg2
+
+@lru_cache(maxsize=4)
+def _mass(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """v0 at the nodes of ``int_0^1 g dx`` (64 panels of 6 Gauss nodes), shape (384, m), and
+    the blend h0 times the weights there, shape (384,) (read-only)."""
+    x, w = nodes_on(0.0, 64, 1 / 64)
+    basis = LegendreBasis(x, COEFFICIENTS)
+    out = (basis.v0, w * basis.blend(order)[0])
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def warped(problem: Problem, district: District) -> DistrictParams:
