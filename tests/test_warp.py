@@ -15,6 +15,7 @@ from kinetime.allocation.warp import (
     LegendreBasis,
     WarpCost,
     WarpShape,
+    minimise,
     nodes_on,
     optimise_district,
     warped_jerk,
@@ -83,6 +84,31 @@ def test_the_cost_is_the_scaled_sum_of_the_warped_jerks_squared(problem):
     want = dt * rates[0] @ (jerk**2 @ scale)
     assert np.count_nonzero(scale) >= 2
     assert WarpCost(p, d)(c) == pytest.approx(want, rel=1e-12)
+
+
+def _rosenbrock(x):
+    value = np.sum(100 * (x[1:] - x[:-1] ** 2) ** 2 + (1 - x[:-1]) ** 2)
+    grad = np.zeros_like(x)
+    grad[:-1] = -400 * x[:-1] * (x[1:] - x[:-1] ** 2) - 2 * (1 - x[:-1])
+    grad[1:] += 200 * (x[1:] - x[:-1] ** 2)
+    return value, grad
+
+
+def test_minimise_takes_scipy_s_bfgs_steps(problem):
+    """Iterate for iterate scipy's BFGS: on the warp's cost, whose steps all keep their first
+    trial, and on Rosenbrock's function, where many steps need scipy's line search."""
+    from scipy.optimize import minimize
+
+    p = problem[0]
+    cost = WarpCost(p, p.timing([]).districts[0])
+    cases = [(cost.value_and_gradient, np.zeros(COEFFICIENTS)), (_rosenbrock, np.full(4, -1.2))]
+    for fun, x0 in cases:
+        want = minimize(fun, x0, jac=True, method="BFGS", options={"gtol": 1e-6})
+        got = minimise(fun, x0, gtol=1e-6)
+        assert np.array_equal(got.x, want.x) and got.value == want.fun
+        assert (got.iterations, got.evaluations) == (want.nit, want.nfev)
+        assert got.start_value == fun(x0)[0] and got.value < got.start_value
+    assert np.abs(got.x - 1).max() < 1e-5  # Rosenbrock's minimum, (1, 1, 1, 1)
 
 
 def test_the_optimised_warp_beats_the_closed_form_blend(problem):
