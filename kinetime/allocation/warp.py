@@ -32,6 +32,8 @@ from .choice import Allocation, Choice, DistrictChoice
 from .registry import register
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from ..problem import Problem
     from ..timing import District
 
@@ -110,7 +112,7 @@ def _legendre(x: np.ndarray, m: int, derivatives: int = 2) -> list[np.ndarray]:
         for d in range(derivatives + 1):
             out[d][:, j - 1] = cur[d] * 2.0**d
         nxt = [((2 * j + 1) * u * cur[0] - j * prev[0]) / (j + 1)]
-        nxt += [prev[d] + (2 * j + 1) * cur[d - 1] for d in (1, 2)]
+        nxt += [prev[d] + (2 * j + 1) * cur[d - 1] for d in range(1, derivatives + 1)]
         prev, cur = cur, nxt
     return out
 
@@ -168,7 +170,7 @@ class Minimum:
     """What :func:`minimise` found.
 
     Attributes:
-        x: the last iterate, shape (n,).
+        x: the last iterate, shape (n,) (read-only).
         value: the cost there.
         start_value: the cost at the start.
         iterations: BFGS iterations.
@@ -182,7 +184,12 @@ class Minimum:
     evaluations: int
 
 
-def minimise(fun, x0: np.ndarray, gtol: float = 1e-6, max_iterations: int | None = None):
+def minimise(
+    fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
+    x0: np.ndarray,
+    gtol: float = 1e-6,
+    max_iterations: int | None = None,
+) -> Minimum:
     """BFGS on ``fun(x) -> (value, gradient)`` from ``x0`` until ``max|gradient| <= gtol``:
     scipy's ``minimize(fun, x0, jac=True, method="BFGS")``, iterate for iterate, without its
     per-call overhead (about 0.2 ms a step, more than the warp's cost takes).
@@ -244,6 +251,7 @@ def minimise(fun, x0: np.ndarray, gtol: float = 1e-6, max_iterations: int | None
         a1 = identity - s[:, np.newaxis] * y[np.newaxis, :] * rho
         a2 = identity - y[:, np.newaxis] * s[np.newaxis, :] * rho
         h = np.dot(a1, np.dot(h, a2)) + (rho * s[:, np.newaxis] * s[np.newaxis, :])
+    x.flags.writeable = False
     return Minimum(x, float(f), float(start), k, calls)
 
 
