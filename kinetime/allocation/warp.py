@@ -214,11 +214,11 @@ def minimise(
     max_iterations = 200 * n if max_iterations is None else max_iterations
     f, g = fun(x)
     start, calls = f, 1
-    identity = np.eye(n, dtype=int)
+    identity = np.eye(n)  # scipy's is of ints: the same products and differences
     h = identity
     f_before = f + np.linalg.norm(g) / 2  # scipy's: the first trial step has length ~1
-    k = 0
-    while np.abs(g).max() > gtol and k < max_iterations:
+    k, largest = 0, np.abs(g).max()
+    while largest > gtol and k < max_iterations:
         p = -np.dot(h, g)
         slope = np.dot(g, p)
         alpha = 1.0
@@ -244,7 +244,8 @@ def minimise(
         x, f_before, f = x + s, f, f_new
         y, g = g_new - g, g_new
         k += 1
-        if np.abs(g).max() <= gtol or alpha * np.linalg.norm(p) <= 0 or not np.isfinite(f):
+        largest = np.abs(g).max()
+        if largest <= gtol or alpha * np.linalg.norm(p) <= 0 or not np.isfinite(f):
             break
         rho_inv = np.dot(y, s)
         rho = 1000.0 if rho_inv == 0.0 else 1.0 / rho_inv
