@@ -87,9 +87,10 @@ def problem():
 
 
 def test_the_search_chooses_the_same_with_its_second_lane_forked_or_not(problem, monkeypatch):
-    """The example's two districts: the smaller district and the given parameters' f2 score run
-    in the forked lane; the choice, its scores and the counts are those of one process."""
-    from kinetime.allocation.search import _lanes, search
+    """The example's two districts: the larger district's normal-curve search and the other's
+    warp here, the rest in the forked lane; the choice, its scores and the counts are those of
+    one process."""
+    from kinetime.allocation.search import Window, _lanes, _tasks, largest_ignore, search
 
     prob, cell = problem
     dt = prob.trajectory.dt
@@ -100,16 +101,25 @@ def test_the_search_chooses_the_same_with_its_second_lane_forked_or_not(problem,
     alone = search(prob, list(cell.districts), dt)
     assert forked.params == alone.params
     a, b = forked.report, alone.report
-    assert (a.candidates, a.candidates_with_ik, a.candidates_judged) == (
-        b.candidates,
-        b.candidates_with_ik,
-        b.candidates_judged,
-    ) == (52, 8, 1)
+    assert (
+        (a.candidates, a.candidates_with_ik, a.candidates_judged)
+        == (
+            b.candidates,
+            b.candidates_with_ik,
+            b.candidates_judged,
+        )
+        == (52, 8, 1)
+    )
     assert a.f2_score_given == b.f2_score_given and a.f2_score_chosen == b.f2_score_chosen
     assert [r.f2_change_chosen for r in a.districts] == [r.f2_change_chosen for r in b.districts]
-    # the districts have 460 and 1076 intervals: the larger stays here
-    assert _lanes([460, 1076]) == ([1], [0])
-    assert _lanes([5, 4, 3, 2]) == ([0, 3], [1, 2])
+    base = prob.timing(list(cell.districts))
+    windows = [Window(prob, d, largest_ignore(prob, base, k)) for k, d in enumerate(base.districts)]
+    assert [w.district.intervals for w in windows] == [460, 1076]
+    assert _lanes(_tasks(windows, True, prob.trajectory.n_samples)) == (
+        [("warp", 0), ("normal", 1)],
+        [("normal", 0), ("warp", 1), ("given", 0)],
+    )
+    assert _lanes([("a", 5), ("b", 4), ("c", 3), ("d", 2)]) == (["a", "d"], ["b", "c"])
 
 
 def test_the_figure_worker_draws_what_this_process_draws(forks):

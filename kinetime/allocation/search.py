@@ -171,24 +171,36 @@ def search(
     ]
     given_params = tuple(d.params for d in districts)
 
-    def lane(ks: list[int], with_given: bool):
-        """The finalists of districts ``ks`` (and the given parameters' f2 score), with what
-        this lane's scorer counted."""
+    def lane(tasks: list[tuple[str, int]]) -> tuple[dict, dict[str, int]]:
+        """The results of ``tasks`` (see :func:`_tasks`), with what this lane's scorer
+        counted."""
         before = dict(scorer.counts)
-        found = {k: _finalists(windows[k], districts[k].params, scorer, dt_out, warp) for k in ks}
-        given_f2 = whole_score(problem, given_params, dt_out) if with_given else None
-        return found, given_f2, {c: scorer.counts[c] - before[c] for c in before}
+        done = {}
+        for kind, k in tasks:
+            if kind == "normal":
+                done[kind, k] = _normal_finalists(windows[k], given_params[k], scorer, dt_out)
+            elif kind == "warp":
+                done[kind, k] = _warp_finalist(windows[k], scorer, dt_out)
+            else:
+                done[kind, k] = whole_score(problem, given_params, dt_out)
+        return done, {c: scorer.counts[c] - before[c] for c in before}
 
-    # two lanes of about equal work (a window's work grows with its samples): the second runs in
-    # a forked process where one can (kinetime.forking), with the same results either way
+    # two lanes of about equal work: the second runs in a forked process where one can
+    # (kinetime.forking), with the same results either way
     counted = dict(scorer.counts)
-    mine, theirs = _lanes([len(w.idx) for w in windows])
-    other = forking.fork_call(lambda: lane(theirs, with_given=True))
-    found, _, mine_counted = lane(mine, with_given=False)
-    found_other, given_f2, theirs_counted = other()
-    found.update(found_other)
+    mine, theirs = _lanes(_tasks(windows, warp, problem.trajectory.n_samples))
+    other = forking.fork_call(lambda: lane(theirs))
+    done, mine_counted = lane(mine)
+    done_other, theirs_counted = other()
+    done.update(done_other)
     scorer.counts = {c: counted[c] + mine_counted[c] + theirs_counted[c] for c in counted}
-    per_district = [(d.params, found[k]) for k, d in enumerate(districts)]
+    per_district = []
+    for k, p in enumerate(given_params):
+        found = done["normal", k]
+        if warp:
+            found.update([done["warp", k]])
+        per_district.append((p, found))
+    given_f2 = done["given", 0]
     choice = _choose(per_district, windows, scorer, given_f2, start)
     if not warp:
         return choice
@@ -202,16 +214,31 @@ def search(
     )
 
 
-def _lanes(work: list[int]) -> tuple[list[int], list[int]]:
-    """Districts in two lanes of about equal total ``work``: the largest first, each to the
-    lane with less so far. Returns (this process's, the other's)."""
-    lanes: tuple[list[int], list[int]] = ([], [])
-    loads = [0, 0]
-    for k in sorted(range(len(work)), key=lambda k: -work[k]):
+def _tasks(windows: list[Window], warp: bool, n_samples: int) -> list[tuple[tuple, float]]:
+    """The search's independent tasks and their estimated work: each district's normal-curve
+    finalists (a coordinate search, then IK: about 3 units a window sample), its warp
+    (optimised, then IK: about 1 unit a district interval), and the given parameters' f2 score
+    (a whole refit: a quarter unit a sample)."""
+    tasks: list[tuple[tuple, float]] = []
+    for k, w in enumerate(windows):
+        tasks.append((("normal", k), 3.0 * len(w.idx)))
+        if warp:
+            tasks.append((("warp", k), float(w.district.intervals)))
+    tasks.append((("given", 0), n_samples / 4))
+    return tasks
+
+
+def _lanes(tasks: list[tuple[object, float]]) -> tuple[list, list]:
+    """Tasks (each with its work) in two lanes of about equal work: the largest first, each to
+    the lane with less so far. Returns (this process's, the other's), each in the given
+    order."""
+    lanes: tuple[list, list] = ([], [])
+    loads = [0.0, 0.0]
+    for i in sorted(range(len(tasks)), key=lambda i: -tasks[i][1]):
         lane = 0 if loads[0] <= loads[1] else 1
-        lanes[lane].append(k)
-        loads[lane] += work[k]
-    return lanes[0], sorted(lanes[1])
+        lanes[lane].append(i)
+        loads[lane] += tasks[i][1]
+    return tuple([tasks[i][0] for i in sorted(lane)] for lane in lanes)
 
 
 def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:
@@ -242,25 +269,25 @@ def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: floa
     )
 
 
-def _finalists(
-    win: Window, given_p: DistrictParams, scorer: _Scorer, dt_out: float, warp: bool
-) -> dict:
-    """A district's finalists and their scores: the least f2 overall, the least rise of the
-    worst column (standard III is per column: a joint that hardly moves elsewhere rises most),
-    the given parameters and, with ``warp``, the district's path-exact warp
-    (:mod:`.warp`); scored again with IK on robot runs."""
+def _normal_finalists(
+    win: Window, given_p: DistrictParams, scorer: _Scorer, dt_out: float
+) -> dict[DistrictParams, _Scored]:
+    """A district's normal-curve finalists and their scores: the least f2 overall, the least
+    rise of the worst column (standard III is per column: a joint that hardly moves elsewhere
+    rises most) and the given parameters; scored again with IK on robot runs."""
     scored = _district_search(win, given_p, scorer)
     by_sum = sorted(scored, key=lambda p: scored[p].final_key)[:TOP]
     by_worst = sorted(scored, key=lambda p: scored[p].worst_key)[:1]
     finalists = list(dict.fromkeys([*by_sum, *by_worst, given_p]))
-    if warp:
-        warped_p = warped(win.problem, win.district)
-        finalists.append(warped_p)
-        if scorer.solver is None:
-            scored[warped_p] = scorer.score(win, warped_p)
     if scorer.solver is None:
         return {p: scored[p] for p in finalists}
     return {p: scorer.score(win, p, dt_out) for p in finalists}
+
+
+def _warp_finalist(win: Window, scorer: _Scorer, dt_out: float) -> tuple[DistrictParams, _Scored]:
+    """The district's path-exact warp (:mod:`.warp`) and its score (with IK on robot runs)."""
+    p = warped(win.problem, win.district)
+    return p, scorer.score(win, p, dt_out if scorer.solver is not None else None)
 
 
 def _district_search(win: Window, given_p: DistrictParams, scorer: _Scorer) -> dict:
