@@ -15,11 +15,11 @@ from kinetime.allocation.warp import (
     LegendreBasis,
     WarpCost,
     WarpShape,
-    minimise,
     nodes_on,
     optimise_district,
     warped_jerk,
 )
+from kinetime.bfgs import minimise
 from kinetime.limits import still
 from kinetime.pipeline import retime
 
