@@ -24,7 +24,7 @@ from .geometry import Body
 from .interference import interference
 from .managers import manager_minimum
 from .model import PairRule
-from .refine import local_minima, refine_between
+from .refine import local_minima, refine_all
 from .rules import pair_rule
 from .scene import Scene
 from .screen import Screen
@@ -112,14 +112,22 @@ class SweepResult:
 
 class _Exact:
     """python-fcl distance of two bodies at given placements (signed: < 0 inside), on their
-    hulls (meshes' ``fcl.Convex``) or their exact geometry."""
+    hulls (meshes' ``fcl.Convex``) or their exact geometry.
 
-    def __init__(self) -> None:
+    Args:
+        place: the sweep's placements (n_bodies, n, 4, 4), for :meth:`at_samples`.
+        runs: per body, the run of every sample (samples where it stands still share one), so
+            a body's FCL transform is made once per run.
+    """
+
+    def __init__(self, place: np.ndarray | None = None, runs=None) -> None:
         import fcl
 
         self.fcl = fcl
         self.request = fcl.DistanceRequest(enable_signed_distance=True)
         self.objects: dict[tuple[int, bool], object] = {}
+        self.place, self.runs = place, runs
+        self.transforms: dict[tuple[int, int], object] = {}
         self.count = 0
         self.mesh_count = 0
 
@@ -130,13 +138,33 @@ class _Exact:
             self.objects[key] = self.fcl.CollisionObject(geometry, self.fcl.Transform())
         return self.objects[key]
 
+    def transform(self, placed: np.ndarray):
+        """The FCL transform of a geometry placed at (4, 4) in the world."""
+        return self.fcl.Transform(placed[:3, :3], placed[:3, 3])
+
+    def sample_transform(self, i: int, body: Body, k: int):
+        """Body i's geometry at sample k of the sweep (made once per run of its samples)."""
+        key = (i, int(self.runs[i][k]))
+        tf = self.transforms.get(key)
+        if tf is None:
+            tf = self.transforms[key] = self.transform(self.place[i, k] @ body.local)
+        return tf
+
     def __call__(self, i, a: Body, pa, j, b: Body, pb, hull: bool = False) -> float:
+        ta, tb = self.transform(pa @ a.local), self.transform(pb @ b.local)
+        return self.between(i, a, ta, j, b, tb, hull)
+
+    def at_samples(self, i, a: Body, j, b: Body, k: int, hull: bool = False) -> float:
+        """The distance at sample k of the sweep."""
+        ta, tb = self.sample_transform(i, a, k), self.sample_transform(j, b, k)
+        return self.between(i, a, ta, j, b, tb, hull)
+
+    def between(self, i, a: Body, ta, j, b: Body, tb, hull: bool) -> float:
+        """The distance with the bodies' geometries at FCL transforms ``ta`` and ``tb``."""
         fcl = self.fcl
         oa, ob = self.obj(i, a, hull), self.obj(j, b, hull)
-        ta = pa @ a.local
-        tb = pb @ b.local
-        oa.setTransform(fcl.Transform(ta[:3, :3], ta[:3, 3]))
-        ob.setTransform(fcl.Transform(tb[:3, :3], tb[:3, 3]))
+        oa.setTransform(ta)
+        ob.setTransform(tb)
         self.count += 1
         if not hull and not (a.convex and b.convex):
             self.mesh_count += 1
@@ -150,39 +178,37 @@ class _Exact:
 
 
 class _Pair:
-    """One robot-other pair: its bounds, its cached hull distances, the distance at any time.
+    """One robot-other pair: its bounds, its cached hull distances, the distance at any sample.
 
     Samples where neither body moved since the previous one form a run with one distance (a
     static pair is measured once). A hull distance measured at one sample bounds it at the
     others: it changes by no more than the two bodies move in between (``reach``, the
-    cumulative motion [m], shape (n,))."""
+    cumulative motion [m], shape (n,)); runs and reach are made only for a pair that has
+    samples to search."""
 
     def __init__(self, scene, place, exact, ab, need, bound, slack, still_motion) -> None:
-        (a, b), (still, motion) = ab, still_motion
+        (a, b), (self.still, self.motion) = ab, still_motion
         self.scene, self.place, self.exact = scene, place, exact
         self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
         self.tolerance = 0.0
-        self.reach = np.concatenate([[0.0], np.cumsum(motion[a] + motion[b])])
         ba, bb = scene.tracks[a].body, scene.tracks[b].body
         self.bodies = (ba, bb)
         self.two_level = not (ba.convex and bb.convex)
         self.hulls: dict[int, float] = {}
-        moved = np.ones(len(bound), dtype=bool)
-        moved[1:] = ~(still[a] & still[b])
+
+    def _runs(self) -> None:
+        """The run of every sample, the first sample of every run, and the reach."""
+        a, b, n = self.a, self.b, len(self.bound)
+        self.reach = np.concatenate([[0.0], np.cumsum(self.motion[a] + self.motion[b])])
+        moved = np.ones(n, dtype=bool)
+        moved[1:] = ~(self.still[a] & self.still[b])
         self.run = np.cumsum(moved) - 1  # run of every sample
-        self.starts = np.append(np.nonzero(moved)[0], len(bound))  # first sample of every run
+        self.starts = np.append(np.nonzero(moved)[0], n)  # first sample of every run
 
-    def distance(self, pa, pb, hull: bool) -> float:
+    def distance(self, k: int, hull: bool) -> float:
+        """The distance at sample k: the hull's, or the exact geometry's."""
         (ba, bb), a, b = self.bodies, self.a, self.b
-        return self.exact(a, ba, pa, b, bb, pb, hull=hull or not self.two_level)
-
-    def at_time(self, t: float, threshold: float) -> float:
-        """The pair's distance at line time ``t`` [s]: the hull's, the mesh's under threshold."""
-        p = self.scene.placements(np.array([t]), {self.a, self.b})
-        d = self.distance(p[self.a, 0], p[self.b, 0], hull=True)
-        if self.two_level and d < threshold:
-            d = self.distance(p[self.a, 0], p[self.b, 0], hull=False)
-        return d
+        return self.exact.at_samples(a, ba, b, bb, k, hull=hull or not self.two_level)
 
     def closest(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
         """Branch and bound over the samples: the smallest distance, its sample, the distances
@@ -196,7 +222,8 @@ class _Pair:
         bound, need, slack = self.bound, self.need, self.slack
         cand = np.nonzero(bound <= need + NEAR + slack)[0]
         if not len(cand):
-            cand = np.array([int(np.argmin(bound))])
+            return self._far(threshold)
+        self._runs()
         firsts = self.starts[np.unique(self.run[cand])]
         low = bound[firsts].astype(float)  # lower bounds of the runs' distances
         hull_known = np.zeros(len(firsts), dtype=bool)
@@ -215,13 +242,23 @@ class _Pair:
                     low[i] = d
                     continue
             else:
-                d = self.distance(self.place[self.a, k], self.place[self.b, k], hull=False)
+                d = self.distance(k, hull=False)
             values.update(dict.fromkeys(range(k, int(self.starts[self.run[k] + 1])), d))
             on_mesh[k] = not self.two_level or not (self.hulls[int(self.run[k])] >= threshold)
             low[i] = np.inf
             if d < best:
                 best, best_k = d, k
         return best, best_k, values, on_mesh[best_k]
+
+    def _far(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
+        """:meth:`closest` of a pair whose bound never comes within margin + NEAR (+ slack):
+        the hull distance at the first sample of the run where the bound is least (every
+        sample of that run has that distance; the figure is never refined)."""
+        k = int(np.argmin(self.bound))
+        moved = ~(self.still[self.a][:k] & self.still[self.b][:k])  # moved[j]: at sample j + 1
+        k = int(np.nonzero(moved)[0][-1]) + 1 if moved.any() else 0
+        d = self.distance(k, hull=True)
+        return d, k, {k: d}, not self.two_level or not (d >= threshold)
 
     def _bar(self, best: float) -> float:
         """The lower bound above which no sample is measured: the best distance found (capped at
@@ -236,8 +273,35 @@ class _Pair:
         """The hull distance at sample k (cached per run)."""
         r = int(self.run[k])
         if r not in self.hulls:
-            self.hulls[r] = self.distance(self.place[self.a, k], self.place[self.b, k], hull=True)
+            self.hulls[r] = self.distance(k, hull=True)
         return self.hulls[r]
+
+
+@dataclass
+class _Found:
+    """A pair's branch and bound: its best sample and the local minima to refine.
+
+    Attributes:
+        a, b: the bodies' track indices.
+        need: the pair's margin [m].
+        best: the smallest sampled distance [m], at sample ``best_k``.
+        on_mesh: that figure is on the exact geometry.
+        refined: the pair came within margin + NEAR and is refined in continuous time.
+        picks: (sample, distance) of the local minima to refine.
+        threshold: a mesh pair's exact geometry is measured below this [m].
+        excluded: a rule drops the pair.
+    """
+
+    a: int
+    b: int
+    need: float
+    best: float
+    best_k: int
+    on_mesh: bool
+    refined: bool
+    picks: list[tuple[int, float]]
+    threshold: float
+    excluded: bool
 
 
 def sweep(
@@ -259,8 +323,9 @@ def sweep(
     samples is exact for every pair that comes that near, the deepest penetration too; meshes on
     their hulls, the exact mesh within margin + BAND); then a golden-section search in
     continuous time around every sample whose distance is within what the bodies can close
-    between two samples of that minimum. Finally the worst pair, if its figure is a hull's, is
-    measured again on the exact meshes.
+    between two samples of that minimum (the searches of all pairs step together, the scene
+    placed once per step for all of them). Finally the worst pair, if its figure is a hull's,
+    is measured again on the exact meshes.
 
     Args:
         scene: the bodies and their placements.
@@ -275,30 +340,30 @@ def sweep(
         motions: the motion of tracks whose placements repeat from sweep to sweep.
     """
     place = scene.placements(times) if place is None else place
-    screen, exact, tracks = Screen(scene, place), _Exact(), scene.tracks
-    moves = {i: _moves(screen, place, i, motions) for i in range(len(tracks))}
+    screen, tracks = Screen(scene, place), scene.tracks
+    moves = {i: _moves(screen, i, motions) for i in range(len(tracks))}
     motion = {i: m for i, (m, _) in moves.items()}
     still = {i: st for i, (_, st) in moves.items()}
+    runs = {i: np.concatenate([[0], np.cumsum(~st)]) for i, st in still.items()}
+    exact = _Exact(place, runs)
     steps = {i: float(m.max()) if len(m) else 0.0 for i, m in motion.items()}
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     context = (scene, place, exact, screen, (still, motion))
-    found: dict[tuple[int, int], PairResult] = {}
-    pairs = {}
+    found: dict[tuple[int, int], _Found] = {}
+    keys = {}
     for b in scene.others:  # one other body at a time: its box frames, then every robot body
-        for a in scene.robot:
+        bounds = screen.against(b, scene.robot)
+        for a, bound in zip(scene.robot, bounds, strict=True):
             rule = pair_rule(tracks[a].label, tracks[b].label, rules)
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
-            key = (a, b, need, steps[a] + steps[b])
-            pair = _make_pair(context, key)
+            keys[a, b] = (a, b, need, steps[a] + steps[b])
+            pair = _make_pair(context, keys[a, b], bound)
             pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-            found[a, b] = _measure(pair, times, period, need + BAND, _excluded(rule), refine)
-            if found[a, b].measured != "exact":  # kept to be measured again if it is the worst
-                pairs[a, b] = key
+            found[a, b] = _search(pair, need + BAND, _excluded(rule), refine)
             clock.tick(exact)
     order = [(a, b) for a in scene.robot for b in scene.others]
-    results = [found[ab] for ab in order]
-    pairs = {order.index(ab): key for ab, key in pairs.items()}
-    _exact_worst(results, lambda i: _make_pair(context, pairs[i]), times, period)
+    results = _results(scene, [found[ab] for ab in order], times, period, exact)
+    _exact_worst(results, lambda i: _make_pair(context, keys[order[i]]), times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in tracks}
     return SweepResult(
@@ -319,11 +384,11 @@ class MotionCache:
         self.ids, self.found = set(ids), {}
 
 
-def _moves(screen: Screen, place: np.ndarray, i: int, cache: MotionCache | None):
+def _moves(screen: Screen, i: int, cache: MotionCache | None):
     """Track i's motion between samples and its stillness (from ``cache`` when it has them)."""
     if cache is not None and i in cache.found:
         return cache.found[i]
-    found = (screen.motion(i), np.all(place[i, 1:] == place[i, :-1], axis=(1, 2)))
+    found = screen.moves(i)
     if cache is not None and i in cache.ids:
         cache.found[i] = found
     return found
@@ -341,23 +406,64 @@ def _make_pair(context, key, coarse: np.ndarray | None = None) -> _Pair:
     return _Pair(scene, place, exact, (a, b), need, bound, slack, still_motion)
 
 
-def _measure(
-    pair: _Pair, times, period, threshold: float, excluded: bool, refine: bool = True
-) -> PairResult:
-    """A pair's closest approach: branch and bound, then the continuous-time refinement."""
+def _search(pair: _Pair, threshold: float, excluded: bool, refine: bool = True) -> _Found:
+    """A pair's branch and bound, and the local minima its refinement will search around."""
     best, best_k, evaluated, on_mesh = pair.closest(threshold)
     refined = refine and best < pair.need + NEAR
-    t_best, d_best = float(times[best_k]), best
+    picks = []
     if refined:
-        for k in local_minima(evaluated, best + pair.slack):
-            t, dd = refine_between(
-                lambda t: pair.at_time(t, threshold), times, k, evaluated[k], period
-            )
+        picks = [(k, evaluated[k]) for k in local_minima(evaluated, best + pair.slack)]
+    return _Found(
+        pair.a, pair.b, pair.need, best, best_k, on_mesh, refined, picks, threshold, excluded
+    )
+
+
+def _results(scene: Scene, found: list[_Found], times, period, exact: _Exact) -> list[PairResult]:
+    """Every pair's closest approach: its sampled minimum, or what its golden-section searches
+    found below it (all pairs' searches evaluated together, :func:`refine_all`)."""
+    tasks = [(f, k, d) for f in found for k, d in f.picks]
+    distances = _batch_distance(scene, [f for f, _, _ in tasks], exact)
+    refined = refine_all(distances, times, [(k, d) for _, k, d in tasks], period)
+    better: dict[int, list[tuple[float, float]]] = {}
+    for (f, _, _), t_d in zip(tasks, refined, strict=True):
+        better.setdefault(id(f), []).append(t_d)
+    out = []
+    for f in found:
+        t_best, d_best = float(times[f.best_k]), f.best
+        for t, dd in better.get(id(f), []):
             if dd < d_best:
                 t_best, d_best = t, dd
-    ta, tb = pair.scene.tracks[pair.a], pair.scene.tracks[pair.b]
-    measured = "exact" if on_mesh else "hull"
-    return PairResult(ta.label, tb.label, d_best, t_best, pair.need, excluded, refined, measured)
+        ta, tb = scene.tracks[f.a], scene.tracks[f.b]
+        measured = "exact" if f.on_mesh else "hull"
+        out.append(
+            PairResult(ta.label, tb.label, d_best, t_best, f.need, f.excluded, f.refined, measured)
+        )
+    return out
+
+
+def _batch_distance(scene: Scene, found: list[_Found], exact: _Exact):
+    """``f(t) -> distances``: task i's pair distance at line time ``t[i]`` [s] (the hull's; a
+    mesh pair's exact one under its threshold), the scene placed once for all tasks."""
+    bodies = sorted({i for f in found for i in (f.a, f.b)})
+
+    def distances(t: np.ndarray) -> np.ndarray:
+        unique, where = np.unique(t, return_inverse=True)
+        place = scene.placements(unique, set(bodies))
+        tf = {}
+        out = np.empty(len(t))
+        for n, (f, k) in enumerate(zip(found, where, strict=True)):
+            ba, bb = scene.tracks[f.a].body, scene.tracks[f.b].body
+            for i, body in ((f.a, ba), (f.b, bb)):
+                if (i, k) not in tf:
+                    tf[i, k] = exact.transform(place[i, k] @ body.local)
+            two_level = not (ba.convex and bb.convex)
+            d = exact.between(f.a, ba, tf[f.a, k], f.b, bb, tf[f.b, k], hull=True)
+            if two_level and d < f.threshold:
+                d = exact.between(f.a, ba, tf[f.a, k], f.b, bb, tf[f.b, k], hull=False)
+            out[n] = d
+        return out
+
+    return distances
 
 
 def _exact_worst(results: list[PairResult], pair: Callable[[int], _Pair], times, period) -> None:
@@ -370,7 +476,9 @@ def _exact_worst(results: list[PairResult], pair: Callable[[int], _Pair], times,
         i = min(checked, key=lambda i: results[i].clearance - results[i].margin)
         if results[i].measured == "exact":
             return
-        results[i] = _measure(pair(i), times, period, np.inf, results[i].excluded)
+        state = pair(i)
+        found = _search(state, np.inf, results[i].excluded)
+        results[i] = _results(state.scene, [found], times, period, state.exact)[0]
 
 
 class _Progress:

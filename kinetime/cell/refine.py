@@ -1,11 +1,12 @@
 """The sweep's refinement in continuous time: a pair's distance between the samples around its
-closest ones, by golden-section search (:mod:`~kinetime.cell.collision`)."""
+closest ones, by golden-section search (:mod:`~kinetime.cell.collision`); the searches of many
+pairs step together, so each step places the scene once for all of them."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..golden import golden_minimum
+from ..golden import G, golden_minimum
 
 #: Golden-section steps of the continuous-time refinement around a pair's closest samples.
 REFINE_STEPS = 10
@@ -41,3 +42,58 @@ def refine_between(f, times, k, d_k, period) -> tuple[float, float]:
     if d_k <= d_best:
         return float(times[k]), d_k
     return float(t_best % period if period else t_best), d_best
+
+
+def refine_all(f, times, tasks, period) -> list[tuple[float, float]]:
+    """:func:`refine_between` for many tasks at once.
+
+    Args:
+        f: ``f(t) -> distances``: task i's distance at line time ``t[i]`` [s], shapes (m,).
+        times: the sweep's samples [s], shape (n,).
+        tasks: (sample k, its distance [m]) per task, m of them.
+        period: the line period [s] (None: no wrap).
+
+    Returns:
+        (time [s], distance [m]) per task: the sample's own unless the search found less.
+    """
+    if not tasks:
+        return []
+    n = len(times)
+    ks = np.array([k for k, _ in tasks])
+    lo = np.array(
+        [times[k - 1] if k > 0 else (times[-1] - period if period else times[0]) for k in ks]
+    )
+    hi = np.array(
+        [times[k + 1] if k + 1 < n else (times[0] + period if period else times[-1]) for k in ks]
+    )
+    wrap = (lambda t: f(t % period)) if period else f
+    t_best, d_best = golden_minima(wrap, lo, hi, REFINE_STEPS)
+    out = []
+    for (k, d_k), t, d in zip(tasks, t_best, d_best, strict=True):
+        if d_k <= d:
+            out.append((float(times[k]), d_k))
+        else:
+            out.append((float(t % period if period else t), float(d)))
+    return out
+
+
+def golden_minima(f, lo: np.ndarray, hi: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`~kinetime.golden.golden_minimum` on many brackets at once, with the same steps and
+    arithmetic (the same results): ``f(x) -> values`` takes one point per bracket, shapes (m,).
+
+    Returns:
+        (x, f(x)) per bracket: the smallest value seen and where, shapes (m,).
+    """
+    lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    x1, x2 = hi - G * (hi - lo), lo + G * (hi - lo)
+    f1, f2 = np.asarray(f(x1), dtype=float), np.asarray(f(x2), dtype=float)
+    for _ in range(steps):
+        left = f1 < f2  # keep [lo, x2]: x1 becomes x2; else keep [x1, hi]: x2 becomes x1
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        new = np.where(left, hi - G * (hi - lo), lo + G * (hi - lo))
+        values = np.asarray(f(new), dtype=float)
+        x1, x2 = np.where(left, new, x2), np.where(left, x1, new)
+        f1, f2 = np.where(left, values, f2), np.where(left, f1, values)
+    first = f1 < f2
+    return np.where(first, x1, x2), np.where(first, f1, f2)

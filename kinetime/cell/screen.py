@@ -24,16 +24,28 @@ def place_points(place: np.ndarray, points: np.ndarray) -> np.ndarray:
     return placed_components(place, points).transpose(2, 0, 1)
 
 
+def components(place: np.ndarray, rows: int = 3) -> np.ndarray:
+    """Placements (n, 4, 4) component-major: the first ``rows`` rows of every placement, shape
+    (rows, 4, n), each entry a contiguous run over the samples (one copy; the screening's
+    arithmetic then reads contiguous memory)."""
+    return np.ascontiguousarray(place[:, :rows, :].transpose(1, 2, 0))
+
+
 def placed_components(place: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Points (k, 3) in a frame placed at (n, 4, 4) -> world, shape (k, 3, n): each component a
     run over the samples, computed by multiply-adds along them (no BLAS call: a threaded BLAS
     on a loaded machine costs milliseconds per call)."""
-    rot = np.ascontiguousarray(place[:, :3, :3].transpose(1, 2, 0))  # (3, 3, n)
-    out = np.empty((len(points), 3, len(place)))
+    return placed_from(components(place), points)
+
+
+def placed_from(comp: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """:func:`placed_components` from placements already component-major ((3, 4, n) or more
+    rows, :func:`components`): points (k, 3) -> world (k, 3, n)."""
+    out = np.empty((len(points), 3, comp.shape[2]))
     for i in range(3):
-        out[:, i] = place[None, :, i, 3] + points[:, 0, None] * rot[i, 0]
-        out[:, i] += points[:, 1, None] * rot[i, 1]
-        out[:, i] += points[:, 2, None] * rot[i, 2]
+        out[:, i] = comp[i, 3] + points[:, 0, None] * comp[i, 0]
+        out[:, i] += points[:, 1, None] * comp[i, 1]
+        out[:, i] += points[:, 2, None] * comp[i, 2]
     return out
 
 
@@ -102,9 +114,9 @@ class Screen:
         self.scene, self.place = scene, place
         tracks = scene.tracks
         self.covers = {i: cover_spheres(t.body) for i, t in enumerate(tracks)}
-        self.centers = np.stack(  # (n_bodies, 3, n)
-            [placed_components(place[i], t.body.center[None, :])[0] for i, t in enumerate(tracks)]
-        )
+        self.centers = np.empty((len(tracks), 3, place.shape[1]))  # (n_bodies, 3, n)
+        for i, t in enumerate(tracks):
+            self.centers[i] = placed_from(components(place[i]), t.body.center[None, :])[0]
         self.radii = np.array([t.body.radius for t in tracks])
         self.boxed = {
             i
@@ -122,18 +134,18 @@ class Screen:
 
     def coarse(self, a: int, others: list[int]) -> np.ndarray:
         """Bounds of body ``a`` against each of ``others`` at every sample, (len(others), n)."""
-        ca = self.centers[a]
-        out = np.empty((len(others), ca.shape[1]))
-        spheres = [j for j, b in enumerate(others) if b not in self.boxed]
-        if spheres:
-            idx = [others[j] for j in spheres]
-            diff = self.centers[idx] - ca[None]
-            d = np.sqrt(np.einsum("bin,bin->bn", diff, diff))
-            out[spheres] = d - self.radii[idx][:, None]
-        for j, b in enumerate(others):
-            if b in self.boxed:
-                out[j] = self.box(b).distance(ca[None])[0]
-        return np.maximum(out - self.radii[a], 0.0)
+        return np.stack([self.against(b, [a])[0] for b in others])
+
+    def against(self, b: int, bodies: list[int]) -> np.ndarray:
+        """Bounds of each of ``bodies`` against body ``b`` at every sample, (len(bodies), n):
+        the bounding spheres (of ``b``: its box, if boxed), all bodies in one array operation."""
+        centers = self.centers[bodies]  # (k, 3, n)
+        if b in self.boxed:
+            d = self.box(b).distance(centers)
+        else:
+            diff = self.centers[b][None] - centers
+            d = np.sqrt(np.einsum("bin,bin->bn", diff, diff)) - self.radii[b]
+        return np.maximum(d - self.radii[bodies][:, None], 0.0)
 
     def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
         """Bounds from the sphere chains (a die's box) at the given samples, (len(samples),)."""
@@ -148,17 +160,28 @@ class Screen:
         d = np.sqrt(np.einsum("abim,abim->abm", diff, diff))
         return np.maximum((d - ra[:, None, None] - rb[None, :, None]).min(axis=(0, 1)), 0.0)
 
+    def moves(self, i: int, chunk: int = 8192) -> tuple[np.ndarray, np.ndarray]:
+        """Body i's motion between consecutive samples (:meth:`motion`) and where it stands
+        still (its placement equal to the previous sample's), both shape (n - 1,)."""
+        place = self.place[i]
+        n = len(place)
+        motion, still = np.zeros(max(n - 1, 0)), np.ones(max(n - 1, 0), dtype=bool)
+        body = self.scene.tracks[i].body
+        pts = body.points if len(body.points) <= 24 else box_corners(body)
+        for s in range(0, n - 1, chunk):
+            comp = components(place[s : s + chunk + 1], rows=4)  # (4, 4, c)
+            c = comp.shape[2]
+            part = still[s : s + c - 1]
+            np.all(comp[:, :, 1:] == comp[:, :, :-1], axis=(0, 1), out=part)
+            if part.all():  # a still body (a lower die) moves nowhere
+                continue
+            step = np.diff(placed_from(comp, pts), axis=2)  # (k, 3, c - 1)
+            motion[s : s + c - 1] = np.sqrt(np.einsum("kjc,kjc->kc", step, step)).max(axis=0)
+        return motion, still
+
     def motion(self, i: int, chunk: int = 8192) -> np.ndarray:
         """The farthest any point of body i moves between consecutive samples [m], shape
         (n - 1,) (from its hull points, or its oriented box's corners when those are fewer: the
         farthest-moving point of a convex set is a corner). A distance to the body changes by no
         more than that from one sample to the next."""
-        body = self.scene.tracks[i].body
-        pts = body.points if len(body.points) <= 24 else box_corners(body)
-        place = self.place[i]
-        out = np.zeros(max(len(place) - 1, 0))
-        for s in range(0, len(place) - 1, chunk):
-            w = placed_components(place[s : s + chunk + 1], pts)  # (k, 3, c)
-            step = np.diff(w, axis=2)
-            out[s : s + w.shape[2] - 1] = np.sqrt(np.einsum("kjc,kjc->kc", step, step)).max(axis=0)
-        return out
+        return self.moves(i, chunk)[0]
