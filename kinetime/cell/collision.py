@@ -195,6 +195,7 @@ class _Pair:
         self.bodies = (ba, bb)
         self.two_level = not (ba.convex and bb.convex)
         self.hulls: dict[int, float] = {}
+        self.floor, self.full = np.inf, None  # bounds above floor may be partial (full() not)
 
     def _runs(self) -> None:
         """The run of every sample, the first sample of every run, and the reach."""
@@ -254,6 +255,8 @@ class _Pair:
         """:meth:`closest` of a pair whose bound never comes within margin + NEAR (+ slack):
         the hull distance at the first sample of the run where the bound is least (every
         sample of that run has that distance; the figure is never refined)."""
+        if self.bound.min() > self.floor:  # the least may be where the box was not measured
+            self.bound, self.floor = self.full(), np.inf
         k = int(np.argmin(self.bound))
         moved = ~(self.still[self.a][:k] & self.still[self.b][:k])  # moved[j]: at sample j + 1
         k = int(np.nonzero(moved)[0][-1]) + 1 if moved.any() else 0
@@ -340,10 +343,13 @@ def sweep(
         motions: the motion of tracks whose placements repeat from sweep to sweep.
     """
     place = scene.placements(times) if place is None else place
-    screen, tracks = Screen(scene, place), scene.tracks
-    moves = {i: _moves(screen, i, motions) for i in range(len(tracks))}
-    motion = {i: m for i, (m, _) in moves.items()}
-    still = {i: st for i, (_, st) in moves.items()}
+    tracks = scene.tracks
+    known = {} if motions is None else motions.found
+    screen = Screen(scene, place, {i: m for i, m in known.items() if i < len(tracks)})
+    if motions is not None:
+        motions.found.update({i: m for i, m in screen.moves.items() if i in motions.ids})
+    motion = {i: m for i, (m, _) in screen.moves.items()}
+    still = {i: st for i, (_, st) in screen.moves.items()}
     runs = {i: np.concatenate([[0], np.cumsum(~st)]) for i, st in still.items()}
     exact = _Exact(place, runs)
     steps = {i: float(m.max()) if len(m) else 0.0 for i, m in motion.items()}
@@ -352,14 +358,18 @@ def sweep(
     found: dict[tuple[int, int], _Found] = {}
     keys = {}
     for b in scene.others:  # one other body at a time: its box frames, then every robot body
-        bounds = screen.against(b, scene.robot)
-        for a, bound in zip(scene.robot, bounds, strict=True):
+        for a in scene.robot:
             rule = pair_rule(tracks[a].label, tracks[b].label, rules)
             need = rule.margin if (rule is not None and rule.margin is not None) else margin
             keys[a, b] = (a, b, need, steps[a] + steps[b])
-            pair = _make_pair(context, keys[a, b], bound)
+        # the bounds are wanted exactly below margin + NEAR + slack, and where least
+        below = np.array([keys[a, b][2] + NEAR + keys[a, b][3] for a in scene.robot])
+        bounds, floors = screen.against(b, scene.robot, below)
+        for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
+            rule = pair_rule(tracks[a].label, tracks[b].label, rules)
+            pair = _make_pair(context, keys[a, b], bound, floor)
             pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-            found[a, b] = _search(pair, need + BAND, _excluded(rule), refine)
+            found[a, b] = _search(pair, keys[a, b][2] + BAND, _excluded(rule), refine)
             clock.tick(exact)
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
@@ -384,26 +394,20 @@ class MotionCache:
         self.ids, self.found = set(ids), {}
 
 
-def _moves(screen: Screen, i: int, cache: MotionCache | None):
-    """Track i's motion between samples and its stillness (from ``cache`` when it has them)."""
-    if cache is not None and i in cache.found:
-        return cache.found[i]
-    found = screen.moves(i)
-    if cache is not None and i in cache.ids:
-        cache.found[i] = found
-    return found
-
-
-def _make_pair(context, key, coarse: np.ndarray | None = None) -> _Pair:
+def _make_pair(context, key, coarse: np.ndarray | None = None, floor: float = np.inf) -> _Pair:
     """A pair's bounds at every sample (coarse, then the chains where the coarse bound comes
-    within margin + NEAR) and its search state."""
+    within margin + NEAR) and its search state. A ``coarse`` bound given may be partial above
+    ``floor`` (:meth:`Screen.against`)."""
     scene, place, exact, screen, still_motion = context
     a, b, need, slack = key
     bound = screen.coarse(a, [b])[0] if coarse is None else coarse
     near = np.nonzero(bound < need + NEAR)[0]
     if len(near):
         bound[near] = screen.fine(a, b, near)
-    return _Pair(scene, place, exact, (a, b), need, bound, slack, still_motion)
+    pair = _Pair(scene, place, exact, (a, b), need, bound, slack, still_motion)
+    if floor < np.inf:
+        pair.floor, pair.full = floor, lambda: _make_pair(context, key).bound
+    return pair
 
 
 def _search(pair: _Pair, threshold: float, excluded: bool, refine: bool = True) -> _Found:

@@ -73,30 +73,56 @@ def box_corners(body: Body) -> np.ndarray:
 
 
 class BoxFrames:
-    """A die's oriented box over the samples, component-major: centres (3, n) and one rotation
-    (3, 3) when it only translates (the upper dies move up and down), else rotations (3, 3, n)."""
+    """An oriented box over the samples, component-major: centres (3, n), or (3, 1) for a box
+    that never moves (a lower die), and one rotation (3, 3) when it only translates (the upper
+    dies move up and down), else rotations (3, 3, n).
 
-    def __init__(self, place: np.ndarray, body: Body) -> None:
+    Args:
+        place: the body's placements, (n, 4, 4).
+        body: the body (its oriented box).
+        comp: ``components(place)`` if already made.
+        still: where the body stands still (its placement equal to the previous one's), (n - 1,).
+    """
+
+    def __init__(
+        self,
+        place: np.ndarray,
+        body: Body,
+        comp: np.ndarray | None = None,
+        still: np.ndarray | None = None,
+    ) -> None:
         frame_local, self.half = body.box
-        frame = place @ frame_local
-        self.t = np.ascontiguousarray(frame[:, :3, 3].T)
-        rot = frame[:, :3, :3]
-        if np.all(rot == rot[:1]):
-            self.rot = rot[0]
-        else:
-            self.rot = np.ascontiguousarray(rot.transpose(1, 2, 0))
+        if still is not None and still.all():  # one placement for every sample
+            comp = components(place[:1])
+        elif comp is None:
+            comp = components(place)
+        rot_fixed = bool(np.all(comp[:, :3] == comp[:, :3, :1]))
+        rot = comp[:, :3, :1] if rot_fixed else comp[:, :3]  # (3, 3, n or 1)
+        lr, lt = frame_local[:3, :3], frame_local[:3, 3]
+        self.t = np.empty((3, comp.shape[2]))
+        for i in range(3):  # the box's centre: the placement applied to its centre in the frame
+            self.t[i] = comp[i, 3] + (rot[i, 0] * lt[0] + rot[i, 1] * lt[1] + rot[i, 2] * lt[2])
+        frame_rot = np.einsum("ikn,kj->ijn", rot, lr)
+        self.rot = frame_rot[:, :, 0] if rot_fixed else np.ascontiguousarray(frame_rot)
+        self.moving = self.t.shape[1] > 1
 
     def distance(self, points: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
         """Distance [m] from world points given by component, (k, 3, m) at ``samples`` (default
         all), to the box -> (k, m)."""
-        t = self.t if samples is None else self.t[:, samples]
+        t = self.t if samples is None or not self.moving else self.t[:, samples]
         rot = self.rot
         if rot.ndim == 3 and samples is not None:
             rot = rot[:, :, samples]
         rel = [points[:, i] - t[i] for i in range(3)]
         total = np.zeros(points.shape[::2])
         for j in range(3):
-            loc = rel[0] * rot[0, j] + rel[1] * rot[1, j] + rel[2] * rot[2, j]
+            if rot.ndim == 2:  # terms of a fixed rotation that vanish are left out
+                terms = [(m, rot[m, j]) for m in range(3) if rot[m, j] != 0.0]
+                loc = rel[terms[0][0]] * terms[0][1]
+                for m, r in terms[1:]:
+                    loc = loc + rel[m] * r
+            else:
+                loc = rel[0] * rot[0, j] + rel[1] * rot[1, j] + rel[2] * rot[2, j]
             excess = np.maximum(np.abs(loc) - self.half[j], 0.0)
             total += excess * excess
         return np.sqrt(total)
@@ -108,15 +134,21 @@ class Screen:
     Args:
         scene: the bodies.
         place: their placements, (n_bodies, n, 4, 4).
+        known: body -> (motion, still) of bodies whose :meth:`moves` are already known (the
+            others' are made with the centres, from the same copy of the placements).
     """
 
-    def __init__(self, scene: Scene, place: np.ndarray) -> None:
+    def __init__(self, scene: Scene, place: np.ndarray, known: dict | None = None) -> None:
         self.scene, self.place = scene, place
         tracks = scene.tracks
         self.covers = {i: cover_spheres(t.body) for i, t in enumerate(tracks)}
         self.centers = np.empty((len(tracks), 3, place.shape[1]))  # (n_bodies, 3, n)
+        self.moves: dict[int, tuple[np.ndarray, np.ndarray]] = dict(known or {})
         for i, t in enumerate(tracks):
-            self.centers[i] = placed_from(components(place[i]), t.body.center[None, :])[0]
+            comp = components(place[i], rows=4)
+            self.centers[i] = placed_from(comp, t.body.center[None, :])[0]
+            if i not in self.moves:
+                self.moves[i] = _moves(comp, t.body)
         self.radii = np.array([t.body.radius for t in tracks])
         self.boxed = {
             i
@@ -129,23 +161,50 @@ class Screen:
         """Body i's box over the samples (the last one made is kept: the sweep takes the other
         bodies one at a time, so at most one box's frames are in memory)."""
         if self._box is None or self._box[0] != i:
-            self._box = (i, BoxFrames(self.place[i], self.scene.tracks[i].body))
+            body, still = self.scene.tracks[i].body, self.moves[i][1]
+            self._box = (i, BoxFrames(self.place[i], body, still=still))
         return self._box[1]
 
     def coarse(self, a: int, others: list[int]) -> np.ndarray:
         """Bounds of body ``a`` against each of ``others`` at every sample, (len(others), n)."""
-        return np.stack([self.against(b, [a])[0] for b in others])
+        return np.stack([self.against(b, [a])[0][0] for b in others])
 
-    def against(self, b: int, bodies: list[int]) -> np.ndarray:
+    def against(
+        self, b: int, bodies: list[int], below: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of each of ``bodies`` against body ``b`` at every sample, (len(bodies), n):
-        the bounding spheres (of ``b``: its box, if boxed), all bodies in one array operation."""
+        the bounding spheres, all bodies in one array operation; of a boxed ``b``, the box.
+
+        With ``below`` (per body [m], (len(bodies),)), a box's bound is made only where the
+        spheres' bound (never above it, nor more than ``b``'s radius below it) is at most
+        ``below`` or within that radius of its least; elsewhere the spheres' bound stands.
+
+        Returns:
+            the bounds, and per body a floor [m]: where a row is partial, the full bound is
+            above that floor (so a row equals it wherever either is at most the floor).
+        """
         centers = self.centers[bodies]  # (k, 3, n)
-        if b in self.boxed:
-            d = self.box(b).distance(centers)
-        else:
-            diff = self.centers[b][None] - centers
-            d = np.sqrt(np.einsum("bin,bin->bn", diff, diff)) - self.radii[b]
-        return np.maximum(d - self.radii[bodies][:, None], 0.0)
+        diff = self.centers[b][None] - centers
+        spheres = np.sqrt(np.einsum("bin,bin->bn", diff, diff)) - self.radii[b]
+        spheres = np.maximum(spheres - self.radii[bodies][:, None], 0.0)
+        floors = np.full(len(bodies), np.inf)
+        if b not in self.boxed:
+            return spheres, floors
+        box = self.box(b)
+        if below is None:
+            return np.maximum(box.distance(centers) - self.radii[bodies][:, None], 0.0), floors
+        for row, (a, top) in enumerate(zip(bodies, below, strict=True)):
+            floors[row] = max(top, spheres[row].min() + self.radii[b] + 1e-9)
+            wanted = np.nonzero(spheres[row] <= floors[row])[0]
+            if len(wanted) == len(spheres[row]):
+                wanted, floors[row] = None, np.inf
+            points = centers[row : row + 1] if wanted is None else centers[row : row + 1, :, wanted]
+            boxed = np.maximum(box.distance(points, wanted)[0] - self.radii[a], 0.0)
+            if wanted is None:
+                spheres[row] = boxed
+            else:
+                spheres[row, wanted] = boxed
+        return spheres, floors
 
     def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
         """Bounds from the sphere chains (a die's box) at the given samples, (len(samples),)."""
@@ -160,28 +219,27 @@ class Screen:
         d = np.sqrt(np.einsum("abim,abim->abm", diff, diff))
         return np.maximum((d - ra[:, None, None] - rb[None, :, None]).min(axis=(0, 1)), 0.0)
 
-    def moves(self, i: int, chunk: int = 8192) -> tuple[np.ndarray, np.ndarray]:
-        """Body i's motion between consecutive samples (:meth:`motion`) and where it stands
-        still (its placement equal to the previous sample's), both shape (n - 1,)."""
-        place = self.place[i]
-        n = len(place)
-        motion, still = np.zeros(max(n - 1, 0)), np.ones(max(n - 1, 0), dtype=bool)
-        body = self.scene.tracks[i].body
-        pts = body.points if len(body.points) <= 24 else box_corners(body)
-        for s in range(0, n - 1, chunk):
-            comp = components(place[s : s + chunk + 1], rows=4)  # (4, 4, c)
-            c = comp.shape[2]
-            part = still[s : s + c - 1]
-            np.all(comp[:, :, 1:] == comp[:, :, :-1], axis=(0, 1), out=part)
-            if part.all():  # a still body (a lower die) moves nowhere
-                continue
-            step = np.diff(placed_from(comp, pts), axis=2)  # (k, 3, c - 1)
-            motion[s : s + c - 1] = np.sqrt(np.einsum("kjc,kjc->kc", step, step)).max(axis=0)
-        return motion, still
-
-    def motion(self, i: int, chunk: int = 8192) -> np.ndarray:
+    def motion(self, i: int) -> np.ndarray:
         """The farthest any point of body i moves between consecutive samples [m], shape
-        (n - 1,) (from its hull points, or its oriented box's corners when those are fewer: the
-        farthest-moving point of a convex set is a corner). A distance to the body changes by no
-        more than that from one sample to the next."""
-        return self.moves(i, chunk)[0]
+        (n - 1,) (:func:`_moves`)."""
+        return self.moves[i][0]
+
+
+def _moves(comp: np.ndarray, body: Body, chunk: int = 8192) -> tuple[np.ndarray, np.ndarray]:
+    """A body's motion between consecutive samples and where it stands still, both (n - 1,), from
+    its placements component-major (4, 4, n).
+
+    The motion is the farthest any of its points moves [m] (from its hull points, or its
+    oriented box's corners when those are fewer: the farthest-moving point of a convex set is a
+    corner); a distance to the body changes by no more than that from one sample to the next.
+    It stands still where its placement equals the previous sample's."""
+    n = comp.shape[2]
+    still = np.all(comp[:, :, 1:] == comp[:, :, :-1], axis=(0, 1))
+    motion = np.zeros(max(n - 1, 0))
+    if still.all():  # a body that never moves (a lower die)
+        return motion, still
+    pts = body.points if len(body.points) <= 24 else box_corners(body)
+    for s in range(0, n - 1, chunk):
+        step = np.diff(placed_from(comp[:, :, s : s + chunk + 1], pts), axis=2)  # (k, 3, c - 1)
+        motion[s : s + step.shape[2]] = np.sqrt(np.einsum("kjc,kjc->kc", step, step).max(axis=0))
+    return motion, still
