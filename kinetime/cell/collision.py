@@ -186,8 +186,8 @@ class _Pair:
     cumulative motion [m], shape (n,)); runs and reach are made only for a pair that has
     samples to search."""
 
-    def __init__(self, scene, place, exact, ab, need, bound, slack, still_motion) -> None:
-        (a, b), (self.still, self.motion) = ab, still_motion
+    def __init__(self, scene, place, exact, ab, need, bound, slack, screen) -> None:
+        (a, b), self.still, self.motion = ab, screen.still, screen.motion
         self.scene, self.place, self.exact = scene, place, exact
         self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
         self.tolerance = 0.0
@@ -200,7 +200,7 @@ class _Pair:
     def _runs(self) -> None:
         """The run of every sample, the first sample of every run, and the reach."""
         a, b, n = self.a, self.b, len(self.bound)
-        self.reach = np.concatenate([[0.0], np.cumsum(self.motion[a] + self.motion[b])])
+        self.reach = np.concatenate([[0.0], np.cumsum(self.motion(a) + self.motion(b))])
         moved = np.ones(n, dtype=bool)
         moved[1:] = ~(self.still[a] & self.still[b])
         self.run = np.cumsum(moved) - 1  # run of every sample
@@ -346,34 +346,33 @@ def sweep(
     tracks = scene.tracks
     known = {} if motions is None else motions.found
     screen = Screen(scene, place, {i: m for i, m in known.items() if i < len(tracks)})
-    if motions is not None:
-        motions.found.update({i: m for i, m in screen.moves.items() if i in motions.ids})
-    motion = {i: m for i, (m, _) in screen.moves.items()}
-    still = {i: st for i, (_, st) in screen.moves.items()}
-    runs = {i: np.concatenate([[0], np.cumsum(~st)]) for i, st in still.items()}
+    runs = {i: np.concatenate([[0], np.cumsum(~st)]) for i, st in screen.still.items()}
     exact = _Exact(place, runs)
-    steps = {i: float(m.max()) if len(m) else 0.0 for i, m in motion.items()}
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
-    context = (scene, place, exact, screen, (still, motion))
+    context = (scene, place, exact, screen)
     found: dict[tuple[int, int], _Found] = {}
-    keys = {}
+    needs = {}
     for b in scene.others:  # one other body at a time: its box frames, then every robot body
-        for a in scene.robot:
-            rule = pair_rule(tracks[a].label, tracks[b].label, rules)
-            need = rule.margin if (rule is not None and rule.margin is not None) else margin
-            keys[a, b] = (a, b, need, steps[a] + steps[b])
+        rules_b = [pair_rule(tracks[a].label, tracks[b].label, rules) for a in scene.robot]
+        for a, rule in zip(scene.robot, rules_b, strict=True):
+            has_margin = rule is not None and rule.margin is not None
+            needs[a, b] = rule.margin if has_margin else margin
         # the bounds are wanted exactly below margin + NEAR + slack, and where least
-        below = np.array([keys[a, b][2] + NEAR + keys[a, b][3] for a in scene.robot])
+        slack_up = {a: screen.step_bound(a) + screen.step_bound(b) for a in scene.robot}
+        below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
         bounds, floors = screen.against(b, scene.robot, below)
-        for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
-            rule = pair_rule(tracks[a].label, tracks[b].label, rules)
-            pair = _make_pair(context, keys[a, b], bound, floor)
+        for a, bound, floor, rule in zip(scene.robot, bounds, floors, rules_b, strict=True):
+            pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a])
             pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-            found[a, b] = _search(pair, keys[a, b][2] + BAND, _excluded(rule), refine)
+            found[a, b] = _search(pair, needs[a, b] + BAND, _excluded(rule), refine)
             clock.tick(exact)
+    if motions is not None:
+        motions.found.update({i: screen.known(i) for i in motions.ids if i < len(tracks)})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
-    _exact_worst(results, lambda i: _make_pair(context, keys[order[i]]), times, period)
+    _exact_worst(
+        results, lambda i: _make_pair(context, (*order[i], needs[order[i]])), times, period
+    )
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in tracks}
     return SweepResult(
@@ -394,17 +393,27 @@ class MotionCache:
         self.ids, self.found = set(ids), {}
 
 
-def _make_pair(context, key, coarse: np.ndarray | None = None, floor: float = np.inf) -> _Pair:
+def _make_pair(
+    context,
+    key,
+    coarse: np.ndarray | None = None,
+    floor: float = np.inf,
+    slack_up: float | None = None,
+) -> _Pair:
     """A pair's bounds at every sample (coarse, then the chains where the coarse bound comes
     within margin + NEAR) and its search state. A ``coarse`` bound given may be partial above
-    ``floor`` (:meth:`Screen.against`)."""
-    scene, place, exact, screen, still_motion = context
-    a, b, need, slack = key
+    ``floor`` (:meth:`Screen.against`). The slack (what the two bodies move at most from one
+    sample to the next) is made only if the bounds come within margin + NEAR + ``slack_up``, an
+    upper bound of it (else the pair is far and the slack plays no part)."""
+    scene, place, exact, screen = context
+    a, b, need = key
     bound = screen.coarse(a, [b])[0] if coarse is None else coarse
     near = np.nonzero(bound < need + NEAR)[0]
     if len(near):
         bound[near] = screen.fine(a, b, near)
-    pair = _Pair(scene, place, exact, (a, b), need, bound, slack, still_motion)
+    far = slack_up is not None and len(bound) and bound.min() > need + NEAR + slack_up
+    slack = slack_up if far else screen.step(a) + screen.step(b)
+    pair = _Pair(scene, place, exact, (a, b), need, bound, slack, screen)
     if floor < np.inf:
         pair.floor, pair.full = floor, lambda: _make_pair(context, key).bound
     return pair

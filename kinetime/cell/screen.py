@@ -143,12 +143,23 @@ class Screen:
         tracks = scene.tracks
         self.covers = {i: cover_spheres(t.body) for i, t in enumerate(tracks)}
         self.centers = np.empty((len(tracks), 3, place.shape[1]))  # (n_bodies, 3, n)
-        self.moves: dict[int, tuple[np.ndarray, np.ndarray]] = dict(known or {})
+        known = known or {}
+        self.still: dict[int, np.ndarray] = {}
+        self._motion: dict[int, np.ndarray] = {}
+        self._step_bound: dict[int, float] = {}
         for i, t in enumerate(tracks):
             comp = components(place[i], rows=4)
             self.centers[i] = placed_from(comp, t.body.center[None, :])[0]
-            if i not in self.moves:
-                self.moves[i] = _moves(comp, t.body)
+            motion, still = known.get(i, (None, None))
+            self.still[i] = _still(comp) if still is None else still
+            if motion is not None:
+                self._motion[i] = motion
+            elif self.still[i].all():  # a body that never moves (a lower die)
+                self._motion[i] = np.zeros(len(self.still[i]))
+            else:
+                offsets = motion_points(t.body) - t.body.center
+                radius = float(np.sqrt((offsets**2).sum(axis=1)).max())
+                self._step_bound[i] = _step_bound(comp, self.centers[i], radius)
         self.radii = np.array([t.body.radius for t in tracks])
         self.boxed = {
             i
@@ -161,7 +172,7 @@ class Screen:
         """Body i's box over the samples (the last one made is kept: the sweep takes the other
         bodies one at a time, so at most one box's frames are in memory)."""
         if self._box is None or self._box[0] != i:
-            body, still = self.scene.tracks[i].body, self.moves[i][1]
+            body, still = self.scene.tracks[i].body, self.still[i]
             self._box = (i, BoxFrames(self.place[i], body, still=still))
         return self._box[1]
 
@@ -221,25 +232,57 @@ class Screen:
 
     def motion(self, i: int) -> np.ndarray:
         """The farthest any point of body i moves between consecutive samples [m], shape
-        (n - 1,) (:func:`_moves`)."""
-        return self.moves[i][0]
+        (n - 1,) (:func:`body_motion`; made when first asked)."""
+        if i not in self._motion:
+            body = self.scene.tracks[i].body
+            self._motion[i] = body_motion(components(self.place[i]), motion_points(body))
+        return self._motion[i]
+
+    def step(self, i: int) -> float:
+        """The farthest body i moves from one sample to the next [m]."""
+        motion = self.motion(i)
+        return float(motion.max()) if len(motion) else 0.0
+
+    def step_bound(self, i: int) -> float:
+        """An upper bound of :meth:`step` [m], made without it: its value if already made, else
+        from the motion of the body's centre and the change of its rotation."""
+        return self.step(i) if i in self._motion else self._step_bound[i]
+
+    def known(self, i: int) -> tuple[np.ndarray | None, np.ndarray]:
+        """Body i's motion (None if not made) and stillness, for a :class:`MotionCache`."""
+        return self._motion.get(i), self.still[i]
 
 
-def _moves(comp: np.ndarray, body: Body, chunk: int = 8192) -> tuple[np.ndarray, np.ndarray]:
-    """A body's motion between consecutive samples and where it stands still, both (n - 1,), from
-    its placements component-major (4, 4, n).
+def motion_points(body: Body) -> np.ndarray:
+    """The points whose motion is the body's (k, 3) in its link frame: its hull points, or its
+    oriented box's corners when those are fewer (the farthest-moving point of a convex set is a
+    corner)."""
+    return body.points if len(body.points) <= 24 else box_corners(body)
 
-    The motion is the farthest any of its points moves [m] (from its hull points, or its
-    oriented box's corners when those are fewer: the farthest-moving point of a convex set is a
-    corner); a distance to the body changes by no more than that from one sample to the next.
-    It stands still where its placement equals the previous sample's."""
+
+def body_motion(comp: np.ndarray, points: np.ndarray, chunk: int = 8192) -> np.ndarray:
+    """The farthest any of the points (k, 3) moves between consecutive samples [m], (n - 1,),
+    for placements component-major (3 or 4, 4, n); a distance to the body changes by no more
+    than that from one sample to the next."""
     n = comp.shape[2]
-    still = np.all(comp[:, :, 1:] == comp[:, :, :-1], axis=(0, 1))
     motion = np.zeros(max(n - 1, 0))
-    if still.all():  # a body that never moves (a lower die)
-        return motion, still
-    pts = body.points if len(body.points) <= 24 else box_corners(body)
     for s in range(0, n - 1, chunk):
-        step = np.diff(placed_from(comp[:, :, s : s + chunk + 1], pts), axis=2)  # (k, 3, c - 1)
+        step = np.diff(placed_from(comp[:, :, s : s + chunk + 1], points), axis=2)  # (k, 3, c)
         motion[s : s + step.shape[2]] = np.sqrt(np.einsum("kjc,kjc->kc", step, step).max(axis=0))
-    return motion, still
+    return motion
+
+
+def _still(comp: np.ndarray) -> np.ndarray:
+    """Where a placement (component-major (4, 4, n)) equals the previous sample's, (n - 1,)."""
+    return np.all(comp[:, :, 1:] == comp[:, :, :-1], axis=(0, 1))
+
+
+def _step_bound(comp: np.ndarray, center: np.ndarray, radius: float) -> float:
+    """An upper bound [m] of :func:`body_motion`'s largest value: a point at distance ``radius``
+    [m] from the centre, whose world positions are ``center`` (3, n), moves by at most
+    |dc| + r |dR| (|dR| the Frobenius norm of the rotation's change), with room for rounding."""
+    dc = np.diff(center, axis=1)
+    dr = np.diff(comp[:3, :3], axis=2)
+    move = np.sqrt(np.einsum("in,in->n", dc, dc))
+    turn = np.sqrt(np.einsum("ijn,ijn->n", dr, dr))
+    return float((move + radius * turn).max()) * (1.0 + 1e-9) + 1e-9
