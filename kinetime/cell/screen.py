@@ -202,20 +202,17 @@ class Screen:
         if b not in self.boxed:
             return spheres, floors
         box = self.box(b)
-        if below is None:
-            return np.maximum(box.distance(centers) - self.radii[bodies][:, None], 0.0), floors
-        for row, (a, top) in enumerate(zip(bodies, below, strict=True)):
-            floors[row] = max(top, spheres[row].min() + self.radii[b] + 1e-9)
-            wanted = np.nonzero(spheres[row] <= floors[row])[0]
-            if len(wanted) == len(spheres[row]):
-                wanted, floors[row] = None, np.inf
-            points = centers[row : row + 1] if wanted is None else centers[row : row + 1, :, wanted]
-            boxed = np.maximum(box.distance(points, wanted)[0] - self.radii[a], 0.0)
-            if wanted is None:
-                spheres[row] = boxed
-            else:
-                spheres[row, wanted] = boxed
-        return spheres, floors
+        radii = self.radii[bodies]
+        if below is not None:
+            floors = np.maximum(below, spheres.min(axis=1) + self.radii[b] + 1e-9)
+            rows, cols = np.nonzero(spheres <= floors[:, None])
+            if 2 * len(rows) < spheres.size:  # else the whole rows cost about as much
+                points = centers[rows, :, cols].T[None]  # (1, 3, m)
+                boxed = box.distance(points, cols)[0] - radii[rows]
+                spheres[rows, cols] = np.maximum(boxed, 0.0)
+                return spheres, floors
+            floors[:] = np.inf
+        return np.maximum(box.distance(centers) - radii[:, None], 0.0), floors
 
     def fine(self, a: int, b: int, samples: np.ndarray) -> np.ndarray:
         """Bounds from the sphere chains (a die's box) at the given samples, (len(samples),)."""
@@ -260,7 +257,7 @@ def motion_points(body: Body) -> np.ndarray:
     return body.points if len(body.points) <= 24 else box_corners(body)
 
 
-def body_motion(comp: np.ndarray, points: np.ndarray, chunk: int = 8192) -> np.ndarray:
+def body_motion(comp: np.ndarray, points: np.ndarray, chunk: int = 2048) -> np.ndarray:
     """The farthest any of the points (k, 3) moves between consecutive samples [m], (n - 1,),
     for placements component-major (3 or 4, 4, n); a distance to the body changes by no more
     than that from one sample to the next."""
