@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .scene import Scene
-from .screen import placed_components
+from .screen import components, frames_of, placed_from
 
 #: Samples placed at once (bounds the memory of the robot's placed hull points).
 CHUNK = 4096
@@ -47,24 +47,33 @@ def _footprint(body) -> np.ndarray:
 def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
     """The highest robot hull point inside each die's footprint at each sample (-inf if none),
     for placements (n_bodies, c, 4, 4) of a chunk of samples: shape (len(dies), c). Each body's
-    hull is placed only at the samples where its bounding sphere reaches into a footprint."""
-    frames = [place[d] @ scene.tracks[d].body.local for d in dies]
+    hull is placed only at the samples where its bounding sphere reaches into a footprint (all
+    arithmetic component-major: one copy of each placement, then runs over the samples)."""
+    frames = [frames_of(components(place[d]), scene.tracks[d].body.local) for d in dies]
     halves = [_footprint(scene.tracks[d].body) for d in dies]
     top = np.full((len(dies), place.shape[1]), -np.inf)
     for i in scene.robot:
         body = scene.tracks[i].body
-        centre = place[i, :, :3, :3] @ body.center + place[i, :, :3, 3]
-        for k, (frame, half) in enumerate(zip(frames, halves, strict=True)):
+        comp = components(place[i])  # (3, 4, c)
+        centre = placed_from(comp, body.center[None, :])[0]  # (3, c)
+        for k, ((rot, t), half) in enumerate(zip(frames, halves, strict=True)):
             # only where the body's bounding sphere reaches into the footprint
-            near = np.abs(np.einsum("ni,nij->nj", centre - frame[:, :3, 3], frame[:, :3, :2]))
-            near = np.nonzero(np.all(near <= half[:2] + body.radius, axis=1))[0]
+            rel = centre - t
+            reach = half[:2] + body.radius
+            near = np.ones(rel.shape[1], dtype=bool)
+            for j in range(2):
+                near &= (
+                    np.abs(rel[0] * rot[0, j] + rel[1] * rot[1, j] + rel[2] * rot[2, j]) <= reach[j]
+                )
+            near = np.nonzero(near)[0]
             if not len(near):
                 continue
-            pts = placed_components(place[i, near], body.points)  # (k, 3, m)
-            rel = [pts[:, j] - frame[near, j, 3] for j in range(3)]
-            rot = frame[near, :3, :2]
-            loc_x = rel[0] * rot[:, 0, 0] + rel[1] * rot[:, 1, 0] + rel[2] * rot[:, 2, 0]
-            loc_y = rel[0] * rot[:, 0, 1] + rel[1] * rot[:, 1, 1] + rel[2] * rot[:, 2, 1]
+            pts = placed_from(comp[:, :, near], body.points)  # (k, 3, m)
+            r = rot if rot.ndim == 2 else rot[:, :, near]
+            t_near = t[:, near] if t.shape[1] > 1 else t
+            rel = [pts[:, j] - t_near[j] for j in range(3)]
+            loc_x = rel[0] * r[0, 0] + rel[1] * r[1, 0] + rel[2] * r[2, 0]
+            loc_y = rel[0] * r[0, 1] + rel[1] * r[1, 1] + rel[2] * r[2, 1]
             inside = (np.abs(loc_x) <= half[0]) & (np.abs(loc_y) <= half[1])
             z = np.where(inside, pts[:, 2], -np.inf).max(axis=0)
             top[k, near] = np.maximum(top[k, near], z)

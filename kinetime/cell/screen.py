@@ -72,6 +72,22 @@ def box_corners(body: Body) -> np.ndarray:
     return (signs * half) @ frame[:3, :3].T + frame[:3, 3]
 
 
+def frames_of(comp: np.ndarray, local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A frame fixed on a body (``local`` (4, 4) in its placement frame) over the samples,
+    from the body's placements component-major ((3, 4, n), :func:`components`): rotations
+    (3, 3), or (3, 3, n) if it turns, and origins (3, n), or (3, 1) if it never moves."""
+    rot_fixed = bool(np.all(comp[:, :3] == comp[:, :3, :1]))
+    if rot_fixed and bool(np.all(comp[:, 3] == comp[:, 3, :1])):
+        comp = comp[:, :, :1]
+    rot = comp[:, :3, :1] if rot_fixed else comp[:, :3]  # (3, 3, n or 1)
+    lr, lt = local[:3, :3], local[:3, 3]
+    t = np.empty((3, comp.shape[2]))
+    for i in range(3):
+        t[i] = comp[i, 3] + (rot[i, 0] * lt[0] + rot[i, 1] * lt[1] + rot[i, 2] * lt[2])
+    frame_rot = np.einsum("ikn,kj->ijn", rot, lr)
+    return (frame_rot[:, :, 0] if rot_fixed else np.ascontiguousarray(frame_rot)), t
+
+
 class BoxFrames:
     """An oriented box over the samples, component-major: centres (3, n), or (3, 1) for a box
     that never moves (a lower die), and one rotation (3, 3) when it only translates (the upper
@@ -96,14 +112,7 @@ class BoxFrames:
             comp = components(place[:1])
         elif comp is None:
             comp = components(place)
-        rot_fixed = bool(np.all(comp[:, :3] == comp[:, :3, :1]))
-        rot = comp[:, :3, :1] if rot_fixed else comp[:, :3]  # (3, 3, n or 1)
-        lr, lt = frame_local[:3, :3], frame_local[:3, 3]
-        self.t = np.empty((3, comp.shape[2]))
-        for i in range(3):  # the box's centre: the placement applied to its centre in the frame
-            self.t[i] = comp[i, 3] + (rot[i, 0] * lt[0] + rot[i, 1] * lt[1] + rot[i, 2] * lt[2])
-        frame_rot = np.einsum("ikn,kj->ijn", rot, lr)
-        self.rot = frame_rot[:, :, 0] if rot_fixed else np.ascontiguousarray(frame_rot)
+        self.rot, self.t = frames_of(comp, frame_local)
         self.moving = self.t.shape[1] > 1
 
     def distance(self, points: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
