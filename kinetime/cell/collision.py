@@ -14,6 +14,7 @@ figure is always on the exact geometry.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -230,14 +231,16 @@ class _Pair:
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
+        bar = self._bar(best)
         while True:
             i = int(np.argmin(low))
-            if not np.isfinite(low[i]) or (values and low[i] > self._bar(best)):
+            least = float(low[i])
+            if not math.isfinite(least) or (values and least > bar):
                 break
             k = int(firsts[i])
             if not hull_known[i]:
                 d = self._hull(k)
-                low = np.maximum(low, d - np.abs(reach - reach[i]))
+                np.maximum(low, d - np.abs(reach - reach[i]), out=low)
                 hull_known[i] = True
                 if self.two_level and d < threshold:
                     low[i] = d
@@ -249,6 +252,7 @@ class _Pair:
             low[i] = np.inf
             if d < best:
                 best, best_k = d, k
+                bar = self._bar(best)
         return best, best_k, values, on_mesh[best_k]
 
     def _far(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
