@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .scene import Scene
-from .screen import components, frames_of, placed_from
+from .screen import box_corners, components, frames_of, placed_from
 
 #: Samples placed at once (bounds the memory of the robot's placed hull points).
 CHUNK = 4096
@@ -68,13 +68,35 @@ def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
             near = np.nonzero(near)[0]
             if not len(near):
                 continue
+            if len(body.points) > 8:  # where its box is inside, all its points are: z only
+                corners = placed_from(comp[:, :, near], box_corners(body))
+                whole = _inside(corners, rot, t, half, near).all(axis=0)
+                top[k, near[whole]] = np.maximum(
+                    top[k, near[whole]], _heights(comp[:, :, near[whole]], body.points).max(axis=0)
+                )
+                near = near[~whole]
             pts = placed_from(comp[:, :, near], body.points)  # (k, 3, m)
-            r = rot if rot.ndim == 2 else rot[:, :, near]
-            t_near = t[:, near] if t.shape[1] > 1 else t
-            rel = [pts[:, j] - t_near[j] for j in range(3)]
-            loc_x = rel[0] * r[0, 0] + rel[1] * r[1, 0] + rel[2] * r[2, 0]
-            loc_y = rel[0] * r[0, 1] + rel[1] * r[1, 1] + rel[2] * r[2, 1]
-            inside = (np.abs(loc_x) <= half[0]) & (np.abs(loc_y) <= half[1])
-            z = np.where(inside, pts[:, 2], -np.inf).max(axis=0)
+            inside = _inside(pts, rot, t, half, near)
+            z = np.where(inside, pts[:, 2], -np.inf).max(axis=0, initial=-np.inf)
             top[k, near] = np.maximum(top[k, near], z)
     return top
+
+
+def _inside(points: np.ndarray, rot: np.ndarray, t: np.ndarray, half, samples) -> np.ndarray:
+    """Whether world points (k, 3, m) at ``samples`` lie inside a footprint of half extents
+    ``half`` [m] in the frame (``rot``, ``t``, :func:`frames_of`) -> (k, m)."""
+    r = rot if rot.ndim == 2 else rot[:, :, samples]
+    t_at = t[:, samples] if t.shape[1] > 1 else t
+    rel = [points[:, j] - t_at[j] for j in range(3)]
+    loc_x = rel[0] * r[0, 0] + rel[1] * r[1, 0] + rel[2] * r[2, 0]
+    loc_y = rel[0] * r[0, 1] + rel[1] * r[1, 1] + rel[2] * r[2, 1]
+    return (np.abs(loc_x) <= half[0]) & (np.abs(loc_y) <= half[1])
+
+
+def _heights(comp: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """World heights [m] of points (k, 3) of a body placed component-major (3, 4, m): the z row
+    of :func:`placed_from`, made the same way, (k, m)."""
+    out = comp[2, 3] + points[:, 0, None] * comp[2, 0]
+    out += points[:, 1, None] * comp[2, 1]
+    out += points[:, 2, None] * comp[2, 2]
+    return out
