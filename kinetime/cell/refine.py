@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..golden import G, golden_minimum
+from ..golden import G
 
 #: Golden-section steps of the continuous-time refinement around a pair's closest samples.
 REFINE_STEPS = 10
@@ -30,22 +30,9 @@ def local_minima(
     return picks
 
 
-def refine_between(f, times, k, d_k, period) -> tuple[float, float]:
-    """Golden-section search of ``f(t)`` (the pair's distance at a line time) for the pair's
-    minimum between the samples around ``k``."""
-    n = len(times)
-    lo = times[k - 1] if k > 0 else (times[-1] - period if period else times[0])
-    hi = times[k + 1] if k + 1 < n else (times[0] + period if period else times[-1])
-    wrap = (lambda t: f(t % period)) if period else f
-
-    t_best, d_best = golden_minimum(wrap, lo, hi, REFINE_STEPS)
-    if d_k <= d_best:
-        return float(times[k]), d_k
-    return float(t_best % period if period else t_best), d_best
-
-
 def refine_all(f, times, tasks, period) -> list[tuple[float, float]]:
-    """:func:`refine_between` for many tasks at once.
+    """Golden-section searches of each task's pair distance for its minimum between the samples
+    around the task's sample k (across the wrap with a period), all tasks stepping together.
 
     Args:
         f: ``f(t) -> distances``: task i's distance at line time ``t[i]`` [s], shapes (m,).
