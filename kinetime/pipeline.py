@@ -170,12 +170,22 @@ def choose_parameters(
 
 
 def _import_stages(collision: bool) -> float:
-    """Import the stages' libraries up front, so the stage timings are compute alone [s]."""
+    """Import the stages' libraries and modules up front, so the stage timings are compute
+    alone (a module imported for the first time is also compiled where no bytecode is kept)
+    [s]."""
     start = time.perf_counter()
+    import xml.etree.ElementTree  # noqa: F401
+
     import scipy.interpolate  # noqa: F401
+
+    from . import rounding  # noqa: F401
+    from .allocation import search  # noqa: F401
+    from .robot import kinematics  # noqa: F401
 
     if collision:  # trimesh loads only for URDFs and dies with meshes
         import fcl  # noqa: F401
+
+        from .cell import auto, collision, interference, phases, scene  # noqa: F401
     return time.perf_counter() - start
 
 
