@@ -35,8 +35,14 @@ def _render(specs: list) -> dict[str, bytes]:
     return {spec.name: render(spec) for spec in specs}
 
 
+#: Worker processes that draw, sharing the figures out by their panels. One: on two cores a
+#: second worker's imports slow the main process's own (the shipped example's whole command
+#: took 2.2 s with one worker, 2.7 s with two, 2.5 s drawing in the main process).
+WORKERS = 1
+
+
 class FigureWorker:
-    """The worker that draws a run's figures (see the module's description); a context
+    """The workers that draw a run's figures (see the module's description); a context
     manager.
 
     Args:
@@ -44,31 +50,39 @@ class FigureWorker:
     """
 
     def __init__(self, enabled: bool = True) -> None:
-        self.worker = forking.Worker(_preload) if enabled and forking.available() else None
+        self.workers: list[forking.Worker] = []
+        if enabled and forking.available():
+            self.workers = [forking.Worker(_preload) for _ in range(WORKERS)]
 
     def __enter__(self) -> FigureWorker:
         return self
 
     def __exit__(self, *exc) -> None:
-        if self.worker is not None:
-            self.worker.close()
+        for worker in self.workers:
+            worker.close()
 
     def draw(self, result: RetimeResult) -> Callable[[], dict[str, bytes]]:
         """Start drawing ``result``'s figures; the returned call waits for their PNG content
-        (name -> bytes), drawn in this process if there is no worker or it was lost."""
+        (name -> bytes), drawn in this process if there is no worker or one was lost."""
         from .plots import draw_plots, figure_specs
 
-        if self.worker is None:
+        if not self.workers:
             return lambda: draw_plots(result)
-        try:  # one message each way: the worker never waits to send while this one sends
-            self.worker.submit(_render, figure_specs(result))
-        except OSError:  # the worker is gone
+        specs = figure_specs(result)
+        shares = forking.balanced([spec.panels for spec in specs], len(self.workers))
+        try:  # one message each way: a worker never waits to send while this one sends
+            for worker, share in zip(self.workers, shares, strict=True):
+                worker.submit(_render, [specs[i] for i in share])
+        except OSError:  # a worker is gone
             return lambda: draw_plots(result)
 
         def wait() -> dict[str, bytes]:
             try:
-                return self.worker.receive()
+                drawn = {}
+                for worker in self.workers:
+                    drawn.update(worker.receive())
             except forking.WorkerLost:
                 return draw_plots(result)
+            return {spec.name: drawn[spec.name] for spec in specs}  # in the specs' order
 
         return wait

@@ -47,6 +47,19 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+def balanced(work: list[float], lanes: int = 2) -> list[list[int]]:
+    """Indices of work items in ``lanes`` lanes of about equal total work: the largest first,
+    each to the lane with the least so far (the first lane on a tie). Each lane's indices are
+    in increasing order."""
+    out: list[list[int]] = [[] for _ in range(lanes)]
+    loads = [0.0] * lanes
+    for i in sorted(range(len(work)), key=lambda i: -work[i]):
+        lane = loads.index(min(loads))
+        out[lane].append(i)
+        loads[lane] += work[i]
+    return [sorted(lane) for lane in out]
+
+
 class Worker:
     """A forked process that runs the calls it is sent, one at a time, in order.
 

@@ -74,6 +74,10 @@ class MotionSpec:
     shaded: list[tuple[float, float]]
     t_end: float
 
+    @property
+    def panels(self) -> int:
+        return len(ROWS) * len(self.labels)
+
 
 @dataclass(frozen=True)
 class InterferenceSpec:
@@ -81,6 +85,10 @@ class InterferenceSpec:
 
     name: str
     dies: list[tuple[str, dict]]
+
+    @property
+    def panels(self) -> int:
+        return len(self.dies)
 
 
 def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:

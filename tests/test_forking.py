@@ -131,7 +131,7 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
 
     example = ROOT / "examples" / "feeder5"
     with FigureWorker() as figures:
-        assert figures.worker is not None
+        assert len(figures.workers) == 1
         result = retime(
             read_trajectory(example / "traj.csv"),
             read_cell(example / "cell.toml"),
@@ -140,6 +140,6 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
         drawn = figures.draw(result)()
         here = draw_plots(result)
         assert drawn == here  # byte for byte
-        os.kill(figures.worker.pid, signal.SIGKILL)  # lost: the figures are drawn here instead
-        os.waitpid(figures.worker.pid, 0)
+        os.kill(figures.workers[0].pid, signal.SIGKILL)  # lost: the figures are drawn here instead
+        os.waitpid(figures.workers[0].pid, 0)
         assert figures.draw(result)() == here

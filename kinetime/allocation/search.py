@@ -229,16 +229,11 @@ def _tasks(windows: list[Window], warp: bool, n_samples: int) -> list[tuple[tupl
 
 
 def _lanes(tasks: list[tuple[object, float]]) -> tuple[list, list]:
-    """Tasks (each with its work) in two lanes of about equal work: the largest first, each to
-    the lane with less so far. Returns (this process's, the other's), each in the given
+    """Tasks (each with its work) in two lanes of about equal work
+    (:func:`~kinetime.forking.balanced`): (this process's, the other's), each in the given
     order."""
-    lanes: tuple[list, list] = ([], [])
-    loads = [0.0, 0.0]
-    for i in sorted(range(len(tasks)), key=lambda i: -tasks[i][1]):
-        lane = 0 if loads[0] <= loads[1] else 1
-        lanes[lane].append(i)
-        loads[lane] += tasks[i][1]
-    return tuple([tasks[i][0] for i in sorted(lane)] for lane in lanes)
+    mine, theirs = forking.balanced([work for _, work in tasks])
+    return [tasks[i][0] for i in mine], [tasks[i][0] for i in theirs]
 
 
 def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:
