@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import forking
 from .geometry import Body
 from .interference import interference
 from .managers import manager_minimum
@@ -352,24 +353,46 @@ def sweep(
     screen = Screen(scene, place, {i: m for i, m in known.items() if i < len(tracks)})
     runs = {i: np.concatenate([[0], np.cumsum(~st)]) for i, st in screen.still.items()}
     exact = _Exact(place, runs)
-    clock = _Progress(progress, len(scene.robot) * len(scene.others))
     context = (scene, place, exact, screen)
-    found: dict[tuple[int, int], _Found] = {}
     needs = {}
-    for b in scene.others:  # one other body at a time: its box frames, then every robot body
-        rules_b = [pair_rule(tracks[a].label, tracks[b].label, rules) for a in scene.robot]
-        for a, rule in zip(scene.robot, rules_b, strict=True):
-            has_margin = rule is not None and rule.margin is not None
-            needs[a, b] = rule.margin if has_margin else margin
-        # the bounds are wanted exactly below margin + NEAR + slack, and where least
-        slack_up = {a: screen.step_bound(a) + screen.step_bound(b) for a in scene.robot}
-        below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
-        bounds, floors = screen.against(b, scene.robot, below)
-        for a, bound, floor, rule in zip(scene.robot, bounds, floors, rules_b, strict=True):
-            pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a])
-            pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-            found[a, b] = _search(pair, needs[a, b] + BAND, _excluded(rule), refine)
-            clock.tick(exact)
+    for b in scene.others:
+        for a in scene.robot:
+            rule = pair_rule(tracks[a].label, tracks[b].label, rules)
+            needs[a, b] = rule.margin if rule is not None and rule.margin is not None else margin
+
+    def lane(others: list[int], clock: _Progress) -> tuple[dict, int, int]:
+        """The branch and bound of every robot body against ``others``, with the exact
+        queries it made (all queries, those on meshes)."""
+        queries = (exact.count, exact.mesh_count)
+        found: dict[tuple[int, int], _Found] = {}
+        for b in others:  # one other body at a time: its box frames, then every robot body
+            # the bounds are wanted exactly below margin + NEAR + slack, and where least
+            slack_up = {a: screen.step_bound(a) + screen.step_bound(b) for a in scene.robot}
+            below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
+            bounds, floors = screen.against(b, scene.robot, below)
+            for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
+                rule = pair_rule(tracks[a].label, tracks[b].label, rules)
+                pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a])
+                pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
+                found[a, b] = _search(pair, needs[a, b] + BAND, _excluded(rule), refine)
+                clock.tick(exact)
+        return found, exact.count - queries[0], exact.mesh_count - queries[1]
+
+    # standard II's sweep shares the other bodies out between two lanes, the second forked
+    # where it can be (kinetime.forking; the same figures either way); a phase or shift
+    # search's many short sweeps stay in this process
+    shares = forking.balanced([1.0] * len(scene.others)) if refine else [[], []]
+    if not shares[1]:
+        shares = [list(range(len(scene.others))), []]
+    mine, theirs = ([scene.others[i] for i in share] for share in shares)
+    start = (exact.count, exact.mesh_count)
+    clock = _Progress(progress, len(scene.robot) * len(mine))
+    other = forking.fork_call(lambda: lane(theirs, _Progress(None, 0)))
+    found, count, mesh_count = lane(mine, clock)
+    found_other, count_other, mesh_count_other = other()
+    found.update(found_other)
+    exact.count = start[0] + count + count_other  # the other lane's, wherever it ran
+    exact.mesh_count = start[1] + mesh_count + mesh_count_other
     if motions is not None:
         motions.found.update({i: screen.known(i) for i in motions.ids if i < len(tracks)})
     order = [(a, b) for a in scene.robot for b in scene.others]
