@@ -58,8 +58,8 @@ class FigureWorker:
         return self
 
     def __exit__(self, *exc) -> None:
-        for worker in self.workers:
-            worker.close()
+        for worker in self.workers:  # after an error (bad input, say) no figure is wanted
+            worker.close(kill=exc[0] is not None)
 
     def draw(self, result: RetimeResult) -> Callable[[], dict[str, bytes]]:
         """Start drawing ``result``'s figures; the returned call waits for their PNG content

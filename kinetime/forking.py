@@ -1,12 +1,13 @@
 """Work done in a forked process, its result sent back through a pipe.
 
-A retime runs on one core; a machine with two can do an independent part of the work meanwhile
-(the figures, one district's search). ``fork`` gives the child this process's memory as it is
-(the prepared problem, the robot), so nothing is pickled on the way in; only results come back
-pickled. Where ``fork`` is missing (Windows; macOS, where it is unsafe), where one core is free,
-inside a child, in a process with other threads (forking those is unsafe: a Dask worker's
-tasks), or where the cores are already shared out (a line's workers: :func:`disable`), the same
-calls run in this process instead, with the same results.
+A retime runs on one core; a second core that nothing else is using can do an independent part
+of the work meanwhile (the figures, a share of the search and of the sweep). ``fork`` gives the
+child this process's memory as it is (the prepared problem, the robot), so nothing is pickled on
+the way in; only results come back pickled. Where ``fork`` is missing (Windows; macOS, where it
+is unsafe), where no core is idle (another process of ours would only slow this one), inside a
+child, in a process with other threads (forking those is unsafe: a Dask worker's tasks), or
+where the cores are already shared out (a line's workers: :func:`disable`), the same calls run
+in this process instead, with the same results.
 """
 
 from __future__ import annotations
@@ -30,14 +31,26 @@ def disable() -> None:
 
 
 def available() -> bool:
-    """Whether a forked process can run work beside this one."""
+    """Whether a forked process can run work beside this one: on a core no other process is
+    running on now (where none is, a second process of ours would only slow this one)."""
     return (
         _enabled
         and hasattr(os, "fork")
         and sys.platform.startswith("linux")
         and threading.active_count() == 1
-        and _cores() > 1
+        and _idle_cores() >= 1
     )
+
+
+def _idle_cores() -> int:
+    """Cores beyond this process's that no runnable process holds now (Linux's count of
+    runnable tasks in /proc/loadavg, this one included)."""
+    try:
+        with open("/proc/loadavg") as f:
+            runnable = int(f.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return 0
+    return _cores() - max(runnable, 1)
 
 
 def _cores() -> int:
@@ -95,12 +108,16 @@ class Worker:
         """
         return _received(self._conn, self.pid)
 
-    def close(self) -> None:
-        """Stop the worker and wait for it."""
+    def close(self, kill: bool = False) -> None:
+        """Stop the worker and wait for it; ``kill`` stops it at once, mid-call or mid-preload
+        (its answers are no longer wanted)."""
         if self._conn.closed:
             return
         try:
-            self._conn.send(None)
+            if kill:
+                os.kill(self.pid, signal.SIGKILL)
+            else:
+                self._conn.send(None)
         except OSError:
             pass
         _reap(self._conn, self.pid)

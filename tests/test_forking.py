@@ -14,11 +14,19 @@ from kinetime import forking
 
 
 @pytest.fixture
-def forks():
-    """Forking as on a command's run: needs Linux, two cores and no other thread here."""
+def forks(monkeypatch):
+    """Forking as on a command's run with a core idle (the mechanics under test, not the
+    decision): needs Linux, two cores and no other thread here."""
+    monkeypatch.setattr(forking, "_idle_cores", lambda: 1)
     if not forking.available():
         why = "other threads in this process" if threading.active_count() > 1 else "one core"
         pytest.skip(f"no fork here ({why})")
+
+
+def test_a_fork_waits_for_an_idle_core():
+    """Of the cores, one is this process's; a fork needs another that no process is running
+    on: never more idle cores than the others."""
+    assert forking._idle_cores() <= forking._cores() - 1
 
 
 @pytest.fixture
@@ -86,7 +94,7 @@ def problem():
     return feeder5_problem()
 
 
-def test_the_search_chooses_the_same_with_its_second_lane_forked_or_not(problem, monkeypatch):
+def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
     """The example's two districts: the larger district's normal-curve search and the other's
     warp here, the rest in the forked lane; the choice, its scores and the counts are those of
     one process."""
@@ -94,9 +102,11 @@ def test_the_search_chooses_the_same_with_its_second_lane_forked_or_not(problem,
 
     prob, cell = problem
     dt = prob.trajectory.dt
-    if not forking.available():
-        pytest.skip("no fork here")
+    forks_made = []
+    fork = forking._fork
+    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
     forked = search(prob, list(cell.districts), dt)
+    assert forks_made == [1]  # the second lane ran in a forked process
     monkeypatch.setattr(forking, "_enabled", False)
     alone = search(prob, list(cell.districts), dt)
     assert forked.params == alone.params
