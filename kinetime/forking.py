@@ -17,7 +17,8 @@ import pickle
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from multiprocessing.connection import Connection, Pipe
 from typing import Any
 
@@ -28,6 +29,17 @@ def disable() -> None:
     """Run everything in this process from now on (a pool's worker: the pool uses the cores)."""
     global _enabled
     _enabled = False
+
+
+@contextmanager
+def disabled() -> Iterator[None]:
+    """Run everything in this process while in the context (``kinetime line --workers 1``)."""
+    global _enabled
+    before, _enabled = _enabled, False
+    try:
+        yield
+    finally:
+        _enabled = before
 
 
 def available() -> bool:

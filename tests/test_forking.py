@@ -83,9 +83,14 @@ def test_a_worker_runs_calls_in_order_and_a_killed_one_is_said(forks):
             worker.receive()
 
 
-def test_a_line_worker_does_not_fork(monkeypatch):
+def test_a_line_worker_does_not_fork_and_one_process_only_while_it_runs(monkeypatch):
+    from kinetime.line.executor import executor
+
     monkeypatch.setattr(forking, "_enabled", True)
-    forking.disable()
+    with executor(workers=1):
+        assert not forking._enabled
+    assert forking._enabled
+    forking.disable()  # a pool worker's initializer
     assert not forking.available()
 
 

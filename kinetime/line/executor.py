@@ -65,8 +65,8 @@ def executor(
             "--workers",
         )
     if workers == 1:  # one process: no retime forks a helper process either
-        forking.disable()
-        yield InProcess(), 1
+        with forking.disabled():
+            yield InProcess(), 1
         return
     # fork: the workers start with kinetime, Pinocchio and FCL already imported; each worker
     # retimes in its own process alone (the pool shares out the cores)
