@@ -294,9 +294,9 @@ class Progress:
 
 
 def _cmd_retime(args: argparse.Namespace) -> int:
-    from .figure_workers import FigureWorker
+    from .figure_workers import FigureWorkers
 
-    with FigureWorker(enabled=not args.no_plots) as figures:  # first: before numpy's import
+    with FigureWorkers(enabled=not args.no_plots) as figures:  # first: before numpy's import
         from .files import OutputFolder
         from .job import job_from_args
         from .outputs import write_outputs

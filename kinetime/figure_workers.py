@@ -1,13 +1,13 @@
-"""The figures drawn in a worker process started at launch, while the retime runs.
+"""The figures drawn by a worker process started at launch, while the retime runs.
 
-matplotlib's import (about 0.4 s) and the drawing (about 0.45 s for the shipped example's four
-figures) were a third of a whole ``kinetime retime``, and the retime leaves the second core free.
-A worker forked before the retime's own imports (:class:`~kinetime.forking.Worker`) imports
-matplotlib meanwhile, then draws the figures from their specs
-(:func:`~kinetime.plots.figure_specs`: plain arrays, pickled) while the main process writes the
-text files. The main process writes the PNG files (atomically, into its output stage); if the
-worker is lost the figures are drawn in the main process, as they are wherever no worker can be
-forked (:func:`~kinetime.forking.available`).
+matplotlib's import and the drawing are a large part of a whole ``kinetime retime`` (see
+benchmarks/README.md), and the retime leaves a second core free. A worker forked before the
+retime's own imports (:class:`~kinetime.forking.Worker`) imports matplotlib meanwhile, then draws
+the figures from their specs (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled); the
+main process writes the PNG files (atomically, into its output stage). The specs are sent when
+the retime is done (the send waits for a worker still importing), then the main process writes
+the text files while the figures are drawn. If the worker is lost the figures are drawn in the
+main process, as they are wherever no worker can be forked (:func:`~kinetime.forking.available`).
 """
 
 from __future__ import annotations
@@ -36,12 +36,11 @@ def _render(specs: list) -> dict[str, bytes]:
 
 
 #: Worker processes that draw, sharing the figures out by their panels. One: on two cores a
-#: second worker's imports slow the main process's own (the shipped example's whole command
-#: took 2.2 s with one worker, 2.7 s with two, 2.5 s drawing in the main process).
+#: second worker's imports slow the main process's own more than it saves (benchmarks/).
 WORKERS = 1
 
 
-class FigureWorker:
+class FigureWorkers:
     """The workers that draw a run's figures (see the module's description); a context
     manager.
 
@@ -52,14 +51,22 @@ class FigureWorker:
     def __init__(self, enabled: bool = True) -> None:
         self.workers: list[forking.Worker] = []
         if enabled and forking.available():
-            self.workers = [forking.Worker(_preload) for _ in range(WORKERS)]
+            try:
+                for _ in range(WORKERS):
+                    self.workers.append(forking.Worker(_preload))
+            except OSError:  # no fork now: the figures are drawn here
+                self.close(kill=True)
 
-    def __enter__(self) -> FigureWorker:
+    def __enter__(self) -> FigureWorkers:
         return self
 
     def __exit__(self, *exc) -> None:
-        for worker in self.workers:  # after an error (bad input, say) no figure is wanted
-            worker.close(kill=exc[0] is not None)
+        self.close(kill=exc[0] is not None)  # after an error (bad input) no figure is wanted
+
+    def close(self, kill: bool = False) -> None:
+        for worker in self.workers:
+            worker.close(kill=kill)
+        self.workers = []
 
     def draw(self, result: RetimeResult) -> Callable[[], dict[str, bytes]]:
         """Start drawing ``result``'s figures; the returned call waits for their PNG content

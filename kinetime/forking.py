@@ -3,20 +3,25 @@
 A retime runs on one core; a second core that nothing else is using can do an independent part
 of the work meanwhile (the figures, a share of the search and of the sweep). ``fork`` gives the
 child this process's memory as it is (the prepared problem, the robot), so nothing is pickled on
-the way in; only results come back pickled. Where ``fork`` is missing (Windows; macOS, where it
-is unsafe), where no core is idle (another process of ours would only slow this one), inside a
-child, in a process with other threads (forking those is unsafe: a Dask worker's tasks), or
-where the cores are already shared out (a line's workers: :func:`disable`), the same calls run
-in this process instead, with the same results.
+the way in; only results come back pickled. The same calls run in this process instead, with the
+same results, where ``fork`` is missing (Windows; macOS, where it is unsafe) or fails, where no
+core is idle (another process of ours would only slow this one), inside a child, in a process
+with other Python threads (forking those is unsafe: a Dask worker's tasks, a user's threaded
+program), where the cores are already shared out (a line's workers: :func:`disable`), or where
+the environment says ``KINETIME_FORK=0``. A child dies with this process (Linux's parent-death
+signal) and is killed when its result is no longer wanted (an error, an interrupt).
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import pickle
 import signal
 import sys
 import threading
+import traceback
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from multiprocessing.connection import Connection, Pipe
@@ -43,10 +48,11 @@ def disabled() -> Iterator[None]:
 
 
 def available() -> bool:
-    """Whether a forked process can run work beside this one: on a core no other process is
-    running on now (where none is, a second process of ours would only slow this one)."""
+    """Whether a forked process can run work beside this one now (see the module's
+    description)."""
     return (
         _enabled
+        and os.environ.get("KINETIME_FORK", "1") != "0"
         and hasattr(os, "fork")
         and sys.platform.startswith("linux")
         and threading.active_count() == 1
@@ -54,22 +60,40 @@ def available() -> bool:
     )
 
 
+#: Reads of the runnable count: a core is idle if it is at any of them (a process that holds a
+#: core holds it at every read; one that only woke up for a moment does not).
+READS = 3
+
+
 def _idle_cores() -> int:
-    """Cores beyond this process's that no runnable process holds now (Linux's count of
-    runnable tasks in /proc/loadavg, this one included)."""
-    try:
-        with open("/proc/loadavg") as f:
-            runnable = int(f.read().split()[3].split("/")[0])
-    except (OSError, ValueError, IndexError):
-        return 0
+    """Cores beyond this process's that no other process holds (this process's CPUs, within
+    its cgroup's CPU quota, less the runnable tasks of /proc/loadavg, this one included)."""
+    runnable = min(_runnable() for _ in range(READS))
     return _cores() - max(runnable, 1)
 
 
-def _cores() -> int:
+def _runnable() -> int:
     try:
-        return len(os.sched_getaffinity(0))
+        with open("/proc/loadavg") as f:
+            return int(f.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return sys.maxsize
+
+
+def _cores() -> int:
+    """The CPUs this process may run on, within its cgroup's quota (``cpu.max``)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+        cores = os.cpu_count() or 1
+    try:
+        with open("/sys/fs/cgroup/cpu.max") as f:
+            quota, period = f.read().split()[:2]
+        if quota != "max":
+            cores = min(cores, max(1, int(int(quota) // int(period))))
+    except (OSError, ValueError):
+        pass
+    return cores
 
 
 def balanced(work: list[float], lanes: int = 2) -> list[list[int]]:
@@ -93,8 +117,10 @@ class Worker:
             on; None for nothing.
 
     Calls are pickled by reference (module-level functions) with their arguments; results come
-    back in the order sent. Use as a context manager (or :meth:`close`): the worker exits when
-    this process closes it or dies.
+    back in the order sent. Use as a context manager (or :meth:`close`).
+
+    Raises:
+        OSError: the fork failed (no worker: do the work here).
     """
 
     def __init__(self, preload: Callable[[], Any] | None = None) -> None:
@@ -104,12 +130,12 @@ class Worker:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close()
+        self.close(kill=exc[0] is not None)
 
     def submit(self, fn: Callable, *args) -> None:
-        """Send a call; :meth:`receive` returns its result, in turn. (The worker's answer waits
-        in the pipe until received: send no second call whose size could fill the pipe before
-        receiving the first's.)"""
+        """Send a call; :meth:`receive` returns its result, in turn. The send waits while the
+        worker is busy (a large message fills the pipe); the worker's answer waits in the pipe
+        until received, so send no second call before receiving a large answer."""
         self._conn.send((fn, args))
 
     def receive(self) -> Any:
@@ -135,38 +161,98 @@ class Worker:
         _reap(self._conn, self.pid)
 
 
-def fork_call(fn: Callable[[], Any]) -> Callable[[], Any]:
-    """Start ``fn()`` in a forked process, which sees this process's memory as it is now (so
-    ``fn`` may be any closure); the returned call waits for its result. Without :func:`available`
-    forks, the returned call is ``fn`` itself: it runs when waited for."""
-    if not available():
-        return fn
-    pid, conn = _fork(lambda c: _reply(c, fn))
+class Forked:
+    """:func:`fork_call`'s handle: :meth:`result` waits for the call's result. As a context
+    manager, leaving it without the result (an error, an interrupt) kills the child."""
 
-    def wait() -> Any:
+    def __init__(self, fn: Callable[[], Any]) -> None:
+        self._fn = fn
+        self._child: tuple[int, Connection] | None = None
+        if available():
+            try:
+                self._child = _fork(lambda c: _reply(c, fn))
+            except OSError:  # no fork now (EAGAIN, ENOMEM): the call runs here, when waited for
+                self._child = None
+
+    @property
+    def forked(self) -> bool:
+        return self._child is not None
+
+    def __enter__(self) -> Forked:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop()
+
+    def result(self) -> Any:
+        """The call's result (computed here when no child runs it, or the child was lost)."""
+        if self._child is None:
+            return self._fn()
+        pid, conn = self._child
         try:
-            return _received(conn, pid)
-        finally:
+            value = _received(conn, pid)
+        except WorkerLost:  # killed (out of memory, say): the same work, here
+            self._stop()
+            return self._fn()
+        except BaseException:
+            self._stop()
+            raise
+        _reap(conn, pid)
+        self._child = None
+        return value
+
+    def _stop(self) -> None:
+        if self._child is not None:
+            pid, conn = self._child
+            self._child = None
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
             _reap(conn, pid)
 
-    return wait
+
+def fork_call(fn: Callable[[], Any]) -> Forked:
+    """Start ``fn()`` in a forked process, which sees this process's memory as it is now (so
+    ``fn`` may be any closure); ``.result()`` waits for it. Without :func:`available` forks,
+    ``fn()`` runs in this process when ``.result()`` is asked for. Use the handle as a context
+    manager, so that a child whose result is not taken is stopped."""
+    return Forked(fn)
 
 
 class WorkerLost(RuntimeError):
     """A forked process died before it answered."""
 
 
+_PR_SET_PDEATHSIG = 1
+
+
 def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
     """Fork; the child runs ``child(its end of a pipe)`` and ends with ``os._exit`` (none of
     this process's exit handlers or buffered output run twice). Returns the child's pid and
-    this process's end."""
+    this process's end.
+
+    Raises:
+        OSError: the fork failed (both ends closed).
+    """
     ours, theirs = Pipe()
-    pid = os.fork()
+    parent = os.getpid()
+    try:
+        with warnings.catch_warnings():
+            # Python 3.12+ warns of any OS thread; ours are OpenBLAS's, which handles fork
+            # (pthread_atfork); Python threads are never forked (available())
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+    except OSError:
+        ours.close()
+        theirs.close()
+        raise
     if pid == 0:
         global _enabled
         _enabled = False  # a child does not fork again
         code = 1
         try:
+            _die_with(parent)
             ours.close()
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles it
             for sig in (signal.SIGTERM, signal.SIGHUP):
@@ -177,6 +263,18 @@ def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
             os._exit(code)
     theirs.close()
     return pid, ours
+
+
+def _die_with(parent: int) -> None:
+    """In a child: be killed when the parent dies (killed, out of memory), so no child runs
+    on holding a copy of its memory and its files (the output folder's lock)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:  # the parent died before the signal was asked for
+        os._exit(1)
 
 
 def _serve(conn: Connection, preload: Callable[[], Any] | None) -> None:
@@ -192,25 +290,34 @@ def _serve(conn: Connection, preload: Callable[[], Any] | None) -> None:
 
 
 def _reply(conn: Connection, fn: Callable[[], Any]) -> None:
-    """Send ``(True, fn())``, or ``(False, the exception)`` for it to be raised there."""
+    """Send ``(True, fn())``, or ``(False, the exception)`` for it to be raised there, the
+    child's traceback in its notes."""
     try:
-        reply = (True, fn())
-    except Exception as exc:
-        reply = (False, exc)
+        conn.send_bytes(pickle.dumps((True, fn())))
+        return
+    except Exception as exc:  # fn's, or its result would not pickle
+        error = exc
+    text = "".join(traceback.format_exception(error)).rstrip()
     try:
-        data = pickle.dumps(reply)
+        data = pickle.dumps((False, error))
         pickle.loads(data)  # an exception whose class cannot be rebuilt from its args
     except Exception as exc:
-        data = pickle.dumps((False, RuntimeError(f"{reply[1]!r} (not sent back whole: {exc})")))
+        message = f"{type(error).__name__}: {str(error)[:500]} (not sent back whole: {exc})"
+        data = pickle.dumps((False, RuntimeError(message)))
     conn.send_bytes(data)
+    conn.send_bytes(pickle.dumps(text))
 
 
 def _received(conn: Connection, pid: int) -> Any:
     try:
         ok, value = pickle.loads(conn.recv_bytes())
+        if not ok:
+            child_traceback = pickle.loads(conn.recv_bytes())
     except (EOFError, OSError) as exc:
         raise WorkerLost(f"the forked process {pid} ended before it answered") from exc
     if not ok:
+        if hasattr(value, "add_note"):
+            value.add_note(f"in the forked process {pid}:\n{child_traceback}")
         raise value
     return value
 

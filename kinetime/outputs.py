@@ -58,7 +58,7 @@ def write_result(
 ) -> str:
     """Write one retime's files into the folder ``stage``; return the report's text.
     ``figures``: the figures already drawn (name -> PNG content, e.g. by a line's worker), or
-    a call that waits for them (:class:`~kinetime.figure_workers.FigureWorker`), made once the
+    a call that waits for them (:class:`~kinetime.figure_workers.FigureWorkers`), made once the
     text files are written; default: drawn here."""
     doc = report_dict(result)
     text = report_text(doc)

@@ -16,17 +16,29 @@ from kinetime import forking
 @pytest.fixture
 def forks(monkeypatch):
     """Forking as on a command's run with a core idle (the mechanics under test, not the
-    decision): needs Linux, two cores and no other thread here."""
+    decision): needs Linux and no other Python thread here."""
     monkeypatch.setattr(forking, "_idle_cores", lambda: 1)
     if not forking.available():
-        why = "other threads in this process" if threading.active_count() > 1 else "one core"
+        why = "other threads in this process" if threading.active_count() > 1 else "no fork"
         pytest.skip(f"no fork here ({why})")
 
 
-def test_a_fork_waits_for_an_idle_core():
-    """Of the cores, one is this process's; a fork needs another that no process is running
-    on: never more idle cores than the others."""
-    assert forking._idle_cores() <= forking._cores() - 1
+@pytest.mark.parametrize(
+    "runnable, cores, idle",
+    [([1, 1, 1], 2, 1), ([2, 2, 2], 2, 0), ([3, 1, 2], 2, 1), ([4, 3, 5], 4, 1), ([1], 1, 0)],
+)
+def test_a_core_is_idle_when_no_other_process_holds_it_at_one_of_the_reads(
+    monkeypatch, runnable, cores, idle
+):
+    reads = iter(runnable * 2)
+    monkeypatch.setattr(forking, "_runnable", lambda: next(reads))
+    monkeypatch.setattr(forking, "_cores", lambda: cores)
+    monkeypatch.setattr(forking, "READS", len(runnable))
+    assert forking._idle_cores() == idle
+    monkeypatch.setattr(forking, "_enabled", True)
+    assert forking.available() is (idle >= 1 and threading.active_count() == 1)
+    monkeypatch.setenv("KINETIME_FORK", "0")
+    assert not forking.available()
 
 
 @pytest.fixture
@@ -36,19 +48,24 @@ def serial(monkeypatch):
 
 def test_a_forked_call_sees_this_process_memory_and_sends_its_result_back(forks):
     data = np.arange(1_000_000, dtype=float)  # not sent: the child has it by fork
-    wait = forking.fork_call(lambda: (os.getpid(), float(data.sum()), data[::250_000] * 2))
-    pid, total, part = wait()
+    with forking.fork_call(lambda: (os.getpid(), float(data.sum()), data[::250_000] * 2)) as f:
+        assert f.forked
+        pid, total, part = f.result()
     assert pid != os.getpid()
     assert total == 499999500000.0
     assert np.array_equal(part, [0.0, 500000.0, 1000000.0, 1500000.0])
 
 
-def test_a_child_error_is_raised_here_with_its_type_and_message(forks):
-    def fails():
-        raise ValueError("no such district")
+def test_a_child_error_is_raised_here_with_its_type_message_and_traceback(forks):
+    from kinetime.errors import IKError
 
-    with pytest.raises(ValueError, match="no such district"):
-        forking.fork_call(fails)()
+    def fails():
+        raise IKError("IK failed at t = 1.000000 s", 1.0, 2e-3, "singular")
+
+    with pytest.raises(IKError, match="IK failed") as caught:
+        forking.fork_call(fails).result()
+    assert (caught.value.time, caught.value.cause) == (1.0, "singular")
+    assert any("in fails" in note for note in getattr(caught.value, "__notes__", ["in fails"]))
 
 
 class _NeedsTwo(Exception):
@@ -60,15 +77,47 @@ def test_an_error_that_cannot_be_rebuilt_comes_back_as_its_text(forks):
     def fails():
         raise _NeedsTwo("x", "y")
 
-    with pytest.raises(RuntimeError, match="x and y"):
-        forking.fork_call(fails)()
+    with pytest.raises(RuntimeError, match="_NeedsTwo: x and y"):
+        forking.fork_call(fails).result()
 
 
 def test_without_fork_the_call_runs_here_when_waited_for(serial):
     ran = []
-    wait = forking.fork_call(lambda: ran.append(os.getpid()) or 7)
-    assert ran == []  # not yet: it runs when its result is asked for
-    assert wait() == 7 and ran == [os.getpid()]
+    call = forking.fork_call(lambda: ran.append(os.getpid()) or 7)
+    assert ran == [] and not call.forked  # not yet: it runs when its result is asked for
+    assert call.result() == 7 and ran == [os.getpid()]
+
+
+def test_a_failed_fork_or_a_killed_child_runs_the_work_here(forks, monkeypatch):
+    def fork_fails():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    with monkeypatch.context() as m:
+        m.setattr(os, "fork", fork_fails)
+        call = forking.fork_call(os.getpid)
+        assert not call.forked and call.result() == os.getpid()
+
+    parent = os.getpid()
+
+    def dies_in_a_child():  # killed (out of memory, say) in the child; in this process it runs
+        if os.getpid() != parent:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return "ran here"
+
+    call = forking.fork_call(dies_in_a_child)
+    assert call.forked and call.result() == "ran here"
+
+
+def test_leaving_without_the_result_kills_the_child(forks):
+    import time
+
+    with pytest.raises(KeyError), forking.fork_call(lambda: time.sleep(30)) as call:
+        pid = call._child[0]
+        raise KeyError("an error in this process's own lane")
+    start = time.perf_counter()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, 0)  # already reaped: killed, not waited for 30 s
+    assert time.perf_counter() - start < 1.0
 
 
 def test_a_worker_runs_calls_in_order_and_a_killed_one_is_said(forks):
@@ -139,13 +188,13 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
 
 def test_the_figure_worker_draws_what_this_process_draws(forks):
     from kinetime.cell import read_cell
-    from kinetime.figure_workers import FigureWorker
+    from kinetime.figure_workers import FigureWorkers
     from kinetime.pipeline import retime
     from kinetime.plots import draw_plots
     from kinetime.trajectory import read_trajectory
 
     example = ROOT / "examples" / "feeder5"
-    with FigureWorker() as figures:
+    with FigureWorkers() as figures:
         assert len(figures.workers) == 1
         result = retime(
             read_trajectory(example / "traj.csv"),
@@ -158,3 +207,32 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
         os.kill(figures.workers[0].pid, signal.SIGKILL)  # lost: the figures are drawn here instead
         os.waitpid(figures.workers[0].pid, 0)
         assert figures.draw(result)() == here
+
+
+def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch):
+    """Standard II of the example: the other bodies shared between two lanes, the second
+    forked; every pair's figure and the query counts are those of one process."""
+    from kinetime.cell import read_cell
+    from kinetime.pipeline import retime
+    from kinetime.trajectory import read_trajectory
+
+    example = ROOT / "examples" / "feeder5"
+
+    def sweep_of_the_example():
+        result = retime(
+            read_trajectory(example / "traj.csv"),
+            read_cell(example / "cell.toml"),
+            robot=ROOT / "robots" / "feeder5.urdf",
+        )
+        return result.collision.sweep
+
+    forks_made = []
+    fork = forking._fork
+    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
+    forked = sweep_of_the_example()
+    assert len(forks_made) == 2  # the search's second lane and the sweep's
+    monkeypatch.setattr(forking, "_enabled", False)
+    alone = sweep_of_the_example()
+    assert (forked.exact_queries, forked.mesh_queries) == (alone.exact_queries, alone.mesh_queries)
+    assert forked.pairs == alone.pairs  # every pair: clearance, time, margin, how measured
+    assert len(forked.pairs) == 126

@@ -189,16 +189,17 @@ def search(
     # (kinetime.forking), with the same results either way
     counted = dict(scorer.counts)
     mine, theirs = _lanes(_tasks(windows, warp, problem.trajectory.n_samples))
-    other = forking.fork_call(lambda: lane(theirs))
-    done, mine_counted = lane(mine)
-    done_other, theirs_counted = other()
+    with forking.fork_call(lambda: lane(theirs)) as other:
+        done, mine_counted = lane(mine)
+        done_other, theirs_counted = other.result()
     done.update(done_other)
     scorer.counts = {c: counted[c] + mine_counted[c] + theirs_counted[c] for c in counted}
     per_district = []
     for k, p in enumerate(given_params):
         found = done["normal", k]
         if warp:
-            found.update([done["warp", k]])
+            warped_p, warped_score = done["warp", k]
+            found[warped_p] = warped_score
         per_district.append((p, found))
     given_f2 = done["given", 0]
     choice = _choose(per_district, windows, scorer, given_f2, start)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -360,39 +361,49 @@ def sweep(
             rule = pair_rule(tracks[a].label, tracks[b].label, rules)
             needs[a, b] = rule.margin if rule is not None and rule.margin is not None else margin
 
+    clock = _Progress(progress, len(scene.robot) * len(scene.others))  # every pair, both lanes
+    # the bounds are wanted exactly below margin + NEAR + slack: the slack of every pair from
+    # the screening as it is now, so a lane sees the same wherever it runs
+    slack_up = {
+        (a, b): screen.step_bound(a) + screen.step_bound(b)
+        for b in scene.others
+        for a in scene.robot
+    }
+
     def lane(others: list[int], clock: _Progress) -> tuple[dict, int, int]:
         """The branch and bound of every robot body against ``others``, with the exact
         queries it made (all queries, those on meshes)."""
         queries = (exact.count, exact.mesh_count)
         found: dict[tuple[int, int], _Found] = {}
         for b in others:  # one other body at a time: its box frames, then every robot body
-            # the bounds are wanted exactly below margin + NEAR + slack, and where least
-            slack_up = {a: screen.step_bound(a) + screen.step_bound(b) for a in scene.robot}
-            below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
+            below = np.array([needs[a, b] + NEAR + slack_up[a, b] for a in scene.robot])
             bounds, floors = screen.against(b, scene.robot, below)
             for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
                 rule = pair_rule(tracks[a].label, tracks[b].label, rules)
-                pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a])
+                pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a, b])
                 pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
                 found[a, b] = _search(pair, needs[a, b] + BAND, _excluded(rule), refine)
                 clock.tick(exact)
         return found, exact.count - queries[0], exact.mesh_count - queries[1]
 
     # standard II's sweep shares the other bodies out between two lanes, the second forked
-    # where it can be (kinetime.forking; the same figures either way); a phase or shift
-    # search's many short sweeps stay in this process
-    shares = forking.balanced([1.0] * len(scene.others)) if refine else [[], []]
-    if not shares[1]:
-        shares = [list(range(len(scene.others))), []]
-    mine, theirs = ([scene.others[i] for i in share] for share in shares)
+    # where it can be (kinetime.forking); a phase or shift search's many short sweeps
+    # (refine=False) run in one lane, here
+    mine, theirs = list(scene.others), []
+    if refine and len(scene.others) > 1:
+        shares = forking.balanced([1.0] * len(scene.others))
+        mine, theirs = ([scene.others[i] for i in share] for share in shares)
     start = (exact.count, exact.mesh_count)
-    clock = _Progress(progress, len(scene.robot) * len(mine))
-    other = forking.fork_call(lambda: lane(theirs, _Progress(None, 0)))
-    found, count, mesh_count = lane(mine, clock)
-    found_other, count_other, mesh_count_other = other()
-    found.update(found_other)
-    exact.count = start[0] + count + count_other  # the other lane's, wherever it ran
-    exact.mesh_count = start[1] + mesh_count + mesh_count_other
+    # a forked lane says no progress of its own: its pairs are counted when it answers
+    other = forking.fork_call(lambda: lane(theirs, _Progress(None, 0))) if theirs else None
+    with other or nullcontext():
+        found, count, mesh_count = lane(mine, clock)
+        if other is not None:
+            found_other, count_other, mesh_count_other = other.result()
+            found.update(found_other)
+            count, mesh_count = count + count_other, mesh_count + mesh_count_other
+            clock.done += len(found_other)
+    exact.count, exact.mesh_count = start[0] + count, start[1] + mesh_count
     if motions is not None:
         motions.found.update({i: screen.known(i) for i in motions.ids if i < len(tracks)})
     order = [(a, b) for a in scene.robot for b in scene.others]
