@@ -104,6 +104,10 @@ def retime(
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
         max_samples: the most output samples (a bound on work and memory).
         progress: called with a short line per stage.
+
+    On Linux, with a core idle and no other Python thread in the process, a share of the search
+    and of the sweep runs in a forked process (:mod:`kinetime.forking`; the same results
+    either way); ``KINETIME_FORK=0`` in the environment keeps everything in this process.
     """
     say = progress or (lambda _m: None)
     cell = apply_overrides(
