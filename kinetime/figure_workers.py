@@ -2,7 +2,8 @@
 
 matplotlib's import and the drawing are a large part of a whole ``kinetime retime`` (see
 benchmarks/README.md), and the retime leaves a second core free. A worker forked before the
-retime's own imports (:class:`~kinetime.forking.Worker`) imports matplotlib meanwhile, then draws
+retime's own imports (:class:`~kinetime.forking.Worker`, in the background: it gives way to the
+retime and its second lanes) imports matplotlib meanwhile, then draws
 the figures from their specs (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled); the
 main process writes the PNG files (atomically, into its output stage). The specs are sent when
 the retime is done (the send waits for a worker still importing), then the main process writes
@@ -35,9 +36,9 @@ def _render(specs: list) -> dict[str, bytes]:
     return {spec.name: render(spec) for spec in specs}
 
 
-#: Worker processes that draw, sharing the figures out by their panels. One: on two cores a
-#: second worker's imports slow the main process's own more than it saves (benchmarks/).
-WORKERS = 1
+#: Worker processes that draw, sharing the figures out by their panels: drawing them in a fresh
+#: process takes longer than importing matplotlib, and the main process only waits then.
+WORKERS = 2
 
 
 class FigureWorkers:
@@ -53,7 +54,7 @@ class FigureWorkers:
         if enabled and forking.available():
             try:
                 for _ in range(WORKERS):
-                    self.workers.append(forking.Worker(_preload))
+                    self.workers.append(forking.Worker(_preload, background=True))
             except OSError:  # no fork now: the figures are drawn here
                 self.close(kill=True)
 

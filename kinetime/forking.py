@@ -67,9 +67,23 @@ READS = 3
 
 def _idle_cores() -> int:
     """Cores beyond this process's that no other process holds (this process's CPUs, within
-    its cgroup's CPU quota, less the runnable tasks of /proc/loadavg, this one included)."""
-    runnable = min(_runnable() for _ in range(READS))
+    its cgroup's CPU quota, less the runnable tasks of /proc/loadavg, this one included; our
+    own background workers yield theirs: :class:`Worker` ``background``)."""
+    runnable = min(_runnable() for _ in range(READS)) - sum(map(_running, _background))
     return _cores() - max(runnable, 1)
+
+
+#: The pids of this process's background workers (see :class:`Worker`).
+_background: set[int] = set()
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` is running or runnable now (its state in /proc)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] == "R"
+    except (OSError, IndexError):
+        return False
 
 
 def _runnable() -> int:
@@ -115,6 +129,9 @@ class Worker:
     Args:
         preload: run first in the worker (say, imports its calls need), while this process goes
             on; None for nothing.
+        background: the worker's work can wait (the figures, needed last): it runs at a lower
+            priority (nice 10) and gives way to this process and its other forks, which do
+            not count it as holding a core.
 
     Calls are pickled by reference (module-level functions) with their arguments; results come
     back in the order sent. Use as a context manager (or :meth:`close`).
@@ -123,8 +140,11 @@ class Worker:
         OSError: the fork failed (no worker: do the work here).
     """
 
-    def __init__(self, preload: Callable[[], Any] | None = None) -> None:
-        self.pid, self._conn = _fork(lambda conn: _serve(conn, preload))
+    def __init__(self, preload: Callable[[], Any] | None = None, background: bool = False) -> None:
+        self.pid, self._conn = _fork(lambda conn: _serve(conn, preload, background))
+        self.background = background
+        if background:
+            _background.add(self.pid)
 
     def __enter__(self) -> Worker:
         return self
@@ -158,6 +178,7 @@ class Worker:
                 self._conn.send(None)
         except OSError:
             pass
+        _background.discard(self.pid)
         _reap(self._conn, self.pid)
 
 
@@ -277,8 +298,11 @@ def _die_with(parent: int) -> None:
         os._exit(1)
 
 
-def _serve(conn: Connection, preload: Callable[[], Any] | None) -> None:
+def _serve(conn: Connection, preload: Callable[[], Any] | None, background: bool) -> None:
     """A :class:`Worker`'s loop: calls until told to stop or the main process goes away."""
+    _background.clear()  # the main process's, not this one's
+    if background:
+        os.nice(10)
     try:
         if preload is not None:
             preload()

@@ -13,11 +13,14 @@ import struct
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .files import write_atomic
-from .result import RetimeResult
+
+if TYPE_CHECKING:  # the figure worker draws without the retime's modules (scipy)
+    from .result import RetimeResult
 
 ROWS = (
     ("displacement", 0, ""),

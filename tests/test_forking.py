@@ -195,7 +195,7 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
 
     example = ROOT / "examples" / "feeder5"
     with FigureWorkers() as figures:
-        assert len(figures.workers) == 1
+        assert len(figures.workers) == 2
         result = retime(
             read_trajectory(example / "traj.csv"),
             read_cell(example / "cell.toml"),
@@ -204,8 +204,8 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
         drawn = figures.draw(result)()
         here = draw_plots(result)
         assert drawn == here  # byte for byte
-        os.kill(figures.workers[0].pid, signal.SIGKILL)  # lost: the figures are drawn here instead
-        os.waitpid(figures.workers[0].pid, 0)
+        os.kill(figures.workers[1].pid, signal.SIGKILL)  # lost: the figures are drawn here instead
+        os.waitpid(figures.workers[1].pid, 0)
         assert figures.draw(result)() == here
 
 
@@ -236,3 +236,26 @@ def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch):
     assert (forked.exact_queries, forked.mesh_queries) == (alone.exact_queries, alone.mesh_queries)
     assert forked.pairs == alone.pairs  # every pair: clearance, time, margin, how measured
     assert len(forked.pairs) == 126
+
+
+def test_a_background_worker_gives_its_core_way(monkeypatch):
+    """The figure worker, importing matplotlib while the retime runs, does not keep the
+    search's second lane from a core: it runs at a lower priority and is not counted."""
+    monkeypatch.setattr(forking, "_runnable", lambda: 2)  # this process and the worker
+    monkeypatch.setattr(forking, "_cores", lambda: 2)
+    monkeypatch.setattr(forking, "_background", {4242})
+    monkeypatch.setattr(forking, "_running", lambda pid: pid == 4242)
+    assert forking._idle_cores() == 1
+    monkeypatch.setattr(forking, "_running", lambda pid: False)  # asleep: another process runs
+    assert forking._idle_cores() == 0
+
+
+def test_the_figure_workers_run_at_a_lower_priority(forks):
+    from kinetime.figure_workers import FigureWorkers
+
+    with FigureWorkers() as figures:
+        for worker in figures.workers:
+            assert worker.pid in forking._background
+            worker.submit(os.nice, 0)
+            assert worker.receive() == os.nice(0) + 10
+    assert not forking._background
