@@ -259,3 +259,33 @@ def test_the_figure_workers_run_at_a_lower_priority(forks):
             worker.submit(os.nice, 0)
             assert worker.receive() == os.nice(0) + 10
     assert not forking._background
+
+
+def test_auto_press_phases_are_chosen_the_same_forked_or_not(forks, monkeypatch):
+    """Both presses of the example set to "auto": one chosen in each lane; the same phases,
+    ranges and binding pairs as in one process."""
+    import re
+
+    from kinetime.cell.reader import parse_cell
+    from kinetime.cell.toml import tomllib
+    from kinetime.pipeline import retime
+    from kinetime.trajectory import read_trajectory
+
+    example = ROOT / "examples" / "feeder5"
+    text = re.sub(r"phase_deg = [0-9.]+", 'phase_deg = "auto"', (example / "cell.toml").read_text())
+    cell = parse_cell(tomllib.loads(text), example / "cell.toml")
+
+    def phases():
+        result = retime(
+            read_trajectory(example / "traj.csv"), cell, robot=ROOT / "robots/feeder5.urdf"
+        )
+        return result.collision.phases
+
+    forks_made = []
+    fork = forking._fork
+    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
+    forked = phases()
+    assert len(forks_made) == 3  # the search's, the phases', the sweep's second lanes
+    monkeypatch.setattr(forking, "_enabled", False)
+    assert forked == phases()
+    assert [c.station for c in forked] == ["press-1", "press-2"]

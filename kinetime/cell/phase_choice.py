@@ -23,10 +23,12 @@ How the optimum is found:
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import forking
 from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import NEAR, MotionCache, sweep
 from .interference import interference
@@ -296,10 +298,24 @@ def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell,
 
     tracks = tuple(scene.tracks[i] for i in ids)
     visitor = Visitor("", tracks, placements, times, place[ids], 0.0, cell.pairs)
-    stations, choices = list(cell.stations), []
-    for i, st in enumerate(stations):
-        if st.auto_phase:
-            found = choose_phase(PressObjective(st, [visitor], period, cell.safety_margin))
-            stations[i] = replace(st, press=replace(st.press, phase_deg=found.phase_deg))
-            choices.append(found)
-    return replace(cell, stations=tuple(stations)), tuple(choices)
+    stations = list(cell.stations)
+    auto = [i for i, st in enumerate(stations) if st.auto_phase]
+
+    def lane(indices: list[int]) -> dict[int, PhaseChoice]:
+        objectives = {
+            i: PressObjective(stations[i], [visitor], period, cell.safety_margin) for i in indices
+        }
+        return {i: choose_phase(objective) for i, objective in objectives.items()}
+
+    # a phase moves only its press's die: the presses are chosen apart, in two lanes, the
+    # second forked where a core is idle (kinetime.forking), with the same choices either way
+    mine, theirs = ([auto[j] for j in share] for share in forking.balanced([1.0] * len(auto)))
+    other = forking.fork_call(lambda: lane(theirs)) if theirs else None
+    with other or nullcontext():
+        found = lane(mine)
+        if other is not None:
+            found.update(other.result())
+    for i in auto:
+        press = replace(stations[i].press, phase_deg=found[i].phase_deg)
+        stations[i] = replace(stations[i], press=press)
+    return replace(cell, stations=tuple(stations)), tuple(found[i] for i in auto)
