@@ -91,3 +91,32 @@ def test_a_hull_is_a_lower_bound_and_the_worst_pair_is_measured_on_the_mesh(tmp_
     assert res.pairs[0].clearance == pytest.approx(0.03, abs=1e-6)
     assert res.pairs[0].measured == "exact"
     assert res.geometry["press-1.lower_die"].startswith("hull + mesh")
+
+
+def test_a_search_sweep_measures_the_worst_mesh_pair_to_its_tolerance(tmp_path):
+    """A phase or shift search's sweep (no refinement) finds the worst pair's exact-mesh
+    minimum to SEARCH_TOLERANCE, as it does every other pair's: within 1 mm above the figure
+    with no tolerance, never below it, with fewer queries on the meshes."""
+    from kinetime.cell.collision import SEARCH_TOLERANCE
+
+    robot, traj, cell = mesh_cell.case("ur5", n=500, dies="mesh", folder=tmp_path)
+    res = retime(traj, cell, robot=robot)
+    scene, grid = res.collision.scene, res.grid
+    searched = sweep(scene, grid, cell.safety_margin, (), cell.line_period, refine=False)
+    searched_worst = min(searched.pairs, key=lambda p: p.clearance)
+    assert searched_worst.measured == "exact"
+    import kinetime.cell.collision as collision
+
+    exact_only = collision.SEARCH_TOLERANCE
+    try:  # the same search sweep with no tolerance: every mesh sample the bounds let through
+        collision.SEARCH_TOLERANCE = 0.0
+        strict = sweep(scene, grid, cell.safety_margin, (), cell.line_period, refine=False)
+    finally:
+        collision.SEARCH_TOLERANCE = exact_only
+    strict_worst = min(strict.pairs, key=lambda p: p.clearance)
+    assert (
+        strict_worst.clearance
+        <= searched_worst.clearance
+        <= strict_worst.clearance + SEARCH_TOLERANCE
+    )
+    assert searched.mesh_queries < strict.mesh_queries

@@ -408,9 +408,13 @@ def sweep(
         motions.found.update({i: screen.known(i) for i in motions.ids if i < len(tracks)})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
-    _exact_worst(
-        results, lambda i: _make_pair(context, (*order[i], needs[order[i]])), times, period
-    )
+
+    def exact_pair(i: int) -> _Pair:  # the worst pair on the exact meshes, to the same tolerance
+        pair = _make_pair(context, (*order[i], needs[order[i]]))
+        pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
+        return pair
+
+    _exact_worst(results, exact_pair, times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in tracks}
     return SweepResult(
