@@ -56,17 +56,19 @@ class FigureWorkers:
                 for _ in range(WORKERS):
                     self.workers.append(forking.Worker(_preload, background=True))
             except OSError:  # no fork now: the figures are drawn here
-                self.close(kill=True)
+                self.close()
 
     def __enter__(self) -> FigureWorkers:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close(kill=exc[0] is not None)  # after an error (bad input) no figure is wanted
+        self.close()
 
-    def close(self, kill: bool = False) -> None:
+    def close(self) -> None:
+        """Stop the workers: after their answers, or mid-import after an error (bad input), or
+        mid-answer after a fallback; they unwind on the way (:meth:`forking.Worker.close`)."""
         for worker in self.workers:
-            worker.close(kill=kill)
+            worker.close(kill=True)
         self.workers = []
 
     def draw(self, result: RetimeResult) -> Callable[[], dict[str, bytes]]:
@@ -81,7 +83,7 @@ class FigureWorkers:
         try:  # one message each way: a worker never waits to send while this one sends
             for worker, share in zip(self.workers, shares, strict=True):
                 worker.submit(_render, [specs[i] for i in share])
-        except OSError:  # a worker is gone
+        except Exception:  # noqa: BLE001 - a worker is gone (or would not take the specs)
             return lambda: draw_plots(result)
 
         def wait() -> dict[str, bytes]:
@@ -89,8 +91,8 @@ class FigureWorkers:
                 drawn = {}
                 for worker in self.workers:
                     drawn.update(worker.receive())
-            except forking.WorkerLost:
-                return draw_plots(result)
+            except Exception:  # noqa: BLE001 - lost, or failed there (matplotlib's cache lock):
+                return draw_plots(result)  # drawn here, where a real error shows as without it
             return {spec.name: drawn[spec.name] for spec in specs}  # in the specs' order
 
         return wait

@@ -168,12 +168,14 @@ class Worker:
 
     def close(self, kill: bool = False) -> None:
         """Stop the worker and wait for it; ``kill`` stops it at once, mid-call or mid-preload
-        (its answers are no longer wanted)."""
+        (its answers are no longer wanted): a background worker by SIGTERM, on which it
+        unwinds (a lock file it holds, such as matplotlib's font cache's, is removed), another
+        by SIGKILL."""
         if self._conn.closed:
             return
         try:
             if kill:
-                os.kill(self.pid, signal.SIGKILL)
+                os.kill(self.pid, signal.SIGTERM if self.background else signal.SIGKILL)
             else:
                 self._conn.send(None)
         except OSError:
@@ -286,12 +288,16 @@ def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
     return pid, ours
 
 
-def _die_with(parent: int) -> None:
-    """In a child: be killed when the parent dies (killed, out of memory), so no child runs
+def _unwind(signum, _frame) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _die_with(parent: int, sig: int = signal.SIGKILL) -> None:
+    """In a child: get ``sig`` when the parent dies (killed, out of memory), so no child runs
     on holding a copy of its memory and its files (the output folder's lock)."""
     try:
         libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        libc.prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
     except (OSError, AttributeError):
         pass
     if os.getppid() != parent:  # the parent died before the signal was asked for
@@ -303,6 +309,8 @@ def _serve(conn: Connection, preload: Callable[[], Any] | None, background: bool
     _background.clear()  # the main process's, not this one's
     if background:
         os.nice(10)
+        signal.signal(signal.SIGTERM, _unwind)  # stopped or orphaned: unwind, then exit
+        _die_with(os.getppid(), signal.SIGTERM)
     try:
         if preload is not None:
             preload()

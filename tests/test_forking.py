@@ -186,6 +186,10 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
     assert _lanes([("a", 5), ("b", 4), ("c", 3), ("d", 2)]) == (["a", "d"], ["b", "c"])
 
 
+def _fails_to_draw(specs):
+    raise TimeoutError("Lock error: Matplotlib failed to acquire the following lock file")
+
+
 def test_the_figure_worker_draws_what_this_process_draws(forks):
     from kinetime.cell import read_cell
     from kinetime.figure_workers import FigureWorkers
@@ -207,6 +211,16 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
         os.kill(figures.workers[1].pid, signal.SIGKILL)  # lost: the figures are drawn here instead
         os.waitpid(figures.workers[1].pid, 0)
         assert figures.draw(result)() == here
+
+    import kinetime.figure_workers as workers
+
+    render, workers._render = workers._render, _fails_to_draw  # the workers fork with it
+    try:
+        with FigureWorkers() as figures:
+            assert len(figures.workers) == 2
+            assert figures.draw(result)() == here  # failed there: drawn here
+    finally:
+        workers._render = render
 
 
 def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch):

@@ -128,7 +128,7 @@ def test_a_kill_at_any_moment_leaves_the_old_folder_or_the_new_one(case, tmp_pat
         outcomes.add("new" if names == NEW else "old")
         if sig == signal.SIGTERM and code != 0:
             # 143: kinetime unwound; -15: killed while Python started, before any handler
-            assert code in (128 + signal.SIGTERM, -signal.SIGTERM)
+            assert code in (128 + signal.SIGTERM, -signal.SIGTERM), proc.stderr.read()
             leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
             assert leftovers == []  # the stage and the lock are removed on SIGTERM
         if names == NEW:
