@@ -4,6 +4,7 @@ same work gives in this process."""
 
 import os
 import signal
+import sys
 import threading
 
 import numpy as np
@@ -65,7 +66,8 @@ def test_a_child_error_is_raised_here_with_its_type_message_and_traceback(forks)
     with pytest.raises(IKError, match="IK failed") as caught:
         forking.fork_call(fails).result()
     assert (caught.value.time, caught.value.cause) == (1.0, "singular")
-    assert any("in fails" in note for note in getattr(caught.value, "__notes__", ["in fails"]))
+    if sys.version_info >= (3, 11):  # exceptions take notes: the child's traceback is one
+        assert any("in fails" in note for note in caught.value.__notes__)
 
 
 class _NeedsTwo(Exception):
