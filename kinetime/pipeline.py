@@ -180,8 +180,6 @@ def _import_stages(collision: bool) -> float:
     start = time.perf_counter()
     import xml.etree.ElementTree  # noqa: F401
 
-    import scipy.interpolate  # noqa: F401
-
     from . import rounding  # noqa: F401
     from .allocation import search  # noqa: F401
     from .robot import kinematics  # noqa: F401

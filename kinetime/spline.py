@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline
-from scipy.linalg import solve_banded
 
+from .bspline import BSpline, basis, intervals
 from .errors import TimingError
+from .lapack import solve_banded
 from .memo import Recent, digest, frozen
 
 DEGREE = 5
@@ -32,7 +32,8 @@ class PeriodicSpline:
 
     Attributes:
         period: P [s].
-        spline: scipy's BSpline, periodic extrapolation, values of shape (n_channels,).
+        spline: the B-spline (:class:`~kinetime.bspline.BSpline`), periodic, values of shape
+            (n_channels,).
         drift: gain per cycle of each channel, shape (n_channels,), or None for none.
     """
 
@@ -46,20 +47,24 @@ class PeriodicSpline:
         Returns:
             shape (len(t), n_channels) for an array ``t``, (n_channels,) for a scalar.
         """
+        return self.derivatives(t, (order,))[0]
+
+    def derivatives(self, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """The derivatives ``orders`` at ``t``, each as :meth:`__call__` gives it, for less
+        than a call each."""
         t = np.asarray(t, dtype=float)
-        out = self.spline(t % self.period, nu=order)
-        if self.drift is not None and order <= 1:
+        out = self.spline.derivatives(t % self.period, orders)
+        if self.drift is not None:
             ramp = self.drift / self.period
-            out = out + (np.multiply.outer(t, ramp) if order == 0 else ramp)
+            for i, order in enumerate(orders):
+                if order <= 1:
+                    out[i] = out[i] + (np.multiply.outer(t, ramp) if order == 0 else ramp)
         return out
 
     def columns(self, start: int, stop: int) -> PeriodicSpline:
         """The spline of channels ``start:stop``."""
-        s = self.spline
         drift = None if self.drift is None else self.drift[start:stop]
-        return PeriodicSpline(
-            self.period, BSpline(s.t, s.c[:, start:stop], s.k, extrapolate="periodic"), drift
-        )
+        return PeriodicSpline(self.period, self.spline.columns(slice(start, stop)), drift)
 
     def breakpoints(self) -> np.ndarray:
         """The distinct knots within one period, with both ends, shape (n_spans + 1,)."""
@@ -138,7 +143,7 @@ def _fit_periodic(times, values, period: float, drift) -> PeriodicSpline:
         values = values - np.multiply.outer(times, drift / period)
     knots = periodic_knots(np.append(times, times[0] + period))
     coef = solve_periodic(knots, values)
-    spline = BSpline.construct_fast(knots, coef, DEGREE, extrapolate="periodic")
+    spline = BSpline(knots, coef, DEGREE, periodic=True)
     frozen(knots, coef, drift)
     return PeriodicSpline(period, spline, drift)
 
@@ -171,8 +176,11 @@ def solve_periodic(knots: np.ndarray, values: np.ndarray) -> np.ndarray:
     """
     k, m = DEGREE, len(values)
     x = knots[k : k + m]
-    design = BSpline.design_matrix(x, knots, k).tocoo()
-    rows, offset, vals = design.row, design.col - design.row - 2, design.data
+    ell = intervals(knots, k, x)
+    (design,) = basis(knots, k, x, ell)  # B_(ell - k + a)(x_i) in design[a, i]
+    rows = np.repeat(np.arange(m)[None, :], k + 1, axis=0).ravel()
+    offset = (ell[None, :] - k + np.arange(k + 1)[:, None] - np.arange(m) - 2).ravel()
+    vals = design.ravel()
     inside = (np.abs(offset) <= 2) & (vals != 0.0)
     rows, offset, vals = rows[inside], offset[inside], vals[inside]
     cols = rows + offset  # unknown p is the coefficient of B_(p+2)
@@ -183,7 +191,7 @@ def solve_periodic(knots: np.ndarray, values: np.ndarray) -> np.ndarray:
     u = np.zeros((m, 4))
     for r, c, v in zip(rows[~direct], cols[~direct] % m, vals[~direct], strict=True):
         u[r, int(np.nonzero(corner_cols == c)[0][0])] = v
-    solved = solve_banded((2, 2), band, np.hstack([u, values]), check_finite=False)
+    solved = solve_banded(2, 2, band, np.hstack([u, values]))
     z, y = solved[:, :4], solved[:, 4:]
     capacitance = np.eye(4) + z[corner_cols]
     shifted = y - z @ _solve_small(capacitance, y[corner_cols])

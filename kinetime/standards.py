@@ -104,7 +104,7 @@ def _measure(spline: PeriodicSpline, dt: float) -> Metrics:
     nodes, weights = spline.quadrature()
     where = np.concatenate([nodes, spline.breakpoints()])
     m = len(nodes)
-    pos, acc, jerk = spline(where), spline(where, 2), spline(where, 3)
+    pos, acc, jerk = spline.derivatives(where, (0, 2, 3))
     grid = uniform_grid(spline.period, dt)
     out = Metrics(
         f1=np.sqrt(weights @ acc[:m] ** 2 / spline.period),

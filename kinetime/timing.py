@@ -12,11 +12,11 @@ other allocation's shape (see :mod:`kinetime.allocation`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
-from scipy.special import ndtr
 
 from .die_area import DieArea, check_die_areas, die_areas_from_x
 from .errors import TimingError
@@ -249,6 +249,21 @@ def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
             f"[-{params.t_i}, {params.t_j}]; move mu inside the span or widen sigma"
         )
     return np.diff(cdf) / mass
+
+
+_ERF, _ERFC = np.frompyfunc(math.erf, 1, 1), np.frompyfunc(math.erfc, 1, 1)
+
+
+def ndtr(z: np.ndarray) -> np.ndarray:
+    """The standard normal distribution function at ``z``, as scipy.special.ndtr computes it
+    (erf near 0, erfc in the tails, so the tails keep their digits), with the C library's erf.
+    """
+    x = np.asarray(z, dtype=float) / math.sqrt(2.0)
+    central = np.abs(x) < math.sqrt(0.5)
+    tail = 0.5 * _ERFC(np.abs(x)).astype(float)
+    out = np.where(x > 0, 1.0 - tail, tail)
+    out[central] = 0.5 + 0.5 * _ERF(x[central]).astype(float)
+    return out
 
 
 def find_districts(die_areas: list[DieArea], n_samples: int) -> list[tuple[int, int]]:

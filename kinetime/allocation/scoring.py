@@ -13,8 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
 
+from ..bspline import BSpline, interpolate
 from ..errors import TimingError
 from ..problem import Problem
 from ..robot.ik import IKSolver
@@ -112,21 +112,18 @@ class Window:
         nodes, weights = gauss_nodes(knots[(knots >= t0) & (knots <= t1)])
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
         if solver is None:
-            spline = make_interp_spline(t[~drop], self.values[~drop][:, self.cols], k=DEGREE)
-            acc = spline(nodes, 2)
-            # one evaluation per derivative: the Gauss nodes, then the grid
-            both = spline(np.concatenate([nodes, grid]), 3)
-            jerk, jerk_grid = both[: len(nodes)], both[len(nodes) :]
-            at_drop = spline(t[drop])
+            spline = interpolate(t[~drop], self.values[~drop][:, self.cols], DEGREE)
+            measured = _Columns([(np.arange(len(self.cols)), spline)])
         else:  # every column: IK needs the joints' samples as seeds
-            spline = make_interp_spline(t[~drop], self.values[~drop], k=DEGREE)
+            spline = interpolate(t[~drop], self.values[~drop], DEGREE)
             g = np.arange(t[0], t[-1], 2 * (dt_out or self.dt))  # every other output sample
             q = self.problem.solve_joints(spline(g), g, solver).values
-            measured = self._measured_splines(spline, make_interp_spline(g, q, k=DEGREE))
-            acc = self._measured(measured, nodes, 2)
-            jerk = self._measured(measured, nodes, 3)
-            jerk_grid = self._measured(measured, grid, 3)
-            at_drop = self._measured(measured, t[drop], 0)
+            measured = self._measured(spline, interpolate(g, q, DEGREE))
+        # a candidate's figures only rank it: its acceleration and jerk are the derivative
+        # splines' (see BSpline.derivative), the verdict's are evaluated as the final run's
+        acc_spline, jerk_spline = measured.derivative(2), measured.derivative(3)
+        acc, jerk, jerk_grid = acc_spline(nodes), jerk_spline(nodes), jerk_spline(grid)
+        at_drop = measured(t[drop])
         moves = np.zeros(len(self.cols))
         if drop.any():
             moves = np.abs(at_drop - self.values[drop][:, self.cols]).max(axis=0)
@@ -139,25 +136,36 @@ class Window:
             moves,
         )
 
-    def _measured_splines(self, spline: BSpline, joints: BSpline) -> tuple[BSpline, BSpline]:
-        """The measured channels' part of the refit and the measured joints' part of the
-        joints' fit (each evaluated for its measured columns alone)."""
+    def _measured(self, spline: BSpline, joints: BSpline) -> _Columns:
+        """The measured columns: the channels' of the refit, the joints' of the joints' fit."""
         n_ch = self.problem.n_channels
         is_joint = self.cols >= n_ch
-        channels = self.cols[~is_joint]
-        return (
-            BSpline.construct_fast(spline.t, spline.c[:, channels], DEGREE),
-            BSpline.construct_fast(joints.t, joints.c[:, self.cols[is_joint] - n_ch], DEGREE),
+        return _Columns(
+            [
+                (np.flatnonzero(~is_joint), spline.columns(self.cols[~is_joint])),
+                (np.flatnonzero(is_joint), joints.columns(self.cols[is_joint] - n_ch)),
+            ]
         )
 
-    def _measured(self, splines, where: np.ndarray, order: int) -> np.ndarray:
-        """Derivative ``order`` of the measured columns at ``where``, the joints' from IK."""
-        channels, joints = splines
-        is_joint = self.cols >= self.problem.n_channels
-        values = np.empty((len(where), len(self.cols)))
-        values[:, ~is_joint] = channels(where, order)
-        values[:, is_joint] = joints(where, order)
-        return values
+
+class _Columns:
+    """Columns of a motion from several splines: ``(where, spline)`` pairs, each spline's
+    values in columns ``where`` of the whole."""
+
+    def __init__(self, parts: list[tuple[np.ndarray, BSpline]]) -> None:
+        self.parts = [(where, s) for where, s in parts if len(where)]
+        self.width = sum(len(where) for where, _ in self.parts)
+
+    def derivative(self, nu: int) -> _Columns:
+        return _Columns([(where, s.derivative(nu)) for where, s in self.parts])
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if len(self.parts) == 1:
+            return self.parts[0][1](x)
+        out = np.empty((len(x), self.width))
+        for where, s in self.parts:
+            out[:, where] = s(x)
+        return out
 
 
 def integrals(

@@ -21,6 +21,21 @@ MAX_MAGNITUDE = 1e6
 MAX_SIZE = 1000.0
 
 
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """The rotation of fixed-axis XYZ angles [rad], as URDF's ``rpy``: Rz(yaw) Ry(pitch)
+    Rx(roll), shape (3, 3)."""
+    cr, sr = np.cos(roll), np.sin(roll)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
 @dataclass(frozen=True)
 class Pose:
     """A placement in the world frame: translation [m] and fixed-axis XYZ rpy [rad]."""
@@ -30,10 +45,8 @@ class Pose:
 
     def matrix(self) -> np.ndarray:
         """The 4x4 homogeneous transform."""
-        from scipy.spatial.transform import Rotation
-
         out = np.eye(4)
-        out[:3, :3] = Rotation.from_euler("xyz", self.rpy).as_matrix()
+        out[:3, :3] = rpy_matrix(*self.rpy)
         out[:3, 3] = self.xyz
         return out
 

@@ -21,8 +21,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
+from ..roots import brentq
 from ..timing import DieArea, Timing
 from .model import Station
 from .press import CrankPress, Press

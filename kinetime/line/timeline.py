@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..roots import brentq
 from .run import LineResult
 
 #: One colour per robot, in file order (matplotlib's tab10).
@@ -63,7 +64,6 @@ def open_intervals(press, period: float, height: float) -> list[Interval]:
         pieces, one ending at P_S and one starting at 0. The crossings are exact to ~1e-12 s
         (bracketed on a grid of :data:`CURVE_SAMPLES`, then Brent's method).
     """
-    from scipy.optimize import brentq
 
     def gap(t: float) -> float:
         return float(press.underside(np.asarray(t), period)) - height
@@ -73,7 +73,7 @@ def open_intervals(press, period: float, height: float) -> list[Interval]:
     pieces: list[Interval] = []
     start = 0.0 if above[0] else None
     for k in np.nonzero(above[:-1] != above[1:])[0]:
-        root = brentq(gap, t[k], t[k + 1], xtol=1e-13, rtol=4 * np.finfo(float).eps)
+        root = brentq(gap, t[k], t[k + 1], xtol=1e-13)
         if above[k + 1]:
             start = root
         elif start is not None:

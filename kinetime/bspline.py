@@ -1,0 +1,189 @@
+"""B-splines in numpy: what the refit and the search need of ``scipy.interpolate``.
+
+Evaluation (values and derivatives, :class:`BSpline`), the non-zero basis functions at points
+(:func:`basis`) and interpolation with not-a-knot ends (:func:`interpolate`), each done as
+scipy does it, operation for operation (de Boor's recursion of scipy's ``_deBoor_D``, the
+linear combination in the same order, the collocation matrix in LAPACK's banded storage solved
+by ``dgbsv``), so the results equal scipy's bit for bit (tests/test_bspline.py). They are here
+because importing ``scipy.interpolate`` costs 0.4-0.7 s, more than the whole search.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .lapack import solve_banded
+
+#: Points evaluated at once: the work arrays of a larger batch outgrow the caches (and fresh
+#: memory costs page faults), so a batch of 2048 points is about twice as fast as 20000.
+CHUNK = 2048
+
+
+def intervals(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
+    """For each ``x``, the ``l`` with ``t[l] <= x < t[l + 1]`` within ``k <= l < n``, the
+    first or last interval outside (extrapolation), shape (m,); ``n = len(t) - k - 1``."""
+    n = len(t) - k - 1
+    return np.clip(np.searchsorted(t, x, side="right") - 1, k, n - 1)
+
+
+def gaps(t: np.ndarray, k: int) -> list[np.ndarray]:
+    """``gaps[j][l] = t[l + j] - t[l]`` for j = 1 .. k (``gaps[0]`` unused), inf where knots
+    repeat (the weight of a B-spline on a span of repeated knots is 0, as scipy skips it)."""
+    out = [np.empty(0)]
+    for j in range(1, k + 1):
+        gap = t[j:] - t[:-j]
+        gap[gap == 0] = np.inf
+        out.append(gap)
+    return out
+
+
+def basis(
+    t: np.ndarray,
+    k: int,
+    x: np.ndarray,
+    ell: np.ndarray,
+    orders: tuple[int, ...] = (0,),
+    spans: list[np.ndarray] | None = None,
+) -> list[np.ndarray]:
+    """Derivatives ``orders`` of the ``k + 1`` B-splines of degree ``k`` that do not vanish on
+    the intervals ``ell`` (:func:`intervals`): for each order, ``B_(ell - k + a)`` at ``x`` in
+    row ``a``, shape (k + 1, m). The orders share the recursion's first levels; ``spans``
+    is :func:`gaps` of ``t``, made here if not given.
+
+    De Boor's recursion, level ``j`` for all ``i`` at once: where scipy's loop over ``i`` adds
+    ``w_i (t[ell + i] - x)`` to ``w_(i-1) (x - t[ell + i - 1 - j])``, the same two products are
+    summed here (as a difference: ``x - a == -(a - x)`` exactly).
+    """
+    if spans is None:
+        spans = gaps(t, k)
+    # to_x[d] = t[ell + d - k + 1] - x for d = 0 .. 2k - 1: every knot the levels need
+    to_x = np.take(t, ell + np.arange(1 - k, k + 1)[:, None]) - x
+    # width[j][i - 1] = t[ell + i] - t[ell + i - j] for i = 1 .. j (inf where knots repeat)
+    width = [
+        np.take(spans[j], ell + np.arange(1 - j, 1)[:, None]) if j else None for j in range(k + 1)
+    ]
+
+    def levels(h: np.ndarray, first: int, last: int, nu: int) -> np.ndarray:
+        for j in range(first, last + 1):
+            new = np.empty((j + 1, len(x)))
+            if j <= k - nu:  # de Boor's step
+                w = h / width[j]
+                up, down = w * to_x[k : k + j], w * to_x[k - j : k]
+                new[0] = up[0]
+                np.subtract(up[1:], down[:-1], out=new[1:j])
+                np.negative(down[-1], out=new[j])
+            else:  # a derivative's step
+                w = j * h / width[j]
+                np.negative(w[0], out=new[0])
+                np.subtract(w[:-1], w[1:], out=new[1:j])
+                new[j] = w[-1]
+            h = new
+        return h
+
+    shared = k - max(orders)
+    common = levels(np.ones((1, len(x))), 1, shared, 0)
+    return [levels(common, shared + 1, k, nu) for nu in orders]
+
+
+class BSpline:
+    """A B-spline of degree ``k`` with knots ``t`` and coefficients ``c`` (shape (n, ...)),
+    evaluated as scipy's ``BSpline`` evaluates (extrapolating, or periodically).
+
+    Args:
+        t: knots, non-decreasing, shape (n + k + 1,).
+        c: coefficients, shape (n,) or (n, channels).
+        k: the degree.
+        periodic: evaluate ``x`` at ``t[k] + (x - t[k]) mod (t[n] - t[k])``.
+    """
+
+    __slots__ = ("t", "c", "k", "periodic", "_rows", "_spans")
+
+    def __init__(self, t: np.ndarray, c: np.ndarray, k: int, periodic: bool = False) -> None:
+        self.t, self.c, self.k, self.periodic = t, c, int(k), periodic
+        self._rows = self._spans = None  # made on first use: the coefficients channel by
+        # channel, the knots' gaps
+
+    def __call__(self, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        """Derivative ``nu`` at ``x``: shape ``x.shape + c.shape[1:]``."""
+        return self.derivatives(x, (nu,))[0]
+
+    def derivatives(self, x: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """The derivatives ``orders`` at ``x``, each as :meth:`__call__` gives it, for less
+        than a call each."""
+        x = np.asarray(x, dtype=float)
+        shape = x.shape
+        x = x.ravel()
+        t, k = self.t, self.k
+        if self.periodic:
+            n = len(t) - k - 1
+            x = t[k] + (x - t[k]) % (t[n] - t[k])
+        if self._rows is None:
+            self._rows = np.ascontiguousarray(self.c.reshape(len(self.c), -1).T)
+            self._spans = gaps(t, k)
+        rows = self._rows
+        # C order, as scipy gives it (a product with it then sums in the same order)
+        out = [np.empty((len(x), len(rows))) for _ in orders]
+        for lo in range(0, len(x), CHUNK):
+            part = x[lo : lo + CHUNK]
+            ell = intervals(t, k, part)
+            first = ell - k
+            taken = [np.take(rows, first + a, axis=1) for a in range(k + 1)]
+            bases = basis(t, k, part, ell, orders, self._spans)
+            for values, b in zip(out, bases, strict=True):
+                total = taken[0] * b[0]
+                for a in range(1, k + 1):  # in scipy's order
+                    total += taken[a] * b[a]
+                values[lo : lo + CHUNK] = total.T
+        return [values.reshape(shape + self.c.shape[1:]) for values in out]
+
+    def derivative(self, nu: int = 1) -> BSpline:
+        """The spline of derivative ``nu``: degree ``k - nu``, the knots less ``nu`` at each
+        end, the coefficients differenced (as scipy's ``BSpline.derivative``). Cheaper to
+        evaluate than :meth:`__call__` with ``nu``, it rounds differently: equal to about 1e-9
+        relative for a jerk of densely sampled motion (both lose digits to cancellation)."""
+        t, c, k = self.t, self.c.reshape(len(self.c), -1), self.k
+        for _ in range(nu):
+            span = t[k + 1 : -1] - t[1 : len(t) - k - 1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                c = np.where(span[:, None] > 0, k * np.diff(c, axis=0) / span[:, None], 0.0)
+            t, k = t[1:-1], k - 1
+        return BSpline(t, c.reshape((len(c),) + self.c.shape[1:]), k, self.periodic)
+
+    def columns(self, which) -> BSpline:
+        """The spline of the coefficient columns ``which`` (a slice or indices)."""
+        return BSpline(self.t, self.c[:, which], self.k, self.periodic)
+
+
+def not_a_knot(x: np.ndarray, k: int) -> np.ndarray:
+    """The knots of the interpolant of odd degree ``k`` through sites ``x`` with not-a-knot
+    ends (the sites but the first and last ``(k + 1) / 2``, the ends ``k + 1`` times)."""
+    half = (k + 1) // 2
+    return np.concatenate([np.full(k + 1, x[0]), x[half:-half], np.full(k + 1, x[-1])])
+
+
+def interpolate(x: np.ndarray, y: np.ndarray, k: int) -> BSpline:
+    """The B-spline of odd degree ``k`` through ``(x, y)`` with not-a-knot ends, as scipy's
+    ``make_interp_spline(x, y, k)`` makes it.
+
+    Args:
+        x: sites, strictly increasing, shape (n,), n > k.
+        y: values, shape (n,) or (n, channels).
+
+    Raises:
+        ValueError: too few or repeated sites.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if len(x) <= k or not np.all(np.diff(x) > 0):
+        raise ValueError(f"interpolation needs more than {k} strictly increasing sites")
+    t = not_a_knot(x, k)
+    n = len(x)
+    ell = intervals(t, k, x)
+    (b,) = basis(t, k, x, ell)
+    band = np.zeros((2 * k + 1, n))  # k sub- and k super-diagonals
+    rows = np.arange(n)
+    for a in range(k + 1):
+        column = ell - k + a
+        band[k + rows - column, column] = b[a]
+    c = solve_banded(k, k, band, y.reshape(n, -1))
+    return BSpline(t, np.ascontiguousarray(c.reshape(y.shape)), k)

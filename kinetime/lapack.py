@@ -1,0 +1,89 @@
+"""LAPACK's banded solve (``dgbsv``) for the B-spline fits, without importing scipy.
+
+The fits need one LAPACK routine, and importing scipy for it costs more than the fits
+themselves: 0.3 s with scipy 1.16 and 0.5-0.7 s with 1.17 (whose array-API layer imports
+numpy.f2py and numpy.testing), a quarter of a whole ``kinetime retime``. numpy's wheels carry
+LAPACK in OpenBLAS (the ``scipy-openblas`` build, symbols ``scipy_<routine>`` with the suffix
+``64_`` for 64-bit integers), loaded as numpy is. :func:`solve_banded` calls its ``dgbsv``
+through ctypes where numpy has it, else scipy.linalg's own wrapper of the same routine (a
+numpy from conda or a distribution links another LAPACK).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+from pathlib import Path
+
+import numpy as np
+
+
+@functools.cache
+def _dgbsv() -> tuple[object, type] | None:
+    """numpy's ``dgbsv`` and its integer type, or None where numpy has no scipy-openblas."""
+    try:
+        build = np.show_config(mode="dicts")["Build Dependencies"]["lapack"]
+    except Exception:  # noqa: BLE001 - an older numpy: no such report
+        return None
+    if build.get("name") != "scipy-openblas":
+        return None
+    wide = "USE64BITINT" in str(build.get("openblas configuration", ""))
+    name = "scipy_dgbsv_64_" if wide else "scipy_dgbsv_"
+    root = Path(np.__file__).parent
+    for folder in (root.parent / "numpy.libs", root / ".dylibs"):
+        for path in sorted(folder.glob("*scipy_openblas*")):
+            try:
+                routine = getattr(ctypes.CDLL(str(path)), name)
+            except (OSError, AttributeError):
+                continue
+            return routine, ctypes.c_int64 if wide else ctypes.c_int32
+    return None
+
+
+def solve_banded(lower: int, upper: int, band: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve ``A x = rhs`` for a banded ``A`` (LU with partial pivoting, LAPACK's ``dgbsv``).
+
+    Args:
+        lower, upper: the band's sub- and super-diagonals.
+        band: ``A`` in LAPACK's (and scipy.linalg.solve_banded's) banded storage, shape
+            (lower + upper + 1, n): ``band[upper + i - j, j] == A[i, j]``.
+        rhs: shape (n,) or (n, k).
+
+    Raises:
+        numpy.linalg.LinAlgError: ``A`` is singular.
+    """
+    found = _dgbsv()
+    if found is None:
+        from scipy.linalg import solve_banded as scipy_solve
+
+        return scipy_solve((lower, upper), band, rhs, check_finite=False)
+    routine, integer = found
+    n = band.shape[1]
+    b = np.array(rhs, dtype=float, order="F", copy=True)
+    columns = 1 if b.ndim == 1 else b.shape[1]
+    rows = 2 * lower + upper + 1  # dgbsv's factors need ``lower`` more rows above
+    work = np.zeros((rows, n), dtype=float, order="F")
+    work[lower:] = band
+    pivots = np.zeros(n, dtype=np.int64 if integer is ctypes.c_int64 else np.int32)
+    info = integer(0)
+
+    def ref(value: int):
+        return ctypes.byref(integer(value))
+
+    routine(
+        ref(n),
+        ref(lower),
+        ref(upper),
+        ref(columns),
+        work.ctypes.data_as(ctypes.c_void_p),
+        ref(rows),
+        pivots.ctypes.data_as(ctypes.c_void_p),
+        b.ctypes.data_as(ctypes.c_void_p),
+        ref(max(n, 1)),
+        ctypes.byref(info),
+    )
+    if info.value > 0:
+        raise np.linalg.LinAlgError(f"singular banded matrix (pivot {info.value} is zero)")
+    if info.value < 0:  # pragma: no cover - a wrong argument: a bug here
+        raise ValueError(f"dgbsv: argument {-info.value} is invalid")
+    return b
