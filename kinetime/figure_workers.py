@@ -4,7 +4,8 @@ matplotlib's import and the drawing are a large part of a whole ``kinetime retim
 benchmarks/README.md), and the retime leaves a second core free. A worker forked before the
 retime's own imports (:class:`~kinetime.forking.Worker`, in the background: it gives way to the
 retime and its second lanes) imports matplotlib meanwhile, then draws
-the figures from their specs (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled); the
+the figures from their specs (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled), half
+of them in a process it forks then (so matplotlib is imported once, its pages shared); the
 main process writes the PNG files (atomically, into its output stage). The specs are sent when
 the retime is done (the send waits for a worker still importing), then the main process writes
 the text files while the figures are drawn. If the worker is lost the figures are drawn in the
@@ -36,13 +37,18 @@ def _render(specs: list) -> dict[str, bytes]:
     return {spec.name: render(spec) for spec in specs}
 
 
-#: Worker processes that draw, sharing the figures out by their panels: drawing them in a fresh
-#: process takes longer than importing matplotlib, and the main process only waits then.
-WORKERS = 2
+def _render_split(specs: list, shares: list[list[int]]) -> dict[str, bytes]:
+    """In the worker: draw the specs, the second share in a process forked from this one, with
+    matplotlib imported and its fonts loaded once (the main process waits meanwhile)."""
+    first, second = ([specs[i] for i in share] for share in shares)
+    with forking.fork_call(lambda: _render(second), granted=True) as other:
+        drawn = _render(first)
+        drawn.update(other.result())
+    return drawn
 
 
 class FigureWorkers:
-    """The workers that draw a run's figures (see the module's description); a context
+    """The worker that draws a run's figures (see the module's description); a context
     manager.
 
     Args:
@@ -50,13 +56,12 @@ class FigureWorkers:
     """
 
     def __init__(self, enabled: bool = True) -> None:
-        self.workers: list[forking.Worker] = []
+        self.worker: forking.Worker | None = None
         if enabled and forking.available():
             try:
-                for _ in range(WORKERS):
-                    self.workers.append(forking.Worker(_preload, background=True))
+                self.worker = forking.Worker(_preload, background=True)
             except OSError:  # no fork now: the figures are drawn here
-                self.close()
+                self.worker = None
 
     def __enter__(self) -> FigureWorkers:
         return self
@@ -65,32 +70,33 @@ class FigureWorkers:
         self.close()
 
     def close(self) -> None:
-        """Stop the workers: after their answers, or mid-import after an error (bad input), or
-        mid-answer after a fallback; they unwind on the way (:meth:`forking.Worker.close`)."""
-        for worker in self.workers:
-            worker.close(kill=True)
-        self.workers = []
+        """Stop the worker: after its answer, or mid-import after an error (bad input), or
+        mid-answer after a fallback; it unwinds on the way (:meth:`forking.Worker.close`), and
+        stops the process it forked."""
+        if self.worker is not None:
+            self.worker.close(kill=True)
+            self.worker = None
 
     def draw(self, result: RetimeResult) -> Callable[[], dict[str, bytes]]:
         """Start drawing ``result``'s figures; the returned call waits for their PNG content
-        (name -> bytes), drawn in this process if there is no worker or one was lost."""
+        (name -> bytes), drawn in this process if there is no worker or it was lost."""
         from .plots import draw_plots, figure_specs
 
-        if not self.workers:
+        worker = self.worker
+        if worker is None:
             return lambda: draw_plots(result)
         specs = figure_specs(result)
-        shares = forking.balanced([spec.panels for spec in specs], len(self.workers))
-        try:  # one message each way: a worker never waits to send while this one sends
-            for worker, share in zip(self.workers, shares, strict=True):
-                worker.submit(_render, [specs[i] for i in share])
-        except Exception:  # noqa: BLE001 - a worker is gone (or would not take the specs)
+        # two shares of about equal panels: drawing them in a fresh process takes longer than
+        # importing matplotlib, and the main process only waits then
+        shares = forking.balanced([spec.panels for spec in specs], 2)
+        try:  # one message each way: the worker never waits to send while this one sends
+            worker.submit(_render_split, specs, shares)
+        except Exception:  # noqa: BLE001 - the worker is gone (or would not take the specs)
             return lambda: draw_plots(result)
 
         def wait() -> dict[str, bytes]:
             try:
-                drawn = {}
-                for worker in self.workers:
-                    drawn.update(worker.receive())
+                drawn = worker.receive()
             except Exception:  # noqa: BLE001 - lost, or failed there (matplotlib's cache lock):
                 return draw_plots(result)  # drawn here, where a real error shows as without it
             return {spec.name: drawn[spec.name] for spec in specs}  # in the specs' order

@@ -50,13 +50,17 @@ def disabled() -> Iterator[None]:
 def available() -> bool:
     """Whether a forked process can run work beside this one now (see the module's
     description)."""
+    return _enabled and _can_fork() and _idle_cores() >= 1
+
+
+def _can_fork() -> bool:
+    """Whether this process may fork at all: Linux, no other Python thread, and not
+    ``KINETIME_FORK=0``."""
     return (
-        _enabled
-        and os.environ.get("KINETIME_FORK", "1") != "0"
+        os.environ.get("KINETIME_FORK", "1") != "0"
         and hasattr(os, "fork")
         and sys.platform.startswith("linux")
         and threading.active_count() == 1
-        and _idle_cores() >= 1
     )
 
 
@@ -188,10 +192,10 @@ class Forked:
     """:func:`fork_call`'s handle: :meth:`result` waits for the call's result. As a context
     manager, leaving it without the result (an error, an interrupt) kills the child."""
 
-    def __init__(self, fn: Callable[[], Any]) -> None:
+    def __init__(self, fn: Callable[[], Any], granted: bool = False) -> None:
         self._fn = fn
         self._child: tuple[int, Connection] | None = None
-        if available():
+        if _can_fork() if granted else available():
             try:
                 self._child = _fork(lambda c: _reply(c, fn))
             except OSError:  # no fork now (EAGAIN, ENOMEM): the call runs here, when waited for
@@ -235,12 +239,17 @@ class Forked:
             _reap(conn, pid)
 
 
-def fork_call(fn: Callable[[], Any]) -> Forked:
+def fork_call(fn: Callable[[], Any], granted: bool = False) -> Forked:
     """Start ``fn()`` in a forked process, which sees this process's memory as it is now (so
     ``fn`` may be any closure); ``.result()`` waits for it. Without :func:`available` forks,
     ``fn()`` runs in this process when ``.result()`` is asked for. Use the handle as a context
-    manager, so that a child whose result is not taken is stopped."""
-    return Forked(fn)
+    manager, so that a child whose result is not taken is stopped.
+
+    ``granted``: the core is this process's already (a worker that was started for work it
+    now splits in two, the main process waiting): fork wherever forking is possible, a forked
+    process too, without the idle-core check.
+    """
+    return Forked(fn, granted)
 
 
 class WorkerLost(RuntimeError):

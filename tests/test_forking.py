@@ -192,16 +192,16 @@ def _fails_to_draw(specs):
     raise TimeoutError("Lock error: Matplotlib failed to acquire the following lock file")
 
 
-def test_the_figure_worker_draws_what_this_process_draws(forks):
+def test_the_figure_worker_draws_what_this_process_draws(forks, monkeypatch):
     from kinetime.cell import read_cell
-    from kinetime.figure_workers import FigureWorkers
+    from kinetime.figure_workers import FigureWorkers, _render_split
     from kinetime.pipeline import retime
-    from kinetime.plots import draw_plots
+    from kinetime.plots import draw_plots, figure_specs
     from kinetime.trajectory import read_trajectory
 
     example = ROOT / "examples" / "feeder5"
     with FigureWorkers() as figures:
-        assert len(figures.workers) == 2
+        assert figures.worker is not None
         result = retime(
             read_trajectory(example / "traj.csv"),
             read_cell(example / "cell.toml"),
@@ -210,19 +210,28 @@ def test_the_figure_worker_draws_what_this_process_draws(forks):
         drawn = figures.draw(result)()
         here = draw_plots(result)
         assert drawn == here  # byte for byte
-        os.kill(figures.workers[1].pid, signal.SIGKILL)  # lost: the figures are drawn here instead
-        os.waitpid(figures.workers[1].pid, 0)
+        os.kill(figures.worker.pid, signal.SIGKILL)  # lost: the figures are drawn here instead
+        os.waitpid(figures.worker.pid, 0)
         assert figures.draw(result)() == here
 
     import kinetime.figure_workers as workers
 
-    render, workers._render = workers._render, _fails_to_draw  # the workers fork with it
+    render, workers._render = workers._render, _fails_to_draw  # the worker forks with it
     try:
         with FigureWorkers() as figures:
-            assert len(figures.workers) == 2
+            assert figures.worker is not None
             assert figures.draw(result)() == here  # failed there: drawn here
     finally:
         workers._render = render
+
+    # the worker draws one share and forks for the other, though it is itself forked
+    forks_made = []
+    fork = forking._fork
+    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
+    monkeypatch.setattr(forking, "_enabled", False)  # as in a forked process
+    specs = figure_specs(result)
+    assert _render_split(specs, forking.balanced([s.panels for s in specs])) == here
+    assert len(forks_made) == 1
 
 
 def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch):
@@ -266,14 +275,14 @@ def test_a_background_worker_gives_its_core_way(monkeypatch):
     assert forking._idle_cores() == 0
 
 
-def test_the_figure_workers_run_at_a_lower_priority(forks):
+def test_the_figure_worker_runs_at_a_lower_priority(forks):
     from kinetime.figure_workers import FigureWorkers
 
     with FigureWorkers() as figures:
-        for worker in figures.workers:
-            assert worker.pid in forking._background
-            worker.submit(os.nice, 0)
-            assert worker.receive() == os.nice(0) + 10
+        worker = figures.worker
+        assert worker.pid in forking._background
+        worker.submit(os.nice, 0)
+        assert worker.receive() == os.nice(0) + 10
     assert not forking._background
 
 
