@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .linesearch import wolfe_search
+
 
 @dataclass(frozen=True)
 class Minimum:
@@ -101,15 +103,11 @@ def minimise(
 
 
 def _line_search(fun, x, p, g, f, f_before, tried):
-    """scipy's BFGS line search along ``p`` from ``x`` (MINPACK's, then Nocedal and Wright's
-    zoom where that fails): (length, value, gradient, new calls of ``fun``), or None when
-    neither finds a step. ``tried`` is the first trial's (length, value, gradient), already
-    computed; scipy's searches start there."""
-    import warnings
-
-    from scipy.optimize import line_search
-    from scipy.optimize._linesearch import line_search_wolfe1
-
+    """scipy's BFGS line search along ``p`` from ``x`` (MINPACK's,
+    :func:`~kinetime.linesearch.wolfe_search`, then Nocedal and Wright's zoom, scipy's own,
+    where that fails): (length, value, gradient, new calls of ``fun``), or None when neither
+    finds a step. ``tried`` is the first trial's (length, value, gradient), already computed;
+    scipy's searches start there."""
     known = {(x + tried[0] * p).tobytes(): tried[1:]}
     calls = [0]
 
@@ -126,12 +124,30 @@ def _line_search(fun, x, p, g, f, f_before, tried):
     def gradient(z):
         return evaluate(z)[1]
 
+    slope0 = np.dot(g, p)
+    first = 1.0
+    if slope0 != 0:  # scipy's first trial (the one ``tried`` holds)
+        first = min(1.0, 1.01 * 2 * (f - f_before) / slope0)
+        if first < 0:
+            first = 1.0
+    found = wolfe_search(
+        lambda a: value(x + a * p),
+        lambda a: np.dot(gradient(x + a * p), p),
+        f,
+        slope0,
+        first,
+    )
+    if found is not None:
+        alpha, f_new = found
+        return alpha, f_new, gradient(x + alpha * p), calls[0]
+    import warnings
+
+    from scipy.optimize import line_search  # the rare fallback: a second import's time
+
     kw = {"c1": 1e-4, "c2": 0.9, "amax": 1e100}
-    found = line_search_wolfe1(value, gradient, x, p, g, f, f_before, amin=1e-100, **kw)
-    if found[0] is None:
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", "The line search algorithm", RuntimeWarning)
-            found = line_search(value, gradient, x, p, g, f, f_before, **kw)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "The line search algorithm", RuntimeWarning)
+        found = line_search(value, gradient, x, p, g, f, f_before, **kw)
     alpha, f_new, g_new = found[0], found[3], found[5]
     if alpha is None:
         return None

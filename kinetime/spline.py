@@ -94,6 +94,31 @@ def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
     return np.where(np.asarray(angular, dtype=bool), turns * 2 * np.pi, 0.0)
 
 
+def _node_differentiation() -> np.ndarray:
+    """D (4, 4): the derivative at the Gauss-Legendre nodes on [-1, 1] of the cubic through
+    values at them, ``D @ values``."""
+    u = _GL_NODES
+    d = np.zeros((4, 4))
+    for m in range(4):
+        others = np.delete(u, m)
+        lagrange = np.polynomial.Polynomial.fromroots(others) / np.prod(u[m] - others)
+        d[:, m] = lagrange.deriv()(u)
+    return d
+
+
+_D = _node_differentiation()
+
+
+def node_slopes(values: np.ndarray, breaks: np.ndarray) -> np.ndarray:
+    """The derivative at :func:`gauss_nodes` of ``breaks`` of a function cubic on every span,
+    from its values there, shape (4 n_spans, ...) both: the jerk from a quintic's
+    acceleration without a second evaluation."""
+    half = 0.5 * np.diff(breaks)
+    spans = values.reshape((len(half), 4) + values.shape[1:])
+    slopes = np.matmul(_D, spans) if values.ndim == 2 else spans @ _D.T
+    return (slopes / half.reshape((-1,) + (1,) * (values.ndim))).reshape(values.shape)
+
+
 def gauss_nodes(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes and weights [s] on every span between increasing ``breaks``: exact
     for integrals of a^2 and j^2 of a quintic spline whose knots are among the breaks."""

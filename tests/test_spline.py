@@ -120,3 +120,24 @@ def test_banded_fit_equals_scipys_on_the_example_retimed_at_the_papers_times():
     for order in range(4):
         r = ref(grid, nu=order)
         assert np.abs(ours(grid, nu=order) - r).max() <= 1e-10 * np.abs(r).max()
+
+
+def test_node_slopes_are_the_derivative_of_a_cubic_and_a_quintics_jerk():
+    """The search's jerk at the Gauss nodes, from the acceleration there: exact for a function
+    cubic on every span; a quintic's jerk as evaluated directly, to rounding."""
+    from kinetime.bspline import interpolate
+    from kinetime.spline import gauss_nodes, node_slopes
+
+    rng = np.random.default_rng(7)
+    breaks = np.cumsum(0.5 + rng.random(40))
+    nodes, _ = gauss_nodes(breaks)
+    cubic = np.stack([3 * nodes**3 - 2 * nodes**2 + nodes, np.full_like(nodes, 2.0)], axis=1)
+    slope = np.stack([9 * nodes**2 - 4 * nodes + 1, np.zeros_like(nodes)], axis=1)
+    assert np.abs(node_slopes(cubic, breaks) - slope).max() <= 1e-11 * np.abs(slope).max()
+    x = np.cumsum(0.001 + 0.002 * rng.random(800))
+    quintic = interpolate(x, np.sin(30 * x)[:, None] * [1.0, 40.0], 5)
+    breaks = x[50:700]
+    nodes, _ = gauss_nodes(breaks)
+    jerk = quintic(nodes, 3)
+    got = node_slopes(quintic(nodes, 2), breaks)
+    assert np.all(np.abs(got - jerk).max(axis=0) <= 1e-9 * np.abs(jerk).max(axis=0))

@@ -18,7 +18,7 @@ from ..bspline import BSpline, interpolate
 from ..errors import TimingError
 from ..problem import Problem
 from ..robot.ik import IKSolver
-from ..spline import DEGREE, PeriodicSpline, gauss_nodes
+from ..spline import DEGREE, PeriodicSpline, gauss_nodes, node_slopes
 from ..standards import Metrics, sharpness
 from ..timing import District, DistrictParams, Timing
 
@@ -109,7 +109,8 @@ class Window:
         t, drop = self.times(params), self.dropped(params)
         t0, t1 = t[self.inner[0] - self.idx[0]], t[self.inner[1] - self.idx[0]]
         knots = t[~drop]
-        nodes, weights = gauss_nodes(knots[(knots >= t0) & (knots <= t1)])
+        breaks = knots[(knots >= t0) & (knots <= t1)]
+        nodes, weights = gauss_nodes(breaks)
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
         if solver is None:
             spline = interpolate(t[~drop], self.values[~drop][:, self.cols], DEGREE)
@@ -122,7 +123,11 @@ class Window:
         # a candidate's figures only rank it: its acceleration and jerk are the derivative
         # splines' (see BSpline.derivative), the verdict's are evaluated as the final run's
         acc_spline, jerk_spline = measured.derivative(2), measured.derivative(3)
-        acc, jerk, jerk_grid = acc_spline(nodes), jerk_spline(nodes), jerk_spline(grid)
+        acc, jerk_grid = acc_spline(nodes), jerk_spline(grid)
+        if solver is None:  # the acceleration is cubic between the nodes' breaks
+            jerk = node_slopes(acc, breaks)
+        else:  # the joints' fit has its own knots
+            jerk = jerk_spline(nodes)
         at_drop = measured(t[drop])
         moves = np.zeros(len(self.cols))
         if drop.any():
