@@ -177,11 +177,13 @@ def test_rpy_is_urdfs_fixed_axis_rotation():
         assert np.abs(rpy_matrix(*rpy) - ref).max() <= 1e-15
 
 
-def test_the_shipped_example_retimes_without_importing_scipy(tmp_path):
+@pytest.mark.parametrize("example", ["feeder5", "press7"])
+def test_the_shipped_examples_retime_without_importing_scipy(tmp_path, example):
+    """press7's warp needs line searches (scipy.optimize's, were they not kinetime's)."""
     code = (
         "import sys\n"
         "from kinetime.cli import main\n"
-        f"code = main(['retime', 'robots/feeder5.urdf', 'examples/feeder5/traj.csv', "
+        f"code = main(['retime', 'robots/{example}.urdf', 'examples/{example}/traj.csv', "
         f"'--out', {str(tmp_path / 'out')!r}, '-q', '--no-plots'])\n"
         "print(code, sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))\n"
     )
