@@ -117,6 +117,19 @@ def _cubic_gamma(theta: float, da: float, db: float, clamp: bool = False) -> flo
     return s * np.sqrt(max(0, inside) if clamp else inside)
 
 
+def _cubic_from_trial(so, fo, do, stp, fp, dp):
+    """The minimiser of the cubic through (so, fo, do) and the trial (stp, fp, dp), as a step
+    from the trial (``(fo - fp) / (stp - so)`` is ``dcstep``'s either way round: both signs
+    flip exactly)."""
+    theta = 3 * (fo - fp) / (stp - so) + do + dp
+    gamma = _cubic_gamma(theta, do, dp)
+    if stp > so:
+        gamma = -gamma
+    p = (gamma - dp) + theta
+    q = ((gamma - dp) + gamma) + do
+    return stp + p / q * (so - stp)
+
+
 def _step(stx, fx, dx, sty, fy, dy, stp, fp, dp, bracketed, stpmin, stpmax):
     """A safeguarded step (``dcstep``) from the best step ``stx``, the bracket's other end
     ``sty`` and the trial ``stp`` (values f, slopes d); the updated interval and the new trial."""
@@ -134,13 +147,7 @@ def _step(stx, fx, dx, sty, fy, dy, stp, fp, dp, bracketed, stpmin, stpmax):
         stpf = stpc if abs(stpc - stx) <= abs(stpq - stx) else stpc + (stpq - stpc) / 2.0
         bracketed = True
     elif sgnd < 0.0:  # slopes of opposite signs: bracketed; the cubic's or the secant's step
-        theta = 3 * (fx - fp) / (stp - stx) + dx + dp
-        gamma = _cubic_gamma(theta, dx, dp)
-        if stp > stx:
-            gamma = -gamma
-        p = (gamma - dp) + theta
-        q = ((gamma - dp) + gamma) + dx
-        stpc = stp + p / q * (stx - stp)
+        stpc = _cubic_from_trial(stx, fx, dx, stp, fp, dp)
         stpq = stp + (dp / (dp - dx)) * (stx - stp)
         stpf = stpc if abs(stpc - stp) > abs(stpq - stp) else stpq
         bracketed = True
@@ -165,13 +172,7 @@ def _step(stx, fx, dx, sty, fy, dy, stp, fp, dp, bracketed, stpmin, stpmax):
             stpf = stpc if abs(stpc - stp) > abs(stpq - stp) else stpq
             stpf = min(max(stpf, stpmin), stpmax)
     elif bracketed:  # the slope does not fall: the cubic through the bracket's other end
-        theta = 3.0 * (fp - fy) / (sty - stp) + dy + dp
-        gamma = _cubic_gamma(theta, dy, dp)
-        if stp > sty:
-            gamma = -gamma
-        p = (gamma - dp) + theta
-        q = ((gamma - dp) + gamma) + dy
-        stpf = stp + p / q * (sty - stp)
+        stpf = _cubic_from_trial(sty, fy, dy, stp, fp, dp)
     else:
         stpf = stpmax if stp > stx else stpmin
     if fp > fx:
