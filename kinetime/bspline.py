@@ -109,7 +109,13 @@ class BSpline:
 
     def derivatives(self, x: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
         """The derivatives ``orders`` at ``x``, each as :meth:`__call__` gives it, for less
-        than a call each."""
+        than a call each (0 beyond the degree; NaN at a NaN ``x``, as scipy gives them)."""
+        if not orders or min(orders) < 0:
+            raise ValueError(f"derivative orders must be 0 or more, not {orders}")
+        if max(orders) > self.k:  # the higher ones vanish
+            low = [nu for nu in orders if nu <= self.k] or [0]
+            found = dict(zip(low, self.derivatives(x, tuple(low)), strict=True))
+            return [found[nu] if nu in found else np.zeros_like(found[low[0]]) for nu in orders]
         x = np.asarray(x, dtype=float)
         shape = x.shape
         x = x.ravel()
@@ -134,6 +140,10 @@ class BSpline:
                 for a in range(1, k + 1):  # in scipy's order
                     total += taken[a] * b[a]
                 values[lo : lo + CHUNK] = total.T
+        lost = np.isnan(x)  # scipy finds no interval for them
+        if lost.any():
+            for values in out:
+                values[lost] = np.nan
         return [values.reshape(shape + self.c.shape[1:]) for values in out]
 
     def derivative(self, nu: int = 1) -> BSpline:
@@ -141,6 +151,8 @@ class BSpline:
         end, the coefficients differenced (as scipy's ``BSpline.derivative``). Cheaper to
         evaluate than :meth:`__call__` with ``nu``, it rounds differently: equal to about 1e-9
         relative for a jerk of densely sampled motion (both lose digits to cancellation)."""
+        if not 0 <= nu <= self.k:
+            raise ValueError(f"the derivative of order {nu} of a spline of degree {self.k}")
         t, c, k = self.t, self.c.reshape(len(self.c), -1), self.k
         for _ in range(nu):
             span = t[k + 1 : -1] - t[1 : len(t) - k - 1]
@@ -162,20 +174,25 @@ def not_a_knot(x: np.ndarray, k: int) -> np.ndarray:
 
 
 def interpolate(x: np.ndarray, y: np.ndarray, k: int) -> BSpline:
-    """The B-spline of odd degree ``k`` through ``(x, y)`` with not-a-knot ends, as scipy's
-    ``make_interp_spline(x, y, k)`` makes it.
+    """The B-spline of odd degree ``k >= 3`` through ``(x, y)`` with not-a-knot ends, as
+    scipy's ``make_interp_spline(x, y, k)`` makes it.
 
     Args:
         x: sites, strictly increasing, shape (n,), n > k.
-        y: values, shape (n,) or (n, channels).
+        y: values, shape (n,) or (n, channels), finite.
 
     Raises:
-        ValueError: too few or repeated sites.
+        ValueError: too few or repeated sites, values that do not match them or are not finite,
+            or a degree that is even or below 3.
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    if k < 3 or k % 2 == 0:
+        raise ValueError(f"interpolation of an odd degree of at least 3, not {k}")
     if len(x) <= k or not np.all(np.diff(x) > 0):
         raise ValueError(f"interpolation needs more than {k} strictly increasing sites")
+    if y.ndim not in (1, 2) or len(y) != len(x) or not np.all(np.isfinite(y)):
+        raise ValueError(f"{len(x)} sites need as many finite values, not shape {y.shape}")
     t = not_a_knot(x, k)
     n = len(x)
     ell = intervals(t, k, x)

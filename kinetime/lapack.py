@@ -50,8 +50,15 @@ def solve_banded(lower: int, upper: int, band: np.ndarray, rhs: np.ndarray) -> n
         rhs: shape (n,) or (n, k).
 
     Raises:
+        ValueError: the shapes do not match (the band's rows, the right-hand side's length).
         numpy.linalg.LinAlgError: ``A`` is singular.
     """
+    band = np.asarray(band, dtype=float)
+    rhs = np.asarray(rhs, dtype=float)
+    if band.ndim != 2 or band.shape[0] != lower + upper + 1 or rhs.ndim not in (1, 2):
+        raise ValueError(f"a band of {lower + upper + 1} rows and a 1-D or 2-D right-hand side")
+    if len(rhs) != band.shape[1]:
+        raise ValueError(f"the right-hand side has {len(rhs)} rows, the matrix {band.shape[1]}")
     found = _dgbsv()
     if found is None:
         from scipy.linalg import solve_banded as scipy_solve

@@ -9,7 +9,6 @@ trial steps bit for bit (tests/test_bfgs.py).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -57,10 +56,12 @@ def _search(phi, slope, f0, g0, stp, ftol, gtol, xtol, stpmin, stpmax, iteration
     fx = fy = f0
     gx = gy = g0
     stmin, stmax = 0, stp + 4.0 * stp
-    for _ in range(iterations - 1):  # the first of scipy's iterations only starts
+    for i in range(iterations):  # scipy's first iteration only starts; its last only tries
         if not np.isfinite(stp):
             return None
         f, g = phi(stp), slope(stp)
+        if i == iterations - 1:
+            return None
         ftest = f0 + stp * gtest
         if stage == 1 and f <= ftest and g >= 0:
             stage = 2
@@ -107,10 +108,6 @@ def _search(phi, slope, f0, g0, stp, ftol, gtol, xtol, stpmin, stpmax, iteration
     return None
 
 
-def _sign(v: float) -> float:
-    return 0.0 if v == 0 else math.copysign(1.0, v)
-
-
 def _cubic_gamma(theta: float, da: float, db: float, clamp: bool = False) -> float:
     s = max(abs(theta), abs(da), abs(db))
     inside = (theta / s) ** 2 - (da / s) * (db / s)
@@ -133,7 +130,7 @@ def _cubic_from_trial(so, fo, do, stp, fp, dp):
 def _step(stx, fx, dx, sty, fy, dy, stp, fp, dp, bracketed, stpmin, stpmax):
     """A safeguarded step (``dcstep``) from the best step ``stx``, the bracket's other end
     ``sty`` and the trial ``stp`` (values f, slopes d); the updated interval and the new trial."""
-    sgnd = _sign(dp) * _sign(dx)
+    sgnd = np.sign(dp) * np.sign(dx)  # NaN where a slope is
     if fp > fx:  # a higher value: the minimum is bracketed; the cubic's or a blend with the
         # quadratic's minimiser
         theta = 3.0 * (fx - fp) / (stp - stx) + dx + dp

@@ -8,6 +8,7 @@ scipy's bit for bit (tests/test_roots.py), without the 0.4 s import of ``scipy.o
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -27,20 +28,27 @@ def brentq(
     """A root of ``f`` in ``[a, b]``, within ``xtol + rtol * |root|``.
 
     Raises:
-        ValueError: ``f(a)`` and ``f(b)`` have the same sign.
+        ValueError: ``f(a)`` and ``f(b)`` have the same sign, or a value is NaN.
         RuntimeError: not converged in ``iterations``.
     """
+
+    def value(x: float) -> float:
+        v = float(f(x))
+        if math.isnan(v):
+            raise ValueError(f"the function's value at x = {x} is NaN")
+        return v
+
     xpre, xcur = float(a), float(b)
     xblk = fblk = spre = scur = 0.0
-    fpre, fcur = float(f(xpre)), float(f(xcur))
-    if fpre * fcur > 0:
-        raise ValueError("f(a) and f(b) must have different signs")
+    fpre, fcur = value(xpre), value(xcur)
     if fpre == 0:
         return xpre
     if fcur == 0:
         return xcur
+    if math.copysign(1, fpre) == math.copysign(1, fcur):  # signs, not a product that underflows
+        raise ValueError("f(a) and f(b) must have different signs")
     for _ in range(iterations):
-        if fpre * fcur < 0:
+        if fpre != 0 and fcur != 0 and math.copysign(1, fpre) != math.copysign(1, fcur):
             xblk, fblk = xpre, fpre
             spre = scur = xcur - xpre
         if abs(fblk) < abs(fcur):
@@ -65,5 +73,5 @@ def brentq(
             spre = scur = sbis
         xpre, fpre = xcur, fcur
         xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
-        fcur = float(f(xcur))
+        fcur = value(xcur)
     raise RuntimeError(f"no root within {xtol} in {iterations} iterations")

@@ -254,16 +254,16 @@ def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
 _ERF, _ERFC = np.frompyfunc(math.erf, 1, 1), np.frompyfunc(math.erfc, 1, 1)
 
 
-def ndtr(z: np.ndarray) -> np.ndarray:
-    """The standard normal distribution function at ``z``, as scipy.special.ndtr computes it
-    (erf near 0, erfc in the tails, so the tails keep their digits), with the C library's erf.
-    """
-    x = np.asarray(z, dtype=float) / math.sqrt(2.0)
+def ndtr(z: np.ndarray | float) -> np.ndarray:
+    """The standard normal distribution function at ``z``, by scipy.special.ndtr's formula (erf
+    near 0, erfc in the tails, so the tails keep their digits) with the C library's erf and erfc:
+    within 1e-15 (1 + z^2) of scipy's, relative (its tails lose about z^2 eps)."""
+    x = np.atleast_1d(np.asarray(z, dtype=float)) * math.sqrt(0.5)
     central = np.abs(x) < math.sqrt(0.5)
-    tail = 0.5 * _ERFC(np.abs(x)).astype(float)
+    tail = 0.5 * np.asarray(_ERFC(np.abs(x)), dtype=float)
     out = np.where(x > 0, 1.0 - tail, tail)
-    out[central] = 0.5 + 0.5 * _ERF(x[central]).astype(float)
-    return out
+    out[central] = 0.5 + 0.5 * np.asarray(_ERF(x[central]), dtype=float)
+    return out.reshape(np.shape(z))
 
 
 def find_districts(die_areas: list[DieArea], n_samples: int) -> list[tuple[int, int]]:

@@ -50,3 +50,26 @@ def test_the_line_search_takes_scipys_steps(case):
 
 def test_a_search_uphill_fails():
     assert wolfe_search(lambda a: a, lambda a: 1.0, 0.0, 1.0, 1.0) is None
+
+
+def test_a_nan_slope_and_the_iteration_limit_are_scipys():
+    from scipy.optimize._dcsrch import DCSRCH
+
+    def phi(a):
+        return (a - 1) ** 2
+
+    def slope(a):
+        return math.nan if 0.2 < a < 0.3 else 2 * (a - 1)
+
+    want = DCSRCH(phi, slope, 1e-4, 0.9, 1e-14, 1e-100, 1e100)(0.25, phi0=1.0, derphi0=-2.0)
+    assert wolfe_search(phi, slope, 1.0, -2.0, 0.25) == tuple(want[:2])
+
+    def traced(tried):
+        return lambda a: tried.append(a) or (a - 5) ** 2
+
+    for limit in (1, 2, 5):  # a far minimum: the step grows, and the limit stops it
+        ours, theirs = [], []
+        wolfe_search(traced(ours), lambda a: 2 * (a - 5), 25.0, -10.0, 1e-6, iterations=limit)
+        search = DCSRCH(traced(theirs), lambda a: 2 * (a - 5), 1e-4, 0.9, 1e-14, 1e-100, 1e100)
+        search(1e-6, phi0=25.0, derphi0=-10.0, maxiter=limit)
+        assert ours == theirs and len(ours) == limit

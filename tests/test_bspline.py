@@ -191,3 +191,37 @@ def test_the_shipped_examples_retime_without_importing_scipy(tmp_path, example):
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
     )
     assert done.stdout.split() == ["0", "[]"], done.stdout + done.stderr
+
+
+def test_edges_are_scipys_nan_beyond_the_degree_and_bad_shapes():
+    x = np.linspace(0.0, 1.0, 30)
+    y = np.sin(5 * x)[:, None] * [1.0, 2.0]
+    ours, ref = interpolate(x, y, 5), make_interp_spline(x, y, k=5)
+    where = np.array([0.1, np.nan, 0.5, 1.0, 1.5])
+    for nu in (0, 3, 5):
+        assert np.array_equal(ours(where, nu), ref(where, nu), equal_nan=True)
+    assert not ours(where, 6).any()  # the sixth derivative of a quintic
+    with pytest.raises(ValueError, match="order 6"):
+        ours.derivative(6)
+    with pytest.raises(ValueError, match="30 sites"):
+        interpolate(x, y[:20], 5)
+    with pytest.raises(ValueError, match="finite"):
+        interpolate(x, np.where(x > 0.5, np.nan, x), 5)
+    band = np.ones((5, 40))
+    with pytest.raises(ValueError, match="3 rows"):
+        lapack.solve_banded(2, 2, band, np.arange(3.0))
+    with pytest.raises(ValueError, match="right-hand side"):
+        lapack.solve_banded(2, 2, band, np.ones((40, 2, 2)))
+
+
+def test_brentq_compares_signs_not_a_product_and_refuses_nan():
+    from scipy.optimize import brentq as scipy_brentq
+
+    from kinetime.roots import brentq
+
+    tiny = lambda x: 1e-170 * (x - 0.3)  # noqa: E731 - products of its values underflow
+    assert brentq(tiny, 0.0, 1.0) == scipy_brentq(tiny, 0.0, 1.0)
+    with pytest.raises(ValueError, match="different signs"):
+        brentq(lambda x: 1e-170 * (x + 1), 0.0, 1.0)
+    with pytest.raises(ValueError, match="NaN"):
+        brentq(lambda x: math.nan if x > 0.9 else -0.7, 0.0, 1.0)
