@@ -116,7 +116,8 @@ def retime(
     dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
     robot, roles = _robot_and_roles(trajectory, cell, robot, roles, package_dirs)
-    imports = _import_stages(robot is not None and bool(cell.stations or cell.neighbours))
+    collision = robot is not None and bool(cell.stations or cell.neighbours)
+    imports = _import_stages(collision, collision and _reads_meshes(robot, cell))
     clock = _Clock()
     get_allocation(allocation)  # --- allocation: an unknown name is refused before any stage
     problem = prepare(trajectory, cell, robot, roles, limits)
@@ -173,10 +174,27 @@ def choose_parameters(
     return choice
 
 
-def _import_stages(collision: bool) -> float:
+def _reads_meshes(robot: Robot, cell: Cell) -> bool:
+    """Whether the sweep's scene reads meshes: the robot's or a neighbour's collision elements,
+    or a die's file (the URDFs' XML only is read here)."""
+    from .cell.geometry import collision_elements
+
+    dies = [s.lower_die for s in cell.stations] + [s.upper_die for s in cell.stations]
+    if any(d is not None and d.mesh is not None for d in dies):
+        return True
+    urdfs = {Path(robot.urdf)} | {Path(n.urdf) for n in cell.neighbours if n.urdf is not None}
+    return any(
+        kind == "mesh"
+        for urdf in urdfs
+        for _, elements in collision_elements(urdf.resolve())
+        for _, kind, _, _ in elements
+    )
+
+
+def _import_stages(collision: bool, meshes: bool = False) -> float:
     """Import the stages' libraries and modules up front, so the stage timings are compute
     alone (a module imported for the first time is also compiled where no bytecode is kept)
-    [s]."""
+    [s]: with ``meshes``, trimesh and the scipy.spatial its hulls take (0.3-0.5 s)."""
     start = time.perf_counter()
     import xml.etree.ElementTree  # noqa: F401
 
@@ -188,6 +206,9 @@ def _import_stages(collision: bool) -> float:
         import fcl  # noqa: F401
 
         from .cell import auto, collision, interference, phases, scene  # noqa: F401
+    if meshes:
+        import scipy.spatial  # noqa: F401
+        import trimesh  # noqa: F401
     return time.perf_counter() - start
 
 
