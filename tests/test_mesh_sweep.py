@@ -120,3 +120,19 @@ def test_a_search_sweep_measures_the_worst_mesh_pair_to_its_tolerance(tmp_path):
         <= strict_worst.clearance + SEARCH_TOLERANCE
     )
     assert searched.mesh_queries < strict.mesh_queries
+
+
+def test_mesh_libraries_are_imported_with_the_stages_only_where_meshes_are_read(tmp_path):
+    """trimesh and the scipy.spatial of its hulls are imported up front (timing.imports, not
+    the scene stage) where the robot, a neighbour or a die has a mesh, and not for the example,
+    whose bodies are primitives."""
+    from kinetime.cell import read_cell
+    from kinetime.pipeline import _reads_meshes
+    from kinetime.robot import Robot
+
+    for dies in ("box", "mesh"):
+        robot, _, cell = mesh_cell.case("ur5", n=200, dies=dies, folder=tmp_path)
+        assert _reads_meshes(robot, cell)  # the UR5's links are meshes
+    example = ROOT / "examples" / "feeder5"
+    feeder = Robot(ROOT / "robots" / "feeder5.urdf")
+    assert not _reads_meshes(feeder, read_cell(example / "cell.toml"))
