@@ -26,15 +26,22 @@ def intervals(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
     return np.clip(np.searchsorted(t, x, side="right") - 1, k, n - 1)
 
 
-def gaps(t: np.ndarray, k: int) -> list[np.ndarray]:
-    """``gaps[j][l] = t[l + j] - t[l]`` for j = 1 .. k (``gaps[0]`` unused), inf where knots
-    repeat (the weight of a B-spline on a span of repeated knots is 0, as scipy skips it)."""
-    out = [np.empty(0)]
+def knot_table(t: np.ndarray, k: int, ell: np.ndarray | None = None) -> np.ndarray:
+    """What de Boor's recursion reads of the knots on intervals ``ell`` (default: every one,
+    ``k .. n - 1``), a column each: rows ``d = 0 .. 2k - 1`` hold ``t[l + d - k + 1]``; then for
+    each level ``j = 1 .. k`` the ``j`` widths ``t[l + i] - t[l + i - j]``, ``i = 1 .. j``, inf
+    where the knots repeat (a B-spline on repeated knots has the weight 0, as scipy skips it).
+    Shape (2k + k (k + 1) / 2, len(ell))."""
+    if ell is None:
+        ell = np.arange(k, len(t) - k - 1)
+    rows = [np.take(t, ell + np.arange(1 - k, k + 1)[:, None])]
     for j in range(1, k + 1):
-        gap = t[j:] - t[:-j]
-        gap[gap == 0] = np.inf
-        out.append(gap)
-    return out
+        width = np.take(t, ell + np.arange(1, j + 1)[:, None]) - np.take(
+            t, ell + np.arange(1 - j, 1)[:, None]
+        )
+        width[width == 0] = np.inf
+        rows.append(width)
+    return np.concatenate(rows)
 
 
 def basis(
@@ -43,25 +50,23 @@ def basis(
     x: np.ndarray,
     ell: np.ndarray,
     orders: tuple[int, ...] = (0,),
-    spans: list[np.ndarray] | None = None,
+    table: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """Derivatives ``orders`` of the ``k + 1`` B-splines of degree ``k`` that do not vanish on
     the intervals ``ell`` (:func:`intervals`): for each order, ``B_(ell - k + a)`` at ``x`` in
-    row ``a``, shape (k + 1, m). The orders share the recursion's first levels; ``spans``
-    is :func:`gaps` of ``t``, made here if not given.
+    row ``a``, shape (k + 1, m). The orders share the recursion's first levels; ``table`` is
+    :func:`knot_table` of ``t`` (for a spline evaluated more than once; else read here).
 
     De Boor's recursion, level ``j`` for all ``i`` at once: where scipy's loop over ``i`` adds
     ``w_i (t[ell + i] - x)`` to ``w_(i-1) (x - t[ell + i - 1 - j])``, the same two products are
     summed here (as a difference: ``x - a == -(a - x)`` exactly).
     """
-    if spans is None:
-        spans = gaps(t, k)
-    # to_x[d] = t[ell + d - k + 1] - x for d = 0 .. 2k - 1: every knot the levels need
-    to_x = np.take(t, ell + np.arange(1 - k, k + 1)[:, None]) - x
-    # width[j][i - 1] = t[ell + i] - t[ell + i - j] for i = 1 .. j (inf where knots repeat)
-    width = [
-        np.take(spans[j], ell + np.arange(1 - j, 1)[:, None]) if j else None for j in range(k + 1)
-    ]
+    read = knot_table(t, k, ell) if table is None else np.take(table, ell - k, axis=1)
+    to_x = read[: 2 * k] - x  # to_x[d] = t[ell + d - k + 1] - x
+    width, row = [None], 2 * k  # width[j][i - 1] = t[ell + i] - t[ell + i - j]
+    for j in range(1, k + 1):
+        width.append(read[row : row + j])
+        row += j
 
     def levels(h: np.ndarray, first: int, last: int, nu: int) -> np.ndarray:
         for j in range(first, last + 1):
@@ -96,12 +101,12 @@ class BSpline:
         periodic: evaluate ``x`` at ``t[k] + (x - t[k]) mod (t[n] - t[k])``.
     """
 
-    __slots__ = ("t", "c", "k", "periodic", "_rows", "_spans")
+    __slots__ = ("t", "c", "k", "periodic", "_rows", "_table")
 
     def __init__(self, t: np.ndarray, c: np.ndarray, k: int, periodic: bool = False) -> None:
         self.t, self.c, self.k, self.periodic = t, c, int(k), periodic
-        self._rows = self._spans = None  # made on first use: the coefficients channel by
-        # channel, the knots' gaps
+        self._rows = self._table = None  # made on first use: the coefficients channel by
+        # channel, the knots as the recursion reads them
 
     def __call__(self, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """Derivative ``nu`` at ``x``: shape ``x.shape + c.shape[1:]``."""
@@ -125,7 +130,7 @@ class BSpline:
             x = t[k] + (x - t[k]) % (t[n] - t[k])
         if self._rows is None:
             self._rows = np.ascontiguousarray(self.c.reshape(len(self.c), -1).T)
-            self._spans = gaps(t, k)
+            self._table = knot_table(t, k)
         rows = self._rows
         # C order, as scipy gives it (a product with it then sums in the same order)
         out = [np.empty((len(x), len(rows))) for _ in orders]
@@ -134,7 +139,7 @@ class BSpline:
             ell = intervals(t, k, part)
             first = ell - k
             taken = [np.take(rows, first + a, axis=1) for a in range(k + 1)]
-            bases = basis(t, k, part, ell, orders, self._spans)
+            bases = basis(t, k, part, ell, orders, self._table)
             for values, b in zip(out, bases, strict=True):
                 total = taken[0] * b[0]
                 for a in range(1, k + 1):  # in scipy's order
