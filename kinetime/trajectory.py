@@ -190,7 +190,27 @@ def _read_text(path: Path, max_samples: int, src: str) -> str:
 _NUMBER = re.compile(r"\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*", re.ASCII)
 
 
+#: Every cell at once, joined by NUL (which no number holds): one regular-expression pass.
+_NUMBERS = re.compile(f"(?:{_NUMBER.pattern}\x00)*{_NUMBER.pattern}", re.ASCII)
+
+
 def _parse_numbers(rows: list[list[str]], width: int, src: str) -> np.ndarray:
+    """The rows' numbers, shape (len(rows), width); a bad cell is named by :func:`_checked`."""
+    if rows and all(len(row) == width for row in rows):
+        cells = [cell for row in rows for cell in row]
+        if _NUMBERS.fullmatch("\x00".join(cells)):
+            try:
+                data = np.array([float(cell) for cell in cells]).reshape(len(rows), width)
+            except ValueError:  # a NUL inside a cell: named below
+                pass
+            else:
+                if np.all(np.abs(data) <= MAX_ABS_VALUE):
+                    return data
+    return _checked(rows, width, src)
+
+
+def _checked(rows: list[list[str]], width: int, src: str) -> np.ndarray:
+    """:func:`_parse_numbers` cell by cell, the first bad one refused by its line and column."""
     data = np.empty((len(rows), width))
     for i, row in enumerate(rows):
         line = i + 2
