@@ -264,10 +264,9 @@ def format_csv(traj: Trajectory, t: np.ndarray | None = None) -> str:
     to the same float (17 significant): rounding would be amplified by the third derivative."""
     times = traj.times if t is None else np.asarray(t, dtype=float)
     table = np.column_stack([times, traj.values])
-    out = io.StringIO()
-    out.write(",".join(("t",) + traj.names) + "\n")
-    np.savetxt(out, table, delimiter=",", fmt="%.17g")
-    return out.getvalue()
+    row = ",".join(["%.17g"] * table.shape[1])  # as numpy's savetxt writes it, faster
+    lines = [",".join(("t",) + traj.names), *(row % tuple(r) for r in table.tolist())]
+    return "\n".join(lines) + "\n"
 
 
 def write_trajectory(path: str | Path, traj: Trajectory) -> None:
