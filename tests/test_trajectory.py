@@ -84,3 +84,19 @@ def test_nan_is_named(tmp_path):
 def test_shape_is_checked():
     with pytest.raises(TrajectoryError):
         Trajectory(0.1, ("x",), np.zeros((5, 2)))
+
+
+def test_the_csv_text_is_numpys_savetxt_text():
+    """The writer formats each row at once; the text is savetxt's, digit for digit."""
+    import io
+
+    from kinetime.trajectory import Trajectory, format_csv
+
+    rng = np.random.default_rng(3)
+    values = rng.normal(size=(50, 3)) * 10.0 ** rng.integers(-8, 8, (50, 3))
+    values[0] = [0.0, -0.0, 1e-320]
+    traj = Trajectory(0.004, ("x", "z", "pitch"), values)
+    out = io.StringIO()
+    out.write("t,x,z,pitch\n")
+    np.savetxt(out, np.column_stack([traj.times, values]), delimiter=",", fmt="%.17g")
+    assert format_csv(traj) == out.getvalue()
