@@ -108,6 +108,12 @@ class BSpline:
         self._rows = self._table = None  # made on first use: the coefficients channel by
         # channel, the knots as the recursion reads them
 
+    def __getstate__(self) -> tuple:
+        return self.t, self.c, self.k, self.periodic  # not the caches: made again on first use
+
+    def __setstate__(self, state: tuple) -> None:
+        self.__init__(*state)
+
     def __call__(self, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """Derivative ``nu`` at ``x``: shape ``x.shape + c.shape[1:]``."""
         return self.derivatives(x, (nu,))[0]

@@ -225,3 +225,17 @@ def test_brentq_compares_signs_not_a_product_and_refuses_nan():
         brentq(lambda x: 1e-170 * (x + 1), 0.0, 1.0)
     with pytest.raises(ValueError, match="NaN"):
         brentq(lambda x: math.nan if x > 0.9 else -0.7, 0.0, 1.0)
+
+
+def test_a_pickled_spline_leaves_its_caches_behind():
+    """A spline sent to another process (a line's Dask workers) carries its knots and
+    coefficients, not the tables its evaluation made."""
+    import pickle
+
+    x = np.linspace(0.0, 1.0, 4000)
+    spline = interpolate(x, np.sin(x)[:, None] * np.ones(10), 5)
+    fresh = len(pickle.dumps(spline))
+    before = spline(x[:100], 2)
+    copy = pickle.loads(pickle.dumps(spline))
+    assert len(pickle.dumps(spline)) == fresh
+    assert np.array_equal(copy(x[:100], 2), before) and copy.periodic == spline.periodic
