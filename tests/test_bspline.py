@@ -172,9 +172,9 @@ def test_rpy_is_urdfs_fixed_axis_rotation():
     from kinetime.cell.model import rpy_matrix
 
     rng = np.random.default_rng(2)
-    for rpy in rng.uniform(-4, 4, (200, 3)):
+    for rpy in [*rng.uniform(-4, 4, (500, 3)), (0.0, 0.0, 1.5707963), (0.0, 0.0, 0.0)]:
         ref = Rotation.from_euler("xyz", rpy).as_matrix()
-        assert np.abs(rpy_matrix(*rpy) - ref).max() <= 1e-15
+        assert np.array_equal(rpy_matrix(*rpy), ref)  # bit for bit: through the quaternion
 
 
 @pytest.mark.parametrize("example", ["feeder5", "press7"])

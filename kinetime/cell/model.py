@@ -5,6 +5,7 @@ from ``cell.toml``; the geometry, scene and collision stages read them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,17 +24,40 @@ MAX_SIZE = 1000.0
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """The rotation of fixed-axis XYZ angles [rad], as URDF's ``rpy``: Rz(yaw) Ry(pitch)
-    Rx(roll), shape (3, 3)."""
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
+    Rx(roll), shape (3, 3). Computed as scipy's ``Rotation.from_euler("xyz", ...)`` computes it,
+    through the quaternions of the three turns, so it is the same to the last bit (a base turned
+    by a rounding step moves every task sample by one)."""
+    q = _turn(0, roll)
+    for axis, angle in ((1, pitch), (2, yaw)):  # each turn about a fixed axis, after the others
+        q = _compose(_turn(axis, angle), q)
+    x, y, z, w = q
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
     return np.array(
         [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
+            [x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+            [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+            [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2],
         ]
     )
+
+
+def _turn(axis: int, angle: float) -> list[float]:
+    """The quaternion (x, y, z, w) of a turn by ``angle`` about coordinate axis ``axis``."""
+    q = [0.0, 0.0, 0.0, math.cos(angle / 2.0)]
+    q[axis] = math.sin(angle / 2.0)
+    return q
+
+
+def _compose(p: list[float], q: list[float]) -> list[float]:
+    """The quaternion of turn ``q`` then turn ``p``."""
+    c0, c1, c2 = p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]
+    return [
+        p[3] * q[0] + q[3] * p[0] + c0,
+        p[3] * q[1] + q[3] * p[1] + c1,
+        p[3] * q[2] + q[3] * p[2] + c2,
+        p[3] * q[3] - p[0] * q[0] - p[1] * q[1] - p[2] * q[2],
+    ]
 
 
 @dataclass(frozen=True)
