@@ -117,7 +117,8 @@ def retime(
     limits = resolve_limits(cell, limits)
     robot, roles = _robot_and_roles(trajectory, cell, robot, roles, package_dirs)
     collision = robot is not None and bool(cell.stations or cell.neighbours)
-    imports = _import_stages(collision, collision and _reads_meshes(robot, cell))
+    urdfs = [robot.urdf] + [n.urdf for n in cell.neighbours if n.urdf is not None] if robot else []
+    imports = import_stages(collision, collision and reads_meshes(urdfs, cell.stations))
     clock = _Clock()
     get_allocation(allocation)  # --- allocation: an unknown name is refused before any stage
     problem = prepare(trajectory, cell, robot, roles, limits)
@@ -174,27 +175,27 @@ def choose_parameters(
     return choice
 
 
-def _reads_meshes(robot: Robot, cell: Cell) -> bool:
-    """Whether the sweep's scene reads meshes: the robot's or a neighbour's collision elements,
-    or a die's file (the URDFs' XML only is read here)."""
+def reads_meshes(urdfs, stations) -> bool:
+    """Whether the sweep's scenes read meshes: a collision element of one of ``urdfs`` (the
+    robots', the neighbours') or a die of one of ``stations`` (the URDFs' XML only is read)."""
     from .cell.geometry import collision_elements
 
-    dies = [s.lower_die for s in cell.stations] + [s.upper_die for s in cell.stations]
-    if any(d is not None and d.mesh is not None for d in dies):
+    dies = [d for s in stations for d in (s.lower_die, s.upper_die) if d is not None]
+    if any(d.mesh is not None for d in dies):
         return True
-    urdfs = {Path(robot.urdf)} | {Path(n.urdf) for n in cell.neighbours if n.urdf is not None}
     return any(
         kind == "mesh"
-        for urdf in urdfs
-        for _, elements in collision_elements(urdf.resolve())
+        for urdf in {Path(u).resolve() for u in urdfs}
+        for _, elements in collision_elements(urdf)
         for _, kind, _, _ in elements
     )
 
 
-def _import_stages(collision: bool, meshes: bool = False) -> float:
+def import_stages(collision: bool, meshes: bool = False) -> float:
     """Import the stages' libraries and modules up front, so the stage timings are compute
     alone (a module imported for the first time is also compiled where no bytecode is kept)
-    [s]: with ``meshes``, trimesh and the scipy.spatial its hulls take (0.3-0.5 s)."""
+    [s]: with ``meshes``, trimesh and the scipy.spatial its hulls take (0.3-0.5 s). A line
+    imports them before its pool forks, so no worker imports them again."""
     start = time.perf_counter()
     import xml.etree.ElementTree  # noqa: F401
 

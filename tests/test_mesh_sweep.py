@@ -127,12 +127,14 @@ def test_mesh_libraries_are_imported_with_the_stages_only_where_meshes_are_read(
     the scene stage) where the robot, a neighbour or a die has a mesh, and not for the example,
     whose bodies are primitives."""
     from kinetime.cell import read_cell
-    from kinetime.pipeline import _reads_meshes
+    from kinetime.pipeline import reads_meshes
     from kinetime.robot import Robot
 
     for dies in ("box", "mesh"):
         robot, _, cell = mesh_cell.case("ur5", n=200, dies=dies, folder=tmp_path)
-        assert _reads_meshes(robot, cell)  # the UR5's links are meshes
+        assert reads_meshes([robot.urdf], cell.stations)  # the UR5's links are meshes
     example = ROOT / "examples" / "feeder5"
     feeder = Robot(ROOT / "robots" / "feeder5.urdf")
-    assert not _reads_meshes(feeder, read_cell(example / "cell.toml"))
+    assert not reads_meshes([feeder.urdf], read_cell(example / "cell.toml").stations)
+    with_mesh_dies = mesh_cell.case("ur5", n=200, dies="mesh", folder=tmp_path)[2]
+    assert reads_meshes([feeder.urdf], with_mesh_dies.stations)  # primitives, but mesh dies

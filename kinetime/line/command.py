@@ -45,6 +45,7 @@ def out_dirs(args: argparse.Namespace, lines: list[Line]) -> list[Path]:
 
 def run(args: argparse.Namespace, progress) -> int:
     """The command (``progress`` hears a short line per stage)."""
+    from ..pipeline import import_stages, reads_meshes
     from .executor import executor
     from .fastest import fastest_period
     from .outputs import write_line
@@ -60,6 +61,9 @@ def run(args: argparse.Namespace, progress) -> int:
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
     dirs = out_dirs(args, lines)
+    urdfs = [r.urdf for ln in lines for r in ln.robots]
+    # imported here, the forked pool's workers have them (each would import them again)
+    import_stages(True, reads_meshes(urdfs, [st for ln in lines for st in ln.presses]))
     with ExitStack() as stack:
         folders = [stack.enter_context(OutputFolder(d)) for d in dirs]  # reserved up front
         pool, width = stack.enter_context(executor(args.workers, args.scheduler))
