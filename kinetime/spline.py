@@ -114,9 +114,8 @@ def node_slopes(values: np.ndarray, breaks: np.ndarray) -> np.ndarray:
     from its values there, shape (4 n_spans, ...) both: the jerk from a quintic's
     acceleration without a second evaluation."""
     half = 0.5 * np.diff(breaks)
-    spans = values.reshape((len(half), 4) + values.shape[1:])
-    slopes = np.matmul(_D, spans) if values.ndim == 2 else spans @ _D.T
-    return (slopes / half.reshape((-1,) + (1,) * (values.ndim))).reshape(values.shape)
+    slopes = np.matmul(_D, values.reshape(len(half), 4, -1))  # (spans, nodes, columns)
+    return (slopes / half[:, None, None]).reshape(values.shape)
 
 
 def gauss_nodes(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

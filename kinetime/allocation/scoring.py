@@ -122,7 +122,8 @@ class Window:
             measured = self._measured(spline, interpolate(g, q, DEGREE))
         # a candidate's figures only rank it: its acceleration and jerk are the derivative
         # splines' (see BSpline.derivative), the verdict's are evaluated as the final run's
-        acc_spline, jerk_spline = measured.derivative(2), measured.derivative(3)
+        acc_spline = measured.derivative(2)
+        jerk_spline = acc_spline.derivative(1)  # the same coefficients as derivative(3)
         acc, jerk_grid = acc_spline(nodes), jerk_spline(grid)
         if solver is None:  # the acceleration is cubic between the nodes' breaks
             jerk = node_slopes(acc, breaks)
