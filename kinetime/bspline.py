@@ -17,6 +17,10 @@ from .lapack import solve_banded
 #: Points evaluated at once: the work arrays of a larger batch outgrow the caches (and fresh
 #: memory costs page faults), so a batch of 2048 points is about twice as fast as 20000.
 CHUNK = 2048
+#: A spline keeps the knots as de Boor's recursion reads them (:func:`knot_table`) when it is
+#: evaluated a second time on at least this share of its intervals' count in points; a first
+#: evaluation, or fewer points, read the intervals they need.
+TABLE_SHARE = 0.25
 
 
 def intervals(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
@@ -24,6 +28,15 @@ def intervals(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
     first or last interval outside (extrapolation), shape (m,); ``n = len(t) - k - 1``."""
     n = len(t) - k - 1
     return np.clip(np.searchsorted(t, x, side="right") - 1, k, n - 1)
+
+
+def _within(t: np.ndarray, k: int, x: np.ndarray, ell: np.ndarray) -> bool:
+    """Whether every point of row ``i`` of ``x`` (m, r) has the interval ``ell[i]``, as
+    :func:`intervals` finds it (the first and last intervals reach beyond the knots)."""
+    n = len(t) - k - 1
+    lo = np.where(ell == k, -np.inf, t[ell])
+    hi = np.where(ell == n - 1, np.inf, t[np.minimum(ell + 1, len(t) - 1)])
+    return bool(np.all((x >= lo[:, None]) & (x < hi[:, None])))
 
 
 def knot_table(t: np.ndarray, k: int, ell: np.ndarray | None = None) -> np.ndarray:
@@ -54,14 +67,18 @@ def basis(
 ) -> list[np.ndarray]:
     """Derivatives ``orders`` of the ``k + 1`` B-splines of degree ``k`` that do not vanish on
     the intervals ``ell`` (:func:`intervals`): for each order, ``B_(ell - k + a)`` at ``x`` in
-    row ``a``, shape (k + 1, m). The orders share the recursion's first levels; ``table`` is
-    :func:`knot_table` of ``t`` (for a spline evaluated more than once; else read here).
+    row ``a``, shape (k + 1, m), or (k + 1, r, m) for ``x`` of shape (r, m) whose column
+    ``i`` lies in interval ``ell[i]`` (the knots are then read once a column). The orders share the
+    recursion's first levels; ``table`` is :func:`knot_table` of ``t`` (for a spline evaluated
+    more than once; else read here).
 
     De Boor's recursion, level ``j`` for all ``i`` at once: where scipy's loop over ``i`` adds
     ``w_i (t[ell + i] - x)`` to ``w_(i-1) (x - t[ell + i - 1 - j])``, the same two products are
     summed here (as a difference: ``x - a == -(a - x)`` exactly).
     """
     read = knot_table(t, k, ell) if table is None else np.take(table, ell - k, axis=1)
+    if x.ndim == 2:  # the points of a column share its knots
+        read = read[:, None, :]
     to_x = read[: 2 * k] - x  # to_x[d] = t[ell + d - k + 1] - x
     width, row = [None], 2 * k  # width[j][i - 1] = t[ell + i] - t[ell + i - j]
     for j in range(1, k + 1):
@@ -70,7 +87,7 @@ def basis(
 
     def levels(h: np.ndarray, first: int, last: int, nu: int) -> np.ndarray:
         for j in range(first, last + 1):
-            new = np.empty((j + 1, len(x)))
+            new = np.empty((j + 1, *x.shape))
             if j <= k - nu:  # de Boor's step
                 w = h / width[j]
                 up, down = w * to_x[k : k + j], w * to_x[k - j : k]
@@ -86,7 +103,7 @@ def basis(
         return h
 
     shared = k - max(orders)
-    common = levels(np.ones((1, len(x))), 1, shared, 0)
+    common = levels(np.ones((1, *x.shape)), 1, shared, 0)
     return [levels(common, shared + 1, k, nu) for nu in orders]
 
 
@@ -105,8 +122,9 @@ class BSpline:
 
     def __init__(self, t: np.ndarray, c: np.ndarray, k: int, periodic: bool = False) -> None:
         self.t, self.c, self.k, self.periodic = t, c, int(k), periodic
-        self._rows = self._table = None  # made on first use: the coefficients channel by
-        # channel, the knots as the recursion reads them
+        self._rows = None  # made on first use: the coefficients channel by channel
+        self._table: np.ndarray | bool | None = None  # the knots as the recursion reads them
+        # (see TABLE_SHARE): None before a large evaluation, False after the first
 
     def __getstate__(self) -> tuple:
         return self.t, self.c, self.k, self.periodic  # not the caches: made again on first use
@@ -129,29 +147,46 @@ class BSpline:
             return [found[nu] if nu in found else np.zeros_like(found[low[0]]) for nu in orders]
         x = np.asarray(x, dtype=float)
         shape = x.shape
-        x = x.ravel()
         t, k = self.t, self.k
         if self.periodic:
             n = len(t) - k - 1
             x = t[k] + (x - t[k]) % (t[n] - t[k])
+        # points in rows that each lie in one knot interval (the Gauss nodes of a span, say)
+        # share the reads of the knots and coefficients; any other points go one by one
+        x = x.reshape(len(x), -1) if x.ndim == 2 else x.reshape(-1, 1)
+        ell = intervals(t, k, x[:, 0])
+        if x.shape[1] > 1 and not _within(t, k, x, ell):
+            x = x.reshape(-1, 1)
+            ell = intervals(t, k, x[:, 0])
+        width = x.shape[1]
+        flat = x[:, 0] if width == 1 else np.ascontiguousarray(x.T)  # a row's points, a column
         if self._rows is None:
             self._rows = np.ascontiguousarray(self.c.reshape(len(self.c), -1).T)
-            self._table = knot_table(t, k)
+        table = self._table if isinstance(self._table, np.ndarray) else None
+        if table is None and len(ell) >= TABLE_SHARE * (len(t) - 2 * k - 1):
+            if self._table is False:  # evaluated again: keep the knots as the recursion reads them
+                table = self._table = knot_table(t, k)
+            else:  # the first evaluation reads the intervals it needs
+                self._table = False
         rows = self._rows
         # C order, as scipy gives it (a product with it then sums in the same order)
-        out = [np.empty((len(x), len(rows))) for _ in orders]
-        for lo in range(0, len(x), CHUNK):
-            part = x[lo : lo + CHUNK]
-            ell = intervals(t, k, part)
-            first = ell - k
+        out = [np.empty((x.size, len(rows))) for _ in orders]
+        step = max(1, CHUNK // width)
+        for lo in range(0, len(ell), step):
+            part, where = flat[..., lo : lo + step], ell[lo : lo + step]
+            first = where - k
             taken = [np.take(rows, first + a, axis=1) for a in range(k + 1)]
-            bases = basis(t, k, part, ell, orders, self._table)
+            if width > 1:
+                taken = [c[:, None, :] for c in taken]
+            bases = basis(t, k, part, where, orders, table)
             for values, b in zip(out, bases, strict=True):
                 total = taken[0] * b[0]
                 for a in range(1, k + 1):  # in scipy's order
                     total += taken[a] * b[a]
-                values[lo : lo + CHUNK] = total.T
-        lost = np.isnan(x)  # scipy finds no interval for them
+                # (columns, point in the row, row) -> (row, point, columns)
+                total = total.T if width == 1 else total.transpose(2, 1, 0).reshape(-1, len(rows))
+                values[lo * width : (lo + step) * width] = total
+        lost = np.isnan(x).ravel()  # scipy finds no interval for them
         if lost.any():
             for values in out:
                 values[lost] = np.nan

@@ -7,6 +7,7 @@ integrated exactly (Gauss-Legendre on every knot span), not estimated from a gri
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,28 +95,77 @@ def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
     return np.where(np.asarray(angular, dtype=bool), turns * 2 * np.pi, 0.0)
 
 
-def _node_differentiation() -> np.ndarray:
-    """D (4, 4): the derivative at the Gauss-Legendre nodes on [-1, 1] of the cubic through
-    values at them, ``D @ values``."""
-    u = _GL_NODES
-    d = np.zeros((4, 4))
-    for m in range(4):
-        others = np.delete(u, m)
-        lagrange = np.polynomial.Polynomial.fromroots(others) / np.prod(u[m] - others)
-        d[:, m] = lagrange.deriv()(u)
-    return d
+def _hermite(d: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The values and the slopes at ``u`` in [0, 1] of the polynomial of degree 2d + 1 whose
+    derivatives 0 .. d at 0 and at 1 are given: matrices (len(u), 2 (d + 1)) to apply to
+    those derivatives (orders 0 .. d at 0, then at 1)."""
+    powers = np.arange(2 * d + 2)
+    ends = [
+        [math.perm(p, nu) * end ** (p - nu) if p >= nu else 0.0 for p in powers]
+        for end in (0.0, 1.0)
+        for nu in range(d + 1)
+    ]
+    inverse = np.linalg.inv(np.array(ends))
+    values = u[:, None] ** powers
+    slopes = powers * u[:, None] ** np.maximum(powers - 1, 0)
+    return values @ inverse, slopes @ inverse
 
 
-_D = _node_differentiation()
+class Pieces:
+    """A spline's polynomial pieces between breaks among which are all its knots, each from
+    the spline's derivatives at the breaks (Hermite's form): the values and slopes at the
+    spans' Gauss-Legendre nodes (:func:`gauss_nodes`) or anywhere, without evaluating the
+    spline there. Exact for the pieces' degree; the rounding is that of a few products.
+
+    Args:
+        breaks: increasing, shape (n_spans + 1,).
+        ends: the derivatives of orders 0 .. d at the breaks, each (n_spans + 1, n_columns):
+            pieces of degree 2d + 1 (d = 1 gives a quintic's acceleration from its
+            acceleration and jerk, d = 2 the quintic from its position, velocity and
+            acceleration).
+    """
+
+    def __init__(self, breaks: np.ndarray, ends: list[np.ndarray]) -> None:
+        self.breaks, self.d = breaks, len(ends) - 1
+        self.h = np.diff(breaks)
+        scale = [self.h[:, None] ** nu for nu in range(self.d + 1)]
+        # (2 (d + 1), n_spans, n_columns): each derivative in the span's own variable
+        self.data = np.stack(
+            [e[:-1] * f for e, f in zip(ends, scale, strict=True)]
+            + [e[1:] * f for e, f in zip(ends, scale, strict=True)]
+        )
+
+    def at_nodes(self, slopes: bool = False) -> np.ndarray:
+        """The values at the nodes, or their derivative, shape (4 n_spans, n_columns)."""
+        values, derivative = _HERMITE_NODES[self.d]
+        m, spans, width = self.data.shape
+        out = ((derivative if slopes else values) @ self.data.reshape(m, -1)).reshape(
+            len(values), spans, width
+        )
+        if slopes:
+            out /= self.h[:, None]
+        return out.transpose(1, 0, 2).reshape(-1, width)
+
+    def slopes(self, x: np.ndarray) -> np.ndarray:
+        """The derivative at ``x`` (within the breaks), shape (len(x), n_columns)."""
+        span = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, len(self.h) - 1)
+        u = (x - self.breaks[span]) / self.h[span]
+        _, derivative = _hermite(self.d, u)
+        data = self.data[:, span]  # (2 (d + 1), len(x), n_columns)
+        out = derivative[:, 0, None] * data[0]
+        for i in range(1, len(data)):
+            out += derivative[:, i, None] * data[i]
+        return out / self.h[span, None]
 
 
-def node_slopes(values: np.ndarray, breaks: np.ndarray) -> np.ndarray:
-    """The derivative at :func:`gauss_nodes` of ``breaks`` of a function cubic on every span,
-    from its values there, shape (4 n_spans, ...) both: the jerk from a quintic's
-    acceleration without a second evaluation."""
-    half = 0.5 * np.diff(breaks)
-    slopes = np.matmul(_D, values.reshape(len(half), 4, -1))  # (spans, nodes, columns)
-    return (slopes / half[:, None, None]).reshape(values.shape)
+#: The Hermite matrices at the Gauss-Legendre nodes on [0, 1], by d.
+_HERMITE_NODES = {d: _hermite(d, 0.5 * (1 + _GL_NODES)) for d in (1, 2)}
+
+
+def by_span(nodes: np.ndarray) -> np.ndarray:
+    """:func:`gauss_nodes`' nodes a row per span, shape (n_spans, 4): a spline evaluates them
+    a span at a time (:meth:`~kinetime.bspline.BSpline.derivatives`)."""
+    return nodes.reshape(-1, len(_GL_NODES))
 
 
 def gauss_nodes(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

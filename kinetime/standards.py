@@ -19,9 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .columns import column_max, column_min, peak
 from .limits import STILL_RANGE, Limits, still
 from .memo import Recent, digest, frozen
-from .spline import PeriodicSpline, uniform_grid
+from .spline import PeriodicSpline, Pieces, gauss_nodes, uniform_grid
 
 #: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
 F_TOLERANCE = 0.05
@@ -87,7 +88,8 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness.
 
     RMS values are exact (Gauss-Legendre on every knot span, :meth:`PeriodicSpline.quadrature`);
-    peaks are taken at those nodes and the knots; acceleration and jerk are evaluated once each.
+    peaks are taken at those nodes and the knots. The spline is evaluated at its knots only:
+    its pieces (:class:`~kinetime.spline.Pieces`) give the nodes and the grid.
     The figures of a spline equal bit for bit to one of the last few are those again
     (read-only, see :mod:`~kinetime.memo`).
     """
@@ -101,18 +103,20 @@ _MEASURED = Recent(4)
 
 
 def _measure(spline: PeriodicSpline, dt: float) -> Metrics:
-    nodes, weights = spline.quadrature()
-    where = np.concatenate([nodes, spline.breakpoints()])
-    m = len(nodes)
-    pos, acc, jerk = spline.derivatives(where, (0, 2, 3))
+    breaks = spline.breakpoints()
+    _, weights = gauss_nodes(breaks)
+    pos, vel, acc, jerk = spline.derivatives(breaks, (0, 1, 2, 3))
+    path, motion = Pieces(breaks, [pos, vel, acc]), Pieces(breaks, [acc, jerk])
+    pos_n, acc_n, jerk_n = path.at_nodes(), motion.at_nodes(), motion.at_nodes(slopes=True)
     grid = uniform_grid(spline.period, dt)
     out = Metrics(
-        f1=np.sqrt(weights @ acc[:m] ** 2 / spline.period),
-        f2=np.sqrt(weights @ jerk[:m] ** 2 / spline.period),
-        a_peak=np.abs(acc).max(axis=0),
-        j_peak=np.abs(jerk).max(axis=0),
-        sharpness=sharpness(spline(grid, 3), dt),
-        span=pos.max(axis=0) - pos.min(axis=0),
+        f1=np.sqrt(weights @ acc_n**2 / spline.period),
+        f2=np.sqrt(weights @ jerk_n**2 / spline.period),
+        a_peak=np.maximum(peak(acc_n), peak(acc)),
+        j_peak=np.maximum(peak(jerk_n), peak(jerk)),
+        sharpness=sharpness(motion.slopes(breaks[0] + (grid - breaks[0]) % spline.period), dt),
+        span=np.maximum(column_max(pos_n), column_max(pos))
+        - np.minimum(column_min(pos_n), column_min(pos)),
     )
     frozen(*(getattr(out, f) for f in _FIELDS))
     return out
@@ -128,12 +132,16 @@ def sharpness(jerk: np.ndarray, dt: float) -> np.ndarray:
     n = jerk.shape[0]
     half = max(2, int(round(SHARPNESS_WINDOW / dt)))
     half = min(half, (n - 1) // 2)
-    sq = jerk**2
-    padded = np.concatenate([sq[-half:], sq, sq[:half]])
-    csum = np.concatenate([np.zeros((1, sq.shape[1])), np.cumsum(padded, axis=0)])
-    local = (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
-    floor = 1e-6 * np.mean(sq, axis=0) + 1e-300
-    return np.max(np.abs(jerk) / np.sqrt(np.maximum(local, floor)), axis=0)
+    floor = 1e-6 * np.mean(jerk**2, axis=0) + 1e-300
+    # a channel a row: the running sums and the maximum run along contiguous memory (the
+    # same sums, in the same order, as along the columns)
+    sq = np.ascontiguousarray(jerk.T) ** 2
+    padded = np.concatenate([sq[:, -half:], sq, sq[:, :half]], axis=1)
+    csum = np.zeros((sq.shape[0], padded.shape[1] + 1))
+    np.cumsum(padded, axis=1, out=csum[:, 1:])
+    local = (csum[:, 2 * half + 1 :] - csum[:, : -2 * half - 1]) / (2 * half + 1)
+    # max |j| / sqrt(local) as sqrt(max j^2 / local): one square root a channel
+    return np.sqrt(np.max(sq / np.maximum(local, floor[:, None]), axis=1))
 
 
 @dataclass(frozen=True)

@@ -260,9 +260,11 @@ def ndtr(z: np.ndarray | float) -> np.ndarray:
     within 1e-15 (1 + z^2) of scipy's, relative (its tails lose about z^2 eps)."""
     x = np.atleast_1d(np.asarray(z, dtype=float)) * math.sqrt(0.5)
     central = np.abs(x) < math.sqrt(0.5)
-    tail = 0.5 * np.asarray(_ERFC(np.abs(x)), dtype=float)
-    out = np.where(x > 0, 1.0 - tail, tail)
+    out = np.empty(x.shape)
     out[central] = 0.5 + 0.5 * np.asarray(_ERF(x[central]), dtype=float)
+    far = x[~central]  # each point through one function of the C library, not two
+    tail = 0.5 * np.asarray(_ERFC(np.abs(far)), dtype=float)
+    out[~central] = np.where(far > 0, 1.0 - tail, tail)
     return out.reshape(np.shape(z))
 
 

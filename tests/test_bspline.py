@@ -235,7 +235,46 @@ def test_a_pickled_spline_leaves_its_caches_behind():
     x = np.linspace(0.0, 1.0, 4000)
     spline = interpolate(x, np.sin(x)[:, None] * np.ones(10), 5)
     fresh = len(pickle.dumps(spline))
-    before = spline(x[:100], 2)
+    before = spline(x, 2)
+    spline(x, 3)  # a second large evaluation keeps the knot table
+    assert isinstance(spline._table, np.ndarray)
     copy = pickle.loads(pickle.dumps(spline))
     assert len(pickle.dumps(spline)) == fresh
-    assert np.array_equal(copy(x[:100], 2), before) and copy.periodic == spline.periodic
+    assert np.array_equal(copy(x, 2), before) and copy.periodic == spline.periodic
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_points_a_row_per_knot_span_equal_scipys_bit_for_bit(periodic):
+    """Gauss nodes given a row per span share their span's knots and coefficients: the values
+    are scipy's at the same points, bit for bit; rows that cross a knot, or hold a NaN, are
+    evaluated point by point, as scipy does."""
+    rng = np.random.default_rng(11)
+    x = _sites(rng, 900)
+    ref = make_interp_spline(x, rng.normal(size=(900, 5)), 5)
+    ref = ScipyBSpline(ref.t, ref.c, 5, extrapolate="periodic" if periodic else True)
+    ours = BSpline(ref.t, ref.c, 5, periodic=periodic)
+    breaks = np.unique(ref.t)
+    u = np.polynomial.legendre.leggauss(4)[0]
+    rows = 0.5 * (breaks[1:] + breaks[:-1])[:, None] + 0.5 * np.diff(breaks)[:, None] * u
+    for nu in range(6):
+        got = ours(rows, nu)
+        assert got.shape == (*rows.shape, 5)
+        assert np.array_equal(got, ref(rows.ravel(), nu).reshape(got.shape)), nu
+    crossing = rng.uniform(x[0] - 0.1, x[-1] + 0.1, (300, 3))
+    crossing[7, 1] = np.nan
+    assert np.array_equal(ours(crossing, 2), ref(crossing, 2), equal_nan=True)
+
+
+def test_the_knot_table_is_kept_from_a_second_large_evaluation():
+    """A spline evaluated once (a search candidate's) reads only the knots it needs; one
+    evaluated again on many points keeps them read; the values are the same each time."""
+    rng = np.random.default_rng(12)
+    x = _sites(rng, 2000)
+    ref = make_interp_spline(x, rng.normal(size=(2000, 3)), 5)
+    ours = BSpline(ref.t, ref.c, 5)
+    few, many = x[100:110], rng.uniform(x[0], x[-1], 3000)
+    states = []
+    for points in (few, many, few, many, many):
+        assert np.array_equal(ours(points, 3), ref(points, 3))
+        states.append(type(ours._table).__name__)
+    assert states == ["NoneType", "bool", "bool", "ndarray", "ndarray"]

@@ -122,22 +122,54 @@ def test_banded_fit_equals_scipys_on_the_example_retimed_at_the_papers_times():
         assert np.abs(ours(grid, nu=order) - r).max() <= 1e-10 * np.abs(r).max()
 
 
-def test_node_slopes_are_the_derivative_of_a_cubic_and_a_quintics_jerk():
-    """The search's jerk at the Gauss nodes, from the acceleration there: exact for a function
-    cubic on every span; a quintic's jerk as evaluated directly, to rounding."""
-    from kinetime.bspline import interpolate
-    from kinetime.spline import gauss_nodes, node_slopes
+def test_pieces_are_exact_for_polynomials_of_their_degree():
+    """Hermite's form from the derivatives at the breaks: a cubic (d = 1) and a quintic (d = 2)
+    come back, with their slopes, at the Gauss nodes and anywhere between the breaks."""
+    from kinetime.spline import Pieces, gauss_nodes
 
     rng = np.random.default_rng(7)
     breaks = np.cumsum(0.5 + rng.random(40))
     nodes, _ = gauss_nodes(breaks)
-    cubic = np.stack([3 * nodes**3 - 2 * nodes**2 + nodes, np.full_like(nodes, 2.0)], axis=1)
-    slope = np.stack([9 * nodes**2 - 4 * nodes + 1, np.zeros_like(nodes)], axis=1)
-    assert np.abs(node_slopes(cubic, breaks) - slope).max() <= 1e-11 * np.abs(slope).max()
+    anywhere = rng.uniform(breaks[0], breaks[-1], 300)
+    for coefs in ([1.0, -2.0, 3.0, 0.5], [0.3, 1.0, -2.0, 3.0, -0.2, 0.01]):
+        f = np.polynomial.Polynomial(coefs)
+        d = (len(coefs) - 1) // 2
+        ends = [
+            np.stack([f.deriv(nu)(breaks), np.full_like(breaks, 2.0 * (nu == 0))], axis=1)
+            for nu in range(d + 1)
+        ]
+        pieces = Pieces(breaks, ends)
+        scale = np.abs(f(nodes)).max()
+        assert np.abs(pieces.at_nodes()[:, 0] - f(nodes)).max() <= 1e-12 * scale
+        assert np.abs(pieces.at_nodes()[:, 1] - 2.0).max() <= 1e-14
+        slope = f.deriv()
+        assert (
+            np.abs(pieces.at_nodes(slopes=True)[:, 0] - slope(nodes)).max()
+            <= 1e-11 * np.abs(slope(nodes)).max()
+        )
+        assert (
+            np.abs(pieces.slopes(anywhere)[:, 0] - slope(anywhere)).max()
+            <= 1e-11 * np.abs(slope(anywhere)).max()
+        )
+
+
+def test_pieces_of_a_quintic_spline_are_its_values_to_rounding():
+    """A quintic spline's acceleration and jerk from its pieces (d = 1, as the search scores
+    candidates) and its position (d = 2, as :func:`measure` takes the span) equal the spline's
+    own evaluation at the nodes to rounding."""
+    from kinetime.bspline import interpolate
+    from kinetime.spline import Pieces, by_span, gauss_nodes
+
+    rng = np.random.default_rng(8)
     x = np.cumsum(0.001 + 0.002 * rng.random(800))
     quintic = interpolate(x, np.sin(30 * x)[:, None] * [1.0, 40.0], 5)
     breaks = x[50:700]
     nodes, _ = gauss_nodes(breaks)
-    jerk = quintic(nodes, 3)
-    got = node_slopes(quintic(nodes, 2), breaks)
-    assert np.all(np.abs(got - jerk).max(axis=0) <= 1e-9 * np.abs(jerk).max(axis=0))
+    motion = Pieces(breaks, quintic.derivatives(breaks, (2, 3)))
+    path = Pieces(breaks, quintic.derivatives(breaks, (0, 1, 2)))
+    for got, order in ((motion.at_nodes(), 2), (motion.at_nodes(True), 3), (path.at_nodes(), 0)):
+        want = quintic(by_span(nodes), order).reshape(len(nodes), -1)
+        assert np.all(np.abs(got - want).max(axis=0) <= 1e-9 * np.abs(want).max(axis=0)), order
+    grid = np.arange(breaks[0], breaks[-1], 0.0007)
+    want = quintic(grid, 3)
+    assert np.all(np.abs(motion.slopes(grid) - want).max(axis=0) <= 1e-9 * np.abs(want).max(axis=0))

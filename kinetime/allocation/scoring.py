@@ -15,10 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..bspline import BSpline, interpolate
+from ..columns import peak
 from ..errors import TimingError
 from ..problem import Problem
 from ..robot.ik import IKSolver
-from ..spline import DEGREE, PeriodicSpline, gauss_nodes, node_slopes
+from ..spline import DEGREE, PeriodicSpline, Pieces, by_span, gauss_nodes
 from ..standards import Metrics, sharpness
 from ..timing import District, DistrictParams, Timing
 
@@ -123,21 +124,23 @@ class Window:
         # a candidate's figures only rank it: its acceleration and jerk are the derivative
         # splines' (see BSpline.derivative), the verdict's are evaluated as the final run's
         acc_spline = measured.derivative(2)
-        jerk_spline = acc_spline.derivative(1)  # the same coefficients as derivative(3)
-        acc, jerk_grid = acc_spline(nodes), jerk_spline(grid)
-        if solver is None:  # the acceleration is cubic between the nodes' breaks
-            jerk = node_slopes(acc, breaks)
+        if solver is None:  # the acceleration is cubic between the breaks: its pieces
+            motion = Pieces(breaks, acc_spline.derivatives(breaks, (0, 1)))
+            acc, jerk, jerk_grid = motion.at_nodes(), motion.at_nodes(True), motion.slopes(grid)
         else:  # the joints' fit has its own knots
-            jerk = jerk_spline(nodes)
+            jerk_spline = acc_spline.derivative(1)  # the same coefficients as derivative(3)
+            acc = acc_spline(by_span(nodes)).reshape(len(nodes), -1)
+            jerk = jerk_spline(by_span(nodes)).reshape(len(nodes), -1)
+            jerk_grid = jerk_spline(grid)
         at_drop = measured(t[drop])
         moves = np.zeros(len(self.cols))
         if drop.any():
-            moves = np.abs(at_drop - self.values[drop][:, self.cols]).max(axis=0)
+            moves = peak(at_drop - self.values[drop][:, self.cols])
         return WindowFigures(
             weights @ acc**2,
             weights @ jerk**2,
-            np.abs(acc).max(axis=0),
-            np.abs(jerk).max(axis=0),
+            peak(acc),
+            peak(jerk),
             sharpness(jerk_grid, self.dt),
             moves,
         )
@@ -166,11 +169,15 @@ class _Columns:
         return _Columns([(where, s.derivative(nu)) for where, s in self.parts])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.derivatives(x, (0,))[0]
+
+    def derivatives(self, x: np.ndarray, orders: tuple[int, ...]) -> list[np.ndarray]:
         if len(self.parts) == 1:
-            return self.parts[0][1](x)
-        out = np.empty((len(x), self.width))
+            return self.parts[0][1].derivatives(x, orders)
+        out = [np.empty((*np.shape(x), self.width)) for _ in orders]
         for where, s in self.parts:
-            out[:, where] = s(x)
+            for values, part in zip(out, s.derivatives(x, orders), strict=True):
+                values[..., where] = part
         return out
 
 
@@ -181,7 +188,10 @@ def integrals(
     knots = np.unique(spline.spline.t)
     inside = knots[(knots > t0) & (knots < t1)]
     nodes, weights = gauss_nodes(np.concatenate([[t0], inside, [t1]]))
-    return weights @ spline(nodes, 2)[:, cols] ** 2, weights @ spline(nodes, 3)[:, cols] ** 2
+    acc, jerk = (
+        v.reshape(len(nodes), -1)[:, cols] for v in spline.derivatives(by_span(nodes), (2, 3))
+    )
+    return weights @ acc**2, weights @ jerk**2
 
 
 def totals(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
