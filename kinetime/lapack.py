@@ -11,16 +11,19 @@ numpy from conda or a distribution links another LAPACK).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 
 @functools.cache
-def _dgbsv() -> tuple[object, type] | None:
-    """numpy's ``dgbsv`` and its integer type, or None where numpy has no scipy-openblas."""
+def _openblas() -> tuple[ctypes.CDLL, bool] | None:
+    """numpy's scipy-openblas library and whether its integers are 64-bit, or None where numpy
+    has no such build."""
     try:
         build = np.show_config(mode="dicts")["Build Dependencies"]["lapack"]
     except Exception:  # noqa: BLE001 - an older numpy: no such report
@@ -28,16 +31,66 @@ def _dgbsv() -> tuple[object, type] | None:
     if build.get("name") != "scipy-openblas":
         return None
     wide = "USE64BITINT" in str(build.get("openblas configuration", ""))
-    name = "scipy_dgbsv_64_" if wide else "scipy_dgbsv_"
     root = Path(np.__file__).parent
     for folder in (root.parent / "numpy.libs", root / ".dylibs"):
         for path in sorted(folder.glob("*scipy_openblas*")):
             try:
-                routine = getattr(ctypes.CDLL(str(path)), name)
+                library = ctypes.CDLL(str(path))
+                getattr(library, "scipy_dgbsv_64_" if wide else "scipy_dgbsv_")
             except (OSError, AttributeError):
                 continue
-            return routine, ctypes.c_int64 if wide else ctypes.c_int32
+            return library, wide
     return None
+
+
+@functools.cache
+def _dgbsv() -> tuple[object, type] | None:
+    """numpy's ``dgbsv`` and its integer type, or None where numpy has no scipy-openblas."""
+    found = _openblas()
+    if found is None:
+        return None
+    library, wide = found
+    routine = library.scipy_dgbsv_64_ if wide else library.scipy_dgbsv_
+    return routine, ctypes.c_int64 if wide else ctypes.c_int32
+
+
+@functools.cache
+def _thread_calls() -> tuple[object, object] | None:
+    """numpy's OpenBLAS ``(get_num_threads, set_num_threads)``, or None."""
+    found = _openblas()
+    if found is None:
+        return None
+    library, wide = found
+    suffix = "64_" if wide else ""
+    try:
+        get = getattr(library, f"scipy_openblas_get_num_threads{suffix}")
+        set_ = getattr(library, f"scipy_openblas_set_num_threads{suffix}")
+    except AttributeError:
+        return None
+    get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
+    return get, set_
+
+
+@contextlib.contextmanager
+def single_threaded() -> Iterator[None]:
+    """numpy's BLAS on one thread inside, as it was after. A retime's parallel work is its
+    own forked lanes (:mod:`~kinetime.forking`): BLAS threads would take the other lane's core
+    for products of a few milliseconds, and OpenBLAS's threads spin a while after each (with two
+    lanes, press7's search took 0.59 s instead of 0.47). Nothing is done where numpy's BLAS
+    is another library."""
+    calls = _thread_calls()
+    if calls is None:
+        yield
+        return
+    get, set_ = calls
+    before = get()
+    if before > 1:
+        set_(1)
+    try:
+        yield
+    finally:
+        if before > 1:
+            set_(before)
 
 
 def solve_banded(lower: int, upper: int, band: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ import numpy as np
 from .allocation import Choice, get_allocation
 from .allocation.die_move import die_area_moves
 from .cell.model import Cell
+from .lapack import single_threaded
 from .problem import Problem, prepare
 from .refit import Refit
 from .resolve import (
@@ -60,6 +61,7 @@ class _Clock:
         return {**self.seconds, "total": time.perf_counter() - self._start}
 
 
+@single_threaded()
 def retime(
     trajectory: Trajectory,
     cell: Cell | None = None,
@@ -108,6 +110,7 @@ def retime(
     On Linux, with a core idle and no other Python thread in the process, a share of the search
     and of the sweep runs in a forked process (:mod:`kinetime.forking`; the same results
     either way); ``KINETIME_FORK=0`` in the environment keeps everything in this process.
+    numpy's BLAS runs on one thread meanwhile (:func:`~kinetime.lapack.single_threaded`).
     """
     say = progress or (lambda _m: None)
     cell = apply_overrides(

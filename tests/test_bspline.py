@@ -111,6 +111,34 @@ def test_banded_solve_without_numpys_lapack_is_scipys(monkeypatch):
     assert np.array_equal(lapack.solve_banded(2, 2, band, rhs), direct)
 
 
+def test_blas_runs_on_one_thread_inside_a_retime_and_as_before_after(monkeypatch):
+    """kinetime's lanes are its parallelism: numpy's OpenBLAS is held to one thread while a
+    retime runs (a decorator or a context), and given its threads back after, an error
+    included; where numpy's BLAS is another library nothing is done."""
+    calls = lapack._thread_calls()
+    if calls is None:
+        pytest.skip("numpy's BLAS here is not its own scipy-openblas")
+    get, set_ = calls
+    before = get()
+    set_(2)
+    try:
+
+        @lapack.single_threaded()
+        def inside():
+            return get()
+
+        assert inside() == 1 and get() == 2
+        with pytest.raises(RuntimeError), lapack.single_threaded():
+            assert get() == 1
+            raise RuntimeError("a failing stage")
+        assert get() == 2
+    finally:
+        set_(before)
+    monkeypatch.setattr(lapack, "_thread_calls", lambda: None)
+    with lapack.single_threaded():
+        assert get() == before
+
+
 def test_a_singular_banded_matrix_is_refused():
     band = np.ones((3, 4))
     band[:, 2] = 0.0  # column 2 of the matrix is zero

@@ -121,10 +121,11 @@ class Window:
             g = np.arange(t[0], t[-1], 2 * (dt_out or self.dt))  # every other output sample
             q = self.problem.solve_joints(spline(g), g, solver).values
             measured = self._measured(spline, interpolate(g, q, DEGREE))
-        # a candidate's figures only rank it: its acceleration and jerk are the derivative
-        # splines' (see BSpline.derivative), the verdict's are evaluated as the final run's
+        # a candidate's figures only rank it: its acceleration and jerk come from the derivative
+        # splines (see BSpline.derivative), the verdict's are evaluated as the final run's
         acc_spline = measured.derivative(2)
-        if solver is None:  # the acceleration is cubic between the breaks: its pieces
+        if solver is None:  # the acceleration is cubic between the breaks, which hold every
+            # knot: its pieces from its values and slopes there (spline.Pieces)
             motion = Pieces(breaks, acc_spline.derivatives(breaks, (0, 1)))
             acc, jerk, jerk_grid = motion.at_nodes(), motion.at_nodes(True), motion.slopes(grid)
         else:  # the joints' fit has its own knots

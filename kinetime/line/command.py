@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..files import OutputFolder, check_not_an_input
+from ..lapack import single_threaded
 from .model import Line
 
 EXIT_OK, EXIT_FAILED_STANDARD = 0, 1
@@ -43,6 +44,7 @@ def out_dirs(args: argparse.Namespace, lines: list[Line]) -> list[Path]:
     return dirs
 
 
+@single_threaded()
 def run(args: argparse.Namespace, progress) -> int:
     """The command (``progress`` hears a short line per stage)."""
     from ..pipeline import import_stages, reads_meshes
