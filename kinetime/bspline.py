@@ -10,6 +10,8 @@ because importing ``scipy.interpolate`` costs 0.4-0.7 s, more than the whole sea
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .lapack import solve_banded
@@ -39,6 +41,15 @@ def _within(t: np.ndarray, k: int, x: np.ndarray, ell: np.ndarray) -> bool:
     return bool(np.all((x >= lo[:, None]) & (x < hi[:, None])))
 
 
+@functools.cache
+def _table_rows(k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`knot_table`'s reads: the knots' offsets from ``ell`` (2k, 1), and for each level's
+    widths the rows of those knots that give ``t[ell + i]`` and ``t[ell + i - j]``."""
+    right = np.concatenate([np.arange(k, k + j) for j in range(1, k + 1)])
+    left = np.concatenate([np.arange(k - j, k) for j in range(1, k + 1)])
+    return np.arange(1 - k, k + 1)[:, None], right, left
+
+
 def knot_table(t: np.ndarray, k: int, ell: np.ndarray | None = None) -> np.ndarray:
     """What de Boor's recursion reads of the knots on intervals ``ell`` (default: every one,
     ``k .. n - 1``), a column each: rows ``d = 0 .. 2k - 1`` hold ``t[l + d - k + 1]``; then for
@@ -47,14 +58,11 @@ def knot_table(t: np.ndarray, k: int, ell: np.ndarray | None = None) -> np.ndarr
     Shape (2k + k (k + 1) / 2, len(ell))."""
     if ell is None:
         ell = np.arange(k, len(t) - k - 1)
-    rows = [np.take(t, ell + np.arange(1 - k, k + 1)[:, None])]
-    for j in range(1, k + 1):
-        width = np.take(t, ell + np.arange(1, j + 1)[:, None]) - np.take(
-            t, ell + np.arange(1 - j, 1)[:, None]
-        )
-        width[width == 0] = np.inf
-        rows.append(width)
-    return np.concatenate(rows)
+    offsets, right, left = _table_rows(k)
+    knots = np.take(t, ell + offsets)  # row d: t[ell + d - k + 1]
+    widths = knots[right] - knots[left]
+    widths[widths == 0] = np.inf
+    return np.concatenate([knots, widths])
 
 
 def basis(

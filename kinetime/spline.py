@@ -95,10 +95,11 @@ def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
     return np.where(np.asarray(angular, dtype=bool), turns * 2 * np.pi, 0.0)
 
 
-def _hermite(d: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _hermite(d: int, u: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The values and the slopes at ``u`` in [0, 1] of the polynomial of degree 2d + 1 whose
     derivatives 0 .. d at 0 and at 1 are given: matrices (len(u), 2 (d + 1)) to apply to
-    those derivatives (orders 0 .. d at 0, then at 1)."""
+    those derivatives (orders 0 .. d at 0, then at 1). Without ``u``: the matrix that gives the
+    polynomial's coefficients (of u^0 .. u^(2d + 1)), and None."""
     powers = np.arange(2 * d + 2)
     ends = [
         [math.perm(p, nu) * end ** (p - nu) if p >= nu else 0.0 for p in powers]
@@ -106,6 +107,8 @@ def _hermite(d: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         for nu in range(d + 1)
     ]
     inverse = np.linalg.inv(np.array(ends))
+    if u is None:
+        return inverse, None
     values = u[:, None] ** powers
     slopes = powers * u[:, None] ** np.maximum(powers - 1, 0)
     return values @ inverse, slopes @ inverse
@@ -128,6 +131,7 @@ class Pieces:
     def __init__(self, breaks: np.ndarray, ends: list[np.ndarray]) -> None:
         self.breaks, self.d = breaks, len(ends) - 1
         self.h = np.diff(breaks)
+        self._slope: np.ndarray | None = None  # the pieces' derivatives, made on first use
         scale = [self.h[:, None] ** nu for nu in range(self.d + 1)]
         # (2 (d + 1), n_spans, n_columns): each derivative in the span's own variable
         self.data = np.stack(
@@ -148,18 +152,24 @@ class Pieces:
 
     def slopes(self, x: np.ndarray) -> np.ndarray:
         """The derivative at ``x`` (within the breaks), shape (len(x), n_columns)."""
+        if self._slope is None:  # each span's derivative, coefficients of u^0 .. u^(2d)
+            m, spans, width = self.data.shape
+            coefficients = (_HERMITE_COEFFICIENTS[self.d] @ self.data.reshape(m, -1)).reshape(
+                m, spans, width
+            )
+            self._slope = np.arange(1, m)[:, None, None] * coefficients[1:] / self.h[:, None]
         span = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, len(self.h) - 1)
-        u = (x - self.breaks[span]) / self.h[span]
-        _, derivative = _hermite(self.d, u)
-        data = self.data[:, span]  # (2 (d + 1), len(x), n_columns)
-        out = derivative[:, 0, None] * data[0]
-        for i in range(1, len(data)):
-            out += derivative[:, i, None] * data[i]
-        return out / self.h[span, None]
+        u = ((x - self.breaks[span]) / self.h[span])[:, None]
+        slope = self._slope[:, span]  # (2d + 1, len(x), n_columns)
+        out = slope[-1]
+        for c in slope[-2::-1]:  # Horner
+            out = out * u + c
+        return out
 
 
-#: The Hermite matrices at the Gauss-Legendre nodes on [0, 1], by d.
+#: The Hermite matrices at the Gauss-Legendre nodes on [0, 1], and to the coefficients, by d.
 _HERMITE_NODES = {d: _hermite(d, 0.5 * (1 + _GL_NODES)) for d in (1, 2)}
+_HERMITE_COEFFICIENTS = {d: _hermite(d)[0] for d in (1, 2)}
 
 
 def by_span(nodes: np.ndarray) -> np.ndarray:
