@@ -114,6 +114,46 @@ def _cores() -> int:
     return cores
 
 
+class Tokens:
+    """Task numbers ``0 .. n - 1`` that this process and processes forked from it take in
+    turn, each the next one no lane has taken (bytes of a pipe, each read by one lane only): two
+    lanes then share uneven work as it comes, whichever runs faster or starts later. A context
+    manager; every lane's :meth:`take` ends once all are taken.
+
+    Args:
+        n: the tasks' count, at most 256, in the order they are to be taken (the largest
+            first balances best).
+    """
+
+    def __init__(self, n: int) -> None:
+        if not 0 <= n <= 256:
+            raise ValueError(f"0 to 256 tasks, not {n}")
+        self._read, write = os.pipe()
+        try:
+            os.write(write, bytes(range(n)))  # within a pipe's buffer: never blocks
+        finally:
+            os.close(write)  # no writer left: a read of the empty pipe ends
+
+    def take(self) -> Iterator[int]:
+        """The next task numbers, until none is left."""
+        while self._read is not None:
+            token = os.read(self._read, 1)
+            if not token:
+                return
+            yield token[0]
+
+    def close(self) -> None:
+        if self._read is not None:
+            os.close(self._read)
+            self._read = None
+
+    def __enter__(self) -> Tokens:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def balanced(work: list[float], lanes: int = 2) -> list[list[int]]:
     """Indices of work items in ``lanes`` lanes of about equal total work: the largest first,
     each to the lane with the least so far (the first lane on a tie). Each lane's indices are

@@ -151,10 +151,10 @@ def problem():
 
 
 def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
-    """The example's two districts: the larger district's normal-curve search and the other's
-    warp here, the rest in the forked lane; the choice, its scores and the counts are those of
-    one process."""
-    from kinetime.allocation.search import Window, _lanes, _tasks, largest_ignore, search
+    """The example's two districts' tasks, the largest first, taken by this process and a
+    forked one as each is free; the choice, its scores and the counts are those of one
+    process."""
+    from kinetime.allocation.search import Window, _in_order, _tasks, largest_ignore, search
 
     prob, cell = problem
     dt = prob.trajectory.dt
@@ -181,11 +181,14 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
     base = prob.timing(list(cell.districts))
     windows = [Window(prob, d, largest_ignore(prob, base, k)) for k, d in enumerate(base.districts)]
     assert [w.district.intervals for w in windows] == [460, 1076]
-    assert _lanes(_tasks(windows, True, prob.trajectory.n_samples)) == (
-        [("warp", 0), ("normal", 1)],
-        [("normal", 0), ("warp", 1), ("given", 0)],
-    )
-    assert _lanes([("a", 5), ("b", 4), ("c", 3), ("d", 2)]) == (["a", "d"], ["b", "c"])
+    assert _in_order(_tasks(windows, True, prob.trajectory.n_samples)) == [
+        ("normal", 1),
+        ("normal", 0),
+        ("warp", 1),
+        ("given", 0),
+        ("warp", 0),
+    ]
+    assert _in_order([("a", 2), ("b", 4), ("c", 4), ("d", 3)]) == ["b", "c", "d", "a"]
 
 
 def _fails_to_draw(specs):

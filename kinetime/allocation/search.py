@@ -171,7 +171,7 @@ def search(
     ]
     given_params = tuple(d.params for d in districts)
 
-    def lane(tasks: list[tuple[str, int]]) -> tuple[dict, dict[str, int]]:
+    def lane(tasks) -> tuple[dict, dict[str, int]]:
         """The results of ``tasks`` (see :func:`_tasks`), with what this lane's scorer
         counted."""
         before = dict(scorer.counts)
@@ -185,15 +185,23 @@ def search(
                 done[kind, k] = whole_score(problem, given_params, dt_out)
         return done, {c: scorer.counts[c] - before[c] for c in before}
 
-    # two lanes of about equal work: the second runs in a forked process where one can
-    # (kinetime.forking), with the same results either way
+    # two lanes take the tasks, the largest first, each the next one left when it is free; the
+    # second runs in a forked process where one can (kinetime.forking), with the same results
+    # whichever lane does which
     counted = dict(scorer.counts)
-    mine, theirs = _lanes(_tasks(windows, warp, problem.trajectory.n_samples))
-    with forking.fork_call(lambda: lane(theirs)) as other:
-        done, mine_counted = lane(mine)
-        done_other, theirs_counted = other.result()
+    tasks = _in_order(_tasks(windows, warp, problem.trajectory.n_samples))
+    with forking.Tokens(len(tasks)) as tokens:
+        mine = (tasks[i] for i in tokens.take())
+        with forking.fork_call(lambda: lane(tasks[i] for i in tokens.take())) as other:
+            done, mine_counted = lane(mine)
+            done_other, theirs_counted = other.result()
     done.update(done_other)
-    scorer.counts = {c: counted[c] + mine_counted[c] + theirs_counted[c] for c in counted}
+    # a lost forked lane's tasks, here
+    rest, rest_counted = lane([task for task in tasks if task not in done])
+    done.update(rest)
+    scorer.counts = {
+        c: counted[c] + mine_counted[c] + theirs_counted[c] + rest_counted[c] for c in counted
+    }
     per_district = []
     for k, p in enumerate(given_params):
         found = done["normal", k]
@@ -229,12 +237,9 @@ def _tasks(windows: list[Window], warp: bool, n_samples: int) -> list[tuple[tupl
     return tasks
 
 
-def _lanes(tasks: list[tuple[object, float]]) -> tuple[list, list]:
-    """Tasks (each with its work) in two lanes of about equal work
-    (:func:`~kinetime.forking.balanced`): (this process's, the other's), each in the given
-    order."""
-    mine, theirs = forking.balanced([work for _, work in tasks])
-    return [tasks[i][0] for i in mine], [tasks[i][0] for i in theirs]
+def _in_order(tasks: list[tuple[object, float]]) -> list:
+    """The tasks (each with its work), the largest first (the first listed among equals)."""
+    return [task for task, _ in sorted(tasks, key=lambda tw: -tw[1])]
 
 
 def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:
