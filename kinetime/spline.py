@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import distinct
 from .bspline import BSpline, basis, intervals
 from .errors import TimingError
 from .lapack import solve_banded
@@ -69,7 +70,7 @@ class PeriodicSpline:
 
     def breakpoints(self) -> np.ndarray:
         """The distinct knots within one period, with both ends, shape (n_spans + 1,)."""
-        knots = np.unique(self.spline.t)
+        knots = distinct(self.spline.t)
         t0 = self.spline.t[DEGREE]
         return knots[(knots >= t0 - 1e-12) & (knots <= t0 + self.period + 1e-12)]
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .columns import column_max, column_min, peak
+from .arrays import column_max, column_min, peak
 from .limits import STILL_RANGE, Limits, still
 from .memo import Recent, digest, frozen
 from .spline import PeriodicSpline, Pieces, gauss_nodes, uniform_grid

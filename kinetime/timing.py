@@ -18,6 +18,7 @@ from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
+from .arrays import distinct
 from .die_area import DieArea, check_die_areas, die_areas_from_x
 from .errors import TimingError
 
@@ -222,7 +223,7 @@ class Timing:
 
     def die_area_samples(self) -> np.ndarray:
         """Sorted indices of the samples inside the die areas (ends included), shape (m,)."""
-        return np.unique(np.concatenate([w.samples(self.n_samples) for w in self.die_areas]))
+        return distinct(np.concatenate([w.samples(self.n_samples) for w in self.die_areas]))
 
     def time_of(self, k: int) -> float:
         """The new time of sample index ``k``, which may be past the wrap (``k >= n``) [s]."""
@@ -296,7 +297,7 @@ def ignored_samples(n_samples: int, districts: tuple[District, ...] | list[Distr
             dropped.append(np.arange(d.end, d.end + m))
     if not dropped:
         return np.zeros(0, dtype=int)
-    return np.unique(np.concatenate(dropped) % n_samples)
+    return distinct(np.concatenate(dropped) % n_samples)
 
 
 def plan_timing(

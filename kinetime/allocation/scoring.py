@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arrays import distinct, peak
 from ..bspline import BSpline, interpolate
-from ..columns import peak
 from ..errors import TimingError
 from ..problem import Problem
 from ..robot.ik import IKSolver
@@ -186,7 +186,7 @@ def integrals(
     spline: PeriodicSpline, t0: float, t1: float, cols: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Integral of a^2 and of j^2 of columns ``cols`` over ``[t0, t1]`` [s], each (len(cols),)."""
-    knots = np.unique(spline.spline.t)
+    knots = distinct(spline.spline.t)
     inside = knots[(knots > t0) & (knots < t1)]
     nodes, weights = gauss_nodes(np.concatenate([[t0], inside, [t1]]))
     acc, jerk = (

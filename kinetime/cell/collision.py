@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import forking
+from ..arrays import distinct
 from .geometry import Body
 from .interference import interference
 from .managers import manager_minimum
@@ -228,7 +229,7 @@ class _Pair:
         if not len(cand):
             return self._far(threshold)
         self._runs()
-        firsts = self.starts[np.unique(self.run[cand])]
+        firsts = self.starts[distinct(self.run[cand])]
         low = bound[firsts].astype(float)  # lower bounds of the runs' distances
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]

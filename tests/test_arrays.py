@@ -1,9 +1,9 @@
-"""The per-column extremes of tall arrays equal numpy's reductions bit for bit."""
+"""The per-column extremes of tall arrays and the distinct values equal numpy's bit for bit."""
 
 import numpy as np
 import pytest
 
-from kinetime.columns import BLOCK, column_max, column_min, peak
+from kinetime.arrays import BLOCK, column_max, column_min, distinct, median, peak
 
 
 @pytest.mark.parametrize("n", [1, 5, BLOCK - 1, BLOCK, BLOCK + 1, 3 * BLOCK, 4097])
@@ -32,3 +32,26 @@ def test_an_empty_or_flat_array_is_refused():
         column_max(np.zeros((0, 3)))
     with pytest.raises(ValueError, match=r"\(n, c\)"):
         peak(np.zeros(5))
+
+
+def test_distinct_values_are_numpys_unique():
+    rng = np.random.default_rng(6)
+    for values in (
+        rng.integers(0, 50, 300),
+        np.repeat(np.cumsum(rng.random(40)), 3),
+        np.array([2.0, np.nan, 1.0, np.nan, 2.0]),
+        np.zeros(0),
+        np.array([[3, 1], [1, 2]]),
+    ):
+        assert np.array_equal(distinct(values), np.unique(values), equal_nan=True)
+
+
+def test_the_median_is_numpys():
+    rng = np.random.default_rng(9)
+    for n in (1, 2, 7, 10, 101):
+        values = rng.normal(size=n) * 1e3
+        assert median(values) == np.median(values)
+    assert median(np.array([1.0, 3.0])) == 2.0
+    assert np.isnan(median(np.array([1.0, np.nan, 2.0])))
+    with pytest.raises(ValueError, match="no values"):
+        median(np.zeros(0))
