@@ -309,6 +309,9 @@ def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
     """
     ours, theirs = Pipe()
     parent = os.getpid()
+    # the signals wait until the child has its own handlers: one that came first would run
+    # this process's (the command's: unwind and return), and the child would go on as a copy
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPPING)
     try:
         with warnings.catch_warnings():
             # Python 3.12+ warns of any OS thread; ours are OpenBLAS's, which handles fork
@@ -316,6 +319,7 @@ def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
             warnings.simplefilter("ignore", DeprecationWarning)
             pid = os.fork()
     except OSError:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         ours.close()
         theirs.close()
         raise
@@ -324,17 +328,33 @@ def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
         _enabled = False  # a child does not fork again
         code = 1
         try:
-            _die_with(parent)
-            ours.close()
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles it
             for sig in (signal.SIGTERM, signal.SIGHUP):
                 signal.signal(sig, signal.SIG_DFL)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+            _die_with(parent)
+            ours.close()
             child(theirs)
             code = 0
         finally:  # whatever happened, never run on as a copy of the main process
-            os._exit(code)
+            _exit(code)
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     theirs.close()
     return pid, ours
+
+
+#: The signals that stop a process, held back in a fork until the child has its handlers.
+_STOPPING = {signal.SIGTERM, signal.SIGHUP, signal.SIGINT}
+
+
+def _exit(code: int) -> None:
+    """``os._exit(code)``, even if a signal handler raises on the way (a stop arriving as the
+    child ends: its exception would unwind the copy of the main process's stack)."""
+    while True:
+        try:
+            os._exit(code)
+        except BaseException:  # noqa: BLE001, S112 - only exiting matters here
+            continue
 
 
 def _unwind(signum, _frame) -> None:

@@ -235,7 +235,9 @@ def finish(
     grid = uniform_grid(timing.line_period, dt_out)
     on_grid = fitted_all.spline(grid)
     n_ch = problem.n_channels
-    channels = measure_group(problem, problem.channels, 0, fitted.spline, dt_out)
+    # the channels' figures are the whole refit's (measured once, as the search's verdict did)
+    whole = measure(fitted_all.spline, dt_out).take(slice(0, n_ch))
+    channels = measure_group(problem, problem.channels, 0, fitted.spline, dt_out, whole)
     robot, roles = problem.robot, problem.roles
     joints, ik, joint_spline = None, None, None
     if robot is None:
@@ -347,13 +349,19 @@ def solve_output_joints(
 
 
 def measure_group(
-    problem: Problem, names: tuple[str, ...], first: int, after: PeriodicSpline, dt_out: float
+    problem: Problem,
+    names: tuple[str, ...],
+    first: int,
+    after: PeriodicSpline,
+    dt_out: float,
+    measured: Metrics | None = None,
 ) -> Group:
     """A group of columns of the problem (from column ``first``): the original's metrics, and
-    those of the retimed spline ``after``."""
+    those of the retimed spline ``after`` (``measured`` when already known)."""
     cols = slice(first, first + len(names))
     before = problem.original.columns(cols.start, cols.stop)
-    return Group(names, before, after, problem.metrics.take(cols), measure(after, dt_out))
+    figures = measure(after, dt_out) if measured is None else measured
+    return Group(names, before, after, problem.metrics.take(cols), figures)
 
 
 def judge_smoothness(

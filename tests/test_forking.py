@@ -122,6 +122,70 @@ def test_leaving_without_the_result_kills_the_child(forks):
     assert time.perf_counter() - start < 1.0
 
 
+STOPPED_AT_ONCE = """
+import os, signal, sys
+from kinetime import forking
+
+class Stop(BaseException):
+    pass
+
+def stop(signum, frame):  # as the command's own handler does: unwind
+    raise Stop()
+
+signal.signal(signal.SIGTERM, stop)
+me = os.getpid()
+for _ in range(int(sys.argv[1])):
+    try:
+        forking.Worker(background=True).close(kill=True)  # stopped as soon as it is forked
+    except Stop:
+        pass
+    if os.getpid() != me:
+        print("a child went on as a copy of this process", flush=True)
+        os._exit(3)
+print("done", flush=True)
+"""
+
+
+def test_a_child_stopped_as_it_is_forked_runs_none_of_this_process_handlers():
+    """The stop signals wait in a fork until the child has its own handlers: a worker stopped
+    at once (bad input, right after the figure worker started) never runs the command's
+    handler, whose exception would unwind the child into a copy of the main process."""
+    import subprocess
+
+    proc = subprocess.run(
+        [sys.executable, "-c", STOPPED_AT_ONCE, "150"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 0 and proc.stdout == "done\n", proc.stdout + proc.stderr
+    assert "Stop" not in proc.stderr, proc.stderr  # no handler ran in a child
+
+
+def test_tasks_are_taken_once_each_by_whichever_lane_is_free(forks):
+    """Two processes take the tokens in turn: every task once, the faster lane more."""
+    import time
+
+    def lane(tokens, pause):
+        taken = []
+        for i in tokens.take():
+            taken.append(i)
+            time.sleep(pause)
+        return taken
+
+    with forking.Tokens(12) as tokens:
+        with forking.fork_call(lambda: lane(tokens, 0.02)) as other:
+            mine = lane(tokens, 0.002)
+            theirs = other.result()
+    assert sorted(mine + theirs) == list(range(12))
+    assert len(mine) > len(theirs) >= 1
+    with forking.Tokens(0) as none:
+        assert list(none.take()) == []
+    with pytest.raises(ValueError, match="0 to 256"):
+        forking.Tokens(257)
+
+
 def test_a_worker_runs_calls_in_order_and_a_killed_one_is_said(forks):
     with forking.Worker() as worker:
         worker.submit(divmod, 17, 5)

@@ -72,7 +72,7 @@ def judge(
     timing, fitted, quick = problem.evaluate(params, dt_out)
     n_ch = problem.n_channels
     channels = fitted.spline.columns(0, n_ch)
-    after = measure(channels, dt_out)
+    after = measure(fitted.spline, dt_out).take(slice(0, n_ch))  # evaluate's, measured once
     joint_spline = None
     if problem.robot is not None:
         grid = uniform_grid(timing.line_period, dt_out)
