@@ -6,7 +6,8 @@ Per-column extremes of many samples of a few columns, shape (n, c): numpy reduce
 samples of 10 columns that is 0.8 ms, against 0.05 ms for the same numbers laid out (c, n).
 Here the rows are read in blocks of :data:`BLOCK` (one loop of BLOCK * c elements each), and
 the block's results reduced again: a max or min is exact, so the result is the one
-``values.max(axis=0)`` gives, bit for bit (NaN included).
+``values.max(axis=0)`` gives, bit for bit (NaN included), but for the sign of a zero where
++0 and -0 tie (numpy's order of the comparisons decides it).
 
 The distinct values and the median of an array (:func:`distinct`, :func:`median`): numpy 2's
 ``np.unique`` and ``np.median`` import ``numpy.ma`` on their first call (10-35 ms, inside the
@@ -42,7 +43,7 @@ def _reduced(ufunc: np.ufunc, values: np.ndarray) -> np.ndarray:
         raise ValueError(f"an (n, c) array with n >= 1, not shape {values.shape}")
     n, c = values.shape
     whole = n // BLOCK * BLOCK
-    if whole == 0 or not values.flags.c_contiguous:
+    if whole == 0 or c == 0 or not values.flags.c_contiguous:
         return ufunc.reduce(values, axis=0)
     out = ufunc.reduce(values[:whole].reshape(-1, BLOCK * c), axis=0)
     out = ufunc.reduce(out.reshape(BLOCK, c), axis=0)

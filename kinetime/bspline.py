@@ -45,8 +45,8 @@ def _within(t: np.ndarray, k: int, x: np.ndarray, ell: np.ndarray) -> bool:
 def _table_rows(k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`knot_table`'s reads: the knots' offsets from ``ell`` (2k, 1), and for each level's
     widths the rows of those knots that give ``t[ell + i]`` and ``t[ell + i - j]``."""
-    right = np.concatenate([np.arange(k, k + j) for j in range(1, k + 1)])
-    left = np.concatenate([np.arange(k - j, k) for j in range(1, k + 1)])
+    right = np.array([k + i - 1 for j in range(1, k + 1) for i in range(1, j + 1)], dtype=int)
+    left = np.array([k + i - j - 1 for j in range(1, k + 1) for i in range(1, j + 1)], dtype=int)
     return np.arange(1 - k, k + 1)[:, None], right, left
 
 
@@ -155,6 +155,8 @@ class BSpline:
             return [found[nu] if nu in found else np.zeros_like(found[low[0]]) for nu in orders]
         x = np.asarray(x, dtype=float)
         shape = x.shape
+        if x.size == 0:
+            return [np.empty(shape + self.c.shape[1:]) for _ in orders]
         t, k = self.t, self.k
         if self.periodic:
             n = len(t) - k - 1

@@ -116,31 +116,32 @@ def _cores() -> int:
 
 class Tokens:
     """Task numbers ``0 .. n - 1`` that this process and processes forked from it take in
-    turn, each the next one no lane has taken (bytes of a pipe, each read by one lane only): two
-    lanes then share uneven work as it comes, whichever runs faster or starts later. A context
-    manager; every lane's :meth:`take` ends once all are taken.
+    turn, each the next one no lane has taken (two bytes of a pipe each, all written before any
+    is read, so each read takes one whole number): two lanes then share uneven work as it
+    comes, whichever runs faster or starts later. A context manager; every lane's :meth:`take`
+    ends once all are taken.
 
     Args:
-        n: the tasks' count, at most 256, in the order they are to be taken (the largest
-            first balances best).
+        n: the tasks' count, at most :data:`MAX_TOKENS`, in the order they are to be taken (the
+            largest first balances best).
     """
 
     def __init__(self, n: int) -> None:
-        if not 0 <= n <= 256:
-            raise ValueError(f"0 to 256 tasks, not {n}")
+        if not 0 <= n <= MAX_TOKENS:
+            raise ValueError(f"0 to {MAX_TOKENS} tasks, not {n}")
         self._read, write = os.pipe()
-        try:
-            os.write(write, bytes(range(n)))  # within a pipe's buffer: never blocks
+        try:  # within a pipe's buffer (64 KiB): the write never waits for a reader
+            os.write(write, b"".join(i.to_bytes(2, "little") for i in range(n)))
         finally:
             os.close(write)  # no writer left: a read of the empty pipe ends
 
     def take(self) -> Iterator[int]:
         """The next task numbers, until none is left."""
         while self._read is not None:
-            token = os.read(self._read, 1)
+            token = os.read(self._read, 2)
             if not token:
                 return
-            yield token[0]
+            yield int.from_bytes(token, "little")
 
     def close(self) -> None:
         if self._read is not None:
@@ -152,6 +153,10 @@ class Tokens:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+#: The most tasks :class:`Tokens` shares out (two bytes each in a pipe's 64 KiB buffer).
+MAX_TOKENS = 32768
 
 
 def balanced(work: list[float], lanes: int = 2) -> list[list[int]]:
@@ -312,35 +317,56 @@ def _fork(child: Callable[[Connection], None]) -> tuple[int, Connection]:
     # the signals wait until the child has its own handlers: one that came first would run
     # this process's (the command's: unwind and return), and the child would go on as a copy
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPPING)
+    pid = -1
     try:
         with warnings.catch_warnings():
             # Python 3.12+ warns of any OS thread; ours are OpenBLAS's, which handles fork
             # (pthread_atfork); Python threads are never forked (available())
             warnings.simplefilter("ignore", DeprecationWarning)
             pid = os.fork()
-    except OSError:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if pid == 0:
+            _child(child, ours, theirs, parent, mask)  # never returns
+    except BaseException:
+        if os.getpid() != parent:  # the child, stopped by another signal's handler
+            _exit(1)
+        if pid > 0:  # forked, then interrupted here: the child is not wanted
+            _kill(pid)
         ours.close()
         theirs.close()
         raise
-    if pid == 0:
-        global _enabled
-        _enabled = False  # a child does not fork again
-        code = 1
-        try:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles it
-            for sig in (signal.SIGTERM, signal.SIGHUP):
-                signal.signal(sig, signal.SIG_DFL)
+    finally:
+        if os.getpid() == parent:
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-            _die_with(parent)
-            ours.close()
-            child(theirs)
-            code = 0
-        finally:  # whatever happened, never run on as a copy of the main process
-            _exit(code)
-    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     theirs.close()
     return pid, ours
+
+
+def _child(child: Callable[[Connection], None], ours, theirs, parent: int, mask) -> None:
+    """The forked process: its own handlers, then ``child(theirs)``; it exits, whatever
+    happens."""
+    global _enabled
+    _enabled = False  # a child does not fork again
+    code = 1
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process handles it
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        _die_with(parent)
+        ours.close()
+        child(theirs)
+        code = 0
+    finally:  # never run on as a copy of the main process
+        _exit(code)
+
+
+def _kill(pid: int) -> None:
+    """Kill a child and wait for it (no zombie left)."""
+    try:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    except OSError:
+        pass
 
 
 #: The signals that stop a process, held back in a fork until the child has its handlers.

@@ -27,6 +27,10 @@ def test_a_view_a_nan_and_negative_zeros():
     assert np.array_equal(np.signbit(peak(zeros)), [False, False])  # |-0| is 0
 
 
+def test_no_columns_give_no_extremes():
+    assert column_max(np.zeros((100, 0))).shape == peak(np.zeros((100, 0))).shape == (0,)
+
+
 def test_an_empty_or_flat_array_is_refused():
     with pytest.raises(ValueError, match="n >= 1"):
         column_max(np.zeros((0, 3)))

@@ -306,3 +306,15 @@ def test_the_knot_table_is_kept_from_a_second_large_evaluation():
         assert np.array_equal(ours(points, 3), ref(points, 3))
         states.append(type(ours._table).__name__)
     assert states == ["NoneType", "bool", "bool", "ndarray", "ndarray"]
+
+
+def test_a_derivative_of_the_full_degree_and_empty_points_are_scipys():
+    """The derivative spline of degree 0 evaluates as scipy's; no points give empty values."""
+    rng = np.random.default_rng(13)
+    x = _sites(rng, 60)
+    y = rng.normal(size=(60, 2))
+    ours, ref = interpolate(x, y, 5), make_interp_spline(x, y, 5)
+    z = rng.uniform(x[0], x[-1], 30)
+    assert np.array_equal(ours.derivative(5)(z), ref.derivative(5)(z))
+    assert ours(np.zeros((0, 4)), 2).shape == (0, 4, 2)
+    assert ours(np.zeros((3, 0)), 1).shape == (3, 0, 2)

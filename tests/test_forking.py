@@ -182,8 +182,53 @@ def test_tasks_are_taken_once_each_by_whichever_lane_is_free(forks):
     assert len(mine) > len(theirs) >= 1
     with forking.Tokens(0) as none:
         assert list(none.take()) == []
-    with pytest.raises(ValueError, match="0 to 256"):
-        forking.Tokens(257)
+    with forking.Tokens(forking.MAX_TOKENS) as many:  # the search's tasks have no lower cap
+        assert list(many.take()) == list(range(forking.MAX_TOKENS))
+    with pytest.raises(ValueError, match="0 to 32768"):
+        forking.Tokens(forking.MAX_TOKENS + 1)
+
+
+def test_a_fork_interrupted_here_leaves_no_child_and_no_signal_held_back(monkeypatch):
+    """Whatever interrupts a fork in this process (a failed fork; another signal's handler
+    just after fork returned), the stop signals are let through again and a child forked
+    meanwhile is killed and reaped."""
+    import contextlib
+    import warnings
+
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+
+    def no_fork():
+        raise RuntimeError("can't fork at interpreter shutdown")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    with pytest.raises(RuntimeError):
+        forking._fork(lambda conn: None)
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == before
+    monkeypatch.undo()
+
+    children = []
+    real_fork = os.fork
+
+    def fork():
+        pid = real_fork()
+        if pid:
+            children.append(pid)
+        return pid
+
+    @contextlib.contextmanager
+    def interrupted_after():  # as an alarm's handler raising once fork has returned
+        yield
+        if os.getpid() == me:
+            raise TimeoutError("an alarm's handler")
+
+    me = os.getpid()
+    monkeypatch.setattr(os, "fork", fork)
+    monkeypatch.setattr(warnings, "catch_warnings", interrupted_after)
+    with pytest.raises(TimeoutError):
+        forking._fork(lambda conn: conn.recv())  # the child would wait for work
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == before
+    with pytest.raises(ChildProcessError):  # killed and reaped already
+        os.waitpid(children[0], os.WNOHANG)
 
 
 def test_a_worker_runs_calls_in_order_and_a_killed_one_is_said(forks):
