@@ -207,13 +207,15 @@ def test_rpy_is_urdfs_fixed_axis_rotation():
 
 @pytest.mark.parametrize("example", ["feeder5", "press7"])
 def test_the_shipped_examples_retime_without_importing_scipy(tmp_path, example):
-    """press7's warp needs line searches (scipy.optimize's, were they not kinetime's)."""
+    """press7's warp needs line searches (scipy.optimize's, were they not kinetime's); nor
+    does numpy.ma come in (numpy 2's unique and median import it: kinetime.arrays)."""
     code = (
         "import sys\n"
         "from kinetime.cli import main\n"
         f"code = main(['retime', 'robots/{example}.urdf', 'examples/{example}/traj.csv', "
         f"'--out', {str(tmp_path / 'out')!r}, '-q', '--no-plots'])\n"
-        "print(code, sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))\n"
+        "print(code, sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'"
+        " or m == 'numpy.ma' or m.startswith('numpy.ma.')))\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
