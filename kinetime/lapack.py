@@ -43,30 +43,34 @@ def _openblas() -> tuple[ctypes.CDLL, bool] | None:
     return None
 
 
-@functools.cache
-def _dgbsv() -> tuple[object, type] | None:
-    """numpy's ``dgbsv`` and its integer type, or None where numpy has no scipy-openblas."""
+def _routine(name: str) -> tuple[object, bool] | None:
+    """numpy's OpenBLAS routine ``name`` (``64_`` appended in a 64-bit-integer build) and
+    whether its integers are 64-bit, or None where numpy has no such build or routine."""
     found = _openblas()
     if found is None:
         return None
     library, wide = found
-    routine = library.scipy_dgbsv_64_ if wide else library.scipy_dgbsv_
+    routine = getattr(library, name + ("64_" if wide else ""), None)
+    return None if routine is None else (routine, wide)
+
+
+@functools.cache
+def _dgbsv() -> tuple[object, type] | None:
+    """numpy's ``dgbsv`` and its integer type, or None where numpy has no scipy-openblas."""
+    found = _routine("scipy_dgbsv_")
+    if found is None:
+        return None
+    routine, wide = found
     return routine, ctypes.c_int64 if wide else ctypes.c_int32
 
 
 @functools.cache
 def _thread_calls() -> tuple[object, object] | None:
     """numpy's OpenBLAS ``(get_num_threads, set_num_threads)``, or None."""
-    found = _openblas()
-    if found is None:
+    found = [_routine(f"scipy_openblas_{verb}_num_threads") for verb in ("get", "set")]
+    if None in found:
         return None
-    library, wide = found
-    suffix = "64_" if wide else ""
-    try:
-        get = getattr(library, f"scipy_openblas_get_num_threads{suffix}")
-        set_ = getattr(library, f"scipy_openblas_set_num_threads{suffix}")
-    except AttributeError:
-        return None
+    (get, _), (set_, _) = found
     get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
     return get, set_
 

@@ -74,10 +74,6 @@ class PeriodicSpline:
         t0 = self.spline.t[DEGREE]
         return knots[(knots >= t0 - 1e-12) & (knots <= t0 + self.period + 1e-12)]
 
-    def quadrature(self) -> tuple[np.ndarray, np.ndarray]:
-        """Gauss-Legendre nodes over one period and their weights [s], shapes (m,), (m,)."""
-        return gauss_nodes(self.breakpoints())
-
 
 def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
     """The gain per cycle of angle channels that wind (whole turns), 0 for the others.
@@ -96,23 +92,26 @@ def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
     return np.where(np.asarray(angular, dtype=bool), turns * 2 * np.pi, 0.0)
 
 
-def _hermite(d: int, u: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The values and the slopes at ``u`` in [0, 1] of the polynomial of degree 2d + 1 whose
-    derivatives 0 .. d at 0 and at 1 are given: matrices (len(u), 2 (d + 1)) to apply to
-    those derivatives (orders 0 .. d at 0, then at 1). Without ``u``: the matrix that gives the
-    polynomial's coefficients (of u^0 .. u^(2d + 1)), and None."""
+def _hermite(d: int) -> np.ndarray:
+    """The coefficients (of u^0 .. u^(2d + 1)) of the polynomial on [0, 1] whose derivatives
+    0 .. d at 0 and at 1 are given: a matrix (2 (d + 1), 2 (d + 1)) to apply to those
+    derivatives (orders 0 .. d at 0, then at 1)."""
     powers = np.arange(2 * d + 2)
     ends = [
         [math.perm(p, nu) * end ** (p - nu) if p >= nu else 0.0 for p in powers]
         for end in (0.0, 1.0)
         for nu in range(d + 1)
     ]
-    inverse = np.linalg.inv(np.array(ends))
-    if u is None:
-        return inverse, None
+    return np.linalg.inv(np.array(ends))
+
+
+def _hermite_at(d: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The values and the slopes at ``u`` of that polynomial: matrices (len(u), 2 (d + 1))
+    to apply to the derivatives at the ends."""
+    powers = np.arange(2 * d + 2)
     values = u[:, None] ** powers
     slopes = powers * u[:, None] ** np.maximum(powers - 1, 0)
-    return values @ inverse, slopes @ inverse
+    return values @ _hermite(d), slopes @ _hermite(d)
 
 
 class Pieces:
@@ -169,8 +168,8 @@ class Pieces:
 
 
 #: The Hermite matrices at the Gauss-Legendre nodes on [0, 1], and to the coefficients, by d.
-_HERMITE_NODES = {d: _hermite(d, 0.5 * (1 + _GL_NODES)) for d in (1, 2)}
-_HERMITE_COEFFICIENTS = {d: _hermite(d)[0] for d in (1, 2)}
+_HERMITE_NODES = {d: _hermite_at(d, 0.5 * (1 + _GL_NODES)) for d in (1, 2)}
+_HERMITE_COEFFICIENTS = {d: _hermite(d) for d in (1, 2)}
 
 
 def by_span(nodes: np.ndarray) -> np.ndarray:

@@ -87,7 +87,7 @@ def _joined(values: list) -> np.ndarray | None:
 def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness.
 
-    RMS values are exact (Gauss-Legendre on every knot span, :meth:`PeriodicSpline.quadrature`);
+    RMS values are exact (Gauss-Legendre on every knot span, :func:`~kinetime.spline.gauss_nodes`);
     peaks are taken at those nodes and the knots. The spline is evaluated at its knots only:
     its pieces (:class:`~kinetime.spline.Pieces`) give the nodes and the grid.
     The figures of a spline equal bit for bit to one of the last few are those again

@@ -175,8 +175,8 @@ def test_tasks_are_taken_once_each_by_whichever_lane_is_free(forks):
         return taken
 
     with forking.Tokens(12) as tokens:
-        with forking.fork_call(lambda: lane(tokens, 0.02)) as other:
-            mine = lane(tokens, 0.002)
+        with forking.fork_call(lambda: lane(tokens, 0.04)) as other:
+            mine = lane(tokens, 0.01)  # 0.12 s in all: the forked lane has started by then
             theirs = other.result()
     assert sorted(mine + theirs) == list(range(12))
     assert len(mine) > len(theirs) >= 1
