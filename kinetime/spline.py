@@ -131,7 +131,9 @@ class Pieces:
     def __init__(self, breaks: np.ndarray, ends: list[np.ndarray]) -> None:
         self.breaks, self.d = breaks, len(ends) - 1
         self.h = np.diff(breaks)
-        self._slope: np.ndarray | None = None  # the pieces' derivatives, made on first use
+        # the pieces' coefficients and their derivatives', made on first use
+        self._value: np.ndarray | None = None
+        self._slope: np.ndarray | None = None
         scale = [self.h[:, None] ** nu for nu in range(self.d + 1)]
         # (2 (d + 1), n_spans, n_columns): each derivative in the span's own variable
         self.data = np.stack(
@@ -150,20 +152,35 @@ class Pieces:
             out /= self.h[:, None]
         return out.transpose(1, 0, 2).reshape(-1, width)
 
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """The values at ``x`` (within the breaks), shape (len(x), n_columns)."""
+        return self._horner(self._coefficients(), x)
+
     def slopes(self, x: np.ndarray) -> np.ndarray:
         """The derivative at ``x`` (within the breaks), shape (len(x), n_columns)."""
         if self._slope is None:  # each span's derivative, coefficients of u^0 .. u^(2d)
+            value = self._coefficients()
+            self._slope = np.arange(1, len(value))[:, None, None] * value[1:] / self.h[:, None]
+        return self._horner(self._slope, x)
+
+    def _coefficients(self) -> np.ndarray:
+        """Each span's coefficients of u^0 .. u^(2d + 1), (2 (d + 1), n_spans, n_columns)."""
+        if self._value is None:
             m, spans, width = self.data.shape
-            coefficients = (_HERMITE_COEFFICIENTS[self.d] @ self.data.reshape(m, -1)).reshape(
+            self._value = (_HERMITE_COEFFICIENTS[self.d] @ self.data.reshape(m, -1)).reshape(
                 m, spans, width
             )
-            self._slope = np.arange(1, m)[:, None, None] * coefficients[1:] / self.h[:, None]
+        return self._value
+
+    def _horner(self, coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The polynomials of ``coefficients`` (of u^0 .. u^p, (p + 1, n_spans, n_columns))
+        at ``x``, each in its span's variable u."""
         span = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, len(self.h) - 1)
         u = ((x - self.breaks[span]) / self.h[span])[:, None]
-        slope = self._slope[:, span]  # (2d + 1, len(x), n_columns)
-        out = slope[-1]
-        for c in slope[-2::-1]:  # Horner
-            out = out * u + c
+        c = coefficients[:, span]  # (p + 1, len(x), n_columns)
+        out = c[-1]
+        for below in c[-2::-1]:
+            out = out * u + below
         return out
 
 

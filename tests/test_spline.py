@@ -151,6 +151,8 @@ def test_pieces_are_exact_for_polynomials_of_their_degree():
             np.abs(pieces.slopes(anywhere)[:, 0] - slope(anywhere)).max()
             <= 1e-11 * np.abs(slope(anywhere)).max()
         )
+        assert np.abs(pieces.values(anywhere)[:, 0] - f(anywhere)).max() <= 1e-12 * scale
+        assert np.abs(pieces.values(anywhere)[:, 1] - 2.0).max() <= 1e-14
 
 
 def test_pieces_of_a_quintic_spline_are_its_values_to_rounding():
@@ -173,3 +175,9 @@ def test_pieces_of_a_quintic_spline_are_its_values_to_rounding():
     grid = np.arange(breaks[0], breaks[-1], 0.0007)
     want = quintic(grid, 3)
     assert np.all(np.abs(motion.slopes(grid) - want).max(axis=0) <= 1e-9 * np.abs(want).max(axis=0))
+    # at another spline's Gauss nodes (a candidate's joints, fitted on their own grid)
+    other = np.sort(rng.uniform(breaks[0], breaks[-1], 500))
+    away, _ = gauss_nodes(other)
+    for got, order in ((motion.values(away), 2), (motion.slopes(away), 3)):
+        want = quintic(away, order)
+        assert np.all(np.abs(got - want).max(axis=0) <= 1e-9 * np.abs(want).max(axis=0)), order

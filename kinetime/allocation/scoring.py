@@ -115,24 +115,17 @@ class Window:
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
         if solver is None:
             spline = interpolate(t[~drop], self.values[~drop][:, self.cols], DEGREE)
-            measured = _Columns([(np.arange(len(self.cols)), spline)])
+            parts = [(np.arange(len(self.cols)), spline, None)]
+            measured = _Columns([(where, s) for where, s, _ in parts])
         else:  # every column: IK needs the joints' samples as seeds
             spline = interpolate(t[~drop], self.values[~drop], DEGREE)
             g = np.arange(t[0], t[-1], 2 * (dt_out or self.dt))  # every other output sample
             q = self.problem.solve_joints(spline(g), g, solver).values
-            measured = self._measured(spline, interpolate(g, q, DEGREE))
+            parts = self._parts(spline, interpolate(g, q, DEGREE), g)
+            measured = _Columns([(where, s) for where, s, _ in parts])
         # a candidate's figures only rank it: its acceleration and jerk come from the derivative
-        # splines (see BSpline.derivative), the verdict's are evaluated as the final run's
-        acc_spline = measured.derivative(2)
-        if solver is None:  # the acceleration is cubic between the breaks, which hold every
-            # knot: its pieces from its values and slopes there (spline.Pieces)
-            motion = Pieces(breaks, acc_spline.derivatives(breaks, (0, 1)))
-            acc, jerk, jerk_grid = motion.at_nodes(), motion.at_nodes(True), motion.slopes(grid)
-        else:  # the joints' fit has its own knots
-            jerk_spline = acc_spline.derivative(1)  # the same coefficients as derivative(3)
-            acc = acc_spline(by_span(nodes)).reshape(len(nodes), -1)
-            jerk = jerk_spline(by_span(nodes)).reshape(len(nodes), -1)
-            jerk_grid = jerk_spline(grid)
+        # splines' pieces (see BSpline.derivative), the verdict's are evaluated as the final run's
+        acc, jerk, jerk_grid = _motion(parts, breaks, nodes, grid, len(self.cols))
         at_drop = measured(t[drop])
         moves = np.zeros(len(self.cols))
         if drop.any():
@@ -146,16 +139,36 @@ class Window:
             moves,
         )
 
-    def _measured(self, spline: BSpline, joints: BSpline) -> _Columns:
-        """The measured columns: the channels' of the refit, the joints' of the joints' fit."""
+    def _parts(self, spline: BSpline, joints: BSpline, at: np.ndarray) -> list[tuple]:
+        """The measured columns as ``(where, spline, its breaks)`` parts: the channels' of the
+        refit (None: the candidate's times), the joints' of the joints' fit through ``at``."""
         n_ch = self.problem.n_channels
         is_joint = self.cols >= n_ch
-        return _Columns(
-            [
-                (np.flatnonzero(~is_joint), spline.columns(self.cols[~is_joint])),
-                (np.flatnonzero(is_joint), joints.columns(self.cols[is_joint] - n_ch)),
-            ]
-        )
+        parts = [
+            (np.flatnonzero(~is_joint), spline.columns(self.cols[~is_joint]), None),
+            (np.flatnonzero(is_joint), joints.columns(self.cols[is_joint] - n_ch), at),
+        ]
+        return [part for part in parts if len(part[0])]
+
+
+def _motion(parts, breaks: np.ndarray, nodes: np.ndarray, grid: np.ndarray, width: int):
+    """The acceleration and jerk at ``nodes`` (the Gauss nodes of ``breaks``) and the jerk on
+    ``grid``, shapes (len(nodes), width) and (len(grid), width), of the columns of the
+    ``(where, spline, its breaks)`` parts. The acceleration is cubic between a spline's knots:
+    its pieces (:class:`~kinetime.spline.Pieces`) come from its values and slopes at breaks
+    among which are all its knots, ``breaks`` (None: the refit's, whose nodes are the pieces'
+    own) or the spline's own (a joints' fit)."""
+    spans = len(breaks) - 1
+    acc, jerk, jerk_grid = (np.empty((rows, width)) for rows in (4 * spans, 4 * spans, len(grid)))
+    for where, spline, own in parts:
+        at = breaks if own is None else own
+        motion = Pieces(at, spline.derivative(2).derivatives(at, (0, 1)))
+        if own is None:
+            acc[:, where], jerk[:, where] = motion.at_nodes(), motion.at_nodes(True)
+        else:
+            acc[:, where], jerk[:, where] = motion.values(nodes), motion.slopes(nodes)
+        jerk_grid[:, where] = motion.slopes(grid)
+    return acc, jerk, jerk_grid
 
 
 class _Columns:
@@ -165,9 +178,6 @@ class _Columns:
     def __init__(self, parts: list[tuple[np.ndarray, BSpline]]) -> None:
         self.parts = [(where, s) for where, s in parts if len(where)]
         self.width = sum(len(where) for where, _ in self.parts)
-
-    def derivative(self, nu: int) -> _Columns:
-        return _Columns([(where, s.derivative(nu)) for where, s in self.parts])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self.derivatives(x, (0,))[0]
