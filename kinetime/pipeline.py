@@ -393,27 +393,31 @@ def check_clearance(
     others: tuple = (),
 ) -> CollisionCheck:
     """Standard II's sweep: the scene over one line period, the ``"auto"`` shifts and phases
-    (:mod:`~kinetime.cell.auto`), every body pair's closest approach, and the interference
+    (:mod:`~kinetime.cell.auto`), every body pair's closest approach and the interference
     diagram's data (``say`` hears of a long sweep).
 
     Args:
         others: a line's other robots, each running its own trajectory.
     """
     from .cell.auto import choose_auto
-    from .cell.collision import interference, sweep
+    from .cell.collision import sweep
     from .cell.scene import build_scene
 
     scene = build_scene(robot, joints, cell, line_period, others=others)
-    place = scene.placements(grid)
+    # the auto choices place every body first; else each of the sweep's lanes places its own
+    auto = any(nb.auto_shift for nb in cell.neighbours) or any(s.auto_phase for s in cell.stations)
+    place = scene.placements(grid) if auto else None
     clock.lap("scene")
-    cell, scene, shifts, choices = choose_auto(
-        scene, place, grid, robot, joints, cell, line_period, others, clock.lap, say
+    shifts = choices = ()
+    if auto:
+        cell, scene, shifts, choices = choose_auto(
+            scene, place, grid, robot, joints, cell, line_period, others, clock.lap, say
+        )
+    swept = sweep(
+        scene, grid, cell.safety_margin, cell.pairs, line_period, place, say, diagram=True
     )
-    swept = sweep(scene, grid, cell.safety_margin, cell.pairs, line_period, place, progress=say)
     clock.lap("collision")
-    data = interference(scene, grid, place)
-    clock.lap("interference")
-    return CollisionCheck(scene, swept, data, cell, choices, shifts)
+    return CollisionCheck(scene, swept, swept.interference, cell, choices, shifts)
 
 
 #: The FK check between output samples looks at every this many intervals.

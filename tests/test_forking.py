@@ -346,33 +346,87 @@ def test_the_figure_worker_draws_what_this_process_draws(forks, monkeypatch):
     assert len(forks_made) == 1
 
 
-def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch):
-    """Standard II of the example: the other bodies shared between two lanes, the second
-    forked; every pair's figure and the query counts are those of one process."""
+def _sweep_of_the_example():
     from kinetime.cell import read_cell
     from kinetime.pipeline import retime
     from kinetime.trajectory import read_trajectory
 
     example = ROOT / "examples" / "feeder5"
+    result = retime(
+        read_trajectory(example / "traj.csv"),
+        read_cell(example / "cell.toml"),
+        robot=ROOT / "robots" / "feeder5.urdf",
+    )
+    return result.collision.sweep
 
-    def sweep_of_the_example():
-        result = retime(
-            read_trajectory(example / "traj.csv"),
-            read_cell(example / "cell.toml"),
-            robot=ROOT / "robots" / "feeder5.urdf",
-        )
-        return result.collision.sweep
 
-    forks_made = []
-    fork = forking._fork
-    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
-    forked = sweep_of_the_example()
-    assert len(forks_made) == 2  # the search's second lane and the sweep's
-    monkeypatch.setattr(forking, "_enabled", False)
-    alone = sweep_of_the_example()
+def _same_sweeps(forked, alone) -> None:
     assert (forked.exact_queries, forked.mesh_queries) == (alone.exact_queries, alone.mesh_queries)
     assert forked.pairs == alone.pairs  # every pair: clearance, time, margin, how measured
     assert len(forked.pairs) == 126
+    assert forked.interference.keys() == alone.interference.keys()
+    for die, data in alone.interference.items():
+        for key, values in data.items():
+            assert np.array_equal(forked.interference[die][key], values, equal_nan=True)
+
+
+def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch, tmp_path):
+    """Standard II of the example: the other bodies' owners (two presses, two neighbours) and
+    the interference diagram shared between two lanes, the second forked, each placing and
+    screening what it takes; every pair's figure, the query counts and the diagram are those
+    of one process."""
+    import time
+
+    import kinetime.cell.collision as collision
+
+    forks_made, taken_there = [], tmp_path / "owners"
+    fork = forking._fork
+    parent = os.getpid()
+    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
+    ready = collision._Bodies.ready
+
+    def said_ready(self, ids):
+        owner = self.scene.tracks[ids[0]].owner if ids else "robot"
+        if os.getpid() != parent and owner != "robot":  # the forked lane's, written down
+            with taken_there.open("a") as f:
+                f.write(owner + "\n")
+        elif owner != "robot" and not self.placed - set(self.scene.robot):
+            time.sleep(0.3)  # this lane's first owner is slow: the forked lane takes others
+        return ready(self, ids)
+
+    monkeypatch.setattr(collision._Bodies, "ready", said_ready)
+    forked = _sweep_of_the_example()
+    assert len(forks_made) == 2  # the search's second lane and the sweep's
+    assert 1 <= len(taken_there.read_text().split()) <= 3
+    monkeypatch.setattr(forking, "_enabled", False)
+    alone = _sweep_of_the_example()
+    _same_sweeps(forked, alone)
+
+
+def test_a_lost_sweep_lane_s_owners_are_measured_here(forks, monkeypatch, tmp_path):
+    """The sweep's forked lane killed as it takes an owner: this process measures what it
+    took, with the same figures."""
+    import kinetime.cell.collision as collision
+
+    parent, marker = os.getpid(), tmp_path / "died"
+    ready = collision._Bodies.ready
+    here = set()
+
+    def dies_there(self, ids):  # the forked lane dies as it takes its first owner
+        owner = self.scene.tracks[ids[0]].owner if ids else "robot"
+        if owner != "robot" and os.getpid() != parent:
+            marker.write_text(owner)
+            os.kill(os.getpid(), signal.SIGKILL)
+        here.add(owner)
+        return ready(self, ids)
+
+    monkeypatch.setattr(collision._Bodies, "ready", dies_there)
+    lost = _sweep_of_the_example()
+    assert marker.read_text() in here  # the owner it took was measured here
+    assert here - {"robot"} == {"press-1", "press-2", "feeder-upstream", "feeder-downstream"}
+    monkeypatch.setattr(forking, "_enabled", False)
+    alone = _sweep_of_the_example()
+    _same_sweeps(lost, alone)
 
 
 def test_a_background_worker_gives_its_core_way(monkeypatch):

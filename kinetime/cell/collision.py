@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,6 +89,8 @@ class SweepResult:
         mesh_queries: of those, queries on non-convex meshes' exact triangles.
         geometry: body label -> what it was measured with ("box", "cylinder", "sphere",
             "convex mesh (n triangles)", "hull + mesh (n triangles)").
+        interference: the interference diagram's data when the sweep was asked for it
+            (:func:`interference`), else None.
     """
 
     pairs: list[PairResult]
@@ -99,6 +100,7 @@ class SweepResult:
     rules: tuple[PairRule, ...] = field(default=())
     mesh_queries: int = 0
     geometry: dict[str, str] = field(default_factory=dict)
+    interference: dict | None = None
 
     @property
     def checked(self) -> list[PairResult]:
@@ -324,6 +326,7 @@ def sweep(
     progress: Callable[[str], None] | None = None,
     refine: bool = True,
     motions: MotionCache | None = None,
+    diagram: bool = False,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -337,6 +340,11 @@ def sweep(
     placed once per step for all of them). Finally the worst pair, if its figure is a hull's,
     is measured again on the exact meshes.
 
+    The other bodies are taken an owner at a time (a station's dies, a neighbour's links), each
+    placed and screened by the lane that takes it: with ``refine``, two lanes share the owners
+    (the second forked where it can be, :mod:`kinetime.forking`), with the same figures
+    wherever an owner is done.
+
     Args:
         scene: the bodies and their placements.
         times: the sweep's samples [s], increasing (the output grid of one line period).
@@ -348,69 +356,63 @@ def sweep(
         refine: refine in continuous time (False: the minimum over the samples, for a sweep
             repeated many times whose figure is checked again with refinement).
         motions: the motion of tracks whose placements repeat from sweep to sweep.
+        diagram: also make the interference diagram's data (:func:`interference`), one more
+            of the lanes' tasks: the result's ``interference``.
     """
-    place = scene.placements(times) if place is None else place
     tracks = scene.tracks
     known = {} if motions is None else motions.found
-    screen = Screen(scene, place, {i: m for i, m in known.items() if i < len(tracks)})
-    runs = {i: np.concatenate([[0], np.cumsum(~st)]) for i, st in screen.still.items()}
-    exact = _Exact(place, runs)
-    context = (scene, place, exact, screen)
+    bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(tracks)})
+    bodies.ready(scene.robot)
+    screen, exact = bodies.screen, bodies.exact
+    context = (scene, bodies.place, exact, screen)
     needs = {}
     for b in scene.others:
         for a in scene.robot:
             rule = pair_rule(tracks[a].label, tracks[b].label, rules)
             needs[a, b] = rule.margin if rule is not None and rule.margin is not None else margin
-
     clock = _Progress(progress, len(scene.robot) * len(scene.others))  # every pair, both lanes
-    # the bounds are wanted exactly below margin + NEAR + slack: the slack of every pair from
-    # the screening as it is now, so a lane sees the same wherever it runs
-    slack_up = {
-        (a, b): screen.step_bound(a) + screen.step_bound(b)
-        for b in scene.others
-        for a in scene.robot
-    }
 
-    def lane(others: list[int], clock: _Progress) -> tuple[dict, int, int]:
-        """The branch and bound of every robot body against ``others``, with the exact
-        queries it made (all queries, those on meshes)."""
-        queries = (exact.count, exact.mesh_count)
-        found: dict[tuple[int, int], _Found] = {}
-        for b in others:  # one other body at a time: its box frames, then every robot body
-            below = np.array([needs[a, b] + NEAR + slack_up[a, b] for a in scene.robot])
-            bounds, floors = screen.against(b, scene.robot, below)
-            for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
-                rule = pair_rule(tracks[a].label, tracks[b].label, rules)
-                pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a, b])
-                pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-                found[a, b] = _search(pair, needs[a, b] + BAND, _excluded(rule), refine)
-                clock.tick(exact)
-        return found, exact.count - queries[0], exact.mesh_count - queries[1]
+    def lane(numbered, clock: _Progress) -> _Lane:
+        """The branch and bound of every robot body against the others of the ``(number,
+        task)`` tasks (an owner's bodies, or None: the diagram)."""
+        out, before = _Lane({}, 0, 0), (exact.count, exact.mesh_count)
+        for number, task in numbered:
+            out.done.append(number)
+            if task is None:
+                bodies.ready(scene.robot + _upper_dies(scene))
+                out.data = interference(scene, times, bodies.place)
+                continue
+            bodies.ready(task)
+            for b in task:  # one other body at a time: its box frames, then every robot body
+                # the bounds are wanted exactly below margin + NEAR + slack: the slack's
+                # bound from the bodies' screening as first made, the same in either lane
+                slack_up = {a: bodies.step_bound[a] + bodies.step_bound[b] for a in scene.robot}
+                below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
+                bounds, floors = screen.against(b, scene.robot, below)
+                for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
+                    rule = pair_rule(tracks[a].label, tracks[b].label, rules)
+                    pair = _make_pair(context, (a, b, needs[a, b]), bound, floor, slack_up[a])
+                    pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
+                    out.found[a, b] = _search(pair, needs[a, b] + BAND, _excluded(rule), refine)
+                    clock.tick(exact)
+        out.queries, out.mesh_queries = exact.count - before[0], exact.mesh_count - before[1]
+        return out
 
-    # standard II's sweep shares the other bodies out between two lanes, the second forked
-    # where it can be (kinetime.forking); a phase or shift search's many short sweeps
-    # (refine=False) run in one lane, here
-    mine, theirs = list(scene.others), []
-    if refine and len(scene.others) > 1:
-        shares = forking.balanced([1.0] * len(scene.others))
-        mine, theirs = ([scene.others[i] for i in share] for share in shares)
+    tasks = list(enumerate(_owners(scene) + ([None] if diagram else [])))
     start = (exact.count, exact.mesh_count)
-    # a forked lane says no progress of its own: its pairs are counted when it answers
-    other = forking.fork_call(lambda: lane(theirs, _Progress(None, 0))) if theirs else None
-    with other or nullcontext():
-        found, count, mesh_count = lane(mine, clock)
-        if other is not None:
-            found_other, count_other, mesh_count_other = other.result()
-            found.update(found_other)
-            count, mesh_count = count + count_other, mesh_count + mesh_count_other
-            clock.done += len(found_other)
-    exact.count, exact.mesh_count = start[0] + count, start[1] + mesh_count
+    if refine and len(tasks) > 1:
+        done = _two_lanes(lane, tasks, clock)
+    else:  # a phase or shift search's many short sweeps run in one lane, here
+        done = lane(tasks, clock)
+    found, data = done.found, done.data
+    exact.count, exact.mesh_count = start[0] + done.queries, start[1] + done.mesh_queries
     if motions is not None:
         motions.found.update({i: screen.known(i) for i in motions.ids if i < len(tracks)})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
 
     def exact_pair(i: int) -> _Pair:  # the worst pair on the exact meshes, to the same tolerance
+        bodies.ready(list(order[i]))
         pair = _make_pair(context, (*order[i], needs[order[i]]))
         pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
         return pair
@@ -419,8 +421,93 @@ def sweep(
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in tracks}
     return SweepResult(
-        results, len(times), exact.count, margin, tuple(rules), exact.mesh_count, geometry
+        results, len(times), exact.count, margin, tuple(rules), exact.mesh_count, geometry, data
     )
+
+
+@dataclass
+class _Lane:
+    """What a lane of the sweep found: every pair's search, its exact queries (all, those on
+    meshes), the diagram's data if it made it, and the numbers of the tasks it did."""
+
+    found: dict[tuple[int, int], _Found]
+    queries: int
+    mesh_queries: int
+    data: dict | None = None
+    done: list[int] = field(default_factory=list)
+
+    def merge(self, other: _Lane) -> None:
+        self.found.update(other.found)
+        self.queries += other.queries
+        self.mesh_queries += other.mesh_queries
+        self.data = self.data if self.data is not None else other.data
+        self.done += other.done
+
+
+def _two_lanes(lane, tasks: list, clock: _Progress) -> _Lane:
+    """``lane``'s work on the numbered ``tasks`` shared by two lanes, the largest first, each
+    taking the next one left when it is free; the second in a forked process where one can be
+    (a lost one's tasks are done here). Its pairs are counted by the progress when it
+    answers."""
+    tasks = sorted(tasks, key=lambda nt: -(len(nt[1]) if nt[1] is not None else 0.5))
+    with forking.Tokens(len(tasks)) as tokens:
+        mine = (tasks[i] for i in tokens.take())
+        with forking.fork_call(
+            lambda: lane((tasks[i] for i in tokens.take()), _Progress(None, 0))
+        ) as other:
+            done = lane(mine, clock)
+            theirs = other.result()
+    clock.done += len(theirs.found)
+    done.merge(theirs)
+    lost = [nt for nt in tasks if nt[0] not in done.done]
+    if lost:  # a lost forked lane's tasks, here
+        done.merge(lane(lost, clock))
+    return done
+
+
+def _owners(scene: Scene) -> list[list[int]]:
+    """The other bodies by owner (a station's dies, a neighbour's links), in the scene's
+    order."""
+    owners: dict[str, list[int]] = {}
+    for i in scene.others:
+        owners.setdefault(scene.tracks[i].owner, []).append(i)
+    return list(owners.values())
+
+
+def _upper_dies(scene: Scene) -> list[int]:
+    return [i for i, t in enumerate(scene.tracks) if t.role == "upper_die"]
+
+
+class _Bodies:
+    """The sweep's placements and screening of the bodies one lane has taken: each body placed
+    and screened when first wanted here (all of them placed already when ``place`` is given).
+
+    Args:
+        scene, times: the sweep's.
+        place: ``scene.placements(times)``, or None.
+        known: body -> (motion, still), see :class:`~.screen.Screen`.
+    """
+
+    def __init__(self, scene: Scene, times: np.ndarray, place, known: dict) -> None:
+        self.scene, self.times = scene, times
+        n = len(scene.tracks)
+        self.placed = set(range(n)) if place is not None else set()
+        self.place = np.zeros((n, len(times), 4, 4)) if place is None else place
+        self.screen = Screen(self.scene, self.place, known, bodies=())
+        self.exact = _Exact(self.place, {})
+        self.step_bound: dict[int, float] = {}  # as first screened (the pairs' slack bound)
+
+    def ready(self, ids) -> None:
+        """Place and screen the bodies ``ids`` here."""
+        missing = [i for i in ids if i not in self.placed]
+        if missing:
+            self.scene.placements(self.times, set(missing), out=self.place)
+            self.placed.update(missing)
+        new = [i for i in ids if i not in self.step_bound]
+        self.screen.add(new)
+        for i in new:
+            self.step_bound[i] = self.screen.step_bound(i)
+            self.exact.runs[i] = np.concatenate([[0], np.cumsum(~self.screen.still[i])])
 
 
 class MotionCache:

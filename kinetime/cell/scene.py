@@ -9,6 +9,7 @@ viewer both read it.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,18 +50,29 @@ class Scene:
 
     Args:
         tracks: the bodies, the retimed robot's first.
-        placements: ``placements(times) -> (n_bodies, n_times, 4, 4)``: the world placement of
-            each body's frame (its link's frame for robot bodies, the die's placement frame).
+        placements: ``placements(times, only) -> (n_bodies, n_times, 4, 4)``: the world
+            placement of each body's frame (its link's frame for robot bodies, the die's
+            placement frame), of the bodies ``only`` (None: all); it may take ``out``, the
+            array to fill (see :meth:`placements`).
     """
 
     def __init__(self, tracks: list[Track], placements: Callable[..., np.ndarray]) -> None:
         self.tracks = tracks
         self._placements = placements
+        self._fills = callable(placements) and "out" in inspect.signature(placements).parameters
 
-    def placements(self, times: np.ndarray, only: set[int] | None = None) -> np.ndarray:
+    def placements(
+        self, times: np.ndarray, only: set[int] | None = None, out: np.ndarray | None = None
+    ) -> np.ndarray:
         """World placements (n_bodies, n_times, 4, 4); with ``only``, just those bodies' are
-        filled (the others are left zero)."""
-        return self._placements(times, only)
+        filled (the others are left zero, or as they are in ``out``, filled and returned)."""
+        if out is None:
+            return self._placements(times, only)
+        if self._fills:
+            return self._placements(times, only, out)
+        rows = sorted(only) if only is not None else slice(None)
+        out[rows] = self._placements(times, only)[rows]
+        return out
 
     @property
     def robot(self) -> list[int]:
@@ -154,9 +166,9 @@ def build_scene(
             presses.append((len(tracks), st.upper_die.pose.matrix(), st.press))
             tracks.append(Track(solid_body(st.upper_die, moving=True), st.name, "upper_die"))
 
-    def placements(times: np.ndarray, only: set[int] | None = None) -> np.ndarray:
+    def placements(times: np.ndarray, only: set[int] | None = None, out=None) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))
-        out = np.zeros((len(tracks), len(times), 4, 4))
+        out = np.zeros((len(tracks), len(times), 4, 4)) if out is None else out
         for who, spline, shift, ids, links in movers:
             wanted = [k for k, i in enumerate(ids) if only is None or i in only]
             if not wanted:

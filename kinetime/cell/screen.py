@@ -145,30 +145,21 @@ class Screen:
         place: their placements, (n_bodies, n, 4, 4).
         known: body -> (motion, still) of bodies whose :meth:`moves` are already known (the
             others' are made with the centres, from the same copy of the placements).
+        bodies: the bodies screened now (default all); :meth:`add` screens others once their
+            rows of ``place`` are filled.
     """
 
-    def __init__(self, scene: Scene, place: np.ndarray, known: dict | None = None) -> None:
+    def __init__(
+        self, scene: Scene, place: np.ndarray, known: dict | None = None, bodies=None
+    ) -> None:
         self.scene, self.place = scene, place
         tracks = scene.tracks
-        self.covers = {i: cover_spheres(t.body) for i, t in enumerate(tracks)}
+        self.known_moves = known or {}
+        self.covers: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.centers = np.empty((len(tracks), 3, place.shape[1]))  # (n_bodies, 3, n)
-        known = known or {}
         self.still: dict[int, np.ndarray] = {}
         self._motion: dict[int, np.ndarray] = {}
         self._step_bound: dict[int, float] = {}
-        for i, t in enumerate(tracks):
-            comp = components(place[i], rows=4)
-            self.centers[i] = placed_from(comp, t.body.center[None, :])[0]
-            motion, still = known.get(i, (None, None))
-            self.still[i] = _still(comp) if still is None else still
-            if motion is not None:
-                self._motion[i] = motion
-            elif self.still[i].all():  # a body that never moves (a lower die)
-                self._motion[i] = np.zeros(len(self.still[i]))
-            else:
-                offsets = motion_points(t.body) - t.body.center
-                radius = float(np.sqrt((offsets**2).sum(axis=1)).max())
-                self._step_bound[i] = _step_bound(comp, self.centers[i], radius)
         self.radii = np.array([t.body.radius for t in tracks])
         self.boxed = {
             i
@@ -176,6 +167,28 @@ class Screen:
             if tracks[i].role in ("lower_die", "upper_die") or tracks[i].body.kind == "box"
         }
         self._box: tuple[int, BoxFrames] | None = None  # the last one made
+        self.add(range(len(tracks)) if bodies is None else bodies)
+
+    def add(self, bodies) -> None:
+        """Screen ``bodies`` too (their placements filled): centres, stillness, motion bounds;
+        those already screened are left as they are."""
+        for i in bodies:
+            if i in self.covers:
+                continue
+            body = self.scene.tracks[i].body
+            self.covers[i] = cover_spheres(body)
+            comp = components(self.place[i], rows=4)
+            self.centers[i] = placed_from(comp, body.center[None, :])[0]
+            motion, still = self.known_moves.get(i, (None, None))
+            self.still[i] = _still(comp) if still is None else still
+            if motion is not None:
+                self._motion[i] = motion
+            elif self.still[i].all():  # a body that never moves (a lower die)
+                self._motion[i] = np.zeros(len(self.still[i]))
+            else:
+                offsets = motion_points(body) - body.center
+                radius = float(np.sqrt((offsets**2).sum(axis=1)).max())
+                self._step_bound[i] = _step_bound(comp, self.centers[i], radius)
 
     def box(self, i: int) -> BoxFrames:
         """Body i's box over the samples (the last one made is kept: the sweep takes the other
