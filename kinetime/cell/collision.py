@@ -445,11 +445,12 @@ class _Lane:
 
 
 def _two_lanes(lane, tasks: list, clock: _Progress) -> _Lane:
-    """``lane``'s work on the numbered ``tasks`` shared by two lanes, the largest first, each
-    taking the next one left when it is free; the second in a forked process where one can be
-    (a lost one's tasks are done here). Its pairs are counted by the progress when it
-    answers."""
-    tasks = sorted(tasks, key=lambda nt: -(len(nt[1]) if nt[1] is not None else 0.5))
+    """``lane``'s work on the numbered ``tasks`` shared by two lanes, each taking the next one
+    left when it is free: the diagram first (it places the robot's hull points wherever a body
+    reaches into a die's footprint: on a mesh arm the largest task), then the owners with the
+    most bodies; the second lane in a forked process where one can be (a lost one's tasks are
+    done here). Its pairs are counted by the progress when it answers."""
+    tasks = sorted(tasks, key=lambda nt: -(len(nt[1]) if nt[1] is not None else np.inf))
     with forking.Tokens(len(tasks)) as tokens:
         mine = (tasks[i] for i in tokens.take())
         with forking.fork_call(
