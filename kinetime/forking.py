@@ -235,14 +235,19 @@ class Worker:
 
 class Forked:
     """:func:`fork_call`'s handle: :meth:`result` waits for the call's result. As a context
-    manager, leaving it without the result (an error, an interrupt) kills the child."""
+    manager, leaving it without the result (an error, an interrupt) kills the child; a child
+    that serves (``then``) is killed on leaving, its work done."""
 
-    def __init__(self, fn: Callable[[], Any], granted: bool = False) -> None:
-        self._fn = fn
+    def __init__(
+        self, fn: Callable[[], Any], granted: bool = False, then: Callable[[Any], Any] | None = None
+    ) -> None:
+        self._fn, self._then = fn, then
         self._child: tuple[int, Connection] | None = None
+        self._serving = False
+        child = (lambda c: _reply(c, fn)) if then is None else (lambda c: _reply_then(c, fn, then))
         if _can_fork() if granted else available():
             try:
-                self._child = _fork(lambda c: _reply(c, fn))
+                self._child = _fork(child)
             except OSError:  # no fork now (EAGAIN, ENOMEM): the call runs here, when waited for
                 self._child = None
 
@@ -269,11 +274,42 @@ class Forked:
         except BaseException:
             self._stop()
             raise
-        _reap(conn, pid)
-        self._child = None
+        if self._then is None:
+            _reap(conn, pid)
+            self._child = None
+        else:
+            self._serving = True
         return value
 
+    def ask(self, message: Any) -> bool:
+        """Send ``message`` to the child, which serves it after the call (``then(message)``,
+        computed there meanwhile): False when no child serves now (none was forked, its call's
+        result was not taken yet, or it was lost), and nothing was sent. :meth:`answer` takes
+        the reply; ask again only after that."""
+        if not self._serving or self._child is None:
+            return False
+        try:
+            self._child[1].send(message)
+        except OSError:
+            self._stop()
+            return False
+        return True
+
+    def answer(self) -> Any:
+        """The reply to the message sent (:meth:`ask`); re-raises its exception here.
+
+        Raises:
+            WorkerLost: the child died before it answered (it serves no more).
+        """
+        pid, conn = self._child
+        try:
+            return _received(conn, pid)
+        except WorkerLost:
+            self._stop()
+            raise
+
     def _stop(self) -> None:
+        self._serving = False
         if self._child is not None:
             pid, conn = self._child
             self._child = None
@@ -284,7 +320,9 @@ class Forked:
             _reap(conn, pid)
 
 
-def fork_call(fn: Callable[[], Any], granted: bool = False) -> Forked:
+def fork_call(
+    fn: Callable[[], Any], granted: bool = False, then: Callable[[Any], Any] | None = None
+) -> Forked:
     """Start ``fn()`` in a forked process, which sees this process's memory as it is now (so
     ``fn`` may be any closure); ``.result()`` waits for it. Without :func:`available` forks,
     ``fn()`` runs in this process when ``.result()`` is asked for. Use the handle as a context
@@ -293,8 +331,12 @@ def fork_call(fn: Callable[[], Any], granted: bool = False) -> Forked:
     ``granted``: the core is this process's already (a worker that was started for work it
     now splits in two, the main process waiting): fork wherever forking is possible, a forked
     process too, without the idle-core check.
+
+    ``then``: once its result is sent, the child goes on serving: each message this process
+    sends (:meth:`Forked.ask`, pickled) it answers with ``then(message)`` (a closure too, made
+    before the fork), in a process whose memory is warm from ``fn``, until the handle is left.
     """
-    return Forked(fn, granted)
+    return Forked(fn, granted, then)
 
 
 class WorkerLost(RuntimeError):
@@ -433,6 +475,17 @@ def _reply(conn: Connection, fn: Callable[[], Any]) -> None:
         data = pickle.dumps((False, RuntimeError(message)))
     conn.send_bytes(data)
     conn.send_bytes(pickle.dumps(text))
+
+
+def _reply_then(conn: Connection, fn: Callable[[], Any], then: Callable[[Any], Any]) -> None:
+    """A serving child (:func:`fork_call` ``then``): ``fn()``'s reply, then ``then``'s to each
+    message, until the main process goes away or stops it."""
+    _reply(conn, fn)
+    try:
+        while (message := conn.recv()) is not None:
+            _reply(conn, lambda message=message: then(message))
+    except (EOFError, OSError):  # the main process went away
+        pass
 
 
 def _received(conn: Connection, pid: int) -> Any:

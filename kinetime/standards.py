@@ -93,9 +93,19 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     The figures of a spline equal bit for bit to one of the last few are those again
     (read-only, see :mod:`~kinetime.memo`).
     """
+    return _MEASURED.get(_key(spline, dt), lambda: _measure(spline, dt))
+
+
+def remember(spline: PeriodicSpline, dt: float, figures: Metrics) -> Metrics:
+    """Keep ``figures``, :func:`measure`'s of ``spline`` made in another process (from the same
+    bits), as that measure's: returns the figures kept."""
+    frozen(*(getattr(figures, f) for f in _FIELDS))
+    return _MEASURED.get(_key(spline, dt), lambda: figures)
+
+
+def _key(spline: PeriodicSpline, dt: float) -> bytes:
     s = spline.spline
-    key = digest(s.t, s.c, s.k, spline.period, spline.drift, float(dt))
-    return _MEASURED.get(key, lambda: _measure(spline, dt))
+    return digest(s.t, s.c, s.k, spline.period, spline.drift, float(dt))
 
 
 #: The last few figures (the final run measures what the search's verdict measured).

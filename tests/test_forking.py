@@ -57,6 +57,38 @@ def test_a_forked_call_sees_this_process_memory_and_sends_its_result_back(forks)
     assert np.array_equal(part, [0.0, 500000.0, 1000000.0, 1500000.0])
 
 
+def test_a_serving_child_answers_each_message_after_its_call(forks):
+    """``then``: the child, its call's result sent, answers every message with the closure it
+    was forked with (this process's memory as it was), in order, until the handle is left."""
+    data = np.arange(10.0)
+    with forking.fork_call(lambda: os.getpid(), then=lambda k: (os.getpid(), data[k] * 2)) as f:
+        assert not f.ask(1)  # not before the call's result is taken
+        pid = f.result()
+        assert pid != os.getpid()
+        for k in (3, 7):
+            assert f.ask(k)
+            assert f.answer() == (pid, 2.0 * k)
+        assert f.ask("not an index")
+        with pytest.raises(IndexError):  # its error, raised here; it serves on
+            f.answer()
+        assert f.ask(2) and f.answer() == (pid, 4.0)
+    assert not f.ask(2)  # left: killed and reaped
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+
+
+def test_a_lost_serving_child_is_said_and_no_child_means_no_question(forks, monkeypatch):
+    with forking.fork_call(lambda: 1, then=lambda _m: os.kill(os.getpid(), signal.SIGKILL)) as f:
+        assert f.result() == 1
+        assert f.ask("die")
+        with pytest.raises(forking.WorkerLost):
+            f.answer()
+        assert not f.ask("again")  # lost: nothing is sent
+    monkeypatch.setattr(forking, "_enabled", False)
+    with forking.fork_call(lambda: 2, then=lambda m: m) as f:
+        assert f.result() == 2 and not f.ask("here")  # no child: the caller does the work
+
+
 def test_a_child_error_is_raised_here_with_its_type_message_and_traceback(forks):
     from kinetime.errors import IKError
 
@@ -270,12 +302,24 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
     forks_made = []
     fork = forking._fork
     monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
+    asked = []
+    ask = forking.Forked.ask
+    monkeypatch.setattr(forking.Forked, "ask", lambda f, m: asked.append(m) or ask(f, m))
     forked = search(prob, list(cell.districts), dt)
     assert forks_made == [1]  # the second lane ran in a forked process
+    # which then measured the verdict's whole refit, as this process would have
+    assert [params for params, _ in asked] == [forked.params]
+    from kinetime import standards
+
+    chosen = prob.refit(prob.timing(forked.params)).spline  # kept as measure's: finish reuses it
+    assert standards._key(chosen, dt) in standards._MEASURED.kept
     monkeypatch.setattr(forking, "_enabled", False)
     alone = search(prob, list(cell.districts), dt)
     assert forked.params == alone.params
     a, b = forked.report, alone.report
+    assert a.verdict.f2_score == b.verdict.f2_score
+    for name in ("I", "III"):
+        assert a.verdict.standards[name].as_dict() == b.verdict.standards[name].as_dict()
     assert (
         (a.candidates, a.candidates_with_ik, a.candidates_judged)
         == (

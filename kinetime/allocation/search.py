@@ -41,7 +41,7 @@ from .scoring import (
     totals,
     whole_score,
 )
-from .verdict import Verdict, judge
+from .verdict import Verdict, judge, measured_refit
 from .warp import WarpShape, warped
 
 #: Starting shapes of the coordinate search: sigma (t_i = t_j = 8) and ignored samples.
@@ -111,6 +111,7 @@ class _Scorer:
         self.units = [problem.units.get(n, "") for n in problem.names]
         self.solver = problem.ik_solver() if problem.robot is not None else None
         self.counts = {"refit": 0, "ik": 0, "judged": 0}
+        self.helper: forking.Forked | None = None  # a process that measures the verdicts' refits
 
     def score(self, win: Window, p: DistrictParams, dt_out: float | None = None) -> _Scored:
         """The candidate's figures; with ``dt_out``, the joints from IK on that grid."""
@@ -144,7 +145,7 @@ class _Scorer:
         """The final run's verdict of whole parameters, None when they make no retime."""
         self.counts["judged"] += 1
         try:
-            return judge(self.problem, params, self.dt_out, self.solver)
+            return judge(self.problem, params, self.dt_out, self.solver, self.helper)
         except (IKError, TimingError, ValueError):
             return None
 
@@ -190,27 +191,34 @@ def search(
     # whichever lane does which
     counted = dict(scorer.counts)
     tasks = _in_order(_tasks(windows, warp, problem.trajectory.n_samples))
-    with forking.Tokens(len(tasks)) as tokens:
-        mine = (tasks[i] for i in tokens.take())
-        with forking.fork_call(lambda: lane(tasks[i] for i in tokens.take())) as other:
-            done, mine_counted = lane(mine)
-            done_other, theirs_counted = other.result()
-    done.update(done_other)
-    # a lost forked lane's tasks, here
-    rest, rest_counted = lane([task for task in tasks if task not in done])
-    done.update(rest)
-    scorer.counts = {
-        c: counted[c] + mine_counted[c] + theirs_counted[c] + rest_counted[c] for c in counted
-    }
-    per_district = []
-    for k, p in enumerate(given_params):
-        found = done["normal", k]
-        if warp:
-            warped_p, warped_score = done["warp", k]
-            found[warped_p] = warped_score
-        per_district.append((p, found))
-    given_f2 = done["given", 0]
-    choice = _choose(per_district, windows, scorer, given_f2, start)
+    # the forked lane, its tasks done, measures the verdicts' whole refits (see judge)
+    with (
+        forking.Tokens(len(tasks)) as tokens,
+        forking.fork_call(
+            lambda: lane(tasks[i] for i in tokens.take()),
+            then=lambda message: measured_refit(problem, message),
+        ) as helper,
+    ):
+        done, mine_counted = lane(tasks[i] for i in tokens.take())
+        done_other, theirs_counted = helper.result()
+        done.update(done_other)
+        # a lost forked lane's tasks, here
+        rest, rest_counted = lane([task for task in tasks if task not in done])
+        done.update(rest)
+        scorer.counts = {
+            c: counted[c] + mine_counted[c] + theirs_counted[c] + rest_counted[c] for c in counted
+        }
+        per_district = []
+        for k, p in enumerate(given_params):
+            found = done["normal", k]
+            if warp:
+                warped_p, warped_score = done["warp", k]
+                found[warped_p] = warped_score
+            per_district.append((p, found))
+        given_f2 = done["given", 0]
+        scorer.helper = helper
+        choice = _choose(per_district, windows, scorer, given_f2, start)
+        scorer.helper = None
     if not warp:
         return choice
     normal = [

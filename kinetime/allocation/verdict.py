@@ -12,10 +12,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from ..forking import Forked
 from ..problem import Problem
 from ..robot.ik import IKSolver
 from ..spline import fit_periodic, uniform_grid
-from ..standards import Metrics, StandardResult, measure, standard_one, standard_three
+from ..standards import Metrics, StandardResult, measure, remember, standard_one, standard_three
 from ..timing import DistrictParams
 from .die_move import DieAreaMove, die_area_moves
 from .scoring import f2_score
@@ -57,6 +58,7 @@ def judge(
     params: list[DistrictParams] | tuple[DistrictParams, ...],
     dt_out: float,
     solver: IKSolver | None = None,
+    helper: Forked | None = None,
 ) -> Verdict:
     """Standards I and III and the die-area moves of a whole retime with these parameters.
 
@@ -65,28 +67,60 @@ def judge(
         params: per district, in cycle order.
         dt_out: the output grid step [s].
         solver: an IK solver to reuse (robot runs).
+        helper: a forked process serving :func:`measured_refit` of this problem (the
+            search's second lane): it measures the whole refit while this one solves and
+            measures the joints.
 
     Raises:
         TimingError: the parameters make no timing. IKError: IK fails on the output grid.
     """
-    timing, fitted, quick = problem.evaluate(params, dt_out)
-    n_ch = problem.n_channels
-    channels = fitted.spline.columns(0, n_ch)
-    after = measure(fitted.spline, dt_out).take(slice(0, n_ch))  # evaluate's, measured once
-    joint_spline = None
-    if problem.robot is not None:
-        grid = uniform_grid(timing.line_period, dt_out)
-        q = problem.solve_joints(fitted.spline(grid), grid, solver).values
-        joint_spline = fit_periodic(grid, q, timing.line_period, problem.drift[n_ch:])
-        keep = [i for i, n in enumerate(problem.joint_names) if n not in problem.roles.redundant]
-        after = Metrics.concatenate([after, measure(joint_spline, dt_out).take(keep)])
+    timing = problem.timing(params)
+    asked = helper is not None and helper.ask((tuple(params), dt_out))
+    try:
+        fitted = problem.refit(timing)
+        n_ch = problem.n_channels
+        channels = fitted.spline.columns(0, n_ch)
+        joints, joint_spline = None, None
+        if problem.robot is not None:
+            grid = uniform_grid(timing.line_period, dt_out)
+            q = problem.solve_joints(fitted.spline(grid), grid, solver).values
+            joint_spline = fit_periodic(grid, q, timing.line_period, problem.drift[n_ch:])
+            redundant = problem.roles.redundant
+            keep = [i for i, n in enumerate(problem.joint_names) if n not in redundant]
+            joints = measure(joint_spline, dt_out).take(keep)
+        moves = die_area_moves(problem, timing, channels, joint_spline)
+    except Exception:
+        if asked:  # its answer is not wanted: the next question must not read it
+            _answered(helper, fitted=None, dt_out=dt_out)
+        raise
+    whole = _answered(helper, fitted.spline, dt_out) if asked else None
+    whole = measure(fitted.spline, dt_out) if whole is None else whole  # measured once
+    after = whole.take(slice(0, n_ch))
+    if joints is not None:
+        after = Metrics.concatenate([after, joints])
     before = problem.metrics.take(problem.measured)
     standards = {
         "I": standard_one(problem.names, before, after, problem.limits),
         "III": standard_three(problem.names, before, after, problem.limits),
     }
-    moves = die_area_moves(problem, timing, channels, joint_spline)
-    return Verdict(standards, moves, f2_score(problem, quick))
+    return Verdict(standards, moves, f2_score(problem, whole.take(problem.measured)))
+
+
+def measured_refit(problem: Problem, message: tuple) -> Metrics:
+    """In a helper process: the metrics of every column of the refit for ``(params,
+    dt_out)`` (:func:`judge`'s ``helper``)."""
+    params, dt_out = message
+    return measure(problem.refit(problem.timing(params)).spline, dt_out)
+
+
+def _answered(helper: Forked, fitted, dt_out: float) -> Metrics | None:
+    """The helper's figures of the refit ``fitted`` (kept as :func:`measure`'s), or None when
+    it is lost or failed (measured here then); with ``fitted`` None, its answer discarded."""
+    try:
+        figures = helper.answer()
+    except Exception:  # noqa: BLE001 - lost, or its error: the same work is done here
+        return None
+    return None if fitted is None else remember(fitted, dt_out, figures)
 
 
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:
