@@ -289,7 +289,11 @@ class Forked:
         if not self._serving or self._child is None:
             return False
         try:
-            self._child[1].send(message)
+            data = pickle.dumps(message)
+        except Exception:  # noqa: BLE001 - it cannot be sent: the work is done here, as unforked
+            return False
+        try:
+            self._child[1].send_bytes(data)
         except OSError:
             self._stop()
             return False

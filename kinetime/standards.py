@@ -93,17 +93,18 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     The figures of a spline equal bit for bit to one of the last few are those again
     (read-only, see :mod:`~kinetime.memo`).
     """
-    return _MEASURED.get(_key(spline, dt), lambda: _measure(spline, dt))
+    return _MEASURED.get(measure_key(spline, dt), lambda: _measure(spline, dt))
 
 
 def remember(spline: PeriodicSpline, dt: float, figures: Metrics) -> Metrics:
     """Keep ``figures``, :func:`measure`'s of ``spline`` made in another process (from the same
     bits), as that measure's: returns the figures kept."""
     frozen(*(getattr(figures, f) for f in _FIELDS))
-    return _MEASURED.get(_key(spline, dt), lambda: figures)
+    return _MEASURED.get(measure_key(spline, dt), lambda: figures)
 
 
-def _key(spline: PeriodicSpline, dt: float) -> bytes:
+def measure_key(spline: PeriodicSpline, dt: float) -> bytes:
+    """What :func:`measure` keeps its figures by: a digest of the spline's bits and ``dt``."""
     s = spline.spline
     return digest(s.t, s.c, s.k, spline.period, spline.drift, float(dt))
 

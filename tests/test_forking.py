@@ -72,6 +72,8 @@ def test_a_serving_child_answers_each_message_after_its_call(forks):
         with pytest.raises(IndexError):  # its error, raised here; it serves on
             f.answer()
         assert f.ask(2) and f.answer() == (pid, 4.0)
+        assert not f.ask(lambda: 0)  # it cannot be pickled: nothing sent, the work done here
+        assert f.ask(5) and f.answer() == (pid, 10.0)
     assert not f.ask(2)  # left: killed and reaped
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
@@ -312,7 +314,7 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
     from kinetime import standards
 
     chosen = prob.refit(prob.timing(forked.params)).spline  # kept as measure's: finish reuses it
-    assert standards._key(chosen, dt) in standards._MEASURED.kept
+    assert standards.measure_key(chosen, dt) in standards._MEASURED.kept
     monkeypatch.setattr(forking, "_enabled", False)
     alone = search(prob, list(cell.districts), dt)
     assert forked.params == alone.params
@@ -342,6 +344,29 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
         ("warp", 0),
     ]
     assert _in_order([("a", 2), ("b", 4), ("c", 4), ("d", 3)]) == ["b", "c", "d", "a"]
+
+
+def test_a_helper_s_figures_of_another_refit_are_not_taken(problem, forks):
+    """The verdict's helper answers with another spline's key, or with no figures: the whole
+    refit is measured here, and the verdict is the one made without a helper."""
+    from kinetime.allocation.verdict import judge, measured_refit
+
+    prob, cell = problem
+    dt = prob.trajectory.dt
+    params = list(cell.districts)
+    alone = judge(prob, params, dt)
+
+    def elsewhere(message):
+        key, figures = measured_refit(prob, message)
+        return b"another spline", figures
+
+    for then in (elsewhere, lambda message: (b"", None)):
+        with forking.fork_call(lambda: None, then=then) as helper:
+            helper.result()
+            verdict = judge(prob, params, dt, helper=helper)
+        assert verdict.f2_score == alone.f2_score
+        for name in ("I", "III"):
+            assert verdict.standards[name].as_dict() == alone.standards[name].as_dict()
 
 
 def _fails_to_draw(specs):
@@ -445,6 +470,51 @@ def test_the_sweep_measures_the_same_forked_or_not(forks, monkeypatch, tmp_path)
     monkeypatch.setattr(forking, "_enabled", False)
     alone = _sweep_of_the_example()
     _same_sweeps(forked, alone)
+
+
+def test_a_forked_sweep_keeps_the_motions_and_takes_any_placements(forks, monkeypatch):
+    """A sweep of two lanes with a motion cache of every body, and with a scene whose
+    placements take ``out`` by keyword only or not at all: the figures of one process."""
+    from kinetime.cell.collision import MotionCache, sweep
+    from kinetime.cell.scene import Scene, build_scene
+    from kinetime.spline import fit_periodic
+
+    prob, cell = feeder5_problem()
+    q = prob.samples[:, prob.n_channels :]
+    period = prob.trajectory.dt * len(q)
+    times = np.arange(len(q)) * prob.trajectory.dt
+    joints = fit_periodic(times, q, period, prob.drift[prob.n_channels :])
+    scene = build_scene(prob.robot, joints, cell, period)
+    grid = np.arange(0, period, 4 * prob.trajectory.dt)
+    place = scene._placements
+
+    def keyword_only(times, only=None, *, out=None):
+        return place(times, only, out)
+
+    def without_out(times, only=None):
+        return place(times, only)
+
+    def swept(placements, motions=None):
+        return sweep(
+            Scene(scene.tracks, placements),
+            grid,
+            cell.safety_margin,
+            cell.pairs,
+            period,
+            motions=motions,
+        )
+
+    forks_made = []
+    fork = forking._fork
+    monkeypatch.setattr(forking, "_fork", lambda child: forks_made.append(1) or fork(child))
+    every = MotionCache(range(len(scene.tracks)))
+    forked = [swept(place, every), swept(keyword_only), swept(without_out)]
+    assert len(forks_made) == 3
+    assert set(every.found) >= set(scene.robot)  # the bodies screened here are kept
+    monkeypatch.setattr(forking, "_enabled", False)
+    alone = swept(place, MotionCache(range(len(scene.tracks))))
+    for one in forked:
+        assert one.pairs == alone.pairs and one.exact_queries == alone.exact_queries
 
 
 def test_a_lost_sweep_lane_s_owners_are_measured_here(forks, monkeypatch, tmp_path):

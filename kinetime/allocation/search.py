@@ -217,8 +217,10 @@ def search(
             per_district.append((p, found))
         given_f2 = done["given", 0]
         scorer.helper = helper
-        choice = _choose(per_district, windows, scorer, given_f2, start)
-        scorer.helper = None
+        try:
+            choice = _choose(per_district, windows, scorer, given_f2, start)
+        finally:
+            scorer.helper = None
     if not warp:
         return choice
     normal = [

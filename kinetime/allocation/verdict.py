@@ -16,7 +16,15 @@ from ..forking import Forked
 from ..problem import Problem
 from ..robot.ik import IKSolver
 from ..spline import fit_periodic, uniform_grid
-from ..standards import Metrics, StandardResult, measure, remember, standard_one, standard_three
+from ..standards import (
+    Metrics,
+    StandardResult,
+    measure,
+    measure_key,
+    remember,
+    standard_one,
+    standard_three,
+)
 from ..timing import DistrictParams
 from .die_move import DieAreaMove, die_area_moves
 from .scoring import f2_score
@@ -106,21 +114,25 @@ def judge(
     return Verdict(standards, moves, f2_score(problem, whole.take(problem.measured)))
 
 
-def measured_refit(problem: Problem, message: tuple) -> Metrics:
+def measured_refit(problem: Problem, message: tuple) -> tuple[bytes, Metrics]:
     """In a helper process: the metrics of every column of the refit for ``(params,
-    dt_out)`` (:func:`judge`'s ``helper``)."""
+    dt_out)`` (:func:`judge`'s ``helper``), with the key of the spline measured."""
     params, dt_out = message
-    return measure(problem.refit(problem.timing(params)).spline, dt_out)
+    spline = problem.refit(problem.timing(params)).spline
+    return measure_key(spline, dt_out), measure(spline, dt_out)
 
 
 def _answered(helper: Forked, fitted, dt_out: float) -> Metrics | None:
     """The helper's figures of the refit ``fitted`` (kept as :func:`measure`'s), or None when
-    it is lost or failed (measured here then); with ``fitted`` None, its answer discarded."""
+    it is lost or failed, or measured another spline (measured here then); with ``fitted``
+    None, its answer discarded."""
     try:
-        figures = helper.answer()
+        key, figures = helper.answer()
     except Exception:  # noqa: BLE001 - lost, or its error: the same work is done here
         return None
-    return None if fitted is None else remember(fitted, dt_out, figures)
+    if fitted is None or not isinstance(figures, Metrics) or key != measure_key(fitted, dt_out):
+        return None
+    return remember(fitted, dt_out, figures)
 
 
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:

@@ -406,8 +406,8 @@ def sweep(
         done = lane(tasks, clock)
     found, data = done.found, done.data
     exact.count, exact.mesh_count = start[0] + done.queries, start[1] + done.mesh_queries
-    if motions is not None:
-        motions.found.update({i: screen.known(i) for i in motions.ids if i < len(tracks)})
+    if motions is not None:  # the bodies screened here (a forked lane's are made again)
+        motions.found.update({i: screen.known(i) for i in motions.ids if i in screen.still})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
 

@@ -69,7 +69,7 @@ class Scene:
         if out is None:
             return self._placements(times, only)
         if self._fills:
-            return self._placements(times, only, out)
+            return self._placements(times, only, out=out)
         rows = sorted(only) if only is not None else slice(None)
         out[rows] = self._placements(times, only)[rows]
         return out
