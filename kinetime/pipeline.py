@@ -399,13 +399,13 @@ def check_clearance(
     Args:
         others: a line's other robots, each running its own trajectory.
     """
-    from .cell.auto import choose_auto
+    from .cell.auto import choose_auto, wants_auto
     from .cell.collision import sweep
     from .cell.scene import build_scene
 
     scene = build_scene(robot, joints, cell, line_period, others=others)
     # the auto choices place every body first; else each of the sweep's lanes places its own
-    auto = any(nb.auto_shift for nb in cell.neighbours) or any(s.auto_phase for s in cell.stations)
+    auto = wants_auto(cell)
     place = scene.placements(grid) if auto else None
     clock.lap("scene")
     shifts = choices = ()

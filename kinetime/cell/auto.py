@@ -12,6 +12,13 @@ import numpy as np
 from .scene import Scene, build_scene
 
 
+def wants_auto(cell) -> bool:
+    """Whether the cell leaves a neighbour's time shift or a press's phase to the run."""
+    return any(nb.auto_shift for nb in cell.neighbours) or any(
+        st.auto_phase for st in cell.stations
+    )
+
+
 def choose_auto(
     scene: Scene,
     place: np.ndarray,
