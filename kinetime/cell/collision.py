@@ -379,7 +379,7 @@ def sweep(
         for number, task in numbered:
             out.done.append(number)
             if task is None:
-                bodies.ready(scene.robot + _upper_dies(scene))
+                bodies.ready(scene.robot + scene.upper_dies)
                 out.data = interference(scene, times, bodies.place)
                 continue
             bodies.ready(task)
@@ -473,10 +473,6 @@ def _owners(scene: Scene) -> list[list[int]]:
     for i in scene.others:
         owners.setdefault(scene.tracks[i].owner, []).append(i)
     return list(owners.values())
-
-
-def _upper_dies(scene: Scene) -> list[int]:
-    return [i for i, t in enumerate(scene.tracks) if t.role == "upper_die"]
 
 
 class _Bodies:

@@ -20,7 +20,7 @@ def interference(scene: Scene, times: np.ndarray, place: np.ndarray) -> dict[str
     Returns:
         die name -> {"time": [s], "underside": [m], "robot_top": [m]}.
     """
-    dies = [i for i, t in enumerate(scene.tracks) if t.role == "upper_die"]
+    dies = scene.upper_dies
     tops = np.full((len(dies), len(times)), -np.inf)
     for s in range(0, len(times), CHUNK):
         chunk = slice(s, s + CHUNK)

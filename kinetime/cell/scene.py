@@ -82,6 +82,10 @@ class Scene:
     def others(self) -> list[int]:
         return [i for i, t in enumerate(self.tracks) if t.owner != "robot"]
 
+    @property
+    def upper_dies(self) -> list[int]:
+        return [i for i, t in enumerate(self.tracks) if t.role == "upper_die"]
+
 
 @dataclass(frozen=True)
 class RunningRobot:
