@@ -96,11 +96,11 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     return _MEASURED.get(measure_key(spline, dt), lambda: _measure(spline, dt))
 
 
-def remember(spline: PeriodicSpline, dt: float, figures: Metrics) -> Metrics:
-    """Keep ``figures``, :func:`measure`'s of ``spline`` made in another process (from the same
-    bits), as that measure's: returns the figures kept."""
+def remember(key: bytes, figures: Metrics) -> Metrics:
+    """Keep ``figures``, made in another process, as :func:`measure`'s of the spline whose
+    :func:`measure_key` is ``key``: returns the figures kept."""
     frozen(*(getattr(figures, f) for f in _FIELDS))
-    return _MEASURED.get(measure_key(spline, dt), lambda: figures)
+    return _MEASURED.get(key, lambda: figures)
 
 
 def measure_key(spline: PeriodicSpline, dt: float) -> bytes:

@@ -132,7 +132,7 @@ def _answered(helper: Forked, fitted, dt_out: float) -> Metrics | None:
         return None
     if fitted is None or not isinstance(figures, Metrics) or key != measure_key(fitted, dt_out):
         return None
-    return remember(fitted, dt_out, figures)
+    return remember(key, figures)
 
 
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:
