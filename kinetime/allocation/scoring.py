@@ -160,7 +160,8 @@ def _motion(parts, breaks: np.ndarray, nodes: np.ndarray, grid: np.ndarray, widt
     own) or the spline's own (a joints' fit)."""
     spans = len(breaks) - 1
     acc, jerk, jerk_grid = (np.empty((rows, width)) for rows in (4 * spans, 4 * spans, len(grid)))
-    for where, spline, own in parts:
+    for columns, spline, own in parts:
+        where = _span(columns)
         at = breaks if own is None else own
         motion = Pieces(at, spline.derivative(2).derivatives(at, (0, 1)))
         if own is None:
@@ -171,13 +172,21 @@ def _motion(parts, breaks: np.ndarray, nodes: np.ndarray, grid: np.ndarray, widt
     return acc, jerk, jerk_grid
 
 
+def _span(columns: np.ndarray) -> slice | np.ndarray:
+    """Column indices as a slice where they run on one by one (a copy into a slice of columns
+    is several times faster than into listed ones), else as they are."""
+    if len(columns) and np.array_equal(columns, np.arange(columns[0], columns[0] + len(columns))):
+        return slice(int(columns[0]), int(columns[0]) + len(columns))
+    return columns
+
+
 class _Columns:
     """Columns of a motion from several splines: ``(where, spline)`` pairs, each spline's
     values in columns ``where`` of the whole."""
 
     def __init__(self, parts: list[tuple[np.ndarray, BSpline]]) -> None:
-        self.parts = [(where, s) for where, s in parts if len(where)]
-        self.width = sum(len(where) for where, _ in self.parts)
+        self.parts = [(_span(where), s) for where, s in parts if len(where)]
+        self.width = sum(len(where) for where, _ in parts)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self.derivatives(x, (0,))[0]
