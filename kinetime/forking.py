@@ -180,7 +180,11 @@ class Worker:
             on; None for nothing.
         background: the worker's work can wait (the figures, needed last): it runs at a lower
             priority (nice 10) and gives way to this process and its other forks, which do
-            not count it as holding a core.
+            not count it as holding a core. Until its first call it runs only on idle cores
+            (Linux's ``SCHED_IDLE``: a preload overlapping this process's work takes none of
+            its time) where it may then leave that class (as root, or with ``RLIMIT_NICE``
+            allowing nice 10): a process that cannot leave it could wait for idle cores
+            while this one waits for it.
 
     Calls are pickled by reference (module-level functions) with their arguments; results come
     back in the order sent. Use as a context manager (or :meth:`close`).
@@ -204,7 +208,10 @@ class Worker:
     def submit(self, fn: Callable, *args) -> None:
         """Send a call; :meth:`receive` returns its result, in turn. The send waits while the
         worker is busy (a large message fills the pipe); the worker's answer waits in the pipe
-        until received, so send no second call before receiving a large answer."""
+        until received, so send no second call before receiving a large answer. A background
+        worker leaves the idle class first (this process waits for it from now on)."""
+        if self.background:
+            _leave_idle_class(self.pid)
         self._conn.send((fn, args))
 
     def receive(self) -> Any:
@@ -224,6 +231,8 @@ class Worker:
             return
         try:
             if kill:
+                if self.background:  # its unwinding is waited for: not on idle cores only
+                    _leave_idle_class(self.pid)
                 os.kill(self.pid, signal.SIGTERM if self.background else signal.SIGKILL)
             else:
                 self._conn.send(None)
@@ -449,7 +458,8 @@ def _serve(conn: Connection, preload: Callable[[], Any] | None, background: bool
     """A :class:`Worker`'s loop: calls until told to stop or the main process goes away."""
     _background.clear()  # the main process's, not this one's
     if background:
-        os.nice(10)
+        os.nice(BACKGROUND_NICE)
+        _enter_idle_class()
         signal.signal(signal.SIGTERM, _unwind)  # stopped or orphaned: unwind, then exit
         _die_with(os.getppid(), signal.SIGTERM)
     try:
@@ -459,6 +469,40 @@ def _serve(conn: Connection, preload: Callable[[], Any] | None, background: bool
             fn, args = message
             _reply(conn, lambda fn=fn, args=args: fn(*args))
     except (EOFError, OSError):  # the main process went away
+        pass
+
+
+#: The nice value a background worker runs at.
+BACKGROUND_NICE = 10
+
+
+def _enter_idle_class() -> bool:
+    """Put this thread in Linux's ``SCHED_IDLE`` class (it runs where no other task wants the
+    core) if the main process may return it to the normal class at :data:`BACKGROUND_NICE`
+    (:func:`_leave_idle_class`; an unprivileged process may leave it only within its
+    ``RLIMIT_NICE``); whether it did."""
+    import resource
+
+    if not hasattr(os, "SCHED_IDLE"):
+        return False
+    soft, _ = resource.getrlimit(resource.RLIMIT_NICE)
+    may_leave = os.geteuid() == 0 or soft == resource.RLIM_INFINITY or soft >= 20 - BACKGROUND_NICE
+    if not may_leave:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    except OSError:
+        return False
+    return True
+
+
+def _leave_idle_class(pid: int) -> None:
+    """Process ``pid`` (its main thread) back to the normal class, at the nice value it kept,
+    if it is in the idle class (:func:`_enter_idle_class`: it may leave it)."""
+    try:
+        if os.sched_getscheduler(pid) == os.SCHED_IDLE:
+            os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))
+    except (OSError, AttributeError):  # gone, or no such class here
         pass
 
 

@@ -6,6 +6,7 @@ import os
 import signal
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -562,8 +563,48 @@ def test_the_figure_worker_runs_at_a_lower_priority(forks):
         worker = figures.worker
         assert worker.pid in forking._background
         worker.submit(os.nice, 0)
-        assert worker.receive() == os.nice(0) + 10
+        assert worker.receive() == os.nice(0) + forking.BACKGROUND_NICE
     assert not forking._background
+
+
+def _may_leave_the_idle_class() -> bool:
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_NICE)
+    return os.geteuid() == 0 or soft == resource.RLIM_INFINITY or soft >= 10
+
+
+@pytest.mark.skipif(not hasattr(os, "SCHED_IDLE"), reason="no SCHED_IDLE here")
+def test_a_background_worker_preloads_on_idle_cores_and_works_in_the_normal_class(forks):
+    """Its preload takes only idle cores (it overlaps this process's work); the calls this
+    process then waits for run in the normal class, at nice 10."""
+    if not _may_leave_the_idle_class():
+        pytest.skip("this process may not return a worker from the idle class")
+    started = time.perf_counter()
+    with forking.Worker(lambda: time.sleep(0.3), background=True) as worker:
+        while os.sched_getscheduler(worker.pid) != os.SCHED_IDLE:  # set as it starts
+            assert time.perf_counter() - started < 5
+            time.sleep(0.005)
+        worker.submit(os.sched_getscheduler, 0)
+        assert worker.receive() == os.SCHED_OTHER
+        assert os.sched_getscheduler(worker.pid) == os.SCHED_OTHER
+        worker.submit(os.nice, 0)
+        assert worker.receive() == os.nice(0) + forking.BACKGROUND_NICE
+
+
+@pytest.mark.skipif(not hasattr(os, "SCHED_IDLE"), reason="no SCHED_IDLE here")
+def test_a_worker_that_could_not_leave_the_idle_class_never_enters_it(forks, monkeypatch):
+    """An unprivileged process within RLIMIT_NICE 0 (a desktop's default) cannot take a
+    process out of SCHED_IDLE: its worker stays in the normal class, at nice 10."""
+    import resource
+
+    monkeypatch.setattr(os, "geteuid", lambda: 1000)
+    monkeypatch.setattr(resource, "getrlimit", lambda _which: (0, 0))
+    with forking.Worker(lambda: time.sleep(0.1), background=True) as worker:
+        time.sleep(0.05)  # in the preload
+        assert os.sched_getscheduler(worker.pid) == os.SCHED_OTHER
+        worker.submit(os.sched_getscheduler, 0)
+        assert worker.receive() == os.SCHED_OTHER
 
 
 def test_auto_press_phases_are_chosen_the_same_forked_or_not(forks, monkeypatch):
