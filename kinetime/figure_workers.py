@@ -3,10 +3,11 @@
 matplotlib's import and the drawing are a large part of a whole ``kinetime retime`` (see
 benchmarks/README.md), and the retime leaves a second core free. A worker forked before the
 retime's own imports (:class:`~kinetime.forking.Worker`, in the background: it gives way to the
-retime and its second lanes) imports matplotlib meanwhile, then draws
-the figures from their specs (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled), half
-of them in a process it forks then (so matplotlib is imported once, its pages shared); the
-main process writes the PNG files (atomically, into its output stage). The specs are sent when
+retime and its second lanes, on idle cores only until the figures are asked for where it can be
+given its share back) imports matplotlib meanwhile, then draws the figures from their specs
+(:func:`~kinetime.plots.figure_specs`: plain arrays, pickled), half of them in a process it
+forks then (so matplotlib is imported once, its pages shared); the main process writes the PNG
+files (atomically, into its output stage). The specs are sent when
 the retime is done (the send waits for a worker still importing), then the main process writes
 the text files while the figures are drawn. If the worker is lost the figures are drawn in the
 main process, as they are wherever no worker can be forked (:func:`~kinetime.forking.available`).
