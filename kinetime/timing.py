@@ -21,6 +21,7 @@ import numpy as np
 from .arrays import distinct
 from .die_area import DieArea, check_die_areas, die_areas_from_x
 from .errors import TimingError
+from .memo import Recent, frozen
 
 __all__ = [
     "DieArea",
@@ -231,6 +232,12 @@ class Timing:
         return float(self.times[sample] + turns * self.line_period)
 
 
+#: The last normal curves' weights: the search scores a shape again with other ignored samples
+#: and with IK, the verdict and the final run once more (:func:`ndtr` calls the C library's erf
+#: a point at a time).
+_WEIGHTS = Recent(64)
+
+
 def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
     """Eq. (5), (7): the share of the normal curve's area on each of ``n_intervals`` slices.
 
@@ -239,8 +246,12 @@ def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
         params: mu, sigma, t_i, t_j of the curve.
 
     Returns:
-        w, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``.
+        w, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``; read-only (a repeat's is kept).
     """
+    return _WEIGHTS.get((int(n_intervals), params), lambda: _normal_weights(n_intervals, params))
+
+
+def _normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
     x = np.linspace(-params.t_i, params.t_j, n_intervals + 1)
     cdf = ndtr((x - params.mu) / params.sigma)
     mass = cdf[-1] - cdf[0]
@@ -249,7 +260,9 @@ def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
             f"the normal curve mu = {params.mu}, sigma = {params.sigma} has no area on "
             f"[-{params.t_i}, {params.t_j}]; move mu inside the span or widen sigma"
         )
-    return np.diff(cdf) / mass
+    w = np.diff(cdf) / mass
+    frozen(w)
+    return w
 
 
 _ERF, _ERFC = np.frompyfunc(math.erf, 1, 1), np.frompyfunc(math.erfc, 1, 1)

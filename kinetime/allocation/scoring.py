@@ -72,6 +72,7 @@ class Window:
         turns = np.floor_divide(self.idx, n)
         self.values = problem.samples[self.idx % n] + turns[:, None] * problem.drift[None, :]
         self.cols = problem.measured
+        self.measured_values = self.values[:, self.cols]  # a refit-only score's samples
         inner = MARGIN // 2
         self.inner = (lo + inner, hi - inner)  # sample indices bounding the scored region
         # the original's integrals over the same stretch of motion
@@ -109,16 +110,17 @@ class Window:
         """
         t, drop = self.times(params), self.dropped(params)
         t0, t1 = t[self.inner[0] - self.idx[0]], t[self.inner[1] - self.idx[0]]
-        knots = t[~drop]
+        kept = ~drop
+        knots = t[kept]
         breaks = knots[(knots >= t0) & (knots <= t1)]
         nodes, weights = gauss_nodes(breaks)
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
         if solver is None:
-            spline = interpolate(t[~drop], self.values[~drop][:, self.cols], DEGREE)
+            spline = interpolate(knots, self.measured_values[kept], DEGREE)
             parts = [(np.arange(len(self.cols)), spline, None)]
             measured = _Columns([(where, s) for where, s, _ in parts])
         else:  # every column: IK needs the joints' samples as seeds
-            spline = interpolate(t[~drop], self.values[~drop], DEGREE)
+            spline = interpolate(knots, self.values[kept], DEGREE)
             g = np.arange(t[0], t[-1], 2 * (dt_out or self.dt))  # every other output sample
             q = self.problem.solve_joints(spline(g), g, solver).values
             parts = self._parts(spline, interpolate(g, q, DEGREE), g)
@@ -129,7 +131,7 @@ class Window:
         at_drop = measured(t[drop])
         moves = np.zeros(len(self.cols))
         if drop.any():
-            moves = peak(at_drop - self.values[drop][:, self.cols])
+            moves = peak(at_drop - self.measured_values[drop])
         return WindowFigures(
             weights @ acc**2,
             weights @ jerk**2,
