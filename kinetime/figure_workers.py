@@ -7,10 +7,10 @@ retime and its second lanes, on idle cores only until the figures are asked for 
 given its share back) imports matplotlib meanwhile, then draws the figures from their specs
 (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled), half of them in a process it
 forks then (so matplotlib is imported once, its pages shared); the main process writes the PNG
-files (atomically, into its output stage). The specs are sent when
-the retime is done (the send waits for a worker still importing), then the main process writes
-the text files while the figures are drawn. If the worker is lost the figures are drawn in the
-main process, as they are wherever no worker can be forked (:func:`~kinetime.forking.available`).
+files (atomically, into its output stage). The specs are sent when the retime is done (the send
+waits for a worker still importing), then the main process writes the text files while the
+figures are drawn. If the worker is lost the figures are drawn in the main process, as they are
+wherever no worker can be forked (:func:`~kinetime.forking.available`).
 """
 
 from __future__ import annotations

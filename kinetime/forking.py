@@ -476,24 +476,21 @@ def _serve(conn: Connection, preload: Callable[[], Any] | None, background: bool
 BACKGROUND_NICE = 10
 
 
-def _enter_idle_class() -> bool:
+def _enter_idle_class() -> None:
     """Put this thread in Linux's ``SCHED_IDLE`` class (it runs where no other task wants the
     core) if the main process may return it to the normal class at :data:`BACKGROUND_NICE`
     (:func:`_leave_idle_class`; an unprivileged process may leave it only within its
-    ``RLIMIT_NICE``); whether it did."""
+    ``RLIMIT_NICE``)."""
     import resource
 
     if not hasattr(os, "SCHED_IDLE"):
-        return False
+        return
     soft, _ = resource.getrlimit(resource.RLIMIT_NICE)
-    may_leave = os.geteuid() == 0 or soft == resource.RLIM_INFINITY or soft >= 20 - BACKGROUND_NICE
-    if not may_leave:
-        return False
-    try:
-        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
-    except OSError:
-        return False
-    return True
+    if os.geteuid() == 0 or soft == resource.RLIM_INFINITY or soft >= 20 - BACKGROUND_NICE:
+        try:
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+        except OSError:  # refused: nice 10 in the normal class, as elsewhere
+            pass
 
 
 def _leave_idle_class(pid: int) -> None:

@@ -234,8 +234,8 @@ class Timing:
 
 #: The last normal curves' weights: the search scores a shape again with other ignored samples
 #: and with IK, the verdict and the final run once more (:func:`ndtr` calls the C library's erf
-#: a point at a time).
-_WEIGHTS = Recent(64)
+#: a point at a time). The example's search makes 24 curves with any of 16 or more kept.
+_WEIGHTS = Recent(16)
 
 
 def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
