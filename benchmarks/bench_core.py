@@ -6,9 +6,9 @@ Budget: 50 ms. Run: python benchmarks/bench_core.py
 import numpy as np
 from _common import best_of
 
-from kinetime.pipeline import retime
-from kinetime.timing import DieArea, DistrictParams
-from kinetime.trajectory import Trajectory
+from kinetime.method.timing import DieArea, DistrictParams
+from kinetime.method.trajectory import Trajectory
+from kinetime.run.pipeline import retime
 
 
 def cycle() -> Trajectory:

@@ -42,7 +42,7 @@ STAGES = ("prepare", "search", "collision", "total")
 #: Prints the wall-clock time at the compute's start (the pipeline's clock made), then runs.
 STARTED = """
 import sys, time
-import kinetime.pipeline as p
+import kinetime.run.pipeline as p
 made = p._Clock.__init__
 def clock(self):
     print("compute-start", time.time(), file=sys.stderr, flush=True)
@@ -108,8 +108,8 @@ def search_tasks() -> None:
     from kinetime.allocation.scoring import Window
     from kinetime.bspline import interpolate
     from kinetime.cli import build_parser
-    from kinetime.job import job_from_args
     from kinetime.memo import Recent
+    from kinetime.run.job import job_from_args
 
     timed: dict[str, list[float]] = {}
     windows: dict[int, tuple] = {}

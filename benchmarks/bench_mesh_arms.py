@@ -15,7 +15,7 @@ from pathlib import Path
 
 import mesh_cell
 
-from kinetime.pipeline import retime
+from kinetime.run.pipeline import retime
 
 
 def run(name: str, dies: str, folder: Path, n: int = 3000) -> tuple[dict, dict]:

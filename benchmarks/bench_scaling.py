@@ -32,7 +32,7 @@ import json, resource, sys
 sys.path.insert(0, "benchmarks")
 import mesh_cell
 from pathlib import Path
-from kinetime.pipeline import retime
+from kinetime.run.pipeline import retime
 robot, traj, cell = mesh_cell.case("ur5", int(sys.argv[1]), sys.argv[2], Path(sys.argv[3]),
                                    int(sys.argv[4]))
 res = retime(traj, cell, robot=robot)

@@ -9,9 +9,9 @@ from _common import ROOT, best_of
 from kinetime.cell.collision import manager_minimum, sweep
 from kinetime.cell.reader import read_cell
 from kinetime.cell.scene import build_scene
-from kinetime.pipeline import retime
+from kinetime.method.trajectory import read_trajectory
 from kinetime.robot.model import Robot
-from kinetime.trajectory import read_trajectory
+from kinetime.run.pipeline import retime
 
 
 def main() -> None:

@@ -39,7 +39,7 @@ from compare_cam import best_phases, occupancy, rephased
 from compare_measure import clearance, floor_row, row
 from compare_peers import gentlest_acceleration
 
-from kinetime.spline import fit_periodic
+from kinetime.method.spline import fit_periodic
 
 METHODS = (
     "floor",

@@ -15,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 from compare_measure import Samples
 
-from kinetime.spline import uniform_grid
+from kinetime.method.spline import uniform_grid
 
 #: Phase offsets tried per press [deg].
 PHASE_OFFSETS = np.arange(-45.0, 45.1, 5.0)

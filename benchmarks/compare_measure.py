@@ -13,7 +13,7 @@ line period. Every row is refitted with the same periodic quintic spline and mea
   the columns' unit);
 - velocity_jump, acceleration_jump: the largest one-sided finite-difference jump at a district
   end from the method's own samples, relative to the column's peak;
-- standards I and III (:mod:`kinetime.standards`) on the measured columns; standard II (the
+- standards I and III (:mod:`kinetime.method.standards`) on the measured columns; standard II (the
   collision sweep of the cell) where the case has a robot and a cell with bodies.
 """
 
@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from kinetime.spline import PeriodicSpline, fit_periodic, gauss_nodes, uniform_grid
-from kinetime.standards import measure, standard_one, standard_three, standard_two
+from kinetime.method.spline import PeriodicSpline, fit_periodic, gauss_nodes, uniform_grid
+from kinetime.method.standards import measure, standard_one, standard_three, standard_two
 
 #: A column whose original figure is below this fraction of the largest column's is still: it
 #: has no after / before ratio and is left out of the means.

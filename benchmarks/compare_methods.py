@@ -16,11 +16,11 @@ from compare_peers import ruckig_district, spliced, toppra_district
 from compare_warp import optimise_warp, warp_weights
 
 from kinetime.cell.reader import Cell, read_cell
-from kinetime.problem import Problem, prepare
+from kinetime.method.timing import DieArea, DistrictParams, Timing
+from kinetime.method.trajectory import Trajectory, read_trajectory
 from kinetime.robot.model import Robot
 from kinetime.robot.roles import resolve_roles
-from kinetime.timing import DieArea, DistrictParams, Timing
-from kinetime.trajectory import Trajectory, read_trajectory
+from kinetime.run.problem import Problem, prepare
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ def cases() -> list[Case]:
         roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
         limits = None
         if cell.limits:
-            from kinetime.limits import read_limits_file
+            from kinetime.method.limits import read_limits_file
 
             limits = read_limits_file(cell.limits)
         problem = prepare(traj, cell, robot, roles, limits)
@@ -117,7 +117,7 @@ def kinetime(case: Case, how: str) -> Samples:
     ("search": the search, weighing the warp, with standard II judged by the whole run) or the
     jerk-optimal allocation ("optimal")."""
     from kinetime.allocation.optimal import optimise
-    from kinetime.pipeline import retime
+    from kinetime.run.pipeline import retime
 
     p, base, dt = case.problem, [replace(g) for g in case.given], case.problem.trajectory.dt
     if how == "paper":

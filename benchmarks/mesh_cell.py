@@ -20,8 +20,8 @@ import numpy as np
 from kinetime.cell.geometry import robot_bodies
 from kinetime.cell.model import Cell, Neighbour, PairRule, Pose, Solid, Station
 from kinetime.cell.press import CrankPress
+from kinetime.method.trajectory import Trajectory
 from kinetime.robot.model import Robot
-from kinetime.trajectory import Trajectory
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,9 @@ import numpy as np
 from cycles import check_limits, hermite_cycle, smooth_cycle
 from feeder5_kinematics import feeder5_fk, feeder5_ik
 
+from kinetime.method.spline import fit_periodic
+from kinetime.method.trajectory import Trajectory, write_trajectory
 from kinetime.robot.model import Robot
-from kinetime.spline import fit_periodic
-from kinetime.trajectory import Trajectory, write_trajectory
 
 URDF = Path(__file__).resolve().parents[1] / "robots" / "feeder5.urdf"
 

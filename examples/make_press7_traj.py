@@ -28,9 +28,9 @@ import numpy as np
 from cycles import check_limits, hermite_cycle, smooth_cycle
 from scipy.optimize import least_squares
 
+from kinetime.method.timing import DieArea, DistrictParams, plan_timing
+from kinetime.method.trajectory import Trajectory, write_trajectory
 from kinetime.robot.model import Robot
-from kinetime.timing import DieArea, DistrictParams, plan_timing
-from kinetime.trajectory import Trajectory, write_trajectory
 
 URDF = Path(__file__).resolve().parents[1] / "robots" / "press7.urdf"
 N_SAMPLES = 4000

@@ -1,10 +1,10 @@
 """kinetime: local variable-period retiming of cyclic feeder-robot trajectories.
 
-The pipeline: read (:mod:`~kinetime.trajectory`), robot (:mod:`~kinetime.robot`), timing
-(:mod:`~kinetime.timing`), refit (:mod:`~kinetime.refit`), IK (:mod:`~kinetime.robot.ik`),
-search (:mod:`~kinetime.allocation.search`), standards (:mod:`~kinetime.standards`,
-:mod:`~kinetime.cell.collision`).
-Heavy libraries load only when a stage needs them.
+The paper's method is :mod:`kinetime.method` (trajectory, die areas, timing, the periodic
+spline, refit, standards, limits); a run is :mod:`kinetime.run` (problem, resolve, pipeline,
+result, outputs, job); beside them the robot (:mod:`~kinetime.robot`), the time allocation and
+its search (:mod:`~kinetime.allocation`), the cell (:mod:`~kinetime.cell`), the line
+(:mod:`~kinetime.line`), the report, the figures and the viewer.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ __all__ = [
 
 def __getattr__(name: str):
     if name in ("DieArea", "DistrictParams"):
-        from . import timing
+        from .method import timing
 
         return getattr(timing, name)
     if name == "KinetimeError":
@@ -37,7 +37,7 @@ def __getattr__(name: str):
 
         return Robot
     if name in ("Trajectory", "read_trajectory"):
-        from . import trajectory
+        from .method import trajectory
 
         return getattr(trajectory, name)
     if name == "read_cell":
@@ -45,7 +45,7 @@ def __getattr__(name: str):
 
         return read_cell
     if name == "retime":
-        from .pipeline import retime
+        from .run.pipeline import retime
 
         return retime
     raise AttributeError(f"module 'kinetime' has no attribute {name!r}")

@@ -298,8 +298,8 @@ def _cmd_retime(args: argparse.Namespace) -> int:
 
     with FigureWorkers(enabled=not args.no_plots) as figures:  # first: before numpy's import
         from .files import OutputFolder
-        from .job import job_from_args
-        from .outputs import write_outputs
+        from .run.job import job_from_args
+        from .run.outputs import write_outputs
 
         progress = Progress(args.quiet, args.verbose)
         job = job_from_args(args)

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 from . import forking
 
 if TYPE_CHECKING:  # the worker is forked before numpy is imported
-    from .result import RetimeResult
+    from .run.result import RetimeResult
 
 
 def _preload() -> None:

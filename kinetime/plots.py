@@ -20,7 +20,7 @@ import numpy as np
 from .files import write_atomic
 
 if TYPE_CHECKING:  # the figure worker draws without the retime's modules (scipy)
-    from .result import RetimeResult
+    from .run.result import RetimeResult
 
 ROWS = (
     ("displacement", 0, ""),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from helpers import smooth_cycle
 
-from kinetime.trajectory import Trajectory
+from kinetime.method.trajectory import Trajectory
 
 
 @pytest.fixture

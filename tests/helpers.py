@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kinetime.timing import DieArea, DistrictParams
-from kinetime.trajectory import Trajectory, write_trajectory
+from kinetime.method.timing import DieArea, DistrictParams
+from kinetime.method.trajectory import Trajectory, write_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -80,11 +80,11 @@ def feeder5_problem():
     """The shipped feeder5 example prepared (its cell, trajectory, robot and roles), and its
     cell."""
     from kinetime.cell import read_cell
-    from kinetime.problem import prepare
-    from kinetime.resolve import resolve_limits
+    from kinetime.method.trajectory import read_trajectory
     from kinetime.robot.model import Robot
     from kinetime.robot.roles import resolve_roles
-    from kinetime.trajectory import read_trajectory
+    from kinetime.run.problem import prepare
+    from kinetime.run.resolve import resolve_limits
 
     example = ROOT / "examples" / "feeder5"
     cell = read_cell(example / "cell.toml")

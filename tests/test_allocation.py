@@ -12,10 +12,10 @@ from helpers import P_M_PAPER, P_S_PAPER, PAPER_CELL, WINDOWS_PAPER, smooth_cycl
 from kinetime.allocation import ALLOCATIONS, Allocation, Choice, get_allocation, register
 from kinetime.cli import main
 from kinetime.errors import ConfigError
-from kinetime.pipeline import retime
+from kinetime.method.timing import DistrictParams, Shape
+from kinetime.method.trajectory import write_trajectory
 from kinetime.report import report_dict, report_text
-from kinetime.timing import DistrictParams, Shape
-from kinetime.trajectory import write_trajectory
+from kinetime.run.pipeline import retime
 
 
 # --- the whole of a new allocation: what kinetime/allocation/uniform.py would hold ------------

@@ -14,7 +14,7 @@ from scipy.interpolate import make_interp_spline
 
 from kinetime import lapack
 from kinetime.bspline import BSpline, interpolate
-from kinetime.spline import fit_periodic
+from kinetime.method.spline import fit_periodic
 
 
 def _sites(rng, n):
@@ -175,7 +175,7 @@ def test_brentq_refuses_a_bracket_without_a_sign_change():
 def test_normal_distribution_equals_scipys_to_rounding():
     from scipy.special import ndtr as scipy_ndtr
 
-    from kinetime.timing import ndtr
+    from kinetime.method.timing import ndtr
 
     # to 1e-197: beyond about -37, scipy's rounds to 0 where the C library's goes on
     z = np.concatenate([np.linspace(-30, 9, 20001), [0.0, -0.70710678, 0.70710678]])

@@ -8,7 +8,7 @@ from kinetime.cell import read_cell
 from kinetime.cell.press import CrankPress, TablePress
 from kinetime.cell.reader import parse_cell
 from kinetime.errors import ConfigError
-from kinetime.timing import DieArea
+from kinetime.method.timing import DieArea
 
 FULL = """line_period = 5.5
 die_areas = [[10, 40], [60, 90]]

@@ -7,7 +7,7 @@ import pytest
 from helpers import METRIC_KEYS, P_M_PAPER, P_S_PAPER, PAPER_CELL, smooth_cycle
 
 from kinetime.cli import main
-from kinetime.trajectory import read_trajectory, write_trajectory
+from kinetime.method.trajectory import read_trajectory, write_trajectory
 
 CELL = PAPER_CELL
 
@@ -156,12 +156,12 @@ def test_a_trajectory_that_is_not_a_regular_file_is_refused_at_once(tmp_path, ca
 
 
 def test_p_s_below_p_m_is_refused_before_any_stage(case, capsys, monkeypatch):
-    import kinetime.pipeline
+    import kinetime.run.pipeline
 
     def no_stage(*args, **kwargs):
         raise AssertionError("a stage ran")
 
-    monkeypatch.setattr(kinetime.pipeline, "prepare", no_stage)
+    monkeypatch.setattr(kinetime.run.pipeline, "prepare", no_stage)
     assert main(["retime", str(case), "--line-period", "3.0"]) == 2
     assert "shorter than the robot" in capsys.readouterr().err
 

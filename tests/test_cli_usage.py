@@ -4,7 +4,7 @@ import pytest
 from helpers import smooth_cycle
 
 from kinetime.cli import main
-from kinetime.trajectory import write_trajectory
+from kinetime.method.trajectory import write_trajectory
 
 CELL = """line_period = 5.6881
 die_areas = [[531, 1846], [2306, 3552]]

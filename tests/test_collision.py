@@ -10,8 +10,8 @@ from kinetime.cell.geometry import make_body, robot_bodies, solid_body
 from kinetime.cell.press import CrankPress
 from kinetime.cell.reader import Cell, Neighbour, PairRule, Pose, Solid, Station
 from kinetime.cell.scene import Scene, Track, build_scene
+from kinetime.method.spline import fit_periodic
 from kinetime.robot.model import Robot
-from kinetime.spline import fit_periodic
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
 
@@ -172,8 +172,8 @@ def test_sweep_agrees_with_fcls_broad_phase_managers():
     finding the closest pair at every sample, on the shipped example's cell."""
     from kinetime.cell.collision import manager_minimum
     from kinetime.cell.reader import read_cell
-    from kinetime.pipeline import retime
-    from kinetime.trajectory import read_trajectory
+    from kinetime.method.trajectory import read_trajectory
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "feeder5"
     cell = read_cell(example / "cell.toml")
@@ -190,8 +190,8 @@ def test_interference_diagram_equals_a_per_sample_reading_of_the_hulls():
     """The highest robot hull point inside each upper die's footprint, sample by sample in plain
     numpy, against the chunked and screened diagram data."""
     from kinetime.cell.reader import read_cell
-    from kinetime.pipeline import retime
-    from kinetime.trajectory import read_trajectory
+    from kinetime.method.trajectory import read_trajectory
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "feeder5"
     cell = read_cell(example / "cell.toml")

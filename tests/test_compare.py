@@ -22,9 +22,9 @@ from compare_warp import (  # noqa: E402
 )
 
 from kinetime.cell.reader import Cell  # noqa: E402
-from kinetime.problem import prepare  # noqa: E402
-from kinetime.spline import fit_periodic  # noqa: E402
-from kinetime.timing import DieArea, DistrictParams  # noqa: E402
+from kinetime.method.spline import fit_periodic  # noqa: E402
+from kinetime.method.timing import DieArea, DistrictParams  # noqa: E402
+from kinetime.run.problem import prepare  # noqa: E402
 
 #: A small robot-free case: 800 samples over 3.75 s, two windows, P_S = 5.6881 s.
 N_SMALL = 800

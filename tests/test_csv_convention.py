@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from kinetime.trajectory import read_trajectory
+from kinetime.method.trajectory import read_trajectory
 
 
 def test_t_may_start_anywhere_only_its_step_counts(tmp_path):

@@ -12,9 +12,9 @@ from kinetime.cell.model import Cell
 from kinetime.cell.reader import parse_cell
 from kinetime.cli import main
 from kinetime.errors import ConfigError
-from kinetime.problem import prepare
-from kinetime.timing import DistrictParams
-from kinetime.trajectory import Trajectory, write_trajectory
+from kinetime.method.timing import DistrictParams
+from kinetime.method.trajectory import Trajectory, write_trajectory
+from kinetime.run.problem import prepare
 
 NAMES = ("x", "yaw", "c")  # a position [m], an angle [rad], a column of unknown unit
 
@@ -106,7 +106,7 @@ def test_a_robot_free_column_is_metres_only_when_named_x_y_or_z():
         Cell(line_period=P_S_PAPER, die_areas=tuple(WINDOWS_PAPER)),
     )
     assert p.units == {"xy": "", "yz": "", "y": "m", "pitch": "rad"}
-    from kinetime.problem import column_unit
+    from kinetime.run.problem import column_unit
 
     assert [column_unit(n) for n in ("", "x", "z", "roll", "xyz")] == ["", "m", "m", "rad", ""]
     assert np.all(p.drift == 0)

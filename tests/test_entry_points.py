@@ -10,11 +10,11 @@ from helpers import ROOT
 
 from kinetime.cell import read_cell
 from kinetime.cli import build_parser, main
-from kinetime.pipeline import retime
-from kinetime.problem import prepare
+from kinetime.method.trajectory import Trajectory, read_trajectory, write_trajectory
 from kinetime.robot.model import Robot
 from kinetime.robot.roles import resolve_roles
-from kinetime.trajectory import Trajectory, read_trajectory, write_trajectory
+from kinetime.run.pipeline import retime
+from kinetime.run.problem import prepare
 from kinetime.view.command import view_replay
 
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
@@ -78,7 +78,7 @@ def test_api_and_command_give_the_same_retime(case, tmp_path):
 def test_an_explicit_robot_tool_wins_over_the_cell(case):
     folder, _ = case
     cell = read_cell(folder / "cell.toml")
-    from kinetime.resolve import resolve_robot
+    from kinetime.run.resolve import resolve_robot
 
     explicit = resolve_robot(Robot(FEEDER5, "tool"), cell)
     assert explicit.tool_name == "tool"

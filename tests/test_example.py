@@ -11,10 +11,10 @@ from helpers import ROOT
 
 from kinetime.cell.reader import read_cell
 from kinetime.cli import main
-from kinetime.problem import prepare
+from kinetime.method.trajectory import read_trajectory
 from kinetime.robot.model import Robot
 from kinetime.robot.roles import resolve_roles
-from kinetime.trajectory import read_trajectory
+from kinetime.run.problem import prepare
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 

@@ -312,7 +312,7 @@ def test_the_search_chooses_the_same_forked_or_not(problem, forks, monkeypatch):
     assert forks_made == [1]  # the second lane ran in a forked process
     # which then measured the verdict's whole refit, as this process would have
     assert [params for params, _ in asked] == [forked.params]
-    from kinetime import standards
+    from kinetime.method import standards
 
     chosen = prob.refit(prob.timing(forked.params)).spline  # kept as measure's: finish reuses it
     assert standards.measure_key(chosen, dt) in standards._MEASURED.kept
@@ -377,9 +377,9 @@ def _fails_to_draw(specs):
 def test_the_figure_worker_draws_what_this_process_draws(forks, monkeypatch):
     from kinetime.cell import read_cell
     from kinetime.figure_workers import FigureWorkers, _render_split
-    from kinetime.pipeline import retime
+    from kinetime.method.trajectory import read_trajectory
     from kinetime.plots import draw_plots, figure_specs
-    from kinetime.trajectory import read_trajectory
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "feeder5"
     with FigureWorkers() as figures:
@@ -418,8 +418,8 @@ def test_the_figure_worker_draws_what_this_process_draws(forks, monkeypatch):
 
 def _sweep_of_the_example():
     from kinetime.cell import read_cell
-    from kinetime.pipeline import retime
-    from kinetime.trajectory import read_trajectory
+    from kinetime.method.trajectory import read_trajectory
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "feeder5"
     result = retime(
@@ -478,7 +478,7 @@ def test_a_forked_sweep_keeps_the_motions_and_takes_any_placements(forks, monkey
     placements take ``out`` by keyword only or not at all: the figures of one process."""
     from kinetime.cell.collision import MotionCache, sweep
     from kinetime.cell.scene import Scene, build_scene
-    from kinetime.spline import fit_periodic
+    from kinetime.method.spline import fit_periodic
 
     prob, cell = feeder5_problem()
     q = prob.samples[:, prob.n_channels :]
@@ -614,8 +614,8 @@ def test_auto_press_phases_are_chosen_the_same_forked_or_not(forks, monkeypatch)
 
     from kinetime.cell.reader import parse_cell
     from kinetime.cell.toml import tomllib
-    from kinetime.pipeline import retime
-    from kinetime.trajectory import read_trajectory
+    from kinetime.method.trajectory import read_trajectory
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "feeder5"
     text = re.sub(r"phase_deg = [0-9.]+", 'phase_deg = "auto"', (example / "cell.toml").read_text())

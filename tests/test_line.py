@@ -110,7 +110,7 @@ def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(result, l
     from kinetime.cell.model import Neighbour, Pose
     from kinetime.cell.scene import RunningRobot
     from kinetime.line.check import check_again
-    from kinetime.spline import fit_periodic
+    from kinetime.method.spline import fit_periodic
 
     feeder = result.robots["feeder"]
     cell = line.cell_for("feeder", result.period, result.phases)
@@ -163,7 +163,7 @@ def test_bad_line_files_exit_2_with_one_line(tmp_path, capsys, edit, message):
 
 
 def test_a_robot_at_the_line_period_keeps_its_trajectory(line):
-    from kinetime.trajectory import read_trajectory
+    from kinetime.method.trajectory import read_trajectory
 
     r = retime_robot(line, "tender", 7.0)
     original = read_trajectory(line.robot("tender").trajectory)

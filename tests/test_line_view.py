@@ -18,8 +18,8 @@ from kinetime.cell.geometry import robot_bodies
 from kinetime.errors import ConfigError
 from kinetime.line import read_line
 from kinetime.line.run import run_line
-from kinetime.spline import fit_periodic, winding
-from kinetime.trajectory import read_trajectory, write_trajectory
+from kinetime.method.spline import fit_periodic, winding
+from kinetime.method.trajectory import read_trajectory, write_trajectory
 from kinetime.view.command import view_line
 from kinetime.view.line import line_replay
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from kinetime.memo import Recent, digest
-from kinetime.spline import fit_periodic
-from kinetime.standards import measure
+from kinetime.method.spline import fit_periodic
+from kinetime.method.standards import measure
 
 
 def test_the_digest_sees_dtype_shape_bytes_and_order():

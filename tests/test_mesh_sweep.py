@@ -13,7 +13,7 @@ import mesh_cell  # noqa: E402
 
 from kinetime.cell.collision import sweep  # noqa: E402
 from kinetime.cell.geometry import make_body  # noqa: E402
-from kinetime.pipeline import retime  # noqa: E402
+from kinetime.run.pipeline import retime  # noqa: E402
 
 
 def exhaustive(scene, times) -> tuple[np.ndarray, list]:
@@ -127,8 +127,8 @@ def test_mesh_libraries_are_imported_with_the_stages_only_where_meshes_are_read(
     the scene stage) where the robot, a neighbour or a die has a mesh, and not for the example,
     whose bodies are primitives."""
     from kinetime.cell import read_cell
-    from kinetime.pipeline import reads_meshes
     from kinetime.robot import Robot
+    from kinetime.run.pipeline import reads_meshes
 
     for dies in ("box", "mesh"):
         robot, _, cell = mesh_cell.case("ur5", n=200, dies=dies, folder=tmp_path)

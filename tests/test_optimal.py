@@ -6,8 +6,8 @@ from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, 
 
 from kinetime.allocation.optimal import SmoothShape, optimise
 from kinetime.cell.reader import Cell
-from kinetime.problem import prepare
-from kinetime.timing import DistrictParams, plan_timing
+from kinetime.method.timing import DistrictParams, plan_timing
+from kinetime.run.problem import prepare
 
 
 def smooth_weights(n, shape):

@@ -10,9 +10,9 @@ import pytest
 from helpers import example_robot_data
 
 from kinetime.cli import main
+from kinetime.method.trajectory import Trajectory, read_trajectory, write_trajectory
 from kinetime.robot.model import Robot
 from kinetime.robot.rotations import log3, rpy_to_matrix
-from kinetime.trajectory import Trajectory, read_trajectory, write_trajectory
 
 N, PERIOD, TILT = 1200, 2.4, 0.4
 #: samples of the die areas (the tool still, straight down) and of the two districts

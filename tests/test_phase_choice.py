@@ -14,7 +14,7 @@ from kinetime.cell.circle import _edge, _golden_max, _run_around
 from kinetime.cell.phase_choice import PressObjective, Visitor
 from kinetime.cell.reader import parse_cell, read_cell
 from kinetime.cell.toml import tomllib
-from kinetime.trajectory import read_trajectory
+from kinetime.method.trajectory import read_trajectory
 
 FEEDER = ROOT / "examples" / "feeder5"
 

@@ -10,10 +10,10 @@ from helpers import ROOT
 from PIL import Image
 
 from kinetime.cell import read_cell
+from kinetime.method.trajectory import read_trajectory
 from kinetime.panels import GAP_X, GAP_Y, PAD, PanelGrid, value_range
-from kinetime.pipeline import retime
 from kinetime.plots import ORIGINAL, RETIMED, _figure, _motion_figure, png_bytes, write_plots
-from kinetime.trajectory import read_trajectory
+from kinetime.run.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from helpers import ROOT, feeder5_problem
 
-from kinetime.problem import KEPT_SOLVES
-from kinetime.spline import uniform_grid
+from kinetime.method.spline import uniform_grid
+from kinetime.run.problem import KEPT_SOLVES
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 

@@ -23,9 +23,9 @@ from scipy.special import ndtr
 
 from kinetime.allocation.warp import WarpShape
 from kinetime.cli import main
+from kinetime.method.timing import DieArea, DistrictParams, plan_timing
+from kinetime.method.trajectory import Trajectory, read_trajectory, write_trajectory
 from kinetime.robot.model import Robot
-from kinetime.timing import DieArea, DistrictParams, plan_timing
-from kinetime.trajectory import Trajectory, read_trajectory, write_trajectory
 
 sys.path.insert(0, str(ROOT / "examples"))
 from cycles import hermite_cycle, smooth_cycle  # noqa: E402

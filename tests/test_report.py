@@ -9,10 +9,10 @@ from helpers import ROOT, WINDOWS_PAPER, smooth_cycle
 from scipy.stats import norm
 
 from kinetime.cell.reader import read_cell
-from kinetime.pipeline import retime
+from kinetime.method.trajectory import Trajectory, read_trajectory
 from kinetime.report import report_dict, report_text
 from kinetime.robot.model import Robot
-from kinetime.trajectory import Trajectory, read_trajectory
+from kinetime.run.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 FEEDER5 = ROOT / "robots" / "feeder5.urdf"
@@ -168,7 +168,7 @@ def test_a_servo_table_and_a_window_across_the_wrap():
     from kinetime.cell.model import Station
     from kinetime.cell.phases import press_phases
     from kinetime.cell.press import TablePress
-    from kinetime.timing import DieArea, plan_timing
+    from kinetime.method.timing import DieArea, plan_timing
 
     servo = TablePress(None, (0.0, 1.0, 2.0, 3.0, 4.0), (3.0, 2.6, 1.5, 2.4, 2.9))
     station = Station("servo", None, None, None, servo)

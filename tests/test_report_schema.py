@@ -6,9 +6,9 @@ import pytest
 from helpers import METRIC_KEYS, ROOT
 
 from kinetime.cell import read_cell
-from kinetime.pipeline import retime
+from kinetime.method.trajectory import read_trajectory
 from kinetime.report import report_dict, report_json
-from kinetime.trajectory import read_trajectory
+from kinetime.run.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 NUMBER = (int, float)

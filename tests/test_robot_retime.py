@@ -7,8 +7,8 @@ import pytest
 from helpers import ROOT, example_robot_data, joint_cycle, write_case
 
 from kinetime.cli import main
+from kinetime.method.trajectory import read_trajectory
 from kinetime.robot.model import Robot
-from kinetime.trajectory import read_trajectory
 
 CELL = """line_period = {period}
 die_areas = [[100, 400], [600, 900]]
@@ -96,7 +96,7 @@ def test_continuous_joints(tmp_path):
     # joint 1 turns a full revolution per cycle: an unbounded angle
     n, period = 1200, 2.4
     t = np.arange(n) * period / n
-    from kinetime.trajectory import Trajectory
+    from kinetime.method.trajectory import Trajectory
 
     q1 = 2 * np.pi * t / period + 0.3 * np.sin(2 * np.pi * t / period)
     q2 = 0.8 + 0.4 * np.sin(4 * np.pi * t / period)
@@ -112,9 +112,9 @@ def test_continuous_joints(tmp_path):
     assert np.allclose(result.column("joint1") + result.column("joint2"), roll, atol=1e-9)
     # inside die area [100, 400] the winding joint moves as it did originally (velocity to jerk
     # unchanged), and the cycle closes on itself with one turn
-    from kinetime.pipeline import retime
+    from kinetime.method.timing import DieArea, DistrictParams
     from kinetime.robot.roles import resolve_roles
-    from kinetime.timing import DieArea, DistrictParams
+    from kinetime.run.pipeline import retime
 
     roles = resolve_roles(robot, traj.names, ("joint2",), None, ("roll",))
     res = retime(
@@ -144,7 +144,7 @@ def test_feeder5_paper_form_and_joint_form_agree(tmp_path):
     q = joint_cycle(robot.joint_names, [2.0, 2.4, 0.5, -0.6, 0.3], [0.2, 0.3, 0.2, 0.3, 0.3])
     task = robot.default_task()
     x, z, pitch = robot.task_values(q.values, task).T
-    from kinetime.trajectory import Trajectory
+    from kinetime.method.trajectory import Trajectory
 
     paper = Trajectory(
         q.dt,
@@ -227,7 +227,7 @@ def test_urdf_that_does_not_load(tmp_path, capfd, text, message):
 
 def test_unreachable_pose_exits_2(tmp_path, capsys):
     urdf = ROOT / "robots" / "feeder5.urdf"
-    from kinetime.trajectory import Trajectory
+    from kinetime.method.trajectory import Trajectory
 
     n = 1200
     t = np.arange(n) / n
@@ -244,8 +244,8 @@ def test_ignored_samples_keep_the_joints_the_original_holds_still():
     """press7's wrist rolls J4, J6 are 0 all cycle, which ties its yaw to atan2(y, x); the
     ignored samples re-created one channel at a time broke the tie and IK turned J4, J6."""
     from kinetime.cell.reader import read_cell
-    from kinetime.pipeline import retime
-    from kinetime.timing import DistrictParams
+    from kinetime.method.timing import DistrictParams
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "press7"
     traj = read_trajectory(example / "traj.csv")

@@ -10,8 +10,8 @@ from helpers import PAPER_CELL, smooth_cycle
 from kinetime import read_trajectory, retime
 from kinetime.cell.reader import parse_cell
 from kinetime.cell.toml import tomllib
-from kinetime.rounding import jerk_floor, rounding_step
-from kinetime.trajectory import Trajectory
+from kinetime.method.rounding import jerk_floor, rounding_step
+from kinetime.method.trajectory import Trajectory
 
 
 def test_the_step_a_column_was_written_to():

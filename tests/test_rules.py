@@ -66,8 +66,8 @@ def test_the_shipped_cells_rules_all_name_bodies():
     import numpy as np
 
     from kinetime.cell.scene import build_scene
+    from kinetime.method.spline import fit_periodic
     from kinetime.robot.model import Robot
-    from kinetime.spline import fit_periodic
 
     cell = read_cell(EXAMPLE / "cell.toml")
     robot = Robot(FEEDER5)

@@ -8,9 +8,9 @@ from helpers import feeder5_problem
 
 from kinetime.allocation.scoring import Window, largest_ignore
 from kinetime.bspline import interpolate
-from kinetime.spline import DEGREE, by_span, gauss_nodes
-from kinetime.standards import sharpness
-from kinetime.timing import DistrictParams, NormalCurve
+from kinetime.method.spline import DEGREE, by_span, gauss_nodes
+from kinetime.method.standards import sharpness
+from kinetime.method.timing import DistrictParams, NormalCurve
 
 
 @pytest.fixture(scope="module")

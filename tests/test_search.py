@@ -11,9 +11,9 @@ from kinetime.allocation.die_move import die_area_moves
 from kinetime.allocation.search import search
 from kinetime.allocation.verdict import judge
 from kinetime.cell.model import Cell
-from kinetime.problem import prepare
-from kinetime.timing import DistrictParams
-from kinetime.trajectory import Trajectory
+from kinetime.method.timing import DistrictParams
+from kinetime.method.trajectory import Trajectory
+from kinetime.run.problem import prepare
 
 GENEROUS = {n: {"a_max": 1e6, "j_max": 1e6} for n in ("x", "z", "pitch")}
 
@@ -82,10 +82,10 @@ def test_the_predicted_verdict_is_the_final_runs_on_a_robot():
     """Standards I and III of the chosen parameters as the search judged them are those of the
     final report, figure for figure (a_max, j_max included)."""
     from kinetime.cell.reader import read_cell
-    from kinetime.pipeline import retime
+    from kinetime.method.trajectory import read_trajectory
     from kinetime.report import report_dict
     from kinetime.robot.model import Robot
-    from kinetime.trajectory import read_trajectory
+    from kinetime.run.pipeline import retime
 
     example = ROOT / "examples" / "feeder5"
     cell = replace(read_cell(example / "cell.toml"), stations=(), neighbours=())
@@ -120,10 +120,10 @@ def test_the_predicted_verdict_is_the_final_runs_on_a_robot():
 
 
 def _feeder5_problem(cell):
-    from kinetime.limits import read_limits_file
+    from kinetime.method.limits import read_limits_file
+    from kinetime.method.trajectory import read_trajectory
     from kinetime.robot.model import Robot
     from kinetime.robot.roles import resolve_roles
-    from kinetime.trajectory import read_trajectory
 
     traj = read_trajectory(ROOT / "examples" / "feeder5" / "traj.csv")
     robot = Robot(ROOT / "robots" / "feeder5.urdf")
@@ -137,7 +137,7 @@ def test_a_failing_run_names_the_figure_that_failed(tmp_path, capsys):
     import json
 
     from kinetime.cli import main
-    from kinetime.trajectory import write_trajectory
+    from kinetime.method.trajectory import write_trajectory
 
     t = smooth_cycle(channels=3)
     write_trajectory(tmp_path / "traj.csv", Trajectory(t.dt, ("x", "z", "pitch"), t.values))

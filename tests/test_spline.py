@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 from helpers import P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
 
-from kinetime.refit import original_spline, refit
-from kinetime.spline import fit_periodic, uniform_grid
-from kinetime.standards import measure
-from kinetime.timing import DistrictParams, plan_timing
+from kinetime.method.refit import original_spline, refit
+from kinetime.method.spline import fit_periodic, uniform_grid
+from kinetime.method.standards import measure
+from kinetime.method.timing import DistrictParams, plan_timing
 
 
 def test_interpolates_and_is_c4_across_the_wrap():
@@ -105,7 +105,7 @@ def test_banded_fit_equals_scipys_on_the_example_retimed_at_the_papers_times():
     districts, kept samples only."""
     from helpers import ROOT
 
-    from kinetime.trajectory import read_trajectory
+    from kinetime.method.trajectory import read_trajectory
 
     traj = read_trajectory(ROOT / "examples" / "feeder5" / "traj.csv")
     t = plan_timing(traj.n_samples, traj.dt, P_S_PAPER, WINDOWS_PAPER, PARAMS_PAPER)
@@ -125,7 +125,7 @@ def test_banded_fit_equals_scipys_on_the_example_retimed_at_the_papers_times():
 def test_pieces_are_exact_for_polynomials_of_their_degree():
     """Hermite's form from the derivatives at the breaks: a cubic (d = 1) and a quintic (d = 2)
     come back, with their slopes, at the Gauss nodes and anywhere between the breaks."""
-    from kinetime.spline import Pieces, gauss_nodes
+    from kinetime.method.spline import Pieces, gauss_nodes
 
     rng = np.random.default_rng(7)
     breaks = np.cumsum(0.5 + rng.random(40))
@@ -160,7 +160,7 @@ def test_pieces_of_a_quintic_spline_are_its_values_to_rounding():
     candidates) and its position (d = 2, as :func:`measure` takes the span) equal the spline's
     own evaluation at the nodes to rounding."""
     from kinetime.bspline import interpolate
-    from kinetime.spline import Pieces, by_span, gauss_nodes
+    from kinetime.method.spline import Pieces, by_span, gauss_nodes
 
     rng = np.random.default_rng(8)
     x = np.cumsum(0.001 + 0.002 * rng.random(800))

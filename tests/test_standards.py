@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from kinetime.cell.collision import PairResult, SweepResult
-from kinetime.limits import Limits, resolve_limits
-from kinetime.spline import fit_periodic
-from kinetime.standards import (
+from kinetime.method.limits import Limits, resolve_limits
+from kinetime.method.spline import fit_periodic
+from kinetime.method.standards import (
     F_TOLERANCE,
     SHARPNESS_WINDOW,
     Metrics,

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from kinetime.limits import STILL_RANGE, resolve_limits, still
-from kinetime.spline import fit_periodic
-from kinetime.standards import measure, standard_one, standard_three
+from kinetime.method.limits import STILL_RANGE, resolve_limits, still
+from kinetime.method.spline import fit_periodic
+from kinetime.method.standards import measure, standard_one, standard_three
 
 N, PERIOD = 1000, 2.0
 

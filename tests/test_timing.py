@@ -3,7 +3,7 @@ import pytest
 from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER
 
 from kinetime.errors import TimingError
-from kinetime.timing import DieArea, DistrictParams, NormalCurve, normal_weights, plan_timing
+from kinetime.method.timing import DieArea, DistrictParams, NormalCurve, normal_weights, plan_timing
 
 DT = P_M_PAPER / N_PAPER
 
@@ -54,7 +54,7 @@ def test_symmetric_district_weights_are_symmetric():
 def test_a_curve_asked_for_again_gets_the_same_weights_kept():
     """The search asks for a shape again (other ignored samples, IK, the verdict): the weights
     are kept, read-only, and equal to those made afresh; another shape or count gets its own."""
-    from kinetime.timing import _normal_weights
+    from kinetime.method.timing import _normal_weights
 
     curve = NormalCurve(0.5, 2.25, 8.0, 8.0)
     first = normal_weights(317, curve)

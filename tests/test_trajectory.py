@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from kinetime.errors import TrajectoryError
-from kinetime.trajectory import Trajectory, read_trajectory, write_trajectory
+from kinetime.method.trajectory import Trajectory, read_trajectory, write_trajectory
 
 
 def write(tmp_path, text, name="traj.csv"):
@@ -90,7 +90,7 @@ def test_the_csv_text_is_numpys_savetxt_text():
     """The writer formats each row at once; the text is savetxt's, digit for digit."""
     import io
 
-    from kinetime.trajectory import Trajectory, format_csv
+    from kinetime.method.trajectory import Trajectory, format_csv
 
     rng = np.random.default_rng(3)
     values = rng.normal(size=(50, 3)) * 10.0 ** rng.integers(-8, 8, (50, 3))

@@ -15,9 +15,9 @@ import pytest
 from helpers import ROOT
 
 from kinetime.cell.reader import read_cell
-from kinetime.pipeline import retime
+from kinetime.method.trajectory import read_trajectory
 from kinetime.robot.model import Robot
-from kinetime.trajectory import read_trajectory
+from kinetime.run.pipeline import retime
 from kinetime.view.replay import Player, replay_of_result, standalone_html
 
 EXAMPLE = ROOT / "examples" / "feeder5"
@@ -146,7 +146,7 @@ def _listeners(port: int) -> set[str]:
 
 def _start_view(tmp_path, *extra):
     retimed = tmp_path / "retimed.csv"
-    from kinetime.trajectory import write_trajectory
+    from kinetime.method.trajectory import write_trajectory
 
     cell = read_cell(EXAMPLE / "cell.toml")
     res = retime(read_trajectory(EXAMPLE / "traj.csv"), cell, robot=Robot(FEEDER5), tune=False)
@@ -183,7 +183,7 @@ def test_the_live_viewer_listens_on_localhost_only_and_dies_with_kinetime(tmp_pa
 
 def test_kinetime_view_serves_and_stops_without_leaving_a_process(tmp_path):
     retimed = tmp_path / "retimed.csv"
-    from kinetime.trajectory import write_trajectory
+    from kinetime.method.trajectory import write_trajectory
 
     res = retime(
         read_trajectory(EXAMPLE / "traj.csv"),

@@ -20,8 +20,8 @@ from kinetime.allocation.warp import (
     warped_jerk,
 )
 from kinetime.bfgs import minimise
-from kinetime.limits import still
-from kinetime.pipeline import retime
+from kinetime.method.limits import still
+from kinetime.run.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
 

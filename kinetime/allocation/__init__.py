@@ -1,6 +1,6 @@
 """Step 7 and the time allocation of each district: one module per allocation, each registering
-an :class:`Allocation` (its districts' :class:`~kinetime.timing.Shape` and the chooser of their
-parameters) in :data:`ALLOCATIONS`, where the ``--allocation`` choices come from.
+an :class:`Allocation` (its districts' :class:`~kinetime.method.timing.Shape` and the chooser of
+their parameters) in :data:`ALLOCATIONS`, where the ``--allocation`` choices come from.
 
 - ``normal`` (:mod:`.normal`): the paper's normal curve, its parameters searched
   (:mod:`.search`) unless ``--no-tune``;

@@ -7,10 +7,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from ..timing import DistrictParams
+from ..method.timing import DistrictParams
 
 if TYPE_CHECKING:
-    from ..problem import Problem
+    from ..run.problem import Problem
     from .verdict import Verdict
 
 
@@ -134,7 +134,7 @@ Chooser = Callable[["Problem", list[DistrictParams], float, bool], Choice]
 @dataclass(frozen=True)
 class Allocation:
     """A way of sharing each district's extra time among its intervals, as ``--allocation``
-    offers it: its districts' :class:`~kinetime.timing.Shape` and the chooser of their
+    offers it: its districts' :class:`~kinetime.method.timing.Shape` and the chooser of their
     parameters.
 
     Attributes:

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import TimingError
-from ..problem import Problem
-from ..spline import PeriodicSpline
-from ..timing import Timing
+from ..method.spline import PeriodicSpline
+from ..method.timing import Timing
+from ..run.problem import Problem
 from .scoring import DIE_MOVE_UNITS
 
 

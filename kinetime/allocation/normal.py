@@ -1,17 +1,17 @@
 """The paper's allocation: each district's increments follow the normal curve, Eq. (4)-(7)
-(:class:`~kinetime.timing.NormalCurve`); its parameters are searched (step 7,
+(:class:`~kinetime.method.timing.NormalCurve`); its parameters are searched (step 7,
 :mod:`.search`), or run as given with ``--no-tune`` (refused beyond ``max_die_move``)."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..timing import DistrictParams
+from ..method.timing import DistrictParams
 from .choice import Allocation, Choice
 from .registry import register
 
 if TYPE_CHECKING:
-    from ..problem import Problem
+    from ..run.problem import Problem
 
 
 def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:

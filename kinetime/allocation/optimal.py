@@ -16,12 +16,12 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from ..timing import DistrictParams
+from ..method.timing import DistrictParams
 from .choice import Allocation, Choice, DistrictChoice
 from .registry import register
 
 if TYPE_CHECKING:
-    from ..problem import Problem
+    from ..run.problem import Problem
 
 #: Coefficients of the smooth shape (Legendre degrees 0 .. N-1; degree 0 only scales).
 COEFFICIENTS = 5

@@ -17,11 +17,11 @@ import numpy as np
 from ..arrays import distinct, peak
 from ..bspline import BSpline, interpolate
 from ..errors import TimingError
-from ..problem import Problem
+from ..method.spline import DEGREE, PeriodicSpline, Pieces, by_span, gauss_nodes
+from ..method.standards import Metrics, sharpness
+from ..method.timing import District, DistrictParams, Timing
 from ..robot.ik import IKSolver
-from ..spline import DEGREE, PeriodicSpline, Pieces, by_span, gauss_nodes
-from ..standards import Metrics, sharpness
-from ..timing import District, DistrictParams, Timing
+from ..run.problem import Problem
 
 #: Samples of the window beyond the largest ignored run on each side (inside the die areas).
 MARGIN = 80
@@ -157,7 +157,7 @@ def _motion(parts, breaks: np.ndarray, nodes: np.ndarray, grid: np.ndarray, widt
     """The acceleration and jerk at ``nodes`` (the Gauss nodes of ``breaks``) and the jerk on
     ``grid``, shapes (len(nodes), width) and (len(grid), width), of the columns of the
     ``(where, spline, its breaks)`` parts. The acceleration is cubic between a spline's knots:
-    its pieces (:class:`~kinetime.spline.Pieces`) come from its values and slopes at breaks
+    its pieces (:class:`~kinetime.method.spline.Pieces`) come from its values and slopes at breaks
     among which are all its knots, ``breaks`` (None: the refit's, whose nodes are the pieces'
     own) or the spline's own (a joints' fit)."""
     spans = len(breaks) - 1

@@ -28,10 +28,10 @@ import numpy as np
 
 from .. import forking
 from ..errors import IKError, TimingError
-from ..limits import still as still_channels
-from ..problem import Problem
-from ..standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK
-from ..timing import DistrictParams, NormalCurve
+from ..method.limits import still as still_channels
+from ..method.standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK
+from ..method.timing import DistrictParams, NormalCurve
+from ..run.problem import Problem
 from .choice import Choice, ChoiceReport, DistrictChoice
 from .scoring import (
     Window,

@@ -13,10 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ..forking import Forked
-from ..problem import Problem
-from ..robot.ik import IKSolver
-from ..spline import fit_periodic, uniform_grid
-from ..standards import (
+from ..method.spline import fit_periodic, uniform_grid
+from ..method.standards import (
     Metrics,
     StandardResult,
     measure,
@@ -25,7 +23,9 @@ from ..standards import (
     standard_one,
     standard_three,
 )
-from ..timing import DistrictParams
+from ..method.timing import DistrictParams
+from ..robot.ik import IKSolver
+from ..run.problem import Problem
 from .die_move import DieAreaMove, die_area_moves
 from .scoring import f2_score
 

@@ -28,14 +28,14 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from ..bfgs import minimise
-from ..limits import still
-from ..timing import DistrictParams
+from ..method.limits import still
+from ..method.timing import DistrictParams
 from .choice import Allocation, Choice, DistrictChoice
 from .registry import register
 
 if TYPE_CHECKING:
-    from ..problem import Problem
-    from ..timing import District
+    from ..method.timing import District
+    from ..run.problem import Problem
 
 #: Coefficients of the warp's shape per district, and the order p of its blend (C3 ends).
 COEFFICIENTS = 10

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..timing import DieArea, DistrictParams
+from ..method.timing import DieArea, DistrictParams
 from .press import Press
 
 #: The largest magnitude of any number in a cell file or a URDF's collision element (lengths

@@ -22,8 +22,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..method.timing import DieArea, Timing
 from ..roots import brentq
-from ..timing import DieArea, Timing
 from .model import Station
 from .press import CrankPress, Press
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from ..timing import DieArea, DistrictParams, NormalCurve
+from ..method.timing import DieArea, DistrictParams, NormalCurve
 from .model import (
     MAX_DIE_MOVE,
     Cell,

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..method.spline import PeriodicSpline
 from ..robot.model import Robot
-from ..spline import PeriodicSpline
 from .geometry import Body, robot_bodies, solid_body
 from .model import Cell
 from .rules import check_rules

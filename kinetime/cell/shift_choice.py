@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..method.spline import PeriodicSpline
 from ..robot.model import Robot
-from ..spline import PeriodicSpline
 from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import MotionCache, sweep
 from .geometry import robot_bodies

@@ -17,7 +17,7 @@ import numpy as np
 from ..cell.phase_choice import PhaseChoice, PressObjective, Visitor, choose_phase
 from ..cell.phases import press_phases
 from ..cell.scene import RunningRobot, Track
-from ..result import RetimeResult
+from ..run.result import RetimeResult
 from .model import Line
 
 Say = Callable[[str], None]
@@ -130,8 +130,8 @@ def check_again(
     """Standard II again for a finished retime, in another cell or beside other robots: the
     sweep, the interference data and the press phases; the rest of the result is kept. Its
     stage times are added under ``line.*``."""
-    from ..pipeline import _Clock, check_clearance
-    from ..standards import standard_two
+    from ..method.standards import standard_two
+    from ..run.pipeline import _Clock, check_clearance
 
     clock = _Clock()
     period = result.timing.line_period

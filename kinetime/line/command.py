@@ -47,7 +47,7 @@ def out_dirs(args: argparse.Namespace, lines: list[Line]) -> list[Path]:
 @single_threaded()
 def run(args: argparse.Namespace, progress) -> int:
     """The command (``progress`` hears a short line per stage)."""
-    from ..pipeline import import_stages, reads_meshes
+    from ..run.pipeline import import_stages, reads_meshes
     from .executor import executor
     from .fastest import fastest_period
     from .outputs import write_line

@@ -26,7 +26,7 @@ import numpy as np
 from ..cell.circle import RESOLUTION_DEG, maximise_on_circle
 from ..cell.phase_choice import PressObjective, Visitor
 from ..cell.shift_choice import COARSE_STRIDE, ShiftChoice, ShiftObjective
-from ..result import RetimeResult
+from ..run.result import RetimeResult
 from .check import placed_robot
 from .model import Line
 from .plan import Visit, separation, visits

@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..files import OutputFolder, write_atomic, write_text_atomic
-from ..outputs import write_result, writing
 from ..report.document import report_json
+from ..run.outputs import write_result, writing
 from .report import line_dict, line_text
 from .run import LineResult
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from ..result import RetimeResult
+from ..run.result import RetimeResult
 from .model import Line
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 
 from ..cell.phase_choice import PhaseChoice
 from ..errors import KinetimeError
-from ..result import RetimeResult
+from ..run.result import RetimeResult
 from .check import check_in_line, line_phases
 from .executor import InProcess
 from .model import Line
@@ -74,7 +74,7 @@ class LineResult:
 
 def own_periods(line: Line) -> dict[str, float]:
     """Every robot's own cycle period P_M [s] (its CSV read)."""
-    from ..trajectory import read_trajectory
+    from ..method.trajectory import read_trajectory
 
     out = {}
     for robot in line.robots:
@@ -129,9 +129,9 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
     with the line's phases (:mod:`~kinetime.line.check`). A robot already at the line period
     keeps its trajectory: no search, no ignored samples, so the refit passes through every
     sample."""
-    from ..pipeline import retime
-    from ..timing import DistrictParams
-    from ..trajectory import read_trajectory
+    from ..method.timing import DistrictParams
+    from ..method.trajectory import read_trajectory
+    from ..run.pipeline import retime
     from .check import phases_at
 
     robot = line.robot(name)

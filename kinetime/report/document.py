@@ -1,5 +1,5 @@
 """``report.json``: the machine-readable report of a retime (the keys DESIGN.md promises other
-tools, and more), built from the typed :class:`~kinetime.result.RetimeResult`."""
+tools, and more), built from the typed :class:`~kinetime.run.result.RetimeResult`."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..allocation.verdict import failed_figures
-from ..result import Group, RetimeResult
+from ..run.result import Group, RetimeResult
 
 _METRIC_KEYS = (
     ("f1", "f1"),

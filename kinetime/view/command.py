@@ -11,10 +11,10 @@ from ..cell import Cell, read_cell
 from ..cell.scene import build_scene
 from ..errors import ConfigError
 from ..files import check_not_an_input, write_text_atomic
-from ..resolve import apply_overrides, resolve_robot
+from ..method.spline import fit_periodic, winding
+from ..method.trajectory import read_trajectory
 from ..robot.model import Robot
-from ..spline import fit_periodic, winding
-from ..trajectory import read_trajectory
+from ..run.resolve import apply_overrides, resolve_robot
 from .replay import Player, build_replay, load, standalone_html
 from .server import start_server, stop
 
@@ -115,10 +115,10 @@ def _cell_path(args: argparse.Namespace):
 
 def original_scene(robot: Robot, path, cell: Cell):
     """The original cycle's robot alone (a ghost), with its period P_M [s]."""
-    from ..problem import original_joints
-    from ..refit import original_spline
+    from ..method.refit import original_spline
     from ..robot.ik import IKSolver
     from ..robot.roles import resolve_roles
+    from ..run.problem import original_joints
 
     traj = read_trajectory(path)
     roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)

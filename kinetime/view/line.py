@@ -111,9 +111,9 @@ class _Runner:
 
 def _runner(line, name: str, given: LineFolder, package_dirs: tuple[Path, ...]) -> _Runner:
     """Robot ``name`` at its base, its joints fitted periodic from its retimed.csv."""
-    from ..resolve import resolve_robot
-    from ..spline import fit_periodic, winding
-    from ..trajectory import read_trajectory
+    from ..method.spline import fit_periodic, winding
+    from ..method.trajectory import read_trajectory
+    from ..run.resolve import resolve_robot
 
     if name not in given.robots:
         raise ConfigError(

@@ -10,13 +10,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .cell import Cell, read_cell
-from .errors import ConfigError, KinetimeError
-from .files import check_not_an_input
-from .limits import read_limits_file
+from ..cell import Cell, read_cell
+from ..errors import ConfigError, KinetimeError
+from ..files import check_not_an_input
+from ..method.limits import read_limits_file
+from ..method.timing import DieArea
+from ..method.trajectory import MAX_SAMPLES, MIN_SAMPLES, Trajectory, read_trajectory
 from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
-from .timing import DieArea
-from .trajectory import MAX_SAMPLES, MIN_SAMPLES, Trajectory, read_trajectory
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class Job:
     max_samples: int = MAX_SAMPLES
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
-        """Run every stage; returns a :class:`~kinetime.result.RetimeResult`."""
+        """Run every stage; returns a :class:`~kinetime.run.result.RetimeResult`."""
         from .pipeline import retime
 
         try:
@@ -91,7 +91,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
     urdf = Path(args.inputs[0]) if len(args.inputs) == 2 else None
     traj_path = Path(args.inputs[-1])
     if urdf is not None:
-        from .robot.model import check_urdf_path
+        from ..robot.model import check_urdf_path
 
         check_urdf_path(urdf)
     if getattr(args, "html", False) and urdf is None:
@@ -139,7 +139,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
 
 
 def _is_line(path: Path) -> bool:
-    from .line.reader import is_line_file
+    from ..line.reader import is_line_file
 
     return is_line_file(path)
 
@@ -147,9 +147,9 @@ def _is_line(path: Path) -> bool:
 def line_robot_cell(path: Path, name: str | None) -> Cell:
     """One robot's cell from a line file (``--cell line.toml --robot NAME``): its presses,
     settings and the line's period ("auto": the slowest robot's own)."""
-    from .cell.toml import load_toml
-    from .line.reader import read_line
-    from .line.run import line_period, own_periods
+    from ..cell.toml import load_toml
+    from ..line.reader import read_line
+    from ..line.run import line_period, own_periods
 
     if "robots" not in load_toml(Path(path), "no such line file; give --cell LINE.toml"):
         raise ConfigError(f"{path} is not a line file (no [[robots]]); drop --robot", "--robot")

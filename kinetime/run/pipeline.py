@@ -15,24 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .allocation import Choice, get_allocation
-from .allocation.die_move import die_area_moves
-from .cell.model import Cell
-from .lapack import single_threaded
-from .problem import Problem, prepare
-from .refit import Refit
-from .resolve import (
-    apply_overrides,
-    output_step,
-    resolve_limits,
-    resolve_robot,
-)
-from .result import CollisionCheck, Group, IKReport, RetimeResult
-from .robot.ik import TOLERANCE as IK_TOLERANCE
-from .robot.model import Robot
-from .robot.roles import Roles, resolve_roles
-from .spline import PeriodicSpline, fit_periodic, uniform_grid
-from .standards import (
+from ..allocation import Choice, get_allocation
+from ..allocation.die_move import die_area_moves
+from ..cell.model import Cell
+from ..lapack import single_threaded
+from ..method.refit import Refit
+from ..method.spline import PeriodicSpline, fit_periodic, uniform_grid
+from ..method.standards import (
     Metrics,
     StandardResult,
     measure,
@@ -40,8 +29,19 @@ from .standards import (
     standard_three,
     standard_two,
 )
-from .timing import DieArea, DistrictParams, Timing
-from .trajectory import MAX_SAMPLES, Trajectory
+from ..method.timing import DieArea, DistrictParams, Timing
+from ..method.trajectory import MAX_SAMPLES, Trajectory
+from ..robot.ik import TOLERANCE as IK_TOLERANCE
+from ..robot.model import Robot
+from ..robot.roles import Roles, resolve_roles
+from .problem import Problem, prepare
+from .resolve import (
+    apply_overrides,
+    output_step,
+    resolve_limits,
+    resolve_robot,
+)
+from .result import CollisionCheck, Group, IKReport, RetimeResult
 
 Say = Callable[[str], None]
 
@@ -141,14 +141,14 @@ def retime(
         if again.standards["II"].passed:
             result = again
     result.seconds["imports"] = imports
-    from .rounding import rounding_warnings
+    from ..method.rounding import rounding_warnings
 
     return replace(result, warnings=tuple(rounding_warnings(trajectory, problem)))
 
 
 def _warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:
     """The searched (normal allocation) choice warps a district and fails standard II."""
-    from .allocation.warp import WarpShape
+    from ..allocation.warp import WarpShape
 
     two = result.standards.get("II")
     warped = any(isinstance(d.params.shape, WarpShape) for d in result.timing.districts)
@@ -181,7 +181,7 @@ def choose_parameters(
 def reads_meshes(urdfs, stations) -> bool:
     """Whether the sweep's scenes read meshes: a collision element of one of ``urdfs`` (the
     robots', the neighbours') or a die of one of ``stations`` (the URDFs' XML only is read)."""
-    from .cell.geometry import collision_elements
+    from ..cell.geometry import collision_elements
 
     dies = [d for s in stations for d in (s.lower_die, s.upper_die) if d is not None]
     if any(d.mesh is not None for d in dies):
@@ -202,14 +202,14 @@ def import_stages(collision: bool, meshes: bool = False) -> float:
     start = time.perf_counter()
     import xml.etree.ElementTree  # noqa: F401
 
-    from . import rounding  # noqa: F401
-    from .allocation import search  # noqa: F401
-    from .robot import kinematics  # noqa: F401
+    from ..allocation import search  # noqa: F401
+    from ..method import rounding  # noqa: F401
+    from ..robot import kinematics  # noqa: F401
 
     if collision:  # trimesh loads only for URDFs and dies with meshes
         import fcl  # noqa: F401
 
-        from .cell import auto, collision, interference, phases, scene  # noqa: F401
+        from ..cell import auto, collision, interference, phases, scene  # noqa: F401
     if meshes:
         import scipy.spatial  # noqa: F401
         import trimesh  # noqa: F401
@@ -291,7 +291,7 @@ def find_press_phases(problem: Problem, timing: Timing, cell: Cell, collision) -
     :mod:`~kinetime.cell.phases`); empty without stations."""
     if not cell.stations:
         return ()
-    from .cell.phases import press_phases, tool_x_of
+    from ..cell.phases import press_phases, tool_x_of
 
     x = tool_x_of(problem.robot, problem.channels, problem.samples)
     found = problem.die_areas_from == "die_area_x"
@@ -399,9 +399,9 @@ def check_clearance(
     Args:
         others: a line's other robots, each running its own trajectory.
     """
-    from .cell.auto import choose_auto, wants_auto
-    from .cell.collision import sweep
-    from .cell.scene import build_scene
+    from ..cell.auto import choose_auto, wants_auto
+    from ..cell.collision import sweep
+    from ..cell.scene import build_scene
 
     scene = build_scene(robot, joints, cell, line_period, others=others)
     # the auto choices place every body first; else each of the sweep's lanes places its own

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import TrajectoryError
-from .files import write_text_atomic
+from ..errors import TrajectoryError
+from ..files import write_text_atomic
 
 #: Each ``t`` may be off the fitted uniform grid by at most this fraction of one interval
 #: (room for CSV rounding, far below any real irregularity).

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arrays import distinct
-from .bspline import BSpline, basis, intervals
-from .errors import TimingError
-from .lapack import solve_banded
-from .memo import Recent, digest, frozen
+from ..arrays import distinct
+from ..bspline import BSpline, basis, intervals
+from ..errors import TimingError
+from ..lapack import solve_banded
+from ..memo import Recent, digest, frozen
 
 DEGREE = 5
 

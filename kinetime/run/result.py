@@ -12,23 +12,23 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .limits import Limits
-from .refit import Refit
-from .spline import PeriodicSpline
-from .standards import Metrics, StandardResult
-from .timing import Timing
-from .trajectory import Trajectory
+from ..method.limits import Limits
+from ..method.refit import Refit
+from ..method.spline import PeriodicSpline
+from ..method.standards import Metrics, StandardResult
+from ..method.timing import Timing
+from ..method.trajectory import Trajectory
 
 if TYPE_CHECKING:  # the heavy stages load only when a run needs them
-    from .allocation.die_move import DieAreaMove
-    from .cell.collision import SweepResult
-    from .cell.model import Cell
-    from .cell.phase_choice import PhaseChoice
-    from .cell.phases import DieAreaPhase
-    from .cell.scene import Scene
-    from .cell.shift_choice import ShiftChoice
-    from .robot.model import Robot
-    from .robot.roles import Roles
+    from ..allocation.die_move import DieAreaMove
+    from ..cell.collision import SweepResult
+    from ..cell.model import Cell
+    from ..cell.phase_choice import PhaseChoice
+    from ..cell.phases import DieAreaPhase
+    from ..cell.scene import Scene
+    from ..cell.shift_choice import ShiftChoice
+    from ..robot.model import Robot
+    from ..robot.roles import Roles
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ class RetimeResult:
             (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
         seconds: compute time per stage [s], "total", and "imports" timed apart.
         warnings: what the user should know about the input (e.g. a CSV rounded so coarsely
-            that f2 measures the rounding, :mod:`~kinetime.rounding`).
+            that f2 measures the rounding, :mod:`~kinetime.method.rounding`).
     """
 
     timing: Timing

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .arrays import median
-from .errors import ConfigError
+from ..arrays import median
+from ..errors import ConfigError
 
 #: Without a limits file, a_max and j_max are the original's own peaks times this...
 DEFAULT_MARGIN = 1.25

@@ -1,7 +1,7 @@
 """Step 5 of the method: keep every sample's value, give it its new time, refit the cycle.
 
-The samples that :mod:`kinetime.timing` marks as ignored are left out of the fit and re-created by
-it; how far they moved is part of the result.
+The samples that :mod:`kinetime.method.timing` marks as ignored are left out of the fit and
+re-created by it; how far they moved is part of the result.
 """
 
 from __future__ import annotations

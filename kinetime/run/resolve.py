@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .cell.model import Cell
-from .errors import ConfigError, TimingError
-from .timing import DieArea, DistrictParams
-from .trajectory import MIN_SAMPLES, Trajectory
+from ..cell.model import Cell
+from ..errors import ConfigError, TimingError
+from ..method.timing import DieArea, DistrictParams
+from ..method.trajectory import MIN_SAMPLES, Trajectory
 
 
 def apply_overrides(
@@ -71,7 +71,7 @@ def resolve_robot(
     Returns:
         A :class:`~kinetime.robot.Robot` standing at its base in the world.
     """
-    from .robot.model import Robot
+    from ..robot.model import Robot
 
     if not isinstance(robot, Robot):
         return Robot(robot, cell.tool, tuple(package_dirs), cell.base.matrix(), tuple(columns))
@@ -88,7 +88,7 @@ def resolve_limits(cell: Cell, limits: dict | None) -> dict | None:
     """The limits table of a run: the given one, else the cell's file read once, else None."""
     if limits is not None or cell.limits is None:
         return limits
-    from .limits import read_limits_file
+    from ..method.limits import read_limits_file
 
     return read_limits_file(cell.limits)
 

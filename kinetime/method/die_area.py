@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import TimingError
+from ..errors import TimingError
 
 if TYPE_CHECKING:
     from .timing import District

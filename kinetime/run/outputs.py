@@ -7,11 +7,11 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import ConfigError
-from .files import OutputFolder, write_text_atomic
-from .report import report_dict, report_json, report_text
+from ..errors import ConfigError
+from ..files import OutputFolder, write_text_atomic
+from ..method.trajectory import format_csv
+from ..report import report_dict, report_json, report_text
 from .result import RetimeResult
-from .trajectory import format_csv
 
 #: Figures drawn (name -> PNG content), or a call that waits for them.
 Figures = dict[str, bytes] | Callable[[], dict[str, bytes]]
@@ -66,7 +66,7 @@ def write_result(
     write_text_atomic(stage / "report.json", report_json(doc))
     write_text_atomic(stage / "report.txt", text)
     if plots:
-        from .plots import draw_plots, write_pngs
+        from ..plots import draw_plots, write_pngs
 
         if figures is None:
             drawn = draw_plots(result)
@@ -75,7 +75,7 @@ def write_result(
         files = write_pngs(drawn, stage / "plots")
         progress(f"drew {len(files)} figures")
     if html:
-        from .view.replay import replay_of_result, standalone_html
+        from ..view.replay import replay_of_result, standalone_html
 
         page = standalone_html(replay_of_result(result))
         write_text_atomic(stage / "playback.html", page)

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arrays import column_max, column_min, peak
+from ..arrays import column_max, column_min, peak
+from ..memo import Recent, digest, frozen
 from .limits import STILL_RANGE, Limits, still
-from .memo import Recent, digest, frozen
 from .spline import PeriodicSpline, Pieces, gauss_nodes, uniform_grid
 
 #: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
@@ -87,9 +87,10 @@ def _joined(values: list) -> np.ndarray | None:
 def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     """f1, f2, peaks and sharpness of a periodic spline; ``dt`` [s] is the grid for sharpness.
 
-    RMS values are exact (Gauss-Legendre on every knot span, :func:`~kinetime.spline.gauss_nodes`);
+    RMS values are exact (Gauss-Legendre on every knot span,
+    :func:`~kinetime.method.spline.gauss_nodes`);
     peaks are taken at those nodes and the knots. The spline is evaluated at its knots only:
-    its pieces (:class:`~kinetime.spline.Pieces`) give the nodes and the grid.
+    its pieces (:class:`~kinetime.method.spline.Pieces`) give the nodes and the grid.
     The figures of a spline equal bit for bit to one of the last few are those again
     (read-only, see :mod:`~kinetime.memo`).
     """

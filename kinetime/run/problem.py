@@ -13,20 +13,20 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .cell.model import MAX_DIE_MOVE
-from .cell.reader import Cell
-from .errors import IKError, RobotError, TimingError
-from .limits import Limits, resolve_limits
-from .memo import Recent, digest, frozen
-from .refit import Refit, original_spline, refit
-from .robot.ik import IKResult, IKSolver
-from .robot.model import Robot
-from .robot.roles import Roles, joint_matrix
-from .robot.tasks import Task
-from .spline import PeriodicSpline, fit_periodic, winding
-from .standards import Metrics, measure
-from .timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing
-from .trajectory import Trajectory
+from ..cell.model import MAX_DIE_MOVE
+from ..cell.reader import Cell
+from ..errors import IKError, RobotError, TimingError
+from ..memo import Recent, digest, frozen
+from ..method.limits import Limits, resolve_limits
+from ..method.refit import Refit, original_spline, refit
+from ..method.spline import PeriodicSpline, fit_periodic, winding
+from ..method.standards import Metrics, measure
+from ..method.timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing
+from ..method.trajectory import Trajectory
+from ..robot.ik import IKResult, IKSolver
+from ..robot.model import Robot
+from ..robot.roles import Roles, joint_matrix
+from ..robot.tasks import Task
 
 ANGLE_CHANNELS = ("roll", "pitch", "yaw")
 #: IK solves a problem keeps (see :attr:`Problem.solved`).

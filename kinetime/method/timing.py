@@ -2,7 +2,7 @@
 
 Sample ``k`` of a cycle of ``n`` samples is at ``k * t_M``; interval ``k`` runs from sample ``k`` to
 sample ``k + 1`` (interval ``n - 1`` ends at sample 0 of the next cycle). A die area
-``[enter, exit]`` (:mod:`kinetime.die_area`) holds the intervals ``enter .. exit - 1``
+``[enter, exit]`` (:mod:`kinetime.method.die_area`) holds the intervals ``enter .. exit - 1``
 (cyclically); a district is a maximal run of intervals
 outside every die area. Die-area intervals keep ``t_M``; interval ``I`` of district ``k`` becomes
 ``t_M + dP_k * w_I``. The weights ``w_I`` come from the district's :class:`Shape`: the paper's
@@ -18,10 +18,10 @@ from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from .arrays import distinct
+from ..arrays import distinct
+from ..errors import TimingError
+from ..memo import Recent, frozen
 from .die_area import DieArea, check_die_areas, die_areas_from_x
-from .errors import TimingError
-from .memo import Recent, frozen
 
 __all__ = [
     "DieArea",
