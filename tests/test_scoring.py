@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from helpers import feeder5_problem
+from scipy.interpolate import make_interp_spline
 
 from kinetime.allocation.scoring import Window, largest_ignore
-from kinetime.bspline import interpolate
-from kinetime.method.spline import DEGREE, by_span, gauss_nodes
+from kinetime.method.spline import DEGREE, gauss_nodes
 from kinetime.method.standards import sharpness
 from kinetime.method.timing import DistrictParams, NormalCurve
 
@@ -28,10 +28,10 @@ def _direct(win: Window, params: DistrictParams, solver, dt_out: float):
     breaks = knots[(knots >= t0) & (knots <= t1)]
     nodes, weights = gauss_nodes(breaks)
     grid = np.arange(t0, t1, win.dt)
-    spline = interpolate(t[~drop], win.values[~drop], DEGREE)
+    spline = make_interp_spline(t[~drop], win.values[~drop], DEGREE)
     g = np.arange(t[0], t[-1], 2 * dt_out)
     q = problem.solve_joints(spline(g), g, solver).values
-    joints = interpolate(g, q, DEGREE)
+    joints = make_interp_spline(g, q, DEGREE)
     n_ch = problem.n_channels
 
     def evaluate(x, order):  # the derivative splines' values (see BSpline.derivative)
@@ -39,7 +39,7 @@ def _direct(win: Window, params: DistrictParams, solver, dt_out: float):
         jo = joints.derivative(order)(x).reshape(-1, joints.c.shape[1])
         return np.hstack([ch[:, :n_ch], jo])[:, cols]
 
-    acc, jerk = evaluate(by_span(nodes), 2), evaluate(by_span(nodes), 3)
+    acc, jerk = evaluate(nodes, 2), evaluate(nodes, 3)
     return {
         "a2": weights @ acc**2,
         "j2": weights @ jerk**2,

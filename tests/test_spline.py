@@ -159,18 +159,19 @@ def test_pieces_of_a_quintic_spline_are_its_values_to_rounding():
     """A quintic spline's acceleration and jerk from its pieces (d = 1, as the search scores
     candidates) and its position (d = 2, as :func:`measure` takes the span) equal the spline's
     own evaluation at the nodes to rounding."""
-    from kinetime.bspline import interpolate
-    from kinetime.method.spline import Pieces, by_span, gauss_nodes
+    from scipy.interpolate import make_interp_spline
+
+    from kinetime.method.spline import Pieces, gauss_nodes
 
     rng = np.random.default_rng(8)
     x = np.cumsum(0.001 + 0.002 * rng.random(800))
-    quintic = interpolate(x, np.sin(30 * x)[:, None] * [1.0, 40.0], 5)
+    quintic = make_interp_spline(x, np.sin(30 * x)[:, None] * [1.0, 40.0], 5)
     breaks = x[50:700]
     nodes, _ = gauss_nodes(breaks)
-    motion = Pieces(breaks, quintic.derivatives(breaks, (2, 3)))
-    path = Pieces(breaks, quintic.derivatives(breaks, (0, 1, 2)))
+    motion = Pieces(breaks, [quintic(breaks, 2), quintic(breaks, 3)])
+    path = Pieces(breaks, [quintic(breaks, nu) for nu in (0, 1, 2)])
     for got, order in ((motion.at_nodes(), 2), (motion.at_nodes(True), 3), (path.at_nodes(), 0)):
-        want = quintic(by_span(nodes), order).reshape(len(nodes), -1)
+        want = quintic(nodes, order)
         assert np.all(np.abs(got - want).max(axis=0) <= 1e-9 * np.abs(want).max(axis=0)), order
     grid = np.arange(breaks[0], breaks[-1], 0.0007)
     want = quintic(grid, 3)

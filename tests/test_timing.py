@@ -51,21 +51,6 @@ def test_symmetric_district_weights_are_symmetric():
     assert np.argmax(w_shift) == 287  # the slice holding x = 2: -8 + 287.5 * 16 / 460
 
 
-def test_a_curve_asked_for_again_gets_the_same_weights_kept():
-    """The search asks for a shape again (other ignored samples, IK, the verdict): the weights
-    are kept, read-only, and equal to those made afresh; another shape or count gets its own."""
-    from kinetime.method.timing import _normal_weights
-
-    curve = NormalCurve(0.5, 2.25, 8.0, 8.0)
-    first = normal_weights(317, curve)
-    assert normal_weights(317, NormalCurve(0.5, 2.25, 8.0, 8.0)) is first
-    assert not first.flags.writeable
-    assert np.array_equal(first, _normal_weights(317, curve))
-    assert normal_weights(318, curve) is not first
-    other = normal_weights(317, NormalCurve(0.5, 2.5, 8.0, 8.0))
-    assert not np.array_equal(other, first)
-
-
 def test_hand_computed_four_interval_district():
     # x = -2, -1, 0, 1, 2 with sigma 1: Phi = .0227501319, .1586552539, .5, .8413447461, .9772498681
     w = normal_weights(4, NormalCurve(0.0, 1.0, 2.0, 2.0))
@@ -150,7 +135,7 @@ def test_die_area_arithmetic_across_the_wrap():
     assert np.array_equal(np.nonzero(inside)[0], np.r_[0:11, 90:100])
     assert plain.contains(130, n) and not plain.contains(31, n)
     t = plan_timing(n, 0.01, 1.5, [plain, DieArea(60, 70)])
-    assert [plain.borders(d, n) for d in t.districts] == [True, True]
+    assert [plain.borders(d.start, d.end, n) for d in t.districts] == [True, True]
     assert np.array_equal(t.die_area_samples(), np.r_[20:31, 60:71])
     # the time of a sample past the wrap is one line period after that of its sample
     assert t.time_of(n + 20) == pytest.approx(t.times[20] + 1.5, abs=1e-15)

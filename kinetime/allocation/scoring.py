@@ -13,11 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline
 
-from ..arrays import distinct, peak
-from ..bspline import BSpline, interpolate
 from ..errors import TimingError
-from ..method.spline import DEGREE, PeriodicSpline, Pieces, by_span, gauss_nodes
+from ..method.spline import DEGREE, PeriodicSpline, Pieces, columns, gauss_nodes
 from ..method.standards import Metrics, sharpness
 from ..method.timing import District, DistrictParams, Timing
 from ..robot.ik import IKSolver
@@ -116,14 +115,14 @@ class Window:
         nodes, weights = gauss_nodes(breaks)
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
         if solver is None:
-            spline = interpolate(knots, self.measured_values[kept], DEGREE)
+            spline = make_interp_spline(knots, self.measured_values[kept], DEGREE)
             parts = [(np.arange(len(self.cols)), spline, None)]
             measured = _Columns([(where, s) for where, s, _ in parts])
         else:  # every column: IK needs the joints' samples as seeds
-            spline = interpolate(knots, self.values[kept], DEGREE)
+            spline = make_interp_spline(knots, self.values[kept], DEGREE)
             g = np.arange(t[0], t[-1], 2 * (dt_out or self.dt))  # every other output sample
             q = self.problem.solve_joints(spline(g), g, solver).values
-            parts = self._parts(spline, interpolate(g, q, DEGREE), g)
+            parts = self._parts(spline, make_interp_spline(g, q, DEGREE), g)
             measured = _Columns([(where, s) for where, s, _ in parts])
         # a candidate's figures only rank it: its acceleration and jerk come from the derivative
         # splines' pieces (see BSpline.derivative), the verdict's are evaluated as the final run's
@@ -131,12 +130,12 @@ class Window:
         at_drop = measured(t[drop])
         moves = np.zeros(len(self.cols))
         if drop.any():
-            moves = peak(at_drop - self.measured_values[drop])
+            moves = np.abs(at_drop - self.measured_values[drop]).max(axis=0)
         return WindowFigures(
             weights @ acc**2,
             weights @ jerk**2,
-            peak(acc),
-            peak(jerk),
+            np.abs(acc).max(axis=0),
+            np.abs(jerk).max(axis=0),
             sharpness(jerk_grid, self.dt),
             moves,
         )
@@ -147,8 +146,8 @@ class Window:
         n_ch = self.problem.n_channels
         is_joint = self.cols >= n_ch
         parts = [
-            (np.flatnonzero(~is_joint), spline.columns(self.cols[~is_joint]), None),
-            (np.flatnonzero(is_joint), joints.columns(self.cols[is_joint] - n_ch), at),
+            (np.flatnonzero(~is_joint), columns(spline, self.cols[~is_joint]), None),
+            (np.flatnonzero(is_joint), columns(joints, self.cols[is_joint] - n_ch), at),
         ]
         return [part for part in parts if len(part[0])]
 
@@ -162,10 +161,11 @@ def _motion(parts, breaks: np.ndarray, nodes: np.ndarray, grid: np.ndarray, widt
     own) or the spline's own (a joints' fit)."""
     spans = len(breaks) - 1
     acc, jerk, jerk_grid = (np.empty((rows, width)) for rows in (4 * spans, 4 * spans, len(grid)))
-    for columns, spline, own in parts:
-        where = _span(columns)
+    for measured, spline, own in parts:
+        where = _span(measured)
         at = breaks if own is None else own
-        motion = Pieces(at, spline.derivative(2).derivatives(at, (0, 1)))
+        acceleration = spline.derivative(2)
+        motion = Pieces(at, [acceleration(at), acceleration(at, 1)])
         if own is None:
             acc[:, where], jerk[:, where] = motion.at_nodes(), motion.at_nodes(True)
         else:
@@ -191,15 +191,11 @@ class _Columns:
         self.width = sum(len(where) for where, _ in parts)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.derivatives(x, (0,))[0]
-
-    def derivatives(self, x: np.ndarray, orders: tuple[int, ...]) -> list[np.ndarray]:
         if len(self.parts) == 1:
-            return self.parts[0][1].derivatives(x, orders)
-        out = [np.empty((*np.shape(x), self.width)) for _ in orders]
+            return self.parts[0][1](x)
+        out = np.empty((*np.shape(x), self.width))
         for where, s in self.parts:
-            for values, part in zip(out, s.derivatives(x, orders), strict=True):
-                values[..., where] = part
+            out[..., where] = s(x)
         return out
 
 
@@ -207,12 +203,10 @@ def integrals(
     spline: PeriodicSpline, t0: float, t1: float, cols: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Integral of a^2 and of j^2 of columns ``cols`` over ``[t0, t1]`` [s], each (len(cols),)."""
-    knots = distinct(spline.spline.t)
+    knots = np.unique(spline.spline.t)
     inside = knots[(knots > t0) & (knots < t1)]
     nodes, weights = gauss_nodes(np.concatenate([[t0], inside, [t1]]))
-    acc, jerk = (
-        v.reshape(len(nodes), -1)[:, cols] for v in spline.derivatives(by_span(nodes), (2, 3))
-    )
+    acc, jerk = (v[:, cols] for v in spline.derivatives(nodes, (2, 3)))
     return weights @ acc**2, weights @ jerk**2
 
 
@@ -246,7 +240,7 @@ def largest_ignore(problem: Problem, timing: Timing, k: int) -> int:
     die area, less the window's margin, so windows and ignored runs of two districts never meet."""
     n = problem.trajectory.n_samples
     d = timing.districts[k]
-    lengths = [w.length(n) for w in timing.die_areas if w.borders(d, n)]
+    lengths = [w.length(n) for w in timing.die_areas if w.borders(d.start, d.end, n)]
     shortest = min(lengths) if lengths else n
     return int(max(0, min(MAX_IGNORE, shortest // 2 - MARGIN - 1)))
 

@@ -8,14 +8,10 @@ The wrap-around arithmetic lives here, on :class:`DieArea`, and nowhere else.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import TimingError
-
-if TYPE_CHECKING:
-    from .timing import District
 
 
 @dataclass(frozen=True)
@@ -49,11 +45,11 @@ class DieArea:
         """Whether sample index ``k`` (any integer: taken modulo n) is inside, ends included."""
         return (np.asarray(k) - self.enter) % n_samples <= self.length(n_samples)
 
-    def borders(self, district: District, n_samples: int) -> bool:
-        """Whether ``district`` starts at this window's exit or ends at its enter."""
+    def borders(self, start: int, end: int, n_samples: int) -> bool:
+        """Whether a district of samples ``start .. end`` starts at this window's exit or ends
+        at its enter."""
         return (
-            district.start % n_samples == self.exit % n_samples
-            or district.end % n_samples == self.enter % n_samples
+            start % n_samples == self.exit % n_samples or end % n_samples == self.enter % n_samples
         )
 
 

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..arrays import median
 from ..errors import ConfigError
 
 #: Without a limits file, a_max and j_max are the original's own peaks times this...
@@ -39,7 +38,7 @@ def still(span: np.ndarray, f2: np.ndarray) -> np.ndarray:
         shape (n_channels,), bool.
     """
     span, f2 = np.asarray(span, dtype=float), np.asarray(f2, dtype=float)
-    scale = median(f2) if f2.size else 0.0
+    scale = float(np.median(f2)) if f2.size else 0.0
     return (span < STILL_RANGE) | (f2 <= STILL_JERK * scale)
 
 

@@ -11,12 +11,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import BSpline
+from scipy.linalg import solve, solve_banded
 
-from ..arrays import distinct
-from ..bspline import BSpline, basis, intervals
 from ..errors import TimingError
-from ..lapack import solve_banded
-from ..memo import Recent, digest, frozen
 
 DEGREE = 5
 
@@ -34,8 +32,8 @@ class PeriodicSpline:
 
     Attributes:
         period: P [s].
-        spline: the B-spline (:class:`~kinetime.bspline.BSpline`), periodic, values of shape
-            (n_channels,).
+        spline: the B-spline (``scipy.interpolate.BSpline``, extrapolated periodically),
+            values of shape (n_channels,).
         drift: gain per cycle of each channel, shape (n_channels,), or None for none.
     """
 
@@ -55,7 +53,8 @@ class PeriodicSpline:
         """The derivatives ``orders`` at ``t``, each as :meth:`__call__` gives it, for less
         than a call each."""
         t = np.asarray(t, dtype=float)
-        out = self.spline.derivatives(t % self.period, orders)
+        within = t % self.period
+        out = [self.spline(within, nu) for nu in orders]
         if self.drift is not None:
             ramp = self.drift / self.period
             for i, order in enumerate(orders):
@@ -66,13 +65,18 @@ class PeriodicSpline:
     def columns(self, start: int, stop: int) -> PeriodicSpline:
         """The spline of channels ``start:stop``."""
         drift = None if self.drift is None else self.drift[start:stop]
-        return PeriodicSpline(self.period, self.spline.columns(slice(start, stop)), drift)
+        return PeriodicSpline(self.period, columns(self.spline, slice(start, stop)), drift)
 
     def breakpoints(self) -> np.ndarray:
         """The distinct knots within one period, with both ends, shape (n_spans + 1,)."""
-        knots = distinct(self.spline.t)
+        knots = np.unique(self.spline.t)
         t0 = self.spline.t[DEGREE]
         return knots[(knots >= t0 - 1e-12) & (knots <= t0 + self.period + 1e-12)]
+
+
+def columns(spline: BSpline, which: slice | np.ndarray) -> BSpline:
+    """The B-spline of the coefficient columns ``which`` of ``spline`` (a slice or indices)."""
+    return BSpline(spline.t, spline.c[:, which], spline.k, extrapolate=spline.extrapolate)
 
 
 def winding(values: np.ndarray, angular: np.ndarray) -> np.ndarray:
@@ -189,12 +193,6 @@ _HERMITE_NODES = {d: _hermite_at(d, 0.5 * (1 + _GL_NODES)) for d in (1, 2)}
 _HERMITE_COEFFICIENTS = {d: _hermite(d) for d in (1, 2)}
 
 
-def by_span(nodes: np.ndarray) -> np.ndarray:
-    """:func:`gauss_nodes`' nodes a row per span, shape (n_spans, 4): a spline evaluates them
-    a span at a time (:meth:`~kinetime.bspline.BSpline.derivatives`)."""
-    return nodes.reshape(-1, len(_GL_NODES))
-
-
 def gauss_nodes(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes and weights [s] on every span between increasing ``breaks``: exact
     for integrals of a^2 and j^2 of a quintic spline whose knots are among the breaks."""
@@ -215,38 +213,22 @@ def fit_periodic(
         period: P [s]; the sample after the last is the first one again at ``times[0] + period``
             (plus ``drift``).
         drift: per channel, the gain over one cycle of a winding angle (see :func:`winding`).
-
-    A fit of the same samples as one of the last few returns that spline again (read-only,
-    see :mod:`~kinetime.memo`).
     """
     times = np.asarray(times, dtype=float)
     values = np.asarray(values, dtype=float)
-    drift = None if drift is None else np.asarray(drift, dtype=float)
-    key = digest(times, values, float(period), drift)
-    return _FITS.get(key, lambda: _fit_periodic(times, values, float(period), drift))
-
-
-#: The last few fits (the final run refits what the search's verdict fitted).
-_FITS = Recent(4)
-
-
-def _fit_periodic(times, values, period: float, drift) -> PeriodicSpline:
     if values.ndim == 1:
         values = values[:, None]
     if len(times) <= DEGREE + 1:
         raise TimingError(f"{len(times)} kept samples are too few for a quintic refit; keep more")
     if not times[-1] < times[0] + period:
         raise TimingError("the kept samples span more than one period")
-    if drift is not None and not np.any(drift):
-        drift = None
+    drift = None if drift is None or not np.any(drift) else np.array(drift, dtype=float)
     if drift is not None:
-        drift = np.array(drift, dtype=float)  # a copy: the spline's own, read-only
         values = values - np.multiply.outer(times, drift / period)
     knots = periodic_knots(np.append(times, times[0] + period))
     coef = solve_periodic(knots, values)
-    spline = BSpline(knots, coef, DEGREE, periodic=True)
-    frozen(knots, coef, drift)
-    return PeriodicSpline(period, spline, drift)
+    spline = BSpline(knots, coef, DEGREE, extrapolate="periodic")
+    return PeriodicSpline(float(period), spline, drift)
 
 
 def periodic_knots(x: np.ndarray) -> np.ndarray:
@@ -263,10 +245,12 @@ def periodic_knots(x: np.ndarray) -> np.ndarray:
 def solve_periodic(knots: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Coefficients of the periodic quintic interpolant of every column, one banded solve.
 
-    The m = n_samples unknowns repeat with period m; the collocation matrix at the samples is
-    then cyclic with half-bandwidth 2: a banded part and two 2x2 corners (a rank-4 correction,
-    Sherman-Morrison-Woodbury). One banded LU solves for the correction's 4 columns and all the
-    value columns together; the 4x4 capacitance system is eliminated in numpy.
+    scipy's ``make_interp_spline(..., bc_type="periodic")`` solves column by column; here the
+    m = n_samples unknowns repeat with period m, so the collocation matrix at the samples
+    (``BSpline.design_matrix``, folded) is cyclic with half-bandwidth 2: a banded part and two
+    2x2 corners, a rank-4 correction (Sherman-Morrison-Woodbury). One banded solve
+    (``scipy.linalg.solve_banded``) takes the correction's 4 columns and all the value columns
+    together; the 4x4 capacitance system is solved after.
 
     Args:
         knots: from :func:`periodic_knots`, shape (m + 1 + 2 DEGREE,).
@@ -276,44 +260,23 @@ def solve_periodic(knots: np.ndarray, values: np.ndarray) -> np.ndarray:
         B-spline coefficients, shape (m + DEGREE, n_channels): periodic, ``c[j] = c[j mod m]``.
     """
     k, m = DEGREE, len(values)
-    x = knots[k : k + m]
-    ell = intervals(knots, k, x)
-    (design,) = basis(knots, k, x, ell)  # B_(ell - k + a)(x_i) in design[a, i]
-    rows = np.repeat(np.arange(m)[None, :], k + 1, axis=0).ravel()
-    offset = (ell[None, :] - k + np.arange(k + 1)[:, None] - np.arange(m) - 2).ravel()
-    vals = design.ravel()
+    design = BSpline.design_matrix(knots[k : k + m], knots, k).tocoo()
+    rows, cols, vals = design.row, design.col - 2, design.data  # unknown p: coefficient p + 2
+    offset = cols - rows
     inside = (np.abs(offset) <= 2) & (vals != 0.0)
-    rows, offset, vals = rows[inside], offset[inside], vals[inside]
-    cols = rows + offset  # unknown p is the coefficient of B_(p+2)
+    rows, cols, offset, vals = rows[inside], cols[inside], offset[inside], vals[inside]
     band = np.zeros((5, m))
     direct = (cols >= 0) & (cols < m)
     band[2 - offset[direct], cols[direct]] = vals[direct]
     corner_cols = np.array([m - 2, m - 1, 0, 1])
     u = np.zeros((m, 4))
-    for r, c, v in zip(rows[~direct], cols[~direct] % m, vals[~direct], strict=True):
-        u[r, int(np.nonzero(corner_cols == c)[0][0])] = v
-    solved = solve_banded(2, 2, band, np.hstack([u, values]))
+    wrapped = cols[~direct] % m  # the column of corner_cols each wrapped entry is in
+    u[rows[~direct], np.where(wrapped >= m - 2, wrapped - (m - 2), wrapped + 2)] = vals[~direct]
+    solved = solve_banded((2, 2), band, np.hstack([u, values]), check_finite=False)
     z, y = solved[:, :4], solved[:, 4:]
     capacitance = np.eye(4) + z[corner_cols]
-    shifted = y - z @ _solve_small(capacitance, y[corner_cols])
+    shifted = y - z @ solve(capacitance, y[corner_cols], check_finite=False)
     return shifted[(np.arange(m + k) - 2) % m]
-
-
-def _solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Gaussian elimination with partial pivoting of a small dense system a x = b (no LAPACK
-    call: under load a tiny LAPACK solve can cost milliseconds)."""
-    a, b = a.copy(), b.copy()
-    n = len(a)
-    for i in range(n):
-        p = i + int(np.argmax(np.abs(a[i:, i])))
-        if p != i:
-            a[[i, p]], b[[i, p]] = a[[p, i]], b[[p, i]]
-        f = a[i + 1 :, i] / a[i, i]
-        a[i + 1 :] -= np.outer(f, a[i])
-        b[i + 1 :] -= np.outer(f, b[i])
-    for i in range(n - 1, -1, -1):
-        b[i] = (b[i] - a[i, i + 1 :] @ b[i + 1 :]) / a[i, i]
-    return b
 
 
 def uniform_grid(period: float, dt: float) -> np.ndarray:

@@ -19,8 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import column_max, column_min, peak
-from ..memo import Recent, digest, frozen
 from .limits import STILL_RANGE, Limits, still
 from .spline import PeriodicSpline, Pieces, gauss_nodes, uniform_grid
 
@@ -91,47 +89,27 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     :func:`~kinetime.method.spline.gauss_nodes`);
     peaks are taken at those nodes and the knots. The spline is evaluated at its knots only:
     its pieces (:class:`~kinetime.method.spline.Pieces`) give the nodes and the grid.
-    The figures of a spline equal bit for bit to one of the last few are those again
-    (read-only, see :mod:`~kinetime.memo`).
     """
-    return _MEASURED.get(measure_key(spline, dt), lambda: _measure(spline, dt))
-
-
-def remember(key: bytes, figures: Metrics) -> Metrics:
-    """Keep ``figures``, made in another process, as :func:`measure`'s of the spline whose
-    :func:`measure_key` is ``key``: returns the figures kept."""
-    frozen(*(getattr(figures, f) for f in _FIELDS))
-    return _MEASURED.get(key, lambda: figures)
-
-
-def measure_key(spline: PeriodicSpline, dt: float) -> bytes:
-    """What :func:`measure` keeps its figures by: a digest of the spline's bits and ``dt``."""
-    s = spline.spline
-    return digest(s.t, s.c, s.k, spline.period, spline.drift, float(dt))
-
-
-#: The last few figures (the final run measures what the search's verdict measured).
-_MEASURED = Recent(4)
-
-
-def _measure(spline: PeriodicSpline, dt: float) -> Metrics:
     breaks = spline.breakpoints()
     _, weights = gauss_nodes(breaks)
     pos, vel, acc, jerk = spline.derivatives(breaks, (0, 1, 2, 3))
     path, motion = Pieces(breaks, [pos, vel, acc]), Pieces(breaks, [acc, jerk])
     pos_n, acc_n, jerk_n = path.at_nodes(), motion.at_nodes(), motion.at_nodes(slopes=True)
     grid = uniform_grid(spline.period, dt)
-    out = Metrics(
+    return Metrics(
         f1=np.sqrt(weights @ acc_n**2 / spline.period),
         f2=np.sqrt(weights @ jerk_n**2 / spline.period),
-        a_peak=np.maximum(peak(acc_n), peak(acc)),
-        j_peak=np.maximum(peak(jerk_n), peak(jerk)),
+        a_peak=np.maximum(_peak(acc_n), _peak(acc)),
+        j_peak=np.maximum(_peak(jerk_n), _peak(jerk)),
         sharpness=sharpness(motion.slopes(breaks[0] + (grid - breaks[0]) % spline.period), dt),
-        span=np.maximum(column_max(pos_n), column_max(pos))
-        - np.minimum(column_min(pos_n), column_min(pos)),
+        span=np.maximum(pos_n.max(axis=0), pos.max(axis=0))
+        - np.minimum(pos_n.min(axis=0), pos.min(axis=0)),
     )
-    frozen(*(getattr(out, f) for f in _FIELDS))
-    return out
+
+
+def _peak(values: np.ndarray) -> np.ndarray:
+    """The largest magnitude of each column, shape (n_columns,)."""
+    return np.abs(values).max(axis=0)
 
 
 def sharpness(jerk: np.ndarray, dt: float) -> np.ndarray:

@@ -12,15 +12,13 @@ other allocation's shape (see :mod:`kinetime.allocation`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
+from scipy.special import ndtr
 
-from ..arrays import distinct
 from ..errors import TimingError
-from ..memo import Recent, frozen
 from .die_area import DieArea, check_die_areas, die_areas_from_x
 
 __all__ = [
@@ -224,18 +222,12 @@ class Timing:
 
     def die_area_samples(self) -> np.ndarray:
         """Sorted indices of the samples inside the die areas (ends included), shape (m,)."""
-        return distinct(np.concatenate([w.samples(self.n_samples) for w in self.die_areas]))
+        return np.unique(np.concatenate([w.samples(self.n_samples) for w in self.die_areas]))
 
     def time_of(self, k: int) -> float:
         """The new time of sample index ``k``, which may be past the wrap (``k >= n``) [s]."""
         turns, sample = divmod(int(k), self.n_samples)
         return float(self.times[sample] + turns * self.line_period)
-
-
-#: The last normal curves' weights: the search scores a shape again with other ignored samples
-#: and with IK, the verdict and the final run once more (:func:`ndtr` calls the C library's erf
-#: a point at a time). The example's search makes 24 curves with any of 16 or more kept.
-_WEIGHTS = Recent(16)
 
 
 def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
@@ -246,12 +238,8 @@ def normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
         params: mu, sigma, t_i, t_j of the curve.
 
     Returns:
-        w, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``; read-only (a repeat's is kept).
+        w, shape (n_intervals,), ``w >= 0``, ``sum(w) == 1``.
     """
-    return _WEIGHTS.get((int(n_intervals), params), lambda: _normal_weights(n_intervals, params))
-
-
-def _normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
     x = np.linspace(-params.t_i, params.t_j, n_intervals + 1)
     cdf = ndtr((x - params.mu) / params.sigma)
     mass = cdf[-1] - cdf[0]
@@ -260,26 +248,7 @@ def _normal_weights(n_intervals: int, params: NormalCurve) -> np.ndarray:
             f"the normal curve mu = {params.mu}, sigma = {params.sigma} has no area on "
             f"[-{params.t_i}, {params.t_j}]; move mu inside the span or widen sigma"
         )
-    w = np.diff(cdf) / mass
-    frozen(w)
-    return w
-
-
-_ERF, _ERFC = np.frompyfunc(math.erf, 1, 1), np.frompyfunc(math.erfc, 1, 1)
-
-
-def ndtr(z: np.ndarray | float) -> np.ndarray:
-    """The standard normal distribution function at ``z``, by scipy.special.ndtr's formula (erf
-    near 0, erfc in the tails, so the tails keep their digits) with the C library's erf and erfc:
-    within 1e-15 (1 + z^2) of scipy's, relative (its tails lose about z^2 eps)."""
-    x = np.atleast_1d(np.asarray(z, dtype=float)) * math.sqrt(0.5)
-    central = np.abs(x) < math.sqrt(0.5)
-    out = np.empty(x.shape)
-    out[central] = 0.5 + 0.5 * np.asarray(_ERF(x[central]), dtype=float)
-    far = x[~central]  # each point through one function of the C library, not two
-    tail = 0.5 * np.asarray(_ERFC(np.abs(far)), dtype=float)
-    out[~central] = np.where(far > 0, 1.0 - tail, tail)
-    return out.reshape(np.shape(z))
+    return np.diff(cdf) / mass
 
 
 def find_districts(die_areas: list[DieArea], n_samples: int) -> list[tuple[int, int]]:
@@ -310,7 +279,7 @@ def ignored_samples(n_samples: int, districts: tuple[District, ...] | list[Distr
             dropped.append(np.arange(d.end, d.end + m))
     if not dropped:
         return np.zeros(0, dtype=int)
-    return distinct(np.concatenate(dropped) % n_samples)
+    return np.unique(np.concatenate(dropped) % n_samples)
 
 
 def plan_timing(
@@ -391,7 +360,7 @@ def _check_ignored_fit(die_areas: list[DieArea], districts: list[District], n: i
     """Ignored samples must leave each die area at least one kept interior sample."""
     for w in die_areas:
         length = w.length(n)
-        taken = sum(int(d.params.ignore) for d in districts if w.borders(d, n))
+        taken = sum(int(d.params.ignore) for d in districts if w.borders(d.start, d.end, n))
         if taken > length - 1:
             raise TimingError(
                 f"ignore drops {taken} samples of die area [{w.enter}, {w.exit}], which has only "

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import distinct
 from ..errors import IKError, RobotError
 from .model import Robot
 from .tasks import Task
@@ -311,7 +310,7 @@ class IKSolver:
         then every step solved from those interpolated. A step that does not converge keeps its
         last iterate (the check refuses it)."""
         m, free = len(targets), self.free_index
-        top = distinct(np.append(np.arange(done, m, spread), m - 1))
+        top = np.unique(np.append(np.arange(done, m, spread), m - 1))
         known_at, known = list(range(max(0, done - 2), done)), list(solved[max(0, done - 2) : done])
         for i in top:
             if len(known) >= 2:  # extrapolated from the two steps before, as far as this one
