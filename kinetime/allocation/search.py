@@ -26,7 +26,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .. import forking
 from ..errors import IKError, TimingError
 from ..method.limits import still as still_channels
 from ..method.standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK
@@ -41,7 +40,7 @@ from .scoring import (
     totals,
     whole_score,
 )
-from .verdict import Verdict, judge, measured_refit
+from .verdict import Verdict, judge
 from .warp import WarpShape, warped
 
 #: Starting shapes of the coordinate search: sigma (t_i = t_j = 8) and ignored samples.
@@ -111,7 +110,6 @@ class _Scorer:
         self.units = [problem.units.get(n, "") for n in problem.names]
         self.solver = problem.ik_solver() if problem.robot is not None else None
         self.counts = {"refit": 0, "ik": 0, "judged": 0}
-        self.helper: forking.Forked | None = None  # a process that measures the verdicts' refits
 
     def score(self, win: Window, p: DistrictParams, dt_out: float | None = None) -> _Scored:
         """The candidate's figures; with ``dt_out``, the joints from IK on that grid."""
@@ -145,7 +143,7 @@ class _Scorer:
         """The final run's verdict of whole parameters, None when they make no retime."""
         self.counts["judged"] += 1
         try:
-            return judge(self.problem, params, self.dt_out, self.solver, self.helper)
+            return judge(self.problem, params, self.dt_out, self.solver)
         except (IKError, TimingError, ValueError):
             return None
 
@@ -171,56 +169,15 @@ def search(
         Window(problem, d, largest_ignore(problem, base, k)) for k, d in enumerate(districts)
     ]
     given_params = tuple(d.params for d in districts)
-
-    def lane(tasks) -> tuple[dict, dict[str, int]]:
-        """The results of ``tasks`` (see :func:`_tasks`), with what this lane's scorer
-        counted."""
-        before = dict(scorer.counts)
-        done = {}
-        for kind, k in tasks:
-            if kind == "normal":
-                done[kind, k] = _normal_finalists(windows[k], given_params[k], scorer, dt_out)
-            elif kind == "warp":
-                done[kind, k] = _warp_finalist(windows[k], scorer, dt_out)
-            else:
-                done[kind, k] = whole_score(problem, given_params, dt_out)
-        return done, {c: scorer.counts[c] - before[c] for c in before}
-
-    # two lanes take the tasks, the largest first, each the next one left when it is free; the
-    # second runs in a forked process where one can (kinetime.forking), with the same results
-    # whichever lane does which
-    counted = dict(scorer.counts)
-    tasks = _in_order(_tasks(windows, warp, problem.trajectory.n_samples))
-    # the forked lane, its tasks done, measures the verdicts' whole refits (see judge)
-    with (
-        forking.Tokens(len(tasks)) as tokens,
-        forking.fork_call(
-            lambda: lane(tasks[i] for i in tokens.take()),
-            then=lambda message: measured_refit(problem, message),
-        ) as helper,
-    ):
-        done, mine_counted = lane(tasks[i] for i in tokens.take())
-        done_other, theirs_counted = helper.result()
-        done.update(done_other)
-        # a lost forked lane's tasks, here
-        rest, rest_counted = lane([task for task in tasks if task not in done])
-        done.update(rest)
-        scorer.counts = {
-            c: counted[c] + mine_counted[c] + theirs_counted[c] + rest_counted[c] for c in counted
-        }
-        per_district = []
-        for k, p in enumerate(given_params):
-            found = done["normal", k]
-            if warp:
-                warped_p, warped_score = done["warp", k]
-                found[warped_p] = warped_score
-            per_district.append((p, found))
-        given_f2 = done["given", 0]
-        scorer.helper = helper
-        try:
-            choice = _choose(per_district, windows, scorer, given_f2, start)
-        finally:
-            scorer.helper = None
+    per_district = []
+    for k, p in enumerate(given_params):
+        found = _normal_finalists(windows[k], p, scorer, dt_out)
+        if warp:
+            warped_p, warped_score = _warp_finalist(windows[k], scorer, dt_out)
+            found[warped_p] = warped_score
+        per_district.append((p, found))
+    given_f2 = whole_score(problem, given_params, dt_out)
+    choice = _choose(per_district, windows, scorer, given_f2, start)
     if not warp:
         return choice
     normal = [
@@ -231,25 +188,6 @@ def search(
         choice,
         without_warp=lambda: _choose(normal, windows, scorer, given_f2, time.perf_counter()),
     )
-
-
-def _tasks(windows: list[Window], warp: bool, n_samples: int) -> list[tuple[tuple, float]]:
-    """The search's independent tasks and their estimated work: each district's normal-curve
-    finalists (a coordinate search, then IK: about 3 units a window sample), its warp
-    (optimised, then IK: about 1 unit a district interval), and the given parameters' f2 score
-    (a whole refit: a quarter unit a sample)."""
-    tasks: list[tuple[tuple, float]] = []
-    for k, w in enumerate(windows):
-        tasks.append((("normal", k), 3.0 * len(w.idx)))
-        if warp:
-            tasks.append((("warp", k), float(w.district.intervals)))
-    tasks.append((("given", 0), n_samples / 4))
-    return tasks
-
-
-def _in_order(tasks: list[tuple[object, float]]) -> list:
-    """The tasks (each with its work), the largest first (the first listed among equals)."""
-    return [task for task, _ in sorted(tasks, key=lambda tw: -tw[1])]
 
 
 def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:

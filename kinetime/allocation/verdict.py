@@ -12,14 +12,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from ..forking import Forked
 from ..method.spline import fit_periodic, uniform_grid
 from ..method.standards import (
     Metrics,
     StandardResult,
     measure,
-    measure_key,
-    remember,
     standard_one,
     standard_three,
 )
@@ -66,7 +63,6 @@ def judge(
     params: list[DistrictParams] | tuple[DistrictParams, ...],
     dt_out: float,
     solver: IKSolver | None = None,
-    helper: Forked | None = None,
 ) -> Verdict:
     """Standards I and III and the die-area moves of a whole retime with these parameters.
 
@@ -75,34 +71,24 @@ def judge(
         params: per district, in cycle order.
         dt_out: the output grid step [s].
         solver: an IK solver to reuse (robot runs).
-        helper: a forked process serving :func:`measured_refit` of this problem (the
-            search's second lane): it measures the whole refit while this one solves and
-            measures the joints.
 
     Raises:
         TimingError: the parameters make no timing. IKError: IK fails on the output grid.
     """
     timing = problem.timing(params)
-    asked = helper is not None and helper.ask((tuple(params), dt_out))
-    try:
-        fitted = problem.refit(timing)
-        n_ch = problem.n_channels
-        channels = fitted.spline.columns(0, n_ch)
-        joints, joint_spline = None, None
-        if problem.robot is not None:
-            grid = uniform_grid(timing.line_period, dt_out)
-            q = problem.solve_joints(fitted.spline(grid), grid, solver).values
-            joint_spline = fit_periodic(grid, q, timing.line_period, problem.drift[n_ch:])
-            redundant = problem.roles.redundant
-            keep = [i for i, n in enumerate(problem.joint_names) if n not in redundant]
-            joints = measure(joint_spline, dt_out).take(keep)
-        moves = die_area_moves(problem, timing, channels, joint_spline)
-    except Exception:
-        if asked:  # its answer is not wanted: the next question must not read it
-            _answered(helper, fitted=None, dt_out=dt_out)
-        raise
-    whole = _answered(helper, fitted.spline, dt_out) if asked else None
-    whole = measure(fitted.spline, dt_out) if whole is None else whole  # measured once
+    fitted = problem.refit(timing)
+    n_ch = problem.n_channels
+    channels = fitted.spline.columns(0, n_ch)
+    joints, joint_spline = None, None
+    if problem.robot is not None:
+        grid = uniform_grid(timing.line_period, dt_out)
+        q = problem.solve_joints(fitted.spline(grid), grid, solver).values
+        joint_spline = fit_periodic(grid, q, timing.line_period, problem.drift[n_ch:])
+        redundant = problem.roles.redundant
+        keep = [i for i, n in enumerate(problem.joint_names) if n not in redundant]
+        joints = measure(joint_spline, dt_out).take(keep)
+    moves = die_area_moves(problem, timing, channels, joint_spline)
+    whole = measure(fitted.spline, dt_out)
     after = whole.take(slice(0, n_ch))
     if joints is not None:
         after = Metrics.concatenate([after, joints])
@@ -112,27 +98,6 @@ def judge(
         "III": standard_three(problem.names, before, after, problem.limits),
     }
     return Verdict(standards, moves, f2_score(problem, whole.take(problem.measured)))
-
-
-def measured_refit(problem: Problem, message: tuple) -> tuple[bytes, Metrics]:
-    """In a helper process: the metrics of every column of the refit for ``(params,
-    dt_out)`` (:func:`judge`'s ``helper``), with the key of the spline measured."""
-    params, dt_out = message
-    spline = problem.refit(problem.timing(params)).spline
-    return measure_key(spline, dt_out), measure(spline, dt_out)
-
-
-def _answered(helper: Forked, fitted, dt_out: float) -> Metrics | None:
-    """The helper's figures of the refit ``fitted`` (kept as :func:`measure`'s), or None when
-    it is lost or failed, or measured another spline (measured here then); with ``fitted``
-    None, its answer discarded."""
-    try:
-        key, figures = helper.answer()
-    except Exception:  # noqa: BLE001 - lost, or its error: the same work is done here
-        return None
-    if fitted is None or not isinstance(figures, Metrics) or key != measure_key(fitted, dt_out):
-        return None
-    return remember(key, figures)
 
 
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:

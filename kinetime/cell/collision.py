@@ -21,8 +21,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import forking
-from ..arrays import distinct
 from .geometry import Body
 from .interference import interference
 from .managers import manager_minimum
@@ -231,7 +229,7 @@ class _Pair:
         if not len(cand):
             return self._far(threshold)
         self._runs()
-        firsts = self.starts[distinct(self.run[cand])]
+        firsts = self.starts[np.unique(self.run[cand])]
         low = bound[firsts].astype(float)  # lower bounds of the runs' distances
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]
@@ -400,10 +398,7 @@ def sweep(
 
     tasks = list(enumerate(_owners(scene) + ([None] if diagram else [])))
     start = (exact.count, exact.mesh_count)
-    if refine and len(tasks) > 1:
-        done = _two_lanes(lane, tasks, clock)
-    else:  # a phase or shift search's many short sweeps run in one lane, here
-        done = lane(tasks, clock)
+    done = lane(tasks, clock)
     found, data = done.found, done.data
     exact.count, exact.mesh_count = start[0] + done.queries, start[1] + done.mesh_queries
     if motions is not None:  # the bodies screened here (a forked lane's are made again)
@@ -442,28 +437,6 @@ class _Lane:
         self.mesh_queries += other.mesh_queries
         self.data = self.data if self.data is not None else other.data
         self.done += other.done
-
-
-def _two_lanes(lane, tasks: list, clock: _Progress) -> _Lane:
-    """``lane``'s work on the numbered ``tasks`` shared by two lanes, each taking the next one
-    left when it is free: the diagram first (it places the robot's hull points wherever a body
-    reaches into a die's footprint: on a mesh arm the largest task), then the owners with the
-    most bodies; the second lane in a forked process where one can be (a lost one's tasks are
-    done here). Its pairs are counted by the progress when it answers."""
-    tasks = sorted(tasks, key=lambda nt: -(len(nt[1]) if nt[1] is not None else np.inf))
-    with forking.Tokens(len(tasks)) as tokens:
-        mine = (tasks[i] for i in tokens.take())
-        with forking.fork_call(
-            lambda: lane((tasks[i] for i in tokens.take()), _Progress(None, 0))
-        ) as other:
-            done = lane(mine, clock)
-            theirs = other.result()
-    clock.done += len(theirs.found)
-    done.merge(theirs)
-    lost = [nt for nt in tasks if nt[0] not in done.done]
-    if lost:  # a lost forked lane's tasks, here
-        done.merge(lane(lost, clock))
-    return done
 
 
 def _owners(scene: Scene) -> list[list[int]]:

@@ -23,12 +23,10 @@ How the optimum is found:
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from contextlib import nullcontext
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .. import forking
 from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import NEAR, MotionCache, sweep
 from .interference import interference
@@ -301,20 +299,11 @@ def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell,
     stations = list(cell.stations)
     auto = [i for i, st in enumerate(stations) if st.auto_phase]
 
-    def lane(indices: list[int]) -> dict[int, PhaseChoice]:
-        objectives = {
-            i: PressObjective(stations[i], [visitor], period, cell.safety_margin) for i in indices
-        }
-        return {i: choose_phase(objective) for i, objective in objectives.items()}
-
-    # a phase moves only its press's die: the presses are chosen apart, in two lanes, the
-    # second forked where a core is idle (kinetime.forking), with the same choices either way
-    mine, theirs = ([auto[j] for j in share] for share in forking.balanced([1.0] * len(auto)))
-    other = forking.fork_call(lambda: lane(theirs)) if theirs else None
-    with other or nullcontext():
-        found = lane(mine)
-        if other is not None:
-            found.update(other.result())
+    # a phase moves only its press's die: the presses are chosen apart
+    found = {
+        i: choose_phase(PressObjective(stations[i], [visitor], period, cell.safety_margin))
+        for i in auto
+    }
     for i in auto:
         press = replace(stations[i].press, phase_deg=found[i].phase_deg)
         stations[i] = replace(stations[i], press=press)

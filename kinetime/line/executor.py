@@ -16,7 +16,6 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
-from .. import forking
 from ..errors import ConfigError
 
 #: The most local worker processes.
@@ -64,16 +63,13 @@ def executor(
             "cores; more workers than tasks only wait)",
             "--workers",
         )
-    if workers == 1:  # one process: no retime forks a helper process either
-        with forking.disabled():
-            yield InProcess(), 1
+    if workers == 1:
+        yield InProcess(), 1
         return
     # fork: the workers start with kinetime, Pinocchio and FCL already imported; each worker
     # retimes in its own process alone (the pool shares out the cores)
     context = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
-    with ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=forking.disable
-    ) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         yield pool, workers
 
 
