@@ -294,22 +294,16 @@ class Progress:
 
 
 def _cmd_retime(args: argparse.Namespace) -> int:
-    from .figure_workers import FigureWorkers
+    from .files import OutputFolder
+    from .run.job import job_from_args
+    from .run.outputs import write_outputs
 
-    with FigureWorkers(enabled=not args.no_plots) as figures:  # first: before numpy's import
-        from .files import OutputFolder
-        from .run.job import job_from_args
-        from .run.outputs import write_outputs
-
-        progress = Progress(args.quiet, args.verbose)
-        job = job_from_args(args)
-        progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
-        with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
-            result = job.run(progress)
-            drawn = figures.draw(result) if not args.no_plots else None
-            text = write_outputs(
-                result, folder, progress, plots=not args.no_plots, html=args.html, figures=drawn
-            )
+    progress = Progress(args.quiet, args.verbose)
+    job = job_from_args(args)
+    progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
+    with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
+        result = job.run(progress)
+        text = write_outputs(result, folder, progress, plots=not args.no_plots, html=args.html)
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {job.out_dir}")

@@ -3,23 +3,29 @@
 Displacement, velocity, acceleration and jerk over time, the original in red and the retimed in
 blue, over one cycle plus the return to the first die-area entry; die areas shaded. One figure
 for the task channels, one for the redundant joints, one for the other joints (robot-free runs:
-one for every channel). Each figure is one Axes holding a :class:`~kinetime.panels.PanelGrid`
-(no pyplot state); PNG files (RGB, zlib level 1, no row filters) written atomically.
+one for every channel). Each figure is a grid of matplotlib Axes sharing the time axis, on an
+Agg canvas (no pyplot state), saved with ``savefig``; PNG files written atomically.
 """
 
 from __future__ import annotations
 
-import struct
-import zlib
+import io
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib import rc_context
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator, StrMethodFormatter
+from matplotlib.transforms import ScaledTranslation
 
 from .files import write_atomic
 
-if TYPE_CHECKING:  # the figure worker draws without the retime's modules (scipy)
+if TYPE_CHECKING:
     from .run.result import RetimeResult
 
 ROWS = (
@@ -52,7 +58,7 @@ def draw_plots(result: RetimeResult) -> dict[str, bytes]:
 
 @dataclass(frozen=True)
 class MotionSpec:
-    """What a motion figure shows, in plain arrays (picklable: a worker process draws it).
+    """What a motion figure shows, in plain arrays.
 
     Attributes:
         name: its file name.
@@ -77,10 +83,6 @@ class MotionSpec:
     shaded: list[tuple[float, float]]
     t_end: float
 
-    @property
-    def panels(self) -> int:
-        return len(ROWS) * len(self.labels)
-
 
 @dataclass(frozen=True)
 class InterferenceSpec:
@@ -88,10 +90,6 @@ class InterferenceSpec:
 
     name: str
     dies: list[tuple[str, dict]]
-
-    @property
-    def panels(self) -> int:
-        return len(self.dies)
 
 
 def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
@@ -116,55 +114,122 @@ def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
 
 
 def render(spec: MotionSpec | InterferenceSpec) -> bytes:
-    """One figure as PNG content."""
-    if isinstance(spec, MotionSpec):
-        return _png(_draw_motion(spec))
-    return _png(_interference_figure(spec.dies))
+    """One figure as PNG content (``savefig`` into memory)."""
+    with rc_context(STYLE):
+        buffer = io.BytesIO()
+        figure(spec).savefig(
+            buffer, format="png", dpi=DPI, pil_kwargs={"compress_level": COMPRESSION}
+        )
+    return buffer.getvalue()
+
+
+def figure(spec: MotionSpec | InterferenceSpec):
+    """One figure (a matplotlib Figure) in the figures' :data:`STYLE`."""
+    with rc_context(STYLE):
+        if isinstance(spec, MotionSpec):
+            return _draw_motion(spec)
+        return _interference_figure(spec.dies)
 
 
 #: Colours of the original and the retimed curves, and of the shaded die areas.
 ORIGINAL, RETIMED, SHADE = "#d62728", "#1f77b4", "0.9"
+DPI = 90
 #: zlib level of the PNG files (1 of 9: fast, the files about 10% larger than at 6).
 COMPRESSION = 1
-DPI = 90
 #: Left of the panels, for their value ticks and the row names [in]; title characters a
 #: figure's inch holds (10 pt).
 MARGIN_LEFT, TITLE_CHARS_PER_INCH = 0.9, 13
+#: Between rows, in panel heights; between columns, in panel widths.
+GAP_Y, GAP_X = 0.16, 0.3
+#: The time label's top under a panel, the row label's bottom left of it [pt].
+LABEL_BELOW, LABEL_LEFT = 15, 24
+#: Inside a panel, above and below its curves, in panel heights.
+PAD = 0.07
+#: Ticks per panel, at most (value, time).
+VALUE_TICKS, TIME_TICKS = 3, 5
+#: The figures' rcParams: small tick labels, light grid lines, curves filling a panel's height
+#: but for :data:`PAD`.
+STYLE = {
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "axes.grid": True,
+    "grid.color": "0.5",
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.8,
+    "axes.xmargin": 0.0,
+    "axes.ymargin": PAD / (1 - 2 * PAD),
+    "lines.linewidth": 1.0,
+    "axes.titley": 1.0,  # a fixed title place: no tick-label bounding boxes measured for it
+}
 
 
 def _figure(width: float, height: float):
-    """A matplotlib Figure on its own Agg canvas (no pyplot state) [inches]."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=DPI)
+    """A matplotlib Figure on its own Agg canvas (no pyplot state, no layout engine) [inches]."""
+    fig = Figure(figsize=(width, height), dpi=DPI, layout="none")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _png(fig) -> bytes:
-    """Draw ``fig`` as RGB PNG content (zlib level :data:`COMPRESSION`, no row filters:
-    encoding took longer than drawing with Pillow's adaptive filters)."""
-    fig.canvas.draw()
-    return png_bytes(np.asarray(fig.canvas.buffer_rgba())[:, :, :3])
+def _panels(fig, rows: int, cols: int, t_end: float, **box):
+    """A grid of Axes (rows, cols) sharing the time axis [0, ``t_end``] [s], placed by ``box``
+    (``subplots_adjust``'s left, right, bottom, top); each with at most :data:`VALUE_TICKS`
+    value ticks, the time ticks under the bottom row."""
+    axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    fig.subplots_adjust(wspace=GAP_X, hspace=GAP_Y, **box)
+    axes[0, 0].set_xlim(0.0, t_end)
+    axes[0, 0].xaxis.set_major_locator(_InView(TIME_TICKS))  # shared by every panel
+    axes[0, 0].xaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+    below, left = _shifted(fig, 0, -LABEL_BELOW), _shifted(fig, -LABEL_LEFT, 0)
+    for ax in axes.flat:
+        ax.yaxis.set_major_locator(_InView(VALUE_TICKS))
+        ax.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+        # fixed label places: none measured from the tick labels' boxes at each draw
+        ax.xaxis.set_label_coords(0.5, 0.0, ax.transAxes + below)
+        ax.yaxis.set_label_coords(0.0, 0.5, ax.transAxes + left)
+    return axes
 
 
-def png_bytes(rgb: np.ndarray) -> bytes:
-    """An 8-bit RGB image (height, width, 3) as PNG file content."""
-    height, width, _ = rgb.shape
-    rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # filter byte 0: none
-    rows[:, 1:] = rgb.reshape(height, -1)
+def _shifted(fig, dx: float, dy: float):
+    """A shift by (``dx``, ``dy``) [pt] on ``fig``."""
+    return ScaledTranslation(dx / 72, dy / 72, fig.dpi_scale_trans)
 
-    def chunk(tag: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
 
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB
-    return (
-        b"\x89PNG\r\n\x1a\n"
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(rows.tobytes(), COMPRESSION))
-        + chunk(b"IEND", b"")
+class _InView(MaxNLocator):
+    """A :class:`~matplotlib.ticker.MaxNLocator` giving only the ticks inside the view: an Axis
+    makes a Tick (five artists) for every location its locator gives, and MaxNLocator's run
+    past the view."""
+
+    def __call__(self):
+        lo, hi = sorted(self.axis.get_view_interval())
+        ticks = super().__call__()
+        slack = 1e-10 * (hi - lo)
+        return ticks[(ticks >= lo - slack) & (ticks <= hi + slack)]
+
+
+def _shade(ax, spans: list[tuple[float, float]]) -> None:
+    """The time ``spans`` [s] shaded over ``ax``'s whole height (one collection)."""
+    boxes = [[(a, 0.0), (b, 0.0), (b, 1.0), (a, 1.0)] for a, b in spans]
+    shade = PolyCollection(
+        boxes, facecolors=SHADE, edgecolors="none", zorder=0, transform=ax.get_xaxis_transform()
     )
+    ax.add_collection(shade, autolim=False)
+
+
+def _corner(ax, text: str) -> None:
+    """``text`` (a unit, a name) in the top right of ``ax``."""
+    if text:
+        ax.annotate(
+            text,
+            (1.0, 1.0),
+            xycoords="axes fraction",
+            xytext=(-3, -3),
+            textcoords="offset points",
+            ha="right",
+            va="top",
+            color="0.4",
+            fontsize=7,
+            zorder=4,
+        )
 
 
 def _window_times(result: RetimeResult) -> tuple[list, list]:
@@ -180,7 +245,7 @@ def _window_times(result: RetimeResult) -> tuple[list, list]:
 
 def _motion_figure(result, group, names, units, tag):
     """The motion figure of ``names`` of ``group`` (a matplotlib Figure)."""
-    return _draw_motion(_motion_spec(result, group, names, units, tag))
+    return figure(_motion_spec(result, group, names, units, tag))
 
 
 def _motion_spec(result, group, names, units, tag) -> MotionSpec:
@@ -211,44 +276,23 @@ def _motion_spec(result, group, names, units, tag) -> MotionSpec:
 
 
 def _draw_motion(spec: MotionSpec):
-    """A motion figure: one :class:`~kinetime.panels.PanelGrid`, rows displacement .. jerk."""
-    from .panels import PanelGrid, value_range
-
-    before, after, n_cols = spec.before, spec.after, len(spec.labels)
-    ranges = [
-        [value_range(np.concatenate([b[:, c], a[:, c]])) for c in range(n_cols)]
-        for b, a in zip(before, after, strict=True)
-    ]
+    """A motion figure: a grid of Axes, rows displacement .. jerk, a column per channel."""
     fig = _figure(spec.width, 9)
-    left = MARGIN_LEFT / spec.width  # room for the value ticks and the row names [in]
     top = 0.94 - 0.03 * (spec.title.count("\n") + 1)  # below the title's lines
-    axes = fig.add_axes((left, 0.06, 0.98 - left, top - 0.06))
-    grid = PanelGrid(axes, ranges, spec.t_end)
-    grid.frame(spec.shaded, SHADE)
-    every = [(r, c) for r in range(len(ROWS)) for c in range(n_cols)]
-    grid.plot(
-        [(r, c, spec.t_orig, before[r][:, c]) for r, c in every],
-        color=ORIGINAL,
-        lw=1.0,
-        label="original",
-    )
-    grid.plot(
-        [(r, c, spec.t_new, after[r][:, c]) for r, c in every],
-        color=RETIMED,
-        lw=1.0,
-        label="retimed",
-    )
-    grid.label(
-        spec.labels,
-        [label for label, _, _ in ROWS],
-        [[f"{u}{suffix}" for u in spec.units] for _, _, suffix in ROWS],
-    )
-    grid.ax.legend(
-        loc="lower left",
-        bbox_to_anchor=(0.0, grid.bottom(0)),
-        bbox_transform=grid.ax.transData,
-        fontsize=7,
-    )
+    left = MARGIN_LEFT / spec.width  # room for the value ticks and the row names [in]
+    box = {"left": left, "right": 0.98, "bottom": 0.06, "top": top}
+    axes = _panels(fig, len(ROWS), len(spec.labels), spec.t_end, **box)
+    for r, (row, _, suffix) in enumerate(ROWS):
+        for c, ax in enumerate(axes[r]):
+            _shade(ax, spec.shaded)
+            ax.plot(spec.t_orig, spec.before[r][:, c], color=ORIGINAL, label="original")
+            ax.plot(spec.t_new, spec.after[r][:, c], color=RETIMED, label="retimed")
+            _corner(ax, f"{spec.units[c]}{suffix}")
+        axes[r, 0].set_ylabel(row, fontsize=10)
+    for c, label in enumerate(spec.labels):
+        axes[0, c].set_title(label, fontsize=9)
+        axes[-1, c].set_xlabel("t [s]", fontsize=9)
+    axes[0, 0].legend(loc="lower left", fontsize=7)
     fig.suptitle(spec.title, fontsize=10)
     return fig
 
@@ -270,52 +314,38 @@ def _motion_title(tag: str, t) -> str:
 
 def _wrapped(text: str, width: float) -> str:
     """``text``'s lines wrapped to a figure ``width`` [in] wide (a one-column figure)."""
-    import textwrap
-
     chars = int(width * TITLE_CHARS_PER_INCH)
     return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
 
 
 def _interference_figure(items: list[tuple[str, dict]]):
     """Each upper die's underside and the highest robot point under it (one row a die)."""
-    from .panels import PanelGrid, value_range
-
     t_end = max(float(d["time"][-1]) for _, d in items)
-    ranges = [[value_range(np.concatenate([d["underside"], d["robot_top"]]))] for _, d in items]
     fig = _figure(10, 3.2 * len(items))
-    grid = PanelGrid(fig.add_axes((0.08, 0.1, 0.9, 0.78)), ranges, t_end)
-    grid.frame()
-    rows = list(enumerate(items))
-    grid.plot(
-        [(r, 0, d["time"], d["underside"]) for r, (_, d) in rows],
-        color="tab:gray",
-        lw=1.5,
-        label="upper die underside",
-    )
-    grid.plot(
-        [(r, 0, d["time"], d["robot_top"]) for r, (_, d) in rows],
-        color="tab:blue",
-        lw=1.2,
-        label="highest robot point in the footprint",
-    )
-    for r, (_, d) in rows:
+    axes = _panels(fig, len(items), 1, t_end, left=0.08, right=0.98, bottom=0.1, top=0.88)[:, 0]
+    for ax, (name, d) in zip(axes, items, strict=True):
+        ax.plot(d["time"], d["underside"], color="tab:gray", lw=1.5, label="upper die underside")
+        ax.plot(
+            d["time"],
+            d["robot_top"],
+            color="tab:blue",
+            lw=1.2,
+            label="highest robot point in the footprint",
+        )
         gap = d["underside"] - d["robot_top"]
         if np.any(np.isfinite(gap)):
             k = int(np.nanargmin(gap))
-            grid.ax.annotate(
+            ax.annotate(
                 f"vertical gap {gap[k]:.3f} m",
-                (grid.x(0, d["time"][k]), grid.y(r, 0, d["robot_top"][k])),
+                (d["time"][k], d["robot_top"][k]),
                 textcoords="offset points",
                 xytext=(8, -14),
                 fontsize=8,
             )
-    grid.label(
-        [""],
-        ["z [m]"] * len(items),
-        [[name] for name, _ in items],
-        "t [s] (the retimed cycle's time)",
-    )
-    grid.ax.legend(loc="lower right", fontsize=8)
+        ax.set_ylabel("z [m]", fontsize=10)
+        _corner(ax, name)
+    axes[-1].set_xlabel("t [s] (the retimed cycle's time)", fontsize=9)
+    axes[-1].legend(loc="lower right", fontsize=8)
     fig.suptitle(
         "Interference diagram: each upper die against the retimed robot over one line period"
     )

@@ -1,18 +1,27 @@
-"""The figures: the panel grid's mapping and labels, the PNG writer, and the shipped example's
-four figures (what each panel shows, against the retime's own splines)."""
+"""The figures of the shipped example: each a grid of matplotlib Axes (what each panel shows,
+against the retime's own splines; the die areas shaded where the timing puts them), and the
+PNG files they are saved as."""
 
-import io
-import zlib
-
+import matplotlib.image
 import numpy as np
 import pytest
 from helpers import ROOT
-from PIL import Image
+from matplotlib.collections import PolyCollection
 
 from kinetime.cell import read_cell
 from kinetime.method.trajectory import read_trajectory
-from kinetime.panels import GAP_X, GAP_Y, PAD, PanelGrid, value_range
-from kinetime.plots import ORIGINAL, RETIMED, _figure, _motion_figure, png_bytes, write_plots
+from kinetime.plots import (
+    DPI,
+    ORIGINAL,
+    PAD,
+    RETIMED,
+    ROWS,
+    VALUE_TICKS,
+    figure,
+    figure_specs,
+    render,
+    write_plots,
+)
 from kinetime.run.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
@@ -26,79 +35,131 @@ def result():
     )
 
 
-def test_a_panel_maps_its_range_inside_its_frame_and_columns_share_the_time():
-    fig = _figure(4, 3)
-    grid = PanelGrid(fig.add_axes((0.1, 0.1, 0.8, 0.8)), [[(-2.0, 6.0), (0.0, 1.0)]] * 3, 5.0)
-    assert grid.bottom(2) == 0.0 and grid.bottom(0) == pytest.approx(2 * (1 + GAP_Y))
-    assert grid.y(1, 0, [-2.0, 2.0, 6.0]) == pytest.approx(
-        [1 + GAP_Y + PAD, 1 + GAP_Y + 0.5, 2 + GAP_Y - PAD]
-    )
-    assert grid.x(1, 0.0) == pytest.approx(5.0 * (1 + GAP_X)) and grid.x(0, 2.5) == 2.5
-    ticks = grid.value_ticks(0, 0)
-    # of -3, 0, 3, 6: -3 is below the frame (which shows -2 - 8 * 0.07 / 0.86 = -2.65)
-    assert [label for _, label in ticks] == ["0", "3", "6"]
-    assert ticks[1][0] == pytest.approx(grid.y(0, 0, 3.0))
-    assert grid.time_ticks()[-1] <= 5.0 and grid.time_ticks()[0] == 0.0
-    assert value_range(np.array([3.0, 3.0, np.nan])) == (2.0, 4.0)  # a constant: +-1
+@pytest.fixture(scope="module")
+def specs(result):
+    return {spec.name: spec for spec in figure_specs(result)}
 
 
-def test_png_bytes_decode_to_the_same_pixels():
-    rgb = np.random.default_rng(0).integers(0, 256, size=(7, 11, 3), dtype=np.uint8)
-    data = png_bytes(rgb)
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    decoded = np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
-    assert np.array_equal(decoded, rgb)
-    assert zlib.decompress(data[data.index(b"IDAT") + 4 : -16])[0] == 0  # row filter: none
-
-
-def test_each_panel_shows_its_curves_over_its_whole_height(result):
-    """Every panel's two curves (original, retimed) span exactly its padded height, and the
-    retimed curve is the retimed spline: a panel's points map back to the spline's values."""
+def test_a_motion_figure_is_a_grid_of_axes_sharing_the_time(result, specs):
+    """joints.png: a row per derivative, a column per solved joint; every panel over the same
+    time range, its two curves filling its height but for PAD above and below, its value
+    ticks inside the view; the labels on the outer panels."""
     names = list(result.roles.solved)
-    fig = _motion_figure(result, result.joints, names, result.units, "joints")
-    (ax,) = fig.axes
-    red, blue = ax.lines
-    assert red.get_color() == ORIGINAL and blue.get_color() == RETIMED
-    n_panels = 4 * len(names)
-    for line in (red, blue):
-        y = np.asarray(line.get_ydata())
-        assert np.isnan(y).sum() == n_panels  # one break after each panel's part
-    ys = [
-        np.split(np.asarray(ln.get_ydata()), np.flatnonzero(np.isnan(ln.get_ydata())))
-        for ln in (red, blue)
-    ]
-    for k in range(n_panels):
-        both = np.concatenate([ys[0][k], ys[1][k]])
-        both = both[np.isfinite(both)]
-        row = k // len(names)
-        bottom = (3 - row) * (1 + GAP_Y)
-        assert both.min() == pytest.approx(bottom + PAD, abs=1e-12)
-        assert both.max() == pytest.approx(bottom + 1 - PAD, abs=1e-12)
-    # row 0 (displacement), column 0: the retimed curve against the joint spline
-    x = np.asarray(blue.get_xdata())[:900]
-    q = result.joints.after(x, 0)[:, result.joints.names.index(names[0])]
-    lo, hi = q.min(), q.max()
-    first = ys[1][0][np.isfinite(ys[1][0])]
-    red_q = result.joints.before(np.asarray(red.get_xdata())[:900], 0)
-    lo = min(lo, red_q[:, result.joints.names.index(names[0])].min())
-    hi = max(hi, red_q[:, result.joints.names.index(names[0])].max())
-    expected = 3 * (1 + GAP_Y) + PAD + (1 - 2 * PAD) * (q - lo) / (hi - lo)
-    assert np.abs(first - expected).max() < 1e-12
+    spec = specs["joints.png"]
+    fig = figure(spec)
+    assert len(fig.axes) == len(ROWS) * len(names) == 12
+    grid = np.array(fig.axes).reshape(len(ROWS), len(names))
+    t = result.timing
+    first_enter = t.die_areas[0].enter
+    t_end = max(t.robot_period + first_enter * t.dt, t.line_period + t.time_of(first_enter))
+    for r, (row, _, suffix) in enumerate(ROWS):
+        assert grid[r, 0].get_ylabel() == row
+        for c, ax in enumerate(grid[r]):
+            assert ax.get_xlim() == pytest.approx((0.0, t_end), abs=1e-12)
+            assert ax.get_shared_x_axes().joined(ax, grid[0, 0])
+            red, blue = ax.get_lines()
+            assert (red.get_color(), blue.get_color()) == (ORIGINAL, RETIMED)
+            both = np.concatenate([red.get_ydata(), blue.get_ydata()])
+            lo, hi = ax.get_ylim()
+            assert (both.min() - lo) / (hi - lo) == pytest.approx(PAD, abs=1e-9)
+            assert (hi - both.max()) / (hi - lo) == pytest.approx(PAD, abs=1e-9)
+            ticks = ax.get_yticks()
+            assert 2 <= len(ticks) <= VALUE_TICKS + 1 and lo <= ticks.min() < ticks.max() <= hi
+            corner = [text.get_text() for text in ax.texts]
+            assert corner == [f"{spec.units[c]}{suffix}"]
+            assert ax.get_xlabel() == ("t [s]" if r == len(ROWS) - 1 else "")
+    assert [ax.get_title() for ax in grid[0]] == [f"{n} [{result.units[n]}]" for n in names]
+    assert fig.get_size_inches() == pytest.approx((3.6 * 3 + 1, 9))
+    legend = grid[0, 0].get_legend()
+    assert [text.get_text() for text in legend.get_texts()] == ["original", "retimed"]
+    assert "P_S = " + f"{t.line_period:.4f} s" in fig.get_suptitle()
 
 
-def test_the_example_writes_four_figures(result, tmp_path):
+def test_each_curve_is_the_retimes_spline(result, specs):
+    """The velocity panel of the second joint: the red curve is the original joint spline's
+    first derivative on the original's times, the blue the retimed one's on the retimed."""
+    names = list(result.roles.solved)
+    fig = figure(specs["joints.png"])
+    ax = fig.axes[1 * len(names) + 1]  # row 1 (velocity), column 1
+    red, blue = ax.get_lines()
+    k = result.joints.names.index(names[1])
+    t_orig, t_new = red.get_xdata(), blue.get_xdata()
+    assert t_orig[0] == 0.0 and t_new[0] == 0.0 and len(t_new) == 900
+    t = result.timing  # one cycle and on to the first die-area entry
+    assert t_new[-1] == pytest.approx(t.line_period + t.time_of(t.die_areas[0].enter))
+    assert t_orig[-1] == pytest.approx(t.robot_period + t.die_areas[0].enter * t.dt)
+    assert np.array_equal(red.get_ydata(), result.joints.before(t_orig, 1)[:, k])
+    assert np.array_equal(blue.get_ydata(), result.joints.after(t_new, 1)[:, k])
+
+
+def test_the_die_areas_are_shaded_where_the_retimed_cycle_has_them(result, specs):
+    """Every motion panel shades each retimed die area, and again one line period later, over
+    its whole height; nothing else is shaded."""
+    t = result.timing
+    spans = []
+    for w in t.die_areas:
+        start, end = t.time_of(w.enter), t.time_of(w.unwrapped_exit(t.n_samples))
+        spans += [(start, end), (start + t.line_period, end + t.line_period)]
+    assert len(spans) == 2 * len(t.die_areas) == 4
+    fig = figure(specs["task.png"])
+    for ax in fig.axes:
+        (shade,) = [c for c in ax.collections if isinstance(c, PolyCollection)]
+        assert shade.get_transform() == ax.get_xaxis_transform()  # x in time, y the height
+        boxes = [p.vertices for p in shade.get_paths()]
+        got = sorted((box[:, 0].min(), box[:, 0].max()) for box in boxes)
+        assert np.allclose(got, sorted(spans), rtol=0, atol=1e-12)
+        assert all(box[:, 1].min() == 0.0 and box[:, 1].max() == 1.0 for box in boxes)
+
+
+def test_the_interference_diagram_has_a_panel_a_die(result, specs):
+    inter = result.collision.interference
+    fig = figure(specs["interference.png"])
+    assert len(fig.axes) == len(inter) == 2
+    for ax, (name, d) in zip(fig.axes, inter.items(), strict=True):
+        assert ax.get_ylabel() == "z [m]"
+        assert ax.get_xlim() == pytest.approx(
+            (0.0, max(float(x["time"][-1]) for x in inter.values()))
+        )
+        under, top = ax.get_lines()
+        assert np.array_equal(under.get_ydata(), d["underside"])
+        assert np.array_equal(top.get_ydata(), d["robot_top"], equal_nan=True)  # NaN: none under
+        gap = np.nanmin(d["underside"] - d["robot_top"])
+        texts = [text.get_text() for text in ax.texts]
+        assert texts == [f"vertical gap {gap:.3f} m", name]
+    assert [t.get_text() for t in fig.texts] == [fig.get_suptitle()]
+    assert fig.axes[-1].get_xlabel() == "t [s] (the retimed cycle's time)"
+    assert fig.axes[0].get_xlabel() == ""
+
+
+def test_the_example_writes_four_readable_pngs(result, specs, tmp_path):
     files = write_plots(result, tmp_path / "plots")
-    assert sorted(f.name for f in files) == [
-        "interference.png",
-        "joints.png",
-        "redundant.png",
+    assert [f.name for f in files] == [
         "task.png",
+        "redundant.png",
+        "joints.png",
+        "interference.png",
     ]
-    with Image.open(tmp_path / "plots" / "task.png") as im:
-        pixels = np.asarray(im.convert("RGB")).reshape(-1, 3)
-        assert im.size == (int(round((3.6 * 3 + 1) * 90)), 810)
-    colours = {tuple(int(ORIGINAL[i : i + 2], 16) for i in (1, 3, 5))}
-    colours.add(tuple(int(RETIMED[i : i + 2], 16) for i in (1, 3, 5)))
-    for c in colours:  # both curves are drawn, in their colours
-        assert np.sum(np.all(pixels == c, axis=1)) > 500
-    assert np.sum(np.all(pixels == (230, 230, 230), axis=1)) > 50_000  # the die areas ("0.9")
+    for f in files:  # the same content as each figure's render, byte for byte
+        assert f.read_bytes() == render(specs[f.name])
+    image = matplotlib.image.imread(tmp_path / "plots" / "task.png")
+    assert image.shape == (9 * DPI, round((3.6 * 3 + 1) * DPI), 4)  # 810 x 1062, RGBA
+    pixels = np.round(image[:, :, :3] * 255).astype(int).reshape(-1, 3)
+    for colour in (ORIGINAL, RETIMED):  # both curves are drawn, in their colours
+        rgb = [int(colour[i : i + 2], 16) for i in (1, 3, 5)]
+        assert np.sum(np.all(pixels == rgb, axis=1)) > 500
+    assert np.sum(np.all(pixels == 230, axis=1)) > 50_000  # the die areas ("0.9")
+    # in the pixels: the second panel's column of pixels half way through the first die area
+    # is grey over most of its height (but for curves and grid lines), half way between the
+    # first two die areas over none (the first panel holds the legend)
+    fig = figure(specs["task.png"])
+    ax, (a, b), (c, _) = fig.axes[1], *specs["task.png"].shaded[::2][:2]
+    fig.canvas.draw()  # the Axes placed as saved
+    grey = (np.asarray(image[:, :, :3]) * 255).round().astype(int) == 230
+    for t, share in ((0.5 * (a + b), 0.8), (0.5 * (b + c), 0.0)):
+        x0, y0 = ax.transData.transform((t, ax.get_ylim()[0]))
+        _, y1 = ax.transData.transform((t, ax.get_ylim()[1]))
+        rows = slice(image.shape[0] - int(y1) + 2, image.shape[0] - int(y0) - 2)
+        column = grey[rows, int(x0)].all(axis=1)
+        assert column.mean() >= share if share else column.mean() == 0.0
+    image = matplotlib.image.imread(tmp_path / "plots" / "interference.png")
+    assert image.shape == (round(3.2 * 2 * DPI), 10 * DPI, 4)

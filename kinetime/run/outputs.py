@@ -3,7 +3,7 @@ published as one step (see :class:`~kinetime.files.OutputFolder`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -13,9 +13,6 @@ from ..method.trajectory import format_csv
 from ..report import report_dict, report_json, report_text
 from .result import RetimeResult
 
-#: Figures drawn (name -> PNG content), or a call that waits for them.
-Figures = dict[str, bytes] | Callable[[], dict[str, bytes]]
-
 
 def write_outputs(
     result: RetimeResult,
@@ -24,12 +21,11 @@ def write_outputs(
     *,
     plots: bool = True,
     html: bool = False,
-    figures: Figures | None = None,
 ) -> str:
     """Write retimed.csv, report.json, report.txt (and plots/, playback.html) and publish the
-    folder; return the report's text. ``figures``: as :func:`write_result` takes them."""
+    folder; return the report's text."""
     with writing(folder):
-        text = write_result(result, folder.stage, progress, plots=plots, html=html, figures=figures)
+        text = write_result(result, folder.stage, progress, plots=plots, html=html)
     folder.publish()
     return text
 
@@ -54,12 +50,11 @@ def write_result(
     *,
     plots: bool = True,
     html: bool = False,
-    figures: Figures | None = None,
+    figures: Mapping[str, bytes] | None = None,
 ) -> str:
     """Write one retime's files into the folder ``stage``; return the report's text.
-    ``figures``: the figures already drawn (name -> PNG content, e.g. by a line's worker), or
-    a call that waits for them (:class:`~kinetime.figure_workers.FigureWorkers`), made once the
-    text files are written; default: drawn here."""
+    ``figures``: the figures already drawn (name -> PNG content, by a line's worker); default:
+    drawn here, after the text files."""
     doc = report_dict(result)
     text = report_text(doc)
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
@@ -68,11 +63,7 @@ def write_result(
     if plots:
         from ..plots import draw_plots, write_pngs
 
-        if figures is None:
-            drawn = draw_plots(result)
-        else:
-            drawn = figures() if callable(figures) else figures
-        files = write_pngs(drawn, stage / "plots")
+        files = write_pngs(draw_plots(result) if figures is None else figures, stage / "plots")
         progress(f"drew {len(files)} figures")
     if html:
         from ..view.replay import replay_of_result, standalone_html
