@@ -1,0 +1,133 @@
+"""The figures' drawing time: this tree's matplotlib Axes against another tree's (the baseline).
+
+The shipped example's four figures (``robots/feeder5.urdf examples/feeder5/traj.csv``) are
+specified once here (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled), then drawn to
+PNG content by each tree's :func:`~kinetime.plots.render` in fresh processes, runs interleaved
+(A B A B ...) so a busy machine slows both alike. Each process reports
+
+- ``cold``: importing ``kinetime.plots`` (matplotlib) and drawing the four figures once, as a
+  ``kinetime retime`` run pays it;
+- ``warm``: the best of ``--repeat`` further drawings of the four (matplotlib's own time);
+
+each as wall-clock and CPU time [s]. With ``--e2e`` it also times whole ``kinetime retime`` runs
+of the example with figures (wall-clock, fresh processes, interleaved the same way).
+
+Run from the repository root: ``python benchmarks/bench_figures.py [--base /work/head]
+[--runs 5] [--repeat 3] [--e2e]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pickle
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _common import ROOT
+
+EXAMPLE = [str(ROOT / "robots" / "feeder5.urdf"), str(ROOT / "examples" / "feeder5" / "traj.csv")]
+
+#: In a fresh process: the cold and the warm drawing of the pickled specs, as JSON on stdout.
+DRAW = """
+import json, pickle, sys, time
+wall, cpu = time.perf_counter(), time.process_time()
+from kinetime.plots import render
+specs = pickle.loads(open(sys.argv[1], "rb").read())
+sizes = [len(render(spec)) for spec in specs]
+cold = (time.perf_counter() - wall, time.process_time() - cpu)
+warm = []
+for _ in range(int(sys.argv[2])):
+    wall, cpu = time.perf_counter(), time.process_time()
+    for spec in specs:
+        render(spec)
+    warm.append((time.perf_counter() - wall, time.process_time() - cpu))
+print(json.dumps({"cold": cold, "warm": min(warm), "bytes": sum(sizes)}))
+"""
+
+
+def make_specs(path: Path) -> int:
+    """Retime the example here and pickle its figures' specs into ``path``; their count."""
+    from kinetime.cell import read_cell
+    from kinetime.method.trajectory import read_trajectory
+    from kinetime.plots import figure_specs
+    from kinetime.run.pipeline import retime
+
+    example = ROOT / "examples" / "feeder5"
+    result = retime(
+        read_trajectory(example / "traj.csv"),
+        read_cell(example / "cell.toml"),
+        robot=ROOT / "robots" / "feeder5.urdf",
+    )
+    specs = figure_specs(result)
+    path.write_bytes(pickle.dumps(specs))
+    return len(specs)
+
+
+def draw(tree: Path, specs: Path, repeat: int) -> dict:
+    """One fresh process of ``tree`` drawing ``specs``: its cold and warm times."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    proc = subprocess.run(
+        [sys.executable, "-c", DRAW, str(specs), str(repeat)],
+        cwd=specs.parent,  # not this tree: ``-c`` puts the working folder first on the path
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(proc.stdout)
+
+
+def retime_run(tree: Path, out: Path) -> float:
+    """One fresh ``kinetime retime`` of the example with figures, from ``tree``: wall [s]."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    main = "import sys; from kinetime.cli import main; sys.exit(main(sys.argv[1:]))"
+    command = [sys.executable, "-c", main, "retime", *EXAMPLE, "-q", "--out", str(out)]
+    start = time.perf_counter()
+    subprocess.run(command, cwd=out.parent, env=env, check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def _line(name: str, new: list[float], old: list[float]) -> str:
+    a, b = statistics.median(new), statistics.median(old)
+    unit = "MB" if name == "PNG MB" else "s"
+    return f"{name:<16} new {a:6.3f} {unit}  base {b:6.3f} {unit}  new/base {a / b:5.2f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--base", type=Path, default=Path("/work/head"), help="baseline tree")
+    parser.add_argument("--runs", type=int, default=5, help="fresh processes per side")
+    parser.add_argument("--repeat", type=int, default=3, help="warm drawings per process")
+    parser.add_argument("--e2e", action="store_true", help="also time whole retime runs")
+    args = parser.parse_args(argv)
+    trees = {"new": ROOT, "base": args.base.resolve()}
+    with tempfile.TemporaryDirectory() as tmp:
+        specs = Path(tmp) / "specs.pickle"
+        print(f"{make_specs(specs)} figures of the example; {args.runs} runs a side, interleaved")
+        times: dict[str, dict[str, list[float]]] = {side: {} for side in trees}
+        for _ in range(args.runs):
+            for side, tree in trees.items():  # A B A B ...
+                got = draw(tree, specs, args.repeat)
+                for key in ("cold", "warm"):
+                    for clock, value in zip(("wall", "cpu"), got[key], strict=True):
+                        times[side].setdefault(f"{key} {clock}", []).append(value)
+                times[side].setdefault("PNG MB", []).append(got["bytes"] / 1e6)
+        if args.e2e:
+            for k in range(args.runs):
+                for side, tree in trees.items():
+                    wall = retime_run(tree, Path(tmp) / f"{side}{k}")
+                    times[side].setdefault("retime wall", []).append(wall)
+    for key in times["new"]:
+        print(_line(key, times["new"][key], times["base"][key]))
+    print("(medians over the runs; new/base < 1: this tree is faster)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
