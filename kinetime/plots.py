@@ -181,7 +181,7 @@ def _panels(fig, rows: int, cols: int, t_end: float, **box):
     axes[0, 0].xaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
     below, left = _shifted(fig, 0, -LABEL_BELOW), _shifted(fig, -LABEL_LEFT, 0)
     for ax in axes.flat:
-        ax.yaxis.set_major_locator(_InView(VALUE_TICKS))
+        ax.yaxis.set_major_locator(_InView(VALUE_TICKS, PAD))
         ax.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
         # fixed label places: none measured from the tick labels' boxes at each draw
         ax.xaxis.set_label_coords(0.5, 0.0, ax.transAxes + below)
@@ -195,14 +195,18 @@ def _shifted(fig, dx: float, dy: float):
 
 
 class _InView(MaxNLocator):
-    """A :class:`~matplotlib.ticker.MaxNLocator` giving only the ticks inside the view: an Axis
-    makes a Tick (five artists) for every location its locator gives, and MaxNLocator's run
-    past the view."""
+    """A :class:`~matplotlib.ticker.MaxNLocator` for the view less ``pad`` (a share of it) at
+    either end (the curves' own range), giving only the ticks inside the view: an Axis makes a
+    Tick (five artists) for every location its locator gives, and MaxNLocator's run past it."""
+
+    def __init__(self, nbins: int, pad: float = 0.0) -> None:
+        super().__init__(nbins)
+        self.pad = pad
 
     def __call__(self):
         lo, hi = sorted(self.axis.get_view_interval())
-        ticks = super().__call__()
-        slack = 1e-10 * (hi - lo)
+        inset, slack = self.pad * (hi - lo), 1e-10 * (hi - lo)
+        ticks = self.tick_values(lo + inset, hi - inset)
         return ticks[(ticks >= lo - slack) & (ticks <= hi + slack)]
 
 

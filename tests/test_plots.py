@@ -17,6 +17,7 @@ from kinetime.plots import (
     RETIMED,
     ROWS,
     VALUE_TICKS,
+    MotionSpec,
     figure,
     figure_specs,
     render,
@@ -38,6 +39,37 @@ def result():
 @pytest.fixture(scope="module")
 def specs(result):
     return {spec.name: spec for spec in figure_specs(result)}
+
+
+def test_a_panel_shows_its_curves_range_padded_and_ticks_from_that_range():
+    """One channel whose displacement runs -2 .. 6 (both curves): the panel shows
+    -2 - 8 * 0.07 / 0.86 = -2.651 .. 6.651; of MaxNLocator(3)'s ticks for -2 .. 6 (-3, 0, 3,
+    6) those in view; time ticks 0 .. 5 in steps of 1 (at most 5 bins)."""
+    t = np.linspace(0.0, 5.0, 11)
+    ramp = np.linspace(-2.0, 6.0, 11)[:, None]
+    rows = [ramp, 0.5 * ramp, np.ones_like(ramp), np.zeros_like(ramp)]
+    spec = MotionSpec(
+        name="x.png",
+        title="x",
+        width=4.6,
+        labels=["x [m]"],
+        units=["m"],
+        t_orig=t,
+        t_new=t,
+        before=rows,
+        after=rows,
+        shaded=[(1.0, 2.0), (6.0, 7.0)],
+        t_end=5.0,
+    )
+    fig = figure(spec)
+    top = fig.axes[0]
+    assert top.get_ylim() == pytest.approx((-2 - 8 * PAD / (1 - 2 * PAD), 6 + 8 * PAD / 0.86))
+    assert list(top.get_yticks()) == [0.0, 3.0, 6.0]
+    assert list(top.get_xticks()) == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert [ax.get_ylabel() for ax in fig.axes] == [row for row, _, _ in ROWS]
+    assert [ax.texts[0].get_text() for ax in fig.axes] == ["m", "m/s", "m/s²", "m/s³"]
+    lo, hi = fig.axes[2].get_ylim()  # a constant 1: matplotlib's own range around it
+    assert lo < 1.0 < hi
 
 
 def test_a_motion_figure_is_a_grid_of_axes_sharing_the_time(result, specs):
