@@ -7,8 +7,8 @@ Run: python benchmarks/before_after.py OLD_TREE [NEW_TREE] [--runs 5] [--example
 (each tree a checkout holding ``kinetime/``; NEW_TREE defaults to this one). Prints, per tree,
 the median and best ``timing.total``, the median of every stage, the whole command's wall time
 and what of it is outside the compute (the interpreter's start, imports, outputs and figures),
-its CPU time (user + system, forked processes included: less sensitive to load than wall time)
-and peak memory (the main process's, and the largest forked process's).
+its CPU time (user + system, child processes included: less sensitive to load than wall time)
+and peak memory (the main process's, and the largest child process's: an older tree may fork).
 """
 
 from __future__ import annotations
@@ -36,10 +36,14 @@ sys.exit(code)
 """
 
 
-def run(tree: Path, out: Path, extra: list[str], example: str = "feeder5") -> dict:
+def run(
+    tree: Path, out: Path, extra: list[str], example: str = "feeder5", env: dict | None = None
+) -> dict:
+    """One fresh process of ``kinetime retime`` on the example, with ``tree`` on the path (and
+    ``env`` added to the environment): its wall, CPU, peak RSS and report timing."""
     urdf, traj = f"robots/{example}.urdf", f"examples/{example}/traj.csv"
     args = ["retime", urdf, traj, "--out", str(out), "-q"]
-    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg", **(env or {})}
     start = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-c", PROBE, *args, *extra],
@@ -69,8 +73,8 @@ def summary(rows: list[dict]) -> str:
         f"timing.total median {med(total):.3f} s (best {min(total):.3f}); whole command wall "
         f"median {med(r['wall'] for r in rows):.2f} s (best {min(r['wall'] for r in rows):.2f};"
         f" outside the compute: start, imports, outputs and figures {outside:.2f} s), CPU "
-        f"(with forked processes) median {med(r['cpu'] for r in rows):.2f} s; peak RSS "
-        f"{max(r['rss'] for r in rows):.0f} MB (a forked process "
+        f"(with child processes) median {med(r['cpu'] for r in rows):.2f} s; peak RSS "
+        f"{max(r['rss'] for r in rows):.0f} MB (a child process "
         f"{max(r['worker_rss'] for r in rows):.0f} MB)\n    stage medians: "
         + ", ".join(f"{k} {v:.3f}" for k, v in stages.items())
     )

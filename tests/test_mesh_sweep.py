@@ -122,19 +122,17 @@ def test_a_search_sweep_measures_the_worst_mesh_pair_to_its_tolerance(tmp_path):
     assert searched.mesh_queries < strict.mesh_queries
 
 
-def test_mesh_libraries_are_imported_with_the_stages_only_where_meshes_are_read(tmp_path):
-    """trimesh and the scipy.spatial of its hulls are imported up front (timing.imports, not
-    the scene stage) where the robot, a neighbour or a die has a mesh, and not for the example,
-    whose bodies are primitives."""
-    from kinetime.cell import read_cell
-    from kinetime.robot import Robot
-    from kinetime.run.pipeline import reads_meshes
+def test_trimesh_and_matplotlib_load_only_for_the_runs_that_need_them(tmp_path):
+    """The optional heavy parts load lazily: the example (primitive bodies) with --no-plots
+    imports neither trimesh nor matplotlib."""
+    import subprocess
+    import sys
 
-    for dies in ("box", "mesh"):
-        robot, _, cell = mesh_cell.case("ur5", n=200, dies=dies, folder=tmp_path)
-        assert reads_meshes([robot.urdf], cell.stations)  # the UR5's links are meshes
+    probe = (
+        "import sys; from kinetime.cli import main; main(sys.argv[1:]); "
+        "print('trimesh' in sys.modules, 'matplotlib' in sys.modules)"
+    )
     example = ROOT / "examples" / "feeder5"
-    feeder = Robot(ROOT / "robots" / "feeder5.urdf")
-    assert not reads_meshes([feeder.urdf], read_cell(example / "cell.toml").stations)
-    with_mesh_dies = mesh_cell.case("ur5", n=200, dies="mesh", folder=tmp_path)[2]
-    assert reads_meshes([feeder.urdf], with_mesh_dies.stations)  # primitives, but mesh dies
+    args = [ROOT / "robots" / "feeder5.urdf", example / "traj.csv", "--no-plots", "-q"]
+    cmd = [sys.executable, "-c", probe, "retime", *map(str, args), "--out", str(tmp_path / "a")]
+    assert subprocess.run(cmd, capture_output=True, text=True).stdout.split() == ["False", "False"]

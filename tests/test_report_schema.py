@@ -63,7 +63,7 @@ def test_ik_collision_timing_and_robot(doc):
     worst = min(checked, key=lambda p: p["clearance"] - p["margin"])
     assert [worst["a"], worst["b"]] == doc["standards"]["II"]["pair"]
     assert worst["clearance"] == doc["standards"]["II"]["min_clearance"]
-    assert doc["timing"]["total"] > 0 and "imports" in doc["timing"]
+    assert doc["timing"]["total"] > 0 and "evaluate" in doc["timing"]
     assert doc["robot"]["tool"] == "tool" and doc["robot"]["redundant"] == ["D4", "R6"]
     assert doc["units"]["x"] == "m" and doc["units"]["R2"] == "rad"
     assert "tuning" not in doc  # tune = false: the cell's parameters as given

@@ -8,10 +8,12 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from ..method.timing import DistrictParams
+from .scoring import whole_score
+from .verdict import Verdict, judge
 
 if TYPE_CHECKING:
+    from ..run.evaluation import Evaluation
     from ..run.problem import Problem
-    from .verdict import Verdict
 
 
 @dataclass(frozen=True)
@@ -121,6 +123,13 @@ class Choice:
     report: ChoiceReport | None = None
     without_warp: Callable[[], Choice] | None = field(default=None, repr=False, compare=False)
 
+    @property
+    def evaluation(self) -> Evaluation | None:
+        """The chosen parameters' whole retime as the chooser's verdict evaluated it (None
+        when nothing was judged)."""
+        verdict = self.report.verdict if self.report is not None else None
+        return None if verdict is None else verdict.evaluation
+
     def __getstate__(self) -> dict:
         """Pickled without ``without_warp`` (a closure over the search's windows): a result
         sent between processes (say, a line's robots) keeps the choice, not its fallback."""
@@ -147,3 +156,39 @@ class Allocation:
     name: str
     help: str
     choose: Chooser
+
+
+def judged_choice(
+    problem: Problem,
+    allocation: str,
+    chosen: tuple[DistrictParams, ...],
+    given: tuple[DistrictParams, ...],
+    dt_out: float,
+    rows: tuple,
+    candidates: int,
+    seconds: float,
+    note: str,
+) -> Choice:
+    """The choice of an allocation that sets every district itself (no search among
+    candidates): its parameters judged whole by the final run's standards.
+
+    Args:
+        allocation: its name; chosen, given: the districts' parameters, in cycle order.
+        rows: the per-district report rows (:class:`DistrictChoice`).
+        candidates: evaluations the allocation made; seconds: its time [s]; note: its shape.
+    """
+    verdict = judge(problem, chosen, dt_out)
+    report = ChoiceReport(
+        allocation=allocation,
+        candidates=candidates,
+        candidates_with_ik=0,
+        candidates_judged=1,
+        seconds=seconds,
+        kept=allocation,
+        f2_score_chosen=verdict.f2_score,
+        f2_score_given=whole_score(problem, list(given), dt_out),
+        verdict=verdict,
+        districts=tuple(rows),
+        note=note,
+    )
+    return Choice(tuple(chosen), report)

@@ -73,8 +73,8 @@ def optimise(
     not used: the shape is always optimised."""
     from scipy.optimize import minimize
 
+    from .choice import judged_choice
     from .scoring import Window, largest_ignore, totals
-    from .verdict import judged_choice
 
     start = time.perf_counter()
     base = problem.timing(given)

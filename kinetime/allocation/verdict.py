@@ -10,20 +10,14 @@ the figures that fail, e.g. ``"shoulder_pan |j| peak 1385 > j_max 1313"``.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from ..method.spline import fit_periodic, uniform_grid
-from ..method.standards import (
-    Metrics,
-    StandardResult,
-    measure,
-    standard_one,
-    standard_three,
-)
+from ..method.standards import Metrics, StandardResult, standard_one, standard_three
 from ..method.timing import DistrictParams
 from ..robot.ik import IKSolver
+from ..run.evaluation import Evaluation, evaluate
 from ..run.problem import Problem
-from .die_move import DieAreaMove, die_area_moves
+from .die_move import DieAreaMove
 from .scoring import f2_score
 
 
@@ -36,11 +30,13 @@ class Verdict:
         die_move: the largest die-area moves and ``max_die_move``.
         f2_score: sum over the measured names of f2 after / before (joints: the refit of their
             samples, the score the choosers compare).
+        evaluation: the whole retime judged (the final run of the chosen parameters takes it).
     """
 
     standards: dict[str, StandardResult]
     die_move: DieAreaMove
     f2_score: float
+    evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
 
     @property
     def passed(self) -> bool:
@@ -53,6 +49,11 @@ class Verdict:
         moved = [f"die-area move {m}" for m in self.die_move.exceeded()]
         return failed_figures(self.standards) + moved
 
+    def __getstate__(self) -> dict:
+        """Pickled without ``evaluation`` (a result sent between processes, say a line's
+        robots, keeps the verdict, not the arrays of the retime it judged)."""
+        return {**self.__dict__, "evaluation": None}
+
     def key(self) -> tuple:
         """Sort key: within ``max_die_move`` first, then passing, then the least f2 score."""
         return (not self.die_move.within, not self.passed, self.f2_score)
@@ -64,7 +65,8 @@ def judge(
     dt_out: float,
     solver: IKSolver | None = None,
 ) -> Verdict:
-    """Standards I and III and the die-area moves of a whole retime with these parameters.
+    """Standards I and III and the die-area moves of a whole retime with these parameters
+    (:func:`~kinetime.run.evaluation.evaluate`), the evaluation kept in the verdict.
 
     Args:
         problem: the prepared original cycle.
@@ -75,29 +77,19 @@ def judge(
     Raises:
         TimingError: the parameters make no timing. IKError: IK fails on the output grid.
     """
-    timing = problem.timing(params)
-    fitted = problem.refit(timing)
-    n_ch = problem.n_channels
-    channels = fitted.spline.columns(0, n_ch)
-    joints, joint_spline = None, None
-    if problem.robot is not None:
-        grid = uniform_grid(timing.line_period, dt_out)
-        q = problem.solve_joints(fitted.spline(grid), grid, solver).values
-        joint_spline = fit_periodic(grid, q, timing.line_period, problem.drift[n_ch:])
+    done = evaluate(problem, params, dt_out, solver)
+    after = done.whole.take(slice(0, problem.n_channels))
+    if done.joint_metrics is not None:
         redundant = problem.roles.redundant
         keep = [i for i, n in enumerate(problem.joint_names) if n not in redundant]
-        joints = measure(joint_spline, dt_out).take(keep)
-    moves = die_area_moves(problem, timing, channels, joint_spline)
-    whole = measure(fitted.spline, dt_out)
-    after = whole.take(slice(0, n_ch))
-    if joints is not None:
-        after = Metrics.concatenate([after, joints])
+        after = Metrics.concatenate([after, done.joint_metrics.take(keep)])
     before = problem.metrics.take(problem.measured)
     standards = {
         "I": standard_one(problem.names, before, after, problem.limits),
         "III": standard_three(problem.names, before, after, problem.limits),
     }
-    return Verdict(standards, moves, f2_score(problem, whole.take(problem.measured)))
+    score = f2_score(problem, done.whole.take(problem.measured))
+    return Verdict(standards, done.die_move, score, done)
 
 
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:
@@ -146,42 +138,3 @@ def _three(name: str, c: dict, tolerance: float) -> str:
     if not parts:  # a ratio left out of the JSON as not finite: still before, moving after
         parts.append("moves though the original holds it still")
     return f"III: {name} " + ", ".join(parts)
-
-
-def judged_choice(
-    problem: Problem,
-    allocation: str,
-    chosen: tuple[DistrictParams, ...],
-    given: tuple[DistrictParams, ...],
-    dt_out: float,
-    rows: tuple,
-    candidates: int,
-    seconds: float,
-    note: str,
-):
-    """The :class:`~.choice.Choice` of an allocation that sets every district itself (no
-    search among candidates): its parameters judged whole by the final run's standards.
-
-    Args:
-        allocation: its name; chosen, given: the districts' parameters, in cycle order.
-        rows: the per-district report rows (:class:`~.choice.DistrictChoice`).
-        candidates: evaluations the allocation made; seconds: its time [s]; note: its shape.
-    """
-    from .choice import Choice, ChoiceReport
-    from .scoring import whole_score
-
-    verdict = judge(problem, chosen, dt_out)
-    report = ChoiceReport(
-        allocation=allocation,
-        candidates=candidates,
-        candidates_with_ik=0,
-        candidates_judged=1,
-        seconds=seconds,
-        kept=allocation,
-        f2_score_chosen=verdict.f2_score,
-        f2_score_given=whole_score(problem, list(given), dt_out),
-        verdict=verdict,
-        districts=tuple(rows),
-        note=note,
-    )
-    return Choice(tuple(chosen), report)

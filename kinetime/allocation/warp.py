@@ -267,7 +267,7 @@ def warped(problem: Problem, district: District) -> DistrictParams:
 
 def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
     """Every district warped (``tune`` is not used: the warp is always optimised)."""
-    from .verdict import judged_choice
+    from .choice import judged_choice
 
     start = time.perf_counter()
     base = problem.timing(given)

@@ -17,6 +17,9 @@ import numpy as np
 from ..cell.phase_choice import PhaseChoice, PressObjective, Visitor, choose_phase
 from ..cell.phases import press_phases
 from ..cell.scene import RunningRobot, Track
+from ..method.standards import standard_two
+from ..run.clearance import check_clearance
+from ..run.clock import Clock
 from ..run.result import RetimeResult
 from .model import Line
 
@@ -130,10 +133,7 @@ def check_again(
     """Standard II again for a finished retime, in another cell or beside other robots: the
     sweep, the interference data and the press phases; the rest of the result is kept. Its
     stage times are added under ``line.*``."""
-    from ..method.standards import standard_two
-    from ..run.pipeline import _Clock, check_clearance
-
-    clock = _Clock()
+    clock = Clock()
     period = result.timing.line_period
     joints = result.joints.after
     collision = check_clearance(result.robot, joints, cell, period, result.grid, clock, say, others)

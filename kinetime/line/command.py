@@ -15,9 +15,10 @@ from contextlib import ExitStack
 from dataclasses import replace
 from pathlib import Path
 
+from threadpoolctl import threadpool_limits
+
 from ..errors import ConfigError
 from ..files import OutputFolder, check_not_an_input
-from ..lapack import single_threaded
 from .model import Line
 
 EXIT_OK, EXIT_FAILED_STANDARD = 0, 1
@@ -44,10 +45,8 @@ def out_dirs(args: argparse.Namespace, lines: list[Line]) -> list[Path]:
     return dirs
 
 
-@single_threaded()
 def run(args: argparse.Namespace, progress) -> int:
     """The command (``progress`` hears a short line per stage)."""
-    from ..run.pipeline import import_stages, reads_meshes
     from .executor import executor
     from .fastest import fastest_period
     from .outputs import write_line
@@ -63,10 +62,8 @@ def run(args: argparse.Namespace, progress) -> int:
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
     dirs = out_dirs(args, lines)
-    urdfs = [r.urdf for ln in lines for r in ln.robots]
-    # imported here, the forked pool's workers have them (each would import them again)
-    import_stages(True, reads_meshes(urdfs, [st for ln in lines for st in ln.presses]))
     with ExitStack() as stack:
+        stack.enter_context(threadpool_limits(limits=1, user_api="blas"))  # as each retime
         folders = [stack.enter_context(OutputFolder(d)) for d in dirs]  # reserved up front
         pool, width = stack.enter_context(executor(args.workers, args.scheduler))
         periods, fastest = [args.period] * len(lines), [None] * len(lines)

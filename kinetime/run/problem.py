@@ -16,7 +16,6 @@ import numpy as np
 from ..cell.model import MAX_DIE_MOVE
 from ..cell.reader import Cell
 from ..errors import IKError, RobotError, TimingError
-from ..memo import Recent, digest, frozen
 from ..method.limits import Limits, resolve_limits
 from ..method.refit import Refit, original_spline, refit
 from ..method.spline import PeriodicSpline, fit_periodic, winding
@@ -29,8 +28,6 @@ from ..robot.roles import Roles, joint_matrix
 from ..robot.tasks import Task
 
 ANGLE_CHANNELS = ("roll", "pitch", "yaw")
-#: IK solves a problem keeps (see :attr:`Problem.solved`).
-KEPT_SOLVES = 4
 POSITION_CHANNELS = ("x", "y", "z")
 
 
@@ -55,8 +52,6 @@ class Problem:
         robot: the robot, or None.
         roles: the joints' roles, or None.
         max_die_move: the largest move allowed inside the die areas, [m, rad].
-        solved: the last few IK solves of :meth:`solve_joints`, by their exact input (see
-            :mod:`~kinetime.memo`).
     """
 
     trajectory: Trajectory
@@ -75,7 +70,6 @@ class Problem:
     robot: Robot | None = None
     roles: Roles | None = None
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
-    solved: Recent = field(default_factory=lambda: Recent(KEPT_SOLVES), repr=False, compare=False)
 
     @property
     def n_channels(self) -> int:
@@ -104,24 +98,15 @@ class Problem:
             times: [s], shape (m,), for error messages.
             solver: a solver to reuse (else :meth:`ik_solver`).
 
-        A repeat of one of the last :data:`KEPT_SOLVES` solves (the same input, bit for bit)
-        returns that result again, its values read-only.
-
         Raises:
             IKError: a sample did not converge.
         """
         on_grid, times = np.asarray(on_grid, dtype=float), np.asarray(times, dtype=float)
-        key = (digest(on_grid, times), id(self.robot), id(self.roles))
-        return self.solved.get(key, lambda: self._solve_joints(on_grid, times, solver))
-
-    def _solve_joints(self, on_grid, times, solver: IKSolver | None) -> IKResult:
         roles, n_ch = self.roles, self.n_channels
         seeds = np.array(on_grid[:, n_ch:], dtype=float)
         for k, name in enumerate(roles.redundant):
             seeds[:, self.joint_names.index(name)] = on_grid[:, roles.task.dim + k]
-        result = (solver or self.ik_solver()).solve(on_grid[:, : roles.task.dim], seeds, times)
-        frozen(result.values, result.residual)
-        return result
+        return (solver or self.ik_solver()).solve(on_grid[:, : roles.task.dim], seeds, times)
 
     def timing(self, params: list[DistrictParams] | tuple[DistrictParams, ...]) -> Timing:
         """Eq. (1)-(8) for these district parameters."""
