@@ -72,7 +72,9 @@ def down_case(tmp_path_factory):
     x = 0.35 + 0.2 * travel(t)
     z = 0.25 + 0.08 * bump(t)
     rpy = principal_rpy(rot)
-    assert np.ptp(rpy[:, 0]) == pytest.approx(np.pi) and rpy[:, 1].max() == np.pi / 2
+    # straight down at the bump's ends (pitch pi/2 to the last bit), past it between
+    assert np.ptp(rpy[:, 0]) == pytest.approx(np.pi)
+    assert rpy[:, 1].max() == pytest.approx(np.pi / 2, abs=1e-15)
     cols = np.column_stack([x, 0.15 + 0 * t, z, rpy])
     write_trajectory(
         folder / "traj.csv", Trajectory(PERIOD / N, ("x", "y", "z", "roll", "pitch", "yaw"), cols)
@@ -109,9 +111,12 @@ def test_output_angles_continuous_and_on_the_tools_rotation(down_case):
     result = read_trajectory(out / "retimed.csv")
     rpy = result.select(("roll", "pitch", "yaw")).values
     # the input's roll and yaw jump by pi at every district end; the output's start from the
-    # input's first row (-pi, 90 deg - tilt, -pi) and stay there, through the gimbal lock
+    # input's first row (+-pi, 90 deg - tilt, +-pi: the signs are rounding's) and stay there,
+    # through the gimbal lock
+    first = read_trajectory(out.parent / "traj.csv").select(("roll", "pitch", "yaw")).values[0]
     assert np.ptp(rpy[:, 0]) < 1e-9 and np.ptp(rpy[:, 2]) < 1e-9
-    assert rpy[0, 0] == pytest.approx(-np.pi) and rpy[0, 2] == pytest.approx(-np.pi)
+    assert abs(first[0]) == abs(first[2]) == pytest.approx(np.pi)
+    assert rpy[0, 0] == pytest.approx(first[0]) and rpy[0, 2] == pytest.approx(first[2])
     assert rpy[:, 1].min() == pytest.approx(np.pi / 2 - TILT, abs=1e-4)
     assert rpy[:, 1].max() == pytest.approx(np.pi / 2, abs=1e-9)
     assert np.abs(np.diff(rpy[:, 1])).max() < 0.01

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .rotations import skew
+
 
 @dataclass(frozen=True)
 class _JointStep:
@@ -55,7 +57,7 @@ class Chain:
             axis = axis / np.linalg.norm(axis)
             place = model.jointPlacements[jid]
             rotation = np.array(place.rotation)
-            k = _cross_matrix(axis) if revolute else np.zeros((3, 3))
+            k = skew(axis) if revolute else np.zeros((3, 3))
             terms = np.column_stack(
                 [rotation, rotation @ k, rotation @ k @ k, place.translation, rotation @ axis]
             )
@@ -201,11 +203,6 @@ def _placed(rotation: np.ndarray, position: np.ndarray, local: np.ndarray):
 def _samples_first(a: np.ndarray, n: int) -> np.ndarray:
     """An array with samples last (..., n or 1) as a new array with samples first (n, ...)."""
     return np.ascontiguousarray(np.moveaxis(np.broadcast_to(a, (*a.shape[:-1], n)), -1, 0))
-
-
-def _cross_matrix(axis: np.ndarray) -> np.ndarray:
-    """K with ``K @ v == axis x v``, shape (3, 3)."""
-    return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
 
 
 def _neutral(model) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Rotations, batched: angle wrapping, fixed-axis XYZ angles, the SO(3) exponential and logarithm.
+"""Rotations, batched: angle wrapping, fixed-axis XYZ angles along a path, the SO(3) exponential
+and logarithm (scipy's ``Rotation``) and the logarithm's Jacobian.
 
 Every function takes many rotations at once: matrices of shape (n, 3, 3), rotation vectors and
 angle triples of shape (n, 3). Rotation vectors ``r`` are axis times angle [rad], with
@@ -9,6 +10,7 @@ angle triples of shape (n, 3). Rotation vectors ``r`` are axis times angle [rad]
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 #: Below this cos(pitch), fixed-axis XYZ angles are taken as in gimbal lock (only roll -/+ yaw is
 #: defined): yaw is held, which costs at most pi times this [rad] of rotation.
@@ -30,46 +32,13 @@ def skew(vectors: np.ndarray) -> np.ndarray:
 
 
 def exp3(rotvec: np.ndarray) -> np.ndarray:
-    """Rotation matrices (n, 3, 3) of rotation vectors (n, 3) [rad] (Rodrigues' formula)."""
-    r = np.atleast_2d(np.asarray(rotvec, dtype=float))
-    theta = np.linalg.norm(r, axis=1)
-    small = theta < 1e-6
-    t = np.where(small, 1.0, theta)
-    a = np.where(small, 1 - theta**2 / 6, np.sin(t) / t)
-    b = np.where(small, 0.5 - theta**2 / 24, (1 - np.cos(t)) / t**2)
-    k = skew(r)
-    return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
+    """Rotation matrices (n, 3, 3) of rotation vectors (n, 3) [rad]."""
+    return Rotation.from_rotvec(np.atleast_2d(np.asarray(rotvec, dtype=float))).as_matrix()
 
 
 def log3(rot: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) [rad], ``|r| <= pi``, of rotation matrices (n, 3, 3).
-
-    Accurate for every angle: near pi the axis comes from the symmetric part of ``R``.
-    """
-    rot = np.asarray(rot, dtype=float).reshape(-1, 3, 3)
-    w = 0.5 * np.stack(
-        [rot[:, 2, 1] - rot[:, 1, 2], rot[:, 0, 2] - rot[:, 2, 0], rot[:, 1, 0] - rot[:, 0, 1]],
-        axis=1,
-    )  # sin(theta) * axis
-    cos = np.clip(0.5 * (np.trace(rot, axis1=1, axis2=2) - 1), -1.0, 1.0)
-    sin = np.linalg.norm(w, axis=1)
-    theta = np.arctan2(sin, cos)
-    small = theta < 1e-6
-    factor = np.where(small, 1 + theta**2 / 6, theta / np.where(small, 1.0, sin))
-    out = factor[:, None] * w
-    wide = cos < 0  # beyond 90 deg: the axis from (R + R^T) / 2 - cos I = (1 - cos) u u^T
-    if np.any(wide):
-        rw, cw = rot[wide], cos[wide]
-        uu = (0.5 * (rw + rw.transpose(0, 2, 1)) - cw[:, None, None] * np.eye(3)) / (1 - cw)[
-            :, None, None
-        ]
-        diag = np.diagonal(uu, axis1=1, axis2=2)
-        k = np.argmax(diag, axis=1)
-        i = np.arange(len(k))
-        axis = uu[i, :, k] / np.sqrt(diag[i, k])[:, None]
-        sign = np.where(np.einsum("ni,ni->n", axis, w[wide]) < 0, -1.0, 1.0)
-        out[wide] = (sign * theta[wide])[:, None] * axis
-    return out
+    """Rotation vectors (n, 3) [rad], ``|r| <= pi``, of rotation matrices (n, 3, 3)."""
+    return Rotation.from_matrix(np.asarray(rot, dtype=float).reshape(-1, 3, 3)).as_rotvec()
 
 
 def log3_jacobian(rotvec: np.ndarray) -> np.ndarray:
@@ -87,14 +56,7 @@ def log3_jacobian(rotvec: np.ndarray) -> np.ndarray:
 
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
     """``Rz(yaw) Ry(pitch) Rx(roll)`` of fixed-axis XYZ angles (n, 3) [rad], shape (n, 3, 3)."""
-    rpy = np.atleast_2d(np.asarray(rpy, dtype=float))
-    cr, cp, cy = np.cos(rpy).T
-    sr, sp, sy = np.sin(rpy).T
-    out = np.empty((len(rpy), 3, 3))
-    out[:, 0] = np.column_stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr])
-    out[:, 1] = np.column_stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr])
-    out[:, 2] = np.column_stack([-sp, cp * sr, cp * cr])
-    return out
+    return Rotation.from_euler("xyz", np.atleast_2d(np.asarray(rpy, dtype=float))).as_matrix()
 
 
 def matrix_to_rpy(rot: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
