@@ -19,7 +19,6 @@ from kinetime.allocation.warp import (
     optimise_district,
     warped_jerk,
 )
-from kinetime.bfgs import minimise
 from kinetime.method.limits import still
 from kinetime.run.pipeline import retime
 
@@ -86,29 +85,19 @@ def test_the_cost_is_the_scaled_sum_of_the_warped_jerks_squared(problem):
     assert WarpCost(p, d)(c) == pytest.approx(want, rel=1e-12)
 
 
-def _rosenbrock(x):
-    value = np.sum(100 * (x[1:] - x[:-1] ** 2) ** 2 + (1 - x[:-1]) ** 2)
-    grad = np.zeros_like(x)
-    grad[:-1] = -400 * x[:-1] * (x[1:] - x[:-1] ** 2) - 2 * (1 - x[:-1])
-    grad[1:] += 200 * (x[1:] - x[:-1] ** 2)
-    return value, grad
-
-
-def test_minimise_takes_scipy_s_bfgs_steps(problem):
-    """Iterate for iterate scipy's BFGS: on the warp's cost, whose steps all keep their first
-    trial, and on Rosenbrock's function, where many steps need scipy's line search."""
-    from scipy.optimize import minimize
-
-    p = problem[0]
-    cost = WarpCost(p, p.timing([]).districts[0])
-    cases = [(cost.value_and_gradient, np.zeros(COEFFICIENTS)), (_rosenbrock, np.full(4, -1.2))]
-    for fun, x0 in cases:
-        want = minimize(fun, x0, jac=True, method="BFGS", options={"gtol": 1e-6})
-        got = minimise(fun, x0, gtol=1e-6)
-        assert np.array_equal(got.x, want.x) and got.value == want.fun
-        assert (got.iterations, got.evaluations) == (want.nit, want.nfev)
-        assert got.start_value == fun(x0)[0] and got.value < got.start_value
-    assert np.abs(got.x - 1).max() < 1e-5  # Rosenbrock's minimum, (1, 1, 1, 1)
+@pytest.mark.parametrize("index", [0, 1])
+def test_the_optimised_warp_is_a_stationary_point_of_its_cost(problem, index):
+    """BFGS stops on its gradient test (the largest component at most 1e-6), below the
+    closed-form blend's cost, not on its iteration limit or a failed line search."""
+    p, cell = problem
+    d = p.timing(list(cell.districts)).districts[index]
+    c = np.asarray(optimise_district(p, d).coefficients)
+    cost = WarpCost(p, d)
+    assert np.abs(c).max() > 1e-3  # a warp, not the closed form kept
+    assert np.abs(cost.gradient(c)).max() <= 1e-6 < np.abs(cost.gradient(np.zeros(10))).max()
+    assert cost(c) < cost(np.zeros(COEFFICIENTS))
+    rng = np.random.default_rng(index)
+    assert all(cost(c + 1e-3 * rng.standard_normal(COEFFICIENTS)) > cost(c) for _ in range(5))
 
 
 def test_the_optimised_warp_beats_the_closed_form_blend(problem):

@@ -26,8 +26,8 @@ from functools import lru_cache
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+from scipy import optimize
 
-from ..bfgs import minimise
 from ..method.limits import still
 from ..method.timing import DistrictParams
 from .choice import Allocation, Choice, DistrictChoice
@@ -164,10 +164,14 @@ def warped_jerk(qs, qss, qsss, rates) -> np.ndarray:
 
 def optimise_district(problem: Problem, district: District, order: int = ORDER) -> WarpShape:
     """The warp of one district whose coefficients minimise its normalised jerk integral
-    (BFGS on :class:`WarpCost`, with its exact gradient: :func:`~kinetime.bfgs.minimise`)."""
+    (scipy's BFGS on :class:`WarpCost`, with its exact gradient, until the largest gradient
+    component is at most 1e-6); the closed-form blend where it finds nothing lower."""
     cost = WarpCost(problem, district, order)
-    found = minimise(cost.value_and_gradient, np.zeros(COEFFICIENTS), gtol=1e-6)
-    best = found.x if found.value < found.start_value else np.zeros(COEFFICIENTS)
+    start = np.zeros(COEFFICIENTS)
+    found = optimize.minimize(
+        cost.value_and_gradient, start, jac=True, method="BFGS", options={"gtol": 1e-6}
+    )
+    best = found.x if found.fun < cost(start) else start
     return WarpShape(tuple(float(v) for v in best), order)
 
 
