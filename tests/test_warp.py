@@ -1,6 +1,7 @@
 """The path-exact warp allocation: its increments, its optimiser's gradient, and the search
 weighing it against the normal curve."""
 
+import math
 import pickle
 
 import numpy as np
@@ -83,6 +84,20 @@ def test_the_cost_is_the_scaled_sum_of_the_warped_jerks_squared(problem):
     want = dt * rates[0] @ (jerk**2 @ scale)
     assert np.count_nonzero(scale) >= 2
     assert WarpCost(p, d)(c) == pytest.approx(want, rel=1e-12)
+
+
+@pytest.mark.parametrize("order", [3, 4, 6])
+def test_the_closed_form_blend_is_the_smoothstep_polynomial(order):
+    """With no coefficients the increments are those of I_x(p + 1, p + 1), which is the
+    polynomial sum_(j > p) C(2p + 1, j) x^j (1 - x)^(2p + 1 - j)."""
+    n = 240
+    x = np.linspace(0.0, 1.0, n + 1)
+    m = 2 * order + 1
+    poly = sum(math.comb(m, j) * x**j * (1 - x) ** (m - j) for j in range(order + 1, m + 1))
+    w = WarpShape((), order).weights(n)
+    assert np.abs(w - np.diff(poly)).max() <= 1e-15
+    if order == 3:  # by hand at x = 1/4: (35 * 3^3 + 21 * 3^2 + 7 * 3 + 1) / 4^7
+        assert WarpShape((), 3).weights(4)[0] == pytest.approx(1156 / 4**7, rel=1e-15)
 
 
 @pytest.mark.parametrize("index", [0, 1])

@@ -19,14 +19,13 @@ columns, with ``j`` from the chain rule on the original spline (exact, no refit)
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, special
 
 from ..method.limits import still
 from ..method.timing import DistrictParams
@@ -79,21 +78,12 @@ class WarpShape:
         return f"C{self.order} warp, {len(self.coefficients)} coefficients (path exact)"
 
 
-def _smoothstep(order: int, x: np.ndarray) -> np.ndarray:
-    """The regularised incomplete beta function I_x(p + 1, p + 1) of ``order`` p: the
-    polynomial of degree 2p + 1 from 0 to 1 with p derivatives 0 at both ends,
-    sum_(j > p) C(2p + 1, j) x^j (1 - x)^(2p + 1 - j)."""
-    n = 2 * order + 1
-    return sum(math.comb(n, j) * x**j * (1 - x) ** (n - j) for j in range(order + 1, n + 1))
-
-
 @lru_cache(maxsize=32)
 def _warp_weights(coefficients: tuple[float, ...], order: int, n_intervals: int) -> np.ndarray:
     """:meth:`WarpShape.weights`, computed."""
     x = np.linspace(0.0, 1.0, n_intervals + 1)
-    if not coefficients:
-        blend = _smoothstep(order, x)
-        w = np.diff(blend) / (blend[-1] - blend[0])
+    if not coefficients:  # I_x(p + 1, p + 1): 0 at x = 0, 1 at x = 1
+        w = np.diff(special.betainc(order + 1, order + 1, x))
     else:
         half = 0.5 / n_intervals
         nodes = ((0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]).ravel()
