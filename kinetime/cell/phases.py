@@ -21,9 +21,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..method.timing import DieArea, Timing
-from ..roots import brentq
 from .model import Station
 from .press import CrankPress, Press
 

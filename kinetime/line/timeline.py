@@ -17,8 +17,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
-from ..roots import brentq
 from .run import LineResult
 
 #: One colour per robot, in file order (matplotlib's tab10).
