@@ -10,7 +10,7 @@ import pytest
 from helpers import ROOT
 
 from kinetime import retime
-from kinetime.cell.circle import _edge, _golden_max, _run_around
+from kinetime.cell.circle import _edge, _maximum, _run_around
 from kinetime.cell.phase_choice import PressObjective, Visitor
 from kinetime.cell.reader import parse_cell, read_cell
 from kinetime.cell.toml import tomllib
@@ -58,7 +58,10 @@ def test_auto_phases_beat_the_hand_set_ones():
 
 def test_search_helpers_by_hand():
     f = lambda x: -((x - 1.234) ** 2)  # noqa: E731
-    assert _golden_max(f, -10.0, 10.0) == pytest.approx(1.234, abs=0.05)
+    assert _maximum(f, -10.0, 10.0) == pytest.approx(1.234, abs=1e-6)  # a parabola: exact
+    # a clearance-like kinked maximum: the lower of two tents, 1.0 at x = 12 (the first is 1.3)
+    kinked = lambda x: min(3.0 - abs(x - 10.3), 1.0 - 0.1 * abs(x - 12.0))  # noqa: E731
+    assert _maximum(kinked, -10.0, 30.0) == pytest.approx(12.0, abs=0.05)
     g = lambda x: 3.0 - abs(x - 10.0)  # noqa: E731  (>= 0 on [7, 13])
     assert _edge(g, 10.0, 12.0, +1.0) == pytest.approx(13.0, abs=0.05)
     assert _edge(g, 10.0, 20.0, +1.0) == pytest.approx(13.0, abs=0.05)

@@ -1,15 +1,14 @@
 """The sweep's screening and refinement pieces against plain references: the batched golden
-section against the scalar one, partial box bounds against full ones, the motion's upper bound
+section against a scalar one, partial box bounds against full ones, the motion's upper bound
 against the motion, a body frame component-major against the matrix product."""
 
 import numpy as np
 from helpers import ROOT
 
 from kinetime.cell.geometry import make_body, robot_bodies
-from kinetime.cell.refine import golden_minima
+from kinetime.cell.refine import G, golden_minima
 from kinetime.cell.scene import Scene, Track
 from kinetime.cell.screen import Screen, components, frames_of
-from kinetime.golden import golden_minimum
 
 
 def _rotation(rng, n):
@@ -24,6 +23,22 @@ def _rotation(rng, n):
         ],
         axis=1,
     )
+
+
+def _golden_minimum(f, lo, hi, steps):
+    """The textbook scalar golden-section search: the smallest value seen and where."""
+    x1, x2 = hi - G * (hi - lo), lo + G * (hi - lo)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(steps):
+        if f1 < f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - G * (hi - lo)
+            f1 = f(x1)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + G * (hi - lo)
+            f2 = f(x2)
+    return (x1, f1) if f1 < f2 else (x2, f2)
 
 
 def _moving_scene(n=2000, seed=3):
@@ -71,8 +86,24 @@ def test_batched_golden_sections_equal_the_scalar_one_bit_for_bit():
 
     x, fx = golden_minima(f, lo, hi, 10)
     for i in range(40):
-        xs, fs = golden_minimum(f_i(i), lo[i], hi[i], 10)
+        xs, fs = _golden_minimum(f_i(i), lo[i], hi[i], 10)
         assert x[i] == xs and fx[i] == fs
+
+
+def test_batched_golden_sections_by_hand():
+    """On [0, 1]: no step gives the better inner point (1 - G or G); n steps leave a bracket
+    G**n wide around a parabola's minimum."""
+    centre = np.array([0.3, 0.7, 0.5])
+
+    def f(x):
+        return (x - centre) ** 2
+
+    x, fx = golden_minima(f, np.zeros(3), np.ones(3), 0)
+    assert np.array_equal(x, [1 - G, G, G])  # at 0.5 a tie: the upper point
+    assert np.array_equal(fx, (x - centre) ** 2)
+    for steps in (5, 10, 20):
+        x, _ = golden_minima(f, np.zeros(3), np.ones(3), steps)
+        assert np.all(np.abs(x - centre) <= G**steps)
 
 
 def test_partial_box_bounds_equal_the_full_ones_where_they_matter():

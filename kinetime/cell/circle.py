@@ -3,9 +3,10 @@ of the line period (``360 deg * shift / P_S``), chosen to keep every pair furthe
 
 :func:`maximise_on_circle` takes the objective (clearance minus margin [m] at an angle [deg],
 expensive: exact FCL sweeps) and a coarse estimate on a grid of angles (a surrogate, or the
-objective itself on a sparse grid); it refines the best coarse region by golden-section search
-to :data:`RESOLUTION_DEG` and brackets, then bisects, the ends of the feasible range (the angles
-where the objective stays >= 0).
+objective itself on a sparse grid); it refines the best coarse region by scipy's bounded scalar
+minimiser (Brent's method: golden sections and parabolic steps) to :data:`RESOLUTION_DEG` and
+brackets, then bisects, the ends of the feasible range (the angles where the objective stays
+>= 0).
 """
 
 from __future__ import annotations
@@ -13,8 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-
-from ..golden import golden_minimum, steps_to
+from scipy.optimize import minimize_scalar
 
 #: The optimum and the range's ends are found to this [deg].
 RESOLUTION_DEG = 0.05
@@ -42,7 +42,7 @@ def maximise_on_circle(
     low, high = _run_around(coarse >= 0, best, step)
     if not np.isfinite(coarse[best]) or coarse[best] < 0:
         low, high = grid[best] - max(20.0, step), grid[best] + max(20.0, step)
-    angle = _golden_max(value, low - pad, high + pad)
+    angle = _maximum(value, low - pad, high + pad)
     if value(angle) < 0:
         return angle, None
     return angle, (
@@ -64,10 +64,14 @@ def _run_around(mask: np.ndarray, i: int, step: float) -> tuple[float, float]:
     return lo * step, hi * step
 
 
-def _golden_max(f: Callable[[float], float], lo: float, hi: float) -> float:
-    """Golden-section search of the largest ``f`` in [lo, hi], to RESOLUTION_DEG."""
-    steps = steps_to(hi - lo, RESOLUTION_DEG)
-    return float(golden_minimum(lambda x: -f(x), lo, hi, steps)[0])
+def _maximum(f: Callable[[float], float], lo: float, hi: float) -> float:
+    """The angle [deg] of the largest ``f`` in [lo, hi], to about RESOLUTION_DEG:
+    ``scipy.optimize.minimize_scalar(method="bounded")`` on ``-f``, which stops once its
+    bracket around the best angle seen is at most ``4 / 3 * xatol`` wide."""
+    found = minimize_scalar(
+        lambda x: -f(x), bounds=(lo, hi), method="bounded", options={"xatol": RESOLUTION_DEG}
+    )
+    return float(found.x)
 
 
 def _edge(f: Callable[[float], float], inside: float, guess: float, direction: float) -> float:

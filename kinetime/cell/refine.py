@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..golden import G
-
+#: The golden ratio's conjugate: each golden-section step keeps this share of the bracket.
+G = (np.sqrt(5.0) - 1.0) / 2.0
 #: Golden-section steps of the continuous-time refinement around a pair's closest samples.
 REFINE_STEPS = 10
 #: Local minima of a pair's sampled distance that are refined in continuous time.
@@ -65,8 +65,9 @@ def refine_all(f, times, tasks, period) -> list[tuple[float, float]]:
 
 
 def golden_minima(f, lo: np.ndarray, hi: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`~kinetime.golden.golden_minimum` on many brackets at once, with the same steps and
-    arithmetic (the same results): ``f(x) -> values`` takes one point per bracket, shapes (m,).
+    """Golden-section searches of many brackets at once, stepping together: ``f(x) -> values``
+    takes one point per bracket, shapes (m,). Each of ``steps`` steps shrinks every bracket
+    [lo, hi] by :data:`G` about the lower of its two inner points (to ``(hi - lo) * G**steps``).
 
     Returns:
         (x, f(x)) per bracket: the smallest value seen and where, shapes (m,).
