@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from kinetime.cell import read_cell
+from kinetime.cell.model import Pose
 from kinetime.cell.press import CrankPress, TablePress
 from kinetime.cell.reader import parse_cell
 from kinetime.errors import ConfigError
@@ -122,6 +123,26 @@ def test_unknown_keys_name_the_key_and_the_known_ones(tmp_path):
         parse_cell({"line_period": 5.0, "stations": [{"name": "p", "colour": 1}]}, tmp_path / "c")
     message = str(info.value)
     assert "stations[0].colour is not a known key" in message and "name" in message
+
+
+def test_a_pose_is_urdfs_fixed_axis_rpy():
+    """rpy turns about the fixed x, then y, then z axis: Rz(yaw) Ry(pitch) Rx(roll), by hand."""
+
+    def turn(axis, angle):
+        c, s = np.cos(angle), np.sin(angle)
+        i, j = (axis + 1) % 3, (axis + 2) % 3  # cyclic: Ry takes z to x
+        m = np.eye(3)
+        m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+        return m
+
+    rng = np.random.default_rng(2)
+    for rpy in rng.uniform(-4, 4, (200, 3)):
+        want = turn(2, rpy[2]) @ turn(1, rpy[1]) @ turn(0, rpy[0])
+        assert np.abs(Pose((0.0, 0.0, 0.0), tuple(rpy)).matrix()[:3, :3] - want).max() < 1e-15
+    # a quarter turn of yaw takes x to y; a quarter of roll then one of yaw takes y to z
+    pose = Pose((1.0, 2.0, 3.0), (0.0, 0.0, np.pi / 2)).matrix()
+    assert np.allclose(pose @ [1, 0, 0, 1], [1.0, 3.0, 3.0, 1.0], atol=1e-15)
+    assert np.allclose(Pose(rpy=(np.pi / 2, 0, np.pi / 2)).matrix()[:3, 1], [0, 0, 1], atol=1e-15)
 
 
 def test_two_bodies_of_one_name_are_refused(tmp_path):

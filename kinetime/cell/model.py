@@ -5,11 +5,11 @@ from ``cell.toml``; the geometry, scene and collision stages read them.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ..method.timing import DieArea, DistrictParams
 from .press import Press
@@ -22,47 +22,10 @@ MAX_MAGNITUDE = 1e6
 MAX_SIZE = 1000.0
 
 
-def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """The rotation of fixed-axis XYZ angles [rad], as URDF's ``rpy``: Rz(yaw) Ry(pitch)
-    Rx(roll), shape (3, 3). Computed as scipy's ``Rotation.from_euler("xyz", ...)`` computes it,
-    through the quaternions of the three turns, so it is the same to the last bit (a base turned
-    by a rounding step moves every task sample by one)."""
-    q = _turn(0, roll)
-    for axis, angle in ((1, pitch), (2, yaw)):  # each turn about a fixed axis, after the others
-        q = _compose(_turn(axis, angle), q)
-    x, y, z, w = q
-    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
-    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-    return np.array(
-        [
-            [x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
-            [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
-            [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2],
-        ]
-    )
-
-
-def _turn(axis: int, angle: float) -> list[float]:
-    """The quaternion (x, y, z, w) of a turn by ``angle`` about coordinate axis ``axis``."""
-    q = [0.0, 0.0, 0.0, math.cos(angle / 2.0)]
-    q[axis] = math.sin(angle / 2.0)
-    return q
-
-
-def _compose(p: list[float], q: list[float]) -> list[float]:
-    """The quaternion of turn ``q`` then turn ``p``."""
-    c0, c1, c2 = p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]
-    return [
-        p[3] * q[0] + q[3] * p[0] + c0,
-        p[3] * q[1] + q[3] * p[1] + c1,
-        p[3] * q[2] + q[3] * p[2] + c2,
-        p[3] * q[3] - p[0] * q[0] - p[1] * q[1] - p[2] * q[2],
-    ]
-
-
 @dataclass(frozen=True)
 class Pose:
-    """A placement in the world frame: translation [m] and fixed-axis XYZ rpy [rad]."""
+    """A placement in the world frame: translation [m] and fixed-axis XYZ rpy [rad] (URDF's:
+    Rz(yaw) Ry(pitch) Rx(roll), scipy's ``Rotation.from_euler("xyz", rpy)``)."""
 
     xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -70,7 +33,7 @@ class Pose:
     def matrix(self) -> np.ndarray:
         """The 4x4 homogeneous transform."""
         out = np.eye(4)
-        out[:3, :3] = rpy_matrix(*self.rpy)
+        out[:3, :3] = Rotation.from_euler("xyz", self.rpy).as_matrix()
         out[:3, 3] = self.xyz
         return out
 
