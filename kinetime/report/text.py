@@ -7,8 +7,25 @@ from __future__ import annotations
 
 def report_text(doc: dict) -> str:
     """Table II and the standards, as a person reads them."""
-    p = doc["period"]
     units = doc.get("units", {})
+    lines = _periods_text(doc)
+    lines += _districts_text(doc, units)
+    lines += _tuning_text(doc.get("tuning"), doc.get("timing", {}).get("search", 0.0))
+    lines += _die_move_text(doc.get("die_area_move"))
+    lines += _table_ii_text(doc, units)
+    lines += _standards_text(doc)
+    lines += press_phase_lines(doc.get("press_phases", []))
+    lines.append("")
+    for warning in doc.get("warnings", ()):
+        lines.append(f"Warning: {warning}")
+    lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
+    lines += [f"  failed: {f}" for f in doc.get("failed", [])]
+    return "\n".join(lines) + "\n"
+
+
+def _periods_text(doc: dict) -> list[str]:
+    """The title, the periods (Eqs. 2 and 3), the die areas and the robot's task."""
+    p = doc["period"]
     lines = [
         "kinetime retime report",
         "",
@@ -31,10 +48,14 @@ def report_text(doc: dict) -> str:
             f"{','.join(robot['task'])}; redundant {','.join(robot['redundant']) or 'none'}; "
             f"IK for {','.join(robot['solved'])}; held {held}"
         )
-    lines += _districts_text(doc, units)
-    lines += _tuning_text(doc.get("tuning"), doc.get("timing", {}).get("search", 0.0))
-    lines += _die_move_text(doc.get("die_area_move"))
-    lines += ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
+    return lines
+
+
+def _table_ii_text(doc: dict, units: dict) -> list[str]:
+    """Table II: the channels, then the joints, without the held ones (nor, among the joints,
+    the redundant ones: retimed, they are channels above)."""
+    robot = doc.get("robot")
+    lines = ["", "Table II: RMS acceleration f1 and RMS jerk f2, each over its own cycle"]
     held = set(robot["held"]) if robot else set()
     names = [n for key in ("channels", "joints") for n in doc.get(key, {}) if n not in held]
     redundant = set(robot["redundant"]) if robot else set()
@@ -43,7 +64,12 @@ def report_text(doc: dict) -> str:
             skip = held | (redundant if key == "joints" else set())  # retimed: a channel above
             rows = {k: v for k, v in doc[key].items() if k not in skip}
             lines += _table(title, rows, units, max([10, *map(len, names)]))
-    lines += ["", "Standards"]
+    return lines
+
+
+def _standards_text(doc: dict) -> list[str]:
+    """The standards' verdicts, then the closest approach per body pair."""
+    lines = ["", "Standards"]
     for name, s in doc["standards"].items():
         verdict = "pass" if s["pass"] else "FAIL"
         lines.append(f"  {name:<4} {verdict}  {_standard_line(name, s)}")
@@ -60,13 +86,7 @@ def report_text(doc: dict) -> str:
     unchecked = doc.get("collision", {}).get("unchecked_links")
     if unchecked:
         lines.append(f"  not checked (no collision geometry): {', '.join(unchecked)}")
-    lines += press_phase_lines(doc.get("press_phases", []))
-    lines.append("")
-    for warning in doc.get("warnings", ()):
-        lines.append(f"Warning: {warning}")
-    lines.append(f"All standards hold: {'yes' if doc['passed'] else 'NO'}")
-    lines += [f"  failed: {f}" for f in doc.get("failed", [])]
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def _districts_text(doc: dict, units: dict) -> list[str]:
