@@ -146,6 +146,23 @@ def build_scene(
     bodies = (
         robot_bodies_ if robot_bodies_ is not None else robot_bodies(robot.urdf, robot.package_dirs)
     )
+    tracks, movers = _robot_tracks(robot, joints, cell, bodies, others, time_shift)
+    static, presses = _die_tracks(cell, tracks)
+    placements = _placer(len(tracks), movers, static, presses, line_period)
+    check_rules([t.label for t in tracks], cell.pairs, str(cell.path or "cell"))
+    return Scene(tracks, placements)
+
+
+def _robot_tracks(
+    robot: Robot,
+    joints: PeriodicSpline,
+    cell: Cell,
+    bodies: list[Body],
+    others: tuple[RunningRobot, ...],
+    time_shift: float,
+) -> tuple[list[Track], list[tuple]]:
+    """The robots' tracks: the retimed robot's, then each neighbour's and each of a line's
+    other robots'; and per robot (its model, joint spline, time shift [s], track ids, links)."""
     tracks = [Track(b, "robot") for b in bodies]
     movers: list[tuple] = []  # robot, joints, shift, track ids, links
     movers.append((robot, joints, time_shift, list(range(len(tracks))), [b.link for b in bodies]))
@@ -160,6 +177,12 @@ def build_scene(
         movers.append(
             (other, spline, shift, list(range(start, len(tracks))), [b.link for b in nb_bodies])
         )
+    return tracks, movers
+
+
+def _die_tracks(cell: Cell, tracks: list[Track]) -> tuple[list, list]:
+    """Appends the stations' dies to ``tracks``: (track id, pose) of each lower die, and (track
+    id, pose, press) of each upper die."""
     static: list[tuple[int, np.ndarray]] = []
     presses: list[tuple[int, np.ndarray, object]] = []
     for st in cell.stations:
@@ -169,10 +192,18 @@ def build_scene(
         if st.upper_die is not None:
             presses.append((len(tracks), st.upper_die.pose.matrix(), st.press))
             tracks.append(Track(solid_body(st.upper_die, moving=True), st.name, "upper_die"))
+    return static, presses
+
+
+def _placer(
+    n_tracks: int, movers: list[tuple], static: list, presses: list, line_period: float
+) -> Callable[..., np.ndarray]:
+    """The scene's ``placements(times, only=None, out=None)``: every track's (or the ``only``
+    ones') world transforms at line times [s], shape (n_tracks, n_times, 4, 4)."""
 
     def placements(times: np.ndarray, only: set[int] | None = None, out=None) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))
-        out = np.zeros((len(tracks), len(times), 4, 4)) if out is None else out
+        out = np.zeros((n_tracks, len(times), 4, 4)) if out is None else out
         for who, spline, shift, ids, links in movers:
             wanted = [k for k, i in enumerate(ids) if only is None or i in only]
             if not wanted:
@@ -193,5 +224,4 @@ def build_scene(
                 out[i, :, 2, 3] = pose[2, 3] + press.underside(times, line_period)
         return out
 
-    check_rules([t.label for t in tracks], cell.pairs, str(cell.path or "cell"))
-    return Scene(tracks, placements)
+    return placements
