@@ -307,21 +307,7 @@ def plan_timing(
     _check_line_period(line_period, n_samples * dt)
     check_die_areas(die_areas, n_samples)
     spans = find_districts(die_areas, n_samples)
-    if not spans:
-        raise TimingError(
-            "the die areas cover the whole cycle, no district is left to stretch; leave some "
-            "samples outside every window",
-            "die_areas",
-        )
-    params = list(params or [])
-    if len(params) > len(spans):
-        raise TimingError(
-            f"{len(params)} [[districts]] entries given, but the die areas leave {len(spans)} "
-            "districts; give one entry per district",
-            "districts",
-        )
-    default = default or DistrictParams()
-    params += [default] * (len(spans) - len(params))
+    params = _district_params(len(spans), params, default)
     district_intervals = sum(end - start for start, end in spans)
     n_in = n_samples - district_intervals
     p_d = line_period - n_in * dt
@@ -343,6 +329,30 @@ def plan_timing(
     return Timing(
         n_samples, dt, float(line_period), tuple(die_areas), tuple(districts), intervals, times
     )
+
+
+def _district_params(
+    n_districts: int, params: list[DistrictParams] | None, default: DistrictParams | None
+) -> list[DistrictParams]:
+    """One entry per district: ``params``, then ``default`` (or the defaults) for the rest.
+
+    Raises:
+        TimingError: no district (the die areas cover the cycle), or more entries than districts.
+    """
+    if not n_districts:
+        raise TimingError(
+            "the die areas cover the whole cycle, no district is left to stretch; leave some "
+            "samples outside every window",
+            "die_areas",
+        )
+    params = list(params or [])
+    if len(params) > n_districts:
+        raise TimingError(
+            f"{len(params)} [[districts]] entries given, but the die areas leave {n_districts} "
+            "districts; give one entry per district",
+            "districts",
+        )
+    return params + [default or DistrictParams()] * (n_districts - len(params))
 
 
 def _check_line_period(line_period: float, robot_period: float) -> None:
