@@ -8,6 +8,7 @@ from helpers import ROOT
 from kinetime.errors import IKError, RobotError
 from kinetime.robot.ik import IKSolver
 from kinetime.robot.model import Robot
+from kinetime.robot.rank import check_rank
 from kinetime.robot.rotations import wrap_angle
 from kinetime.robot.tasks import make_task
 
@@ -145,7 +146,7 @@ def test_a_task_the_joints_cannot_meet_is_refused(tmp_path):
     robot = Robot(tmp_path / "rail.urdf", tool="tool")
     ok = IKSolver(robot, make_task(("x", "pitch")), ("rail", "shoulder"))
     values = np.column_stack([np.linspace(-1, 1, 50), np.linspace(-0.5, 0.5, 50)])
-    ok.check_rank(values, np.arange(50) * 0.01)
+    check_rank(ok, values, np.arange(50) * 0.01)
     bad = IKSolver(robot, make_task(("z", "pitch")), ("rail", "shoulder"))
     with pytest.raises(RobotError, match=r"task z,pitch cannot be met .* rank 1 of 2 at 50 of 50"):
-        bad.check_rank(values, np.arange(50) * 0.01)
+        check_rank(bad, values, np.arange(50) * 0.01)

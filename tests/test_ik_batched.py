@@ -13,6 +13,7 @@ import kinetime.robot.ik as ik
 from kinetime.errors import IKError
 from kinetime.robot.ik import IKSolver
 from kinetime.robot.model import Robot
+from kinetime.robot.rank import RANK_TOLERANCE, check_rank, surely_full_rank
 
 ROBOTS = [*SHIPPED, *(pytest.param(p, id=k) for k, p in ARMS.items())]
 
@@ -172,6 +173,9 @@ def test_seeds_interpolate_through_the_steps():
     cubic = np.abs(ik._interpolated(at, wave, x[inside])[:, 0] - np.sin(x[inside] / 30.0)).max()
     linear = np.abs(np.interp(x[inside], at, wave[:, 0]) - np.sin(x[inside] / 30.0)).max()
     assert cubic < 0.5 * linear
+    # by hand: slopes 2, 1, -1 at 0, 2, 3; halfway from 0 to 2 (h = 2), the Hermite basis
+    # (1/2, 1/8, 1/2, -1/8) gives 0 / 2 + 2 * 2 / 8 + 4 / 2 - 2 * 1 / 8 = 2.25
+    assert ik._interpolated(np.array([0, 2, 3]), np.array([[0.0], [4.0], [3.0]]), [1])[0, 0] == 2.25
 
 
 def test_rank_screen_passes_only_full_rank_jacobians():
@@ -188,8 +192,8 @@ def test_rank_screen_passes_only_full_rank_jacobians():
         jac = (u * sv[:, None, :]) @ v
         ratio = np.linalg.svd(jac, compute_uv=False)
         ratio = ratio[:, -1] / ratio[:, 0]
-        passed = ik._surely_full_rank(jac)
-        assert not np.any(passed & (ratio < ik.RANK_TOLERANCE))
+        passed = surely_full_rank(jac)
+        assert not np.any(passed & (ratio < RANK_TOLERANCE))
         if d > 1:
             assert passed[:100].mean() > 0.5  # most well-conditioned ones need no SVD
 
@@ -207,6 +211,6 @@ def test_rank_check_refuses_what_the_singular_values_refuse(tmp_path):
     solver = IKSolver(robot, make_task(("x", "z")), ("rail", "shoulder"))
     values = np.column_stack([np.linspace(-1, 1, 100), np.linspace(0.2, 1.0, 100)])
     values[:30, 1] = 0.0  # upright: x moves with both joints, z with neither
-    solver.check_rank(values, np.arange(100) * 0.01, lost_share=0.5)
+    check_rank(solver, values, np.arange(100) * 0.01, lost_share=0.5)
     with pytest.raises(RobotError, match=r"rank 1 of 2 at 30 of 100 samples"):
-        solver.check_rank(values, np.arange(100) * 0.01, lost_share=0.2)
+        check_rank(solver, values, np.arange(100) * 0.01, lost_share=0.2)

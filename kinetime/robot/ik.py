@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import IKError, RobotError
+from ..errors import IKError
 from .model import Robot
 from .tasks import Task
 
@@ -37,9 +37,6 @@ MAX_ITERATIONS = 60
 DAMPING = 1e-10
 #: Largest step of one iteration, per joint [m or rad].
 MAX_STEP = 0.3
-#: A task Jacobian whose smallest singular value is below this times its largest has lost rank
-#: (or so nearly that the joints would race); the examples' cycles stay above 0.04.
-RANK_TOLERANCE = 1e-4
 #: Batches of at least this many samples take the batched kinematics; smaller ones (a
 #: continuation's single steps) call Pinocchio sample by sample, faster for so few (measured:
 #: the two cost the same at about 30 samples on feeder5, 100 on press7).
@@ -181,44 +178,11 @@ class IKSolver:
         residual[active] = self.task.residual(err)
         return values, residual, iterations, active, jac
 
-    def check_rank(self, values: np.ndarray, times: np.ndarray, lost_share: float = 0.0) -> None:
-        """Refuse a task the solved joints cannot meet: its Jacobian with respect to them must
-        keep full rank at all but at most ``lost_share`` of the samples (0 for a task the user
-        gives; joint-space input may cross a singularity, say a wrist's, on its way).
-
-        Args:
-            values: joint values of the samples (e.g. the original cycle's), (n, n_joints).
-            times: their times [s].
-            lost_share: the share of samples that may lose the rank.
-
-        Raises:
-            RobotError: the rank is lost (at the worst sample: its time, the rank, the channel
-                that does not move independently of the others).
-        """
-        pos, rot, jac6 = self._kinematics(np.atleast_2d(values))
-        jac = self.task.jacobian(pos, rot, jac6)
-        unsure = np.flatnonzero(~_surely_full_rank(jac))  # singular values only there
-        if len(unsure) == 0:
-            return
-        sv = np.linalg.svd(jac[unsure], compute_uv=False)
-        ratio = np.full(len(jac), np.inf)  # the others' are above the tolerance
-        ratio[unsure] = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
-        lost = ratio < RANK_TOLERANCE
-        if not np.any(lost) or lost.mean() <= lost_share:
-            return
-        i = int(np.argmin(ratio))
-        u, sv_i, _ = np.linalg.svd(jac[i])
-        rank = int(np.sum(sv_i >= RANK_TOLERANCE * sv_i[0]))
-        channel = self.task.channels[int(np.argmax(np.abs(u[:, -1])))]
-        first = float(times[np.argmax(lost)])
-        raise RobotError(
-            f"the task {','.join(self.task.columns)} cannot be met by the solved joints "
-            f"{', '.join(self.free)}: its Jacobian has rank {rank} of {self.task.dim} at "
-            f"{int(lost.sum())} of {len(lost)} samples (first at t = {first:.6f} s; {channel} "
-            "does not move independently of the other channels); give a task the robot can "
-            "move (--task), or other --redundant joints",
-            "--task",
-        )
+    def task_jacobian(self, values: np.ndarray) -> np.ndarray:
+        """The task's Jacobian with respect to the free joints at joint values (n, n_joints),
+        shape (n, dim, n_free) (its rank: :func:`~kinetime.robot.rank.check_rank`)."""
+        pos, rot, jac6 = self._kinematics(values)
+        return self.task.jacobian(pos, rot, jac6)
 
     def solve_path(
         self,
@@ -394,21 +358,6 @@ def _interpolated(at: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarr
         + (-2 * u3 + 3 * u2) * values[seg + 1]
         + (u3 - u2) * h[:, None] * slope[seg + 1]
     )
-
-
-def _surely_full_rank(jac: np.ndarray) -> np.ndarray:
-    """Which Jacobians (n, dim, n_free) keep a ratio of extreme singular values of at least
-    RANK_TOLERANCE, by a bound that needs no SVD (shape (n,); False: maybe not).
-
-    The squared ratio is at least det(G) / trace(G)^dim (G = J J^T, whose eigenvalues are the
-    squared singular values: det(G) <= s_min^2 s_max^(2 dim - 2), trace(G) >= s_max^2). The
-    bound must clear twice the squared tolerance, far more than det's rounding there (about
-    1e-8 relative) needs.
-    """
-    gram = jac @ jac.transpose(0, 2, 1)
-    with np.errstate(all="ignore"):
-        bound = np.linalg.det(gram) / np.trace(gram, axis1=1, axis2=2) ** jac.shape[1]
-    return bound >= 2 * RANK_TOLERANCE**2
 
 
 def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:

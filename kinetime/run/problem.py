@@ -25,6 +25,7 @@ from ..method.timing import DieArea, DistrictParams, Timing, die_areas_from_x, p
 from ..method.trajectory import Trajectory
 from ..robot.ik import IKResult, IKSolver
 from ..robot.model import Robot
+from ..robot.rank import check_rank
 from ..robot.roles import Roles, joint_matrix
 from ..robot.tasks import Task
 
@@ -290,7 +291,7 @@ def original_joints(
         except IKError as exc:  # a pose of the input the robot cannot take
             raise exc.naming("trajectory") from None
     strict = task_given or roles.form == "task"
-    solver.check_rank(q, trajectory.times, lost_share=0.0 if strict else 0.5)
+    check_rank(solver, q, trajectory.times, lost_share=0.0 if strict else 0.5)
     return q
 
 
