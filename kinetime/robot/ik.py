@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
 
 from ..errors import IKError
 from .model import Robot
@@ -337,19 +336,28 @@ class IKSolver:
 
 def _interpolated(at: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Values (m, k) known at increasing sample indices ``at`` (m,), interpolated at ``x`` (n,):
-    scipy's ``CubicHermiteSpline`` through them with Catmull-Rom slopes (at a point, the chord's
-    between its neighbours; one-sided at the ends), held at the end values outside; shape
-    (n, k). Closer to a smooth path's solutions than straight lines (the guesses then take an
-    iteration fewer)."""
+    a cubic Hermite curve through them (Catmull-Rom: the slope at a point is the chord's between
+    its neighbours; one-sided at the ends), held at the end values outside; shape (n, k). Closer
+    to a smooth path's solutions than straight lines (the guesses then take an iteration
+    fewer)."""
     at, values = np.asarray(at, dtype=float), np.asarray(values, dtype=float)
     if len(at) == 1:
         return np.repeat(values, len(x), axis=0)
-    rise = np.vstack(
+    ahead = np.vstack(
         [values[1:2] - values[:1], values[2:] - values[:-2], values[-1:] - values[-2:-1]]
     )
-    run = np.concatenate([at[1:2] - at[:1], at[2:] - at[:-2], at[-1:] - at[-2:-1]])
-    slope = rise / run[:, None]
-    return CubicHermiteSpline(at, values, slope)(np.clip(x, at[0], at[-1]))
+    wide = np.concatenate([at[1:2] - at[:1], at[2:] - at[:-2], at[-1:] - at[-2:-1]])
+    slope = ahead / wide[:, None]
+    seg = np.clip(np.searchsorted(at, x, side="right") - 1, 0, len(at) - 2)
+    h = at[seg + 1] - at[seg]
+    u = np.clip((x - at[seg]) / h, 0.0, 1.0)[:, None]
+    u2, u3 = u * u, u * u * u
+    return (
+        (2 * u3 - 3 * u2 + 1) * values[seg]
+        + (u3 - 2 * u2 + u) * h[:, None] * slope[seg]
+        + (-2 * u3 + 3 * u2) * values[seg + 1]
+        + (u3 - u2) * h[:, None] * slope[seg + 1]
+    )
 
 
 def _dls_step(jac: np.ndarray, err: np.ndarray) -> np.ndarray:
