@@ -13,9 +13,9 @@ How the optimum is found:
    phase, on a grid of :data:`SURROGATE_STEP_DEG`; vectorised over phases and samples.
 2. The exact objective (python-fcl, the sweep of :mod:`~kinetime.cell.collision` restricted to the
    die and the samples where a robot body comes within reach of its footprint) maximised by
-   golden-section search in the surrogate's feasible run around its best phase, to 0.05 deg
-   (:func:`~kinetime.cell.circle.maximise_on_circle`). ``c`` rises as the die's opening moves off
-   the robot's entry and falls as it moves onto its exit; it is unimodal there.
+   scipy's bounded scalar minimiser in the surrogate's feasible run around its best phase, to
+   0.05 deg (:func:`~kinetime.cell.circle.maximise_on_circle`). ``c`` rises as the die's
+   opening moves off the robot's entry and falls as it moves onto its exit; it is unimodal there.
 3. The range: from the optimum outwards, the first phases where ``c`` falls below 0, bracketed in
    2 deg steps from the surrogate's edges and bisected to the resolution.
 """
@@ -100,8 +100,8 @@ class PhaseChoice:
             "range_deg": None if self.range_deg is None else list(self.range_deg),
             "resolution_deg": self.resolution_deg,
             "evaluations": self.evaluations,
-            "method": "surrogate (highest robot point under the die) then golden section and "
-            "bisection on exact FCL sweeps",
+            "method": "surrogate (highest robot point under the die) then a bounded Brent "
+            "search and bisection on exact FCL sweeps",
         }
 
 

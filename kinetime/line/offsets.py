@@ -13,8 +13,8 @@ The objective of an offset ``o`` for robot ``r`` [m] is the smallest of:
   own trajectory (:class:`~kinetime.cell.shift_choice.ShiftObjective`).
 
 It is maximised over the cycle as a phase is (:func:`~kinetime.cell.circle.maximise_on_circle`,
-a coarse scan of :data:`COARSE_STEPS` offsets, then golden section and the range's ends to 0.05
-deg of the period); the presses' phases are then chosen with the offsets fixed.
+a coarse scan of :data:`COARSE_STEPS` offsets, then a bounded Brent search and the range's ends
+to 0.05 deg of the period); the presses' phases are then chosen with the offsets fixed.
 """
 
 from __future__ import annotations
