@@ -52,14 +52,20 @@ def test_the_gradient_is_the_cost_s_derivative(problem):
     assert np.abs(cost.gradient(c) - fd).max() <= 1e-6 * np.abs(fd).max()
 
 
-def test_the_legendre_terms_and_their_derivatives_are_numpy_s():
+def test_the_legendre_terms_of_2x_minus_1_and_their_x_derivatives_by_hand():
+    """P_2(u) = (3u^2 - 1) / 2 and P_3(u) = (5u^3 - 3u) / 2 with u = 2x - 1: by the chain rule
+    dP/dx = 2 P'(u), d2P/dx2 = 4 P''(u)."""
     x = np.linspace(0.0, 1.0, 37)
+    u = 2 * x - 1
     basis = LegendreBasis(x, 10)
-    leg = np.polynomial.legendre
-    for k, e in enumerate(np.eye(11)[1:]):  # P_1 .. P_10 of 2x - 1, d/dx = 2 d/du
-        for v, d in ((basis.v0, 0), (basis.v1, 1), (basis.v2, 2)):
-            want = 2.0**d * leg.legval(2 * x - 1, leg.legder(e, d))
-            assert np.abs(v[:, k] - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
+    assert np.allclose(basis.v0[:, 0], u) and np.allclose(basis.v1[:, 0], 2.0)
+    assert np.allclose(basis.v2[:, 0], 0.0)
+    assert np.allclose(basis.v0[:, 1], (3 * u**2 - 1) / 2, atol=1e-14)
+    assert np.allclose(basis.v1[:, 1], 2 * 3 * u) and np.allclose(basis.v2[:, 1], 4 * 3.0)
+    assert np.allclose(basis.v0[:, 2], (5 * u**3 - 3 * u) / 2, atol=1e-14)
+    assert np.allclose(basis.v1[:, 2], 2 * (15 * u**2 - 3) / 2)
+    assert np.allclose(basis.v2[:, 2], 4 * 15 * u)
+    assert np.allclose(basis.v0[-1], 1.0) and np.allclose(basis.v0[0], (-1.0) ** np.arange(1, 11))
 
 
 def test_the_cost_is_the_scaled_sum_of_the_warped_jerks_squared(problem):

@@ -25,6 +25,7 @@ from functools import lru_cache
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+from numpy.polynomial import legendre
 from scipy import optimize, special
 
 from ..method.limits import still
@@ -97,20 +98,13 @@ def _warp_weights(coefficients: tuple[float, ...], order: int, n_intervals: int)
 
 def _legendre(x: np.ndarray, m: int, derivatives: int = 2) -> list[np.ndarray]:
     """P_1..P_m of ``u = 2x - 1`` and their first ``derivatives`` x-derivatives at ``x``
-    (shape (k,)): a list of arrays of shape (k, m), by the three-term recurrences
-    ``(j + 1) P_{j+1} = (2j + 1) u P_j - j P_{j-1}`` and
-    ``P'_{j+1} = P'_{j-1} + (2j + 1) P_j`` (in u; d/dx = 2 d/du)."""
+    (shape (k,)): a list of arrays of shape (k, m) (numpy's Legendre series; d/dx = 2 d/du)."""
     u = 2 * np.asarray(x, dtype=float) - 1
-    out = [np.empty((len(u), m)) for _ in range(derivatives + 1)]
-    prev = [np.ones_like(u), np.zeros_like(u), np.zeros_like(u)]  # P_0 and its derivatives
-    cur = [u, np.ones_like(u), np.zeros_like(u)]  # P_1
-    for j in range(1, m + 1):
-        for d in range(derivatives + 1):
-            out[d][:, j - 1] = cur[d] * 2.0**d
-        nxt = [((2 * j + 1) * u * cur[0] - j * prev[0]) / (j + 1)]
-        nxt += [prev[d] + (2 * j + 1) * cur[d - 1] for d in range(1, derivatives + 1)]
-        prev, cur = cur, nxt
-    return out
+    terms = np.eye(m + 1)[:, 1:]  # the series of P_1..P_m, a column each
+    return [
+        legendre.legval(u, legendre.legder(terms, d) if d else terms).T * 2.0**d
+        for d in range(derivatives + 1)
+    ]
 
 
 class LegendreBasis:
