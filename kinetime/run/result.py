@@ -118,7 +118,7 @@ class RetimeResult:
         die_move: the largest move inside the die areas per channel and joint, and the limit.
         press_phases: per die area, its line times and its station's press then
             (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
-        seconds: compute time per stage [s], "total", and "imports" timed apart.
+        seconds: compute time per stage [s], and "total".
         warnings: what the user should know about the input (e.g. a CSV rounded so coarsely
             that f2 measures the rounding, :mod:`~kinetime.method.rounding`).
     """
