@@ -141,8 +141,8 @@ COMPRESSION = 1
 MARGIN_LEFT, TITLE_CHARS_PER_INCH = 0.9, 13
 #: Between rows, in panel heights; between columns, in panel widths.
 GAP_Y, GAP_X = 0.16, 0.3
-#: The time label's top under a panel, the row label's bottom left of it [pt].
-LABEL_BELOW, LABEL_LEFT = 15, 24
+#: The time label's top under a panel, the row label's bottom (its right) left of it [pt].
+LABEL_BELOW, LABEL_LEFT = 15, 33
 #: Inside a panel, above and below its curves, in panel heights.
 PAD = 0.07
 #: Ticks per panel, at most (value, time).
