@@ -3,8 +3,13 @@
 Displacement, velocity, acceleration and jerk over time, the original in red and the retimed in
 blue, over one cycle plus the return to the first die-area entry; die areas shaded. One figure
 for the task channels, one for the redundant joints, one for the other joints (robot-free runs:
-one for every channel). Each figure is a grid of matplotlib Axes sharing the time axis, on an
-Agg canvas (no pyplot state), saved with ``savefig``; PNG files written atomically.
+one for every channel). Each figure is a grid of matplotlib Axes (``Figure.subplots``) sharing
+the time axis, on an Agg canvas (no pyplot state), saved with ``savefig``; PNG files written
+atomically. matplotlib's Axes and ticks are most of the drawing time (the shipped example's
+four figures have 34 Axes; benchmarks/bench_figures.py), so: no layout engine (fixed
+``subplots_adjust``), locators giving only the ticks in view, titles and axis labels at fixed
+places (not measured from the tick labels at each draw), one collection for a panel's shaded
+die areas, and zlib level 1 for the PNG files.
 """
 
 from __future__ import annotations
@@ -93,7 +98,7 @@ class InterferenceSpec:
 
 
 def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
-    """What every figure of ``result`` shows (numpy only: no matplotlib here)."""
+    """What every figure of ``result`` shows, in plain arrays (nothing drawn yet)."""
     units = result.units
     roles = result.roles
     groups = []
