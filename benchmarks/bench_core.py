@@ -1,7 +1,11 @@
 """The core retime (allocation, refit, resampling, metrics) of 4097 samples x 6 channels.
 
-Budget: 50 ms. Run: python benchmarks/bench_core.py
+Each run retimes a cycle of its own (the values moved by 1e-9 per run), so what is timed is the
+work, never a result kept from an earlier run of the same input. Budget: 50 ms. Run: python
+benchmarks/bench_core.py
 """
+
+import itertools
 
 import numpy as np
 from _common import best_of
@@ -24,8 +28,11 @@ def main() -> None:
     windows = [DieArea(531, 1846), DieArea(2306, 3552)]
     params = [DistrictParams(0, 3.2, 8, 8, 200), DistrictParams(0, 1.0, 8, 8, 0)]
 
+    shifts = itertools.count(1)
+
     def run():
-        return retime(traj, line_period=5.6881, die_areas=windows, districts=params, tune=False)
+        moved = Trajectory(traj.dt, traj.names, traj.values + 1e-9 * next(shifts))
+        return retime(moved, line_period=5.6881, die_areas=windows, districts=params, tune=False)
 
     seconds = best_of(run)
     print(f"core retime, 4097 samples x 6 channels: {seconds * 1e3:.1f} ms (budget 50 ms)")

@@ -65,3 +65,32 @@ def _report(verdict):
     from kinetime.allocation.choice import ChoiceReport
 
     return ChoiceReport("normal", 1, 0, 1, 0.0, "chosen", 1.0, 1.0, verdict, (), "")
+
+
+def test_untuned_parameters_are_evaluated_once(feeder5, monkeypatch):
+    """``--no-tune`` with ignored samples judges the given parameters (their die-area move is
+    checked); the final run takes that evaluation instead of making it again."""
+    import kinetime.allocation.verdict as verdict_module
+    import kinetime.run.pipeline as pipeline_module
+    from kinetime.allocation.normal import choose
+
+    problem, cell = feeder5
+    params = list(cell.districts)
+    assert any(p.ignore for p in params)
+    dt = problem.trajectory.dt
+    calls = []
+
+    def counted(*args):
+        calls.append(args[1])
+        return evaluate(*args)
+
+    monkeypatch.setattr(verdict_module, "evaluate", counted)
+    monkeypatch.setattr(pipeline_module, "evaluate", counted)
+    choice = choose(problem, params, dt, tune=False)
+    assert choice.report is None and choice.evaluation.of(params, dt)
+    result = finish(problem, choice, dt, cell)
+    assert len(calls) == 1
+    expected = finish(problem, params, dt, cell)  # evaluated afresh: the same output
+    assert len(calls) == 2
+    assert np.array_equal(result.output.values, expected.output.values)
+    assert pickle.loads(pickle.dumps(choice)).evaluation is None

@@ -117,23 +117,27 @@ class Choice:
         without_warp: the chooser's choice among its normal-curve candidates alone, made when
             called (a run whose warped districts fail standard II falls back on it); None
             when the chooser weighed no warp.
+        judged: the given parameters' whole retime where the chooser judged them without a
+            report (``--no-tune`` with ignored samples: their die-area move is checked).
     """
 
     params: tuple[DistrictParams, ...]
     report: ChoiceReport | None = None
     without_warp: Callable[[], Choice] | None = field(default=None, repr=False, compare=False)
+    judged: Evaluation | None = field(default=None, repr=False, compare=False)
 
     @property
     def evaluation(self) -> Evaluation | None:
-        """The chosen parameters' whole retime as the chooser's verdict evaluated it (None
-        when nothing was judged)."""
+        """The chosen parameters' whole retime as the chooser evaluated it (None when nothing
+        was judged)."""
         verdict = self.report.verdict if self.report is not None else None
-        return None if verdict is None else verdict.evaluation
+        return self.judged if verdict is None else verdict.evaluation
 
     def __getstate__(self) -> dict:
-        """Pickled without ``without_warp`` (a closure over the search's windows): a result
-        sent between processes (say, a line's robots) keeps the choice, not its fallback."""
-        return {**self.__dict__, "without_warp": None}
+        """Pickled without ``without_warp`` (a closure over the search's windows) and
+        ``judged``: a result sent between processes (say, a line's robots) keeps the choice,
+        not its fallback or its arrays."""
+        return {**self.__dict__, "without_warp": None, "judged": None}
 
 
 #: A chooser: (problem, given parameters per district, output step [s], tune) -> Choice.

@@ -29,7 +29,9 @@ def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: b
         from .die_move import refuse_beyond
         from .verdict import judge
 
-        refuse_beyond(judge(problem, given, dt_out).die_move)
+        verdict = judge(problem, given, dt_out)
+        refuse_beyond(verdict.die_move)
+        return Choice(tuple(given), judged=verdict.evaluation)
     return Choice(tuple(given))
 
 
