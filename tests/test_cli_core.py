@@ -46,8 +46,8 @@ def test_writes_the_outputs_and_the_report_keys(case, capsys):
     assert {"I", "III"} <= set(doc["standards"])
     assert doc["timing"]["total"] > 0
     out_traj = read_trajectory(out / "retimed.csv")
-    assert out_traj.dt == pytest.approx(P_M_PAPER / 4097, rel=1e-9)
-    assert out_traj.n_samples == int(np.ceil(P_S_PAPER / out_traj.dt))
+    assert out_traj.n_samples == round(P_S_PAPER / (P_M_PAPER / 4097))  # the nearest step
+    assert out_traj.dt * out_traj.n_samples == pytest.approx(P_S_PAPER, abs=1e-12)  # divides P_S
     assert code == (0 if doc["passed"] else 1)
     assert capsys.readouterr().out == ""
 
@@ -59,6 +59,24 @@ def test_default_out_and_dt_option(case):
     doc = json.loads((out / "report.json").read_text())
     assert doc["period"]["line"] == 6.0
     assert read_trajectory(out / "retimed.csv").n_samples == 3000
+
+
+def test_the_file_is_one_line_period_where_the_step_does_not_divide_it(tmp_path):
+    """The issue's case: a cycle of 3 ms samples on a 1.4 s line, 1.4 / 0.003 = 466.67 rows. The
+    output step is the nearest that divides P_S (1.4 / 467 s), so the rows replayed at that step
+    run 1.4 s exactly (with 3 ms rows, 467 of them would run 1.401 s: 1 ms a stroke of drift)."""
+    traj = tmp_path / "traj.csv"
+    write_trajectory(traj, smooth_cycle(n=333, period=0.999, channels=2))
+    out = tmp_path / "out"
+    args = ["retime", str(traj), "--line-period", "1.4", "--die-area", "100:200", "--no-tune"]
+    main([*args, "--out", str(out), "-q", "--no-plots"])
+    result = read_trajectory(out / "retimed.csv")
+    assert result.n_samples == 467
+    assert result.dt == pytest.approx(1.4 / 467, rel=1e-12)
+    assert result.times[-1] == pytest.approx(1.4 - 1.4 / 467, abs=1e-12)
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["period"]["output_samples"] * doc["period"]["output_dt"] == pytest.approx(1.4)
+    assert "467 samples of 2.997859 ms = P_S exactly" in (out / "report.txt").read_text()
 
 
 def bad_cases():

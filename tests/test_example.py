@@ -92,8 +92,11 @@ def test_retimed_csv_is_one_line_period_with_every_joint(example_run):
     _, out, doc = example_run
     traj = read_trajectory(out / "retimed.csv")
     assert traj.names == ("D1", "R2", "D4", "R5", "R6", "x", "z", "pitch")
-    assert traj.dt == pytest.approx(3.75 / 4097, rel=1e-9)
-    assert traj.n_samples == int(np.ceil(5.6881 / traj.dt))
+    # the step nearest t_M that divides P_S: 5.6881 s / 0.9153 ms = 6214.44 -> 6214 rows, so a
+    # controller replaying the rows runs exactly P_S a cycle
+    assert traj.n_samples == round(5.6881 / (3.75 / 4097)) == 6214
+    assert traj.dt * traj.n_samples == pytest.approx(5.6881, abs=1e-12)
+    assert traj.times[-1] + traj.dt == pytest.approx(5.6881, abs=1e-12)
     assert doc["standards"]["II"]["min_clearance"] >= 0.05
 
 

@@ -31,6 +31,8 @@ def _periods_text(doc: dict) -> list[str]:
         "",
         f"Robot period P_M  {p['robot']:.4f} s  ({p['samples']} samples of {p['dt'] * 1e3:.4f} ms)",
         f"Line period P_S   {p['line']:.4f} s   retimed cycle {p['retimed']:.4f} s",
+        f"Output            {p['output_samples']} samples of {p['output_dt'] * 1e3:.6f} ms = "
+        "P_S exactly (the step nearest --dt that divides it)",
         f"In-die intervals  n_in = {p['in_die_intervals']} (Eq. 2), kept at t_M",
         f"District time     P_d = P_S - n_in t_M = {p['P_d']:.4f} s (Eq. 3): the time left "
         "for the districts",

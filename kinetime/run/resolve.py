@@ -94,8 +94,10 @@ def resolve_limits(cell: Cell, limits: dict | None) -> dict | None:
 
 
 def output_step(trajectory: Trajectory, cell: Cell, dt: float | None, max_samples: int) -> float:
-    """The output grid step [s] (``dt``, default the input's t_M), after the cheap checks that
-    need no stage: P_S >= P_M, and an output grid of a sane size.
+    """The output grid step [s]: the step nearest ``dt`` (default the input's t_M) that divides
+    the line period into whole samples, so that a controller replaying the file row by row runs
+    exactly P_S a cycle (the file's last row is one step before P_S). The cheap checks that need
+    no stage come first: P_S >= P_M, and an output grid of a sane size.
 
     Raises:
         TimingError: P_S < P_M.
@@ -119,4 +121,4 @@ def output_step(trajectory: Trajectory, cell: Cell, dt: float | None, max_sample
             "--max-samples)",
             "--dt" if dt is not None else "line_period",
         )
-    return float(step)
+    return period / max(round(samples), MIN_SAMPLES)
