@@ -10,8 +10,12 @@ the same files at the same paths).
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
+import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
@@ -20,6 +24,29 @@ from ..errors import ConfigError
 
 #: The most local worker processes.
 MAX_WORKERS = 256
+#: ``prctl`` option: the signal the kernel sends a process when its parent ends (Linux).
+_PR_SET_PDEATHSIG = 1
+
+
+def end_with_parent(parent: int) -> None:
+    """A pool worker's initializer: the worker ends when the process that made the pool
+    ``parent`` ends, even by SIGKILL (Linux ``PR_SET_PDEATHSIG`` with SIGKILL; elsewhere a
+    thread that checks the parent every second). A worker only computes (the parent writes
+    every file), so ending it at once loses nothing."""
+    try:
+        done = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL) == 0
+    except (OSError, AttributeError):  # not Linux
+        done = False
+    if os.getppid() != parent:  # the parent ended before the request took hold
+        os._exit(1)
+    if not done:
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)
 
 
 class InProcess(Executor):
@@ -69,7 +96,12 @@ def executor(
     # fork: the workers start with kinetime, Pinocchio and FCL already imported; each worker
     # retimes in its own process alone (the pool shares out the cores)
     context = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=end_with_parent,
+        initargs=(os.getpid(),),
+    ) as pool:
         yield pool, workers
 
 

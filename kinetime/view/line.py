@@ -99,6 +99,22 @@ def read_line_folder(folder: Path) -> LineFolder:
     return LineFolder(folder, line, period, phases, robots)
 
 
+def line_inputs(folder: Path) -> list[Path]:
+    """Every file a line's playback reads or that its line file names: line.json, the line
+    file, each robot's retimed.csv, URDF, trajectory and limits, the dies' meshes and the
+    package folders (a page written there must overwrite none of them)."""
+    from ..line import read_line
+
+    given = read_line_folder(folder)
+    line = read_line(given.line)
+    files = [*given.inputs, *line.package_dirs]
+    for r in line.robots:
+        files += [r.urdf, r.trajectory, r.cell.path, r.cell.limits]
+    for st in line.presses:
+        files += [d.mesh for d in (st.lower_die, st.upper_die) if d is not None]
+    return [Path(f) for f in files if f is not None]
+
+
 @dataclass(frozen=True)
 class _Runner:
     """One robot of the playback: its model at its base and its joints over P_S."""

@@ -16,6 +16,10 @@ from pathlib import Path
 
 _UUID = re.compile(r"^[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}$")
 
+#: What every page kinetime writes holds in its first 512 bytes: an existing file without it is
+#: never replaced by a page (it may be an input: a mesh, a URDF).
+PAGE_MARK = b"<title>kinetime replay</title>"
+
 _PAGE = """<!DOCTYPE html>
 <html>
     <head> <meta charset=utf-8> <title>kinetime replay</title> </head>

@@ -6,6 +6,11 @@ prints a 127.0.0.1 URL, and keeps running when its parent is killed. Here the se
 ``python -m kinetime.view.server --host HOST``: the same bridge with its web port bound to
 ``HOST`` only, asking the kernel to end it when its parent dies (Linux ``PR_SET_PDEATHSIG``) and
 checking for its parent every second besides.
+
+Its web port answers only requests whose ``Host`` (and ``Origin``, when a browser sends one)
+names this machine's loopback ("localhost", 127.0.0.1, ::1) or the address it was asked to
+bind: a page of another site whose name was made to point at 127.0.0.1 (DNS rebinding) gets
+403, not the scene.
 """
 
 from __future__ import annotations
@@ -13,16 +18,60 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import ipaddress
 import os
 import re
+import socket
 import subprocess
 import sys
 from pathlib import Path
+from urllib.parse import urlsplit
 
 #: The address the live viewer listens on unless the user asks for another (``--host``).
 DEFAULT_HOST = "127.0.0.1"
 #: Seconds to wait for the server to say where it listens.
 START_TIMEOUT = 20.0
+
+
+def check_host(host: str) -> None:
+    """The live viewer's ``--host``: an address (or a name of one) this machine can listen on.
+
+    Raises:
+        ConfigError: empty, not an address nor a known name, or not this machine's (one line).
+    """
+    from ..errors import ConfigError
+
+    fix = "give an address of this machine, e.g. 127.0.0.1 (the default: this machine only)"
+    if not host.strip():
+        raise ConfigError(f"= {host!r} is empty; {fix}", "--host")
+    try:
+        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+        family, kind, proto, _, address = infos[0]
+    except (OSError, UnicodeError, ValueError, IndexError) as exc:
+        reason = getattr(exc, "strerror", None) or type(exc).__name__
+        raise ConfigError(
+            f"= {host!r} is not an address nor a known host name ({reason}); {fix}", "--host"
+        ) from None
+    try:
+        with socket.socket(family, kind, proto) as sock:
+            sock.bind(address)
+    except OSError as exc:
+        reason = (exc.strerror or type(exc).__name__).lower()
+        raise ConfigError(f"= {host!r}: cannot listen there ({reason}); {fix}", "--host") from None
+
+
+def allowed_name(name: str, bound: str) -> bool:
+    """Whether a request's Host or Origin host ``name`` may reach a server bound to ``bound``:
+    loopback ("localhost", 127.0.0.0/8, ::1), the bound name itself, or any address literal
+    when bound to every interface (a literal cannot be a rebound name)."""
+    name, bound = name.strip("[]").lower().rstrip("."), bound.strip("[]").lower()
+    if name == "localhost" or name.endswith(".localhost") or (name and name == bound):
+        return True
+    try:
+        address = ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return address.is_loopback or bound in ("0.0.0.0", "::")
 
 
 def start_server(host: str = DEFAULT_HOST):
@@ -93,11 +142,30 @@ def _die_with_parent() -> None:
 def serve(host: str) -> None:
     """Run the bridge with its web port on ``host``; print where it listens."""
     import tornado.ioloop
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+    import tornado.web
+    from meshcat.servers import zmqserver
 
-    class LocalBridge(ZMQWebSocketBridge):
+    class LocalOnly:
+        """Refuses (403) a request whose Host names another machine."""
+
+        def prepare(self):
+            if not allowed_name(self.request.host_name, host):
+                raise tornado.web.HTTPError(403)
+            return super().prepare()
+
+    class Files(LocalOnly, zmqserver.StaticFileHandlerNoCache):
+        pass
+
+    class Socket(LocalOnly, zmqserver.WebSocketHandler):
+        def check_origin(self, origin: str) -> bool:  # called when a browser sends Origin
+            return allowed_name(urlsplit(origin).hostname or "", host)
+
+    class LocalBridge(zmqserver.ZMQWebSocketBridge):
         def make_app(self):
-            app = super().make_app()
+            static = {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML}
+            app = tornado.web.Application(
+                [(r"/static/(.*)", Files, static), (r"/", Socket, {"bridge": self})]
+            )
             listen = app.listen
             app.listen = lambda port, **kw: listen(port, address=self.host, **kw)
             return app
