@@ -315,10 +315,13 @@ def _open_lock(path: Path, error: Callable[[str], ConfigError]) -> int:
                 f"its lock {shown(path.name)} is a symbolic link, not kinetime's lock; remove "
                 "the link (kinetime never writes through one) or choose another --out"
             ) from None
-        raise
-    st = os.fstat(fd)
-    if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1 or st.st_size > _LOCK_MAX:
-        os.close(fd)
+        if exc.errno not in (errno.EISDIR, errno.ENXIO):
+            raise
+        fd = None
+    st = os.fstat(fd) if fd is not None else None
+    if st is None or not stat.S_ISREG(st.st_mode) or st.st_nlink != 1 or st.st_size > _LOCK_MAX:
+        if fd is not None:
+            os.close(fd)
         raise error(
             f"its lock {shown(path.name)} is not kinetime's lock (not a small file of its own); "
             "remove it or choose another --out"
