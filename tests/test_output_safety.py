@@ -498,3 +498,31 @@ def test_a_lines_workers_end_with_it_when_it_is_killed(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_a_line_output_that_holds_a_die_mesh_is_refused(tmp_path, capsys):
+    import trimesh
+
+    folder, _ = _line_folder(tmp_path)
+    line = tmp_path / "src" / "line.toml"
+    out = tmp_path / "old-out"
+    out.mkdir()
+    (out / "line.json").write_text("{}")  # an earlier output, so one a run may replace
+    trimesh.creation.box((2.5, 2.0, 0.7)).export(out / "die.stl")
+    box = "size = [2.5, 2.0, 0.7]\ncenter = [-3.0, 0.0, 1.15]\n[presses.upper_die]"
+    text = line.read_text().replace(box, f'mesh = "{out / "die.stl"}"\n[presses.upper_die]', 1)
+    assert text != line.read_text()
+    line.write_text(text)
+    before = digest(tmp_path)
+    refused(capsys, ["line", str(line), "--out", str(out), "-q"], "holds the input", "die.stl")
+    assert digest(tmp_path) == before and tree(out) == {"line.json", "die.stl"}
+
+
+def test_view_html_with_a_name_too_long_is_one_line(tmp_path, capsys):
+    retimed = tmp_path / "retimed.csv"
+    retimed.write_text("t,D1\n0,0\n")
+    page = tmp_path / ("p" * 300 + ".html")
+    refused(capsys, ["view", str(URDF), str(retimed), "--html", str(page)], "--html", "name is longer")
+    deep = tmp_path.joinpath(*(["d" * 200] * 21), "page.html")
+    refused(capsys, ["view", str(URDF), str(retimed), "--html", str(deep)], "--html")
+    assert tree(tmp_path) == {"retimed.csv"}

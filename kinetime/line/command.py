@@ -40,7 +40,9 @@ def out_dirs(args: argparse.Namespace, lines: list[Line]) -> list[Path]:
             "kinetime line",
         )
     for d, ln in zip(dirs, lines, strict=True):
-        inputs = [ln.path] + [p for r in ln.robots for p in (r.urdf, r.trajectory, r.cell.limits)]
+        inputs = [ln.path, *ln.package_dirs]
+        inputs += [p for r in ln.robots for p in (r.urdf, r.trajectory, r.cell.limits)]
+        inputs += [die.mesh for st in ln.presses for die in (st.lower_die, st.upper_die) if die]
         check_not_an_input(d, inputs, "--out")
     return dirs
 

@@ -29,7 +29,7 @@ def view(args: argparse.Namespace) -> int:
     _check_seconds(args.seconds)
     cell_path = _cell_path(args)
     cell = read_cell(cell_path) if cell_path is not None else Cell()
-    inputs = [args.urdf, args.retimed, args.original, *args.package_dir, *cell_inputs(cell)]
+    inputs = [args.urdf, args.retimed, args.original, *cell_inputs(cell)]
     _check_where(args, inputs)
     return show(view_replay(args), args)
 
@@ -47,7 +47,7 @@ def view_line(args: argparse.Namespace) -> int:
     _check_seconds(args.seconds)
     package_dirs = tuple(args.package_dir or ())
     if args.html is not None:
-        _check_where(args, [*line_inputs(args.line), *package_dirs])
+        _check_where(args, line_inputs(args.line))
     else:
         _check_where(args, [])
     return show(line_replay(args.line, package_dirs), args)
@@ -138,6 +138,8 @@ def _check_page_folder(path: Path) -> None:
             "--html",
         )
     longest = name_max(folder) - 14  # the temporary ".<name>.XXXXXXXX.tmp" beside it
+    if len(os.fsencode(path.absolute())) + 14 >= os.pathconf(folder, "PC_PATH_MAX"):
+        raise ConfigError(f"= {shown(path)}: the path is too long; choose a shorter one", "--html")
     if len(os.fsencode(path.name)) > longest:
         raise ConfigError(
             f"= {shown(path)}: the name is longer than the {longest} bytes this file system "

@@ -101,13 +101,13 @@ def read_line_folder(folder: Path) -> LineFolder:
 
 def line_inputs(folder: Path) -> list[Path]:
     """Every file a line's playback reads or that its line file names: line.json, the line
-    file, each robot's retimed.csv, URDF, trajectory and limits, the dies' meshes and the
-    package folders (a page written there must overwrite none of them)."""
+    file, each robot's retimed.csv, URDF, trajectory and limits, the dies' meshes (a page
+    must overwrite none of them; a new page inside a package folder overwrites nothing)."""
     from ..line import read_line
 
     given = read_line_folder(folder)
     line = read_line(given.line)
-    files = [*given.inputs, *line.package_dirs]
+    files = list(given.inputs)
     for r in line.robots:
         files += [r.urdf, r.trajectory, r.cell.path, r.cell.limits]
     for st in line.presses:
