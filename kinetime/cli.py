@@ -243,13 +243,24 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    from .errors import KinetimeError
+    from .errors import KinetimeError, one_line
 
     previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
         return args.run(args)
     except KinetimeError as exc:
-        print(f"kinetime: error: {exc}", file=sys.stderr)
+        print(f"kinetime: error: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        lifted = _lifted_bound(args)
+        if lifted is None:  # within the default bounds: a bug
+            print("kinetime: internal error: MemoryError (please report it)", file=sys.stderr)
+            return EXIT_INTERNAL
+        print(
+            f"kinetime: error: {lifted}: out of memory at this bound, raised above the default; "
+            "lower it",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("kinetime: interrupted", file=sys.stderr)
@@ -261,14 +272,22 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, "verbose", False):
             raise
         print(
-            f"kinetime: internal error: {type(exc).__name__}: {exc} (rerun with -v for the "
-            "traceback and please report it)",
+            f"kinetime: internal error: {type(exc).__name__}: {one_line(str(exc))[:500]} (rerun "
+            "with -v for the traceback and please report it)",
             file=sys.stderr,
         )
         return EXIT_INTERNAL
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def _lifted_bound(args: argparse.Namespace) -> str | None:
+    """``--max-samples N`` when the user raised it above the default, else None."""
+    from .method.trajectory import MAX_SAMPLES
+
+    given = getattr(args, "max_samples", None)
+    return f"--max-samples {given}" if given is not None and given > MAX_SAMPLES else None
 
 
 class Progress:

@@ -6,6 +6,19 @@ input is wrong, what was seen, what was expected, and how to fix it; the CLI pri
 
 from __future__ import annotations
 
+import reprlib
+from typing import Any
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring, _SHORT.maxother = 3, 8, 6, 40, 40
+
+
+def short(value: Any) -> str:
+    """A bad value as a message may show it: its ``repr`` cut to 60 characters (a value nested
+    deep or as large as the memory is never formatted whole)."""
+    text = _SHORT.repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
 
 class KinetimeError(Exception):
     """Root of every error kinetime raises on purpose.
@@ -30,6 +43,15 @@ class KinetimeError(Exception):
             self.source = source
             self.args = (f"{source}: {self.message}",)
         return self
+
+
+def one_line(text: str) -> str:
+    """``text`` as one line of plain text: every character that is not printable (a newline, a
+    terminal's escape code, a NUL) written as Python's ``repr`` writes it (``\\n``, ``\\x1b``),
+    so a path holding one can neither break an error line nor drive the terminal."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _restore(cls: type, args: tuple, state: dict) -> KinetimeError:

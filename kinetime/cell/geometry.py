@@ -16,9 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, RobotError
+from ..errors import RobotError
 from ..robot.model import package_search_dirs
+from ..robot.urdf import parse_urdf
+from .mesh import convex_hull, load_mesh, mesh_path
 from .model import MAX_MAGNITUDE, MAX_SIZE, Solid
+
+#: The most collision elements of one URDF: each is a body that standard II sweeps against
+#: every other body over the whole line period.
+MAX_COLLISION_ELEMENTS = 256
 
 
 @dataclass(frozen=True)
@@ -116,8 +122,8 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         geometry.beginModel(len(vertices), len(faces))
         geometry.addSubModel(vertices, faces)
         geometry.endModel()
-        hull_mesh = mesh.convex_hull
-        pts = np.asarray(hull_mesh.vertices if len(vertices) > 64 else vertices, dtype=float)
+        hull_mesh, flat = convex_hull(mesh)
+        pts = np.asarray(hull_mesh.vertices if flat or len(vertices) > 64 else vertices, float)
         hull, convex = _convex(fcl, hull_mesh), _is_convex(mesh, hull_mesh)
     else:  # pragma: no cover - callers pass known kinds
         raise ValueError(kind)
@@ -205,43 +211,27 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
     """
     urdf = Path(urdf)
     dirs = package_search_dirs(urdf, package_dirs)
-
-    def resolve(fname: str) -> str:
-        if fname.startswith("package://"):
-            rest = fname[len("package://") :]
-            package = rest.split("/")[0]
-            for d in dirs:
-                cand = Path(d) / rest
-                if not cand.resolve().is_relative_to((Path(d) / package).resolve()):
-                    raise RobotError(
-                        f"collision mesh {fname} points outside its package {package!r}; give "
-                        "a path inside the package",
-                        str(urdf),
-                    )
-                if cand.is_file():
-                    return str(cand)
-            raise RobotError(
-                f"collision mesh {fname} not found; give --package-dir with the folder that "
-                f"holds package {rest.split('/')[0]!r}",
-                str(urdf),
-            )
-        if fname.startswith("file://"):
-            fname = fname[len("file://") :]
-        path = Path(fname) if Path(fname).is_absolute() else urdf.parent / fname
-        if not path.is_file():
-            raise RobotError(f"collision mesh {fname} not found (looked at {path})", str(urdf))
-        return str(path)
-
     bodies = []
     for link, elements in collision_elements(urdf):
         for i, (local, kind, dims, mesh_file) in enumerate(elements):
             name = link if len(elements) == 1 else f"{link}#{i}"
             if kind == "mesh":
-                mesh = load_mesh(resolve(mesh_file), dims, str(urdf))
+                mesh = load_mesh(mesh_path(mesh_file, urdf, dirs), dims, str(urdf))
                 bodies.append(make_body(name, link, "mesh", None, local, mesh))
             else:
                 bodies.append(make_body(name, link, kind, dims, local))
     return tuple(bodies)
+
+
+def collision_mesh_files(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Path]:
+    """The mesh files a URDF's collision elements read (see :func:`robot_bodies`)."""
+    dirs = package_search_dirs(Path(urdf), tuple(package_dirs))
+    return [
+        mesh_path(element[3], Path(urdf), dirs)
+        for _, elements in collision_elements(Path(urdf))
+        for element in elements
+        if element[1] == "mesh"
+    ]
 
 
 def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
@@ -253,20 +243,11 @@ def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
         scale, or None).
 
     Raises:
-        RobotError: XML that does not parse, or a number that does not read.
+        RobotError: XML that does not parse, a number that does not read, a mesh without a
+            file, more than :data:`MAX_COLLISION_ELEMENTS` elements.
     """
-    import xml.etree.ElementTree as ET
-
-    try:
-        text = Path(urdf).read_text(encoding="utf-8", errors="replace")
-        if "<!DOCTYPE" in text or "<!ENTITY" in text:
-            raise RobotError(
-                "declares a DOCTYPE or ENTITY; a URDF needs none: remove it", str(urdf)
-            )
-        root = ET.fromstring(text)
-    except (ET.ParseError, OSError) as exc:
-        raise RobotError(f"does not read as XML ({exc})", str(urdf)) from None
-    out = []
+    root = parse_urdf(urdf)
+    out, count = [], 0
     for link in root.findall("link"):
         elements = []
         for col in link.findall("collision"):
@@ -296,8 +277,21 @@ def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
                     f"sizes must be positive and at most {MAX_SIZE:g} m",
                     str(urdf),
                 )
+            if shape.tag == "mesh" and not shape.get("filename"):
+                raise RobotError(
+                    f"link {link.get('name')!r}: a collision <mesh> with no filename; give the "
+                    "mesh file's path or package:// URI",
+                    str(urdf),
+                )
             elements.append((local, shape.tag, dims, shape.get("filename")))
+            count += 1
         out.append((link.get("name"), elements))
+    if count > MAX_COLLISION_ELEMENTS:
+        raise RobotError(
+            f"has {count} collision elements, more than the {MAX_COLLISION_ELEMENTS} kinetime "
+            "checks per robot; merge a link's boxes into fewer, larger ones",
+            str(urdf),
+        )
     return out
 
 
@@ -345,23 +339,13 @@ def _number(text, urdf) -> float:
 
 def _scale(text: str, urdf):
     values = [_number(v, urdf) for v in text.split()]
+    if len(values) not in (1, 3) or not all(1e-6 <= abs(v) <= 1e6 for v in values):
+        raise RobotError(
+            f"a collision mesh has scale={text!r}; give one or three nonzero factors between "
+            '1e-6 and 1e6 in size (e.g. scale="0.001 0.001 0.001")',
+            str(urdf),
+        )
     return values[0] if len(values) == 1 else np.array(values)
-
-
-def load_mesh(path: str | Path, scale=None, source: str | None = None):
-    """A triangle mesh (trimesh) from a file, scaled."""
-    import trimesh
-
-    try:
-        mesh = trimesh.load(str(path), force="mesh")
-    except Exception as exc:  # trimesh raises many kinds
-        raise ConfigError(f"mesh {path} cannot be read ({exc})", source) from None
-    if mesh.is_empty:
-        raise ConfigError(f"mesh {path} has no triangles", source)
-    if scale is not None:
-        mesh = mesh.copy()
-        mesh.apply_scale(np.broadcast_to(np.asarray(scale, dtype=float), 3))
-    return mesh
 
 
 def solid_body(solid: Solid, moving: bool = False) -> Body:

@@ -59,6 +59,8 @@ def parse_cell(
     hold = _number_table(top, "hold")
     ik_seed = _number_table(top, "ik_seed")
     limits = top.string("limits")
+    if limits is not None and not limits.strip():
+        raise top.err("limits", '= "" names no file; name the joint_limits.yaml, or leave it out')
     base = _pose(top, "base", "base_rpy")
     margin = top.number("safety_margin", 0.05)
     if margin < 0:

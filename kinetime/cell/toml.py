@@ -11,18 +11,14 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, short
+from ..reading import MAX_TEXT_BYTES, read_text
 from .model import MAX_MAGNITUDE, MAX_SIZE
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
-
-
-def short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 class Table:
@@ -48,11 +44,13 @@ class Table:
         if value is None:
             return None
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-            raise self.err(key, f"= {value!r} must be a finite number")
+            raise self.err(key, f"= {short(value)} must be a finite number")
         if positive and not value > 0:
-            raise self.err(key, f"= {value!r} must be > 0")
+            raise self.err(key, f"= {short(value)} must be > 0")
         if abs(value) > MAX_MAGNITUDE:
-            raise self.err(key, f"= {value!r} is implausibly large (at most {MAX_MAGNITUDE:g})")
+            raise self.err(
+                key, f"= {short(value)} is implausibly large (at most {MAX_MAGNITUDE:g})"
+            )
         return float(value)
 
     def vector(self, key: str, length: int, default: Any = None, *, positive: bool = False) -> Any:
@@ -60,13 +58,13 @@ class Table:
         if value is None:
             return None
         if not (isinstance(value, list) and len(value) == length):
-            raise self.err(key, f"= {value!r} must be a list of {length} numbers")
+            raise self.err(key, f"= {short(value)} must be a list of {length} numbers")
         out = self.numbers(key, value)
         if positive and not all(v > 0 for v in out):
-            raise self.err(key, f"= {value!r} must have every entry > 0 (a size)")
+            raise self.err(key, f"= {short(value)} must have every entry > 0 (a size)")
         if positive and max(out) > MAX_SIZE:
             raise self.err(
-                key, f"= {value!r} is implausibly large for a size [m] (at most {MAX_SIZE:g})"
+                key, f"= {short(value)} is implausibly large for a size [m] (at most {MAX_SIZE:g})"
             )
         return out
 
@@ -90,21 +88,24 @@ class Table:
         if isinstance(value, str):
             value = [v.strip() for v in value.split(",") if v.strip()]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            raise self.err(key, f"= {value!r} must be a list of names")
+            raise self.err(key, f"= {short(value)} must be a list of names")
         if not value:
             raise self.err(key, "= [] names nothing; name at least one, or leave the key out")
+        twice = [v for i, v in enumerate(value) if v in value[:i]]
+        if twice:
+            raise self.err(key, f"names {short(twice[0])} twice; name each once")
         return tuple(value)
 
     def string(self, key: str, default: str | None = None) -> str | None:
         value = self.get(key, default)
         if value is not None and not isinstance(value, str):
-            raise self.err(key, f"= {value!r} must be a string")
+            raise self.err(key, f"= {short(value)} must be a string")
         return value
 
     def boolean(self, key: str, default: bool) -> bool:
         value = self.get(key, default)
         if not isinstance(value, bool):
-            raise self.err(key, f"= {value!r} must be true or false")
+            raise self.err(key, f"= {short(value)} must be true or false")
         return value
 
     def table(self, key: str) -> Table | None:
@@ -148,11 +149,16 @@ def load_toml(path: Path, missing: str) -> dict:
         ConfigError: the file is missing, unreadable or not valid TOML.
     """
     src = str(path)
+    if not Path(path).exists() and not Path(path).is_symlink():
+        raise ConfigError(missing, src)
+    text = read_text(path, MAX_TEXT_BYTES, what="a TOML file")
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(missing, src) from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"is not valid TOML ({exc}); fix the syntax", src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot be read ({exc})", src) from None
+        first = str(exc).splitlines()[0][:160] if str(exc) else "a syntax error"
+        raise ConfigError(f"is not valid TOML ({first}); fix the syntax", src) from None
+    except RecursionError:
+        raise ConfigError(
+            "nests tables or arrays too deep to read; a cell or line file needs a few levels",
+            src,
+        ) from None

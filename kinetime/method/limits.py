@@ -7,12 +7,15 @@ original trajectory's own peak times :data:`DEFAULT_MARGIN`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
-from ..errors import ConfigError
+from ..errors import ConfigError, short
+from ..reading import read_text
 
 #: Without a limits file, a_max and j_max are the original's own peaks times this...
 DEFAULT_MARGIN = 1.25
@@ -57,42 +60,77 @@ class Limits:
     source: dict[str, str]
 
 
-def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
-    """Read a MoveIt ``joint_limits.yaml``: name -> {"a_max": .., "j_max": ..} (those given)."""
-    import yaml
+#: The largest limits file [bytes].
+MAX_LIMITS_BYTES = 4 * 2**20
 
+
+def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
+    """Read a MoveIt ``joint_limits.yaml``: name -> {"a_max": .., "j_max": ..} (those given).
+
+    Raises:
+        ConfigError: naming the file: not a regular file of at most MAX_LIMITS_BYTES, not YAML
+            (or nested too deep), no ``joint_limits`` mapping, a joint given twice, a limit that
+            is not a positive number.
+    """
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("no such file; give a MoveIt joint_limits.yaml", str(path)) from None
-    except UnicodeDecodeError:
-        raise ConfigError("is not UTF-8 text; give a MoveIt joint_limits.yaml", str(path)) from None
-    except (OSError, yaml.YAMLError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ConfigError(f"is not valid YAML ({first})", str(path)) from None
+    src = str(path)
+    what = "a MoveIt joint_limits.yaml"
+    doc = _load_yaml(read_text(path, MAX_LIMITS_BYTES, what=what), src)
     table = doc.get("joint_limits") if isinstance(doc, dict) else None
     if not isinstance(table, dict):
-        raise ConfigError("has no 'joint_limits:' mapping of joint names", str(path))
+        raise ConfigError("has no 'joint_limits:' mapping of joint names", src)
     out: dict[str, dict[str, float]] = {}
     for name, entry in table.items():
         if not isinstance(entry, dict):
-            raise ConfigError(f"joint_limits.{name} is not a mapping", str(path))
+            raise ConfigError(f"joint_limits.{str(name)[:40]} is not a mapping", src)
         got = {}
-        for key, flag, short in (
+        for key, flag, tag in (
             ("max_acceleration", "has_acceleration_limits", "a_max"),
             ("max_jerk", "has_jerk_limits", "j_max"),
         ):
             if key in entry and entry.get(flag, True):
                 value = entry[key]
-                if not isinstance(value, (int, float)) or not value > 0:
+                number = isinstance(value, (int, float)) and not isinstance(value, bool)
+                if not (number and math.isfinite(value) and value > 0):
                     raise ConfigError(
-                        f"joint_limits.{name}.{key} = {value!r} must be a positive number",
-                        str(path),
+                        f"joint_limits.{str(name)[:40]}.{key} = {short(value)} must be a positive "
+                        "finite number",
+                        src,
                     )
-                got[short] = float(value)
+                got[tag] = float(value)
         out[str(name)] = got
     return out
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping (YAML says a mapping's
+    keys are unique; PyYAML would keep the last silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                continue
+            key = self.construct_object(key_node)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"the key {short(key)} is given twice", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _load_yaml(text: str, src: str):
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader
+    except yaml.YAMLError as exc:
+        first = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ConfigError(f"is not valid YAML ({first})", src) from None
+    except RecursionError:
+        raise ConfigError(
+            "nests mappings or lists too deep to read; a joint_limits.yaml needs three levels",
+            src,
+        ) from None
 
 
 def resolve_limits(

@@ -32,8 +32,14 @@ REPEAT_TOLERANCE = 1e-9
 #: The most samples a trajectory (input or output) may have unless the user raises it
 #: (``--max-samples``): about 3 GB of working memory on the largest runs.
 MAX_SAMPLES = 250_000
-#: A CSV row longer than this many bytes on average is not a trajectory's row.
-MAX_ROW_BYTES = 4096
+#: The most channels (columns after ``t``) of a trajectory: a robot's joints and task channels.
+MAX_COLUMNS = 100
+#: The most values (rows x columns) of a trajectory, per sample of ``--max-samples``.
+MAX_VALUES_PER_SAMPLE = 16
+#: The bytes one CSV value may take on average (17 digits, sign, point, exponent, comma).
+MAX_CELL_BYTES = 40
+#: The header row's most bytes.
+MAX_HEADER_BYTES = 65536
 #: The largest magnitude of any value: a time [s], a length [m] or an angle [rad].
 MAX_ABS_VALUE = 1e6
 
@@ -100,6 +106,7 @@ def read_trajectory(path: str | Path, max_samples: int = MAX_SAMPLES) -> Traject
     path = Path(path)
     src = str(path)
     text = _read_text(path, max_samples, src)
+    _check_shape(text, max_samples, src)
     try:
         rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
     except csv.Error as exc:
@@ -158,31 +165,43 @@ def _repeats_the_start(values: np.ndarray) -> bool:
     return bool(same and not dwell)
 
 
+def _check_shape(text: str, max_samples: int, src: str) -> None:
+    """At most MAX_COLUMNS channels and MAX_VALUES_PER_SAMPLE x ``max_samples`` values, counted
+    on the text before it is parsed."""
+    first = text[: text.find("\n") if "\n" in text[:MAX_HEADER_BYTES] else MAX_HEADER_BYTES]
+    try:
+        columns = len(next(csv.reader([first]), [""])) - 1
+    except csv.Error:  # named by the parse
+        columns = first.count(",")
+    if columns > MAX_COLUMNS:
+        raise TrajectoryError(
+            f"{'over ' if len(first) >= MAX_HEADER_BYTES else ''}{columns} columns after 't', "
+            f"more than the {MAX_COLUMNS} channels kinetime retimes in one run; give the "
+            "robot's joints or task channels only",
+            src,
+        )
+    rows = text.count("\n") + (not text.endswith("\n"))
+    if (rows - 1) * max(columns, 1) > MAX_VALUES_PER_SAMPLE * max_samples:
+        raise TrajectoryError(
+            f"{rows - 1} rows of {columns} values, more than the {MAX_VALUES_PER_SAMPLE} x "
+            f"{max_samples} values accepted; resample the cycle or raise --max-samples",
+            src,
+        )
+
+
 def _read_text(path: Path, max_samples: int, src: str) -> str:
     """The file's text, after checking it is a regular file of a plausible size."""
-    if path.is_dir():
-        raise TrajectoryError("is a folder; give the path of a trajectory CSV", src)
-    if path.exists() and not path.is_file():
-        raise TrajectoryError(
-            "is not a regular file (a FIFO, socket or device); give a CSV file", src
-        )
-    try:
-        size = path.stat().st_size
-        if size > max_samples * MAX_ROW_BYTES:
-            raise TrajectoryError(
-                f"is {size / 1e6:.0f} MB, too large for {max_samples} samples; resample the "
-                "cycle or raise --max-samples",
-                src,
-            )
-        return path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise TrajectoryError("no such file; give the path of a trajectory CSV", src) from None
-    except PermissionError:
-        raise TrajectoryError("cannot be read (permission denied)", src) from None
-    except UnicodeDecodeError:
-        raise TrajectoryError("is not UTF-8 text; save the CSV as UTF-8", src) from None
-    except OSError as exc:
-        raise TrajectoryError(f"cannot be read ({exc.strerror or exc})", src) from None
+    from ..reading import read_text
+
+    return read_text(
+        path,
+        MAX_VALUES_PER_SAMPLE * max_samples * MAX_CELL_BYTES + MAX_HEADER_BYTES,
+        what="a trajectory CSV",
+        error=TrajectoryError,
+        bound="resample the cycle or raise --max-samples",
+        source=src,
+        encoding="utf-8-sig",
+    )
 
 
 #: A number as a CSV cell may write it: ASCII digits, an optional sign, point and exponent

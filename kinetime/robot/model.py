@@ -19,8 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotError
+from ..reading import MAX_TEXT_BYTES, read_text
 from .tasks import PLANES, POSITION, TASK_CHANNELS, Task, make_task
 from .tool import body_names, chain_joints, default_tool, find_frame
+from .urdf import check_urdf, parse_urdf
 
 
 @dataclass(frozen=True)
@@ -78,7 +80,9 @@ class Robot:
         #: whether the caller chose the tool frame and the base (else a cell may set them)
         self.tool_given, self.base_given = tool is not None, base is not None
         self.package_dirs = package_search_dirs(self.urdf, package_dirs)
-        self.model = load_model(self.urdf)
+        #: joint name -> its ``<mimic>`` (value = multiplier x the other joint's + offset)
+        self.mimics = {m.name: m for m in check_urdf(self.urdf)}
+        self.model = load_model(self.urdf, checked=True)
         self.data = self.model.createData()
         self.joints = self._driven_joints()
         self.name = self.model.name
@@ -158,7 +162,7 @@ class Robot:
         if columns:
             fid = default_tool(m, tuple(columns))
             return m.frames[fid].name, fid
-        if any(f.name == "tool" for f in m.frames):
+        if "tool" in body_names(m):
             return "tool", find_frame(m, "tool", str(self.urdf))
         name = body_names(m)[-1]
         return name, find_frame(m, name, str(self.urdf))
@@ -170,11 +174,9 @@ class Robot:
 
     def visual_links(self) -> tuple[str, ...]:
         """Links with a visual element in the URDF (the ones a body could hide behind)."""
-        import xml.etree.ElementTree as ET
-
         try:
-            root = ET.parse(self.urdf).getroot()
-        except (OSError, ET.ParseError):
+            root = parse_urdf(self.urdf)
+        except RobotError:
             return ()
         return tuple(
             link.get("name", "") for link in root.iter("link") if link.find("visual") is not None
@@ -309,11 +311,13 @@ def check_urdf_path(urdf: Path) -> None:
         raise RobotError("no such URDF file; give the robot's .urdf", str(urdf))
 
 
-def load_model(urdf: Path):
+def load_model(urdf: Path, checked: bool = False):
     """The Pinocchio model of a URDF, with the C++ parser's complaints as one clear error.
 
-    urdfdom prints its errors to the process's stderr (and may still return a model with a link
-    or joint silently dropped); they are captured, and the first one is the message.
+    The XML is checked first (:func:`~kinetime.robot.urdf.check_urdf`, unless ``checked``: the
+    caller did): the parser is never given a tree too deep or numbers it cannot take. urdfdom
+    prints its errors to the process's stderr (and may still return a model with a link or joint
+    silently dropped); they are captured, and the first one is the message.
 
     Raises:
         RobotError: the file is not a readable URDF, or the parser reported an error.
@@ -321,11 +325,8 @@ def load_model(urdf: Path):
     import pinocchio as pin
 
     urdf = Path(urdf)
-    check_urdf_path(urdf)
-    try:
-        urdf.read_bytes()
-    except OSError as exc:
-        raise RobotError(f"cannot be read ({exc.strerror or exc})", str(urdf)) from None
+    if not checked:
+        check_urdf(urdf)
     failure = None
     with captured_stderr() as said:
         try:
@@ -367,8 +368,8 @@ def package_search_dirs(urdf: Path, given: tuple[Path, ...] = ()) -> tuple[Path,
     folder of that name), else in ``given`` (each a package itself or a folder holding packages).
     """
     try:
-        text = Path(urdf).read_text(encoding="utf-8", errors="replace")
-    except OSError:
+        text = read_text(urdf, MAX_TEXT_BYTES, what="a URDF", error=RobotError)
+    except RobotError:
         return tuple(given)
     found: list[Path] = []
     for pkg in sorted(set(_PACKAGE_URI.findall(text))):

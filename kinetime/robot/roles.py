@@ -101,12 +101,15 @@ def resolve_roles(
             "redundant joints",
             "trajectory",
         )
+    hold = _mimicked(robot, hold)
     solved = _solved(joints, the_task, redundant, hold)
     return Roles(the_task, redundant, solved, {k: float(v) for k, v in hold.items()}, form)
 
 
 def _check_names(robot: Robot, columns, redundant, hold) -> None:
-    """Every column, redundant and held joint names something of the robot or the task."""
+    """Every column, redundant and held joint names something of the robot or the task, and no
+    ``<mimic>`` joint (which follows its joint)."""
+    _check_mimics(robot, columns, redundant, hold)
     joints = robot.joint_names
     valid = joints + TASK_CHANNELS
     for name in columns:
@@ -124,6 +127,44 @@ def _check_names(robot: Robot, columns, redundant, hold) -> None:
                     f"{', '.join(joints)}",
                     source,
                 )
+
+
+def _check_mimics(robot: Robot, columns, redundant, hold) -> None:
+    """No ``<mimic>`` joint is driven by the CSV, named redundant or held: it follows its
+    joint."""
+    for name, m in getattr(robot, "mimics", {}).items():
+        for names, where in ((columns, "trajectory"), (redundant, "--redundant"), (hold, "hold")):
+            if name in names:
+                raise RobotError(
+                    f"joint {name!r} is a <mimic> of {m.joint!r} in {robot.name}'s URDF: it "
+                    f"follows that joint, so it cannot be given on its own; drop it from the "
+                    f"{where} and give {m.joint!r}",
+                    where,
+                )
+
+
+def _mimicked(robot: Robot, hold: dict[str, float]) -> dict[str, float]:
+    """``hold`` with every ``<mimic>`` joint held at ``multiplier x its joint's + offset``.
+
+    Raises:
+        RobotError: a mimic whose joint moves in this run (kinetime moves joints one by one).
+    """
+    mimics = dict(getattr(robot, "mimics", {}))
+    hold = dict(hold)
+    for _ in range(len(mimics)):  # a mimic of a mimic follows once its joint is held
+        for name, m in list(mimics.items()):
+            if m.joint in hold and m.joint not in mimics:
+                hold[name] = m.multiplier * float(hold[m.joint]) + m.offset
+                del mimics[name]
+    if mimics:
+        name, m = next(iter(mimics.items()))
+        raise RobotError(
+            f"joint {name!r} is a <mimic> of {m.joint!r}, which this run moves; kinetime "
+            f"moves each joint on its own and cannot keep {name!r} at {m.multiplier:g} x "
+            f"{m.joint!r} + {m.offset:g}: hold {m.joint!r} (the cell's hold) or remove the <mimic>",
+            str(robot.urdf),
+        )
+    return hold
 
 
 def _task(robot: Robot, columns, task) -> Task:

@@ -54,17 +54,20 @@ def find_frame(model, name: str, source: str) -> int:
         RobotError: no frame has that name; the message lists the closest link names.
     """
     pin = _pin()
-    kinds = (
-        pin.FrameType.BODY,
-        pin.FrameType.OP_FRAME,
-        pin.FrameType.FIXED_JOINT,
-        pin.FrameType.JOINT,
-        pin.FrameType.SENSOR,
-    )
-    for kind in kinds:
+    for kind in (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.SENSOR):
         if model.existFrame(name, kind):
             return int(model.getFrameId(name, kind))
     links = body_names(model)
+    for kind in (pin.FrameType.FIXED_JOINT, pin.FrameType.JOINT):
+        if model.existFrame(name, kind):
+            joint = int(model.getFrameId(name, kind))
+            child = [f.name for f in model.frames if f.parentFrame == joint and f.name in links]
+            hint = f" (the link it moves: {child[0]!r})" if child else ""
+            raise RobotError(
+                f"names the joint {name!r} for the tool, not a link; name a link{hint} with "
+                "--tool or the cell's tool",
+                source,
+            )
     close = difflib.get_close_matches(name, links, n=CLOSE_MATCHES, cutoff=0.4)
     listed = (
         f"the closest links are {', '.join(close)}"

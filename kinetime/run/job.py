@@ -16,6 +16,7 @@ from ..files import check_not_an_input
 from ..method.limits import read_limits_file
 from ..method.timing import DieArea
 from ..method.trajectory import MAX_SAMPLES, MIN_SAMPLES, Trajectory, read_trajectory
+from .inputs import resolve_robot_inputs
 from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
 
 
@@ -35,6 +36,9 @@ class Job:
         package_dirs: where ``package://`` URIs resolve.
         allocation: "normal" or "optimal" (``--allocation``).
         max_samples: the most input or output samples (``--max-samples``).
+        robot: the :class:`~kinetime.robot.Robot` loaded from ``urdf`` (its tool, base),
+            or None.
+        roles: its joints' roles for the trajectory (checked), or None.
     """
 
     trajectory_path: Path
@@ -47,6 +51,8 @@ class Job:
     package_dirs: tuple[Path, ...] = ()
     allocation: str = "normal"
     max_samples: int = MAX_SAMPLES
+    robot: object = None
+    roles: object = None
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
         """Run every stage; returns a :class:`~kinetime.run.result.RetimeResult`."""
@@ -56,7 +62,8 @@ class Job:
             return retime(
                 self.trajectory,
                 self.cell,
-                robot=self.urdf,
+                robot=self.robot if self.robot is not None else self.urdf,
+                roles=self.roles,
                 dt=self.dt,
                 limits=self.limits,
                 allocation=self.allocation,
@@ -96,10 +103,55 @@ def job_from_args(args: argparse.Namespace) -> Job:
         check_urdf_path(urdf)
     if getattr(args, "html", False) and urdf is None:
         raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
-    max_samples = getattr(args, "max_samples", None) or MAX_SAMPLES
-    if max_samples < MIN_SAMPLES:
-        raise ConfigError(f"{max_samples} must be at least {MIN_SAMPLES}", "--max-samples")
+    max_samples = _max_samples(args)
     trajectory = read_trajectory(traj_path, max_samples)
+    cell = _cell(args, traj_path)
+    output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
+    limits_path = getattr(args, "limits", None)
+    limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
+    package_dirs = tuple(getattr(args, "package_dir", []) or [])
+    for folder in package_dirs:
+        if not Path(folder).is_dir():
+            raise ConfigError(f"{str(folder)!r} is not a folder", "--package-dir")
+    try:  # every input loaded and checked: the robot's, the neighbours', the dies', the rules
+        found = resolve_robot_inputs(trajectory, cell, urdf, package_dirs)
+    except KinetimeError as exc:
+        raise exc.naming(str(traj_path)) from None
+    out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
+    if out_dir.resolve() == traj_path.parent.resolve():
+        raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
+    inputs = _input_files(traj_path, urdf, cell, limits_path) + list(found.files)
+    check_not_an_input(out_dir, inputs + list(package_dirs), "--out")
+    return Job(
+        trajectory_path=traj_path,
+        trajectory=trajectory,
+        cell=cell,
+        urdf=urdf,
+        dt=args.dt,
+        limits=limits,
+        out_dir=out_dir,
+        package_dirs=package_dirs,
+        allocation=getattr(args, "allocation", "normal"),
+        max_samples=max_samples,
+        robot=found.robot,
+        roles=found.roles,
+    )
+
+
+def _max_samples(args: argparse.Namespace) -> int:
+    """``--max-samples`` (default MAX_SAMPLES), at least MIN_SAMPLES."""
+    given = getattr(args, "max_samples", None)
+    max_samples = MAX_SAMPLES if given is None else given
+    if max_samples < MIN_SAMPLES:
+        raise ConfigError(
+            f"= {max_samples} must be at least {MIN_SAMPLES} (default {MAX_SAMPLES})",
+            "--max-samples",
+        )
+    return max_samples
+
+
+def _cell(args: argparse.Namespace, traj_path: Path) -> Cell:
+    """The cell file (or a line's robot's cell) with the command line's overrides."""
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
     if getattr(args, "robot", None) is not None or (args.cell is not None and _is_line(cell_path)):
         cell = line_robot_cell(cell_path, getattr(args, "robot", None))
@@ -117,25 +169,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
         task=_names(getattr(args, "task", None)),
     )
     require_line_period(cell, str(cell_path))
-    output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
-    limits_path = getattr(args, "limits", None)
-    limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
-    out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
-    if out_dir.resolve() == traj_path.parent.resolve():
-        raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
-    check_not_an_input(out_dir, _input_files(traj_path, urdf, cell, limits_path), "--out")
-    return Job(
-        trajectory_path=traj_path,
-        trajectory=trajectory,
-        cell=cell,
-        urdf=urdf,
-        dt=args.dt,
-        limits=limits,
-        out_dir=out_dir,
-        package_dirs=tuple(getattr(args, "package_dir", []) or []),
-        allocation=getattr(args, "allocation", "normal"),
-        max_samples=max_samples,
-    )
+    return cell
 
 
 def _is_line(path: Path) -> bool:
