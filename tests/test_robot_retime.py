@@ -206,10 +206,13 @@ def test_unknown_csv_column_lists_the_valid_names(tmp_path, capsys):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("<robot name='x'><link name='a'/><joint name='j' type='revolute'>", "XML_ERROR"),
+        (  # refused by our own reading of the XML, before any C++ parser sees it
+            "<robot name='x'><link name='a'/><joint name='j' type='revolute'>",
+            "does not read as XML (no element found",
+        ),
         (  # urdfdom complains and still returns a model without the inertia: refused
             (ROOT / "robots" / "feeder5.urdf").read_text().replace('xyz="0 0 0"', 'xyz="1e300"', 1),
-            "Parser found 1 elements but 3 expected",
+            "is not a valid URDF (Parser found 1 elements but 3 expected",
         ),
     ],
 )
@@ -222,7 +225,7 @@ def test_urdf_that_does_not_load(tmp_path, capfd, text, message):
     err = capfd.readouterr().err  # the file descriptor: the C++ parser's lines too
     assert code == 2 and not out.exists()
     assert len(err.strip().splitlines()) == 1, err
-    assert "is not a valid URDF" in err and message in err
+    assert message in err
 
 
 def test_unreachable_pose_exits_2(tmp_path, capsys):

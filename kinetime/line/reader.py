@@ -11,12 +11,13 @@ robot (base, tool, roles, die areas, districts, limits, pairs, ...) and its plac
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 from pathlib import Path
 
 from ..cell.press import TablePress
 from ..cell.reader import parse_cell, parse_station
 from ..cell.toml import Table, load_toml
-from ..errors import ConfigError
+from ..errors import ConfigError, KinetimeError
 from .model import Line, LineRobot
 
 #: A robot's name: its output folder's (no path separators, no leading dot, printable).
@@ -42,6 +43,64 @@ def read_line(path: str | Path) -> Line:
     path = Path(path)
     doc = load_toml(path, "no such line file; give the path of a line.toml")
     return parse_line(doc, path)
+
+
+def line_input_files(line: Line) -> list[Path]:
+    """Every file and package folder a line run reads, each loaded and checked first (see
+    :func:`resolve_line_inputs`): the line file, every robot's URDF, trajectory, limits file
+    and collision meshes, the presses' die meshes, the package folders. An output folder must
+    hold none of them."""
+    return resolve_line_inputs(line)
+
+
+def resolve_line_inputs(line: Line) -> list[Path]:
+    """The line's resolution stage, before any work: every robot's trajectory, limits file,
+    URDF (model, tool, roles), meshes, pairs against the bodies of the line (its presses' dies,
+    the other robots) and districts against its die areas, as
+    :func:`~kinetime.run.inputs.resolve_robot_inputs` checks a retime's; the files read.
+
+    Raises:
+        KinetimeError: the first input that is wrong, naming it (a robot's key as
+            ``LINE: robot 'NAME', key``).
+    """
+    from ..method.limits import read_limits_file
+    from ..method.trajectory import read_trajectory
+    from ..run.inputs import resolve_robot_inputs
+
+    trajectories = {r.name: _checked(read_trajectory, r.trajectory) for r in line.robots}
+    period = line.period or max(t.period for t in trajectories.values())
+    files: list[Path] = [line.path, *line.package_dirs]
+    for robot in line.robots:
+        trajectory, cell = trajectories[robot.name], line.cell_for(robot.name, period)
+        if abs(period - trajectory.period) <= 1e-9 * period:  # kept as it is (line.run)
+            cell = replace(cell, tune=False, districts=())
+        if cell.limits is not None:
+            _checked(read_limits_file, cell.limits)
+        others = tuple((r.name, r.urdf) for r in line.robots if r is not robot)
+        try:
+            found = resolve_robot_inputs(trajectory, cell, robot.urdf, line.package_dirs, others)
+        except KinetimeError as exc:
+            raise _robot_named(exc, line, robot) from None
+        files += [robot.trajectory, *([cell.limits] if cell.limits else []), *found.files]
+    return list(dict.fromkeys(files))
+
+
+def _checked(read, path: Path):
+    try:
+        return read(path)
+    except KinetimeError as exc:
+        raise exc.naming(str(path)) from None
+
+
+def _robot_named(exc: KinetimeError, line: Line, robot: LineRobot) -> KinetimeError:
+    """The error about the line's robot: a key or an option as the robot's key in the file, the
+    trajectory as its file."""
+    src = exc.source or ""
+    if src and "/" not in src and not src.endswith((".toml", ".csv", ".urdf", ".yaml", ".stl")):
+        if src != "trajectory":
+            exc.source = f"{line.path}: robot {robot.name!r}, {src.lstrip('-')}"
+            exc.args = (f"{exc.source}: {exc.message}",)
+    return exc.naming(str(robot.trajectory))
 
 
 def is_line_file(path: str | Path) -> bool:

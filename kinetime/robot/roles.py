@@ -101,8 +101,7 @@ def resolve_roles(
             "redundant joints",
             "trajectory",
         )
-    hold = _mimicked(robot, hold)
-    solved = _solved(joints, the_task, redundant, hold)
+    solved = _solved(joints, the_task, redundant, hold := _mimicked(robot, hold))
     return Roles(the_task, redundant, solved, {k: float(v) for k, v in hold.items()}, form)
 
 
