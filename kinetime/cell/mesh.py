@@ -55,7 +55,7 @@ def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...]) -> Path:
                     "the package",
                     src,
                 )
-            if cand.is_file():
+            if cand.exists():  # a folder or a FIFO is refused by its reading
                 return cand
         raise RobotError(
             f"mesh {uri!r} not found; give --package-dir with the folder that holds package "
@@ -64,7 +64,7 @@ def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...]) -> Path:
         )
     name = uri[len("file://") :] if uri.startswith("file://") else uri
     path = Path(name) if Path(name).is_absolute() else Path(urdf).parent / name
-    if not path.is_file():
+    if not path.exists():
         raise RobotError(f"collision mesh {uri!r} not found (looked at {str(path)!r})", src)
     return path
 
@@ -86,7 +86,7 @@ def load_mesh(path: str | Path, scale=None, source: str | None = None):
             "(stl, obj, ply, dae, glb, off, ...)",
             source,
         )
-    data = read_bytes(path, MAX_MESH_BYTES, what="a mesh file", source=source or str(path))
+    data = read_bytes(path, MAX_MESH_BYTES, what="a mesh file (stl, obj, ply, ...)")
     with warnings.catch_warnings(), _quiet("trimesh"):
         warnings.simplefilter("ignore")
         try:
