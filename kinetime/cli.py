@@ -10,6 +10,7 @@ stderr, nothing written), 3 an internal error (a bug: please report it).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -247,7 +248,9 @@ def main(argv: list[str] | None = None) -> int:
 
     previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
+        return code
     except KinetimeError as exc:
         print(f"kinetime: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -262,6 +265,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout left (`| head`): stop quietly, as Unix tools
+        _drop_stdout()
+        return 128 + signal.SIGPIPE
     except KeyboardInterrupt:
         print("kinetime: interrupted", file=sys.stderr)
         return 130
@@ -280,6 +286,18 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush of what is still buffered
+    finds no closed pipe (it would print a BrokenPipeError and exit 120)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, ValueError, OSError):  # not a file (a test's capture)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
 
 
 def _lifted_bound(args: argparse.Namespace) -> str | None:

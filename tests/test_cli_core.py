@@ -180,3 +180,28 @@ def test_usage_errors_are_one_line_with_the_help_hint(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("kinetime: error: ") and "--help)" in err[0], err
+
+
+def test_a_closed_stdout_ends_the_run_quietly_as_sigpipe(case):
+    """``kinetime retime ... | head``: the reader leaves before the report is printed. The run
+    stops with 128 + SIGPIPE like other Unix tools, not exit 3 and a BrokenPipeError."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from helpers import ROOT
+
+    cli = "import sys; from kinetime.cli import main; sys.exit(main(sys.argv[1:]))"
+    argv = ["retime", str(case), "--out", str(case.parent / "out"), "--no-plots"]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", cli, *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    proc.stdout.close()  # every write to stdout now fails with EPIPE
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 128 + signal.SIGPIPE, err
+    assert "error" not in err and "Broken" not in err, err
+    assert (case.parent / "out" / "retimed.csv").is_file()  # written before the report's print
