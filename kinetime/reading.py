@@ -106,3 +106,24 @@ def _check_size(
 
 def _size(n: int) -> str:
     return f"{n / 2**20:.3g} MB" if n >= 2**20 else f"{n} bytes"
+
+
+def parser_error(
+    exc: RecursionError | MemoryError,
+    src: str,
+    needs: str,
+    error: type[KinetimeError] = ConfigError,
+) -> KinetimeError:
+    """The one-line error for a parser (TOML, YAML, XML) that ran out of stack or memory on a
+    file within its size bound: nesting thousands deep, or an expansion (aliases) too large.
+
+    Args:
+        exc: what the parser raised.
+        src: the file.
+        needs: what the file's kind needs, for the fix ("a joint_limits.yaml needs three
+            levels").
+        error: the error type returned.
+    """
+    if isinstance(exc, RecursionError):
+        return error(f"nests mappings, tables or lists too deep to read; {needs}", src)
+    return error(f"takes more memory to read than there is; {needs}: give a smaller file", src)

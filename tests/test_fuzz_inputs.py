@@ -14,6 +14,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,8 @@ from kinetime.cli import main
 EXAMPLE = ROOT / "examples" / "feeder5"
 URDF = (ROOT / "robots" / "feeder5.urdf").read_text()
 FAST = settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
+#: The longest a refusal may take [s]: a read that blocks or a parse that runs away fails.
+BOUNDED_S = 15.0
 TRIANGLE = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]
 
 
@@ -54,7 +57,9 @@ def refused(folder: Path, argv: list[str], capsys) -> str:
     before = _hashes(folder)
     names = set(os.listdir(folder))
     capsys.readouterr()
+    start = time.perf_counter()
     code = main(["retime", *argv, "--out", str(folder / "out"), "--no-plots", "-v"])
+    assert time.perf_counter() - start < BOUNDED_S
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
     assert code == 2, err
@@ -212,6 +217,56 @@ def test_a_neighbour_urdf_with_other_joints_is_refused_before_any_work(capsys):
         assert "neighbour" in refused(folder, robot_args(folder), capsys)
 
 
+LINE = ROOT / "examples" / "line" / "line.toml"
+
+
+def line_case(folder: Path, urdf: str = URDF, edit=lambda text: text) -> Path:
+    """The example line in ``folder``: its files copied there, the feeder's URDF ``urdf``."""
+    text = LINE.read_text()
+    for name in re.findall(r'(?:urdf|trajectory|limits) = "(\.\./[^"]+)"', text):
+        copy = folder / name.replace("../", "").replace("/", "_")
+        if not copy.exists():
+            shutil.copy((LINE.parent / name).resolve(), copy)
+        text = text.replace(f'"{name}"', f'"{copy.name}"')
+    (folder / "robots_feeder5.urdf").write_text(urdf)
+    (folder / "line.toml").write_text(edit(text))
+    return folder / "line.toml"
+
+
+def line_refused(folder: Path, path: Path, capsys) -> str:
+    """Run ``kinetime line`` on the case; assert the contract; its one stderr line."""
+    before, names = _hashes(folder), set(os.listdir(folder))
+    capsys.readouterr()
+    start = time.perf_counter()
+    code = main(["line", str(path), "--out", str(folder / "out"), "--workers", "1", "-v"])
+    assert time.perf_counter() - start < BOUNDED_S
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("kinetime: error: "), err
+    assert set(os.listdir(folder)) == names and _hashes(folder) == before
+    return lines[0]
+
+
+@FAST
+@given(kind=st.sampled_from(["missing", "fifo", "nan", "pattern", "robot-pattern"]))
+def test_a_line_robots_bad_mesh_or_pattern_is_refused_before_any_work(capsys, kind):
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        edit = {
+            "pattern": lambda t: t.replace('a = "wrist"', 'a = "wristt"'),
+            "robot-pattern": lambda t: t.replace('b = "*.lower_die"', 'b = "tender/nothing"', 1),
+        }.get(kind, lambda t: t)
+        path = line_case(folder, with_tool_mesh("m.stl"), edit)
+        if kind == "fifo":
+            os.mkfifo(folder / "m.stl")
+        elif kind != "missing":
+            vertices = np.array(TRIANGLE).ravel()
+            vertices[1] = float("nan") if kind == "nan" else 0.0
+            (folder / "m.stl").write_text(ascii_stl(vertices))
+        line = line_refused(folder, path, capsys)
+        assert ("matches no body" if "pattern" in kind else "m.stl") in line
+
+
 # -- 3: files checked as regular files of bounded size; parsers' depth ----------------------------
 @FAST
 @given(which=st.sampled_from(["--cell", "--limits"]), kind=st.sampled_from(["fifo", "dev", "dir"]))
@@ -225,6 +280,83 @@ def test_a_cell_or_limits_file_that_is_not_a_regular_file_is_refused(capsys, whi
         elif kind == "dir":
             os.mkdir(target)
         refused(folder, robot_args(folder, which, target), capsys)
+
+
+@FAST
+@given(which=st.sampled_from(["urdf", "traj"]), kind=st.sampled_from(["fifo", "dev", "dir"]))
+def test_a_urdf_or_trajectory_that_is_not_a_regular_file_is_refused(capsys, which, kind):
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder)
+        target = {"dev": Path("/dev/zero"), "dir": folder / "d"}.get(kind, folder / "f")
+        if kind == "fifo":
+            os.mkfifo(target)
+        elif kind == "dir":
+            target.mkdir()
+        argv = robot_args(folder)
+        argv[0 if which == "urdf" else 1] = str(target)
+        line = refused(folder, argv, capsys)
+        assert ("is a folder" if kind == "dir" else "not a regular file") in line
+
+
+def _size_bounds() -> dict[str, tuple[str, int]]:
+    """Each input kind: the file it is in the case, and its size bound [bytes]."""
+    from kinetime.cell.mesh import MAX_MESH_BYTES
+    from kinetime.method.limits import MAX_LIMITS_BYTES
+    from kinetime.method.trajectory import (
+        MAX_CELL_BYTES,
+        MAX_HEADER_BYTES,
+        MAX_SAMPLES,
+        MAX_VALUES_PER_SAMPLE,
+    )
+    from kinetime.reading import MAX_TEXT_BYTES
+
+    csv = MAX_VALUES_PER_SAMPLE * MAX_SAMPLES * MAX_CELL_BYTES + MAX_HEADER_BYTES
+    return {
+        "traj": ("traj.csv", csv),
+        "urdf": ("feeder5.urdf", MAX_TEXT_BYTES),
+        "cell": ("cell.toml", MAX_TEXT_BYTES),
+        "limits": ("joint_limits.yaml", MAX_LIMITS_BYTES),
+        "mesh": ("m.stl", MAX_MESH_BYTES),
+    }
+
+
+@FAST
+@given(kind=st.sampled_from(sorted(_size_bounds())), extra=st.integers(1, 2**30))
+def test_a_file_past_its_size_bound_is_refused_unread(capsys, kind, extra):
+    """A sparse file past the bound: refused by its size, before a byte is read."""
+    name, bound = _size_bounds()[kind]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder, with_tool_mesh("m.stl"))
+        with open(folder / name, "ab") as f:
+            f.truncate(bound + extra)
+        line = refused(folder, robot_args(folder), capsys)
+        assert name in line and "accepted" in line
+
+
+@pytest.mark.parametrize("parser", ["toml", "yaml", "xml"])
+def test_a_parser_out_of_memory_is_exit_2_naming_the_file(capsys, monkeypatch, parser):
+    """A file within its size bound that a parser cannot hold in memory (a MemoryError is
+    raised by the parser itself here: a real one would take the machine's memory)."""
+    import xml.etree.ElementTree as ET
+
+    import tomllib
+    import yaml
+
+    def no_memory(*_args, **_kwargs):
+        raise MemoryError
+
+    target, name = {"toml": (tomllib, "loads"), "yaml": (yaml, "load"), "xml": (ET, "fromstring")}[
+        parser
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder)
+        monkeypatch.setattr(target, name, no_memory)
+        line = refused(folder, robot_args(folder), capsys)
+        file = {"toml": "cell.toml", "yaml": "joint_limits.yaml", "xml": "feeder5.urdf"}[parser]
+        assert file in line and "more memory" in line
 
 
 @FAST
@@ -370,6 +502,36 @@ def test_mimic_joints_are_honoured_or_refused_with_a_line(capsys, kind):
         assert "<mimic>" in refused(folder, robot_args(folder), capsys)
 
 
+FINGERS = (
+    '<link name="f1"/><link name="f2"/>'
+    '<joint name="F1" type="prismatic"><parent link="tool"/><child link="f1"/>'
+    '<axis xyz="0 1 0"/><limit lower="0" upper="0.05" effort="1" velocity="1"/></joint>'
+    '<joint name="F2" type="prismatic"><parent link="tool"/><child link="f2"/>'
+    '<axis xyz="0 1 0"/><limit lower="-0.05" upper="0.05" effort="1" velocity="1"/>'
+    '<mimic joint="F1" multiplier="{m!r}" offset="{o!r}"/></joint>'
+)
+
+
+@FAST
+@given(held=st.floats(0, 0.05), multiplier=st.floats(-1, 1), offset=st.floats(-0.01, 0.01))
+def test_a_mimic_of_a_held_joint_is_honoured(held, multiplier, offset):
+    """A gripper's second finger mimics the first, off the tool's chain and held: it is held
+    at multiplier x the first's value + offset."""
+    from kinetime.cell.model import Cell
+    from kinetime.method.trajectory import read_trajectory
+    from kinetime.run.inputs import resolve_robot_inputs
+
+    urdf = URDF.replace("</robot>", FINGERS.format(m=multiplier, o=offset) + "</robot>")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder, urdf)
+        cell = Cell(tool="tool", redundant=("D4", "R6"), hold={"F1": held})
+        trajectory = read_trajectory(folder / "traj.csv")
+        found = resolve_robot_inputs(trajectory, cell, folder / "feeder5.urdf")
+    assert found.roles.held["F1"] == held
+    assert found.roles.held["F2"] == pytest.approx(multiplier * held + offset, abs=1e-15)
+
+
 # -- 5: work bounded before it starts -------------------------------------------------------------
 @FAST
 @given(columns=st.integers(101, 3000))
@@ -393,6 +555,55 @@ def test_too_many_collision_elements_are_refused(capsys, boxes):
         folder = Path(tmp)
         _case(folder, urdf)
         assert "collision elements" in refused(folder, robot_args(folder), capsys)
+
+
+@FAST
+@given(held=st.integers(65, 400))
+def test_too_many_moving_joints_off_the_chain_are_refused(capsys, held):
+    """Joints off the tool's chain are held: the URDF's moving joints are bounded (64)."""
+    joints = "".join(
+        f'<link name="h{i}"/><joint name="hj{i}" type="revolute"><parent link="base_link"/>'
+        f'<child link="h{i}"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" '
+        'velocity="1"/></joint>'
+        for i in range(held)
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder, URDF.replace("</robot>", joints + "</robot>"))
+        line = refused(folder, robot_args(folder), capsys)
+        assert f"has {held + 5} moving joints, more than the 64" in line
+
+
+@FAST
+@given(columns=st.integers(10**4, 10**5))
+def test_a_header_of_a_hundred_thousand_columns_is_refused_in_bounded_time(capsys, columns):
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder)
+        header = "t," + ",".join(f"c{i}" for i in range(columns))
+        (folder / "traj.csv").write_text(header + "\n" + ",".join(["0"] * (columns + 1)) + "\n")
+        assert "traj.csv" in refused(folder, [str(folder / "traj.csv")], capsys)
+
+
+def test_out_of_memory_past_a_lifted_bound_is_exit_2_naming_it(capsys, monkeypatch):
+    """With --max-samples raised above the default the run may not fit the memory: exit 2
+    naming the bound; at the default bound the same MemoryError is a bug (exit 3)."""
+    import kinetime.run.pipeline
+
+    def no_memory(*_args, **_kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(kinetime.run.pipeline, "prepare", no_memory)
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder)
+        argv = [str(folder / "traj.csv"), "--out", str(folder / "out"), "--no-plots"]
+        assert main(["retime", *argv, "--max-samples", str(10**12)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--max-samples 1000000000000: out of memory" in err[0], err
+        assert main(["retime", *argv]) == 3
+        assert "internal error: MemoryError" in capsys.readouterr().err
+        assert not (folder / "out").exists()
 
 
 def test_a_mesh_of_too_many_triangles_is_refused(capsys):

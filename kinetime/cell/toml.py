@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, short
-from ..reading import MAX_TEXT_BYTES, read_text
+from ..reading import MAX_TEXT_BYTES, parser_error, read_text
 from .model import MAX_MAGNITUDE, MAX_SIZE
 
 if sys.version_info >= (3, 11):
@@ -157,8 +157,5 @@ def load_toml(path: Path, missing: str) -> dict:
     except tomllib.TOMLDecodeError as exc:
         first = str(exc).splitlines()[0][:160] if str(exc) else "a syntax error"
         raise ConfigError(f"is not valid TOML ({first}); fix the syntax", src) from None
-    except RecursionError:
-        raise ConfigError(
-            "nests tables or arrays too deep to read; a cell or line file needs a few levels",
-            src,
-        ) from None
+    except (RecursionError, MemoryError) as exc:
+        raise parser_error(exc, src, "a cell or line file needs a few levels") from None

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace, progress) -> int:
     from .executor import executor
     from .fastest import fastest_period
     from .outputs import write_line
-    from .reader import read_line
+    from .reader import read_line, resolve_line_inputs
     from .run import finish_line, submit_line
 
     if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
@@ -61,6 +61,8 @@ def run(args: argparse.Namespace, progress) -> int:
             raise ConfigError(f"{folder} is not a folder", "--package-dir")
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
+    for line in lines:  # every input of every robot loaded and checked before any work
+        resolve_line_inputs(line)
     dirs = out_dirs(args, lines)
     with ExitStack() as stack:
         stack.enter_context(threadpool_limits(limits=1, user_api="blas"))  # as each retime

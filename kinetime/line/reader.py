@@ -45,19 +45,13 @@ def read_line(path: str | Path) -> Line:
     return parse_line(doc, path)
 
 
-def line_input_files(line: Line) -> list[Path]:
-    """Every file and package folder a line run reads, each loaded and checked first (see
-    :func:`resolve_line_inputs`): the line file, every robot's URDF, trajectory, limits file
-    and collision meshes, the presses' die meshes, the package folders. An output folder must
-    hold none of them."""
-    return resolve_line_inputs(line)
-
-
 def resolve_line_inputs(line: Line) -> list[Path]:
     """The line's resolution stage, before any work: every robot's trajectory, limits file,
     URDF (model, tool, roles), meshes, pairs against the bodies of the line (its presses' dies,
     the other robots) and districts against its die areas, as
-    :func:`~kinetime.run.inputs.resolve_robot_inputs` checks a retime's; the files read.
+    :func:`~kinetime.run.inputs.resolve_robot_inputs` checks a retime's. Returns every file
+    and package folder the line reads (the line file, every robot's URDF, trajectory, limits
+    file and collision meshes, the presses' die meshes): an output folder must hold none.
 
     Raises:
         KinetimeError: the first input that is wrong, naming it (a robot's key as

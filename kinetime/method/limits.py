@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from ..errors import ConfigError, short
-from ..reading import read_text
+from ..reading import parser_error, read_text
 
 #: Without a limits file, a_max and j_max are the original's own peaks times this...
 DEFAULT_MARGIN = 1.25
@@ -126,11 +126,8 @@ def _load_yaml(text: str, src: str):
     except yaml.YAMLError as exc:
         first = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise ConfigError(f"is not valid YAML ({first})", src) from None
-    except RecursionError:
-        raise ConfigError(
-            "nests mappings or lists too deep to read; a joint_limits.yaml needs three levels",
-            src,
-        ) from None
+    except (RecursionError, MemoryError) as exc:
+        raise parser_error(exc, src, "a joint_limits.yaml needs three levels") from None
 
 
 def resolve_limits(

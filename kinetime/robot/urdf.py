@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import RobotError
-from ..reading import MAX_TEXT_BYTES, read_text
+from ..reading import MAX_TEXT_BYTES, parser_error, read_text
 
 #: The most links (and joints) of a URDF: deeper trees overflow the C++ parsers' stack.
 MAX_LINKS = 1000
@@ -50,9 +50,11 @@ def parse_urdf(urdf: str | Path) -> ET.Element:
         raise RobotError("declares a DOCTYPE or ENTITY; a URDF needs none: remove it", src)
     try:
         return ET.fromstring(text)
-    except (ET.ParseError, RecursionError) as exc:
+    except ET.ParseError as exc:
         first = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
         raise RobotError(f"does not read as XML ({first}); fix the XML", src) from None
+    except (RecursionError, MemoryError) as exc:
+        raise parser_error(exc, src, "a URDF needs a few levels", RobotError) from None
 
 
 def check_urdf(urdf: str | Path) -> tuple[Mimic, ...]:
