@@ -45,13 +45,21 @@ class KinetimeError(Exception):
         return self
 
 
+#: The longest error line printed [characters]: a longer one keeps its start and its end (the
+#: fix), cut in the middle.
+MAX_LINE = 2000
+
+
 def one_line(text: str) -> str:
     """``text`` as one line of plain text: every character that is not printable (a newline, a
     terminal's escape code, a NUL) written as Python's ``repr`` writes it (``\\n``, ``\\x1b``),
-    so a path holding one can neither break an error line nor drive the terminal."""
-    if text.isprintable():
-        return text
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    so a path holding one can neither break an error line nor drive the terminal; at most
+    :data:`MAX_LINE` characters."""
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    if len(text) > MAX_LINE:
+        text = f"{text[: MAX_LINE * 3 // 4]} ... {text[-MAX_LINE // 4 :]}"
+    return text
 
 
 def _restore(cls: type, args: tuple, state: dict) -> KinetimeError:

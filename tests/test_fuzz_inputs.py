@@ -7,6 +7,7 @@ timeout."""
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import re
 import shutil
@@ -384,6 +385,23 @@ def test_a_yaml_alias_bomb_is_cut_in_the_message(capsys, width, levels):
         folder = Path(tmp)
         _case(folder, limits="\n".join(lines) + "\n")
         assert len(refused(folder, robot_args(folder), capsys)) < 400
+
+
+@FAST
+@given(
+    key=st.sampled_from(["tune", "max_die_move", "safety_margin", "redundant"]),
+    size=st.integers(10**4, 10**6),
+    char=st.sampled_from("x\n\x1b"),
+)
+def test_a_huge_bad_value_is_cut_in_the_message(capsys, key, size, char):
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        cell = (EXAMPLE / "cell.toml").read_text()
+        cell = re.sub(rf"^{key} = .*$", "", cell, flags=re.M)
+        value = json.dumps(char * size)  # a TOML basic string
+        _case(folder, cell=f"{key} = {value}\n" + cell)
+        line = refused(folder, robot_args(folder), capsys)
+        assert key in line and len(line) < 400 and line.isprintable()
 
 
 # -- 4: values the README refuses -----------------------------------------------------------------

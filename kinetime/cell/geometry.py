@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RobotError
+from ..errors import RobotError, short
 from ..robot.model import package_search_dirs
 from ..robot.urdf import parse_urdf
 from .mesh import convex_hull, load_mesh, mesh_path
@@ -316,7 +316,7 @@ def _numbers(text, count: int, urdf) -> tuple[float, ...]:
     values = [_number(v, urdf) for v in (text or "").split()]
     if len(values) != count:
         raise RobotError(
-            f"expected {count} numbers in a collision element, read {text!r}", str(urdf)
+            f"expected {count} numbers in a collision element, read {short(text)}", str(urdf)
         )
     return tuple(values)
 
@@ -326,12 +326,12 @@ def _number(text, urdf) -> float:
         value = float(text)
     except (TypeError, ValueError):
         raise RobotError(
-            f"a collision element has {text!r} where a number is needed", str(urdf)
+            f"a collision element has {short(text)} where a number is needed", str(urdf)
         ) from None
     if not abs(value) <= MAX_MAGNITUDE:
         raise RobotError(
-            f"a collision element has {text!r}, not a finite number of plausible size (at most "
-            f"{MAX_MAGNITUDE:g})",
+            f"a collision element has {short(text)}, not a finite number of plausible size "
+            f"(at most {MAX_MAGNITUDE:g})",
             str(urdf),
         )
     return value
@@ -341,7 +341,7 @@ def _scale(text: str, urdf):
     values = [_number(v, urdf) for v in text.split()]
     if len(values) not in (1, 3) or not all(1e-6 <= abs(v) <= 1e6 for v in values):
         raise RobotError(
-            f"a collision mesh has scale={text!r}; give one or three nonzero factors between "
+            f"a collision mesh has scale={short(text)}; give one or three nonzero factors between "
             '1e-6 and 1e6 in size (e.g. scale="0.001 0.001 0.001")',
             str(urdf),
         )

@@ -109,7 +109,7 @@ def _die_areas(top: Table) -> list[DieArea]:
             and all(isinstance(v, int) and not isinstance(v, bool) for v in w)
         ):
             raise top.err(
-                "die_areas", f"entry {w!r} must be [enter, exit], two whole sample indices"
+                "die_areas", f"entry {short(w)} must be [enter, exit], two whole sample indices"
             )
         out.append(DieArea(int(w[0]), int(w[1])))
     return out
@@ -134,7 +134,7 @@ def _max_die_move(top: Table) -> tuple[float, float]:
     if not ok or not all(np.isfinite(v) and v > 0 for v in value):
         raise top.err(
             "max_die_move",
-            f"= {value!r} must be [metres, radians], two positive numbers (e.g. [0.01, 0.01])",
+            f"= {short(value)} must be [metres, radians], two positive numbers (e.g. [0.01, 0.01])",
         )
     return (float(value[0]), float(value[1]))
 
@@ -142,7 +142,7 @@ def _max_die_move(top: Table) -> tuple[float, float]:
 def _whole(t: Table, key: str, default: int) -> int:
     value = t.get(key, default)
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise t.err(key, f"= {value!r} must be a whole number >= 0")
+        raise t.err(key, f"= {short(value)} must be a whole number >= 0")
     return value
 
 
@@ -170,7 +170,8 @@ def _solid(t: Table | None, name: str, root: Path, moving: bool) -> Solid | None
         if not mesh_path.is_file():
             raise t.err(
                 "mesh",
-                f"= {mesh!r}: no such file {mesh_path}; give a mesh path relative to the cell file",
+                f"= {short(mesh)}: no such file {mesh_path}; give a mesh path relative to the "
+                "cell file",
             )
         pose = _pose(t, "xyz", "rpy")
         scale = t.number("scale", 1.0, positive=True)
@@ -222,7 +223,7 @@ def _press(t: Table | None) -> tuple[Press | None, bool]:
         if auto and press.times is not None:
             raise t.err("phase_deg", '= "auto" needs a crank or an angle table, not times')
     else:
-        raise t.err("kind", f"= {kind!r} must be 'crank' or 'table'")
+        raise t.err("kind", f"= {short(kind)} must be 'crank' or 'table'")
     t.finish()
     return press, auto
 
@@ -273,7 +274,7 @@ def _neighbour(t: Table, i: int, root: Path) -> Neighbour:
     urdf = t.string("urdf")
     urdf_path = (root / urdf) if urdf else None
     if urdf_path is not None and not urdf_path.is_file():
-        raise t.err("urdf", f"= {urdf!r}: no such file {urdf_path}")
+        raise t.err("urdf", f"= {short(urdf)}: no such file {urdf_path}")
     auto = t.data.get("time_shift") == "auto"
     shift = 0.0 if auto else t.number("time_shift", 0.0)
     t.used.add("time_shift")

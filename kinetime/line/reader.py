@@ -17,7 +17,7 @@ from pathlib import Path
 from ..cell.press import TablePress
 from ..cell.reader import parse_cell, parse_station
 from ..cell.toml import Table, load_toml
-from ..errors import ConfigError, KinetimeError
+from ..errors import ConfigError, KinetimeError, short
 from .model import Line, LineRobot
 
 #: A robot's name: its output folder's (no path separators, no leading dot, printable).
@@ -138,7 +138,7 @@ def parse_line(doc: dict, path: Path) -> Line:
     dirs = top.names("package_dirs") or ()
     for d in dirs:
         if not (root / d).is_dir():
-            raise top.err("package_dirs", f"= {d!r}: no such folder {root / d}")
+            raise top.err("package_dirs", f"= {short(d)}: no such folder {root / d}")
     gap = top.number("min_separation", 0.0)
     if gap < 0:
         raise top.err("min_separation", f"= {gap} must be >= 0 [s]")
@@ -162,23 +162,25 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     if not name:
         raise t.err("name", "is missing: name every robot")
     if name in RESERVED:
-        raise t.err("name", f"= {name!r} is a file of the line's outputs; name the robot otherwise")
+        raise t.err(
+            "name", f"= {short(name)} is a file of the line's outputs; name the robot otherwise"
+        )
     if not _SAFE_NAME.fullmatch(name):
         raise t.err(
             "name",
-            f"= {name!r}: a robot's name is its output folder's: use letters, digits, '-', '_' "
-            "and '.', not starting with '.' (e.g. \"feeder-1\")",
+            f"= {short(name)}: a robot's name is its output folder's: use letters, digits, '-', "
+            "'_' and '.', not starting with '.' (e.g. \"feeder-1\")",
         )
     urdf = _file(t, "urdf", root, "its URDF")
     trajectory = _file(t, "trajectory", root, "its own cycle's CSV")
     unloads, loads = t.string("unloads"), t.string("loads")
     for key, press in (("unloads", unloads), ("loads", loads)):
         if press is not None and not press.strip():
-            raise t.err(key, f"= {press!r} names no press; name one, or leave the key out")
+            raise t.err(key, f"= {short(press)} names no press; name one, or leave the key out")
     if unloads is None and loads is None:
         raise t.err("unloads", "and loads are both missing: name the press(es) the robot serves")
     if unloads is not None and unloads == loads:
-        raise t.err("loads", f"= {loads!r} is also the press it unloads; name two presses")
+        raise t.err("loads", f"= {short(loads)} is also the press it unloads; name two presses")
     auto = t.data.get("offset") == "auto"
     offset = 0.0 if auto else t.number("offset", 0.0)
     t.used.add("offset")
@@ -193,7 +195,7 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
         served = ", ".join(p for p in (unloads, loads) if p)
         raise t.err(
             "die_areas",
-            f"has {len(cell.die_areas)} windows but {name!r} serves {served}: give one window "
+            f"has {len(cell.die_areas)} windows but {short(name)} serves {served}: give one window "
             "per press it unloads or loads",
         )
     t.finish()
@@ -206,7 +208,7 @@ def _file(t: Table, key: str, root: Path, what: str) -> Path:
         raise t.err(key, f"is missing: give {what}, relative to the line file")
     path = root / value
     if not path.is_file():
-        raise t.err(key, f"= {value!r}: no such file {path}")
+        raise t.err(key, f"= {short(value)}: no such file {path}")
     return path
 
 
@@ -226,7 +228,7 @@ def _check_service(top: Table, presses, robots) -> None:
             if press is not None and press not in names:
                 raise top.err(
                     f"robots[{i}].{key}",
-                    f"= {press!r} is not a press of the line (presses: {', '.join(names)})",
+                    f"= {short(press)} is not a press of the line (presses: {', '.join(names)})",
                 )
     for i, p in enumerate(presses):
         if not any(p.name in r.presses for r in robots):

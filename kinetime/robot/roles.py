@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RobotError
+from ..errors import RobotError, short
 from .model import Robot
 from .tasks import TASK_CHANNELS, Task, make_task
 
@@ -114,15 +114,15 @@ def _check_names(robot: Robot, columns, redundant, hold) -> None:
     for name in columns:
         if name not in valid:
             raise RobotError(
-                f"the trajectory's column {name!r} is neither a joint of {robot.name} nor a task "
-                f"channel; valid names: {', '.join(valid)}",
+                f"the trajectory's column {short(name)} is neither a joint of {robot.name} nor a "
+                f"task channel; valid names: {', '.join(valid)}",
                 "trajectory",
             )
     for names, what, source in ((redundant, "redundant", "--redundant"), (hold, "held", "hold")):
         for name in names:
             if name not in joints:
                 raise RobotError(
-                    f"{what} joint {name!r} is not a joint of {robot.name}; its joints are "
+                    f"{what} joint {short(name)} is not a joint of {robot.name}; its joints are "
                     f"{', '.join(joints)}",
                     source,
                 )
@@ -135,7 +135,7 @@ def _check_mimics(robot: Robot, columns, redundant, hold) -> None:
         for names, where in ((columns, "trajectory"), (redundant, "--redundant"), (hold, "hold")):
             if name in names:
                 raise RobotError(
-                    f"joint {name!r} is a <mimic> of {m.joint!r} in {robot.name}'s URDF: it "
+                    f"joint {short(name)} is a <mimic> of {m.joint!r} in {robot.name}'s URDF: it "
                     f"follows that joint, so it cannot be given on its own; drop it from the "
                     f"{where} and give {m.joint!r}",
                     where,
@@ -158,8 +158,8 @@ def _mimicked(robot: Robot, hold: dict[str, float]) -> dict[str, float]:
     if mimics:
         name, m = next(iter(mimics.items()))
         raise RobotError(
-            f"joint {name!r} is a <mimic> of {m.joint!r}, which this run moves; kinetime "
-            f"moves each joint on its own and cannot keep {name!r} at {m.multiplier:g} x "
+            f"joint {short(name)} is a <mimic> of {m.joint!r}, which this run moves; kinetime "
+            f"moves each joint on its own and cannot keep {short(name)} at {m.multiplier:g} x "
             f"{m.joint!r} + {m.offset:g}: hold {m.joint!r} (the cell's hold) or remove the <mimic>",
             str(robot.urdf),
         )
@@ -173,7 +173,7 @@ def _task(robot: Robot, columns, task) -> Task:
     unused = [c for c in columns if c in TASK_CHANNELS and c not in the_task.columns]
     if unused:
         raise RobotError(
-            f"the trajectory's column {unused[0]!r} is a task channel the task "
+            f"the trajectory's column {short(unused[0])} is a task channel the task "
             f"{','.join(the_task.columns)} does not use, so it would be dropped; remove it or "
             "choose the task with --task",
             "trajectory",
@@ -186,7 +186,7 @@ def _solved(joints, the_task: Task, redundant, hold) -> tuple[str, ...]:
     clash = [j for j in redundant if j in hold]
     if clash:
         raise RobotError(
-            f"joint {clash[0]!r} is both redundant and held; choose one", "--redundant"
+            f"joint {short(clash[0])} is both redundant and held; choose one", "--redundant"
         )
     solved = tuple(j for j in joints if j not in redundant and j not in hold)
     if len(solved) != the_task.dim:
@@ -229,7 +229,7 @@ def _off_chain(
             column = np.asarray(samples)[:, columns.index(name)]
             if np.ptp(column) > HELD_SPREAD:
                 raise RobotError(
-                    f"joint {name!r} is not on the chain from the base to the tool "
+                    f"joint {short(name)} is not on the chain from the base to the tool "
                     f"{robot.tool_name!r} but moves by {np.ptp(column):.3g} in the trajectory; "
                     "add it to redundant to retime it with the task, or give it a constant column",
                     "trajectory",

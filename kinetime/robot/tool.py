@@ -24,7 +24,7 @@ from __future__ import annotations
 import difflib
 import re
 
-from ..errors import RobotError
+from ..errors import RobotError, short
 from .tasks import TASK_CHANNELS
 
 #: Names that say "tool frame" (case-insensitive search), preferred among equal chains.
@@ -64,7 +64,7 @@ def find_frame(model, name: str, source: str) -> int:
             child = [f.name for f in model.frames if f.parentFrame == joint and f.name in links]
             hint = f" (the link it moves: {child[0]!r})" if child else ""
             raise RobotError(
-                f"names the joint {name!r} for the tool, not a link; name a link{hint} with "
+                f"names the joint {short(name)} for the tool, not a link; name a link{hint} with "
                 "--tool or the cell's tool",
                 source,
             )
@@ -75,7 +75,7 @@ def find_frame(model, name: str, source: str) -> int:
         else f"its links are {', '.join(links[:12])}" + (", ..." if len(links) > 12 else "")
     )
     raise RobotError(
-        f"has no frame {name!r} for the tool (--tool or the cell's tool); {listed}", source
+        f"has no frame {short(name)} for the tool (--tool or the cell's tool); {listed}", source
     )
 
 
