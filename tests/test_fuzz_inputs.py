@@ -624,6 +624,25 @@ def test_out_of_memory_past_a_lifted_bound_is_exit_2_naming_it(capsys, monkeypat
         assert not (folder / "out").exists()
 
 
+@FAST
+@given(key=st.sampled_from(["neighbours", "stations", "pairs"]), count=st.integers(65, 2000))
+def test_too_many_bodies_or_rules_are_refused(capsys, key, count):
+    """Neighbours and stations are bodies checked at every sample, pairs rules over them."""
+    table = {
+        "neighbours": 'name = "n{i}"\nbase = [{i}.0, 9.0, 0.0]\n',
+        "stations": 'name = "s{i}"\n[stations.lower_die]\nsize = [1, 1, 1]\ncenter = [0, 9, 0]\n',
+        "pairs": 'a = "tool"\nb = "*.lower_die"\nmargin = 0.0\n',
+    }[key]
+    tables = "".join(f"[[{key}]]\n" + table.format(i=i) for i in range(count))
+    cell = (EXAMPLE / "cell.toml").read_text()
+    total = count + cell.count(f"[[{key}]]")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _case(folder, cell=cell + tables)
+        line = refused(folder, robot_args(folder), capsys)
+        assert f"{key} has {total} [[{key}]] tables, more than the 64" in line
+
+
 def test_a_mesh_of_too_many_triangles_is_refused(capsys):
     from kinetime.cell.mesh import MAX_TRIANGLES
 

@@ -15,6 +15,11 @@ from ..errors import ConfigError, short
 from ..reading import MAX_TEXT_BYTES, parser_error, read_text
 from .model import MAX_MAGNITUDE, MAX_SIZE
 
+#: The most tables of one array of tables (``[[stations]]``, ``[[neighbours]]``, ``[[pairs]]``,
+#: ``[[districts]]``, a line's ``[[robots]]`` and ``[[presses]]``): a bound on the bodies a run
+#: checks and on its work.
+MAX_TABLES = 64
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -116,6 +121,12 @@ class Table:
         value = self.get(key, [])
         if not isinstance(value, list):
             raise self.err(key, "must be an array of tables ([[" + key + "]])")
+        if len(value) > MAX_TABLES:
+            raise self.err(
+                key,
+                f"has {len(value)} [[{key}]] tables, more than the {MAX_TABLES} kinetime takes "
+                "(each is a body, a rule or a robot the run checks at every sample); give fewer",
+            )
         return [Table(v, f"{self._key(key)}[{i}]", self.src) for i, v in enumerate(value)]
 
     def finish(self, also: tuple[str, ...] = (), hidden: tuple[str, ...] = ()) -> None:
