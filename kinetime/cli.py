@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+from .errors import one_line  # light: paths printed as one line of plain text
+
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: Failing figures printed on stderr after a run (the report lists them all).
 SHOWN_FAILURES = 3
@@ -244,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    from .errors import KinetimeError, one_line
+    from .errors import KinetimeError
 
     previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
@@ -289,14 +291,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _drop_stdout() -> None:
-    """Point stdout at /dev/null, so the interpreter's last flush of what is still buffered
-    finds no closed pipe (it would print a BrokenPipeError and exit 120)."""
+    """Point stdout at /dev/null: the interpreter's last flush would meet the closed pipe."""
     try:
         fd = sys.stdout.fileno()
     except (AttributeError, ValueError, OSError):  # not a file (a test's capture)
         return
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, fd)
+    os.dup2(devnull := os.open(os.devnull, os.O_WRONLY), fd)
     os.close(devnull)
 
 
@@ -320,7 +320,7 @@ class Progress:
         if self.quiet:
             return
         elapsed = time.perf_counter() - self.start
-        line = f"kinetime: [{elapsed:6.2f} s] {message}"
+        line = f"kinetime: [{elapsed:6.2f} s] {one_line(message)}"
         if self.verbose or elapsed > 1.0:
             for p in self.pending:
                 print(p, file=sys.stderr)
@@ -349,11 +349,11 @@ def _cmd_retime(args: argparse.Namespace) -> int:
             )
     if not args.quiet:
         print(text, end="")
-        print(f"kinetime: wrote {job.out_dir}")
+        print(f"kinetime: wrote {one_line(str(job.out_dir))}")
     from .allocation.verdict import failed_figures  # the figures that failed, on stderr
 
     for warning in result.warnings:
-        print(f"kinetime: warning: {warning}", file=sys.stderr)
+        print(f"kinetime: warning: {one_line(warning)}", file=sys.stderr)
     failed = failed_figures(result.standards)
     for line in failed[:SHOWN_FAILURES]:
         print(f"kinetime: standard {line}", file=sys.stderr)

@@ -205,3 +205,12 @@ def test_a_closed_stdout_ends_the_run_quietly_as_sigpipe(case):
     assert proc.wait(timeout=120) == 128 + signal.SIGPIPE, err
     assert "error" not in err and "Broken" not in err, err
     assert (case.parent / "out" / "retimed.csv").is_file()  # written before the report's print
+
+
+def test_a_progress_line_naming_an_odd_path_is_one_plain_line(capsys):
+    from kinetime.cli import Progress
+
+    Progress(quiet=False, verbose=True)("read /tmp/a\nb\x1b[2J.csv (16 samples)")
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and err.rstrip("\n").isprintable(), err
+    assert err.endswith("read /tmp/a\\nb\\x1b[2J.csv (16 samples)\n")
