@@ -10,10 +10,13 @@ stderr, nothing written), 3 an internal error (a bug: please report it).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
 from pathlib import Path
+
+from .errors import one_line  # light: paths printed as one line of plain text
 
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: Failing figures printed on stderr after a run (the report lists them all).
@@ -247,10 +250,26 @@ def main(argv: list[str] | None = None) -> int:
 
     previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
+        return code
     except KinetimeError as exc:
-        print(f"kinetime: error: {exc}", file=sys.stderr)
+        print(f"kinetime: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError:
+        lifted = _lifted_bound(args)
+        if lifted is None:  # within the default bounds: a bug
+            print("kinetime: internal error: MemoryError (please report it)", file=sys.stderr)
+            return EXIT_INTERNAL
+        print(
+            f"kinetime: error: {lifted}: out of memory at this bound, raised above the default; "
+            "lower it",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout left (`| head`): stop quietly, as Unix tools
+        _drop_stdout()
+        return 128 + signal.SIGPIPE
     except KeyboardInterrupt:
         print("kinetime: interrupted", file=sys.stderr)
         return 130
@@ -261,14 +280,32 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, "verbose", False):
             raise
         print(
-            f"kinetime: internal error: {type(exc).__name__}: {exc} (rerun with -v for the "
-            "traceback and please report it)",
+            f"kinetime: internal error: {type(exc).__name__}: {one_line(str(exc))[:500]} (rerun "
+            "with -v for the traceback and please report it)",
             file=sys.stderr,
         )
         return EXIT_INTERNAL
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null: the interpreter's last flush would meet the closed pipe."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, ValueError, OSError):  # not a file (a test's capture)
+        return
+    os.dup2(devnull := os.open(os.devnull, os.O_WRONLY), fd)
+    os.close(devnull)
+
+
+def _lifted_bound(args: argparse.Namespace) -> str | None:
+    """``--max-samples N`` when the user raised it above the default, else None."""
+    from .method.trajectory import MAX_SAMPLES
+
+    given = getattr(args, "max_samples", None)
+    return f"--max-samples {given}" if given is not None and given > MAX_SAMPLES else None
 
 
 class Progress:
@@ -283,7 +320,7 @@ class Progress:
         if self.quiet:
             return
         elapsed = time.perf_counter() - self.start
-        line = f"kinetime: [{elapsed:6.2f} s] {message}"
+        line = f"kinetime: [{elapsed:6.2f} s] {one_line(message)}"
         if self.verbose or elapsed > 1.0:
             for p in self.pending:
                 print(p, file=sys.stderr)
@@ -306,11 +343,11 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         text = write_outputs(result, folder, progress, plots=not args.no_plots, html=args.html)
     if not args.quiet:
         print(text, end="")
-        print(f"kinetime: wrote {job.out_dir}")
+        print(f"kinetime: wrote {one_line(str(job.out_dir))}")
     from .allocation.verdict import failed_figures  # the figures that failed, on stderr
 
     for warning in result.warnings:
-        print(f"kinetime: warning: {warning}", file=sys.stderr)
+        print(f"kinetime: warning: {one_line(warning)}", file=sys.stderr)
     failed = failed_figures(result.standards)
     for line in failed[:SHOWN_FAILURES]:
         print(f"kinetime: standard {line}", file=sys.stderr)

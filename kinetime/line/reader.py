@@ -11,12 +11,13 @@ robot (base, tool, roles, die areas, districts, limits, pairs, ...) and its plac
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 from pathlib import Path
 
 from ..cell.press import TablePress
 from ..cell.reader import parse_cell, parse_station
 from ..cell.toml import Table, load_toml
-from ..errors import ConfigError
+from ..errors import ConfigError, KinetimeError, short
 from .model import Line, LineRobot
 
 #: A robot's name: its output folder's (no path separators, no leading dot, printable).
@@ -42,6 +43,58 @@ def read_line(path: str | Path) -> Line:
     path = Path(path)
     doc = load_toml(path, "no such line file; give the path of a line.toml")
     return parse_line(doc, path)
+
+
+def resolve_line_inputs(line: Line) -> list[Path]:
+    """The line's resolution stage, before any work: every robot's trajectory, limits file,
+    URDF (model, tool, roles), meshes, pairs against the bodies of the line (its presses' dies,
+    the other robots) and districts against its die areas, as
+    :func:`~kinetime.run.inputs.resolve_robot_inputs` checks a retime's. Returns every file
+    and package folder the line reads (the line file, every robot's URDF, trajectory, limits
+    file and collision meshes, the presses' die meshes): an output folder must hold none.
+
+    Raises:
+        KinetimeError: the first input that is wrong, naming it (a robot's key as
+            ``LINE: robot 'NAME', key``).
+    """
+    from ..method.limits import read_limits_file
+    from ..method.trajectory import read_trajectory
+    from ..run.inputs import resolve_robot_inputs
+
+    trajectories = {r.name: _checked(read_trajectory, r.trajectory) for r in line.robots}
+    period = line.period or max(t.period for t in trajectories.values())
+    files: list[Path] = [line.path, *line.package_dirs]
+    for robot in line.robots:
+        trajectory, cell = trajectories[robot.name], line.cell_for(robot.name, period)
+        if abs(period - trajectory.period) <= 1e-9 * period:  # kept as it is (line.run)
+            cell = replace(cell, tune=False, districts=())
+        if cell.limits is not None:
+            _checked(read_limits_file, cell.limits)
+        others = tuple((r.name, r.urdf) for r in line.robots if r is not robot)
+        try:
+            found = resolve_robot_inputs(trajectory, cell, robot.urdf, line.package_dirs, others)
+        except KinetimeError as exc:
+            raise _robot_named(exc, line, robot) from None
+        files += [robot.trajectory, *([cell.limits] if cell.limits else []), *found.files]
+    return list(dict.fromkeys(files))
+
+
+def _checked(read, path: Path):
+    try:
+        return read(path)
+    except KinetimeError as exc:
+        raise exc.naming(str(path)) from None
+
+
+def _robot_named(exc: KinetimeError, line: Line, robot: LineRobot) -> KinetimeError:
+    """The error about the line's robot: a key or an option as the robot's key in the file, the
+    trajectory as its file."""
+    src = exc.source or ""
+    if src and "/" not in src and not src.endswith((".toml", ".csv", ".urdf", ".yaml", ".stl")):
+        if src != "trajectory":
+            exc.source = f"{line.path}: robot {robot.name!r}, {src.lstrip('-')}"
+            exc.args = (f"{exc.source}: {exc.message}",)
+    return exc.naming(str(robot.trajectory))
 
 
 def is_line_file(path: str | Path) -> bool:
@@ -85,7 +138,7 @@ def parse_line(doc: dict, path: Path) -> Line:
     dirs = top.names("package_dirs") or ()
     for d in dirs:
         if not (root / d).is_dir():
-            raise top.err("package_dirs", f"= {d!r}: no such folder {root / d}")
+            raise top.err("package_dirs", f"= {short(d)}: no such folder {root / d}")
     gap = top.number("min_separation", 0.0)
     if gap < 0:
         raise top.err("min_separation", f"= {gap} must be >= 0 [s]")
@@ -109,23 +162,25 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     if not name:
         raise t.err("name", "is missing: name every robot")
     if name in RESERVED:
-        raise t.err("name", f"= {name!r} is a file of the line's outputs; name the robot otherwise")
+        raise t.err(
+            "name", f"= {short(name)} is a file of the line's outputs; name the robot otherwise"
+        )
     if not _SAFE_NAME.fullmatch(name):
         raise t.err(
             "name",
-            f"= {name!r}: a robot's name is its output folder's: use letters, digits, '-', '_' "
-            "and '.', not starting with '.' (e.g. \"feeder-1\")",
+            f"= {short(name)}: a robot's name is its output folder's: use letters, digits, '-', "
+            "'_' and '.', not starting with '.' (e.g. \"feeder-1\")",
         )
     urdf = _file(t, "urdf", root, "its URDF")
     trajectory = _file(t, "trajectory", root, "its own cycle's CSV")
     unloads, loads = t.string("unloads"), t.string("loads")
     for key, press in (("unloads", unloads), ("loads", loads)):
         if press is not None and not press.strip():
-            raise t.err(key, f"= {press!r} names no press; name one, or leave the key out")
+            raise t.err(key, f"= {short(press)} names no press; name one, or leave the key out")
     if unloads is None and loads is None:
         raise t.err("unloads", "and loads are both missing: name the press(es) the robot serves")
     if unloads is not None and unloads == loads:
-        raise t.err("loads", f"= {loads!r} is also the press it unloads; name two presses")
+        raise t.err("loads", f"= {short(loads)} is also the press it unloads; name two presses")
     auto = t.data.get("offset") == "auto"
     offset = 0.0 if auto else t.number("offset", 0.0)
     t.used.add("offset")
@@ -140,7 +195,7 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
         served = ", ".join(p for p in (unloads, loads) if p)
         raise t.err(
             "die_areas",
-            f"has {len(cell.die_areas)} windows but {name!r} serves {served}: give one window "
+            f"has {len(cell.die_areas)} windows but {short(name)} serves {served}: give one window "
             "per press it unloads or loads",
         )
     t.finish()
@@ -153,7 +208,7 @@ def _file(t: Table, key: str, root: Path, what: str) -> Path:
         raise t.err(key, f"is missing: give {what}, relative to the line file")
     path = root / value
     if not path.is_file():
-        raise t.err(key, f"= {value!r}: no such file {path}")
+        raise t.err(key, f"= {short(value)}: no such file {path}")
     return path
 
 
@@ -173,7 +228,7 @@ def _check_service(top: Table, presses, robots) -> None:
             if press is not None and press not in names:
                 raise top.err(
                     f"robots[{i}].{key}",
-                    f"= {press!r} is not a press of the line (presses: {', '.join(names)})",
+                    f"= {short(press)} is not a press of the line (presses: {', '.join(names)})",
                 )
     for i, p in enumerate(presses):
         if not any(p.name in r.presses for r in robots):

@@ -24,7 +24,7 @@ from __future__ import annotations
 import difflib
 import re
 
-from ..errors import RobotError
+from ..errors import RobotError, short
 from .tasks import TASK_CHANNELS
 
 #: Names that say "tool frame" (case-insensitive search), preferred among equal chains.
@@ -54,17 +54,20 @@ def find_frame(model, name: str, source: str) -> int:
         RobotError: no frame has that name; the message lists the closest link names.
     """
     pin = _pin()
-    kinds = (
-        pin.FrameType.BODY,
-        pin.FrameType.OP_FRAME,
-        pin.FrameType.FIXED_JOINT,
-        pin.FrameType.JOINT,
-        pin.FrameType.SENSOR,
-    )
-    for kind in kinds:
+    for kind in (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.SENSOR):
         if model.existFrame(name, kind):
             return int(model.getFrameId(name, kind))
     links = body_names(model)
+    for kind in (pin.FrameType.FIXED_JOINT, pin.FrameType.JOINT):
+        if model.existFrame(name, kind):
+            joint = int(model.getFrameId(name, kind))
+            child = [f.name for f in model.frames if f.parentFrame == joint and f.name in links]
+            hint = f" (the link it moves: {child[0]!r})" if child else ""
+            raise RobotError(
+                f"names the joint {short(name)} for the tool, not a link; name a link{hint} with "
+                "--tool or the cell's tool",
+                source,
+            )
     close = difflib.get_close_matches(name, links, n=CLOSE_MATCHES, cutoff=0.4)
     listed = (
         f"the closest links are {', '.join(close)}"
@@ -72,7 +75,7 @@ def find_frame(model, name: str, source: str) -> int:
         else f"its links are {', '.join(links[:12])}" + (", ..." if len(links) > 12 else "")
     )
     raise RobotError(
-        f"has no frame {name!r} for the tool (--tool or the cell's tool); {listed}", source
+        f"has no frame {short(name)} for the tool (--tool or the cell's tool); {listed}", source
     )
 
 
