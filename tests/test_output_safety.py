@@ -522,7 +522,9 @@ def test_view_html_with_a_name_too_long_is_one_line(tmp_path, capsys):
     retimed = tmp_path / "retimed.csv"
     retimed.write_text("t,D1\n0,0\n")
     page = tmp_path / ("p" * 300 + ".html")
-    refused(capsys, ["view", str(URDF), str(retimed), "--html", str(page)], "--html", "name is longer")
+    refused(
+        capsys, ["view", str(URDF), str(retimed), "--html", str(page)], "--html", "name is longer"
+    )
     deep = tmp_path.joinpath(*(["d" * 200] * 21), "page.html")
     refused(capsys, ["view", str(URDF), str(retimed), "--html", str(deep)], "--html")
     assert tree(tmp_path) == {"retimed.csv"}
