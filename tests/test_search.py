@@ -106,7 +106,8 @@ def test_the_predicted_verdict_is_the_final_runs_on_a_robot():
     tool = robot.task_values(result.joints.after(result.timing.times[die]), task)
     assert np.abs(tool - problem.samples[die, : task.dim]).max() <= 0.01
     # the search's verdict, recomputed: the same figures as the final run's
-    again = judge(problem, [d.params for d in result.timing.districts], problem.trajectory.dt)
+    # on the final run's output grid (the step nearest t_M that divides P_S)
+    again = judge(problem, [d.params for d in result.timing.districts], result.output.dt)
     for name in ("I", "III"):
         final = result.standards[name].figures["channels"]
         assert set(final) == set(again.standards[name].figures["channels"])
