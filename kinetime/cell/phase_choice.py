@@ -28,7 +28,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .circle import RESOLUTION_DEG, maximise_on_circle
-from .collision import NEAR, MotionCache, sweep
+from .collision import NEAR, SEARCH_TOLERANCE
+from .die_sweep import DieSweep
 from .interference import interference
 from .model import PairRule, Station
 from .press import CrankPress
@@ -131,7 +132,8 @@ class PressObjective:
         self.near = [self._near(v) for v in self.visitors]
         self.evaluations = 0
         self._top_cache: list | None = None
-        self._motions: dict[int, MotionCache] = {}
+        self._sweeps: dict[int, DieSweep] = {}
+        self.queries = 0  # python-fcl queries of the exact objective
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
 
     def _press(self, phase_deg: float):
@@ -181,29 +183,19 @@ class PressObjective:
         v, (bodies, near) = self.visitors[k], self.near[k]
         if not len(near):
             return np.inf, ("", ""), 0.0
-        press = self._press(phase_deg + v.phase_offset_deg)
-        n_bodies = len(bodies)
-
-        def placements(times, only=None):
-            times = np.atleast_1d(np.asarray(times, dtype=float))
-            out = np.zeros((n_bodies + 1, len(times), 4, 4))
-            out[:n_bodies] = v.placements(times)[bodies]
-            out[n_bodies] = self._die_place(times, press)
-            return out
-
+        if k not in self._sweeps:
+            place = v.place[bodies][:, near]
+            tracks = [v.tracks[i] for i in bodies]
+            self._sweeps[k] = DieSweep(tracks, place, self.die, self.pose, self.margin, v.rules)
         times = v.times[near]
-        robot = v.place[bodies][:, near]
-        place = np.concatenate([robot, self._die_place(times, press)[None]], axis=0)
-        scene = Scene([*(v.tracks[i] for i in bodies), self.die], placements)
-        motions = self._motions.setdefault(k, MotionCache(range(n_bodies)))
-        worst = sweep(
-            scene, times, self.margin, v.rules, None, place, refine=False, motions=motions
-        ).worst
-        if worst is None:  # every pair excluded
+        heights = self._press(phase_deg + v.phase_offset_deg).underside(times, self.period)
+        worst = self._sweeps[k].minimum(heights, SEARCH_TOLERANCE)
+        self.queries += worst.queries
+        if worst.sample < 0:  # every pair excluded
             return np.inf, ("", ""), 0.0
-        t_line = (worst.time + v.phase_offset_deg / 360.0 * self.period) % self.period
-        body = f"{v.name}/{worst.a}" if v.name else worst.a
-        return worst.clearance - worst.margin, (body, worst.b), float(t_line)
+        t_line = (times[worst.sample] + v.phase_offset_deg / 360.0 * self.period) % self.period
+        body = f"{v.name}/{worst.body}" if v.name else worst.body
+        return worst.value, (body, self.die.label), float(t_line)
 
     def __call__(self, phase_deg: float) -> tuple[float, tuple[str, str], float]:
         """(clearance minus margin [m], the binding pair, its line time [s]) at a line phase."""

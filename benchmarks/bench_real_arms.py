@@ -1,0 +1,112 @@
+"""Real arms in press cells written as TOML files (``real_arms/``), as a newcomer writes them
+from the README: example-robot-data's TIAGo (torso and arm), PR2 (torso and left arm), Talos
+(left arm) and UR10, each picking a part in press-1 and placing it in press-2 (two crank presses
+with moving upper dies, ``phase_deg = "auto"``, a neighbour), and a line of two of them.
+
+Per arm it prints the line period, the compute (report.json ``timing.total`` and its stages)
+and the whole command's wall time (the figures included); for the line, its wall time against
+its slowest robot alone. Targets: compute at most half the line period, the command within one
+line period, the line within 1.3x its slowest robot alone. Run from the repository root:
+python benchmarks/real_arms/make_cycles.py && python benchmarks/bench_real_arms.py [arm ...]
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import tomllib
+
+HERE = Path(__file__).resolve().parent / "real_arms"
+sys.path.insert(0, str(HERE))
+
+import make_cycles  # noqa: E402
+
+ROBOTS = HERE / "robots"
+LINE = HERE / "line.toml"
+
+
+def kinetime(args: list[str]) -> tuple[float, int, str]:
+    """Run ``kinetime ARGS`` in a fresh process: wall [s], exit code, stderr's last line."""
+    start = time.perf_counter()
+    done = subprocess.run(["kinetime", *args], capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    tail = (done.stderr.strip().splitlines() or [""])[-1]
+    return wall, done.returncode, tail
+
+
+def arm(name: str, out: Path) -> dict:
+    """One arm's retime in its cell: the figures of one row."""
+    a = make_cycles.ARMS[name]
+    cell = HERE / f"{name}.toml"
+    args = ["retime", str(ROBOTS / a.urdf), str(HERE / f"{name}.csv"), "--cell", str(cell)]
+    wall, code, tail = kinetime([*args, "--package-dir", str(ROBOTS), "--out", str(out), "-q"])
+    if not (out / "report.json").exists():
+        raise SystemExit(f"{name}: exit {code}: {tail}")
+    report = json.loads((out / "report.json").read_text())
+    period = tomllib.loads(cell.read_text())["line_period"]
+    return {
+        "name": name,
+        "period": period,
+        "wall": wall,
+        "exit": code,
+        "tail": tail,
+        "timing": report["timing"],
+        "passed": report.get("passed"),
+    }
+
+
+def line(out: Path) -> dict:
+    """The line of two arms, and each of its robots alone in the cell the line gives it."""
+    spec = tomllib.loads(LINE.read_text())
+    alone = {}
+    for robot in spec["robots"]:
+        urdf = (LINE.parent / robot["urdf"]).resolve()
+        traj = (LINE.parent / robot["trajectory"]).resolve()
+        args = ["retime", str(urdf), str(traj), "--cell", str(LINE), "--robot", robot["name"]]
+        folder = out / f"alone-{robot['name']}"
+        args += ["--package-dir", str(ROBOTS), "--out", str(folder), "-q"]
+        alone[robot["name"]] = kinetime(args)
+    args = ["line", str(LINE), "--workers", "2", "--out", str(out / "line"), "-q"]
+    wall, code, tail = kinetime(args)
+    return {"wall": wall, "exit": code, "tail": tail, "alone": alone}
+
+
+def main(names: list[str]) -> None:
+    make_cycles.main()
+    with tempfile.TemporaryDirectory() as tmp:
+        print(
+            "| robot | line period [s] | compute [s] | compute / period | command wall [s] "
+            "| exit | stages [s] |"
+        )
+        print("|---|---|---|---|---|---|---|")
+        for name in names:
+            r = arm(name, Path(tmp) / name)
+            t = r["timing"]
+            stages = ", ".join(f"{k} {v:.2f}" for k, v in t.items() if k != "total" and v >= 0.05)
+            share = t["total"] / r["period"]
+            print(
+                f"| {name} | {r['period']:.1f} | {t['total']:.2f} | {share:.2f} "
+                f"| {r['wall']:.1f} | {r['exit']} | {stages} |",
+                flush=True,
+            )
+        if LINE.exists() and not names_only(names):
+            r = line(Path(tmp))
+            slowest = max(w for w, _, _ in r["alone"].values())
+            alone = ", ".join(f"{k} {w:.1f} s (exit {c})" for k, (w, c, _) in r["alone"].items())
+            print(
+                f"line: {r['wall']:.1f} s (exit {r['exit']}), {r['wall'] / slowest:.2f}x its "
+                f"slowest robot alone; alone: {alone}"
+            )
+
+
+def names_only(names: list[str]) -> bool:
+    return names != list(make_cycles.ARMS)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or list(make_cycles.ARMS))

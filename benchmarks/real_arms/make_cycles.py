@@ -1,0 +1,190 @@
+"""Press-tending cycles of example-robot-data arms, for ``bench_real_arms.py``.
+
+Each arm picks a part in press-1 and places it in press-2: it swings its first joint to the
+press, goes down into the die (a dwell at the part), comes up, swings to the other press and
+does the same; the joints move on 7th-order smoothsteps (zero velocity, acceleration and jerk
+at every waypoint), as a teach-pendant program with blended moves would. The CSVs are joint
+space (every joint of the arm's chain), one cycle of ``SAMPLES`` rows at 12 significant digits.
+
+It also links ``robots`` here to example-robot-data's robots folder (the cells' and the line's
+``package://`` and URDF paths go through it) and prints where the tool is at each press, the
+figures the cell files' die positions were written from. Run:
+python benchmarks/real_arms/make_cycles.py
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+SAMPLES = 4000
+
+
+@dataclass(frozen=True)
+class Arm:
+    """An arm's cycle: its URDF (under example-robot-data's robots), the joints of the CSV, the
+    centre pose, the first (swing) joint's value at press-1 and press-2, and the joints that
+    lower the tool into a die with how far they move [rad or m]."""
+
+    urdf: str
+    joints: tuple[str, ...]
+    centre: tuple[float, ...]
+    swing: tuple[str, float, float]
+    dip: dict[str, float]
+    period: float  # P_M [s]
+    yaw_deg: float = 0.0  # the base's yaw in the cell (the presses along the world's x)
+
+
+ARMS = {
+    "tiago": Arm(
+        "tiago_description/robots/tiago.urdf",
+        (
+            "torso_lift_joint",
+            "arm_1_joint",
+            "arm_2_joint",
+            "arm_3_joint",
+            "arm_4_joint",
+            "arm_5_joint",
+            "arm_6_joint",
+            "arm_7_joint",
+        ),
+        (0.20, 0.0, 0.3, -1.6, 1.6, 0.0, -0.9, 0.0),
+        ("arm_1_joint", 0.35, 2.35),
+        {"torso_lift_joint": -0.12, "arm_4_joint": 0.25},
+        6.0,
+        -125.0,
+    ),
+    "pr2": Arm(
+        "pr2_description/urdf/pr2.urdf",
+        (
+            "torso_lift_joint",
+            "l_shoulder_pan_joint",
+            "l_shoulder_lift_joint",
+            "l_upper_arm_roll_joint",
+            "l_elbow_flex_joint",
+            "l_forearm_roll_joint",
+            "l_wrist_flex_joint",
+            "l_wrist_roll_joint",
+        ),
+        (0.15, 0.0, 0.5, 0.0, -0.5, 0.0, -0.8, 0.0),
+        ("l_shoulder_pan_joint", -0.3, 2.1),
+        {"torso_lift_joint": -0.10, "l_shoulder_lift_joint": 0.2},
+        5.5,
+        -142.0,
+    ),
+    "talos": Arm(
+        "talos_data/robots/talos_left_arm.urdf",
+        (
+            "arm_left_2_joint",
+            "arm_left_3_joint",
+            "arm_left_4_joint",
+            "arm_left_5_joint",
+            "arm_left_6_joint",
+            "arm_left_7_joint",
+        ),
+        (0.1, 0.0, -1.6, 0.0, 0.0, 0.0),
+        ("arm_left_3_joint", -0.4, 2.4),
+        {"arm_left_4_joint": 0.3},
+        5.0,
+        -147.0,
+    ),
+    "ur10": Arm(
+        "ur_description/urdf/ur10_robot.urdf",
+        (
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint",
+        ),
+        (0.0, -1.3, 1.6, -1.9, -1.57, 0.0),
+        ("shoulder_pan_joint", -1.2, 1.2),
+        {"shoulder_lift_joint": 0.18, "elbow_joint": 0.1},
+        4.5,
+        -100.0,
+    ),
+}
+
+
+def robots_folder() -> Path:
+    """example-robot-data's ``robots`` folder (its URDFs and meshes)."""
+    spec = importlib.util.find_spec("cmeel")
+    prefix = Path(sys.prefix) / "lib"
+    share = "python*/site-packages/cmeel.prefix/share/example-robot-data/robots"
+    found = sorted(prefix.glob(share))
+    if not found:
+        raise SystemExit(f"example-robot-data is not installed (cmeel: {spec})")
+    return found[0]
+
+
+def smoothstep(u: np.ndarray) -> np.ndarray:
+    """0 -> 1 with zero velocity, acceleration and jerk at both ends (degree 7)."""
+    u = np.clip(u, 0.0, 1.0)
+    return u**4 * (35 - 84 * u + 70 * u**2 - 20 * u**3)
+
+
+#: The program as fractions of the cycle: (start, end) of each move.
+SWING_OUT, SWING_BACK = (0.28, 0.52), (0.78, 1.02)
+DOWN_1, UP_1 = (0.04, 0.12), (0.16, 0.24)
+DOWN_2, UP_2 = (0.54, 0.62), (0.66, 0.74)
+
+
+def _move(u: np.ndarray, span: tuple[float, float]) -> np.ndarray:
+    a, b = span
+    return smoothstep((u - a) / (b - a)) + smoothstep((u + 1 - a) / (b - a)) - 1.0
+
+
+def cycle(arm: Arm, n: int = SAMPLES) -> np.ndarray:
+    """The joint values over one cycle, shape (n, len(arm.joints))."""
+    u = np.arange(n) / n
+    q = np.tile(np.asarray(arm.centre, dtype=float), (n, 1))
+    joint, s0, s1 = arm.swing
+    q[:, arm.joints.index(joint)] = s0 + (s1 - s0) * (_move(u, SWING_OUT) - _move(u, SWING_BACK))
+    dip = _move(u, DOWN_1) - _move(u, UP_1) + _move(u, DOWN_2) - _move(u, UP_2)
+    for name, amount in arm.dip.items():
+        q[:, arm.joints.index(name)] += amount * dip
+    return q
+
+
+def write(name: str, arm: Arm, robots: Path) -> None:
+    from kinetime.robot.model import Robot
+
+    q = cycle(arm)
+    t = np.arange(len(q)) * arm.period / len(q)
+    header = ",".join(("t", *arm.joints))
+    rows = np.column_stack([t, q])
+    np.savetxt(HERE / f"{name}.csv", rows, fmt="%.12g", delimiter=",", header=header, comments="")
+    yaw = np.radians(arm.yaw_deg)
+    base = np.eye(4)
+    base[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+    robot = Robot(robots / arm.urdf, package_dirs=(robots,), base=base, columns=arm.joints)
+    full = np.tile(robot.neutral_values(), (len(q), 1))
+    for k, j in enumerate(arm.joints):
+        full[:, robot.joint_names.index(j)] = q[:, k]
+    pos = robot.tool_poses(full)[0]
+    for label, k in (("press-1 pick", int(0.14 * len(q))), ("press-2 place", int(0.64 * len(q)))):
+        print(f"{name}: tool {robot.tool_name} at {label}: {np.round(pos[k], 3)}")
+    d = pos[int(0.64 * len(q))] - pos[int(0.14 * len(q))]
+    angle = np.degrees(np.arctan2(d[1], d[0]))
+    print(f"{name}: press-1 to press-2 {np.linalg.norm(d[:2]):.3f} m at {angle:.1f} deg")
+    x, z = pos[:, 0], pos[:, 2]
+    print(f"{name}: tool x {x.min():.3f}..{x.max():.3f}, z max {z.max():.3f}")
+
+
+def main() -> None:
+    robots = robots_folder()
+    link = HERE / "robots"
+    if not link.exists():
+        link.symlink_to(robots)
+    for name, arm in ARMS.items():
+        write(name, arm, robots)
+
+
+if __name__ == "__main__":
+    main()

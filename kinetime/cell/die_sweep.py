@@ -1,0 +1,148 @@
+"""The smallest clearance minus margin of a robot's bodies against one upper die at one press
+phase, for the phase search (:mod:`~kinetime.cell.phase_choice`).
+
+The robot's motion does not depend on the phase: only the die moves, up and down its stroke.
+So each body's cover spheres (:func:`~kinetime.cell.screen.cover_spheres`) are placed once, in
+the die's box frame, at every sample that can come near the die; a phase then costs, per sphere
+and sample, the distance to the box at that sample's die height (a lower bound of the body's
+distance to the die: the spheres cover the body, the box holds the die). A best-first branch
+and bound over all (body, sample) candidates at once finds the minimum: the candidate with the
+lowest bound is measured next (python-fcl: a mesh's hull first, itself a lower bound, then the
+exact mesh), and the first exact distance that comes out lowest is the minimum over the samples.
+Only the pairs that bind are queried, not every pair's own minimum as the sweep of standard II
+finds them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .fcl_distance import FclDistance
+from .rules import pair_rule
+from .scene import Track
+from .screen import body_motion, components, cover_spheres, motion_points, placed_components
+
+#: The levels of a candidate's figure: the spheres' bound, a mesh hull's distance, exact.
+SPHERES, HULL, EXACT = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class DieMinimum:
+    """The binding (body, sample) of one phase.
+
+    Attributes:
+        value: the smallest clearance minus margin [m] (inf: no body checked).
+        body: the robot body's label ("" when none).
+        sample: its index into the sweep's times (-1 when none).
+        queries: python-fcl distance queries made.
+    """
+
+    value: float
+    body: str
+    sample: int
+    queries: int
+
+
+class DieSweep:
+    """A robot's bodies against one upper die over the samples, at any phase.
+
+    Args:
+        tracks: the robot's bodies.
+        place: their placements at ``times``, (n_bodies, n, 4, 4).
+        die: the upper die's track (its body's local frame and box).
+        die_pose: the die's placement at underside height 0 (4, 4).
+        margin: the margin of pairs no rule names [m].
+        rules: the robot's pair rules (the die's label "station.upper_die").
+    """
+
+    def __init__(self, tracks, place, die: Track, die_pose, margin: float, rules=()) -> None:
+        self.tracks, self.place, self.die, self.die_pose = tracks, place, die, die_pose
+        frame_local, self.half = die.body.box
+        frame = die_pose @ frame_local
+        self.rot, self.origin = frame[:3, :3], frame[:3, 3]
+        self.lift = self.rot[2]  # the box-frame components of a unit rise of the die
+        self.bodies, self.needs, self.local, self.path, self.two_level = [], [], [], [], []
+        for i, track in enumerate(tracks):
+            rule = pair_rule(track.label, die.label, rules)
+            if rule is not None and rule.exclude:
+                continue
+            need = rule.margin if rule is not None and rule.margin is not None else margin
+            points, radii = cover_spheres(track.body)
+            world = placed_components(place[i], points)  # (k, 3, n)
+            rel = world - self.origin[None, :, None]
+            local = np.einsum("kmn,mj->kjn", rel, self.rot)  # (k, 3, n) in the box frame
+            self.bodies.append(i)
+            self.needs.append(need)
+            self.local.append((local, radii))
+            motion = body_motion(components(place[i]), motion_points(track.body))
+            self.path.append(np.concatenate([[0.0], np.cumsum(motion)]))
+            self.two_level.append(not (track.body.convex and die.body.convex))
+        self.needs = np.asarray(self.needs, dtype=float)
+        self.fcl = FclDistance()
+        #: the last distance measured at each (body, sample) [m] and the underside then [m]: a
+        #: distance changes by no more than the die moves, so it bounds any later phase's
+        self.known: tuple[np.ndarray, np.ndarray] | None = None
+
+    def bounds(self, heights: np.ndarray) -> np.ndarray:
+        """Lower bounds of every checked body's clearance minus margin at every sample with the
+        underside at ``heights`` [m] (n,) -> (n_checked, n)."""
+        out = np.empty((len(self.bodies), len(heights)))
+        for row, (local, radii) in enumerate(self.local):
+            total = np.zeros(local.shape[::2])
+            for j in range(3):
+                loc = local[:, j] - self.lift[j] * heights[None, :]
+                excess = np.maximum(np.abs(loc) - self.half[j], 0.0)
+                total += excess * excess
+            out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
+        return out
+
+    def minimum(self, heights: np.ndarray, tolerance: float = 0.0) -> DieMinimum:
+        """The smallest clearance minus margin over the samples with the underside at
+        ``heights`` [m] (n,), to ``tolerance`` [m]: best-first branch and bound from
+        :meth:`bounds`. Every distance measured at a sample also bounds the body's other
+        samples: a distance changes by no more than the body and the die move in between
+        (their paths' lengths, ``reach``)."""
+        if not self.bodies:
+            return DieMinimum(np.inf, "", -1, 0)
+        start = self.fcl.count
+        low = self.bounds(heights)
+        if self.known is not None:  # what earlier phases measured, moved by the die since
+            d, z = self.known
+            np.maximum(low, d - np.abs(heights - z) - self.needs[:, None], out=low)
+        else:
+            self.known = (np.full(low.shape, -np.inf), np.zeros(low.shape))
+        level = np.zeros(low.shape, dtype=np.int8)
+        die_path = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(heights)))])
+        best, where = np.inf, (-1, -1)
+        while True:
+            flat = int(np.argmin(low))
+            row, k = divmod(flat, low.shape[1])
+            if not low[row, k] < best - tolerance:
+                break
+            measured = self._distance(row, k, heights[k], hull=level[row, k] == SPHERES)
+            self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
+            d = measured - self.needs[row]
+            reach = np.abs(self.path[row] + die_path - self.path[row][k] - die_path[k])
+            np.maximum(low[row], d - reach, out=low[row])
+            if level[row, k] == SPHERES and self.two_level[row]:
+                level[row, k], low[row, k] = HULL, d
+                continue
+            level[row, k], low[row, k] = EXACT, np.inf
+            if d < best:
+                best, where = d, (row, k)
+        if where[0] < 0:
+            return DieMinimum(np.inf, "", -1, self.fcl.count - start)
+        label = self.tracks[self.bodies[where[0]]].label
+        return DieMinimum(float(best), label, where[1], self.fcl.count - start)
+
+    def _distance(self, row: int, k: int, height: float, hull: bool) -> float:
+        """python-fcl's distance of checked body ``row`` at sample k to the die with its
+        underside at ``height`` [m]: on the body's hull, or its exact geometry."""
+        i, body, die = self.bodies[row], self.tracks[self.bodies[row]].body, self.die.body
+        die_place = self.die_pose.copy()
+        die_place[2, 3] += height
+        tf_die = self.fcl.transform(die_place @ die.local)
+        tf = self.fcl.transform(self.place[i, k] @ body.local)
+        return self.fcl.between(i, body, tf, -1, die, tf_die, hull=hull and self.two_level[row])

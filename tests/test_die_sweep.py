@@ -1,0 +1,67 @@
+"""The phase search's die sweep (:mod:`kinetime.cell.die_sweep`) against python-fcl at every
+sample: its branch and bound finds the same minimum with far fewer queries, a margin rule and an
+exclusion are applied, and what one phase measured bounds the next phase's figures."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kinetime.cell.die_sweep import DieSweep
+from kinetime.cell.fcl_distance import FclDistance
+from kinetime.cell.geometry import solid_body
+from kinetime.cell.model import PairRule, Pose, Solid
+from kinetime.cell.scene import Track
+
+DIE = Solid("press-1.upper_die", (0.4, 0.4, 0.3), None, Pose((0.0, 0.0, 0.0)))
+
+
+def _robot(n: int = 400):
+    """Two boxes that swing under the die and back (a hand and a wrist), (2, n, 4, 4)."""
+    t = np.linspace(0.0, 1.0, n, endpoint=False)
+    hand = Track(solid_body(Solid("hand", (0.1, 0.1, 0.1), None, Pose((0, 0, 0)))), "robot")
+    wrist = Track(solid_body(Solid("wrist", (0.3, 0.08, 0.08), None, Pose((0, 0, 0)))), "robot")
+    place = np.tile(np.eye(4), (2, n, 1, 1))
+    x = 0.8 * np.cos(2 * np.pi * t)
+    place[0, :, 0, 3], place[0, :, 2, 3] = x, 0.5
+    place[1, :, 0, 3], place[1, :, 2, 3] = x + 0.25, 0.55
+    angle = np.pi * t
+    place[1, :, 0, 0], place[1, :, 0, 1] = np.cos(angle), -np.sin(angle)
+    place[1, :, 1, 0], place[1, :, 1, 1] = np.sin(angle), np.cos(angle)
+    return (hand, wrist), place, t
+
+
+def _brute(tracks, place, heights, needs):
+    """Every body at every sample against the die, by python-fcl: the least distance - need."""
+    fcl, die = FclDistance(), Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    best = np.inf
+    for i, (track, need) in enumerate(zip(tracks, needs, strict=True)):
+        for k, z in enumerate(heights):
+            pd = np.eye(4)
+            pd[2, 3] = z
+            best = min(best, fcl(i, track.body, place[i, k], -1, die.body, pd) - need)
+    return best
+
+
+def test_minimum_is_the_exhaustive_one_with_fewer_queries():
+    tracks, place, t = _robot()
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    rules = (PairRule("wrist", "*.upper_die", 0.02, False, ""),)
+    sweep = DieSweep(tracks, place, die, np.eye(4), 0.05, rules)
+    for phase in (0.0, 0.3, 0.31, 0.7):
+        heights = 0.62 + 0.3 * (1 + np.cos(2 * np.pi * (t + phase)))
+        found = sweep.minimum(heights)
+        expected = _brute(tracks, place, heights, (0.05, 0.02))
+        assert abs(found.value - expected) < 1e-12
+        assert found.queries < 0.1 * 2 * len(t)
+    # a die held at 0.62 m: the hand's top at 0.55 m (0.07 m less its 0.05 m margin: 0.02),
+    # the wrist's at 0.59 m (0.03 m less its rule's 0.02 m: 0.01, the minimum)
+    low = sweep.minimum(np.full(len(t), 0.62))
+    assert abs(low.value - 0.01) < 1e-12 and low.body == "wrist"
+
+
+def test_excluded_bodies_are_not_checked():
+    tracks, place, t = _robot(100)
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    rules = (PairRule("*", "press-1.upper_die", None, True, ""),)
+    found = DieSweep(tracks, place, die, np.eye(4), 0.05, rules).minimum(np.full(100, 0.6))
+    assert found.value == np.inf and found.sample == -1 and found.queries == 0
