@@ -116,9 +116,10 @@ class DieSweep:
         level = np.zeros(low.shape, dtype=np.int8)
         die_path = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(heights)))])
         best, where = np.inf, (-1, -1)
+        least = low.min(axis=1)  # each body's least bound: only the measured body's changes
         while True:
-            flat = int(np.argmin(low))
-            row, k = divmod(flat, low.shape[1])
+            row = int(np.argmin(least))
+            k = int(np.argmin(low[row]))
             if not low[row, k] < best - tolerance:
                 break
             measured = self._distance(row, k, heights[k], hull=level[row, k] == SPHERES)
@@ -128,8 +129,11 @@ class DieSweep:
             np.maximum(low[row], d - reach, out=low[row])
             if level[row, k] == SPHERES and self.two_level[row]:
                 level[row, k], low[row, k] = HULL, d
+            else:
+                level[row, k], low[row, k] = EXACT, np.inf
+            least[row] = low[row].min()
+            if level[row, k] == HULL:
                 continue
-            level[row, k], low[row, k] = EXACT, np.inf
             if d < best:
                 best, where = d, (row, k)
         if where[0] < 0:
