@@ -114,7 +114,6 @@ class DieSweep:
         else:
             self.known = (np.full(low.shape, -np.inf), np.zeros(low.shape))
         level = np.zeros(low.shape, dtype=np.int8)
-        die_path = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(heights)))])
         best, where = np.inf, (-1, -1)
         least = low.min(axis=1)  # each body's least bound: only the measured body's changes
         while True:
@@ -125,7 +124,8 @@ class DieSweep:
             measured = self._distance(row, k, heights[k], hull=level[row, k] == SPHERES)
             self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
             d = measured - self.needs[row]
-            reach = np.abs(self.path[row] + die_path - self.path[row][k] - die_path[k])
+            # the die only translates along its stroke: it is |dh| from where it was at k
+            reach = np.abs(self.path[row] - self.path[row][k]) + np.abs(heights - heights[k])
             np.maximum(low[row], d - reach, out=low[row])
             if level[row, k] == SPHERES and self.two_level[row]:
                 level[row, k], low[row, k] = HULL, d
@@ -143,10 +143,12 @@ class DieSweep:
 
     def _distance(self, row: int, k: int, height: float, hull: bool) -> float:
         """python-fcl's distance of checked body ``row`` at sample k to the die with its
-        underside at ``height`` [m]: on the body's hull, or its exact geometry."""
+        underside at ``height`` [m]: on the body's hull, or its exact geometry (a convex mesh's
+        is its hull: GJK on the ``fcl.Convex``, not the triangles' tree)."""
         i, body, die = self.bodies[row], self.tracks[self.bodies[row]].body, self.die.body
         die_place = self.die_pose.copy()
         die_place[2, 3] += height
         tf_die = self.fcl.transform(die_place @ die.local)
         tf = self.fcl.transform(self.place[i, k] @ body.local)
-        return self.fcl.between(i, body, tf, -1, die, tf_die, hull=hull and self.two_level[row])
+        on_hull = hull or not self.two_level[row]
+        return self.fcl.between(i, body, tf, -1, die, tf_die, hull=on_hull)
