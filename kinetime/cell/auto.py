@@ -49,14 +49,14 @@ def choose_auto(
     if any(nb.auto_shift for nb in cell.neighbours):
         from .shift_choice import choose_cell_shifts
 
-        cell, shifts = choose_cell_shifts(scene, place, grid, robot, joints, cell, period)
+        cell, shifts = choose_cell_shifts(scene, place, grid, robot, joints, cell, period, say)
         scene = again("neighbour")
         lap("shifts")
         say("time shifts: " + ", ".join(f"{c.name} {c.time_shift:.4f} s" for c in shifts))
     if any(st.auto_phase for st in cell.stations):
         from .phase_choice import choose_cell_phases
 
-        cell, phases = choose_cell_phases(scene, place, grid, cell, period)
+        cell, phases = choose_cell_phases(scene, place, grid, cell, period, say)
         scene = again("upper_die")
         lap("phases")
         say("press phases: " + ", ".join(f"{c.station} {c.phase_deg:.2f} deg" for c in phases))

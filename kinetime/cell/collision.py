@@ -14,12 +14,12 @@ figure is always on the exact geometry.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..progress import Progress
 from .fcl_distance import FclDistance
 from .interference import interference
 from .managers import manager_minimum
@@ -42,8 +42,6 @@ __all__ = [
 
 #: Without refinement (a phase or shift search's sweeps), a pair's minimum is found to this [m].
 SEARCH_TOLERANCE = 1e-3
-#: Seconds between progress lines (the first after one second).
-PROGRESS_EVERY = 1.0
 
 
 @dataclass(frozen=True)
@@ -348,21 +346,19 @@ def _exact_worst(
 
 
 class _Progress:
-    """Progress lines of the sweep: pairs done, queries, seconds (none in the first second)."""
+    """The sweep's progress lines: pairs done and queries (see :mod:`~kinetime.progress`)."""
 
     def __init__(self, say: Callable[[str], None] | None, total: int) -> None:
-        self.say, self.total, self.done = say, total, 0
-        self.start = self.last = time.perf_counter()
+        self.lines, self.total, self.done = Progress(say), total, 0
 
     def tick(self, exact: FclDistance) -> None:
         self.done += 1
-        now = time.perf_counter()
-        if self.say is not None and now - self.last >= PROGRESS_EVERY:
-            self.last = now
-            self.say(
+        self.lines.tick(
+            lambda: (
                 f"collision sweep: {self.done}/{self.total} pairs, {exact.count} distance "
-                f"queries ({exact.mesh_count} on meshes), {now - self.start:.0f} s"
+                f"queries ({exact.mesh_count} on meshes)"
             )
+        )
 
 
 def _excluded(rule: PairRule | None) -> bool:

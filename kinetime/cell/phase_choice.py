@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..progress import Progress
 from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import NEAR, SEARCH_TOLERANCE
 from .die_sweep import DieSweep
@@ -114,6 +115,7 @@ class PressObjective:
         visitors: the robots that serve it.
         period: P_S [s].
         margin: the safety margin [m] of pairs no rule names (each visitor has its rules).
+        say: where the search's progress lines go (None: nowhere).
     """
 
     def __init__(
@@ -122,6 +124,7 @@ class PressObjective:
         visitors: Sequence[Visitor],
         period: float,
         margin: float,
+        say: Callable[[str], None] | None = None,
     ) -> None:
         from .geometry import solid_body
 
@@ -135,6 +138,7 @@ class PressObjective:
         self._sweeps: dict[int, DieSweep] = {}
         self.queries = 0  # python-fcl queries of the exact objective
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
+        self.progress = Progress(say)
 
     def _press(self, phase_deg: float):
         return replace(self.station.press, phase_deg=float(phase_deg))
@@ -204,7 +208,15 @@ class PressObjective:
             self.evaluations += 1
             found = [self._visitor_clearance(k, key) for k in range(len(self.visitors))]
             self._cache[key] = min(found, key=lambda f: f[0])
+            self.progress.tick(self._progress_line)
         return self._cache[key]
+
+    def _progress_line(self) -> str:
+        best = max(value for value, _pair, _t in self._cache.values())
+        return (
+            f"choosing {self.station.name}'s phase: {self.evaluations} sweeps, "
+            f"best clearance minus margin so far {best:.4f} m"
+        )
 
     def value(self, phase_deg: float) -> float:
         return self(phase_deg)[0]
@@ -268,8 +280,10 @@ def choose_phase(objective: PressObjective) -> PhaseChoice:
     )
 
 
-def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float):
-    """A cell's ``"auto"`` presses phased for its retimed robot.
+def choose_cell_phases(
+    scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float, say=None
+):
+    """A cell's ``"auto"`` presses phased for its retimed robot (``say``: its progress lines).
 
     Args:
         scene: the cell's scene (the robot's placements do not depend on the phases).
@@ -293,7 +307,7 @@ def choose_cell_phases(scene: Scene, place: np.ndarray, times: np.ndarray, cell,
 
     # a phase moves only its press's die: the presses are chosen apart
     found = {
-        i: choose_phase(PressObjective(stations[i], [visitor], period, cell.safety_margin))
+        i: choose_phase(PressObjective(stations[i], [visitor], period, cell.safety_margin, say))
         for i in auto
     }
     for i in auto:

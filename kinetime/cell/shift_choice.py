@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..method.spline import PeriodicSpline
+from ..progress import Progress
 from ..robot.model import Robot
 from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import MotionCache, sweep
@@ -84,6 +85,7 @@ class ShiftObjective:
         margin: the safety margin [m]; rules: the pair rules.
         base_shift: added to every shift [s] (a line robot's own offset, see
             :mod:`~kinetime.line.offsets`).
+        say: where the search's progress lines go (None: nowhere).
     """
 
     def __init__(
@@ -99,6 +101,7 @@ class ShiftObjective:
         margin: float,
         rules: tuple[PairRule, ...] = (),
         base_shift: float = 0.0,
+        say=None,
     ) -> None:
         self.tracks, self.place, self.placements, self.times = tracks, place, placements, times
         self.other, self.joints, self.period = other, joints, period
@@ -109,6 +112,7 @@ class ShiftObjective:
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
         self._motions: dict[int, MotionCache] = {}
+        self.name, self.progress = name, Progress(say)
 
     def _other_place(self, times: np.ndarray, shift: float) -> np.ndarray:
         placed = self.other.link_placements(self.joints((times + shift) % self.period), self.links)
@@ -137,6 +141,9 @@ class ShiftObjective:
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
             self._cache[key] = found
+            self.progress.tick(
+                lambda: f"choosing {self.name}'s time shift: {self.evaluations} sweeps"
+            )
         return self._cache[key]
 
     def value(self, angle_deg: float) -> float:
@@ -163,9 +170,10 @@ def choose_shift(objective: ShiftObjective, name: str) -> ShiftChoice:
 
 
 def choose_cell_shifts(
-    scene: Scene, place: np.ndarray, times: np.ndarray, robot, joints, cell, period: float
+    scene: Scene, place: np.ndarray, times: np.ndarray, robot, joints, cell, period: float, say=None
 ):
-    """A cell's ``"auto"`` neighbours shifted for its retimed robot.
+    """A cell's ``"auto"`` neighbours shifted for its retimed robot (``say``: its progress
+    lines).
 
     Returns:
         The cell with those neighbours at their chosen shifts, and the choices.
@@ -186,7 +194,7 @@ def choose_cell_shifts(
             other = neighbour_robot(robot, nb)
             objective = ShiftObjective(
                 tracks, place[ids], placements, times, nb.name, other, joints,
-                period, cell.safety_margin, cell.pairs,
+                period, cell.safety_margin, cell.pairs, say=say,
             )  # fmt: skip
             found = choose_shift(objective, nb.name)
             neighbours[i] = replace(nb, time_shift=found.time_shift)

@@ -1,0 +1,62 @@
+"""Progress lines of the long stages: at most one a second (none in the first), the message made
+only when said; the press phase search says how many sweeps it has run and its best so far."""
+
+from __future__ import annotations
+
+import re
+
+from helpers import ROOT
+
+import kinetime.progress as progress_module
+from kinetime import retime
+from kinetime.cell.reader import parse_cell
+from kinetime.cell.toml import tomllib
+from kinetime.method.trajectory import read_trajectory
+from kinetime.progress import Progress
+
+FEEDER = ROOT / "examples" / "feeder5"
+
+
+def test_a_line_a_second_and_the_message_made_only_when_said(monkeypatch):
+    now = iter([0.0, 0.5, 1.2, 1.5, 2.1, 2.3, 5.0, 6.0, 7.0])
+    monkeypatch.setattr(progress_module.time, "perf_counter", lambda: next(now))
+    said, made = [], []
+
+    def message():
+        made.append(1)
+        return f"step {len(made)}"
+
+    lines = Progress(said.append)  # starts at 0.0
+    for _ in range(6):  # at 0.5, 1.2, 1.5, 2.1, 2.3, 5.0
+        lines.tick(message)
+    # due at 1.2 (1.2 s after the start), 2.3 (1.1 s after 1.2) and 5.0; not at 2.1 (0.9 s)
+    assert said == ["step 1, 1 s", "step 2, 2 s", "step 3, 5 s"]
+    assert len(made) == 3
+    quiet = Progress(None, every=0.0)
+    quiet.tick(lambda: 1 / 0)  # nowhere to say it: the message is never made
+
+
+def test_the_phase_search_says_its_sweeps_and_its_best(monkeypatch):
+    monkeypatch.setattr(progress_module, "PROGRESS_EVERY", 0.0)  # every sweep says
+    text = re.sub(r"phase_deg = [0-9.]+", 'phase_deg = "auto"', (FEEDER / "cell.toml").read_text())
+    cell = parse_cell(tomllib.loads(text), FEEDER / "cell.toml")
+    said = []
+    result = retime(
+        read_trajectory(FEEDER / "traj.csv"),
+        cell,
+        robot=ROOT / "robots/feeder5.urdf",
+        progress=said.append,
+    )
+    pattern = re.compile(r"choosing (press-\d)'s phase: (\d+) sweeps, best clearance minus "
+                         r"margin so far (-?\d+\.\d{4}) m, \d+ s")  # fmt: skip
+    found = [m.groups() for m in map(pattern.fullmatch, said) if m]
+    choices = {c.station: c for c in result.collision.phases}
+    for station, choice in choices.items():
+        mine = [(int(n), float(best)) for s, n, best in found if s == station]
+        assert [n for n, _ in mine] == list(range(1, choice.evaluations + 1))
+        bests = [b for _, b in mine]
+        assert bests == sorted(bests)  # a best so far never falls
+        assert abs(bests[-1] - choice.clearance) <= 5e-5 or bests[-1] > choice.clearance
+    # the presses are chosen one after the other: every press-1 line before press-2's
+    order = [s for s, _, _ in found]
+    assert order == sorted(order) and set(order) == set(choices)
