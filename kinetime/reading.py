@@ -16,6 +16,10 @@ from .errors import ConfigError, KinetimeError
 
 #: The largest text input (a cell, line or limits file, a URDF) [bytes].
 MAX_TEXT_BYTES = 16 * 2**20
+#: The largest magnitude of any number an input gives (a trajectory's times and values, a cell
+#: file's lengths, times and angles, a URDF's origins and limits, a mesh's vertices): larger is
+#: a typo or a unit error, and breaks FCL's and Pinocchio's arithmetic.
+MAX_MAGNITUDE = 1e6
 
 
 def read_bytes(

@@ -17,10 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotError, short
+from ..reading import MAX_MAGNITUDE
 from ..robot.model import package_search_dirs
 from ..robot.urdf import parse_urdf
 from .mesh import convex_hull, load_mesh, mesh_path
-from .model import MAX_MAGNITUDE, MAX_SIZE, Solid
+from .model import MAX_SIZE, Solid
 
 #: The most collision elements of one URDF: each is a body that standard II sweeps against
 #: every other body over the whole line period.

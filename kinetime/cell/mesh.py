@@ -2,7 +2,7 @@
 
 A mesh is read through :func:`~kinetime.reading.read_bytes` (a regular file of at most
 :data:`MAX_MESH_BYTES`), parsed by trimesh without processing, and refused unless every vertex is
-finite and of plausible size (at most :data:`~kinetime.cell.model.MAX_MAGNITUDE` m), it has at
+finite and of plausible size (at most :data:`~kinetime.reading.MAX_MAGNITUDE` m), it has at
 most :data:`MAX_TRIANGLES` triangles and some area. A flat mesh (one triangle, a plate) is real
 geometry: its hull is made from its vertices offset by :func:`thin_offset` on both sides of its
 plane (or line), so qhull always gets a full-dimensional point set.
@@ -18,8 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, RobotError
-from ..reading import read_bytes
-from .model import MAX_MAGNITUDE
+from ..reading import MAX_MAGNITUDE, read_bytes
 
 #: The largest mesh file [bytes] (a binary STL of MAX_TRIANGLES triangles is 10 MB).
 MAX_MESH_BYTES = 64 * 2**20

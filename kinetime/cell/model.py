@@ -14,9 +14,6 @@ from scipy.spatial.transform import Rotation
 from ..method.timing import DieArea, DistrictParams
 from .press import Press
 
-#: The largest magnitude of any number in a cell file or a URDF's collision element (lengths
-#: [m], times [s], angles [deg]).
-MAX_MAGNITUDE = 1e6
 #: The largest size of a die, box, cylinder or sphere [m]: larger is a typo (and breaks FCL's
 #: arithmetic).
 MAX_SIZE = 1000.0

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, short
-from ..reading import MAX_TEXT_BYTES, parser_error, read_text
-from .model import MAX_MAGNITUDE, MAX_SIZE
+from ..reading import MAX_MAGNITUDE, MAX_TEXT_BYTES, parser_error, read_text
+from .model import MAX_SIZE
 
 #: The most tables of one array of tables (``[[stations]]``, ``[[neighbours]]``, ``[[pairs]]``,
 #: ``[[districts]]``, a line's ``[[robots]]`` and ``[[presses]]``): a bound on the bodies a run

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import TrajectoryError
 from ..files import write_text_atomic
+from ..reading import MAX_MAGNITUDE
 
 #: Each ``t`` may be off the fitted uniform grid by at most this fraction of one interval
 #: (room for CSV rounding, far below any real irregularity).
@@ -40,8 +41,6 @@ MAX_VALUES_PER_SAMPLE = 16
 MAX_CELL_BYTES = 40
 #: The header row's most bytes.
 MAX_HEADER_BYTES = 65536
-#: The largest magnitude of any value: a time [s], a length [m] or an angle [rad].
-MAX_ABS_VALUE = 1e6
 
 
 @dataclass(frozen=True)
@@ -223,7 +222,7 @@ def _parse_numbers(rows: list[list[str]], width: int, src: str) -> np.ndarray:
             except ValueError:  # a NUL inside a cell: named below
                 pass
             else:
-                if np.all(np.abs(data) <= MAX_ABS_VALUE):
+                if np.all(np.abs(data) <= MAX_MAGNITUDE):
                     return data
     return _checked(rows, width, src)
 
@@ -251,10 +250,10 @@ def _checked(rows: list[list[str]], width: int, src: str) -> np.ndarray:
                     src,
                 )
             data[i, j] = value = float(cell)
-            if not abs(value) <= MAX_ABS_VALUE:
+            if not abs(value) <= MAX_MAGNITUDE:
                 raise TrajectoryError(
                     f"line {line}, column {j + 1}: {cell.strip()!r} is out of range (at most "
-                    f"{MAX_ABS_VALUE:g} in size: seconds, metres or radians)",
+                    f"{MAX_MAGNITUDE:g} in size: seconds, metres or radians)",
                     src,
                 )
     return data

@@ -15,14 +15,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import RobotError
-from ..reading import MAX_TEXT_BYTES, parser_error, read_text
+from ..reading import MAX_MAGNITUDE, MAX_TEXT_BYTES, parser_error, read_text
 
 #: The most links (and joints) of a URDF: deeper trees overflow the C++ parsers' stack.
 MAX_LINKS = 1000
 #: The most driven (moving) joints of a URDF.
 MAX_DRIVEN_JOINTS = 64
-#: The largest magnitude of a joint's origin [m] or limit [m or rad].
-MAX_MAGNITUDE = 1e6
 #: Joint types that move (one degree of freedom each).
 DRIVEN = ("revolute", "continuous", "prismatic")
 
