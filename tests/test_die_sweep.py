@@ -65,3 +65,41 @@ def test_excluded_bodies_are_not_checked():
     rules = (PairRule("*", "press-1.upper_die", None, True, ""),)
     found = DieSweep(tracks, place, die, np.eye(4), 0.05, rules).minimum(np.full(100, 0.6))
     assert found.value == np.inf and found.sample == -1 and found.queries == 0
+
+
+def test_a_still_body_beside_the_die_is_searched_as_one_pose():
+    """A box standing beside the die (a shoulder by a press) while the die runs its stroke: its
+    distance is the die's height's convex function, so a ternary search over the heights finds
+    the exhaustive minimum in a few queries, not one a sample; a body that creeps (less than
+    RUN_DRIFT over the run) is bounded by its drift: found as few queries to the phase search's
+    tolerance, or exactly with more."""
+    n = 600
+    t = np.linspace(0.0, 1.0, n, endpoint=False)
+    shoulder = Track(solid_body(Solid("shoulder", (0.1, 0.1, 0.1), None, Pose((0, 0, 0)))), "r")
+    place = np.tile(np.eye(4), (1, n, 1, 1))
+    place[0, :, 0, 3], place[0, :, 2, 3] = 0.35, 0.6  # 0.15 m beside the die's side face
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    heights = 0.2 + 0.5 * (1 + np.cos(2 * np.pi * t))  # underside 0.2-1.2 m: passes 0.55-0.65
+    sweep = DieSweep((shoulder,), place, die, np.eye(4), 0.05)
+    found = sweep.minimum(heights)
+    # beside the die while it passes: 0.35 - 0.05 - 0.2 = 0.1 m, less the 0.05 m margin
+    assert abs(found.value - 0.05) < 1e-12
+    assert abs(found.value - _brute((shoulder,), place, heights, (0.05,))) < 1e-12
+    assert found.queries <= 40
+    creeping = place.copy()
+    creeping[0, :, 1, 3] = 1e-4 * t  # 0.1 mm over the cycle: one run
+    sweep = DieSweep((shoulder,), creeping, die, np.eye(4), 0.05)
+    exact = sweep.minimum(heights)  # to 0: every sample its drift leaves below is measured
+    assert abs(exact.value - _brute((shoulder,), creeping, heights, (0.05,))) < 1e-12
+    searched = DieSweep((shoulder,), creeping, die, np.eye(4), 0.05).minimum(heights, 1e-3)
+    assert abs(searched.value - exact.value) <= 1e-3 and searched.queries <= 40
+
+
+def test_still_runs_by_hand():
+    from kinetime.cell.die_sweep import still_runs
+
+    path = np.concatenate([np.zeros(20), np.arange(1, 6) * 0.01, np.full(30, 0.05)])
+    runs, of = still_runs(path, drift=1e-3, shortest=16)
+    # the 20 still samples, then moving samples alone, then the last 31 (0.05 from index 24)
+    assert runs == [(0, 20), (24, 55)]
+    assert (of[:20] == 0).all() and (of[20:24] == -1).all() and (of[24:] == 1).all()

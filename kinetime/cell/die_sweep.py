@@ -11,6 +11,12 @@ lowest bound is measured next (python-fcl: a mesh's hull first, itself a lower b
 exact mesh), and the first exact distance that comes out lowest is the minimum over the samples.
 Only the pairs that bind are queried, not every pair's own minimum as the sweep of standard II
 finds them.
+
+A body that stands (nearly) still over a run of samples beside the die (a shoulder, a torso, a
+head) is searched as one pose: the distance of a convex body (or a mesh's hull) to a convex die
+translated along its stroke is a convex function of the die's height, so its least value over
+the run's heights is found by a ternary search over them, sorted (O(log n) queries, not one a
+sample); it bounds every sample of the run, less how far the body moved from that pose.
 """
 
 from __future__ import annotations
@@ -26,6 +32,10 @@ from .screen import body_motion, components, cover_spheres, motion_points, place
 
 #: The levels of a candidate's figure: the spheres' bound, a mesh hull's distance, exact.
 SPHERES, HULL, EXACT = 0, 1, 2
+#: A run of samples over which a body moves at most this far [m] is searched as one pose ...
+RUN_DRIFT = 2.5e-4
+#: ... when it is at least this many samples long.
+RUN_SHORTEST = 16
 
 
 @dataclass(frozen=True)
@@ -80,6 +90,8 @@ class DieSweep:
             self.path.append(np.concatenate([[0.0], np.cumsum(motion)]))
             self.two_level.append(not (track.body.convex and die.body.convex))
         self.needs = np.asarray(self.needs, dtype=float)
+        #: per checked body, its still runs [start, stop) and each sample's run (-1: none)
+        self.runs = [still_runs(path) for path in self.path]
         self.fcl = FclDistance()
         #: the last distance measured at each (body, sample) [m] and the underside then [m]: a
         #: distance changes by no more than the die moves, so it bounds any later phase's
@@ -114,13 +126,17 @@ class DieSweep:
         else:
             self.known = (np.full(low.shape, -np.inf), np.zeros(low.shape))
         level = np.zeros(low.shape, dtype=np.int8)
-        best, where = np.inf, (-1, -1)
+        best, where, searched = np.inf, (-1, -1), set()
         least = low.min(axis=1)  # each body's least bound: only the measured body's changes
         while True:
             row = int(np.argmin(least))
             k = int(np.argmin(low[row]))
             if not low[row, k] < best - tolerance:
                 break
+            run = self.runs[row][1][k]
+            if level[row, k] == SPHERES and run >= 0 and (row, run) not in searched:
+                searched.add((row, run))
+                k = self._search_run(row, self.runs[row][0][run], k, heights, low, level)
             measured = self._distance(row, k, heights[k], hull=level[row, k] == SPHERES)
             self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
             d = measured - self.needs[row]
@@ -141,6 +157,35 @@ class DieSweep:
         label = self.tracks[self.bodies[where[0]]].label
         return DieMinimum(float(best), label, where[1], self.fcl.count - start)
 
+    def _search_run(self, row: int, run, k: int, heights, low, level) -> int:
+        """Bound every sample of body ``row``'s still ``run`` (start, stop) from its least
+        distance with the body held at sample k's pose: a ternary search over the run's die
+        heights (convex: on the body's hull where it is a mesh, so only a bound of it). The
+        sample of the least distance, to measure next."""
+        idx = np.arange(*run)
+        order = idx[np.argsort(heights[idx], kind="stable")]
+        memo: dict[int, float] = {}
+
+        def f(i: int) -> float:
+            if i not in memo:
+                memo[i] = self._distance(row, k, heights[order[i]], hull=True)
+            return memo[i]
+
+        lo, hi = 0, len(order) - 1
+        while hi - lo > 2:
+            m1, m2 = lo + (hi - lo) // 3, hi - (hi - lo) // 3
+            if f(m1) <= f(m2):
+                hi = m2
+            else:
+                lo = m1
+        i_least = min(range(lo, hi + 1), key=f)
+        least = f(i_least) - np.abs(self.path[row][idx] - self.path[row][k])
+        low[row, idx] = np.maximum(low[row, idx], least - self.needs[row])
+        self.known[0][row, idx], self.known[1][row, idx] = least, heights[idx]
+        if self.two_level[row]:  # bounded by the hull's: what is left to measure is the mesh
+            level[row, idx] = np.maximum(level[row, idx], HULL)
+        return int(order[i_least])
+
     def _distance(self, row: int, k: int, height: float, hull: bool) -> float:
         """python-fcl's distance of checked body ``row`` at sample k to the die with its
         underside at ``height`` [m]: on the body's hull, or its exact geometry (a convex mesh's
@@ -152,3 +197,18 @@ class DieSweep:
         tf = self.fcl.transform(self.place[i, k] @ body.local)
         on_hull = hull or not self.two_level[row]
         return self.fcl.between(i, body, tf, -1, die, tf_die, hull=on_hull)
+
+
+def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):
+    """The runs [start, stop) of at least ``shortest`` samples over which a body's ``path``
+    (its cumulative motion [m], nondecreasing) grows by at most ``drift``, and each sample's
+    run (-1 where none)."""
+    runs, of = [], np.full(len(path), -1)
+    start = 0
+    while start < len(path):
+        stop = int(np.searchsorted(path, path[start] + drift, side="right"))
+        if stop - start >= shortest:
+            of[start:stop] = len(runs)
+            runs.append((start, stop))
+        start = max(stop, start + 1)
+    return runs, of
