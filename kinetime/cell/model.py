@@ -126,6 +126,8 @@ class Cell:
 
     ``max_die_move`` bounds how far any position (in [m]) and any angle (in [rad]) of the task
     channels and the joints may move inside the die areas (only the ignored samples may move).
+    ``limits_outside`` says what an input outside a joint's URDF range does: "refuse" (exit 2)
+    or "report" (retimed, IK free to follow it, and reported).
     """
 
     path: Path | None = None
@@ -145,3 +147,4 @@ class Cell:
     pairs: tuple[PairRule, ...] = ()
     ik_seed: dict[str, float] = field(default_factory=dict)
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
+    limits_outside: str = "refuse"

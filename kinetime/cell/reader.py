@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..method.limits import LIMITS_OUTSIDE
 from ..method.timing import DieArea, DistrictParams, NormalCurve
 from .model import (
     MAX_DIE_MOVE,
@@ -86,6 +87,7 @@ def parse_cell(
         pairs=pairs,
         ik_seed=ik_seed,
         max_die_move=_max_die_move(top),
+        limits_outside=_limits_outside(top),
     )
     names = [s.name for s in stations] + [n.name for n in neighbours]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -125,6 +127,16 @@ def _district(t: Table) -> DistrictParams:
     )
     t.finish()
     return p
+
+
+def _limits_outside(top: Table) -> str:
+    value = top.string("limits_outside", "refuse")
+    if value not in LIMITS_OUTSIDE:
+        raise top.err(
+            "limits_outside",
+            f"= {short(value)}; give one of {', '.join(map(repr, LIMITS_OUTSIDE))}",
+        )
+    return value
 
 
 def _max_die_move(top: Table) -> tuple[float, float]:

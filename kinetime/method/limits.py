@@ -1,14 +1,17 @@
-"""Acceleration and jerk limits a_max, j_max per channel (standard III).
+"""Limits per channel and joint (standard III): position range, v_max, a_max, j_max.
 
-From a MoveIt-style ``joint_limits.yaml`` where given (``max_acceleration``, ``max_jerk`` per name,
-honouring ``has_acceleration_limits`` / ``has_jerk_limits``); for every name it does not cover, the
-original trajectory's own peak times :data:`DEFAULT_MARGIN`.
+a_max, j_max from a MoveIt-style ``joint_limits.yaml`` where given (``max_acceleration``,
+``max_jerk`` per name, honouring ``has_acceleration_limits`` / ``has_jerk_limits``); for every
+name it does not cover, the original trajectory's own peak times :data:`DEFAULT_MARGIN`.
+v_max from the file's ``max_velocity`` (``has_velocity_limits``), else the URDF's ``velocity``;
+a name neither gives has none. The position range [lower, upper] is the URDF's (a continuous
+joint and a task channel have none).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -53,11 +56,28 @@ class Limits:
         a_max: channel name -> max |acceleration| [unit/s^2].
         j_max: channel name -> max |jerk| [unit/s^3].
         source: channel name -> "joint_limits.yaml" or "original peak x 1.25".
+        v_max: name -> max |velocity| [unit/s], for the names that have one.
+        v_source: name -> "joint_limits.yaml" or "URDF", for the names in ``v_max``.
+        position: joint name -> (lower, upper) [m or rad], for the joints that have a range.
+        enforce_range: whether leaving ``position`` fails standard III (else it is reported).
     """
 
     a_max: dict[str, float]
     j_max: dict[str, float]
     source: dict[str, str]
+    v_max: dict[str, float] = field(default_factory=dict)
+    v_source: dict[str, str] = field(default_factory=dict)
+    position: dict[str, tuple[float, float]] = field(default_factory=dict)
+    enforce_range: bool = True
+
+
+#: The retimed motion is "near" a limit within this fraction of the joint's range.
+NEAR_LIMIT = 0.01
+#: A value past its range by at most this [m or rad] is round-off, not outside it.
+RANGE_TOLERANCE = 1e-9
+
+#: ``limits_outside`` in a cell: an input outside a joint's range is refused, or reported.
+LIMITS_OUTSIDE = ("refuse", "report")
 
 
 #: The largest limits file [bytes].
@@ -65,7 +85,7 @@ MAX_LIMITS_BYTES = 4 * 2**20
 
 
 def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
-    """Read a MoveIt ``joint_limits.yaml``: name -> {"a_max": .., "j_max": ..} (those given).
+    """Read a MoveIt ``joint_limits.yaml``: name -> {"v_max", "a_max", "j_max"} (those given).
 
     Raises:
         ConfigError: naming the file: not a regular file of at most MAX_LIMITS_BYTES, not YAML
@@ -85,6 +105,7 @@ def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
             raise ConfigError(f"joint_limits.{str(name)[:40]} is not a mapping", src)
         got = {}
         for key, flag, tag in (
+            ("max_velocity", "has_velocity_limits", "v_max"),
             ("max_acceleration", "has_acceleration_limits", "a_max"),
             ("max_jerk", "has_jerk_limits", "j_max"),
         ):
@@ -136,18 +157,59 @@ def resolve_limits(
     j_peak_before: np.ndarray,
     given: dict[str, dict[str, float]] | None = None,
     margin: float = DEFAULT_MARGIN,
+    urdf_velocity: dict[str, float] | None = None,
+    position: dict[str, tuple[float, float]] | None = None,
+    enforce_range: bool = True,
 ) -> Limits:
-    """Limits for every channel: the file's where it names one, else the original peak x margin."""
+    """Limits for every channel: the file's where it names one, else the original peak x margin
+    (a_max, j_max), else the URDF's (v_max: ``urdf_velocity``, name -> [unit/s]; ``position``,
+    joint name -> (lower, upper), as :class:`Limits` keeps them)."""
     given = given or {}
+    v_max, v_source = {}, {}
+    for name in names:
+        if "v_max" in given.get(name, {}):
+            v_max[name], v_source[name] = given[name]["v_max"], "joint_limits.yaml"
+        elif math.isfinite((urdf_velocity or {}).get(name, math.inf)):
+            v_max[name], v_source[name] = float(urdf_velocity[name]), "URDF"
     a_max, j_max, source = {}, {}, {}
     a_floor = STILL_FLOOR * float(np.max(a_peak_before))
     j_floor = STILL_FLOOR * float(np.max(j_peak_before))
     for i, name in enumerate(names):
-        entry = given.get(name, {})
+        entry = {k: v for k, v in given.get(name, {}).items() if k != "v_max"}
         a_max[name] = entry.get("a_max", max(float(a_peak_before[i]) * margin, a_floor))
         j_max[name] = entry.get("j_max", max(float(j_peak_before[i]) * margin, j_floor))
         if entry:
             source[name] = "joint_limits.yaml" + ("" if len(entry) == 2 else " + original peak")
         else:
             source[name] = f"original peak x {margin:g}"
-    return Limits(a_max, j_max, source)
+    position = {n: r for n, r in (position or {}).items() if n in names}
+    return Limits(a_max, j_max, source, v_max, v_source, position, enforce_range)
+
+
+@dataclass(frozen=True)
+class RangeCheck:
+    """One name's values against its position range.
+
+    Attributes:
+        lower, upper: the range [m or rad].
+        outside: how far the values leave it (0 inside) [m or rad].
+        margin: the least distance to either end over the range's width (negative outside).
+    """
+
+    lower: float
+    upper: float
+    outside: float
+    margin: float
+
+    @property
+    def near(self) -> bool:
+        """Within :data:`NEAR_LIMIT` of the range's width of a limit (or outside)."""
+        return self.margin < NEAR_LIMIT
+
+
+def range_check(lower: float, upper: float, low: float, high: float) -> RangeCheck:
+    """Values spanning [low, high] against the range [lower, upper] (all [m or rad])."""
+    outside = max(lower - low, high - upper, 0.0)
+    width = upper - lower
+    margin = min(low - lower, upper - high) / width if width > 0 else -outside
+    return RangeCheck(lower, upper, float(outside), float(margin))

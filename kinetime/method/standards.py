@@ -6,8 +6,10 @@
   RMS of j in a window of +-SHARPNESS_WINDOW seconds).
 - Standard II (the verdict; the sweep is :mod:`~kinetime.cell.collision`): every body pair's
   clearance at least its margin.
-- Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |a| <= a_max,
-  |j| <= j_max.
+- Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |v| <= v_max,
+  |a| <= a_max, |j| <= j_max, every joint inside its position range (unless the cell's
+  ``limits_outside = "report"``: then leaving it is reported, not failed); the joints within
+  ``limits.NEAR_LIMIT`` of their range's width of a limit are named.
 - Still channels (the original's range under ``limits.STILL_RANGE``, or its f2 under
   ``limits.STILL_JERK`` of the median f2) carry noise, not motion: I and III do not judge them,
   but III fails when the retime makes one move (its range grows by more than STILL_RANGE).
@@ -19,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .limits import STILL_RANGE, Limits, still
+from .limits import RANGE_TOLERANCE, STILL_RANGE, Limits, range_check, still
 from .spline import PeriodicSpline, Pieces, gauss_nodes, uniform_grid
 
 #: Standard III: f1, f2 may rise by at most this fraction ("not significantly").
@@ -45,6 +47,9 @@ class Metrics:
         j_peak: max |jerk| [unit/s^3].
         sharpness: max over the uniform grid of |j| / local RMS of j (dimensionless).
         span: max - min of the values over the cycle [unit].
+        v_peak: max |velocity| [unit/s].
+        low: min of the values over the cycle [unit].
+        high: max of the values over the cycle [unit].
     """
 
     f1: np.ndarray
@@ -53,6 +58,9 @@ class Metrics:
     j_peak: np.ndarray
     sharpness: np.ndarray
     span: np.ndarray | None = None
+    v_peak: np.ndarray | None = None
+    low: np.ndarray | None = None
+    high: np.ndarray | None = None
 
     @property
     def still(self) -> np.ndarray:
@@ -71,7 +79,7 @@ class Metrics:
         return Metrics(*(_joined([getattr(p, f) for p in parts]) for f in _FIELDS))
 
 
-_FIELDS = ("f1", "f2", "a_peak", "j_peak", "sharpness", "span")
+_FIELDS = ("f1", "f2", "a_peak", "j_peak", "sharpness", "span", "v_peak", "low", "high")
 
 
 def _part(values: np.ndarray | None, columns):
@@ -96,14 +104,18 @@ def measure(spline: PeriodicSpline, dt: float) -> Metrics:
     path, motion = Pieces(breaks, [pos, vel, acc]), Pieces(breaks, [acc, jerk])
     pos_n, acc_n, jerk_n = path.at_nodes(), motion.at_nodes(), motion.at_nodes(slopes=True)
     grid = uniform_grid(spline.period, dt)
+    low = np.minimum(pos_n.min(axis=0), pos.min(axis=0))
+    high = np.maximum(pos_n.max(axis=0), pos.max(axis=0))
     return Metrics(
         f1=np.sqrt(weights @ acc_n**2 / spline.period),
         f2=np.sqrt(weights @ jerk_n**2 / spline.period),
         a_peak=np.maximum(_peak(acc_n), _peak(acc)),
         j_peak=np.maximum(_peak(jerk_n), _peak(jerk)),
         sharpness=sharpness(motion.slopes(breaks[0] + (grid - breaks[0]) % spline.period), dt),
-        span=np.maximum(pos_n.max(axis=0), pos.max(axis=0))
-        - np.minimum(pos_n.min(axis=0), pos.min(axis=0)),
+        span=high - low,
+        v_peak=np.maximum(_peak(path.at_nodes(slopes=True)), _peak(vel)),
+        low=low,
+        high=high,
     )
 
 
@@ -187,9 +199,9 @@ def standard_one(
 def standard_three(
     names: tuple[str, ...], before: Metrics, after: Metrics, limits: Limits
 ) -> StandardResult:
-    """Standard III: f1, f2 not significantly above the original's; |a|, |j| within limits;
-    a still channel stays still."""
-    failing, per = [], {}
+    """Standard III: f1, f2 not significantly above the original's; |v|, |a|, |j| within
+    limits; every joint inside its range; a still channel stays still."""
+    failing, per, near, outside = [], {}, [], {}
     is_still = before.still
     for i, name in enumerate(names):
         if is_still[i]:
@@ -206,9 +218,12 @@ def standard_three(
                 "a_max": after.a_peak[i] <= limits.a_max[name],
                 "j_max": after.j_peak[i] <= limits.j_max[name],
             }
+            if name in limits.v_max and after.v_peak is not None:
+                checks["v_max"] = bool(after.v_peak[i] <= limits.v_max[name])
         per[name] = {
             "f1_ratio": f1_ratio,
             "f2_ratio": f2_ratio,
+            **_velocity_figures(name, i, before, after, limits),
             "a_peak": float(after.a_peak[i]),
             "a_max": limits.a_max[name],
             "j_peak": float(after.j_peak[i]),
@@ -217,8 +232,16 @@ def standard_three(
             "still": bool(is_still[i]),
             "span_before": None if before.span is None else float(before.span[i]),
             "span_after": None if after.span is None else float(after.span[i]),
-            "pass": all(checks.values()),
         }
+        rng = _range_figures(name, i, after, limits)
+        if rng is not None:
+            per[name].update(rng)
+            near += [name] if rng["near_limit"] else []
+            if rng["outside_range"] > RANGE_TOLERANCE:
+                outside[name] = rng["outside_range"]
+                if limits.enforce_range:
+                    checks["range"] = False
+        per[name]["pass"] = all(checks.values())
         failing += [f"{name}.{k}" for k, ok in checks.items() if not ok]
     return StandardResult(
         not failing,
@@ -226,9 +249,40 @@ def standard_three(
             "failing": failing,
             "f_tolerance": F_TOLERANCE,
             "still": [n for n, s in zip(names, is_still, strict=True) if s],
+            "near_limits": near,
+            "outside_range": outside,
+            "range_enforced": limits.enforce_range,
             "channels": per,
         },
     )
+
+
+def _velocity_figures(name: str, i: int, before: Metrics, after: Metrics, limits: Limits) -> dict:
+    """|v| peaks before and after [unit/s], v_max and where it came from (None without one)."""
+    if after.v_peak is None:
+        return {}
+    return {
+        "v_peak_before": None if before.v_peak is None else float(before.v_peak[i]),
+        "v_peak": float(after.v_peak[i]),
+        "v_max": limits.v_max.get(name),
+        "v_max_from": limits.v_source.get(name),
+    }
+
+
+def _range_figures(name: str, i: int, after: Metrics, limits: Limits) -> dict | None:
+    """The retimed values against the name's position range (None without one)."""
+    if name not in limits.position or after.low is None:
+        return None
+    lower, upper = limits.position[name]
+    found = range_check(lower, upper, float(after.low[i]), float(after.high[i]))
+    return {
+        "range": [lower, upper],
+        "low": float(after.low[i]),
+        "high": float(after.high[i]),
+        "outside_range": found.outside,
+        "limit_margin": found.margin,
+        "near_limit": found.near,
+    }
 
 
 def standard_two(swept) -> StandardResult:

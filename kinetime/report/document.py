@@ -18,6 +18,9 @@ _METRIC_KEYS = (
     ("a_peak", "a_peak"),
     ("j_peak", "j_peak"),
     ("sharpness", "sharpness"),
+    ("v_peak", "v_peak"),
+    ("low", "low"),
+    ("high", "high"),
 )
 
 
@@ -156,6 +159,8 @@ def _group(group: Group, result: RetimeResult) -> dict:
         for key, attr in _METRIC_KEYS:
             entry[f"{key}_before"] = float(getattr(group.metrics_before, attr)[i])
             entry[f"{key}_after"] = float(getattr(group.metrics_after, attr)[i])
+        entry["v_max"] = result.limits.v_max.get(name)
+        entry["range"] = result.limits.position.get(name)
         entry["a_max"] = result.limits.a_max.get(name)
         entry["j_max"] = result.limits.j_max.get(name)
         out[name] = entry

@@ -78,6 +78,7 @@ def _standards_text(doc: dict) -> list[str]:
     still = doc["standards"].get("III", {}).get("still")
     if still:
         lines.append(f"  still in the original, judged only on staying still: {', '.join(still)}")
+    lines += joint_limit_lines(doc["standards"].get("III", {}))
     if "collision" in doc and doc["collision"].get("pairs"):
         lines += ["", "Closest approach per body pair (clearance [m], at line time [s])"]
         for row in doc["collision"]["pairs"][:12]:
@@ -88,6 +89,29 @@ def _standards_text(doc: dict) -> list[str]:
     unchecked = doc.get("collision", {}).get("unchecked_links")
     if unchecked:
         lines.append(f"  not checked (no collision geometry): {', '.join(unchecked)}")
+    return lines
+
+
+def joint_limit_lines(three: dict) -> list[str]:
+    """The joints the retimed motion takes outside their URDF range, and those it brings
+    within 1% of the range's width of a limit (standard III's figures)."""
+    per = three.get("channels", {})
+    lines = []
+    for name, excess in three.get("outside_range", {}).items():
+        lo, hi = per[name]["range"]
+        how = (
+            "fails III"
+            if three.get("range_enforced", True)
+            else 'allowed: limits_outside = "report"'
+        )
+        lines.append(
+            f"  OUTSIDE its range: {name} spans {per[name]['low']:.6g} .. {per[name]['high']:.6g} "
+            f"against [{lo:.6g}, {hi:.6g}], {excess:.3g} beyond ({how})"
+        )
+    near = [n for n in three.get("near_limits", []) if n not in three.get("outside_range", {})]
+    if near:
+        parts = [f"{n} ({per[n]['limit_margin']:.2%} of its range)" for n in near]
+        lines.append(f"  within 1% of a joint limit: {', '.join(parts)}")
     return lines
 
 
@@ -169,16 +193,16 @@ def _table(title: str, group: dict, units: dict, width: int = 10) -> list[str]:
     width = max([width, len(title), *map(len, group)])
     out = [
         f"  {title:<{width}} {'f1 before':>11} {'f1 after':>11} {'f2 before':>11} "
-        f"{'f2 after':>11} {'|a| peak':>10} {'a_max':>10} {'|j| peak':>10} {'j_max':>10}  "
-        "unit (a; j)"
+        f"{'f2 after':>11} {'|v| peak':>10} {'v_max':>10} {'|a| peak':>10} {'a_max':>10} "
+        f"{'|j| peak':>10} {'j_max':>10}  unit (v; a; j)"
     ]
     for name, m in group.items():
         u = units.get(name, "")
         out.append(
             f"  {name:<{width}} {m['f1_before']:>11.4g} {m['f1_after']:>11.4g} "
-            f"{m['f2_before']:>11.4g} {m['f2_after']:>11.4g} {m['a_peak_after']:>10.4g} "
-            f"{_num(m['a_max']):>10} "
-            f"{m['j_peak_after']:>10.4g} {_num(m['j_max']):>10}  {u}/s^2; {u}/s^3"
+            f"{m['f2_before']:>11.4g} {m['f2_after']:>11.4g} {_num(m.get('v_peak_after')):>10} "
+            f"{_num(m.get('v_max')):>10} {m['a_peak_after']:>10.4g} {_num(m['a_max']):>10} "
+            f"{m['j_peak_after']:>10.4g} {_num(m['j_max']):>10}  {u}/s; {u}/s^2; {u}/s^3"
         )
     return out
 

@@ -79,21 +79,31 @@ class IKSolver:
         robot: the model.
         task: the task channels the targets are given in.
         free: names of the joints to solve; their count must equal the task's dimension.
+        bounds: (lower, upper) of every joint [m or rad], (n_joints,) each, that the solution is
+            kept inside; default the URDF's ranges.
     """
 
     @classmethod
-    def for_roles(cls, robot: Robot, roles) -> IKSolver:
-        """The solver of a run's non-redundant joints (:class:`~kinetime.robot.roles.Roles`)."""
-        return cls(robot, roles.task, roles.solved)
+    def for_roles(cls, robot: Robot, roles, bounds=None) -> IKSolver:
+        """The solver of a run's non-redundant joints (:class:`~kinetime.robot.roles.Roles`);
+        ``bounds``: (lower, upper) of every joint, (n_joints,) each, in place of the URDF's."""
+        return cls(robot, roles.task, roles.solved, bounds)
 
-    def __init__(self, robot: Robot, task: Task, free: tuple[str, ...]) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        task: Task,
+        free: tuple[str, ...],
+        bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
         self.robot, self.task = robot, task
         self.free = tuple(free)
         self.free_index = np.array([robot.joint_names.index(n) for n in free], dtype=int)
         self.free_v = np.array([robot.joint(n).iv for n in free], dtype=int)
         self.free_ids = [int(robot.model.getJointId(n)) for n in free]
-        self.lower = robot.lower()[self.free_index]
-        self.upper = robot.upper()[self.free_index]
+        lower, upper = bounds if bounds is not None else (robot.lower(), robot.upper())
+        self.lower = np.asarray(lower, dtype=float)[self.free_index]
+        self.upper = np.asarray(upper, dtype=float)[self.free_index]
 
     def _kinematics(self, values: np.ndarray):
         """Tool positions (n, 3) [m], rotations (n, 3, 3) and world-aligned frame Jacobians

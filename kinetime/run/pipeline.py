@@ -28,6 +28,7 @@ from ..robot.roles import Roles, resolve_roles
 from .clearance import check_clearance
 from .clock import Clock
 from .evaluation import Evaluation, evaluate
+from .limit_warnings import limit_warnings
 from .output_joints import ik_report, joint_output
 from .problem import Problem, prepare
 from .resolve import apply_overrides, output_step, resolve_limits, resolve_robot
@@ -95,7 +96,8 @@ def retime(
         clock.lap("prepare")
         say(f"prepared the original cycle ({trajectory.n_samples} samples)")
         result = _chosen_and_finished(problem, cell, allocation, dt_out, clock, say)
-    return replace(result, warnings=tuple(rounding_warnings(trajectory, problem)))
+    notes = rounding_warnings(trajectory, problem) + limit_warnings(problem)
+    return replace(result, warnings=tuple(notes))
 
 
 def _chosen_and_finished(

@@ -23,6 +23,7 @@ from ..method.standards import Metrics, measure
 from ..method.timing import DieArea, DistrictParams, Timing, die_areas_from_x, plan_timing
 from ..method.trajectory import Trajectory
 from ..robot.ik import IKResult, IKSolver
+from ..robot.joint_range import OutsideRange, outside_range, refuse_outside, widened_bounds
 from ..robot.model import Robot
 from ..robot.rank import check_rank
 from ..robot.roles import Roles, joint_matrix
@@ -53,6 +54,10 @@ class Problem:
         robot: the robot, or None.
         roles: the joints' roles, or None.
         max_die_move: the largest move allowed inside the die areas, [m, rad].
+        outside_range: the joints the input takes outside their URDF range (the cell's
+            ``limits_outside = "report"``; else such an input is refused).
+        ik_bounds: (lower, upper) per joint that IK keeps the output inside: the URDF's
+            ranges, grown to hold an input the cell allows outside them; None: the URDF's.
     """
 
     trajectory: Trajectory
@@ -71,6 +76,8 @@ class Problem:
     robot: Robot | None = None
     roles: Roles | None = None
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
+    outside_range: tuple[OutsideRange, ...] = ()
+    ik_bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def n_channels(self) -> int:
@@ -85,7 +92,7 @@ class Problem:
 
     def ik_solver(self) -> IKSolver:
         """The IK solver of the non-redundant joints (robot runs only)."""
-        return IKSolver.for_roles(self.robot, self.roles)
+        return IKSolver.for_roles(self.robot, self.roles, self.ik_bounds)
 
     def solve_joints(
         self, on_grid: np.ndarray, times: np.ndarray, solver: IKSolver | None = None
@@ -176,6 +183,7 @@ def prepare(
     Raises:
         KinetimeError: no die areas, unreachable poses, bad windows.
     """
+    outside, bounds = [], None
     if robot is None:
         channels = trajectory.names
         joint_names: tuple[str, ...] = ()
@@ -183,8 +191,7 @@ def prepare(
         units = {n: column_unit(n) for n in channels}
         tool_x = trajectory.column("x") if "x" in channels else None
     else:
-        solver = IKSolver.for_roles(robot, roles)
-        q = original_joints(trajectory, robot, roles, solver, cell.ik_seed, bool(cell.task))
+        q, outside, bounds = _checked_joints(trajectory, cell, robot, roles)
         roles = replace(roles, task=anchored_task(trajectory, robot, roles, q))
         chan = channel_values(trajectory, robot, roles, q)
         channels = roles.channels
@@ -215,11 +222,45 @@ def prepare(
         robot=robot,
         roles=roles,
         max_die_move=tuple(cell.max_die_move),
+        outside_range=tuple(outside),
+        ik_bounds=bounds,
     )
+    return _with_limits(problem, limits, cell.limits_outside == "refuse")
+
+
+def _checked_joints(trajectory: Trajectory, cell: Cell, robot: Robot, roles: Roles):
+    """The original's joints (n, n_joints), the joints outside their URDF range and the IK
+    bounds that hold them (None when none is).
+
+    Raises:
+        RobotError: a joint outside its range, where the cell does not allow it.
+    """
+    solver = IKSolver.for_roles(robot, roles)
+    q = original_joints(trajectory, robot, roles, solver, cell.ik_seed, bool(cell.task))
+    outside = outside_range(robot, q, trajectory.times)
+    if cell.limits_outside == "refuse":
+        refuse_outside(outside, "trajectory")
+    return q, outside, widened_bounds(robot, q) if outside else None
+
+
+def _with_limits(
+    problem: Problem, limits: dict[str, dict[str, float]] | None, enforce_range: bool
+) -> Problem:
+    """The problem with its measured names and their limits (the file's, the URDF's, the
+    original's peaks)."""
     idx = problem.measured
     names = tuple((problem.channels + problem.joint_names)[i] for i in idx)
     m = problem.metrics.take(idx)
-    lim = resolve_limits(names, m.a_peak, m.j_peak, limits)
+    joints = problem.robot.joints if problem.robot is not None else ()
+    lim = resolve_limits(
+        names,
+        m.a_peak,
+        m.j_peak,
+        limits,
+        urdf_velocity={j.name: j.velocity for j in joints},
+        position={j.name: (j.lower, j.upper) for j in joints if j.kind != "continuous"},
+        enforce_range=enforce_range,
+    )
     return Problem(**{**problem.__dict__, "names": names, "limits": lim})
 
 
