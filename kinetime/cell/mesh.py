@@ -29,9 +29,10 @@ MAX_TRIANGLES = 200_000
 THIN = 1e-6
 
 
-def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...]) -> Path:
+def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...], what: str = "mesh") -> Path:
     """The file a URDF's mesh URI names: ``package://NAME/path`` in a package folder of ``dirs``,
-    ``file://`` or a path relative to the URDF.
+    ``file://`` or a path relative to the URDF (``what`` names the file in messages: a line
+    file's robot's ``urdf`` is found the same way, relative to the line file).
 
     Raises:
         RobotError: a package name that is not a plain folder name (``..``), a path that leaves
@@ -43,7 +44,7 @@ def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...]) -> Path:
         package = rest.split("/")[0]
         if package in ("", ".", "..") or "\\" in package:
             raise RobotError(
-                f"mesh {uri!r} names the package {package!r}, not a package's folder name; "
+                f"{what} {uri!r} names the package {package!r}, not a package's folder name; "
                 "write package://NAME/path inside the package",
                 src,
             )
@@ -51,15 +52,15 @@ def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...]) -> Path:
             cand = Path(d) / rest
             if not cand.resolve().is_relative_to((Path(d) / package).resolve()):
                 raise RobotError(
-                    f"mesh {uri!r} points outside its package {package!r}; give a path inside "
+                    f"{what} {uri!r} points outside its package {package!r}; give a path inside "
                     "the package",
                     src,
                 )
             if cand.exists():  # a folder or a FIFO is refused by its reading
                 return cand
         raise RobotError(
-            f"mesh {uri!r} not found; give --package-dir with the folder that holds package "
-            f"{package!r}",
+            f"{what} {uri!r} not found; give --package-dir (or a line's package_dirs) with the "
+            f"folder that holds package {package!r}",
             src,
         )
     name = uri[len("file://") :] if uri.startswith("file://") else uri

@@ -14,6 +14,7 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
+from ..cell.mesh import mesh_path
 from ..cell.press import TablePress
 from ..cell.reader import parse_cell, parse_station
 from ..cell.toml import Table, load_toml
@@ -124,7 +125,11 @@ def parse_line(doc: dict, path: Path) -> Line:
                 "kind = 'crank' or an angles_deg table",
             )
     _unique(top, "presses", [p.name for p in presses])
-    robots = tuple(_robot(t, path, margin) for t in top.tables("robots"))
+    dirs = top.names("package_dirs") or ()
+    for d in dirs:
+        if not (root / d).is_dir():
+            raise top.err("package_dirs", f"= {short(d)}: no such folder {root / d}")
+    robots = tuple(_robot(t, path, margin, dirs) for t in top.tables("robots"))
     if not robots:
         raise top.err("robots", "is missing: list the robots as [[robots]]")
     _unique(top, "robots", [r.name for r in robots])
@@ -135,10 +140,6 @@ def parse_line(doc: dict, path: Path) -> Line:
             "e.g. offset = 0",
         )
     _check_service(top, presses, robots)
-    dirs = top.names("package_dirs") or ()
-    for d in dirs:
-        if not (root / d).is_dir():
-            raise top.err("package_dirs", f"= {short(d)}: no such folder {root / d}")
     gap = top.number("min_separation", 0.0)
     if gap < 0:
         raise top.err("min_separation", f"= {gap} must be >= 0 [s]")
@@ -156,7 +157,7 @@ def _period(top: Table) -> float | None:
     return value
 
 
-def _robot(t: Table, path: Path, margin: float) -> LineRobot:
+def _robot(t: Table, path: Path, margin: float, dirs: tuple[str, ...] = ()) -> LineRobot:
     root = path.parent
     name = t.string("name")
     if not name:
@@ -171,7 +172,7 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
             f"= {short(name)}: a robot's name is its output folder's: use letters, digits, '-', "
             "'_' and '.', not starting with '.' (e.g. \"feeder-1\")",
         )
-    urdf = _file(t, "urdf", root, "its URDF")
+    urdf = _file(t, "urdf", root, "its URDF", tuple(root / d for d in dirs))
     trajectory = _file(t, "trajectory", root, "its own cycle's CSV")
     unloads, loads = t.string("unloads"), t.string("loads")
     for key, press in (("unloads", unloads), ("loads", loads)):
@@ -202,10 +203,17 @@ def _robot(t: Table, path: Path, margin: float) -> LineRobot:
     return LineRobot(name, urdf, trajectory, unloads, loads, offset, cell, auto)
 
 
-def _file(t: Table, key: str, root: Path, what: str) -> Path:
+def _file(t: Table, key: str, root: Path, what: str, dirs: tuple[Path, ...] = ()) -> Path:
+    """A file the line names, relative to the line file (a ``package://NAME/path`` in one of
+    the line's ``package_dirs``, for the URDF)."""
     value = t.string(key)
     if not value:
         raise t.err(key, f"is missing: give {what}, relative to the line file")
+    if value.startswith("package://") and dirs:
+        try:
+            return mesh_path(value, root / "line.toml", dirs, what=key)
+        except KinetimeError as exc:
+            raise t.err(key, exc.message) from None
     path = root / value
     if not path.is_file():
         raise t.err(key, f"= {short(value)}: no such file {path}")

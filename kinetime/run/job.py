@@ -101,15 +101,18 @@ def job_from_args(args: argparse.Namespace) -> Job:
         from ..robot.model import check_urdf_path
 
         check_urdf_path(urdf)
-    if getattr(args, "html", False) and urdf is None:
-        raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     max_samples = _max_samples(args)
     trajectory = read_trajectory(traj_path, max_samples)
-    cell = _cell(args, traj_path)
+    cell, from_line = _cell(args, traj_path)
     output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
     limits_path = getattr(args, "limits", None)
     limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
     package_dirs = tuple(getattr(args, "package_dir", []) or [])
+    if from_line is not None:  # a line's robot: its URDF and the line's package_dirs
+        urdf = urdf if urdf is not None else from_line[0]
+        package_dirs += tuple(from_line[1])
+    if getattr(args, "html", False) and urdf is None:
+        raise ConfigError("a replay needs a robot: give the URDF before the trajectory", "--html")
     for folder in package_dirs:
         if not Path(folder).is_dir():
             raise ConfigError(f"{str(folder)!r} is not a folder", "--package-dir")
@@ -150,11 +153,13 @@ def _max_samples(args: argparse.Namespace) -> int:
     return max_samples
 
 
-def _cell(args: argparse.Namespace, traj_path: Path) -> Cell:
-    """The cell file (or a line's robot's cell) with the command line's overrides."""
+def _cell(args: argparse.Namespace, traj_path: Path) -> tuple[Cell, tuple | None]:
+    """The cell file (or a line's robot's cell) with the command line's overrides, and for a
+    line's robot its URDF and the line's package_dirs (else None)."""
     cell_path = args.cell if args.cell is not None else traj_path.parent / "cell.toml"
+    from_line = None
     if getattr(args, "robot", None) is not None or (args.cell is not None and _is_line(cell_path)):
-        cell = line_robot_cell(cell_path, getattr(args, "robot", None))
+        cell, *from_line = line_robot_cell(cell_path, getattr(args, "robot", None))
     elif args.cell is not None or cell_path.is_file():
         cell = read_cell(cell_path)
     else:
@@ -169,7 +174,7 @@ def _cell(args: argparse.Namespace, traj_path: Path) -> Cell:
         task=_names(getattr(args, "task", None)),
     )
     require_line_period(cell, str(cell_path))
-    return cell
+    return cell, from_line
 
 
 def _is_line(path: Path) -> bool:
@@ -178,9 +183,10 @@ def _is_line(path: Path) -> bool:
     return is_line_file(path)
 
 
-def line_robot_cell(path: Path, name: str | None) -> Cell:
+def line_robot_cell(path: Path, name: str | None) -> tuple[Cell, Path, tuple[Path, ...]]:
     """One robot's cell from a line file (``--cell line.toml --robot NAME``): its presses,
-    settings and the line's period ("auto": the slowest robot's own)."""
+    settings and the line's period ("auto": the slowest robot's own); its URDF, and the line's
+    ``package_dirs``."""
     from ..cell.toml import load_toml
     from ..line.reader import read_line
     from ..line.run import line_period, own_periods
@@ -194,7 +200,8 @@ def line_robot_cell(path: Path, name: str | None) -> Cell:
         raise ConfigError(
             f"{given}: name the robot with --robot NAME ({', '.join(names)})", str(path)
         )
-    return line.cell_for(name, line_period(line, own_periods(line)))
+    robot = line.robots[names.index(name)]
+    return line.cell_for(name, line_period(line, own_periods(line))), robot.urdf, line.package_dirs
 
 
 def _names(text: str | None) -> tuple[str, ...] | None:
