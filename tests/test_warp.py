@@ -52,6 +52,26 @@ def test_the_gradient_is_the_cost_s_derivative(problem):
     assert np.abs(cost.gradient(c) - fd).max() <= 1e-6 * np.abs(fd).max()
 
 
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("scale", [800.0, 1e4])
+def test_large_coefficients_neither_overflow_nor_warn(problem, scale):
+    """An optimiser's trial step far out (exp(800) overflows a float): the cost, its gradient
+    and the weights stay finite, with no RuntimeWarning, and the gradient is still the cost's
+    derivative."""
+    cost = WarpCost(problem[0], problem[0].timing([]).districts[1])
+    c = np.zeros(COEFFICIENTS)
+    c[0], c[3] = scale, -0.5 * scale
+    value, gradient = cost.value_and_gradient(c)
+    assert np.isfinite(value) and np.all(np.isfinite(gradient))
+    h = 1e-6 * scale
+    fd = np.array([(cost(c + e) - cost(c - e)) / (2 * h) for e in np.eye(10) * h])
+    assert np.abs(gradient - fd).max() <= 1e-4 * np.abs(fd).max()
+    w = WarpShape(tuple(c)).weights(400)
+    assert np.all(w >= 0) and w.sum() == pytest.approx(1.0, abs=1e-12)
+    # the shape's bulk sits where P_1 - P_4 / 2 of 2x - 1 is largest, near x = 1
+    assert w[-100:].sum() > 0.99
+
+
 def test_the_legendre_terms_of_2x_minus_1_and_their_x_derivatives_by_hand():
     """P_2(u) = (3u^2 - 1) / 2 and P_3(u) = (5u^3 - 3u) / 2 with u = 2x - 1: by the chain rule
     dP/dx = 2 P'(u), d2P/dx2 = 4 P''(u)."""

@@ -89,7 +89,10 @@ def _warp_weights(coefficients: tuple[float, ...], order: int, n_intervals: int)
         half = 0.5 / n_intervals
         nodes = ((0.5 * (x[1:] + x[:-1]))[:, None] + half * _NODES[None, :]).ravel()
         c = np.asarray(coefficients, dtype=float)
-        g = (nodes * (1 - nodes)) ** order * np.exp(_legendre(nodes, len(c), 0)[0] @ c)
+        z = _legendre(nodes, len(c), 0)[0] @ c
+        # g up to a constant factor, which the normalisation cancels: exp(z - max z) <= 1
+        # neither overflows for large coefficients nor loses the largest terms
+        g = (nodes * (1 - nodes)) ** order * np.exp(z - z.max())
         w = half * (g.reshape(n_intervals, len(_NODES)) @ _WEIGHTS)
         w = w / w.sum()
     w.flags.writeable = False
@@ -206,8 +209,12 @@ class WarpCost:
         point)."""
         n = self.n
         z = self._basis @ c
-        e, d1, d2 = np.exp(z[:n]), z[n : 2 * n], z[2 * n : 3 * n]
-        mass = self._mass_h * np.exp(z[3 * n :])
+        # g and int g both scaled by exp(-log int g) (scipy's logsumexp): kappa g and the
+        # gradient do not change, and the exponentials stay near 1 where exp(z) would overflow
+        # for large coefficients (an optimiser's trial step)
+        log_total = special.logsumexp(z[3 * n :], b=self._mass_h)
+        e, d1, d2 = np.exp(z[:n] - log_total), z[n : 2 * n], z[2 * n : 3 * n]
+        mass = self._mass_h * np.exp(z[3 * n :] - log_total)
         total = mass.sum()
         kappa = self.extra / (self.length * total)
         h0, h1, h2 = self._h
