@@ -59,13 +59,10 @@ def resolve_robot_inputs(
     from ..cell.geometry import collision_mesh_files, robot_bodies, solid_body
     from ..cell.rules import check_rules
     from ..cell.scene import neighbour_robot
-    from ..robot.roles import resolve_roles
-    from .resolve import resolve_robot
+    from .resolve import cell_roles, resolve_robot
 
     robot = resolve_robot(urdf, cell, package_dirs, trajectory.names)
-    roles = resolve_roles(
-        robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
-    )
+    roles = cell_roles(robot, trajectory, cell)
     labels = [b.name for b in robot_bodies(robot.urdf, robot.package_dirs)]
     files = [robot.urdf, *collision_mesh_files(robot.urdf, robot.package_dirs)]
     movers = [(nb.name, neighbour_robot(robot, nb)) for nb in cell.neighbours]

@@ -24,14 +24,14 @@ from ..method.standards import Metrics, StandardResult, standard_one, standard_t
 from ..method.timing import DieArea, DistrictParams, Timing
 from ..method.trajectory import MAX_SAMPLES, Trajectory
 from ..robot.model import Robot
-from ..robot.roles import Roles, resolve_roles
+from ..robot.roles import Roles
 from .clearance import check_clearance
 from .clock import Clock
 from .evaluation import Evaluation, evaluate
 from .limit_warnings import limit_warnings
 from .output_joints import ik_report, joint_output
 from .problem import Problem, prepare
-from .resolve import apply_overrides, output_step, resolve_limits, resolve_robot
+from .resolve import apply_overrides, cell_roles, output_step, resolve_limits, resolve_robot
 from .result import CollisionCheck, Group, IKReport, RetimeResult
 
 Say = Callable[[str], None]
@@ -134,9 +134,7 @@ def _robot_and_roles(trajectory, cell, robot, roles, package_dirs):
         return None, None
     robot = resolve_robot(robot, cell, package_dirs, trajectory.names)
     if roles is None:
-        roles = resolve_roles(
-            robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
-        )
+        roles = cell_roles(robot, trajectory, cell)
     return robot, roles
 
 

@@ -228,6 +228,14 @@ def prepare(
     return _with_limits(problem, limits, cell.limits_outside == "refuse")
 
 
+def cycle_joints(trajectory: Trajectory, cell: Cell, robot: Robot, roles: Roles) -> np.ndarray:
+    """The original cycle's joints (n, n_joints) as a retime reads them (``view --original``
+    plays the same): IK of task-form input from the cell's ``ik_seed``, the task's rank
+    checked strictly only where the user chose it or the CSV gives it."""
+    solver = IKSolver.for_roles(robot, roles)
+    return original_joints(trajectory, robot, roles, solver, cell.ik_seed, bool(cell.task))
+
+
 def _checked_joints(trajectory: Trajectory, cell: Cell, robot: Robot, roles: Roles):
     """The original's joints (n, n_joints), the joints outside their URDF range and the IK
     bounds that hold them (None when none is).
@@ -235,8 +243,7 @@ def _checked_joints(trajectory: Trajectory, cell: Cell, robot: Robot, roles: Rol
     Raises:
         RobotError: a joint outside its range, where the cell does not allow it.
     """
-    solver = IKSolver.for_roles(robot, roles)
-    q = original_joints(trajectory, robot, roles, solver, cell.ik_seed, bool(cell.task))
+    q = cycle_joints(trajectory, cell, robot, roles)
     outside = outside_range(robot, q, trajectory.times)
     if cell.limits_outside == "refuse":
         refuse_outside(outside, "trajectory")

@@ -84,6 +84,17 @@ def resolve_robot(
     return robot
 
 
+def cell_roles(robot, trajectory: Trajectory, cell: Cell):
+    """The joints' roles of a run as every entry point resolves them (``retime``, ``line``,
+    ``view --original``): from the CSV's columns (a joint off the tool's chain held at its
+    CSV value) and the cell's ``redundant``, ``hold`` and ``task``."""
+    from ..robot.roles import resolve_roles
+
+    return resolve_roles(
+        robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
+    )
+
+
 def resolve_limits(cell: Cell, limits: dict | None) -> dict | None:
     """The limits table of a run: the given one, else the cell's file read once, else None."""
     if limits is not None or cell.limits is None:

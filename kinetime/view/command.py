@@ -211,13 +211,11 @@ def _cell_path(args: argparse.Namespace):
 def original_scene(robot: Robot, path, cell: Cell):
     """The original cycle's robot alone (a ghost), with its period P_M [s]."""
     from ..method.refit import original_spline
-    from ..robot.ik import IKSolver
-    from ..robot.roles import resolve_roles
-    from ..run.problem import original_joints
+    from ..run.problem import cycle_joints
+    from ..run.resolve import cell_roles
 
     traj = read_trajectory(path)
-    roles = resolve_roles(robot, traj.names, cell.redundant, cell.hold, cell.task)
-    q = original_joints(traj, robot, roles, IKSolver.for_roles(robot, roles), cell.ik_seed)
+    q = cycle_joints(traj, cell, robot, cell_roles(robot, traj, cell))
     spline = original_spline(q, traj.dt, winding(q, robot.angular()))
     bare = replace(cell, stations=(), neighbours=(), pairs=())
     return build_scene(robot, spline, bare, traj.period), traj.period
