@@ -344,11 +344,11 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {one_line(str(job.out_dir))}")
-    from .allocation.verdict import failed_figures  # the figures that failed, on stderr
+    from .allocation.verdict import result_failures  # the figures that failed, on stderr
 
     for warning in result.warnings:
         print(f"kinetime: warning: {one_line(warning)}", file=sys.stderr)
-    failed = failed_figures(result.standards)
+    failed = result_failures(result.standards, result.die_move)
     for line in failed[:SHOWN_FAILURES]:
         print(f"kinetime: standard {line}", file=sys.stderr)
     if len(failed) > SHOWN_FAILURES:

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from helpers import P_S_PAPER, PAPER_CELL, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
 
-from kinetime.allocation.die_move import DieAreaMove, DieMoveError, die_area_moves, refuse_beyond
+from kinetime.allocation.die_move import DieAreaMove, die_area_moves
+from kinetime.allocation.verdict import result_failures
 from kinetime.cell.model import Cell
 from kinetime.cell.reader import parse_cell
 from kinetime.cli import main
@@ -58,24 +59,30 @@ def test_moves_are_bounded_by_unit():
     assert doc["channels"]["x"] == {"value": 0.012, "unit": "m"}
     assert doc["joints"]["R2"] == {"value": 0.02, "unit": "rad"}
     assert doc["limit"] == {"m": 0.01, "rad": 0.015}
-    with pytest.raises(DieMoveError, match=r"beyond max_die_move: joint R2 0.02 rad > 0.015 rad"):
-        refuse_beyond(move)
+    assert result_failures({}, move) == [
+        "die-area move joint R2 0.02 rad > 0.015 rad (max_die_move)",
+        "die-area move x 0.012 m > 0.01 m (max_die_move)",
+    ]
 
 
 CELL = PAPER_CELL
 
 
-def test_no_tune_beyond_max_die_move_is_refused_in_one_line(tmp_path, capsys):
+def test_no_tune_beyond_max_die_move_fails_its_check_with_the_outputs(tmp_path, capsys):
     t = smooth_cycle(channels=3)
     write_trajectory(tmp_path / "traj.csv", Trajectory(t.dt, NAMES, t.values))
     (tmp_path / "cell.toml").write_text("max_die_move = [0.001, 0.01]\n" + CELL)
     out = tmp_path / "out"
     argv = ["retime", str(tmp_path / "traj.csv"), "--out", str(out), "-q", "--no-plots"]
-    assert main(argv) == 2
+    assert main(argv) == 1  # a missed bound is a failed check, not bad input
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "max_die_move" in err and "x 0.00" in err
-    assert "m > 0.001 m" in err and "lower ignore" in err
-    assert not out.exists()  # nothing written
+    doc = json.loads((out / "report.json").read_text())
+    assert (out / "retimed.csv").is_file() and not doc["passed"]
+    moved = doc["die_area_move"]["channels"]["x"]["value"]
+    assert 0.001 < moved and not doc["die_area_move"]["within"]
+    expect = f"die-area move x {moved:.4g} m > 0.001 m (max_die_move)"
+    assert expect in doc["failed"] and expect in err
+    assert "BEYOND max_die_move" in (out / "report.txt").read_text()
     # within a looser limit the given parameters run exactly, and the report says how far
     (tmp_path / "cell.toml").write_text("max_die_move = [0.01, 0.01]\n" + CELL)
     assert main(argv) == 1

@@ -14,23 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import TimingError
 from ..method.spline import PeriodicSpline
 from ..method.timing import Timing
 from ..run.problem import Problem
 from .scoring import DIE_MOVE_UNITS
-
-
-class DieMoveError(TimingError):
-    """Given district parameters move the motion inside the die areas beyond ``max_die_move``.
-
-    Attributes:
-        moved: the offending lines, e.g. ``["x 0.0157 m > 0.01 m"]``.
-    """
-
-    def __init__(self, message: str, moved: list[str]) -> None:
-        self.moved = moved
-        super().__init__(message, "districts")
 
 
 @dataclass(frozen=True)
@@ -127,20 +114,3 @@ def die_area_moves(
         dict(problem.units),
         tuple(problem.max_die_move),
     )
-
-
-def refuse_beyond(move: DieAreaMove) -> None:
-    """Raise :class:`DieMoveError` when ``move`` exceeds its limit (given, untuned parameters).
-
-    Raises:
-        DieMoveError: naming the worst channel or joint, its move and the limit.
-    """
-    over = move.exceeded()
-    if over:
-        more = f" (and {len(over) - 1} more)" if len(over) > 1 else ""
-        raise DieMoveError(
-            f"the given ignore moves the motion inside the die areas beyond max_die_move: "
-            f"{over[0]}{more}; lower ignore in [[districts]], raise max_die_move = [m, rad] in "
-            "the cell file, or let the search choose (drop --no-tune)",
-            over,
-        )

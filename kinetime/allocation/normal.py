@@ -1,6 +1,7 @@
 """The paper's allocation: each district's increments follow the normal curve, Eq. (4)-(7)
 (:class:`~kinetime.method.timing.NormalCurve`); its parameters are searched (step 7,
-:mod:`.search`), or run as given with ``--no-tune`` (refused beyond ``max_die_move``)."""
+:mod:`.search`), or run as given with ``--no-tune`` (a move beyond ``max_die_move`` then fails
+the result's check: exit 1, the bound named)."""
 
 from __future__ import annotations
 
@@ -15,23 +16,17 @@ if TYPE_CHECKING:
 
 
 def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
-    """The searched parameters, or the given ones when ``tune`` is False.
-
-    Raises:
-        DieMoveError: untuned parameters whose ignored samples move the motion inside the die
-            areas beyond ``max_die_move``.
-    """
+    """The searched parameters, or the given ones when ``tune`` is False (with ignored
+    samples, judged once: the final run takes that evaluation and reports their die-area move
+    against ``max_die_move``)."""
     if tune:
         from .search import search
 
         return search(problem, given, dt_out)
     if any(p.ignore for p in given):  # without ignored samples the die areas keep their samples
-        from .die_move import refuse_beyond
         from .verdict import judge
 
-        verdict = judge(problem, given, dt_out)
-        refuse_beyond(verdict.die_move)
-        return Choice(tuple(given), judged=verdict.evaluation)
+        return Choice(tuple(given), judged=judge(problem, given, dt_out).evaluation)
     return Choice(tuple(given))
 
 

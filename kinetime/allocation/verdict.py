@@ -45,9 +45,8 @@ class Verdict:
 
     @property
     def failed(self) -> list[str]:
-        """The failing figures, then the die-area moves beyond the limit."""
-        moved = [f"die-area move {m}" for m in self.die_move.exceeded()]
-        return failed_figures(self.standards) + moved
+        """The die-area moves beyond the limit, then the failing figures."""
+        return result_failures(self.standards, self.die_move)
 
     def __getstate__(self) -> dict:
         """Pickled without ``evaluation`` (a result sent between processes, say a line's
@@ -92,6 +91,16 @@ def judge(
     return Verdict(standards, done.die_move, score, done)
 
 
+def result_failures(
+    standards: Mapping[str, StandardResult | dict], die_move: DieAreaMove | None
+) -> list[str]:
+    """Every die-area move beyond ``max_die_move`` (e.g. ``"die-area move x 0.01244 m > 0.01 m
+    (max_die_move)"``), then the figures that make standards fail (:func:`failed_figures`): a
+    result that misses a bound fails its check, it is not bad input."""
+    moved = [] if die_move is None else die_move.exceeded()
+    return [f"die-area move {m} (max_die_move)" for m in moved] + failed_figures(standards)
+
+
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:
     """The figures that make standards fail, one line each, e.g. ``"J4 f2 ratio 3.2 > 1.05"``.
 
@@ -131,10 +140,17 @@ def _three(name: str, c: dict, tolerance: float) -> str:
         ratio = c[f"{key}_ratio"]
         if ratio is not None and ratio > 1 + tolerance:
             parts.append(f"{key} ratio {ratio:.4g} > {1 + tolerance:.4g}")
+    if c.get("v_max") is not None and c["v_peak"] > c["v_max"]:
+        parts.append(f"|v| peak {c['v_peak']:.4g} > v_max {c['v_max']:.4g}")
     if c["a_peak"] > c["a_max"]:
         parts.append(f"|a| peak {c['a_peak']:.4g} > a_max {c['a_max']:.4g}")
     if c["j_peak"] > c["j_max"]:
         parts.append(f"|j| peak {c['j_peak']:.4g} > j_max {c['j_max']:.4g}")
+    if c.get("range") is not None and c["outside_range"] > 0 and not c["pass"]:
+        lo, hi = c["range"]
+        parts.append(
+            f"spans {c['low']:.6g} .. {c['high']:.6g} outside its range [{lo:.6g}, {hi:.6g}]"
+        )
     if not parts:  # a ratio left out of the JSON as not finite: still before, moving after
         parts.append("moves though the original holds it still")
     return f"III: {name} " + ", ".join(parts)

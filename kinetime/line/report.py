@@ -6,7 +6,7 @@ pair of machines. Times are line times.
 
 from __future__ import annotations
 
-from ..allocation.verdict import failed_figures
+from ..allocation.verdict import result_failures
 from ..report.document import _clean, report_dict
 from .run import LineResult
 
@@ -50,7 +50,7 @@ def line_dict(result: LineResult, fastest: dict | None = None) -> dict:
 
 
 def _failed(result) -> list[str]:
-    return failed_figures(result.standards)
+    return result_failures(result.standards, result.die_move)
 
 
 def _robot(result: LineResult, name: str) -> dict:

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..allocation.verdict import failed_figures
+from ..allocation.verdict import result_failures
 from ..run.result import Group, RetimeResult
 
 _METRIC_KEYS = (
@@ -43,7 +43,7 @@ def report_dict(result: RetimeResult) -> dict:
         "channels": _group(result.channels, result),
         "standards": {k: v.as_dict() for k, v in result.standards.items()},
         "passed": result.passed,
-        "failed": failed_figures(result.standards),
+        "failed": result_failures(result.standards, result.die_move),
         "timing": result.seconds,
         "warnings": list(result.warnings),
     }

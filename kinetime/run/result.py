@@ -144,8 +144,9 @@ class RetimeResult:
 
     @property
     def passed(self) -> bool:
-        """True when every standard holds."""
-        return all(s.passed for s in self.standards.values())
+        """True when every standard holds and the die areas move within ``max_die_move``."""
+        within = self.die_move is None or self.die_move.within
+        return within and all(s.passed for s in self.standards.values())
 
     @property
     def grid(self) -> np.ndarray:
