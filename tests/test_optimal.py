@@ -2,8 +2,17 @@
 
 import numpy as np
 import pytest
-from helpers import N_PAPER, P_M_PAPER, P_S_PAPER, PARAMS_PAPER, WINDOWS_PAPER, smooth_cycle
+from helpers import (
+    N_PAPER,
+    P_M_PAPER,
+    P_S_PAPER,
+    PARAMS_PAPER,
+    WINDOWS_PAPER,
+    feeder5_problem,
+    smooth_cycle,
+)
 
+from kinetime.allocation import ALLOCATIONS
 from kinetime.allocation.optimal import SmoothShape, optimise
 from kinetime.cell.reader import Cell
 from kinetime.method.timing import DistrictParams, plan_timing
@@ -62,3 +71,33 @@ def test_beats_the_normal_curve_on_a_hand_made_case():
     # the verdict it predicts is the final run's: f1 and f2 of the channels, by the standards
     assert choice.report.verdict.f2_score == pytest.approx(np.sum(best.f2 / before), rel=1e-12)
     assert choice.report.verdict.die_move.largest() == {"m": 0.0, "rad": 0.0}  # unit-free columns
+
+
+def test_an_optimal_shape_predicted_to_fail_falls_back_to_the_best_passing_one():
+    """With j_max at 1.1x the original's peaks, the optimal shape's jerk (up to 1.2x) is
+    predicted to fail standard I; the normal search's choice passes, and the chooser takes it,
+    saying why. Where nothing passes (a_max far below every peak), it keeps the optimal shape
+    and says so."""
+    problem, cell = feeder5_problem()
+    m = problem.metrics.take(problem.measured)
+    dt, given = problem.trajectory.dt, list(cell.districts)
+
+    def with_limits(a_factor, j_factor):
+        lim = {
+            n: {"a_max": a_factor * a, "j_max": j_factor * j}
+            for n, a, j in zip(problem.names, m.a_peak, m.j_peak, strict=True)
+        }
+        return prepare(problem.trajectory, cell, problem.robot, problem.roles, lim)
+
+    tight = with_limits(1.25, 1.1)
+    alone = optimise(tight, given, dt)
+    assert not alone.report.verdict.passed
+    assert any("j_max" in f for f in alone.report.verdict.failed)
+    chosen = ALLOCATIONS["optimal"].choose(tight, given, dt, True)
+    assert chosen.report.verdict.passed and chosen.report.allocation == "optimal"
+    assert chosen.report.kept.startswith("the normal search's choice: the optimal shape is")
+    assert not any(isinstance(p.shape, SmoothShape) for p in chosen.params)
+    hopeless = with_limits(0.1, 1.1)
+    kept = ALLOCATIONS["optimal"].choose(hopeless, given, dt, True)
+    assert all(isinstance(p.shape, SmoothShape) for p in kept.params)
+    assert "kept, as the normal search found no passing shape either" in kept.report.kept

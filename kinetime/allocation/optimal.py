@@ -100,7 +100,7 @@ def optimise(
         )
         chosen.append(_smooth(d.params, res.x))
         rows.append(DistrictChoice(k, chosen[-1], d.params, float(res.fun), None, None))
-    return judged_choice(
+    choice = judged_choice(
         problem,
         "optimal",
         tuple(chosen),
@@ -112,10 +112,45 @@ def optimise(
         "increments w ~ sin^2(pi x) exp(sum c_k P_k(2x - 1)), minimising the relative "
         "integral of squared jerk over channels and joints; no ignored samples",
     )
+    return choice
+
+
+def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
+    """``--allocation optimal``: the optimal shape (:func:`optimise`), or where it is predicted
+    to fail, the best passing shape (:func:`_fallback`)."""
+    choice = optimise(problem, given, dt_out, tune)
+    return choice if choice.report.verdict.passed else _fallback(problem, given, dt_out, choice)
+
+
+def _fallback(
+    problem: Problem, given: list[DistrictParams], dt_out: float, optimal: Choice
+) -> Choice:
+    """Where the optimal shape is predicted to fail (standards I, III or ``max_die_move``):
+    the normal curve's search (which weighs the warp per district), when its choice is
+    predicted to pass; else the optimal shape, kept, and saying so."""
+    from .search import search
+
+    failed = "; ".join(optimal.report.verdict.failed[:2])
+    searched = search(problem, given, dt_out)
+    if searched.report.verdict is not None and searched.report.verdict.passed:
+        kept = f"the normal search's choice: the optimal shape is predicted to fail ({failed})"
+        return replace(searched, report=replace(searched.report, allocation="optimal", kept=kept))
+    kept = (
+        f"optimal, predicted to fail ({failed}): kept, as the normal search found no passing "
+        "shape either"
+    )
+    return replace(optimal, report=replace(optimal.report, kept=kept))
 
 
 def _smooth(params: DistrictParams, c) -> DistrictParams:
     return replace(params, ignore=0, shape=SmoothShape((0.0, *map(float, c))))
 
 
-OPTIMAL = register(Allocation("optimal", "a jerk-optimal smooth allocation per district", optimise))
+OPTIMAL = register(
+    Allocation(
+        "optimal",
+        "a jerk-optimal smooth allocation per district (the normal search's choice where it is "
+        "predicted to fail and that passes)",
+        choose,
+    )
+)
