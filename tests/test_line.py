@@ -252,3 +252,20 @@ def test_a_robot_name_is_a_safe_folder_name(tmp_path, name):
     text = EXAMPLE.read_text().replace('name = "feeder"', f"name = {json.dumps(name)}", 1)
     with pytest.raises(Exception, match="output folder"):
         read_line(_write_line(tmp_path, text))
+
+
+def test_line_txt_gives_each_pair_one_labelled_figure(result):
+    """Issue 25 item 6: a press's worst pair is given by its clearance and margin, the same
+    figure as the table of machine pairs, not by an unlabelled clearance minus margin."""
+    from kinetime.line.report import line_dict, line_text
+
+    doc = line_dict(result)
+    text = line_text(doc)
+    for name, press in doc["presses"].items():
+        pair = [e for e in doc["pairs"] if set(e["bodies"]) == set(press["pair"])]
+        assert len(pair) == 1, name  # the phase choice's worst pair is one of the table's
+        e = pair[0]
+        figure = f"clearance {e['clearance']:.4f} m (margin {e['margin']:.3f} m)"
+        assert f"{' ~ '.join(press['pair'])}: {figure}" in text
+        assert f"  {e['clearance']:8.4f} (margin {e['margin']:.3f})" in text  # the table's row
+    assert not re.search(r"upper_die [+-]\d", text)  # no bare signed figure left

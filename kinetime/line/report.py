@@ -206,9 +206,7 @@ def line_text(doc: dict) -> str:
                 if rng
                 else "; no phase keeps every robot clear of its upper die"
             )
-            slack = pr["clearance_minus_margin"]
-            figure = "not measurable" if slack is None else f"{slack:+.4f} m"
-            text += f"; worst {' ~ '.join(p for p in pr['pair'] if p) or '-'} {figure}"
+            text += f"; worst {_pair_figure(doc['pairs'], pr)}"
         lines.append(text + f"; served by {', '.join(pr['served_by'])}")
     lines += ["", "Die-area visits [s]"]
     for v in doc["visits"]:
@@ -226,6 +224,21 @@ def line_text(doc: dict) -> str:
     verdict = "yes" if doc["passed"] else "no: " + "; ".join(doc["failed"][:3])
     lines += ["", f"Every robot meets standards I-III: {verdict}", ""]
     return "\n".join(lines)
+
+
+def _pair_figure(pairs: list[dict], press: dict) -> str:
+    """A press's worst pair with one labelled figure: its clearance and margin as the pairs'
+    table gives them (the final sweep's), else the phase choice's clearance minus margin."""
+    bodies = [p for p in press["pair"] if p]
+    same = [e for e in pairs if set(e["bodies"]) == set(bodies)]
+    if same:
+        e = same[0]
+        return (
+            f"{' ~ '.join(bodies)}: clearance {e['clearance']:.4f} m (margin {e['margin']:.3f} m)"
+        )
+    slack = press["clearance_minus_margin"]
+    figure = "not measurable" if slack is None else f"{slack:+.4f} m"
+    return f"{' ~ '.join(bodies) or '-'}: clearance minus margin {figure}"
 
 
 def _angles(rng) -> str:
