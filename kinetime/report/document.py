@@ -102,7 +102,13 @@ def _districts(t) -> list[dict]:
     ]
 
 
+#: A held joint "comes near a die" when a link it moves is this close to one [m].
+HELD_NEAR_DIE = 0.1
+
+
 def _robot(result: RetimeResult) -> dict:
+    from ..robot.roles import joint_kinds
+
     robot, roles = result.robot, result.roles
     return {
         "urdf": str(robot.urdf),
@@ -112,8 +118,32 @@ def _robot(result: RetimeResult) -> dict:
         "redundant": list(roles.redundant),
         "solved": list(roles.solved),
         "held": roles.held,
+        "held_kinds": joint_kinds(roles.held),
+        "held_near_die": held_near_die(result),
         "input": roles.form,
     }
+
+
+def held_near_die(result: RetimeResult) -> list[dict]:
+    """The held joints that move a link within HELD_NEAR_DIE of a die: each with its closest
+    such link, die and clearance [m]."""
+    from ..robot.roles import links_moved_by
+
+    if result.collision is None or not result.roles.held:
+        return []
+    dies = [
+        p
+        for p in result.collision.sweep.pairs
+        if p.b.rpartition(".")[2] in ("lower_die", "upper_die") and p.clearance < HELD_NEAR_DIE
+    ]
+    out = []
+    for joint in result.roles.held:
+        moved = links_moved_by(result.robot, joint)
+        near = [p for p in dies if p.a.partition("#")[0] in moved]
+        if near:
+            p = min(near, key=lambda p: p.clearance)
+            out.append({"joint": joint, "body": p.a, "die": p.b, "clearance": p.clearance})
+    return out
 
 
 def _unchecked(robot) -> list[str]:

@@ -44,13 +44,33 @@ def _periods_text(doc: dict) -> list[str]:
     lines.append(f"Die areas         {windows} ({found})")
     robot = doc.get("robot")
     if robot:
-        held = ", ".join(f"{k} = {v:.4g}" for k, v in robot["held"].items()) or "none"
+        held = held_text(robot)
         lines.append(
             f"Robot             {robot['name']} ({robot['input']} input): task "
             f"{','.join(robot['task'])}; redundant {','.join(robot['redundant']) or 'none'}; "
             f"IK for {','.join(robot['solved'])}; held {held}"
         )
     return lines
+
+
+#: The Robot line lists the held joints' values up to this many; more are counted by kind.
+LISTED_HELD = 4
+
+
+def held_text(robot: dict) -> str:
+    """The held joints: their values (a few), or their count by kind; and those near a die."""
+    held = robot["held"]
+    if len(held) <= LISTED_HELD:
+        text = ", ".join(f"{k} = {v:.4g}" for k, v in held.items()) or "none"
+    else:
+        kinds = ", ".join(f"{n} {k}" for k, n in robot.get("held_kinds", {}).items())
+        text = f"{len(held)} joints ({kinds})"
+    near = robot.get("held_near_die") or []
+    if near:
+        text += "; near a die: " + ", ".join(
+            f"{e['joint']} ({e['body']} {e['clearance']:.3f} m from {e['die']})" for e in near
+        )
+    return text
 
 
 def _table_ii_text(doc: dict, units: dict) -> list[str]:

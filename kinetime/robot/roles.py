@@ -249,3 +249,35 @@ def joint_matrix(
         elif name in columns:
             out[:, i] = values[:, columns.index(name)]
     return out
+
+
+#: Kinds of joints as a report counts the held ones: a kind, and the name fragments that mark it
+#: (the first kind that matches; else "other").
+JOINT_KINDS = (
+    ("fingers", ("finger", "gripper", "thumb", "hand", "jaw", "palm")),
+    ("wheels", ("wheel", "caster")),
+    ("head", ("head", "neck", "eye")),
+    ("torso", ("torso", "waist", "chest")),
+    ("legs", ("leg", "hip", "knee", "ankle", "foot")),
+    ("arm", ("arm", "shoulder", "elbow", "wrist")),
+)
+
+
+def joint_kinds(names) -> dict[str, int]:
+    """How many of the joints ``names`` are of each kind (:data:`JOINT_KINDS` by their names),
+    the most common kind first."""
+    counts: dict[str, int] = {}
+    for name in names:
+        low = name.lower()
+        kind = next((k for k, marks in JOINT_KINDS if any(m in low for m in marks)), "other")
+        counts[kind] = counts.get(kind, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
+def links_moved_by(robot: Robot, joint: str) -> set[str]:
+    """The links a joint moves: those after it on the kinematic tree (Pinocchio's subtree)."""
+    model = robot.model
+    subtree = set(model.subtrees[model.getJointId(joint)])
+    return {
+        f.name for f in model.frames if f.parentJoint in subtree and str(f.type).endswith("BODY")
+    }
