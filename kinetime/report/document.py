@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from ..allocation.verdict import result_failures
+from ..robot.roles import joint_kinds, links_moved_by
 from ..run.result import Group, RetimeResult
 
 _METRIC_KEYS = (
@@ -107,8 +108,6 @@ HELD_NEAR_DIE = 0.1
 
 
 def _robot(result: RetimeResult) -> dict:
-    from ..robot.roles import joint_kinds
-
     robot, roles = result.robot, result.roles
     return {
         "urdf": str(robot.urdf),
@@ -127,8 +126,6 @@ def _robot(result: RetimeResult) -> dict:
 def held_near_die(result: RetimeResult) -> list[dict]:
     """The held joints that move a link within HELD_NEAR_DIE of a die: each with its closest
     such link, die and clearance [m]."""
-    from ..robot.roles import links_moved_by
-
     if result.collision is None or not result.roles.held:
         return []
     dies = [

@@ -18,7 +18,6 @@ from ..allocation import Choice, get_allocation
 from ..allocation.warp import WarpShape
 from ..cell.model import Cell
 from ..method.refit import Refit
-from ..method.rounding import rounding_warnings
 from ..method.spline import PeriodicSpline
 from ..method.standards import Metrics, StandardResult, standard_one, standard_three, standard_two
 from ..method.timing import DieArea, DistrictParams, Timing
@@ -28,7 +27,7 @@ from ..robot.roles import Roles
 from .clearance import check_clearance
 from .clock import Clock
 from .evaluation import Evaluation, evaluate
-from .limit_warnings import limit_warnings
+from .input_warnings import input_warnings
 from .output_joints import ik_report, joint_output
 from .problem import Problem, prepare
 from .resolve import apply_overrides, cell_roles, output_step, resolve_limits, resolve_robot
@@ -96,8 +95,7 @@ def retime(
         clock.lap("prepare")
         say(f"prepared the original cycle ({trajectory.n_samples} samples)")
         result = _chosen_and_finished(problem, cell, allocation, dt_out, clock, say)
-    notes = rounding_warnings(trajectory, problem) + limit_warnings(problem)
-    return replace(result, warnings=tuple(notes))
+    return replace(result, warnings=input_warnings(trajectory, problem))
 
 
 def _chosen_and_finished(

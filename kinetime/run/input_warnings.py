@@ -1,11 +1,18 @@
-"""What the original cycle already does against the limits, said before the retime is judged:
-the joints it takes outside their URDF range (allowed by ``limits_outside = "report"``) and the
-names whose original |v| is above their v_max (the retime keeps the die areas' motion, so the
-output cannot fix them there)."""
+"""What the input already does, said beside the retime's verdict: a CSV rounded too coarsely
+(:mod:`~kinetime.method.rounding`), the joints it takes outside their URDF range (allowed by
+``limits_outside = "report"``) and the names whose original |v| is above their v_max (the
+retime keeps the die areas' motion, so the output cannot fix them there)."""
 
 from __future__ import annotations
 
+from ..method.rounding import rounding_warnings
+from ..method.trajectory import Trajectory
 from .problem import Problem
+
+
+def input_warnings(trajectory: Trajectory, problem: Problem) -> tuple[str, ...]:
+    """The rounding warnings, then the limits' (:func:`limit_warnings`), one line each."""
+    return tuple(rounding_warnings(trajectory, problem) + limit_warnings(problem))
 
 
 def limit_warnings(problem: Problem) -> list[str]:
