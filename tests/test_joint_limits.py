@@ -127,12 +127,15 @@ def test_moveit_max_velocity_wins_over_the_urdf(tmp_path):
     path = tmp_path / "joint_limits.yaml"
     path.write_text(
         "joint_limits:\n  a: {has_velocity_limits: true, max_velocity: 1.5, max_jerk: 9}\n"
-        "  b: {has_velocity_limits: false, max_velocity: 1.5}\n"
+        "  b: {has_velocity_limits: false, max_velocity: 1.5}\n  c: {max_jerk: 9}\n"
     )
     given = read_limits_file(path)
-    assert given == {"a": {"v_max": 1.5, "j_max": 9.0}, "b": {}}
-    peaks = np.array([1.0, 1.0, 1.0])
-    lim = resolve_limits(("a", "b", "c"), peaks, peaks, given, urdf_velocity={"a": 3, "b": 4})
-    assert lim.v_max == {"a": 1.5, "b": 4.0}
-    assert lim.v_source == {"a": "joint_limits.yaml", "b": "URDF"}
+    assert given == {"a": {"v_max": 1.5, "j_max": 9.0}, "b": {"v_max": np.inf}, "c": {"j_max": 9}}
+    peaks = np.array([1.0, 1.0, 1.0, 1.0])
+    urdf = {"a": 3, "b": 4, "c": 5, "d": np.inf}
+    lim = resolve_limits(("a", "b", "c", "d"), peaks, peaks, given, urdf_velocity=urdf)
+    # the file's wins; has_velocity_limits: false removes the URDF's; else the URDF's, if any
+    assert lim.v_max == {"a": 1.5, "c": 5.0}
+    assert lim.v_source == {"a": "joint_limits.yaml", "c": "URDF"}
+    assert lim.source["b"] == "original peak x 1.25"  # no a_max, j_max in the file
     assert lim.j_max["a"] == 9.0 and lim.source["a"] == "joint_limits.yaml + original peak"

@@ -18,6 +18,8 @@ N, PERIOD, TILT = 1200, 2.4, 0.4
 #: samples of the die areas (the tool still, straight down) and of the two districts
 DIES = ((100, 400), (600, 900))
 DISTRICTS = ((400, 600), (900, 1300))
+UR5_JOINTS = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+UR5_JOINTS = tuple(f"{j}_joint" for j in UR5_JOINTS)
 UR5_SEED = (
     "ik_seed = {shoulder_pan_joint = 0.3, shoulder_lift_joint = -1.2, elbow_joint = 1.4, "
     "wrist_1_joint = -1.6, wrist_2_joint = -1.4, wrist_3_joint = 0.2}\n"
@@ -80,9 +82,13 @@ def down_case(tmp_path_factory):
         folder / "traj.csv", Trajectory(PERIOD / N, ("x", "y", "z", "roll", "pitch", "yaw"), cols)
     )
     (folder / "cell.toml").write_text(UR5_SEED)
+    # the tilt turns the wrist faster than the URDF's 3.2 rad/s: not what this test is about
+    free = "".join(f"  {j}: {{has_velocity_limits: false}}\n" for j in UR5_JOINTS)
+    (folder / "limits.yaml").write_text("joint_limits:\n" + free)
     urdf = example_robot_data("ur_description/urdf/ur5_robot.urdf")
     out = folder / "out"
     args = ["retime", str(urdf), str(folder / "traj.csv"), "--line-period", str(PERIOD * 1.3)]
+    args += ["--limits", str(folder / "limits.yaml")]
     for a, b in DIES:
         args += ["--die-area", f"{a}:{b}"]
     with warnings.catch_warnings():

@@ -3,9 +3,9 @@
 a_max, j_max from a MoveIt-style ``joint_limits.yaml`` where given (``max_acceleration``,
 ``max_jerk`` per name, honouring ``has_acceleration_limits`` / ``has_jerk_limits``); for every
 name it does not cover, the original trajectory's own peak times :data:`DEFAULT_MARGIN`.
-v_max from the file's ``max_velocity`` (``has_velocity_limits``), else the URDF's ``velocity``;
-a name neither gives has none. The position range [lower, upper] is the URDF's (a continuous
-joint and a task channel have none).
+v_max from the file's ``max_velocity`` (``has_velocity_limits``; ``has_velocity_limits: false``
+removes the URDF's), else the URDF's ``velocity``; a name neither gives has none. The position
+range [lower, upper] is the URDF's (a continuous joint and a task channel have none).
 """
 
 from __future__ import annotations
@@ -119,6 +119,8 @@ def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
                         src,
                     )
                 got[tag] = float(value)
+        if entry.get("has_velocity_limits") is False:  # MoveIt: no velocity limit, not the URDF's
+            got["v_max"] = math.inf
         out[str(name)] = got
     return out
 
@@ -168,7 +170,8 @@ def resolve_limits(
     v_max, v_source = {}, {}
     for name in names:
         if "v_max" in given.get(name, {}):
-            v_max[name], v_source[name] = given[name]["v_max"], "joint_limits.yaml"
+            if math.isfinite(given[name]["v_max"]):
+                v_max[name], v_source[name] = given[name]["v_max"], "joint_limits.yaml"
         elif math.isfinite((urdf_velocity or {}).get(name, math.inf)):
             v_max[name], v_source[name] = float(urdf_velocity[name]), "URDF"
     a_max, j_max, source = {}, {}, {}
