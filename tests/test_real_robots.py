@@ -159,8 +159,13 @@ def write_case(case: Case, folder) -> tuple:
     )
     windows = ", ".join(f"[{a}, {b}]" for a, b in DIE_AREAS)
     tool = f'tool = "{case.tool}"\n' if case.tool else ""
+    # the synthetic cycles move some joints faster than their URDF's velocity (the Kinova's
+    # 0.63 rad/s): lifted, as these cases are about the URDFs' frames, joints and meshes
+    free = "".join(f"  {j}: {{has_velocity_limits: false}}\n" for j in robot.joint_names)
+    (folder / "limits.yaml").write_text("joint_limits:\n" + free)
     (folder / "cell.toml").write_text(
-        f"line_period = {LINE_PERIOD}\ndie_areas = [{windows}]\n{tool}{case.extra}\n{stations}"
+        f"line_period = {LINE_PERIOD}\ndie_areas = [{windows}]\n{tool}{case.extra}\n"
+        f'limits = "limits.yaml"\n{stations}'
     )
     return urdf, robot, q
 
