@@ -139,3 +139,16 @@ def test_moveit_max_velocity_wins_over_the_urdf(tmp_path):
     assert lim.v_source == {"a": "joint_limits.yaml", "c": "URDF"}
     assert lim.source["b"] == "original peak x 1.25"  # no a_max, j_max in the file
     assert lim.j_max["a"] == 9.0 and lim.source["a"] == "joint_limits.yaml + original peak"
+
+
+def test_a_still_joint_resting_on_its_limit_is_not_named_near_it():
+    """A held finger at its lower limit 0 does not move: not "near a limit"; leaving the range
+    is still judged."""
+    limits = Limits({"q": 1.0}, {"q": 1.0}, {"q": "x"}, position={"q": (0.0, 1.0)})
+    resting = figures(0.0, 0.0, 0.0)
+    assert resting.still[0]
+    three = standard_three(("q",), resting, resting, limits)
+    assert three.passed and three.figures["near_limits"] == []
+    assert three.figures["channels"]["q"]["limit_margin"] == 0.0
+    below = standard_three(("q",), resting, figures(-0.5, -0.5, 0.0), limits)
+    assert below.figures["outside_range"] == {"q": 0.5} and "q.range" in below.figures["failing"]

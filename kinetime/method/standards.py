@@ -8,8 +8,9 @@
   clearance at least its margin.
 - Standard III: f1 and f2 not above the original's by more than F_TOLERANCE, |v| <= v_max,
   |a| <= a_max, |j| <= j_max, every joint inside its position range (unless the cell's
-  ``limits_outside = "report"``: then leaving it is reported, not failed); the joints within
-  ``limits.NEAR_LIMIT`` of their range's width of a limit are named.
+  ``limits_outside = "report"``: then leaving it is reported, not failed); the moving joints
+  within ``limits.NEAR_LIMIT`` of their range's width of a limit are named (not the still ones:
+  a held finger often rests on its limit).
 - Still channels (the original's range under ``limits.STILL_RANGE``, or its f2 under
   ``limits.STILL_JERK`` of the median f2) carry noise, not motion: I and III do not judge them,
   but III fails when the retime makes one move (its range grows by more than STILL_RANGE).
@@ -236,7 +237,7 @@ def standard_three(
         rng = _range_figures(name, i, after, limits)
         if rng is not None:
             per[name].update(rng)
-            near += [name] if rng["near_limit"] else []
+            near += [name] if rng["near_limit"] and not is_still[i] else []  # held: no motion
             if rng["outside_range"] > RANGE_TOLERANCE:
                 outside[name] = rng["outside_range"]
                 if limits.enforce_range:
