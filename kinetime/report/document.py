@@ -9,7 +9,8 @@ import math
 
 import numpy as np
 
-from ..allocation.verdict import failed_figures
+from ..allocation.verdict import result_failures
+from ..robot.roles import joint_kinds, links_moved_by
 from ..run.result import Group, RetimeResult
 
 _METRIC_KEYS = (
@@ -18,6 +19,9 @@ _METRIC_KEYS = (
     ("a_peak", "a_peak"),
     ("j_peak", "j_peak"),
     ("sharpness", "sharpness"),
+    ("v_peak", "v_peak"),
+    ("low", "low"),
+    ("high", "high"),
 )
 
 
@@ -40,7 +44,7 @@ def report_dict(result: RetimeResult) -> dict:
         "channels": _group(result.channels, result),
         "standards": {k: v.as_dict() for k, v in result.standards.items()},
         "passed": result.passed,
-        "failed": failed_figures(result.standards),
+        "failed": result_failures(result.standards, result.die_move),
         "timing": result.seconds,
         "warnings": list(result.warnings),
     }
@@ -99,6 +103,10 @@ def _districts(t) -> list[dict]:
     ]
 
 
+#: A held joint "comes near a die" when a link it moves is this close to one [m].
+HELD_NEAR_DIE = 0.1
+
+
 def _robot(result: RetimeResult) -> dict:
     robot, roles = result.robot, result.roles
     return {
@@ -109,8 +117,30 @@ def _robot(result: RetimeResult) -> dict:
         "redundant": list(roles.redundant),
         "solved": list(roles.solved),
         "held": roles.held,
+        "held_kinds": joint_kinds(roles.held),
+        "held_near_die": held_near_die(result),
         "input": roles.form,
     }
+
+
+def held_near_die(result: RetimeResult) -> list[dict]:
+    """The held joints that move a link within HELD_NEAR_DIE of a die: each with its closest
+    such link, die and clearance [m]."""
+    if result.collision is None or not result.roles.held:
+        return []
+    dies = [
+        p
+        for p in result.collision.sweep.pairs
+        if p.b.rpartition(".")[2] in ("lower_die", "upper_die") and p.clearance < HELD_NEAR_DIE
+    ]
+    out = []
+    for joint in result.roles.held:
+        moved = links_moved_by(result.robot, joint)
+        near = [p for p in dies if p.a.partition("#")[0] in moved]
+        if near:
+            p = min(near, key=lambda p: p.clearance)
+            out.append({"joint": joint, "body": p.a, "die": p.b, "clearance": p.clearance})
+    return out
 
 
 def _unchecked(robot) -> list[str]:
@@ -156,6 +186,8 @@ def _group(group: Group, result: RetimeResult) -> dict:
         for key, attr in _METRIC_KEYS:
             entry[f"{key}_before"] = float(getattr(group.metrics_before, attr)[i])
             entry[f"{key}_after"] = float(getattr(group.metrics_after, attr)[i])
+        entry["v_max"] = result.limits.v_max.get(name)
+        entry["range"] = result.limits.position.get(name)
         entry["a_max"] = result.limits.a_max.get(name)
         entry["j_max"] = result.limits.j_max.get(name)
         out[name] = entry

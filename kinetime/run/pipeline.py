@@ -18,19 +18,19 @@ from ..allocation import Choice, get_allocation
 from ..allocation.warp import WarpShape
 from ..cell.model import Cell
 from ..method.refit import Refit
-from ..method.rounding import rounding_warnings
 from ..method.spline import PeriodicSpline
 from ..method.standards import Metrics, StandardResult, standard_one, standard_three, standard_two
 from ..method.timing import DieArea, DistrictParams, Timing
 from ..method.trajectory import MAX_SAMPLES, Trajectory
 from ..robot.model import Robot
-from ..robot.roles import Roles, resolve_roles
+from ..robot.roles import Roles
 from .clearance import check_clearance
 from .clock import Clock
 from .evaluation import Evaluation, evaluate
+from .input_warnings import input_warnings
 from .output_joints import ik_report, joint_output
 from .problem import Problem, prepare
-from .resolve import apply_overrides, output_step, resolve_limits, resolve_robot
+from .resolve import apply_overrides, cell_roles, output_step, resolve_limits, resolve_robot
 from .result import CollisionCheck, Group, IKReport, RetimeResult
 
 Say = Callable[[str], None]
@@ -95,7 +95,7 @@ def retime(
         clock.lap("prepare")
         say(f"prepared the original cycle ({trajectory.n_samples} samples)")
         result = _chosen_and_finished(problem, cell, allocation, dt_out, clock, say)
-    return replace(result, warnings=tuple(rounding_warnings(trajectory, problem)))
+    return replace(result, warnings=input_warnings(trajectory, problem))
 
 
 def _chosen_and_finished(
@@ -132,9 +132,7 @@ def _robot_and_roles(trajectory, cell, robot, roles, package_dirs):
         return None, None
     robot = resolve_robot(robot, cell, package_dirs, trajectory.names)
     if roles is None:
-        roles = resolve_roles(
-            robot, trajectory.names, cell.redundant, cell.hold, cell.task, trajectory.values
-        )
+        roles = cell_roles(robot, trajectory, cell)
     return robot, roles
 
 
