@@ -257,12 +257,21 @@ def test_a_robot_name_is_a_safe_folder_name(tmp_path, name):
 def test_line_txt_gives_each_pair_one_labelled_figure(result):
     """Issue 25 item 6: a press's worst pair is given by its clearance and margin, the same
     figure as the table of machine pairs, not by an unlabelled clearance minus margin."""
+    from kinetime.cell.pair_search import NEAR
     from kinetime.line.report import line_dict, line_text
 
     doc = line_dict(result)
     text = line_text(doc)
+    near = {n: p for n, p in doc["presses"].items() if p["clearance_minus_margin"] < NEAR}
+    assert near  # press-2 and press-3 in the example (press-1's die never comes that near)
     for name, press in doc["presses"].items():
         pair = [e for e in doc["pairs"] if set(e["bodies"]) == set(press["pair"])]
+        if name not in near:
+            # beyond margin + NEAR the sweep's table gives a pair at a screened sample, not
+            # its minimum, and the phase search's exact pair may be another: its own figure
+            figure = f"clearance minus margin {press['clearance_minus_margin']:+.4f} m"
+            assert f"{' ~ '.join(press['pair'])}: {figure}" in text
+            continue
         assert len(pair) == 1, name  # the phase choice's worst pair is one of the table's
         e = pair[0]
         figure = f"clearance {e['clearance']:.4f} m (margin {e['margin']:.3f} m)"
