@@ -22,7 +22,7 @@ def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: b
     if tune:
         from .search import search
 
-        return search(problem, given, dt_out)
+        return search(problem, given, dt_out, warp=problem.warp)
     if any(p.ignore for p in given):  # without ignored samples the die areas keep their samples
         from .verdict import judge
 

@@ -124,13 +124,15 @@ class Cell:
     ``max_die_move`` bounds how far any position (in [m]) and any angle (in [rad]) of the task
     channels and the joints may move inside the die areas (only the ignored samples may move).
     ``limits_outside`` says what an input outside a joint's URDF range does: "refuse" (exit 2)
-    or "report" (retimed, IK free to follow it, and reported).
+    or "report" (retimed, IK free to follow it, and reported). ``warp`` lets the search weigh
+    each district's path-exact warp against the normal curve (false: the paper's curve only).
     """
 
     path: Path | None = None
     line_period: float | None = None
     die_areas: tuple[DieArea, ...] = ()
     tune: bool = True
+    warp: bool = True
     districts: tuple[DistrictParams, ...] = ()
     redundant: tuple[str, ...] | None = None
     hold: dict[str, float] = field(default_factory=dict)

@@ -74,6 +74,7 @@ def parse_cell(
         line_period=line_period,
         die_areas=tuple(die_areas),
         tune=top.boolean("tune", True),
+        warp=top.boolean("warp", True),
         districts=tuple(districts),
         redundant=top.names("redundant"),
         hold=hold,

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 
 from ..cell.phase_choice import PhaseChoice
 from ..errors import KinetimeError
+from ..run.pipeline import warp_failed_clearance
 from ..run.result import RetimeResult
 from .check import check_in_line, line_phases
 from .executor import InProcess
@@ -121,14 +122,14 @@ def _a_key(source: str | None) -> bool:
     return "/" not in source and not source.lower().endswith(_FILES)
 
 
-def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
+def retime_robot(line: Line, name: str, period: float, warp: bool = True) -> RetimeResult:
     """One robot retimed to the line period (the worker's task).
 
     Its presses come without their dies: the die areas are found and the press phases read as
     in its own cell, but standard II waits for the line's check, beside the other robots and
     with the line's phases (:mod:`~kinetime.line.check`). A robot already at the line period
     keeps its trajectory: no search, no ignored samples, so the refit passes through every
-    sample."""
+    sample. ``warp`` False: the normal curve's districts only (the line's fallback)."""
     from ..method.timing import DistrictParams
     from ..method.trajectory import read_trajectory
     from ..run.pipeline import retime
@@ -139,7 +140,7 @@ def retime_robot(line: Line, name: str, period: float) -> RetimeResult:
     bare = tuple(
         replace(st, lower_die=None, upper_die=None, auto_phase=False) for st in full.stations
     )
-    cell = replace(full, stations=bare, pairs=())
+    cell = replace(full, stations=bare, pairs=(), warp=full.warp and warp)
     try:
         trajectory = read_trajectory(robot.trajectory)
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
@@ -196,6 +197,10 @@ def submit_line(line: Line, period: float | None = None, pool: Executor | None =
 def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = False) -> LineResult:
     """The submitted retimes collected, the timetable checked, the ``"auto"`` presses phased and
     every robot checked beside the others (its figures drawn there too with ``figures``).
+    Where a robot's warped districts fail standard II in the line, the decision a retime makes
+    (:func:`~kinetime.run.pipeline.warp_failed_clearance`): those robots retimed on the normal
+    curve's finalists alone and the line checked again, kept if they pass there and no other
+    robot fails that passed.
 
     Raises:
         KinetimeError: a robot's input is wrong, or two robots share a die area at once.
@@ -204,6 +209,59 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
     results = {name: f.result() for name, f in pending.futures.items()}
     clock = {"retime": time.perf_counter() - pending.start}
     say(f"{line.path}: retimed {len(results)} robots to {period:.4f} s")
+    first = _checked_line(line, period, results, pending.pool, say, figures, clock)
+    fell = [
+        n
+        for n, r in first.checked.items()
+        if warp_failed_clearance(r, "normal", line.cell_for(n, period))
+    ]
+    result = first
+    if fell:
+        say(f"{', '.join(fell)}: the warped districts fail standard II in the line; judging the "
+            "normal curve's finalists alone")  # fmt: skip
+        mark = time.perf_counter()
+        again = {n: pending.pool.submit(retime_robot, line, n, period, False) for n in fell}
+        redone = {**results, **{n: f.result() for n, f in again.items()}}
+        clock["fallback"] = time.perf_counter() - mark
+        second = _checked_line(line, period, redone, pending.pool, say, figures, {})
+        if _better(first.checked, second.checked, fell):
+            result = second
+        else:
+            say("the normal curve's finalists do not pass either: the warped districts kept")
+    clock["total"] = time.perf_counter() - pending.start
+    return LineResult(
+        result.line, period, pending.own_periods, result.checked, result.phases, result.choices,
+        result.found, {**clock, **result.clock}, result.offsets, result.drawn,
+    )  # fmt: skip
+
+
+def _better(first: dict, second: dict, fell: list[str]) -> bool:
+    """The second check of a line is kept: every robot that fell back passes standard II there,
+    and every robot that passed it in the first still does."""
+    passes = lambda checked, n: checked[n].standards["II"].passed  # noqa: E731
+    return all(passes(second, n) for n in fell) and all(
+        passes(second, n) for n in first if passes(first, n)
+    )
+
+
+@dataclass
+class _Checked:
+    """One round of a line's checks: offsets, visits, phases and every robot beside the others."""
+
+    line: Line
+    offsets: dict
+    found: list[Visit]
+    choices: dict[str, PhaseChoice]
+    phases: dict[str, float]
+    checked: dict[str, RetimeResult]
+    drawn: dict
+    clock: dict[str, float]
+
+
+def _checked_line(line, period, results, pool, say, figures, clock) -> _Checked:
+    """The robots' offsets chosen where ``"auto"``, the timetable checked, the presses phased
+    and every robot's standard II checked beside the others (their figures drawn there)."""
+    clock = dict(clock)
     offsets = {}
     if any(r.auto_offset for r in line.robots):
         from .offsets import choose_offsets
@@ -215,7 +273,7 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
     mark = time.perf_counter()
-    choices = line_phases(line, period, results, pending.pool)
+    choices = line_phases(line, period, results, pool)
     phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
     phases.update({name: c.phase_deg for name, c in choices.items()})
     clock["phases"] = time.perf_counter() - mark
@@ -223,17 +281,14 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
     mark = time.perf_counter()
     futures = {
-        name: pending.pool.submit(checked_robot, line, name, period, phases, results, figures)
+        name: pool.submit(checked_robot, line, name, period, phases, results, figures)
         for name in results
     }
     done = {name: f.result() for name, f in futures.items()}
     checked = {name: r for name, (r, _) in done.items()}
     drawn = {name: png for name, (_, png) in done.items() if png is not None}
     clock["check"] = time.perf_counter() - mark
-    clock["total"] = time.perf_counter() - pending.start
-    return LineResult(
-        line, period, pending.own_periods, checked, phases, choices, found, clock, offsets, drawn
-    )
+    return _Checked(line, offsets, found, choices, phases, checked, drawn, clock)
 
 
 def run_line(

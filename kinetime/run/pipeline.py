@@ -108,7 +108,7 @@ def _chosen_and_finished(
     if searched is not None:
         clock.lap("search")
     result = finish(problem, choice, dt_out, cell, clock, say, search=searched)
-    if _warp_failed_clearance(result, allocation, cell) and choice.without_warp is not None:
+    if warp_failed_clearance(result, allocation, cell) and choice.without_warp is not None:
         # a warp keeps the path but moves when the robot is where: standard II decides
         say("the warped districts fail standard II: judging the normal curve's finalists alone")
         choice = choice.without_warp()
@@ -119,8 +119,9 @@ def _chosen_and_finished(
     return result
 
 
-def _warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:
-    """The searched (normal allocation) choice warps a district and fails standard II."""
+def warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:
+    """The searched (normal allocation) choice warps a district and fails standard II: then
+    the normal curve's finalists alone are judged (here, and by a line for its robots)."""
     two = result.standards.get("II")
     warped = any(isinstance(d.params.shape, WarpShape) for d in result.timing.districts)
     return allocation == "normal" and cell.tune and warped and two is not None and not two.passed

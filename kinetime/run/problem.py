@@ -58,6 +58,7 @@ class Problem:
             ``limits_outside = "report"``; else such an input is refused).
         ik_bounds: (lower, upper) per joint that IK keeps the output inside: the URDF's
             ranges, grown to hold an input the cell allows outside them; None: the URDF's.
+        warp: the search weighs each district's path-exact warp (the cell's ``warp``).
     """
 
     trajectory: Trajectory
@@ -78,6 +79,7 @@ class Problem:
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
     outside_range: tuple[OutsideRange, ...] = ()
     ik_bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    warp: bool = True
 
     @property
     def n_channels(self) -> int:
@@ -224,6 +226,7 @@ def prepare(
         max_die_move=tuple(cell.max_die_move),
         outside_range=tuple(outside),
         ik_bounds=bounds,
+        warp=cell.warp,
     )
     return _with_limits(problem, limits, cell.limits_outside == "refuse")
 

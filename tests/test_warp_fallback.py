@@ -1,0 +1,83 @@
+"""One decision for warped districts that fail standard II (issue 25 item 3): ``retime`` judges
+the normal curve's finalists alone; a line does the same for its robots, checked beside the
+others, and keeps it where the robots that fell back pass and no robot that passed fails.
+The cell's ``warp = false`` searches the normal curve only."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from helpers import ROOT
+
+import kinetime.line.run as line_run
+from kinetime import retime
+from kinetime.allocation.warp import WarpShape
+from kinetime.cell.reader import parse_cell
+from kinetime.cell.toml import tomllib
+from kinetime.line import read_line
+from kinetime.method.trajectory import read_trajectory
+
+FEEDER = ROOT / "examples" / "feeder5"
+LINE = ROOT / "examples" / "line" / "line.toml"
+
+
+def _warped(result) -> bool:
+    return any(isinstance(d.params.shape, WarpShape) for d in result.timing.districts)
+
+
+def test_warp_false_searches_the_normal_curve_only():
+    text = (FEEDER / "cell.toml").read_text()
+    traj, robot = read_trajectory(FEEDER / "traj.csv"), ROOT / "robots/feeder5.urdf"
+    warped = retime(traj, parse_cell(tomllib.loads(text), FEEDER / "cell.toml"), robot=robot)
+    assert _warped(warped)  # the shipped example warps a district
+    plain = parse_cell(tomllib.loads("warp = false\n" + text), FEEDER / "cell.toml")
+    assert plain.warp is False
+    normal = retime(traj, plain, robot=robot)
+    assert not _warped(normal) and normal.passed
+    # the normal curve's finalists alone: what retime's own fallback would judge
+    assert normal.search.report.candidates < warped.search.report.candidates
+
+
+def test_a_line_robot_whose_warp_fails_in_the_line_falls_back(monkeypatch):
+    line = read_line(LINE)
+    calls, said = [], []
+    real_retime, real_decision = line_run.retime_robot, line_run.warp_failed_clearance
+
+    def recorded(line_, name, period, warp=True):
+        calls.append((name, warp))
+        return real_retime(line_, name, period, warp)
+
+    first = {"feeder": True}
+
+    def decision(result, allocation, cell):  # the feeder's warp "fails" in the first check
+        if first.pop("feeder", False) and _warped(result):
+            return True
+        return real_decision(result, allocation, cell)
+
+    monkeypatch.setattr(line_run, "retime_robot", recorded)
+    monkeypatch.setattr(line_run, "warp_failed_clearance", decision)
+    result = line_run.finish_line(line_run.submit_line(line), said.append)
+    feeder_warped = ("feeder", True) in calls and not first
+    if not feeder_warped:
+        pytest.skip("the example line's feeder chose no warp: nothing to fall back from")
+    assert ("feeder", False) in calls and ("tender", False) not in calls
+    assert any(
+        re.match(r"feeder: the warped districts fail standard II in the line", s) for s in said
+    )
+    kept = "the warped districts kept" not in " ".join(said)
+    assert kept == all(r.standards["II"].passed for r in result.robots.values())
+    if kept:
+        assert not _warped(result.robots["feeder"])
+        assert "fallback" in result.seconds
+
+
+def test_the_second_check_is_kept_only_when_it_is_no_worse():
+    class R:
+        def __init__(self, ok):
+            self.standards = {"II": type("S", (), {"passed": ok})()}
+
+    first = {"a": R(False), "b": R(True)}
+    assert line_run._better(first, {"a": R(True), "b": R(True)}, ["a"])
+    assert not line_run._better(first, {"a": R(False), "b": R(True)}, ["a"])
+    assert not line_run._better(first, {"a": R(True), "b": R(False)}, ["a"])  # b passed before
