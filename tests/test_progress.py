@@ -60,3 +60,27 @@ def test_the_phase_search_says_its_sweeps_and_its_best(monkeypatch):
     # the presses are chosen one after the other: every press-1 line before press-2's
     order = [s for s, _, _ in found]
     assert order == sorted(order) and set(order) == set(choices)
+
+
+def test_a_lines_offset_search_says_its_trials(monkeypatch, tmp_path):
+    from kinetime.line import read_line
+    from kinetime.line.offsets import choose_offsets
+    from kinetime.line.run import retime_robot
+
+    monkeypatch.setattr(progress_module, "PROGRESS_EVERY", 0.0)
+    example = ROOT / "examples" / "line" / "line.toml"
+    text = example.read_text().replace("offset = 2.2426", 'offset = "auto"')
+    assert 'offset = "auto"' in text
+    text = text.replace('"../', f'"{example.parent}/../')  # its paths from anywhere
+    path = tmp_path / "line.toml"
+    path.write_text(text)
+    line = read_line(path)
+    results = {r.name: retime_robot(line, r.name, 9.0) for r in line.robots}
+    said = []
+    _, choices = choose_offsets(line, 9.0, results, said.append)
+    counts = [
+        int(m.group(1))
+        for m in map(re.compile(r"choosing tender's offset: (\d+) trials, \d+ s").fullmatch, said)
+        if m
+    ]
+    assert counts == list(range(1, choices["tender"].evaluations + 1))

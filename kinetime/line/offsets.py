@@ -26,6 +26,7 @@ import numpy as np
 from ..cell.circle import RESOLUTION_DEG, maximise_on_circle
 from ..cell.phase_choice import PressObjective, Visitor
 from ..cell.shift_choice import COARSE_STRIDE, ShiftChoice, ShiftObjective
+from ..progress import Progress
 from ..run.result import RetimeResult
 from .check import placed_robot
 from .model import Line
@@ -40,7 +41,9 @@ PHASE_STEP_DEG = 1.0
 class OffsetObjective:
     """``c(o)`` of one robot's offset (see the module's docstring); ``o`` as an angle [deg]."""
 
-    def __init__(self, line: Line, name: str, period: float, results: dict[str, RetimeResult]):
+    def __init__(
+        self, line: Line, name: str, period: float, results: dict[str, RetimeResult], say=None
+    ):
         self.line, self.name, self.period = line, name, period
         robot = line.robot(name)
         placed = {r.name: placed_robot(results[r.name]) for r in line.robots}
@@ -70,6 +73,7 @@ class OffsetObjective:
             if q.name != name
         ]  # fmt: skip
         self.evaluations = 0
+        self.progress = Progress(say)
 
     def _separation(self, offset: float) -> float:
         mine = [v for v in self.visits if v.robot == self.name]
@@ -102,6 +106,7 @@ class OffsetObjective:
     def __call__(self, angle: float, stride: int = 1) -> float:
         """c at the offset ``angle / 360 * P_S`` [m], robot pairs on every ``stride``-th sample."""
         self.evaluations += 1
+        self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
         gap = self._separation(angle / 360.0 * self.period) - self.line.min_separation
         if gap < 0:
             return -1.0 + gap
@@ -111,8 +116,9 @@ class OffsetObjective:
         return value
 
 
-def choose_offsets(line: Line, period: float, results: dict[str, RetimeResult]):
-    """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed).
+def choose_offsets(line: Line, period: float, results: dict[str, RetimeResult], say=None):
+    """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed;
+    ``say``: its progress lines).
 
     Returns:
         The line with the chosen offsets, and the choices (robot -> :class:`ShiftChoice`, its
@@ -122,7 +128,7 @@ def choose_offsets(line: Line, period: float, results: dict[str, RetimeResult]):
     for robot in line.robots:
         if not robot.auto_offset:
             continue
-        objective = OffsetObjective(line, robot.name, period, results)
+        objective = OffsetObjective(line, robot.name, period, results, say)
         grid = np.arange(COARSE_STEPS) * (360.0 / COARSE_STEPS)
         coarse = np.array([objective(a, COARSE_STRIDE) for a in grid])
         angle, found = maximise_on_circle(objective, grid, coarse, 360.0 / COARSE_STEPS)

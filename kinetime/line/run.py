@@ -267,7 +267,7 @@ def _checked_line(line, period, results, pool, say, figures, clock) -> _Checked:
         from .offsets import choose_offsets
 
         mark = time.perf_counter()
-        line, offsets = choose_offsets(line, period, results)
+        line, offsets = choose_offsets(line, period, results, say)
         clock["offsets"] = time.perf_counter() - mark
         say("offsets: " + ", ".join(f"{n} {c.time_shift:.4f} s" for n, c in offsets.items()))
     found = visits(line, period, results)
