@@ -55,8 +55,8 @@ ARMS = {
         ),
         (0.20, 0.0, 0.3, -1.6, 1.6, 0.0, -0.9, 0.0),
         ("arm_1_joint", 0.35, 2.35),
-        {"torso_lift_joint": -0.12, "arm_4_joint": 0.25},
-        6.0,
+        {"arm_2_joint": -0.5},
+        7.0,
         -125.0,
     ),
     "pr2": Arm(
@@ -73,8 +73,8 @@ ARMS = {
         ),
         (0.15, 0.0, 0.5, 0.0, -0.5, 0.0, -0.8, 0.0),
         ("l_shoulder_pan_joint", -0.3, 2.1),
-        {"torso_lift_joint": -0.10, "l_shoulder_lift_joint": 0.2},
-        5.5,
+        {"l_elbow_flex_joint": 0.45},
+        11.0,
         -142.0,
     ),
     "talos": Arm(
