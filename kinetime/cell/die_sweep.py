@@ -201,14 +201,16 @@ class DieSweep:
 
 def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):
     """The runs [start, stop) of at least ``shortest`` samples over which a body's ``path``
-    (its cumulative motion [m], nondecreasing) grows by at most ``drift``, and each sample's
-    run (-1 where none)."""
+    (its cumulative motion [m], nondecreasing) grows by at most ``drift``, taken first to last
+    without overlap, and each sample's run (-1 where none)."""
+    stops = np.searchsorted(path, path + drift, side="right")
+    starts = np.nonzero(stops - np.arange(len(path)) >= shortest)[0]
     runs, of = [], np.full(len(path), -1)
-    start = 0
-    while start < len(path):
-        stop = int(np.searchsorted(path, path[start] + drift, side="right"))
-        if stop - start >= shortest:
-            of[start:stop] = len(runs)
-            runs.append((start, stop))
-        start = max(stop, start + 1)
+    at = 0
+    while at < len(starts):
+        start = int(starts[at])
+        stop = int(stops[start])
+        of[start:stop] = len(runs)
+        runs.append((start, stop))
+        at = int(np.searchsorted(starts, stop))
     return runs, of
