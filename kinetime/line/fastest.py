@@ -155,11 +155,7 @@ def fastest_period(
     trials: list[Trial] = []
 
     def run(periods: list[float]) -> list[Trial]:
-        say(
-            "trying "
-            + ", ".join(f"{p:.4f}" for p in periods)
-            + " s (every robot retimed and checked)"
-        )
+        say(f"trying {', '.join(f'{p:.4f}' for p in periods)} s (robots retimed and checked)")
         found = [f.result() for f in [pool.submit(trial, line, p) for p in periods]]
         trials.extend(found)
         for t in found:
