@@ -20,15 +20,18 @@ from ..method.spline import PeriodicSpline
 from ..progress import Progress
 from ..robot.model import Robot
 from .circle import RESOLUTION_DEG, maximise_on_circle
-from .collision import MotionCache, sweep
 from .geometry import robot_bodies
 from .model import PairRule
 from .scene import Scene, Track
+from .screen import body_motion, components, motion_points
+from .worst_pair import worst_pair
 
 #: Shifts of the coarse scan (every 360 / this deg of the period).
 COARSE_STEPS = 48
 #: The coarse scan looks at every this many samples.
 COARSE_STRIDE = 8
+#: A step's chord times this bounds what a body point moves anywhere within that step.
+MOVE_PAD = 1.05
 
 
 @dataclass(frozen=True)
@@ -111,7 +114,8 @@ class ShiftObjective:
         self.links = list(dict.fromkeys(b.link for b in bodies))
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
-        self._motions: dict[int, MotionCache] = {}
+        self._motions: dict[int, dict] = {}
+        self._moves: np.ndarray | None = None
         self.name, self.progress = name, Progress(say)
 
     def _other_place(self, times: np.ndarray, shift: float) -> np.ndarray:
@@ -133,10 +137,8 @@ class ShiftObjective:
 
             place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
             scene = Scene([*self.tracks, *self.other_tracks], placements)
-            motions = self._motions.setdefault(stride, MotionCache(range(len(self.tracks))))
-            worst = sweep(
-                scene, times, self.margin, self.rules, None, place, refine=False, motions=motions
-            ).worst
+            known = self._motions.setdefault(stride, {})
+            worst = worst_pair(scene, times, place, self.margin, self.rules, known)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
@@ -148,6 +150,34 @@ class ShiftObjective:
 
     def value(self, angle_deg: float) -> float:
         return self(angle_deg)[0]
+
+    def ceiling(self, found: tuple, angle_deg: float, n: int) -> np.ndarray:
+        """Upper bounds of the clearance minus margin [m] at the shifts ``k * 360 / n`` [deg],
+        (n,), from ``found = self(angle_deg)``: the binding pair at the binding time, the other
+        robot moved along its trajectory from that shift, the shorter way round its cycle (its
+        body points' farthest moves over each of ``n`` equal steps, :meth:`moves`)."""
+        value, _, when = found
+        if not np.isfinite(value):
+            return np.full(n, np.inf)
+        cumulative = np.concatenate([[0.0], np.cumsum(MOVE_PAD * self.moves(n))])
+        total = cumulative[-1]
+        origin = (when + self.base_shift) / self.period * n  # the other's grid at shift 0
+        at = np.interp((origin + np.arange(n)) % n, np.arange(n + 1), cumulative)
+        start = np.interp((origin + angle_deg / 360.0 * n) % n, np.arange(n + 1), cumulative)
+        ahead = (at - start) % total if total > 0 else np.zeros(n)
+        return value + np.minimum(ahead, total - ahead)
+
+    def moves(self, n: int) -> np.ndarray:
+        """The farthest any hull point of the other robot's bodies moves [m] over each of ``n``
+        equal steps of its cycle (chords; step i from its time ``i * P_S / n``), (n,)."""
+        if self._moves is None or len(self._moves) != n:
+            place = self._other_place(np.arange(n + 1) * (self.period / n), 0.0)
+            moves = [
+                body_motion(components(place[i]), motion_points(t.body))
+                for i, t in enumerate(self.other_tracks)
+            ]
+            self._moves = np.max(moves, axis=0) if moves else np.zeros(n)
+        return self._moves
 
 
 def choose_shift(objective: ShiftObjective, name: str) -> ShiftChoice:

@@ -12,9 +12,16 @@ The objective of an offset ``o`` for robot ``r`` [m] is the smallest of:
 - the smallest clearance minus margin between ``r``'s bodies and every other robot's, each on its
   own trajectory (:class:`~kinetime.cell.shift_choice.ShiftObjective`).
 
-It is maximised over the cycle as a phase is (:func:`~kinetime.cell.circle.maximise_on_circle`,
-a coarse scan of :data:`COARSE_STEPS` offsets, then a bounded Brent search and the range's ends
-to 0.05 deg of the period); the presses' phases are then chosen with the offsets fixed.
+It is maximised over a grid of :data:`~kinetime.cell.circle.RESOLUTION_DEG` of the period by
+branch and bound (:class:`~kinetime.cell.grid_search.GridSearch`): the separation term is known
+at every offset at once (the visits are intervals), and the rest moves by at most ``L`` per grid
+step: the farthest a body point of another robot moves in that time, or a press's underside
+(each robot-pair clearance is measured with the other robot shifted along its trajectory, each
+press's surrogate with its die's phase shifted). The offsets whose bound is below the best
+found are never evaluated; the result is within the sweeps' tolerance
+(:data:`~kinetime.cell.collision.SEARCH_TOLERANCE`) of an exhaustive search of the grid, and
+the feasible range's ends are bisected to one grid step. The presses' phases are then chosen
+with the offsets fixed.
 """
 
 from __future__ import annotations
@@ -23,17 +30,17 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..cell.circle import RESOLUTION_DEG, maximise_on_circle
+from ..cell.circle import BRACKET_STEP_DEG, RESOLUTION_DEG
+from ..cell.collision import SEARCH_TOLERANCE
+from ..cell.grid_search import GridSearch
 from ..cell.phase_choice import PressObjective, Visitor
-from ..cell.shift_choice import COARSE_STRIDE, ShiftChoice, ShiftObjective
+from ..cell.shift_choice import MOVE_PAD, ShiftChoice, ShiftObjective
 from ..progress import Progress
 from ..run.result import RetimeResult
 from .check import placed_robot
 from .model import Line
 from .plan import Visit, separation, visits
 
-#: Offsets of the coarse scan (every 360 / this deg of the period).
-COARSE_STEPS = 72
 #: The surrogate's phase grid [deg] while an offset is chosen.
 PHASE_STEP_DEG = 1.0
 
@@ -75,17 +82,29 @@ class OffsetObjective:
         self.evaluations = 0
         self.progress = Progress(say)
 
-    def _separation(self, offset: float) -> float:
+    def separations(self, angles: np.ndarray) -> np.ndarray:
+        """The smallest separation [s] of the robot's visits from the others' at its presses
+        less the line's ``min_separation``, at each offset ``angles`` [deg], (len(angles),)."""
         mine = [v for v in self.visits if v.robot == self.name]
-        shift = offset - self.line.robot(self.name).offset
-        gaps = [
-            separation(Visit(v.robot, v.press, (v.start + shift) % self.period, v.duration), w,
-                       self.period)
-            for v in mine
-            for w in self.visits
-            if w.press == v.press and w.robot != self.name
-        ]  # fmt: skip
-        return min(gaps, default=np.inf)
+        shift = np.asarray(angles) / 360.0 * self.period - self.line.robot(self.name).offset
+        out = np.full(len(shift), np.inf)
+        for v in mine:
+            moved = Visit(v.robot, v.press, (v.start + shift) % self.period, v.duration)
+            for w in self.visits:
+                if w.press == v.press and w.robot != self.name:
+                    out = np.minimum(out, separation(moved, w, self.period))
+        return out - self.line.min_separation
+
+    def press_step(self, n: int) -> float:
+        """The most the press term changes between offsets one step of ``n`` apart [m]: the
+        farthest one of the robot's presses' undersides moves in ``P_S / n`` (chords on a
+        uniform grid, times :data:`~kinetime.cell.shift_choice.MOVE_PAD`)."""
+        times = np.arange(n + 1) * (self.period / n)
+        moves = [
+            float(np.abs(np.diff(objective.station.press.underside(times, self.period))).max())
+            for objective, _ in self.presses
+        ]
+        return MOVE_PAD * max(moves, default=0.0)
 
     def _press_slack(self, angle: float) -> float:
         out = np.inf
@@ -103,45 +122,73 @@ class OffsetObjective:
             out = min(out, float(objective.surrogate(phases, offsets).max()))
         return out
 
-    def __call__(self, angle: float, stride: int = 1) -> float:
-        """c at the offset ``angle / 360 * P_S`` [m], robot pairs on every ``stride``-th sample."""
+    def step_change(self, n: int) -> float:
+        """The most c's clearance terms change over one step of ``n`` [m] (its resolution in
+        value: the grid's maximum is within this of the maximum between its points)."""
+        moves = [MOVE_PAD * float(other.moves(n).max()) for other in self.others]
+        return max([self.press_step(n), *moves])
+
+    def evaluate(self, k: int, n: int) -> tuple[float, np.ndarray]:
+        """c at the offset ``k / n * P_S`` [m] (its visits kept apart), and upper bounds of c
+        at every offset ``i / n * P_S``, (n,): the press term moved by at most
+        :meth:`press_step` a step, each robot pair's by its other robot's motion
+        (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
-        gap = self._separation(angle / 360.0 * self.period) - self.line.min_separation
-        if gap < 0:
-            return -1.0 + gap
+        angle = 360.0 * k / n
         value = self._press_slack(angle)
+        steps = np.abs(np.arange(n) - k)
+        ceiling = value + self.press_step(n) * np.minimum(steps, n - steps)
         for other in self.others:
-            value = min(value, other(angle, stride)[0])
-        return value
+            found = other(angle)
+            value = min(value, found[0])
+            ceiling = np.minimum(ceiling, other.ceiling(found, angle, n))
+        return value, ceiling
 
 
-def choose_offsets(line: Line, period: float, results: dict[str, RetimeResult], say=None):
+def choose_offsets(
+    line: Line,
+    period: float,
+    results: dict[str, RetimeResult],
+    say=None,
+    hints: dict[str, float] | None = None,
+):
     """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed;
-    ``say``: its progress lines).
+    ``say``: its progress lines; ``hints``: robot -> an offset [s] evaluated first, a search's
+    on other motions of the robots: a good first bound prunes more).
 
     Returns:
         The line with the chosen offsets, and the choices (robot -> :class:`ShiftChoice`, its
         ``time_shift`` the offset [s]).
     """
     choices = {}
+    n = int(round(360.0 / RESOLUTION_DEG))
+    step = 360.0 / n
+    to_s = period / 360.0
     for robot in line.robots:
         if not robot.auto_offset:
             continue
         objective = OffsetObjective(line, robot.name, period, results, say)
-        grid = np.arange(COARSE_STEPS) * (360.0 / COARSE_STEPS)
-        coarse = np.array([objective(a, COARSE_STRIDE) for a in grid])
-        angle, found = maximise_on_circle(objective, grid, coarse, 360.0 / COARSE_STEPS)
-        to_s = period / 360.0
-        offset = float((angle % 360.0) * to_s)
+        gaps = objective.separations(np.arange(n) * step)
+        fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
+        search = GridSearch(lambda k, o=objective: o.evaluate(k, n), fixed)
+        start = [] if robot.name not in (hints or {}) else [hints[robot.name] / to_s / step]
+        tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
+        best = search.maximise(tolerance, [int(round(k)) % n for k in start])
+        value = search.at(best)
+        found = None
+        if value >= 0:
+            bracket = int(round(BRACKET_STEP_DEG / step))
+            found = (search.edge(best, -1, bracket), search.edge(best, +1, bracket))
+        offset = float(best * step * to_s)
         choices[robot.name] = ShiftChoice(
             robot.name,
             offset,
-            float(objective(angle)),
+            value,
             ("", ""),
             0.0,
-            None if found is None else (found[0] * to_s, found[1] * to_s),
-            RESOLUTION_DEG * to_s,
+            None if found is None else (found[0] * step * to_s, found[1] * step * to_s),
+            step * to_s,
             objective.evaluations,
         )
         robots = tuple(

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import ConfigError
 from ..run.result import RetimeResult
 from .model import Line
@@ -22,7 +24,8 @@ class Visit:
     Attributes:
         robot: the robot's name.
         press: the press's name.
-        start: line time of entry, in [0, P_S) [s].
+        start: line time of entry, in [0, P_S) [s] (or an array of them: the same visit at
+            several offsets, :mod:`~kinetime.line.offsets`).
         duration: how long it stays [s].
     """
 
@@ -31,14 +34,15 @@ class Visit:
     start: float
     duration: float
 
-    def covers(self, other: Visit, period: float) -> float:
-        """How long [s] this visit and ``other`` overlap, on the line's cycle."""
+    def covers(self, other: Visit, period: float):
+        """How long [s] this visit and ``other`` overlap, on the line's cycle (an array where
+        a start is an array of starts)."""
         total = 0.0
         for k in (-1, 0, 1):
             a0, a1 = self.start, self.start + self.duration
             b0 = other.start + k * period
             b1 = b0 + other.duration
-            total += max(0.0, min(a1, b1) - max(a0, b0))
+            total = total + np.maximum(0.0, np.minimum(a1, b1) - np.maximum(a0, b0))
         return total
 
 
@@ -58,13 +62,13 @@ def visits(line: Line, period: float, results: dict[str, RetimeResult]) -> list[
 
 def separation(a: Visit, b: Visit, period: float) -> float:
     """The time between two visits on the line's cycle [s]: from the end of one to the start of
-    the other, the shorter way round; minus their overlap when they overlap."""
+    the other, the shorter way round; minus their overlap when they overlap (an array where a
+    start is an array of starts)."""
     overlap = a.covers(b, period)
-    if overlap > 0:
-        return -overlap
     after_a = (b.start - (a.start + a.duration)) % period
     after_b = (a.start - (b.start + b.duration)) % period
-    return min(after_a, after_b)
+    out = np.where(overlap > 0, -overlap, np.minimum(after_a, after_b))
+    return float(out) if out.ndim == 0 else out
 
 
 def smallest_separation(found: list[Visit], period: float) -> float | None:

@@ -1,0 +1,103 @@
+"""The largest value of an objective on a cyclic grid, by branch and bound: the result of an
+exhaustive search of the grid without evaluating most of it.
+
+The grid is ``n`` angles ``k * 360 / n`` [deg] (a robot's offset as an angle of the line period).
+Some values are known cheaply (``fixed``: not NaN); each of the others costs an exact evaluation,
+which also gives an upper bound of the objective at every index (for a clearance: the binding
+pair at the binding time, its bodies moved as far as they can between the two angles). The
+index with the highest bound is evaluated next, until no index's bound is above the best value
+known plus ``tolerance``: the best then lies within ``tolerance`` of the grid's maximum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class GridSearch:
+    """What is known of the objective on the grid.
+
+    Attributes:
+        evaluate: ``evaluate(k) -> (value, ceiling)``: the objective at index k [m] (exact,
+            expensive) and an upper bound of it at every index, (n,).
+        fixed: (n,) the values known without ``evaluate`` (NaN where not).
+        evaluated: index -> its exact value, for every ``evaluate`` call made.
+    """
+
+    evaluate: Callable[[int], tuple[float, np.ndarray]]
+    fixed: np.ndarray
+    evaluated: dict[int, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.open = np.isnan(self.fixed)  # not known yet
+        self.known = np.where(self.open, -np.inf, self.fixed)  # exact values, -inf if unknown
+        self.ceiling = np.where(self.open, np.inf, self.fixed)
+
+    @property
+    def n(self) -> int:
+        return len(self.fixed)
+
+    def at(self, k: int) -> float:
+        """The exact value at index k (cyclic), evaluated if not known."""
+        k = int(k) % self.n
+        if self.open[k]:
+            value, ceiling = self.evaluate(k)
+            self.evaluated[k] = float(value)
+            self._lower(ceiling)
+            self.open[k] = False
+            self.known[k] = self.ceiling[k] = float(value)
+        return float(self.known[k])
+
+    def _lower(self, ceiling: np.ndarray) -> None:
+        """The open indices' bounds brought down to ``ceiling`` where it is lower."""
+        self.ceiling = np.where(self.open, np.minimum(self.ceiling, ceiling), self.ceiling)
+
+    def sign_at(self, k: int) -> bool:
+        """Whether the value at index k is >= 0 (the bounds decide it when they can)."""
+        k = int(k) % self.n
+        if self.open[k] and self.ceiling[k] < 0:
+            return False
+        return self.at(k) >= 0
+
+    def maximise(self, tolerance: float, start: Sequence[int] = ()) -> int:
+        """The index of the largest value (the lowest index among equals), within ``tolerance``
+        [m] of the grid's maximum.
+
+        Args:
+            tolerance: how far below the grid's maximum the result may be [m].
+            start: indices evaluated first (a previous search's best).
+        """
+        for k in start:
+            self.at(k)
+        while self.open.any():
+            k = int(np.argmax(np.where(self.open, self.ceiling, -np.inf)))
+            if self.ceiling[k] <= self.known.max() + tolerance:
+                break
+            self.at(k)
+        return int(np.argmax(self.known))
+
+    def edge(self, inside: int, direction: int, step: int) -> int:
+        """The last index from ``inside`` (value >= 0) in ``direction`` (+1 or -1) where the
+        value stays >= 0: bracketed in steps of ``step`` indices that double (never past a
+        whole turn), then bisected to one index. Returns an index not wrapped (it may be < 0
+        or >= n)."""
+        good, bad = inside, None
+        while bad is None:
+            probe = good + direction * step
+            if abs(probe - inside) >= self.n:
+                return good
+            if self.sign_at(probe):
+                good, step = probe, 2 * step
+            else:
+                bad = probe
+        while abs(bad - good) > 1:
+            mid = (good + bad) // 2
+            if self.sign_at(mid):
+                good = mid
+            else:
+                bad = mid
+        return good
