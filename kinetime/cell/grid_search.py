@@ -63,21 +63,28 @@ class GridSearch:
             return False
         return self.at(k) >= 0
 
-    def maximise(self, tolerance: float, start: Sequence[int] = ()) -> int:
+    def maximise(
+        self, tolerance: float, start: Sequence[int] = (), floor: float | None = None
+    ) -> int | None:
         """The index of the largest value (the lowest index among equals), within ``tolerance``
         [m] of the grid's maximum.
 
         Args:
             tolerance: how far below the grid's maximum the result may be [m].
             start: indices evaluated first (a previous search's best).
+            floor: stop, returning None, once no index can reach this value [m] (None: never).
         """
         for k in start:
             self.at(k)
         while self.open.any():
             k = int(np.argmax(np.where(self.open, self.ceiling, -np.inf)))
+            if floor is not None and max(self.ceiling[k], self.known.max()) < floor:
+                return None
             if self.ceiling[k] <= self.known.max() + tolerance:
                 break
             self.at(k)
+        if floor is not None and self.known.max() < floor:
+            return None
         return int(np.argmax(self.known))
 
     def edge(self, inside: int, direction: int, step: int) -> int:

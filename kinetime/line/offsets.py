@@ -26,6 +26,7 @@ with the offsets fixed.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import replace
 
 import numpy as np
@@ -128,21 +129,31 @@ class OffsetObjective:
         moves = [MOVE_PAD * float(other.moves(n).max()) for other in self.others]
         return max([self.press_step(n), *moves])
 
+    def __call__(self, angle: float) -> float:
+        """c at the offset ``angle / 360 * P_S`` [m] (any angle [deg])."""
+        gap = float(self.separations(np.array([angle]))[0])
+        return -1.0 + gap if gap < 0 else self._clearances(angle)[0]
+
+    def _clearances(self, angle: float) -> tuple[float, float, list[tuple]]:
+        """c at the offset ``angle`` [deg] where its visits are apart, its press term, and each
+        other robot's :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
+        self.evaluations += 1
+        self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
+        press = self._press_slack(angle)
+        found = [other(angle) for other in self.others]
+        return min([press, *(f[0] for f in found)]), press, found
+
     def evaluate(self, k: int, n: int) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart), and upper bounds of c
         at every offset ``i / n * P_S``, (n,): the press term moved by at most
         :meth:`press_step` a step, each robot pair's by its other robot's motion
         (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
-        self.evaluations += 1
-        self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
         angle = 360.0 * k / n
-        value = self._press_slack(angle)
+        value, press, found = self._clearances(angle)
         steps = np.abs(np.arange(n) - k)
-        ceiling = value + self.press_step(n) * np.minimum(steps, n - steps)
-        for other in self.others:
-            found = other(angle)
-            value = min(value, found[0])
-            ceiling = np.minimum(ceiling, other.ceiling(found, angle, n))
+        ceiling = press + self.press_step(n) * np.minimum(steps, n - steps)
+        for other, figure in zip(self.others, found, strict=True):
+            ceiling = np.minimum(ceiling, other.ceiling(figure, angle, n))
         return value, ceiling
 
 
@@ -152,47 +163,64 @@ def choose_offsets(
     results: dict[str, RetimeResult],
     say=None,
     hints: dict[str, float] | None = None,
+    must_clear: Collection[str] = (),
 ):
-    """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed;
-    ``say``: its progress lines; ``hints``: robot -> an offset [s] evaluated first, a search's
-    on other motions of the robots: a good first bound prunes more).
+    """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed).
+
+    Args:
+        say: where the progress lines go.
+        hints: robot -> an offset [s] evaluated first (a search's on other motions of the
+            robots: a good first bound prunes more).
+        must_clear: robots for which only an offset with c >= 0 is of use (a line check kept
+            only if they pass standard II): the search stops once none can reach it.
 
     Returns:
-        The line with the chosen offsets, and the choices (robot -> :class:`ShiftChoice`, its
-        ``time_shift`` the offset [s]).
+        The line with the chosen offsets (None when a ``must_clear`` robot has no offset
+        with c within the sweeps' tolerance of 0), and the choices (robot ->
+        :class:`ShiftChoice`, its ``time_shift`` the offset [s]).
     """
     choices = {}
-    n = int(round(360.0 / RESOLUTION_DEG))
-    step = 360.0 / n
-    to_s = period / 360.0
     for robot in line.robots:
         if not robot.auto_offset:
             continue
-        objective = OffsetObjective(line, robot.name, period, results, say)
-        gaps = objective.separations(np.arange(n) * step)
-        fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
-        search = GridSearch(lambda k, o=objective: o.evaluate(k, n), fixed)
-        start = [] if robot.name not in (hints or {}) else [hints[robot.name] / to_s / step]
-        tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
-        best = search.maximise(tolerance, [int(round(k)) % n for k in start])
-        value = search.at(best)
-        found = None
-        if value >= 0:
-            bracket = int(round(BRACKET_STEP_DEG / step))
-            found = (search.edge(best, -1, bracket), search.edge(best, +1, bracket))
-        offset = float(best * step * to_s)
-        choices[robot.name] = ShiftChoice(
-            robot.name,
-            offset,
-            value,
-            ("", ""),
-            0.0,
-            None if found is None else (found[0] * step * to_s, found[1] * step * to_s),
-            step * to_s,
-            objective.evaluations,
-        )
+        hint = (hints or {}).get(robot.name)
+        floor = -SEARCH_TOLERANCE if robot.name in must_clear else None
+        choice = _choose_offset(line, robot.name, period, results, say, hint, floor)
+        if choice is None:
+            return None, choices
+        choices[robot.name] = choice
         robots = tuple(
-            replace(r, offset=offset) if r.name == robot.name else r for r in line.robots
+            replace(r, offset=choice.time_shift) if r.name == robot.name else r for r in line.robots
         )
         line = replace(line, robots=robots)
     return line, choices
+
+
+def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice | None:
+    """One robot's offset (see :func:`choose_offsets`; None: c stays below ``floor``)."""
+    n = int(round(360.0 / RESOLUTION_DEG))
+    step, to_s = 360.0 / n, period / 360.0
+    objective = OffsetObjective(line, name, period, results, say)
+    gaps = objective.separations(np.arange(n) * step)
+    fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
+    search = GridSearch(lambda k: objective.evaluate(k, n), fixed)
+    start = [] if hint is None else [int(round(hint / to_s / step)) % n]
+    tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
+    best = search.maximise(tolerance, start, floor)
+    if best is None:
+        return None
+    value = search.at(best)
+    found = None
+    if value >= 0:
+        bracket = int(round(BRACKET_STEP_DEG / step))
+        found = (search.edge(best, -1, bracket), search.edge(best, +1, bracket))
+    return ShiftChoice(
+        name,
+        float(best * step * to_s),
+        value,
+        ("", ""),
+        0.0,
+        None if found is None else (found[0] * step * to_s, found[1] * step * to_s),
+        step * to_s,
+        objective.evaluations,
+    )

@@ -223,8 +223,9 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         again = {n: pending.pool.submit(retime_robot, line, n, period, False) for n in fell}
         redone = {**results, **{n: f.result() for n, f in again.items()}}
         clock["fallback"] = time.perf_counter() - mark
-        second = _checked_line(line, period, redone, pending.pool, say, figures, {})
-        if _better(first.checked, second.checked, fell):
+        hints = {n: c.time_shift for n, c in first.offsets.items()}
+        second = _checked_line(line, period, redone, pending.pool, say, figures, {}, (hints, fell))
+        if second is not None and _better(first.checked, second.checked, fell):
             result = second
         else:
             say("the normal curve's finalists do not pass either: the warped districts kept")
@@ -258,17 +259,25 @@ class _Checked:
     clock: dict[str, float]
 
 
-def _checked_line(line, period, results, pool, say, figures, clock) -> _Checked:
+def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     """The robots' offsets chosen where ``"auto"``, the timetable checked, the presses phased
-    and every robot's standard II checked beside the others (their figures drawn there)."""
+    and every robot's standard II checked beside the others (their figures drawn there).
+
+    ``again``: a second round's (hints, fell): robot -> the offset [s] the first chose, tried
+    first; the robots that must pass for this round to be kept. None (nothing checked) when
+    one of those has an ``"auto"`` offset and no offset keeps it clear."""
     clock = dict(clock)
     offsets = {}
     if any(r.auto_offset for r in line.robots):
         from .offsets import choose_offsets
 
         mark = time.perf_counter()
-        line, offsets = choose_offsets(line, period, results, say)
+        hints, fell = again or ({}, ())
+        line, offsets = choose_offsets(line, period, results, say, hints, fell)
         clock["offsets"] = time.perf_counter() - mark
+        if line is None:
+            say("no offset keeps the robots that fell back clear")
+            return None
         say("offsets: " + ", ".join(f"{n} {c.time_shift:.4f} s" for n, c in offsets.items()))
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
