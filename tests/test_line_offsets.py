@@ -1,0 +1,170 @@
+"""The offset search's branch and bound: its bounds hold, it finds what an exhaustive search of
+its grid finds, and it agrees with the coarse-scan-and-Brent search it replaced."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kinetime.cell.grid_search import GridSearch
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "line" / "line.toml"
+
+
+def _tent_search(values: np.ndarray, step: float, fixed=None) -> GridSearch:
+    """A search of ``values`` whose bound is the true Lipschitz tent of each evaluation."""
+    n = len(values)
+
+    def evaluate(k):
+        gap = np.abs(np.arange(n) - k)
+        return values[k], values[k] + step * np.minimum(gap, n - gap)
+
+    return GridSearch(evaluate, np.full(n, np.nan) if fixed is None else fixed)
+
+
+def test_the_grid_search_finds_the_exhaustive_maximum_evaluating_few():
+    n = 3600
+    angle = np.arange(n) * 2 * np.pi / n
+    values = 0.3 * np.sin(angle) + 0.1 * np.sin(5 * angle + 1.0) - 0.2  # humps, one best
+    step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+    search = _tent_search(values, step)
+    best = search.maximise(1e-9)
+    assert best == int(np.argmax(values))
+    assert len(search.evaluated) < n / 10
+
+
+def test_the_range_ends_are_bisected_to_one_index():
+    """Around one hump, the run of values >= 0 as a walk over every index finds it (the ends
+    are bisected: a second run beyond a dip would be taken for this one's continuation)."""
+    n = 3600
+    values = 0.3 * np.sin(np.arange(n) * 2 * np.pi / n) - 0.2
+    step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+    search = _tent_search(values, step)
+    best = search.maximise(1e-9)
+    lo = hi = best
+    while values[(lo - 1) % n] >= 0:
+        lo -= 1
+    while values[(hi + 1) % n] >= 0:
+        hi += 1
+    assert (search.edge(best, -1, 40), search.edge(best, +1, 40)) == (lo, hi)
+
+
+def test_fixed_values_are_never_evaluated_and_a_floor_stops_the_search():
+    n = 720
+    values = -0.5 + 0.4 * np.cos(np.arange(n) * 2 * np.pi / n)  # below 0 everywhere
+    fixed = np.full(n, np.nan)
+    fixed[300:420] = -2.0  # known: a forbidden stretch
+    step = 0.4 * 2 * np.pi / n
+    search = _tent_search(values, step, fixed)
+    assert search.maximise(1e-9, floor=-0.05) is None  # nothing reaches -0.05
+    assert not set(search.evaluated) & set(range(300, 420))
+    assert len(search.evaluated) < 20
+    full = _tent_search(values, step, fixed)
+    assert full.maximise(1e-9) == 0
+
+
+@pytest.fixture(scope="module")
+def auto_line(tmp_path_factory):
+    """The example line with the tender's offset "auto", its robots retimed to 9 s."""
+    from kinetime.line import read_line
+    from kinetime.line.run import retime_robot
+
+    text = EXAMPLE.read_text().replace("offset = 2.2426", 'offset = "auto"')
+    text = text.replace('"../', f'"{EXAMPLE.parent}/../')
+    path = tmp_path_factory.mktemp("line") / "line.toml"
+    path.write_text(text)
+    line = read_line(path)
+    return line, {r.name: retime_robot(line, r.name, 9.0) for r in line.robots}
+
+
+def test_every_evaluations_bounds_hold_at_every_other_offset(auto_line):
+    """Upper bounds from each evaluation (press term and binding pair moved along the other
+    robot's trajectory) never fall below the exact objective anywhere evaluated."""
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    objective = OffsetObjective(line, "tender", 9.0, results)
+    n = 7200
+    apart = np.nonzero(objective.separations(np.arange(n) * 360.0 / n) >= 0)[0]
+    ks = apart[:: len(apart) // 24]
+    found = [objective.evaluate(int(k), n) for k in ks]
+    values = np.array([v for v, _ in found])
+    for _, ceiling in found:
+        assert (ceiling[ks] >= values - 1e-9).all()
+    assert values.max() - values.min() > 0.3  # the bounds were put to the test
+
+
+def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):
+    """Against the search this one replaced (a 72-offset coarse scan, Brent's method and
+    bisected range ends, on the same objective: run on integrate at 744ba6a, clearance
+    0.185014 m at 2.276145 s, range 1.751563 .. 2.292552 s): the same clearance (the best
+    offsets are a plateau), the range's ends within a grid step, in a fifth of the trials."""
+    from kinetime.line.offsets import choose_offsets
+
+    line, results = auto_line
+    chosen, choices = choose_offsets(line, 9.0, results)
+    choice = choices["tender"]
+    assert choice.clearance == pytest.approx(0.18501432, abs=1e-6)
+    low, high = choice.range
+    assert low == pytest.approx(1.751563, abs=choice.resolution)
+    assert high == pytest.approx(2.292552, abs=choice.resolution)
+    assert low <= choice.time_shift <= high
+    assert choice.evaluations <= 105 // 4
+    assert chosen.robot("tender").offset == choice.time_shift
+
+
+def test_an_auto_offset_on_the_motions_of_another_round_starts_there(auto_line):
+    """A hint (the first round's offset) is evaluated first and the result is the same."""
+    from kinetime.line.offsets import choose_offsets
+
+    line, results = auto_line
+    _, first = choose_offsets(line, 9.0, results)
+    _, again = choose_offsets(line, 9.0, results, hints={"tender": first["tender"].time_shift})
+    assert again["tender"].clearance == pytest.approx(first["tender"].clearance, abs=1e-9)
+    assert again["tender"].evaluations <= first["tender"].evaluations
+
+
+def test_a_robot_that_must_clear_but_cannot_ends_the_search(auto_line):
+    """With a safety margin no offset meets, the search for a robot that must pass stops (no
+    line), in fewer trials than the full search, which finds it below 0 too."""
+    from dataclasses import replace
+
+    from kinetime.cell.collision import SEARCH_TOLERANCE
+    from kinetime.line.offsets import choose_offsets
+
+    line, results = auto_line
+    tight = replace(line, safety_margin=0.6)
+    said = []
+    none, _ = choose_offsets(tight, 9.0, results, said.append, must_clear=("tender",))
+    assert none is None
+    _, full = choose_offsets(tight, 9.0, results)
+    assert full["tender"].clearance < -SEARCH_TOLERANCE
+    assert full["tender"].range is None
+
+
+def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
+    """A shift's figure from the pairs whose sphere bound is below the worst found is the whole
+    sweep's worst (every pair), at offsets near and far from contact."""
+    from kinetime.cell.collision import sweep
+    from kinetime.cell.scene import Scene
+    from kinetime.cell.worst_pair import worst_pair
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
+    for angle in (0.0, 60.0, 90.0, 180.0, 300.0):
+        shift = pair.base_shift + angle / 360.0 * pair.period
+
+        def placements(t, only=None, shift=shift):
+            t = np.atleast_1d(np.asarray(t, dtype=float))
+            return np.concatenate([pair.placements(t), pair._other_place(t, shift)])
+
+        scene = Scene([*pair.tracks, *pair.other_tracks], placements)
+        place = placements(pair.times)
+        whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
+        worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules, {})
+        assert (worst.a, worst.b) == (whole.worst.a, whole.worst.b)
+        assert worst.clearance == pytest.approx(whole.worst.clearance, abs=1e-12)
