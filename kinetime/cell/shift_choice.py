@@ -4,7 +4,8 @@ robot-robot part of a line robot's ``offset = "auto"`` (:mod:`~kinetime.line.off
 The objective of a shift ``s`` is the smallest clearance minus margin between the robot's bodies
 and the other robot's, the other on its own trajectory (for a cell's neighbour, the robot's) at
 ``t + s``. The robot's placements are computed once; each shift costs the other robot's FK and
-one sweep of the robot-other pairs. A shift is an angle of the line period (360 deg = P_S), so it
+one sweep of the robot-other pairs that may be the worst (:mod:`~kinetime.cell.worst_pair`). A
+shift is an angle of the line period (360 deg = P_S), so it
 is found as a phase is (:func:`~kinetime.cell.circle.maximise_on_circle`): a coarse scan of
 :data:`COARSE_STEPS` shifts on every :data:`COARSE_STRIDE`-th sample, a bounded Brent search in the
 best run, the feasible range's ends bisected, to 0.05 deg of the period (under 1 ms at 5.7 s).

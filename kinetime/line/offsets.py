@@ -13,15 +13,16 @@ The objective of an offset ``o`` for robot ``r`` [m] is the smallest of:
   own trajectory (:class:`~kinetime.cell.shift_choice.ShiftObjective`).
 
 It is maximised over a grid of :data:`~kinetime.cell.circle.RESOLUTION_DEG` of the period by
-branch and bound (:class:`~kinetime.cell.grid_search.GridSearch`): the separation term is known
-at every offset at once (the visits are intervals), and the rest moves by at most ``L`` per grid
-step: the farthest a body point of another robot moves in that time, or a press's underside
-(each robot-pair clearance is measured with the other robot shifted along its trajectory, each
-press's surrogate with its die's phase shifted). The offsets whose bound is below the best
-found are never evaluated; the result is within the sweeps' tolerance
-(:data:`~kinetime.cell.collision.SEARCH_TOLERANCE`) of an exhaustive search of the grid, and
-the feasible range's ends are bisected to one grid step. The presses' phases are then chosen
-with the offsets fixed.
+branch and bound (:class:`~kinetime.cell.grid_search.GridSearch`). The separation term is known
+at every offset at once (the visits are intervals). Each exact evaluation bounds c from above at
+every other offset: its press term moved by at most what the press's underside moves in that
+time, each robot pair's binding bodies at their binding time moved by at most what the other
+robot's body points travel along its trajectory between the two offsets (little where it
+dwells). The offset whose bound is highest is evaluated next, until none is above the best found
+plus what c can change over one grid step (:meth:`OffsetObjective.step_change`, at least the
+sweeps' :data:`~kinetime.cell.collision.SEARCH_TOLERANCE`): the result is within that of an
+exhaustive search of the grid. The feasible range's ends are bracketed and bisected to one grid
+step, as before. The presses' phases are then chosen with the offsets fixed.
 """
 
 from __future__ import annotations
