@@ -109,3 +109,28 @@ def test_bad_collision_geometry_is_a_clear_error(tmp_path, geometry, doctype, me
     urdf.write_text(URDF_TEMPLATE.format(geometry=geometry, doctype=doctype))
     with pytest.raises(RobotError, match=message.replace("(", r"\(")):
         robot_bodies(urdf)
+
+
+def test_links_naming_one_mesh_file_share_its_reading(tmp_path):
+    """Two links name one STL at other origins, a third at twice its scale: the first two share
+    one BVH and one hull (the file read once), the third has its own; every body's oriented box
+    holds its own vertices placed in its link, and the scaled one's box is twice as large."""
+    import trimesh
+
+    trimesh.creation.box((0.1, 0.2, 0.3)).export(tmp_path / "part.stl")
+    links = "".join(
+        f'<link name="l{i}"><collision><origin xyz="{i} 0.5 0" rpy="0.3 {i} 0.2"/><geometry>'
+        f'<mesh filename="part.stl"{scale}/></geometry></collision></link>'
+        for i, scale in enumerate(("", "", ' scale="2 2 2"'))
+    )
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(f'<?xml version="1.0"?><robot name="r">{links}</robot>')
+    a, b, c = robot_bodies(urdf)
+    assert a.geometry is b.geometry and a.hull is b.hull and a.geometry is not c.geometry
+    assert a.file == b.file == c.file == tmp_path / "part.stl"
+    for body in (a, b, c):
+        pts = body.vertices @ body.local[:3, :3].T + body.local[:3, 3]
+        frame, half = body.box
+        assert np.all(np.abs((pts - frame[:3, 3]) @ frame[:3, :3]) <= half + 1e-12)
+    assert sorted(2 * a.box[1]) == pytest.approx([0.1, 0.2, 0.3], abs=1e-7)  # an STL's float32
+    assert sorted(c.box[1]) == pytest.approx(sorted(2 * a.box[1]), abs=1e-12)

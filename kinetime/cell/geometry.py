@@ -20,7 +20,7 @@ from ..errors import RobotError, short
 from ..reading import MAX_MAGNITUDE
 from ..robot.model import package_search_dirs
 from ..robot.urdf import parse_urdf
-from .mesh import convex_hull, load_mesh, mesh_path
+from .mesh import MeshShape, load_mesh, mesh_path, mesh_shape
 from .model import MAX_SIZE, Solid
 
 #: The most collision elements of one URDF: each is a body that standard II sweeps against
@@ -50,6 +50,7 @@ class Body:
         convex: the geometry is convex (primitives; a mesh equal to its hull).
         box: an oriented bounding box of the body in the link frame: its frame (4, 4) and half
             extents (3,) [m].
+        file: a mesh's file (None for a primitive or a mesh made in code).
     """
 
     name: str
@@ -67,6 +68,7 @@ class Body:
     hull: object = field(repr=False, default=None)
     convex: bool = True
     box: tuple[np.ndarray, np.ndarray] | None = field(repr=False, default=None)
+    file: Path | None = None
 
     @property
     def geometry_kind(self) -> str:
@@ -101,11 +103,13 @@ def _transform(points: np.ndarray, tf: np.ndarray) -> np.ndarray:
 
 def make_body(name, link, kind, dims, local, mesh=None) -> Body:
     """Build a body from a primitive (``dims``: box size, (radius, length), (radius,)) or a
-    trimesh mesh, at ``local`` in its frame."""
+    mesh (a trimesh mesh, or a :class:`MeshShape` several bodies share), at ``local`` in its
+    frame."""
     import fcl
 
     local = np.asarray(local, dtype=float)
-    size = vertices = faces = None
+    size = vertices = faces = hull = shape = None
+    convex = True
     if kind == "box":
         geometry = fcl.Box(*dims)
         pts = _box_corners(dims)
@@ -117,19 +121,11 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         geometry = fcl.Sphere(dims[0])
         pts = _sphere_points(dims[0])
     elif kind == "mesh":
-        geometry = fcl.BVHModel()
-        vertices = np.asarray(mesh.vertices, dtype=float)
-        faces = np.asarray(mesh.faces, dtype=np.int64)
-        geometry.beginModel(len(vertices), len(faces))
-        geometry.addSubModel(vertices, faces)
-        geometry.endModel()
-        hull_mesh, flat = convex_hull(mesh)
-        pts = np.asarray(hull_mesh.vertices if flat or len(vertices) > 64 else vertices, float)
-        hull, convex = _convex(fcl, hull_mesh), _is_convex(mesh, hull_mesh)
+        shape = mesh if isinstance(mesh, MeshShape) else mesh_shape(mesh)
+        geometry, hull, convex, pts = shape.geometry, shape.hull, shape.convex, shape.points
+        vertices, faces = shape.vertices, shape.faces
     else:  # pragma: no cover - callers pass known kinds
         raise ValueError(kind)
-    if kind != "mesh":
-        hull, convex = None, True
     pts_link = _transform(pts, local)
     lo, hi = pts_link.min(axis=0), pts_link.max(axis=0)
     center = 0.5 * (lo + hi)
@@ -140,7 +136,7 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         radius = float(np.hypot(dims[0], 0.5 * dims[1]))
     else:
         radius = float(np.linalg.norm(pts_link - center, axis=1).max())
-    box = _oriented_box(kind, dims, local, pts_link)
+    box = _oriented_box(kind, dims, local, pts_link, shape)
     dims = None if kind == "mesh" else tuple(float(v) for v in dims)
     return Body(
         name,
@@ -158,41 +154,27 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
         hull,
         convex,
         box,
+        None if shape is None else shape.file,
     )
 
 
-def _convex(fcl, hull_mesh):
-    """An ``fcl.Convex`` of a trimesh convex hull."""
-    f = np.asarray(hull_mesh.faces, dtype=np.int64)
-    flat = np.hstack([np.full((len(f), 1), 3), f]).ravel()
-    return fcl.Convex(np.asarray(hull_mesh.vertices, dtype=float), len(f), flat)
-
-
-def _is_convex(mesh, hull_mesh) -> bool:
-    """A closed mesh whose volume is its hull's (to 1e-6): distances to it are its hull's."""
-    return bool(
-        mesh.is_watertight and abs(hull_mesh.volume - mesh.volume) <= 1e-6 * hull_mesh.volume
-    )
-
-
-def _oriented_box(kind: str, dims, local: np.ndarray, pts_link: np.ndarray):
-    """A tight oriented box of the body in the link frame: (frame (4, 4), half extents (3,))."""
+def _oriented_box(kind: str, dims, local: np.ndarray, pts_link: np.ndarray, shape=None):
+    """A tight oriented box of the body in the link frame: (frame (4, 4), half extents (3,)):
+    a primitive's own; a mesh's minimal box (made once, in the mesh's frame) placed at
+    ``local``, unless the link frame's axis-aligned box is as tight."""
     if kind == "box":
         return local.copy(), 0.5 * np.asarray(dims, dtype=float)
     if kind == "cylinder":
         return local.copy(), np.array([dims[0], dims[0], 0.5 * dims[1]])
     if kind == "sphere":
         return local.copy(), np.full(3, float(dims[0]))
-    import trimesh
-
-    to_origin, extents = trimesh.bounds.oriented_bounds(pts_link)
-    frame = np.linalg.inv(to_origin)
+    frame, half = shape.box
     aligned_lo, aligned_hi = pts_link.min(axis=0), pts_link.max(axis=0)
-    if np.prod(aligned_hi - aligned_lo) <= np.prod(extents):  # the link frame's box is as tight
+    if np.prod(aligned_hi - aligned_lo) <= np.prod(2 * half):  # the link frame's box is as tight
         frame = np.eye(4)
         frame[:3, 3] = 0.5 * (aligned_lo + aligned_hi)
-        extents = aligned_hi - aligned_lo
-    return frame, 0.5 * np.asarray(extents, dtype=float)
+        return frame, 0.5 * (aligned_hi - aligned_lo)
+    return local @ frame, half
 
 
 def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:
@@ -213,12 +195,16 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
     urdf = Path(urdf)
     dirs = package_search_dirs(urdf, package_dirs)
     bodies = []
+    shapes: dict[tuple, MeshShape] = {}  # a file at a scale read once (links share meshes)
     for link, elements in collision_elements(urdf):
         for i, (local, kind, dims, mesh_file) in enumerate(elements):
             name = link if len(elements) == 1 else f"{link}#{i}"
             if kind == "mesh":
-                mesh = load_mesh(mesh_path(mesh_file, urdf, dirs), dims, str(urdf))
-                bodies.append(make_body(name, link, "mesh", None, local, mesh))
+                path = mesh_path(mesh_file, urdf, dirs)
+                key = (path.resolve(), None if dims is None else tuple(np.broadcast_to(dims, 3)))
+                if key not in shapes:
+                    shapes[key] = mesh_shape(load_mesh(path, dims, str(urdf)), path)
+                bodies.append(make_body(name, link, "mesh", None, local, shapes[key]))
             else:
                 bodies.append(make_body(name, link, kind, dims, local))
     return tuple(bodies)
@@ -367,4 +353,4 @@ def _mesh_die(path: Path, scale: float, _mtime: int) -> Body:
     """A mesh die's body (its hull, oriented box and BVH made once per file: dies of a line
     often share one mesh); named by the caller."""
     mesh = load_mesh(path, scale, str(path))
-    return make_body("", None, "mesh", None, np.eye(4), mesh)
+    return make_body("", None, "mesh", None, np.eye(4), mesh_shape(mesh, path))

@@ -1,4 +1,5 @@
-"""Mesh files: where a URDF's mesh URI points, the mesh read and checked, and its convex hull.
+"""Mesh files: where a URDF's mesh URI points, the mesh read and checked, its convex hull, and
+what every body of one mesh shares (:class:`MeshShape`: its BVH, hull and oriented box, made once).
 
 A mesh is read through :func:`~kinetime.reading.read_bytes` (a regular file of at most
 :data:`MAX_MESH_BYTES`), parsed by trimesh without processing, and refused unless every vertex is
@@ -13,6 +14,7 @@ from __future__ import annotations
 import io
 import logging
 import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -159,6 +161,71 @@ def thin_offset(vertices: np.ndarray) -> np.ndarray | None:
     for axis in axes[thin]:
         offsets = [o + s * t * axis for o in offsets for s in (-1.0, 1.0)]
     return np.array(offsets)
+
+
+@dataclass(frozen=True)
+class MeshShape:
+    """A mesh read once (one file at one scale), with what every body made of it shares.
+
+    Attributes:
+        file: the mesh file, or None (a mesh made in code).
+        vertices: its vertices in its frame [m], (m, 3); faces: its triangles, (k, 3).
+        geometry: its ``fcl.BVHModel``.
+        hull: its convex hull as an ``fcl.Convex``.
+        points: the points a body screens with, in its frame [m], (p, 3): the hull's vertices
+            (a large or flat mesh), else the mesh's own.
+        convex: the mesh is its hull.
+        box: its oriented bounding box in its frame: frame (4, 4), half extents (3,) [m].
+    """
+
+    file: Path | None
+    vertices: np.ndarray = field(repr=False)
+    faces: np.ndarray = field(repr=False)
+    geometry: object = field(repr=False)
+    hull: object = field(repr=False)
+    points: np.ndarray = field(repr=False)
+    convex: bool
+    box: tuple[np.ndarray, np.ndarray] = field(repr=False)
+
+
+def mesh_shape(mesh, file: Path | None = None) -> MeshShape:
+    """A trimesh mesh's shared collision data: BVH, hull, screening points, oriented box (the
+    hull and the box, the costly parts, made here once for every body of the mesh)."""
+    import fcl
+
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    geometry = fcl.BVHModel()
+    geometry.beginModel(len(vertices), len(faces))
+    geometry.addSubModel(vertices, faces)
+    geometry.endModel()
+    hull_mesh, flat = convex_hull(mesh)
+    pts = np.asarray(hull_mesh.vertices if flat or len(vertices) > 64 else vertices, float)
+    hull, convex = _convex(fcl, hull_mesh), _is_convex(mesh, hull_mesh)
+    return MeshShape(file, vertices, faces, geometry, hull, pts, convex, _minimal_box(pts))
+
+
+def _convex(fcl, hull_mesh):
+    """An ``fcl.Convex`` of a trimesh convex hull."""
+    f = np.asarray(hull_mesh.faces, dtype=np.int64)
+    flat = np.hstack([np.full((len(f), 1), 3), f]).ravel()
+    return fcl.Convex(np.asarray(hull_mesh.vertices, dtype=float), len(f), flat)
+
+
+def _is_convex(mesh, hull_mesh) -> bool:
+    """A closed mesh whose volume is its hull's (to 1e-6): distances to it are its hull's."""
+    return bool(
+        mesh.is_watertight and abs(hull_mesh.volume - mesh.volume) <= 1e-6 * hull_mesh.volume
+    )
+
+
+def _minimal_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """trimesh's minimal-volume oriented box of ``points`` (m, 3) [m]: frame (4, 4), half
+    extents (3,), in the points' frame."""
+    import trimesh
+
+    to_origin, extents = trimesh.bounds.oriented_bounds(points)
+    return np.linalg.inv(to_origin), 0.5 * np.asarray(extents, dtype=float)
 
 
 class _quiet:
