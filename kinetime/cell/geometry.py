@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import RobotError, short
 from ..reading import MAX_MAGNITUDE
 from ..robot.model import package_search_dirs
-from ..robot.urdf import parse_urdf
+from ..robot.urdf import UrdfDocument, read_urdf
 from .mesh import MeshShape, load_mesh, mesh_path, mesh_shape
 from .model import MAX_SIZE, Solid
 
@@ -177,26 +177,28 @@ def _oriented_box(kind: str, dims, local: np.ndarray, pts_link: np.ndarray, shap
     return local @ frame, half
 
 
-def robot_bodies(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Body]:
+def robot_bodies(
+    urdf: str | Path | UrdfDocument, package_dirs: tuple[Path, ...] = ()
+) -> list[Body]:
     """Every collision element of a URDF, in its link's frame (read from the XML; meshes with
-    trimesh); read once per file and options, then shared (bodies are not changed after they
-    are made)."""
-    urdf = Path(urdf).resolve()
-    return list(_robot_bodies(urdf, tuple(Path(p) for p in package_dirs), urdf.stat().st_mtime_ns))
-
-
-@functools.lru_cache(maxsize=16)
-def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tuple[Body, ...]:
-    """Read the collision elements of a URDF.
+    trimesh, each file at a scale once); made once per version of the file and package folders,
+    then shared (bodies are not changed after they are made). Give the robot's
+    :attr:`~kinetime.robot.Robot.document` (a path is read and parsed again).
 
     Raises:
         RobotError: a mesh file that cannot be found or read.
     """
-    urdf = Path(urdf)
-    dirs = package_search_dirs(urdf, package_dirs)
+    return list(_robot_bodies(read_urdf(urdf), tuple(Path(p) for p in package_dirs)))
+
+
+@functools.lru_cache(maxsize=16)
+def _robot_bodies(doc: UrdfDocument, package_dirs: tuple[Path, ...]) -> tuple[Body, ...]:
+    """Read the collision elements of a URDF (see :func:`robot_bodies`)."""
+    urdf = doc.key[0]  # resolved: relative mesh paths from the URDF's real folder
+    dirs = package_search_dirs(doc, package_dirs)
     bodies = []
     shapes: dict[tuple, MeshShape] = {}  # a file at a scale read once (links share meshes)
-    for link, elements in collision_elements(urdf):
+    for link, elements in collision_elements(doc):
         for i, (local, kind, dims, mesh_file) in enumerate(elements):
             name = link if len(elements) == 1 else f"{link}#{i}"
             if kind == "mesh":
@@ -210,18 +212,7 @@ def _robot_bodies(urdf: Path, package_dirs: tuple[Path, ...], _mtime: int) -> tu
     return tuple(bodies)
 
 
-def collision_mesh_files(urdf: str | Path, package_dirs: tuple[Path, ...] = ()) -> list[Path]:
-    """The mesh files a URDF's collision elements read (see :func:`robot_bodies`)."""
-    dirs = package_search_dirs(Path(urdf), tuple(package_dirs))
-    return [
-        mesh_path(element[3], Path(urdf), dirs)
-        for _, elements in collision_elements(Path(urdf))
-        for element in elements
-        if element[1] == "mesh"
-    ]
-
-
-def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
+def collision_elements(urdf: Path | UrdfDocument) -> list[tuple[str, list[tuple]]]:
     """The collision elements of every link of a URDF, in file order.
 
     Returns:
@@ -233,7 +224,8 @@ def collision_elements(urdf: Path) -> list[tuple[str, list[tuple]]]:
         RobotError: XML that does not parse, a number that does not read, a mesh without a
             file, more than :data:`MAX_COLLISION_ELEMENTS` elements.
     """
-    root = parse_urdf(urdf)
+    doc = read_urdf(urdf)
+    root, urdf = doc.root, doc.path
     out, count = [], 0
     for link in root.findall("link"):
         elements = []

@@ -144,7 +144,9 @@ def build_scene(
             the line clock, where each robot is at its own time ``t - offset``).
     """
     bodies = (
-        robot_bodies_ if robot_bodies_ is not None else robot_bodies(robot.urdf, robot.package_dirs)
+        robot_bodies_
+        if robot_bodies_ is not None
+        else robot_bodies(robot.document, robot.package_dirs)
     )
     tracks, movers = _robot_tracks(robot, joints, cell, bodies, others, time_shift)
     static, presses = _die_tracks(cell, tracks)
@@ -171,7 +173,7 @@ def _robot_tracks(
     ]
     running += [(o.robot, o.joints, o.name, o.time_shift) for o in others]
     for other, spline, name, shift in running:
-        nb_bodies = robot_bodies(other.urdf, other.package_dirs)
+        nb_bodies = robot_bodies(other.document, other.package_dirs)
         start = len(tracks)
         tracks += [Track(b, name, "neighbour") for b in nb_bodies]
         movers.append(

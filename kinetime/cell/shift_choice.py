@@ -106,7 +106,7 @@ class ShiftObjective:
         self.tracks, self.place, self.placements, self.times = tracks, place, placements, times
         self.other, self.joints, self.period = other, joints, period
         self.margin, self.rules, self.base_shift = margin, rules, base_shift
-        bodies = robot_bodies(other.urdf, other.package_dirs)
+        bodies = robot_bodies(other.document, other.package_dirs)
         self.other_tracks = tuple(Track(b, name, "neighbour") for b in bodies)
         self.links = list(dict.fromkeys(b.link for b in bodies))
         self.evaluations = 0

@@ -40,7 +40,7 @@ def placed_robot(result: RetimeResult) -> Placed:
     from ..cell.geometry import robot_bodies
 
     robot, joints = result.robot, result.joints.after
-    bodies = robot_bodies(robot.urdf, robot.package_dirs)
+    bodies = robot_bodies(robot.document, robot.package_dirs)
     links = list(dict.fromkeys(b.link for b in bodies))
     period = result.timing.line_period
 

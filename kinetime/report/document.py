@@ -147,7 +147,7 @@ def _unchecked(robot) -> list[str]:
     """The robot's links with a visual but no collision element: drawn, never checked."""
     from ..cell.geometry import robot_bodies
 
-    checked = {b.link for b in robot_bodies(robot.urdf, robot.package_dirs)}
+    checked = {b.link for b in robot_bodies(robot.document, robot.package_dirs)}
     return [n for n in robot.visual_links() if n not in checked]
 
 

@@ -19,10 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotError
-from ..reading import MAX_TEXT_BYTES, read_text
 from .tasks import PLANES, POSITION, TASK_CHANNELS, Task, make_task
 from .tool import body_names, chain_joints, default_tool, find_frame
-from .urdf import check_urdf, parse_urdf
+from .urdf import UrdfDocument, check_urdf, read_urdf
 
 
 @dataclass(frozen=True)
@@ -75,14 +74,17 @@ class Robot:
         columns: tuple[str, ...] | None = None,
     ) -> None:
         self.urdf = Path(urdf)
+        #: the URDF read once: the checks, the package folders, the model and the collision
+        #: bodies (:func:`~kinetime.cell.geometry.robot_bodies`) all take it
+        self.document = read_urdf(self.urdf)
         #: the robot's base in the world frame (4x4); task channels are world coordinates
         self.base = np.eye(4) if base is None else np.asarray(base, dtype=float)
         #: whether the caller chose the tool frame and the base (else a cell may set them)
         self.tool_given, self.base_given = tool is not None, base is not None
-        self.package_dirs = package_search_dirs(self.urdf, package_dirs)
+        self.package_dirs = package_search_dirs(self.document, package_dirs)
         #: joint name -> its ``<mimic>`` (value = multiplier x the other joint's + offset)
-        self.mimics = {m.name: m for m in check_urdf(self.urdf)}
-        self.model = load_model(self.urdf, checked=True)
+        self.mimics = {m.name: m for m in check_urdf(self.document)}
+        self.model = load_model(self.document, checked=True)
         self.data = self.model.createData()
         self.joints = self._driven_joints()
         self.name = self.model.name
@@ -174,13 +176,8 @@ class Robot:
 
     def visual_links(self) -> tuple[str, ...]:
         """Links with a visual element in the URDF (the ones a body could hide behind)."""
-        try:
-            root = parse_urdf(self.urdf)
-        except RobotError:
-            return ()
-        return tuple(
-            link.get("name", "") for link in root.iter("link") if link.find("visual") is not None
-        )
+        links = self.document.root.iter("link")
+        return tuple(link.get("name", "") for link in links if link.find("visual") is not None)
 
     # -- configurations -----------------------------------------------------------------------
     def neutral_values(self) -> np.ndarray:
@@ -311,8 +308,9 @@ def check_urdf_path(urdf: Path) -> None:
         raise RobotError("no such URDF file; give the robot's .urdf", str(urdf))
 
 
-def load_model(urdf: Path, checked: bool = False):
-    """The Pinocchio model of a URDF, with the C++ parser's complaints as one clear error.
+def load_model(urdf: Path | UrdfDocument, checked: bool = False):
+    """The Pinocchio model of a URDF (built from the document's text: the file is not read
+    again), with the C++ parser's complaints as one clear error.
 
     The XML is checked first (:func:`~kinetime.robot.urdf.check_urdf`, unless ``checked``: the
     caller did): the parser is never given a tree too deep or numbers it cannot take. urdfdom
@@ -324,19 +322,19 @@ def load_model(urdf: Path, checked: bool = False):
     """
     import pinocchio as pin
 
-    urdf = Path(urdf)
+    doc = read_urdf(urdf)
     if not checked:
-        check_urdf(urdf)
+        check_urdf(doc)
     failure = None
     with captured_stderr() as said:
         try:
-            model = pin.buildModelFromUrdf(str(urdf))
+            model = pin.buildModelFromXML(doc.text)
         except (RuntimeError, ValueError) as exc:
             failure = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
     errors = [ln.strip() for ln in said() if ln.strip().startswith("Error:")]
     if errors or failure:
         first = errors[0][len("Error:") :].strip() if errors else failure
-        raise RobotError(f"is not a valid URDF ({first}); fix the XML", str(urdf))
+        raise RobotError(f"is not a valid URDF ({first}); fix the XML", str(doc.path))
     return model
 
 
@@ -361,19 +359,15 @@ def captured_stderr():
 _PACKAGE_URI = re.compile(r"package://([^/\"'\s]+)/")
 
 
-def package_search_dirs(urdf: Path, given: tuple[Path, ...] = ()) -> tuple[Path, ...]:
+def package_search_dirs(urdf: UrdfDocument, given: tuple[Path, ...] = ()) -> tuple[Path, ...]:
     """Folders that contain the packages the URDF's ``package://`` URIs name.
 
     A package is found among the URDF's parent folders (a folder of that name, or one holding a
     folder of that name), else in ``given`` (each a package itself or a folder holding packages).
     """
-    try:
-        text = read_text(urdf, MAX_TEXT_BYTES, what="a URDF", error=RobotError)
-    except RobotError:
-        return tuple(given)
     found: list[Path] = []
-    for pkg in sorted(set(_PACKAGE_URI.findall(text))):
-        for folder in [*Path(urdf).resolve().parents, *map(Path, given)]:
+    for pkg in sorted(set(_PACKAGE_URI.findall(urdf.text))):
+        for folder in [*Path(urdf.path).resolve().parents, *map(Path, given)]:
             if folder.name == pkg:
                 found.append(folder.parent)
                 break

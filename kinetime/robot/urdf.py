@@ -5,13 +5,16 @@ their stack, a joint origin at 1e300 or NaN reaches the kinematics, a joint whos
 lies above its upper one reaches ``numpy.random``. :func:`check_urdf` refuses each with one line
 naming the file, the link or joint and the fix, and returns what the model's reader cannot say
 itself: the ``<mimic>`` joints.
+
+A command reads a URDF once (:func:`read_urdf`): the model (Pinocchio from the text), the
+checks, the package folders and the collision elements all take that :class:`UrdfDocument`.
 """
 
 from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import RobotError
@@ -35,27 +38,51 @@ class Mimic:
     offset: float
 
 
-def parse_urdf(urdf: str | Path) -> ET.Element:
-    """The root element of a URDF file, read through :func:`~kinetime.reading.read_text`.
+@dataclass(frozen=True)
+class UrdfDocument:
+    """A URDF file read once: its text and XML tree. Two readings of one version of a file
+    (its resolved path and modification time) are equal, so what is made from one (the
+    collision bodies) serves the other.
+
+    Attributes:
+        path: the file as given.
+        key: (resolved path, modification time [ns]).
+        text: its text.
+        root: its XML tree's root (``<robot>``); read it, never change it.
+    """
+
+    path: Path = field(compare=False)
+    key: tuple[Path, int]
+    text: str = field(compare=False, repr=False)
+    root: ET.Element = field(compare=False, repr=False)
+
+
+def read_urdf(urdf: str | Path | UrdfDocument) -> UrdfDocument:
+    """A URDF file read through :func:`~kinetime.reading.read_text` and parsed (a document
+    given is returned as it is).
 
     Raises:
         RobotError: not a regular readable file of at most MAX_TEXT_BYTES, a DOCTYPE or ENTITY
             (entity expansion), XML that does not parse.
     """
-    src = str(urdf)
-    text = read_text(urdf, MAX_TEXT_BYTES, what="the robot's .urdf file", error=RobotError)
+    if isinstance(urdf, UrdfDocument):
+        return urdf
+    src, path = str(urdf), Path(urdf)
+    text = read_text(path, MAX_TEXT_BYTES, what="the robot's .urdf file", error=RobotError)
     if "<!DOCTYPE" in text or "<!ENTITY" in text:
         raise RobotError("declares a DOCTYPE or ENTITY; a URDF needs none: remove it", src)
     try:
-        return ET.fromstring(text)
+        root = ET.fromstring(text)
     except ET.ParseError as exc:
         first = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
         raise RobotError(f"does not read as XML ({first}); fix the XML", src) from None
     except (RecursionError, MemoryError) as exc:
         raise parser_error(exc, src, "a URDF needs a few levels", RobotError) from None
+    key = (path.resolve(), path.stat().st_mtime_ns)
+    return UrdfDocument(path, key, text, root)
 
 
-def check_urdf(urdf: str | Path) -> tuple[Mimic, ...]:
+def check_urdf(urdf: str | Path | UrdfDocument) -> tuple[Mimic, ...]:
     """Check a URDF's size and its joints' numbers; its ``<mimic>`` joints.
 
     Raises:
@@ -63,8 +90,8 @@ def check_urdf(urdf: str | Path) -> tuple[Mimic, ...]:
             joints, an origin, axis or limit that is not a finite number of plausible size,
             lower > upper, a mimic of a joint the URDF lacks or of itself.
     """
-    src = str(urdf)
-    root = parse_urdf(urdf)
+    doc = read_urdf(urdf)
+    src, root = str(doc.path), doc.root
     links, joints = root.findall("link"), root.findall("joint")
     if max(len(links), len(joints)) > MAX_LINKS:
         raise RobotError(

@@ -56,19 +56,21 @@ def resolve_robot_inputs(
     if urdf is None:
         _check_districts(trajectory, cell, None, None)
         return RobotInputs(None, None, tuple(_die_meshes(cell)))
-    from ..cell.geometry import collision_mesh_files, robot_bodies, solid_body
+    from ..cell.geometry import robot_bodies, solid_body
     from ..cell.rules import check_rules
     from ..cell.scene import neighbour_robot
     from .resolve import cell_roles, resolve_robot
 
     robot = resolve_robot(urdf, cell, package_dirs, trajectory.names)
     roles = cell_roles(robot, trajectory, cell)
-    labels = [b.name for b in robot_bodies(robot.urdf, robot.package_dirs)]
-    files = [robot.urdf, *collision_mesh_files(robot.urdf, robot.package_dirs)]
+    bodies = robot_bodies(robot.document, robot.package_dirs)
+    labels = [b.name for b in bodies]
+    files = [robot.urdf, *(b.file for b in bodies if b.file is not None)]
     movers = [(nb.name, neighbour_robot(robot, nb)) for nb in cell.neighbours]
     for name, other in movers:
-        labels += [f"{name}/{b.name}" for b in robot_bodies(other.urdf, other.package_dirs)]
-        files += [other.urdf, *collision_mesh_files(other.urdf, robot.package_dirs)]
+        bodies = robot_bodies(other.document, other.package_dirs)
+        labels += [f"{name}/{b.name}" for b in bodies]
+        files += [other.urdf, *(b.file for b in bodies if b.file is not None)]
     for name, other_urdf in others:
         labels += [f"{name}/{b.name}" for b in robot_bodies(other_urdf, robot.package_dirs)]
     for st in cell.stations:
