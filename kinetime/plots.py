@@ -1,13 +1,14 @@
 """The figures of a retime, like the paper's Figs. 5-7, and the interference diagram.
 
 Displacement, velocity, acceleration and jerk over time, the original in red and the retimed in
-blue, over one cycle plus the return to the first die-area entry; die areas shaded. One figure
-for the task channels, one for the redundant joints, one for the other joints (robot-free runs:
-one for every channel). Each figure is a grid of matplotlib Axes (``Figure.subplots``) sharing
-the time axis, on an Agg canvas (no pyplot state), saved with ``savefig``; PNG files written
-atomically. matplotlib's Axes and ticks are most of the drawing time (the shipped example's
-four figures have 34 Axes; benchmarks/bench_figures.py), so: no layout engine (fixed
-``subplots_adjust``), locators giving only the ticks in view, titles and axis labels at fixed
+blue, over one cycle plus the return to the first die-area entry; die areas shaded. What each
+figure shows (the channels that move; the still ones named in its title) is
+:mod:`~kinetime.figure_specs`'s. Each figure is a grid of matplotlib Axes (``Figure.subplots``)
+over one time range, on an Agg canvas (no pyplot state), saved with ``savefig``; PNG files
+written atomically. matplotlib's Axes and ticks are most of the drawing time (an Axis makes a
+Tick of five artists for each location; benchmarks/bench_figures.py), so: no layout engine
+(fixed ``subplots_adjust``), locators giving only the ticks in view, time ticks under the bottom
+row only and every panel's time grid lines as one collection, titles and axis labels at fixed
 places (not measured from the tick labels at each draw), one collection for a panel's shaded
 die areas, and zlib level 1 for the PNG files.
 """
@@ -15,30 +16,22 @@ die areas, and zlib level 1 for the PNG files.
 from __future__ import annotations
 
 import io
-import textwrap
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib import rc_context
+from matplotlib import rc_context, rcParams
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import PolyCollection
+from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator, StrMethodFormatter
+from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator, StrMethodFormatter
 from matplotlib.transforms import ScaledTranslation
 
+from .figure_specs import ROWS, InterferenceSpec, MotionSpec, figure_specs
 from .files import write_atomic
 
 if TYPE_CHECKING:
     from .run.result import RetimeResult
-
-ROWS = (
-    ("displacement", 0, ""),
-    ("velocity", 1, "/s"),
-    ("acceleration", 2, "/s²"),
-    ("jerk", 3, "/s³"),
-)
 
 
 def write_plots(result: RetimeResult, folder: Path) -> list[Path]:
@@ -59,63 +52,6 @@ def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
 def draw_plots(result: RetimeResult) -> dict[str, bytes]:
     """Every figure as PNG content, by file name ("task.png", "joints.png", ...)."""
     return {spec.name: render(spec) for spec in figure_specs(result)}
-
-
-@dataclass(frozen=True)
-class MotionSpec:
-    """What a motion figure shows, in plain arrays.
-
-    Attributes:
-        name: its file name.
-        title: the title's text, wrapped.
-        width: its width [in].
-        labels: each column's label (name and unit); units: each column's unit.
-        t_orig, t_new: the original's and the retimed curve's times [s], shape (m,).
-        before, after: per row (displacement .. jerk), shape (m, n_columns).
-        shaded: the retimed die areas (start, end) [s].
-        t_end: every panel's time range [s].
-    """
-
-    name: str
-    title: str
-    width: float
-    labels: list[str]
-    units: list[str]
-    t_orig: np.ndarray
-    t_new: np.ndarray
-    before: list[np.ndarray]
-    after: list[np.ndarray]
-    shaded: list[tuple[float, float]]
-    t_end: float
-
-
-@dataclass(frozen=True)
-class InterferenceSpec:
-    """The interference diagram's data: per upper die, "time", "underside", "robot_top"."""
-
-    name: str
-    dies: list[tuple[str, dict]]
-
-
-def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
-    """What every figure of ``result`` shows, in plain arrays (nothing drawn yet)."""
-    units = result.units
-    roles = result.roles
-    groups = []
-    if roles is None:
-        groups.append(("channels", list(result.channels.names), result.channels))
-    else:
-        groups.append(("task", list(roles.task.channels), result.channels))
-        if roles.redundant:
-            groups.append(("redundant", list(roles.redundant), result.channels))
-        groups.append(("joints", list(roles.solved), result.joints))
-    specs: list[MotionSpec | InterferenceSpec] = [
-        _motion_spec(result, group, names, units, tag) for tag, names, group in groups
-    ]
-    inter = result.collision.interference if result.collision is not None else None
-    if inter:
-        specs.append(InterferenceSpec("interference.png", list(inter.items())))
-    return specs
 
 
 def render(spec: MotionSpec | InterferenceSpec) -> bytes:
@@ -141,9 +77,8 @@ ORIGINAL, RETIMED, SHADE = "#d62728", "#1f77b4", "0.9"
 DPI = 90
 #: zlib level of the PNG files (1 of 9: fast, the files about 10% larger than at 6).
 COMPRESSION = 1
-#: Left of the panels, for their value ticks and the row names [in]; title characters a
-#: figure's inch holds (10 pt).
-MARGIN_LEFT, TITLE_CHARS_PER_INCH = 0.9, 13
+#: Left of the panels, for their value ticks and the row names [in].
+MARGIN_LEFT = 0.9
 #: Between rows, in panel heights; between columns, in panel widths.
 GAP_Y, GAP_X = 0.16, 0.3
 #: The time label's top under a panel, the row label's bottom (its right) left of it [pt].
@@ -176,22 +111,52 @@ def _figure(width: float, height: float):
 
 
 def _panels(fig, rows: int, cols: int, t_end: float, **box):
-    """A grid of Axes (rows, cols) sharing the time axis [0, ``t_end``] [s], placed by ``box``
+    """A grid of Axes (rows, cols) over the time range [0, ``t_end``] [s], placed by ``box``
     (``subplots_adjust``'s left, right, bottom, top); each with at most :data:`VALUE_TICKS`
-    value ticks, the time ticks under the bottom row."""
-    axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    value ticks, the time ticks (at most :data:`TIME_TICKS` bins) under the bottom row only and
+    every panel's vertical grid lines at them as one collection (an Axis makes a Tick, five
+    artists, for each location: the panels above the bottom row need none)."""
+    axes = fig.subplots(rows, cols, squeeze=False)
     fig.subplots_adjust(wspace=GAP_X, hspace=GAP_Y, **box)
-    axes[0, 0].set_xlim(0.0, t_end)
-    axes[0, 0].xaxis.set_major_locator(_InView(TIME_TICKS))  # shared by every panel
-    axes[0, 0].xaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+    times = time_ticks(t_end)
     below, left = _shifted(fig, 0, -LABEL_BELOW), _shifted(fig, -LABEL_LEFT, 0)
-    for ax in axes.flat:
-        ax.yaxis.set_major_locator(_InView(VALUE_TICKS, PAD))
-        ax.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
-        # fixed label places: none measured from the tick labels' boxes at each draw
-        ax.xaxis.set_label_coords(0.5, 0.0, ax.transAxes + below)
-        ax.yaxis.set_label_coords(0.0, 0.5, ax.transAxes + left)
+    for r, row in enumerate(axes):
+        for ax in row:
+            ax.set_xlim(0.0, t_end)
+            ax.grid(False, axis="x")
+            ax.add_collection(_verticals(ax, times), autolim=False)
+            if r < rows - 1:
+                ax.xaxis.set_major_locator(NullLocator())
+            else:
+                ax.xaxis.set_major_locator(FixedLocator(times))
+                ax.xaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+            ax.yaxis.set_major_locator(_InView(VALUE_TICKS, PAD))
+            ax.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+            # fixed label places: none measured from the tick labels' boxes at each draw
+            ax.xaxis.set_label_coords(0.5, 0.0, ax.transAxes + below)
+            ax.yaxis.set_label_coords(0.0, 0.5, ax.transAxes + left)
     return axes
+
+
+def time_ticks(t_end: float) -> np.ndarray:
+    """The time ticks [s] of a panel over [0, ``t_end``]: MaxNLocator's for at most
+    :data:`TIME_TICKS` bins, those in the range."""
+    ticks = MaxNLocator(TIME_TICKS).tick_values(0.0, t_end)
+    slack = 1e-10 * t_end
+    return ticks[(ticks >= -slack) & (ticks <= t_end + slack)]
+
+
+def _verticals(ax, times: np.ndarray) -> LineCollection:
+    """Grid lines at ``times`` [s] over ``ax``'s whole height, in the grid's style."""
+    segments = [[(t, 0.0), (t, 1.0)] for t in times]
+    return LineCollection(
+        segments,
+        colors=rcParams["grid.color"],
+        alpha=rcParams["grid.alpha"],
+        linewidths=rcParams["grid.linewidth"],
+        zorder=1.5,  # the value grid's (axes.axisbelow 'line'): over the shading, under curves
+        transform=ax.get_xaxis_transform(),
+    )
 
 
 def _shifted(fig, dx: float, dy: float):
@@ -241,49 +206,6 @@ def _corner(ax, text: str) -> None:
         )
 
 
-def _window_times(result: RetimeResult) -> tuple[list, list]:
-    """Die areas as (start, end) times in the original and in the retimed cycle [s]."""
-    t = result.timing
-    orig, new = [], []
-    for w in t.die_areas:
-        exit_ = w.unwrapped_exit(t.n_samples)
-        orig.append((w.enter * t.dt, exit_ * t.dt))
-        new.append((t.time_of(w.enter), t.time_of(exit_)))
-    return orig, new
-
-
-def _motion_figure(result, group, names, units, tag):
-    """The motion figure of ``names`` of ``group`` (a matplotlib Figure)."""
-    return figure(_motion_spec(result, group, names, units, tag))
-
-
-def _motion_spec(result, group, names, units, tag) -> MotionSpec:
-    """Displacement .. jerk (rows) of each name (columns), original and retimed."""
-    t = result.timing
-    first_enter = t.die_areas[0].enter
-    span_orig = t.robot_period + first_enter * t.dt
-    span_new = t.line_period + float(np.append(t.times, t.line_period)[first_enter])
-    t_orig = np.linspace(0, span_orig, 900)
-    t_new = np.linspace(0, span_new, 900)
-    cols = [group.names.index(n) for n in names]
-    unit = [units.get(n, "") for n in names]
-    width = 3.6 * len(names) + 1
-    _, new_w = _window_times(result)
-    return MotionSpec(
-        name=f"{tag}.png",
-        title=_wrapped(_motion_title(tag, t), width),
-        width=width,
-        labels=[f"{n} [{u}]" if u else n for n, u in zip(names, unit, strict=True)],
-        units=unit,
-        t_orig=t_orig,
-        t_new=t_new,
-        before=[group.before(t_orig, order)[:, cols] for _, order, _ in ROWS],
-        after=[group.after(t_new, order)[:, cols] for _, order, _ in ROWS],
-        shaded=[(a + s, b + s) for a, b in new_w for s in (0.0, t.line_period)],
-        t_end=max(span_orig, span_new),
-    )
-
-
 def _draw_motion(spec: MotionSpec):
     """A motion figure: a grid of Axes, rows displacement .. jerk, a column per channel."""
     fig = _figure(spec.width, 9)
@@ -304,27 +226,6 @@ def _draw_motion(spec: MotionSpec):
     axes[0, 0].legend(loc="lower left", fontsize=7)
     fig.suptitle(spec.title, fontsize=10)
     return fig
-
-
-def _motion_title(tag: str, t) -> str:
-    """A motion figure's title: what it shows, both periods [s]."""
-    titles = {
-        "task": "Task channels",
-        "redundant": "Redundant joints",
-        "joints": "Non-redundant joints (IK)",
-        "channels": "Channels",
-    }
-    return (
-        f"{titles.get(tag, tag)}: original (red, P_M = {t.robot_period:.4f} s) and retimed "
-        f"(blue, P_S = {t.line_period:.4f} s)\none cycle and on to the first die-area entry; "
-        "retimed die areas shaded"
-    )
-
-
-def _wrapped(text: str, width: float) -> str:
-    """``text``'s lines wrapped to a figure ``width`` [in] wide (a one-column figure)."""
-    chars = int(width * TITLE_CHARS_PER_INCH)
-    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
 
 
 def _interference_figure(items: list[tuple[str, dict]]):

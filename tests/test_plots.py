@@ -5,11 +5,13 @@ PNG files they are saved as."""
 import matplotlib.image
 import numpy as np
 import pytest
-from helpers import ROOT
-from matplotlib.collections import PolyCollection
+from helpers import P_S_PAPER, ROOT, WINDOWS_PAPER, smooth_cycle
+from matplotlib.collections import LineCollection, PolyCollection
 
 from kinetime.cell import read_cell
-from kinetime.method.trajectory import read_trajectory
+from kinetime.cell.model import Cell
+from kinetime.figure_specs import still_columns
+from kinetime.method.trajectory import Trajectory, read_trajectory
 from kinetime.plots import (
     DPI,
     ORIGINAL,
@@ -21,6 +23,7 @@ from kinetime.plots import (
     figure,
     figure_specs,
     render,
+    time_ticks,
     write_plots,
 )
 from kinetime.run.pipeline import retime
@@ -62,20 +65,25 @@ def test_a_panel_shows_its_curves_range_padded_and_ticks_from_that_range():
         t_end=5.0,
     )
     fig = figure(spec)
-    top = fig.axes[0]
+    top, bottom = fig.axes[0], fig.axes[-1]
     assert top.get_ylim() == pytest.approx((-2 - 8 * PAD / (1 - 2 * PAD), 6 + 8 * PAD / 0.86))
     assert list(top.get_yticks()) == [0.0, 3.0, 6.0]
-    assert list(top.get_xticks()) == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert list(bottom.get_xticks()) == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert [len(ax.get_xticks()) for ax in fig.axes[:-1]] == [0, 0, 0]  # under the bottom only
+    for ax in fig.axes:  # every panel's time grid: one collection of lines at those ticks
+        (grid,) = [c for c in ax.collections if isinstance(c, LineCollection)]
+        assert [seg[:, 0].tolist() for seg in grid.get_segments()] == [[t, t] for t in range(6)]
+        assert grid.get_transform() == ax.get_xaxis_transform()
     assert [ax.get_ylabel() for ax in fig.axes] == [row for row, _, _ in ROWS]
     assert [ax.texts[0].get_text() for ax in fig.axes] == ["m", "m/s", "m/s²", "m/s³"]
     lo, hi = fig.axes[2].get_ylim()  # a constant 1: matplotlib's own range around it
     assert lo < 1.0 < hi
 
 
-def test_a_motion_figure_is_a_grid_of_axes_sharing_the_time(result, specs):
+def test_a_motion_figure_is_a_grid_of_axes_over_one_time_range(result, specs):
     """joints.png: a row per derivative, a column per solved joint; every panel over the same
-    time range, its two curves filling its height but for PAD above and below, its value
-    ticks inside the view; the labels on the outer panels."""
+    time range (its ticks under the bottom row), its two curves filling its height but for PAD
+    above and below, its value ticks inside the view; the labels on the outer panels."""
     names = list(result.roles.solved)
     spec = specs["joints.png"]
     fig = figure(spec)
@@ -88,7 +96,8 @@ def test_a_motion_figure_is_a_grid_of_axes_sharing_the_time(result, specs):
         assert grid[r, 0].get_ylabel() == row
         for c, ax in enumerate(grid[r]):
             assert ax.get_xlim() == pytest.approx((0.0, t_end), abs=1e-12)
-            assert ax.get_shared_x_axes().joined(ax, grid[0, 0])
+            bottom = r == len(ROWS) - 1
+            assert np.array_equal(ax.get_xticks(), time_ticks(t_end) if bottom else [])
             red, blue = ax.get_lines()
             assert (red.get_color(), blue.get_color()) == (ORIGINAL, RETIMED)
             both = np.concatenate([red.get_ydata(), blue.get_ydata()])
@@ -195,3 +204,22 @@ def test_the_example_writes_four_readable_pngs(result, specs, tmp_path):
         assert column.mean() >= share if share else column.mean() == 0.0
     image = matplotlib.image.imread(tmp_path / "plots" / "interference.png")
     assert image.shape == (round(3.2 * 2 * DPI), 10 * DPI, 4)
+
+
+def test_a_still_channel_is_named_in_the_title_not_drawn_and_a_still_group_not_at_all():
+    """Robot-free, three channels, the middle one held at 0.25: channels.png draws c0 and c2
+    (8 panels, 3.6 in a column), its title names c1 = 0.25; the other two channels moving as
+    the cycle's do. With every channel still there is no motion figure."""
+    traj = smooth_cycle(channels=3)
+    values = traj.values.copy()
+    values[:, 1] = 0.25
+    cell = Cell(line_period=P_S_PAPER, die_areas=tuple(WINDOWS_PAPER))
+    res = retime(Trajectory(traj.dt, traj.names, values), cell)
+    assert still_columns(res) == {"c1"}
+    (spec,) = figure_specs(res)
+    assert spec.labels == ["c0", "c2"] and spec.width == pytest.approx(3.6 * 2 + 1)
+    assert "still (not drawn): c1 = 0.25" in spec.title.replace("\n", " ")
+    assert len(figure(spec).axes) == 8
+    assert np.array_equal(spec.before[0], res.channels.before(spec.t_orig, 0)[:, [0, 2]])
+    flat = Trajectory(traj.dt, traj.names, np.full_like(values, 0.5))
+    assert figure_specs(retime(flat, cell)) == []

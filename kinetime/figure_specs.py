@@ -1,0 +1,166 @@
+"""What each figure of a retime shows, in plain arrays (no matplotlib): :func:`figure_specs`.
+
+One motion figure per group (the task channels, the redundant joints, the joints IK solves;
+robot-free runs: every channel), a column per channel that moves: a channel standard III finds
+still in the original and still in the retimed cycle (:func:`~kinetime.method.limits.still`:
+its range under ``STILL_RANGE``, or jerk that is noise) gets no four flat panels of round-off
+but its value in the title, and a group with nothing that moves no figure (report.txt lists the
+still channels). Then the interference diagram.
+:mod:`~kinetime.plots` draws them.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .run.result import RetimeResult
+
+#: The rows of a motion figure: (name, derivative order, unit suffix).
+ROWS = (
+    ("displacement", 0, ""),
+    ("velocity", 1, "/s"),
+    ("acceleration", 2, "/s²"),
+    ("jerk", 3, "/s³"),
+)
+#: Title characters a figure's inch holds (10 pt).
+TITLE_CHARS_PER_INCH = 13
+
+
+@dataclass(frozen=True)
+class MotionSpec:
+    """What a motion figure shows, in plain arrays.
+
+    Attributes:
+        name: its file name.
+        title: the title's text, wrapped.
+        width: its width [in].
+        labels: each column's label (name and unit); units: each column's unit.
+        t_orig, t_new: the original's and the retimed curve's times [s], shape (m,).
+        before, after: per row (displacement .. jerk), shape (m, n_columns).
+        shaded: the retimed die areas (start, end) [s].
+        t_end: every panel's time range [s].
+    """
+
+    name: str
+    title: str
+    width: float
+    labels: list[str]
+    units: list[str]
+    t_orig: np.ndarray
+    t_new: np.ndarray
+    before: list[np.ndarray]
+    after: list[np.ndarray]
+    shaded: list[tuple[float, float]]
+    t_end: float
+
+
+@dataclass(frozen=True)
+class InterferenceSpec:
+    """The interference diagram's data: per upper die, "time", "underside", "robot_top"."""
+
+    name: str
+    dies: list[tuple[str, dict]]
+
+
+def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
+    """What every figure of ``result`` shows, in plain arrays (nothing drawn yet)."""
+    roles = result.roles
+    groups = []
+    if roles is None:
+        groups.append(("channels", list(result.channels.names), result.channels))
+    else:
+        groups.append(("task", list(roles.task.channels), result.channels))
+        if roles.redundant:
+            groups.append(("redundant", list(roles.redundant), result.channels))
+        groups.append(("joints", list(roles.solved), result.joints))
+    still = still_columns(result)
+    specs: list[MotionSpec | InterferenceSpec] = [
+        _motion_spec(result, group, names, tag, [n for n in names if n in still])
+        for tag, names, group in groups
+        if not set(names) <= still
+    ]
+    inter = result.collision.interference if result.collision is not None else None
+    if inter:
+        specs.append(InterferenceSpec("interference.png", list(inter.items())))
+    return specs
+
+
+def still_columns(result: RetimeResult) -> set[str]:
+    """The channels and joints standard III finds still in the original and still after the
+    retime (its own verdict: a still channel that moved is drawn)."""
+    three = result.standards.get("III")
+    per = three.figures.get("channels", {}) if three is not None else {}
+    return {name for name, c in per.items() if c.get("still") and c.get("pass")}
+
+
+def _window_times(result: RetimeResult) -> tuple[list, list]:
+    """Die areas as (start, end) times in the original and in the retimed cycle [s]."""
+    t = result.timing
+    orig, new = [], []
+    for w in t.die_areas:
+        exit_ = w.unwrapped_exit(t.n_samples)
+        orig.append((w.enter * t.dt, exit_ * t.dt))
+        new.append((t.time_of(w.enter), t.time_of(exit_)))
+    return orig, new
+
+
+def _motion_spec(result, group, names, tag, still=()) -> MotionSpec:
+    """Displacement .. jerk (rows) of each name but the ``still`` ones (columns), original and
+    retimed; the still ones and their values in the title."""
+    t = result.timing
+    first_enter = t.die_areas[0].enter
+    span_orig = t.robot_period + first_enter * t.dt
+    span_new = t.line_period + float(np.append(t.times, t.line_period)[first_enter])
+    t_orig = np.linspace(0, span_orig, 900)
+    t_new = np.linspace(0, span_new, 900)
+    drawn = [n for n in names if n not in still]
+    cols = [group.names.index(n) for n in drawn]
+    unit = [result.units.get(n, "") for n in drawn]
+    width = 3.6 * len(drawn) + 1
+    _, new_w = _window_times(result)
+    title = _motion_title(tag, t)
+    if still:
+        values = group.before(np.zeros(1), 0)[0]
+        held = [
+            f"{n} = {values[group.names.index(n)]:.4g} {result.units.get(n, '')}" for n in still
+        ]
+        title += "\nstill (not drawn): " + ", ".join(h.strip() for h in held)
+    return MotionSpec(
+        name=f"{tag}.png",
+        title=_wrapped(title, width),
+        width=width,
+        labels=[f"{n} [{u}]" if u else n for n, u in zip(drawn, unit, strict=True)],
+        units=unit,
+        t_orig=t_orig,
+        t_new=t_new,
+        before=[group.before(t_orig, order)[:, cols] for _, order, _ in ROWS],
+        after=[group.after(t_new, order)[:, cols] for _, order, _ in ROWS],
+        shaded=[(a + s, b + s) for a, b in new_w for s in (0.0, t.line_period)],
+        t_end=max(span_orig, span_new),
+    )
+
+
+def _motion_title(tag: str, t) -> str:
+    """A motion figure's title: what it shows, both periods [s]."""
+    titles = {
+        "task": "Task channels",
+        "redundant": "Redundant joints",
+        "joints": "Non-redundant joints (IK)",
+        "channels": "Channels",
+    }
+    return (
+        f"{titles.get(tag, tag)}: original (red, P_M = {t.robot_period:.4f} s) and retimed "
+        f"(blue, P_S = {t.line_period:.4f} s)\none cycle and on to the first die-area entry; "
+        "retimed die areas shaded"
+    )
+
+
+def _wrapped(text: str, width: float) -> str:
+    """``text``'s lines wrapped to a figure ``width`` [in] wide (a one-column figure)."""
+    chars = int(width * TITLE_CHARS_PER_INCH)
+    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
