@@ -4,8 +4,8 @@ One motion figure per group (the task channels, the redundant joints, the joints
 robot-free runs: every channel), a column per channel that moves: a channel standard III finds
 still in the original and still in the retimed cycle (:func:`~kinetime.method.limits.still`:
 its range under ``STILL_RANGE``, or jerk that is noise) gets no four flat panels of round-off
-but its value in the title, and a group with nothing that moves no figure (report.txt lists the
-still channels). Then the interference diagram.
+but its value in the title, and a group with nothing that moves no figure (its channels and
+values in the last motion figure's title). Then the interference diagram.
 :mod:`~kinetime.plots` draws them.
 """
 
@@ -79,10 +79,23 @@ def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
             groups.append(("redundant", list(roles.redundant), result.channels))
         groups.append(("joints", list(roles.solved), result.joints))
     still = still_columns(result)
-    specs: list[MotionSpec | InterferenceSpec] = [
-        _motion_spec(result, group, names, tag, [n for n in names if n in still])
+    moving = [g for g in groups if not set(g[1]) <= still]
+    # a group with nothing that moves: named in the last motion figure's title
+    quiet = [
+        f"{TITLES.get(tag, tag)}, all still (no figure): {_values(result, group, names)}"
         for tag, names, group in groups
-        if not set(names) <= still
+        if set(names) <= still and names
+    ]
+    specs: list[MotionSpec | InterferenceSpec] = [
+        _motion_spec(
+            result,
+            group,
+            names,
+            tag,
+            [n for n in names if n in still],
+            quiet if k == len(moving) - 1 else [],
+        )
+        for k, (tag, names, group) in enumerate(moving)
     ]
     inter = result.collision.interference if result.collision is not None else None
     if inter:
@@ -109,9 +122,9 @@ def _window_times(result: RetimeResult) -> tuple[list, list]:
     return orig, new
 
 
-def _motion_spec(result, group, names, tag, still=()) -> MotionSpec:
+def _motion_spec(result, group, names, tag, still=(), more=()) -> MotionSpec:
     """Displacement .. jerk (rows) of each name but the ``still`` ones (columns), original and
-    retimed; the still ones and their values in the title."""
+    retimed; the still ones and their values in the title, and the lines ``more``."""
     t = result.timing
     first_enter = t.die_areas[0].enter
     span_orig = t.robot_period + first_enter * t.dt
@@ -125,11 +138,8 @@ def _motion_spec(result, group, names, tag, still=()) -> MotionSpec:
     _, new_w = _window_times(result)
     title = _motion_title(tag, t)
     if still:
-        values = group.before(np.zeros(1), 0)[0]
-        held = [
-            f"{n} = {values[group.names.index(n)]:.4g} {result.units.get(n, '')}" for n in still
-        ]
-        title += "\nstill (not drawn): " + ", ".join(h.strip() for h in held)
+        title += f"\nstill (not drawn): {_values(result, group, still)}"
+    title += "".join(f"\n{line}" for line in more)
     return MotionSpec(
         name=f"{tag}.png",
         title=_wrapped(title, width),
@@ -145,16 +155,27 @@ def _motion_spec(result, group, names, tag, still=()) -> MotionSpec:
     )
 
 
+def _values(result, group, names) -> str:
+    """``"name = value unit, ..."``: the original's values of ``names`` of ``group`` at t = 0."""
+    values = group.before(np.zeros(1), 0)[0]
+    return ", ".join(
+        f"{n} = {values[group.names.index(n)]:.4g} {result.units.get(n, '')}".strip() for n in names
+    )
+
+
+#: What each motion figure shows, by its tag.
+TITLES = {
+    "task": "Task channels",
+    "redundant": "Redundant joints",
+    "joints": "Non-redundant joints (IK)",
+    "channels": "Channels",
+}
+
+
 def _motion_title(tag: str, t) -> str:
     """A motion figure's title: what it shows, both periods [s]."""
-    titles = {
-        "task": "Task channels",
-        "redundant": "Redundant joints",
-        "joints": "Non-redundant joints (IK)",
-        "channels": "Channels",
-    }
     return (
-        f"{titles.get(tag, tag)}: original (red, P_M = {t.robot_period:.4f} s) and retimed "
+        f"{TITLES.get(tag, tag)}: original (red, P_M = {t.robot_period:.4f} s) and retimed "
         f"(blue, P_S = {t.line_period:.4f} s)\none cycle and on to the first die-area entry; "
         "retimed die areas shaded"
     )

@@ -223,3 +223,32 @@ def test_a_still_channel_is_named_in_the_title_not_drawn_and_a_still_group_not_a
     assert np.array_equal(spec.before[0], res.channels.before(spec.t_orig, 0)[:, [0, 2]])
     flat = Trajectory(traj.dt, traj.names, np.full_like(values, 0.5))
     assert figure_specs(retime(flat, cell)) == []
+
+
+def test_a_group_all_still_gets_no_figure_but_a_line_in_the_last_ones_title(result):
+    """The example with its redundant joints and its first solved joint taken as still (standard
+    III's verdict replaced): no redundant.png; joints.png draws the other two solved joints,
+    names the first with its value, and carries a line naming the redundant ones."""
+    from dataclasses import replace
+
+    from kinetime.method.standards import StandardResult
+
+    roles = result.roles
+    three = result.standards["III"]
+    per = {n: dict(c) for n, c in three.figures["channels"].items()}
+    for name in (*roles.redundant, roles.solved[0]):
+        per[name].update(still=True, **{"pass": True})
+    standards = {
+        **result.standards,
+        "III": StandardResult(True, {**three.figures, "channels": per}),
+    }
+    specs = {s.name: s for s in figure_specs(replace(result, standards=standards))}
+    assert list(specs) == ["task.png", "joints.png", "interference.png"]
+    joints = specs["joints.png"]
+    assert joints.labels == [f"{n} [{result.units[n]}]" for n in roles.solved[1:]]
+    title = joints.title.replace("\n", " ")
+    first = result.joints.before(np.zeros(1), 0)[0, result.joints.names.index(roles.solved[0])]
+    unit = result.units[roles.solved[0]]
+    assert f"still (not drawn): {roles.solved[0]} = {first:.4g} {unit}" in title
+    assert "Redundant joints, all still (no figure): " + roles.redundant[0] in title
+    assert "still" not in specs["task.png"].title
