@@ -15,6 +15,9 @@ from .refine import local_minima
 NEAR = 0.30
 #: A non-convex mesh is queried exactly where its hull's distance is below margin + BAND [m].
 BAND = 0.05
+#: The refined sweep's sampled minimum is exact to this [m]: a plateau of distances equal to
+#: within it (a body beside a die, drifting by rounding) is measured once, not sample by sample.
+EXACT_TOLERANCE = 1e-10
 
 
 class PairSearch:
@@ -46,6 +49,16 @@ class PairSearch:
         self.run = np.cumsum(moved) - 1  # run of every sample
         self.starts = np.append(np.nonzero(moved)[0], n)  # first sample of every run
 
+    def _run_slack(self, firsts: np.ndarray) -> np.ndarray:
+        """Per run starting at ``firsts``, how far the distance can fall between its samples
+        and their neighbours [m]: the most the two bodies move over an interval next to one of
+        its samples (the global slack at the ends of the period, where the refinement's bracket
+        crosses the wrap)."""
+        steps = np.diff(self.reach)  # (n - 1,): the interval from sample k to k + 1
+        near = np.full(len(self.reach), self.slack)
+        near[1:-1] = np.maximum(steps[:-1], steps[1:])
+        return np.maximum.reduceat(near, self.starts[:-1])[self.run[firsts]]
+
     def distance(self, k: int, hull: bool) -> float:
         """The distance at sample k: the hull's, or the exact geometry's."""
         (ba, bb), a, b = self.bodies, self.a, self.b
@@ -70,10 +83,12 @@ class PairSearch:
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
-        bar = self._bar(best)
+        run_slack = self._run_slack(firsts) if self.tolerance == 0 else slack
+        bar, pad = self._bar(best, run_slack)
         while True:
-            i = int(np.argmin(low))
-            least = float(low[i])
+            key = low - pad
+            i = int(np.argmin(key))
+            least = float(key[i])
             if not math.isfinite(least) or (values and least > bar):
                 break
             k = int(firsts[i])
@@ -91,7 +106,7 @@ class PairSearch:
             low[i] = np.inf
             if d < best:
                 best, best_k = d, k
-                bar = self._bar(best)
+                bar, pad = self._bar(best, run_slack)
         return best, best_k, values, on_mesh[best_k]
 
     def _far(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
@@ -106,14 +121,19 @@ class PairSearch:
         d = self.distance(k, hull=True)
         return d, k, {k: d}, not self.two_level or not (d >= threshold)
 
-    def _bar(self, best: float) -> float:
-        """The lower bound above which no sample is measured: the best distance found (capped at
-        margin + NEAR) plus the refinement's slack; for a search's sweep (``tolerance`` > 0), the
-        best less the tolerance while it is positive (a penetration is measured whole)."""
+    def _bar(self, best: float, run_slack: np.ndarray) -> tuple[float, np.ndarray | float]:
+        """The lower bound above which no sample is measured, and the slack it is raised by:
+        the best distance found less :data:`EXACT_TOLERANCE` plus the refinement's slack, each
+        run's own (the refined sweep measures every sample whose neighbourhood may reach below
+        the best), the pair's while the best is above margin + NEAR (the cap); for a search's
+        sweep (``tolerance`` > 0), the best less the tolerance while it is positive (a
+        penetration is measured whole, to the pair's slack)."""
         top = min(best, self.need + NEAR)
-        if self.tolerance > 0 and top > self.tolerance:
-            return top - self.tolerance
-        return max(top, 0.0) + self.slack
+        if self.tolerance > 0:
+            return (
+                (top - self.tolerance, 0.0) if top > self.tolerance else (max(top, 0.0), self.slack)
+            )
+        return max(top, 0.0) - EXACT_TOLERANCE, run_slack if best < self.need + NEAR else self.slack
 
     def _hull(self, k: int) -> float:
         """The hull distance at sample k (cached per run)."""
