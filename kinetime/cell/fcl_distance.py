@@ -59,13 +59,27 @@ class FclDistance:
 
     def between(self, i, a: Body, ta, j, b: Body, tb, hull: bool) -> float:
         """The distance with the bodies' geometries at FCL transforms ``ta`` and ``tb``."""
-        fcl = self.fcl
         oa, ob = self.obj(i, a, hull), self.obj(j, b, hull)
         oa.setTransform(ta)
         ob.setTransform(tb)
-        self.count += 1
         if not hull and not (a.convex and b.convex):
             self.mesh_count += 1
+        return self._signed(oa, ob)
+
+    def to_geometry(self, i, a: Body, ta, geometry, tb, hull: bool) -> float:
+        """The distance of body i (its hull, or its exact geometry) at FCL transform ``ta`` to
+        a convex FCL ``geometry`` at ``tb`` (a die's box swept along its stroke)."""
+        oa = self.obj(i, a, hull)
+        oa.setTransform(ta)
+        if not hull and not a.convex:
+            self.mesh_count += 1
+        return self._signed(oa, self.fcl.CollisionObject(geometry, tb))
+
+    def _signed(self, oa, ob) -> float:
+        """python-fcl's distance of two placed objects, their penetration depth (< 0) where
+        they overlap."""
+        fcl = self.fcl
+        self.count += 1
         d = fcl.distance(oa, ob, self.request, fcl.DistanceResult())
         if d <= 0.0:  # inside: the penetration depth from the contacts
             res = fcl.CollisionResult()

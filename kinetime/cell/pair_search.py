@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .refine import local_minima
+from .span_bound import SpanTree, sweeps_a_box
 
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].
 NEAR = 0.30
@@ -85,12 +86,15 @@ class PairSearch:
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
         run_slack = self._run_slack(firsts) if self.tolerance == 0 else slack
         bar, pad = self._bar(best, run_slack)
+        spans = SpanTree(self, firsts, threshold) if sweeps_a_box(self) else None
         while True:
             key = low - pad
             i = int(np.argmin(key))
             least = float(key[i])
             if not math.isfinite(least) or (values and least > bar):
                 break
+            if spans is not None and spans.split(i, low):
+                continue
             k = int(firsts[i])
             if not hull_known[i]:
                 d = self._hull(k)
@@ -107,6 +111,8 @@ class PairSearch:
             if d < best:
                 best, best_k = d, k
                 bar, pad = self._bar(best, run_slack)
+                if spans is not None and self.tolerance == 0:
+                    spans.close(low, best - EXACT_TOLERANCE)
         return best, best_k, values, on_mesh[best_k]
 
     def _far(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
