@@ -96,19 +96,37 @@ class DieSweep:
         #: the last distance measured at each (body, sample) [m] and the underside then [m]: a
         #: distance changes by no more than the die moves, so it bounds any later phase's
         self.known: tuple[np.ndarray, np.ndarray] | None = None
+        self._fixed: dict[int, np.ndarray] = {}
 
     def bounds(self, heights: np.ndarray) -> np.ndarray:
         """Lower bounds of every checked body's clearance minus margin at every sample with the
-        underside at ``heights`` [m] (n,) -> (n_checked, n)."""
+        underside at ``heights`` [m] (n,) -> (n_checked, n). The box axes across the stroke
+        (``lift`` 0: a vertical die's two horizontal axes) add the same excess at any phase:
+        those terms are summed once (:meth:`_fixed_excess`), the others per phase."""
         out = np.empty((len(self.bodies), len(heights)))
         for row, (local, radii) in enumerate(self.local):
-            total = np.zeros(local.shape[::2])
+            total = self._fixed_excess(row).copy()
             for j in range(3):
+                if self.lift[j] == 0.0:
+                    continue
                 loc = local[:, j] - self.lift[j] * heights[None, :]
                 excess = np.maximum(np.abs(loc) - self.half[j], 0.0)
                 total += excess * excess
             out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
         return out
+
+    def _fixed_excess(self, row: int) -> np.ndarray:
+        """The squared excess of body ``row``'s spheres beyond the box along the axes the
+        stroke does not move, (k, n) (made when first asked)."""
+        if row not in self._fixed:
+            local = self.local[row][0]
+            total = np.zeros(local.shape[::2])
+            for j in range(3):
+                if self.lift[j] == 0.0:
+                    excess = np.maximum(np.abs(local[:, j]) - self.half[j], 0.0)
+                    total += excess * excess
+            self._fixed[row] = total
+        return self._fixed[row]
 
     def minimum(self, heights: np.ndarray, tolerance: float = 0.0) -> DieMinimum:
         """The smallest clearance minus margin over the samples with the underside at

@@ -37,9 +37,9 @@ class SpanTree:
         n = len(pair.bound)
         self.path = np.concatenate([[0.0], np.cumsum(pair.motion(pair.a))])
         self.pad_a, self.pad_b = _largest(pair.motion(pair.a)), _largest(pair.motion(pair.b))
-        tb = pair.scene.tracks[pair.b]
-        frames = pair.place[pair.b] @ tb.body.local  # (n, 4, 4): the box's frame
-        self.frame, self.z = frames[0], frames[:, 2, 3]
+        place, local = pair.place[pair.b], pair.scene.tracks[pair.b].body.local
+        self.frame = place[0] @ local  # the box's frame at sample 0
+        self.z = place[:, 2, :3] @ local[:3, 3] + place[:, 2, 3]  # its centre's height [m]
         self.last = n - 1
 
     def split(self, i: int, low: np.ndarray) -> bool:
@@ -107,14 +107,15 @@ def sweeps_a_box(pair) -> bool:
     """The pair's other body is a box that only translates along the world's vertical, one of
     its own axes (an upper die): :class:`SpanTree` bounds it."""
     track = pair.scene.tracks[pair.b]
-    if track.body.kind != "box" or track.body.size is None:
+    if track.body.kind != "box" or track.body.size is None or pair.still[pair.b].all():
         return False
-    frames = pair.place[pair.b] @ track.body.local
-    fixed = np.all(frames[:, :3, :3] == frames[:1, :3, :3]) and np.all(
-        frames[:, :2, 3] == frames[:1, :2, 3]
-    )
-    moves = bool(np.ptp(frames[:, 2, 3]) > 0)
-    return bool(fixed and moves and np.max(np.abs(frames[0, 2, :3])) > 1.0 - 1e-12)
+    place = pair.place[pair.b]  # a fixed rotation: the box's frame only rises and falls with it
+    if not (
+        np.all(place[:, :3, :3] == place[:1, :3, :3]) and np.all(place[:, :2, 3] == place[0, :2, 3])
+    ):
+        return False
+    frame = place[0] @ track.body.local
+    return bool(np.max(np.abs(frame[2, :3])) > 1.0 - 1e-12)
 
 
 def _largest(motion: np.ndarray) -> float:
