@@ -93,16 +93,22 @@ class PairSearch:
             least = float(key[i])
             if not math.isfinite(least) or (values and least > bar):
                 break
-            if spans is not None and spans.split(i, low):
-                continue
+            if (
+                spans is not None
+                and spans.split(i, low)
+                and low[i] - np.broadcast_to(pad, low.shape)[i] > bar
+            ):
+                continue  # the new span's bound lifts run i over the bar: measured no more
             k = int(firsts[i])
             if not hull_known[i]:
                 d = self._hull(k)
                 np.maximum(low, d - np.abs(reach - reach[i]), out=low)
                 hull_known[i] = True
                 if self.two_level and d < threshold:
-                    low[i] = d
-                    continue
+                    low[i] = d  # the mesh next, unless another run's bound is now lower
+                    if d - np.broadcast_to(pad, low.shape)[i] > least + EXACT_TOLERANCE:
+                        continue
+                    d = self.distance(k, hull=False)
             else:
                 d = self.distance(k, hull=False)
             values.update(dict.fromkeys(range(k, int(self.starts[self.run[k] + 1])), d))

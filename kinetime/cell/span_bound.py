@@ -44,7 +44,9 @@ class SpanTree:
 
     def split(self, i: int, low: np.ndarray) -> bool:
         """Bound the largest span holding candidate run ``i`` not bounded yet (its runs'
-        ``low`` raised to the bound); False when every span holding it is bounded."""
+        ``low`` raised to the bound; one query or two a call, so that the search measures a
+        sample between two spans and closes a plateau's span at its first sample); False
+        when no span was bounded."""
         lo, hi = 0, len(self.firsts)
         while hi - lo >= SHORTEST_SPAN:
             if (lo, hi) not in self.bounds:
