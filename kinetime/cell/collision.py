@@ -24,7 +24,7 @@ from .fcl_distance import FclDistance
 from .interference import interference
 from .managers import manager_minimum
 from .model import PairRule
-from .pair_search import BAND, NEAR, Found, PairSearch, make_pair, search_pair
+from .pair_search import BAND, NEAR, Found, PairSearch, far_pair, make_pair, search_pair
 from .refine import refine_all
 from .rules import pair_rule
 from .scene import Scene
@@ -210,11 +210,17 @@ def _owner_pairs(
         slack_up = {a: bodies.step_bound[a] + bodies.step_bound[b] for a in scene.robot}
         below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
         bounds, floors = screen.against(b, scene.robot, below)
-        for a, bound, floor in zip(scene.robot, bounds, floors, strict=True):
+        for a, bound, floor, far in zip(scene.robot, bounds, floors, below, strict=True):
             rule = pair_rule(scene.tracks[a].label, scene.tracks[b].label, rules)
-            pair = make_pair(bodies.context, (a, b, needs[a, b]), bound, floor, slack_up[a])
-            pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-            found[a, b] = search_pair(pair, needs[a, b] + BAND, _excluded(rule), refine)
+            key, threshold = (a, b, needs[a, b]), needs[a, b] + BAND
+            if floor == np.inf and bound.min() > far:  # far: one query
+                found[a, b] = far_pair(
+                    bodies.context, key, bound, threshold, _excluded(rule), refine
+                )
+            else:
+                pair = make_pair(bodies.context, key, bound, floor, slack_up[a])
+                pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
+                found[a, b] = search_pair(pair, threshold, _excluded(rule), refine)
             clock.tick(bodies.exact)
     return found
 

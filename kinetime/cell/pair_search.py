@@ -127,9 +127,7 @@ class PairSearch:
         sample of that run has that distance; the figure is never refined)."""
         if self.bound.min() > self.floor:  # the least may be where the box was not measured
             self.bound, self.floor = self.full(), np.inf
-        k = int(np.argmin(self.bound))
-        moved = ~(self.still[self.a][:k] & self.still[self.b][:k])  # moved[j]: at sample j + 1
-        k = int(np.nonzero(moved)[0][-1]) + 1 if moved.any() else 0
+        k = run_start(self.still[self.a], self.still[self.b], int(np.argmin(self.bound)))
         d = self.distance(k, hull=True)
         return d, k, {k: d}, not self.two_level or not (d >= threshold)
 
@@ -218,3 +216,26 @@ def search_pair(pair: PairSearch, threshold: float, excluded: bool, refine: bool
     return Found(
         pair.a, pair.b, pair.need, best, best_k, on_mesh, refined, picks, threshold, excluded
     )
+
+
+def far_pair(context, key, bound: np.ndarray, threshold: float, excluded: bool, refine=True):
+    """:func:`search_pair` of a pair whose full bound (not partial, :meth:`Screen.against`)
+    stays above margin + NEAR + its slack at every sample, without a search state: the hull
+    distance at the first sample of the run where the bound is least (as
+    :meth:`PairSearch.closest` finds it)."""
+    scene, _place, exact, screen = context
+    a, b, need = key
+    k = run_start(screen.still[a], screen.still[b], int(np.argmin(bound)))
+    ba, bb = scene.tracks[a].body, scene.tracks[b].body
+    d = exact.at_samples(a, ba, b, bb, k, hull=True)
+    on_mesh = (ba.convex and bb.convex) or not (d >= threshold)
+    refined = refine and d < need + NEAR
+    picks = [(k, d)] if refined else []
+    return Found(a, b, need, d, k, on_mesh, refined, picks, threshold, excluded)
+
+
+def run_start(still_a: np.ndarray, still_b: np.ndarray, k: int) -> int:
+    """The first sample of the run holding sample k: where either body last moved
+    (``still_*[j]``: the body stands still from sample j to j + 1)."""
+    moved = ~(still_a[:k] & still_b[:k])  # moved[j]: at sample j + 1
+    return int(np.nonzero(moved)[0][-1]) + 1 if moved.any() else 0
