@@ -89,7 +89,7 @@ def test_a_span_bound_never_exceeds_a_distance_in_its_span():
         assert sweeps_a_box(pair)
         pair._runs()
         firsts = pair.starts[:-1]
-        tree = SpanTree(pair, firsts, np.inf)
+        tree = SpanTree(pair, firsts, np.inf, np.inf)
         low = np.full(len(firsts), -np.inf)
         spans = []
         for i in range(0, len(firsts), SHORTEST_SPAN):  # every span on the way to each run

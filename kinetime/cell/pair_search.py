@@ -86,7 +86,7 @@ class PairSearch:
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
         run_slack = self._run_slack(firsts) if self.tolerance == 0 else slack
         bar, pad = self._bar(best, run_slack)
-        spans = SpanTree(self, firsts, threshold) if sweeps_a_box(self) else None
+        spans = SpanTree(self, firsts, threshold, need + NEAR) if sweeps_a_box(self) else None
         while True:
             key = low - pad
             i = int(np.argmin(key))

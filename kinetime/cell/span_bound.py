@@ -29,10 +29,12 @@ class SpanTree:
         pair: the pair's search state (runs made).
         firsts: the first sample of every candidate run, increasing, (m,).
         threshold: a mesh pair's exact geometry is measured below this [m].
+        cap: no run's bound is raised above this [m] (margin + NEAR: beyond it the pair's
+            figure is the least distance measured, and the same samples are measured).
     """
 
-    def __init__(self, pair, firsts: np.ndarray, threshold: float) -> None:
-        self.pair, self.firsts, self.threshold = pair, firsts, threshold
+    def __init__(self, pair, firsts: np.ndarray, threshold: float, cap: float) -> None:
+        self.pair, self.firsts, self.threshold, self.cap = pair, firsts, threshold, cap
         self.bounds: dict[tuple[int, int], float] = {}
         n = len(pair.bound)
         self.path = np.concatenate([[0.0], np.cumsum(pair.motion(pair.a))])
@@ -52,7 +54,7 @@ class SpanTree:
             if (lo, hi) not in self.bounds:
                 bound = self.bounds[lo, hi] = self._bound(lo, hi)
                 if np.isfinite(bound):
-                    np.maximum(low[lo:hi], bound, out=low[lo:hi])
+                    np.maximum(low[lo:hi], min(bound, self.cap), out=low[lo:hi])
                     return True
             mid = (lo + hi) // 2
             lo, hi = (lo, mid) if i < mid else (mid, hi)
