@@ -72,8 +72,10 @@ class PairSearch:
         The run with the lowest lower bound is measured next: first its hull (a non-convex
         mesh's exact distance follows where the hull is below ``threshold`` [m]); every hull
         distance raises the bounds of all the other runs by what the bodies cannot move in
-        between. It stops when the lowest bound exceeds the best found, or margin + NEAR (+ the
-        slack that lets the refinement see every sample around the minimum)."""
+        between; beside a die riding its stroke, a whole span of runs is bounded by one query
+        (:class:`~.span_bound.SpanTree`). It stops when the lowest bound exceeds the best
+        found, or margin + NEAR (+ the slack that lets the refinement see every sample around
+        the minimum: each run's own in a refined sweep, to :data:`EXACT_TOLERANCE`)."""
         bound, need, slack = self.bound, self.need, self.slack
         cand = np.nonzero(bound <= need + NEAR + slack)[0]
         if not len(cand):
@@ -84,42 +86,51 @@ class PairSearch:
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
-        run_slack = self._run_slack(firsts) if self.tolerance == 0 else slack
+        exact = self.tolerance == 0  # a refined sweep (a search's sweeps as they were)
+        run_slack = self._run_slack(firsts) if exact else slack
         bar, pad = self._bar(best, run_slack)
-        spans = SpanTree(self, firsts, threshold, need + NEAR) if sweeps_a_box(self) else None
+        spans = (
+            SpanTree(self, firsts, threshold, need + NEAR) if exact and sweeps_a_box(self) else None
+        )
         while True:
             key = low - pad
             i = int(np.argmin(key))
             least = float(key[i])
             if not math.isfinite(least) or (values and least > bar):
                 break
-            if (
-                spans is not None
-                and spans.split(i, low)
-                and low[i] - np.broadcast_to(pad, low.shape)[i] > bar
-            ):
+            pad_i = float(np.broadcast_to(pad, low.shape)[i])
+            if spans is not None and spans.split(i, low) and low[i] - pad_i > bar:
                 continue  # the new span's bound lifts run i over the bar: measured no more
             k = int(firsts[i])
-            if not hull_known[i]:
-                d = self._hull(k)
-                np.maximum(low, d - np.abs(reach - reach[i]), out=low)
-                hull_known[i] = True
-                if self.two_level and d < threshold:
-                    low[i] = d  # the mesh next, unless another run's bound is now lower
-                    if d - np.broadcast_to(pad, low.shape)[i] > least + EXACT_TOLERANCE:
-                        continue
-                    d = self.distance(k, hull=False)
-            else:
-                d = self.distance(k, hull=False)
+            level = least + pad_i + EXACT_TOLERANCE if exact else -np.inf
+            d = self._measure(i, k, (low, hull_known, reach), threshold, level)
+            if d is None:
+                continue
             values.update(dict.fromkeys(range(k, int(self.starts[self.run[k] + 1])), d))
             on_mesh[k] = not self.two_level or not (self.hulls[int(self.run[k])] >= threshold)
             low[i] = np.inf
             if d < best:
                 best, best_k = d, k
                 bar, pad = self._bar(best, run_slack)
-                if spans is not None and self.tolerance == 0:
+                if spans is not None:
                     spans.close(low, best - EXACT_TOLERANCE)
         return best, best_k, values, on_mesh[best_k]
+
+    def _measure(self, i: int, k: int, state, threshold: float, level: float) -> float | None:
+        """Run i's next figure (k its first sample): its hull, which raises every run's bound
+        (``state``: the runs' bounds, whether their hulls are known, their reach), then for a
+        mesh under ``threshold`` [m] its exact distance, at once while the hull is at most
+        ``level`` [m] (the run still the lowest), else None (the next pick decides)."""
+        low, hull_known, reach = state
+        if hull_known[i]:
+            return self.distance(k, hull=False)
+        d = self._hull(k)
+        np.maximum(low, d - np.abs(reach - reach[i]), out=low)
+        hull_known[i] = True
+        if not (self.two_level and d < threshold):
+            return d
+        low[i] = d
+        return self.distance(k, hull=False) if d <= level else None
 
     def _far(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
         """:meth:`closest` of a pair whose bound never comes within margin + NEAR (+ slack):
