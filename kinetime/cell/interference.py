@@ -11,6 +11,9 @@ from .screen import box_corners, components, frames_of, placed_from
 
 #: Samples placed at once (bounds the memory of the robot's placed hull points).
 CHUNK = 4096
+#: A body's oriented box holds its points to within rounding; one whose box's top is this far
+#: [m] below the highest point found at a sample is not placed there.
+BOX_SLACK = 1e-6
 
 
 def interference(scene: Scene, times: np.ndarray, place: np.ndarray) -> dict[str, dict]:
@@ -52,7 +55,7 @@ def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
     frames = [frames_of(components(place[d]), scene.tracks[d].body.local) for d in dies]
     halves = [_footprint(scene.tracks[d].body) for d in dies]
     top = np.full((len(dies), place.shape[1]), -np.inf)
-    for i in scene.robot:
+    for i in reversed(scene.robot):  # from the tool back: the box test then skips more
         body = scene.tracks[i].body
         comp = components(place[i])  # (3, 4, c)
         centre = placed_from(comp, body.center[None, :])[0]  # (3, c)
@@ -70,6 +73,9 @@ def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
                 continue
             if len(body.points) > 8:  # where its box is inside, all its points are: z only
                 corners = placed_from(comp[:, :, near], box_corners(body))
+                # where its box's top is below the highest point found, it cannot raise it
+                rises = corners[:, 2].max(axis=0) + BOX_SLACK > top[k, near]
+                near, corners = near[rises], corners[:, :, rises]
                 whole = _inside(corners, rot, t, half, near).all(axis=0)
                 top[k, near[whole]] = np.maximum(
                     top[k, near[whole]], _heights(comp[:, :, near[whole]], body.points).max(axis=0)
