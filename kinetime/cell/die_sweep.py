@@ -92,7 +92,8 @@ class DieSweep:
         self.needs = np.asarray(self.needs, dtype=float)
         #: per checked body, its still runs [start, stop) and each sample's run (-1: none)
         self.runs = [still_runs(path) for path in self.path]
-        self.fcl = FclDistance()
+        # each body's FCL transform at a sample made once, for every phase that measures it
+        self.fcl = FclDistance(place, {i: np.arange(place.shape[1]) for i in self.bodies})
         #: the last distance measured at each (body, sample) [m] and the underside then [m]: a
         #: distance changes by no more than the die moves, so it bounds any later phase's
         self.known: tuple[np.ndarray, np.ndarray] | None = None
@@ -212,7 +213,7 @@ class DieSweep:
         die_place = self.die_pose.copy()
         die_place[2, 3] += height
         tf_die = self.fcl.transform(die_place @ die.local)
-        tf = self.fcl.transform(self.place[i, k] @ body.local)
+        tf = self.fcl.sample_transform(i, body, k)
         on_hull = hull or not self.two_level[row]
         return self.fcl.between(i, body, tf, -1, die, tf_die, hull=on_hull)
 
