@@ -6,6 +6,7 @@ python-fcl at every sample."""
 import fcl
 import numpy as np
 import pytest
+from trimesh.creation import box
 
 from kinetime.cell.collision import sweep
 from kinetime.cell.fcl_distance import FclDistance
@@ -19,8 +20,8 @@ PERIOD, N = 4.0, 1600
 
 
 def _scene() -> Scene:
-    column = make_body("column", "column", "box", (0.2, 0.2, 1.2), np.eye(4))
-    block = make_body("block", "block", "box", (0.2, 0.1, 0.1), np.eye(4))
+    column = make_body("column", "column", "mesh", None, np.eye(4), box((0.2, 0.2, 1.2)))
+    block = make_body("block", "block", "mesh", None, np.eye(4), box((0.2, 0.1, 0.1)))
     upper = make_body("press-1.upper_die", None, "box", (0.4, 0.4, 0.3), np.eye(4))
     lower = make_body("press-1.lower_die", None, "box", (0.4, 0.4, 0.3), np.eye(4))
     tracks = [
@@ -42,14 +43,18 @@ def _scene() -> Scene:
     return Scene(tracks, placements)
 
 
-def _exhaustive(scene: Scene, times: np.ndarray) -> dict[tuple[str, str], np.ndarray]:
-    """Every robot-other pair's python-fcl distance at every sample."""
+def _exhaustive(scene: Scene, times: np.ndarray, hull=False) -> dict[tuple[str, str], np.ndarray]:
+    """Every robot-other pair's python-fcl distance at every sample: on the exact geometry
+    (the meshes' triangles), or as the sweep measures a convex mesh (its ``fcl.Convex``)."""
     place, tracks, exact = scene.placements(times), scene.tracks, FclDistance()
     out = {}
     for a in scene.robot:
         for b in scene.others:
             ta, tb = tracks[a], tracks[b]
-            d = [exact(a, ta.body, place[a, k], b, tb.body, place[b, k]) for k in range(len(times))]
+            d = [
+                exact(a, ta.body, place[a, k], b, tb.body, place[b, k], hull=hull)
+                for k in range(len(times))
+            ]
             out[ta.label, tb.label] = np.array(d)
     return out
 
@@ -80,7 +85,7 @@ def test_a_span_bound_never_exceeds_a_distance_in_its_span():
     scene = _scene()
     times = np.arange(N) * (PERIOD / N)
     place = scene.placements(times)
-    brute = _exhaustive(scene, times)
+    brute = _exhaustive(scene, times, hull=True)  # the figures the sweep's search measures
     screen, exact = Screen(scene, place), FclDistance(place, {})
     for i in range(len(scene.tracks)):
         exact.runs[i] = np.concatenate([[0], np.cumsum(~screen.still[i])])
@@ -114,6 +119,13 @@ def test_only_a_box_riding_the_vertical_is_swept():
     context = (scene, place, exact, screen)
     assert sweeps_a_box(make_pair(context, (0, 2, 0.05)))
     assert not sweeps_a_box(make_pair(context, (0, 3, 0.05)))  # the lower die stands still
+    for kind, dims in (("box", (0.2, 0.2, 0.2)), ("sphere", (0.1,)), ("cylinder", (0.1, 0.2))):
+        # GJK on a curved primitive stops within its tolerance; python-fcl's box-box distance
+        # can come out too long (fcl#508): no bound from those
+        arm = Track(make_body("arm", "arm", kind, dims, np.eye(4)), "robot")
+        other = Scene([arm, *scene.tracks[1:]], scene.placements)
+        context = (other, place, exact, Screen(other, place))
+        assert not sweeps_a_box(make_pair(context, (0, 2, 0.05)))
     tilted = place.copy()
     tilted[2, :, :3, :3] = fcl.Transform(
         np.array([1.0, 0.1, 0.0, 0.0]) / np.hypot(1, 0.1)

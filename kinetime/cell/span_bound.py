@@ -109,9 +109,15 @@ class SpanTree:
 
 def sweeps_a_box(pair) -> bool:
     """The pair's other body is a box that only translates along the world's vertical, one of
-    its own axes (an upper die): :class:`SpanTree` bounds it."""
+    its own axes (an upper die), and its robot body a mesh: :class:`SpanTree` bounds it.
+    GJK on two polytopes (a mesh's ``fcl.Convex``, a box) ends on their exact closest
+    features; on a curved primitive it stops within its tolerance (~1e-7 m: a swept box's
+    distance could exceed a sample's), and python-fcl's default box-box distance can come out
+    too long (flexible-collision-library/fcl#508)."""
     track = pair.scene.tracks[pair.b]
     if track.body.kind != "box" or track.body.size is None or pair.still[pair.b].all():
+        return False
+    if pair.scene.tracks[pair.a].body.kind != "mesh":
         return False
     place = pair.place[pair.b]  # a fixed rotation: the box's frame only rises and falls with it
     if not (
