@@ -10,11 +10,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .refine import local_minima
+from .span_bound import SpanTree, sweeps_a_box
 
 #: Exact distances are computed where a pair's screening bound is below margin + NEAR [m].
 NEAR = 0.30
 #: A non-convex mesh is queried exactly where its hull's distance is below margin + BAND [m].
 BAND = 0.05
+#: The refined sweep's sampled minimum is exact to this [m]: a plateau of distances equal to
+#: within it (a body beside a die, drifting by rounding) is measured once, not sample by sample.
+EXACT_TOLERANCE = 1e-10
 
 
 class PairSearch:
@@ -46,6 +50,16 @@ class PairSearch:
         self.run = np.cumsum(moved) - 1  # run of every sample
         self.starts = np.append(np.nonzero(moved)[0], n)  # first sample of every run
 
+    def _run_slack(self, firsts: np.ndarray) -> np.ndarray:
+        """Per run starting at ``firsts``, how far the distance can fall between its samples
+        and their neighbours [m]: the most the two bodies move over an interval next to one of
+        its samples (the global slack at the ends of the period, where the refinement's bracket
+        crosses the wrap)."""
+        steps = np.diff(self.reach)  # (n - 1,): the interval from sample k to k + 1
+        near = np.full(len(self.reach), self.slack)
+        near[1:-1] = np.maximum(steps[:-1], steps[1:])
+        return np.maximum.reduceat(near, self.starts[:-1])[self.run[firsts]]
+
     def distance(self, k: int, hull: bool) -> float:
         """The distance at sample k: the hull's, or the exact geometry's."""
         (ba, bb), a, b = self.bodies, self.a, self.b
@@ -58,8 +72,10 @@ class PairSearch:
         The run with the lowest lower bound is measured next: first its hull (a non-convex
         mesh's exact distance follows where the hull is below ``threshold`` [m]); every hull
         distance raises the bounds of all the other runs by what the bodies cannot move in
-        between. It stops when the lowest bound exceeds the best found, or margin + NEAR (+ the
-        slack that lets the refinement see every sample around the minimum)."""
+        between; beside a die riding its stroke, a whole span of runs is bounded by one query
+        (:class:`~.span_bound.SpanTree`). It stops when the lowest bound exceeds the best
+        found, or margin + NEAR (+ the slack that lets the refinement see every sample around
+        the minimum: each run's own in a refined sweep, to :data:`EXACT_TOLERANCE`)."""
         bound, need, slack = self.bound, self.need, self.slack
         cand = np.nonzero(bound <= need + NEAR + slack)[0]
         if not len(cand):
@@ -70,29 +86,51 @@ class PairSearch:
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]
         best, best_k, values, on_mesh = np.inf, int(firsts[0]), {}, {}
-        bar = self._bar(best)
+        exact = self.tolerance == 0  # a refined sweep (a search's sweeps as they were)
+        run_slack = self._run_slack(firsts) if exact else slack
+        bar, pad = self._bar(best, run_slack)
+        spans = (
+            SpanTree(self, firsts, threshold, need + NEAR) if exact and sweeps_a_box(self) else None
+        )
         while True:
-            i = int(np.argmin(low))
-            least = float(low[i])
+            key = low - pad
+            i = int(np.argmin(key))
+            least = float(key[i])
             if not math.isfinite(least) or (values and least > bar):
                 break
+            pad_i = float(np.broadcast_to(pad, low.shape)[i])
+            if spans is not None and spans.split(i, low) and low[i] - pad_i > bar:
+                continue  # the new span's bound lifts run i over the bar: measured no more
             k = int(firsts[i])
-            if not hull_known[i]:
-                d = self._hull(k)
-                np.maximum(low, d - np.abs(reach - reach[i]), out=low)
-                hull_known[i] = True
-                if self.two_level and d < threshold:
-                    low[i] = d
-                    continue
-            else:
-                d = self.distance(k, hull=False)
+            level = least + pad_i + EXACT_TOLERANCE if exact else -np.inf
+            d = self._measure(i, k, (low, hull_known, reach), threshold, level)
+            if d is None:
+                continue
             values.update(dict.fromkeys(range(k, int(self.starts[self.run[k] + 1])), d))
             on_mesh[k] = not self.two_level or not (self.hulls[int(self.run[k])] >= threshold)
             low[i] = np.inf
             if d < best:
                 best, best_k = d, k
-                bar = self._bar(best)
+                bar, pad = self._bar(best, run_slack)
+                if spans is not None:
+                    spans.close(low, best - EXACT_TOLERANCE)
         return best, best_k, values, on_mesh[best_k]
+
+    def _measure(self, i: int, k: int, state, threshold: float, level: float) -> float | None:
+        """Run i's next figure (k its first sample): its hull, which raises every run's bound
+        (``state``: the runs' bounds, whether their hulls are known, their reach), then for a
+        mesh under ``threshold`` [m] its exact distance, at once while the hull is at most
+        ``level`` [m] (the run still the lowest), else None (the next pick decides)."""
+        low, hull_known, reach = state
+        if hull_known[i]:
+            return self.distance(k, hull=False)
+        d = self._hull(k)
+        np.maximum(low, d - np.abs(reach - reach[i]), out=low)
+        hull_known[i] = True
+        if not (self.two_level and d < threshold):
+            return d
+        low[i] = d
+        return self.distance(k, hull=False) if d <= level else None
 
     def _far(self, threshold: float) -> tuple[float, int, dict[int, float], bool]:
         """:meth:`closest` of a pair whose bound never comes within margin + NEAR (+ slack):
@@ -100,20 +138,23 @@ class PairSearch:
         sample of that run has that distance; the figure is never refined)."""
         if self.bound.min() > self.floor:  # the least may be where the box was not measured
             self.bound, self.floor = self.full(), np.inf
-        k = int(np.argmin(self.bound))
-        moved = ~(self.still[self.a][:k] & self.still[self.b][:k])  # moved[j]: at sample j + 1
-        k = int(np.nonzero(moved)[0][-1]) + 1 if moved.any() else 0
+        k = run_start(self.still[self.a], self.still[self.b], int(np.argmin(self.bound)))
         d = self.distance(k, hull=True)
         return d, k, {k: d}, not self.two_level or not (d >= threshold)
 
-    def _bar(self, best: float) -> float:
-        """The lower bound above which no sample is measured: the best distance found (capped at
-        margin + NEAR) plus the refinement's slack; for a search's sweep (``tolerance`` > 0), the
-        best less the tolerance while it is positive (a penetration is measured whole)."""
+    def _bar(self, best: float, run_slack: np.ndarray) -> tuple[float, np.ndarray | float]:
+        """The lower bound above which no sample is measured, and the slack it is raised by:
+        the best distance found less :data:`EXACT_TOLERANCE` plus the refinement's slack, each
+        run's own (the refined sweep measures every sample whose neighbourhood may reach below
+        the best), the pair's while the best is above margin + NEAR (the cap); for a search's
+        sweep (``tolerance`` > 0), the best less the tolerance while it is positive (a
+        penetration is measured whole, to the pair's slack)."""
         top = min(best, self.need + NEAR)
-        if self.tolerance > 0 and top > self.tolerance:
-            return top - self.tolerance
-        return max(top, 0.0) + self.slack
+        if self.tolerance > 0:
+            return (
+                (top - self.tolerance, 0.0) if top > self.tolerance else (max(top, 0.0), self.slack)
+            )
+        return max(top, 0.0) - EXACT_TOLERANCE, run_slack if best < self.need + NEAR else self.slack
 
     def _hull(self, k: int) -> float:
         """The hull distance at sample k (cached per run)."""
@@ -186,3 +227,26 @@ def search_pair(pair: PairSearch, threshold: float, excluded: bool, refine: bool
     return Found(
         pair.a, pair.b, pair.need, best, best_k, on_mesh, refined, picks, threshold, excluded
     )
+
+
+def far_pair(context, key, bound: np.ndarray, threshold: float, excluded: bool, refine=True):
+    """:func:`search_pair` of a pair whose full bound (not partial, :meth:`Screen.against`)
+    stays above margin + NEAR + its slack at every sample, without a search state: the hull
+    distance at the first sample of the run where the bound is least (as
+    :meth:`PairSearch.closest` finds it)."""
+    scene, _place, exact, screen = context
+    a, b, need = key
+    k = run_start(screen.still[a], screen.still[b], int(np.argmin(bound)))
+    ba, bb = scene.tracks[a].body, scene.tracks[b].body
+    d = exact.at_samples(a, ba, b, bb, k, hull=True)
+    on_mesh = (ba.convex and bb.convex) or not (d >= threshold)
+    refined = refine and d < need + NEAR
+    picks = [(k, d)] if refined else []
+    return Found(a, b, need, d, k, on_mesh, refined, picks, threshold, excluded)
+
+
+def run_start(still_a: np.ndarray, still_b: np.ndarray, k: int) -> int:
+    """The first sample of the run holding sample k: where either body last moved
+    (``still_*[j]``: the body stands still from sample j to j + 1)."""
+    moved = ~(still_a[:k] & still_b[:k])  # moved[j]: at sample j + 1
+    return int(np.nonzero(moved)[0][-1]) + 1 if moved.any() else 0
