@@ -12,7 +12,7 @@ standards of a candidate) and :mod:`.die_move` (the die-area motion kept within
 the import line below.
 """
 
-from . import normal, optimal, warp  # noqa: F401  (each registers itself)
+from . import convex, normal, optimal, warp  # noqa: F401  (each registers itself)
 from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
 from .registry import ALLOCATIONS, get_allocation, register
 

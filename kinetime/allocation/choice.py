@@ -155,11 +155,14 @@ class Allocation:
         help: one line for ``kinetime retime --help``.
         choose: the chooser (see :data:`Chooser`); ``tune`` is the cell's ``tune``
             (``--no-tune`` makes it False).
+        needs_visits: the chooser reads the problem's ``visits`` (the presses' open windows
+            at the die areas), which the run then finds first.
     """
 
     name: str
     help: str
     choose: Chooser
+    needs_visits: bool = False
 
 
 def judged_choice(

@@ -103,6 +103,10 @@ def _chosen_and_finished(
 ) -> RetimeResult:
     """Step 7 and the final run of its choice; where the search's warped districts fail
     standard II, its choice among the normal curve's finalists alone, if that passes."""
+    if get_allocation(allocation).needs_visits:
+        from .press_windows import die_visits
+
+        problem = replace(problem, visits=die_visits(problem, cell))
     choice = choose_parameters(problem, cell, allocation, dt_out, say)
     searched = choice if choice.report is not None else None
     if searched is not None:

@@ -59,6 +59,9 @@ class Problem:
         ik_bounds: (lower, upper) per joint that IK keeps the output inside: the URDF's
             ranges, grown to hold an input the cell allows outside them; None: the URDF's.
         warp: the search weighs each district's path-exact warp (the cell's ``warp``).
+        visits: the die areas' visits under presses of given phase
+            (:class:`~kinetime.run.press_windows.DieVisit`), for an allocation that
+            moves the die areas in line time; empty unless it asked for them.
     """
 
     trajectory: Trajectory
@@ -80,6 +83,7 @@ class Problem:
     outside_range: tuple[OutsideRange, ...] = ()
     ik_bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
     warp: bool = True
+    visits: tuple = ()
 
     @property
     def n_channels(self) -> int:
