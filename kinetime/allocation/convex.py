@@ -148,6 +148,11 @@ class DistrictModel:
         return c * (self.extra / float(self.area @ c))
 
 
+#: A bounded line time within this of its bound [s] binds: its height is measured exactly.
+BINDING = 0.01
+#: Rounds of exact measurement where bounds bind, at most.
+ROUNDS = 6
+
 #: Default lowest squared path speed: the tool never slower than sqrt(B_MIN) of its original.
 B_MIN = 1e-3
 
@@ -167,23 +172,43 @@ class CycleModel:
         self.districts = [DistrictModel(problem, d, scale) for d in timing.districts]
         sizes = [m.B[0].shape[1] for m in self.districts]
         self.blocks = np.cumsum([0, *sizes])
-        self.skipped = 0
-        rows, low, high = [], [], []
-        for visit in problem.visits:
-            const, G = line_time_rows(timing, [m.B[0] for m in self.districts], visit.samples)
-            lo, hi = open_bounds(
-                visit.press, timing.line_period, timing.times[visit.samples], visit.clear_above
-            )
-            keep = np.isfinite(lo) & np.isfinite(hi)
-            self.skipped += int(np.sum(np.isnan(lo)))
+        self.timing, self.visits = timing, problem.visits
+        bases = [m.B[0] for m in self.districts]
+        self._rows = [line_time_rows(timing, bases, v.samples) for v in self.visits]
+        self.refresh()
+
+    def refresh(self) -> None:
+        """The bounded line times from the visits' current heights: ``low <= times @ c <=
+        high``, and which visit and sample each row is."""
+        rows, low, high, which = [], [], [], []
+        for i, (visit, (const, G)) in enumerate(zip(self.visits, self._rows, strict=True)):
+            reference = self.timing.times[visit.samples]
+            lo, hi = open_bounds(visit.press, self.timing.line_period, reference, visit.clear_above)
+            keep = np.nonzero(np.isfinite(lo) & np.isfinite(hi))[0]
             rows.append(G[keep])
             low.append(lo[keep] - const[keep])
             high.append(hi[keep] - const[keep])
+            which += [(i, k) for k in keep]
         width = int(self.blocks[-1])
-        #: the bounded line times as ``low <= times @ c <= high``
         self.times = np.vstack(rows) if rows else np.zeros((0, width))
         self.low = np.concatenate(low) if low else np.zeros(0)
         self.high = np.concatenate(high) if high else np.zeros(0)
+        self.which = which
+
+    def refine_binding(self, c: np.ndarray) -> int:
+        """The visits' heights measured exactly where ``c``'s line time is within
+        :data:`BINDING` of its bound and not yet exact; returns how many were."""
+        t = self.times @ c
+        near = np.nonzero(np.minimum(t - self.low, self.high - t) < BINDING)[0]
+        count = 0
+        for i, visit in enumerate(self.visits):
+            ask = np.array([self.which[r][1] for r in near if self.which[r][0] == i], dtype=int)
+            ask = ask[~visit.exact[ask]]
+            visit.refine(ask)
+            count += len(ask)
+        if count:
+            self.refresh()
+        return count
 
     def split(self, c: np.ndarray) -> list[np.ndarray]:
         return [c[a:b] for a, b in zip(self.blocks[:-1], self.blocks[1:], strict=True)]
@@ -200,12 +225,14 @@ class CycleModel:
         return bool(np.all(t >= self.low - 1e-9) and np.all(t <= self.high + 1e-9))
 
 
-def optimise(model: CycleModel, b_min: float = B_MIN) -> tuple[np.ndarray, int, bool]:
+def optimise(
+    model: CycleModel, b_min: float = B_MIN, start: np.ndarray | None = None
+) -> tuple[np.ndarray, int, bool]:
     """The coefficients minimising the model's squared jerk within its bounds, the QP steps
     taken, and whether the presses' bounds were met (else they were dropped: none could be)."""
     u_max = 1.0 / np.sqrt(b_min) - 1.0
     for bounded in (True, False):
-        c = model.start()
+        c = model.start() if start is None else start
         cost, damping, steps = model.cost(c), 1e-6, 0
         outside = bounded and not model.within(c)  # the first step is then the first within
         while steps < MAX_STEPS:
@@ -285,6 +312,11 @@ def choose(problem: Problem, given: list, dt_out: float, tune: bool) -> Choice:
     total_a2, total_j2 = totals(problem)
     model = CycleModel(problem, base, total_j2)
     c, steps, bounded = optimise(model)
+    for _ in range(ROUNDS):
+        if not bounded or not model.refine_binding(c):
+            break
+        c, more, bounded = optimise(model, start=c)
+        steps += more
     chosen, rows = [], []
     for k, (d, x) in enumerate(zip(base.districts, model.split(c), strict=True)):
         params = replace(d.params, ignore=0, shape=StretchShape(tuple(map(float, x))))

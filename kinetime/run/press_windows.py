@@ -3,52 +3,139 @@ allocation that moves samples in line time (``--allocation convex``) keeps the p
 
 The path does not change with the allocation (every sample keeps its value), so where each robot
 body is at each sample is the original cycle's. What an allocation sets is the line time of each
-sample, and so the height of each upper die then. At each sample, the lowest underside at which
-every robot body's cover spheres are at least their margin from the die's box
-(:meth:`~kinetime.cell.die_sweep.DieSweep.bounds`, a lower bound of the exact clearance, found
-by bisection over the press's stroke) is what the press must be above. A press with
-``phase_deg = "auto"`` gives no bound: its phase is chosen after the allocation.
+sample, and so the height of each upper die then. At each sample the press must be above the
+lowest underside from which every higher one clears every robot body by its margin (the die
+comes down from above: a die box lower than a body at the bottom of its stroke has passed
+through it on the way, which the continuous check sees).
+
+That height is found in two grades. The cover spheres of the die sweep
+(:meth:`~kinetime.cell.die_sweep.DieSweep.bounds`, lower bounds of the distance) give a safe one
+for every sample at once: the stroke scanned from the top in :data:`LEVELS` steps, then
+bisected. It errs high (on press7 by 0.14 m on average). Where an allocation's bound binds,
+:meth:`DieVisit.refine` replaces it by python-fcl's exact height, on the same levels and then
+bisected. A press with ``phase_deg = "auto"`` gives no bound: its phase
+is chosen after the allocation.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..cell.die_sweep import DieSweep
 from ..cell.geometry import solid_body
-from ..cell.model import Cell
-from ..cell.press import Press
+from ..cell.model import Cell, Station
 from ..cell.scene import Track, build_scene
 from .problem import Problem
-
-
-@dataclass(frozen=True)
-class DieVisit:
-    """The samples at which a robot body is under one station's upper die.
-
-    Attributes:
-        station: the station's name.
-        press: its press (a given phase).
-        samples: the samples' indices in the cycle, increasing, shape (m,).
-        clear_above: the height the underside must stay above at each [m], (m,): the robot's
-            highest point under the footprint plus the safety margin.
-    """
-
-    station: str
-    press: Press
-    samples: np.ndarray = field(repr=False)
-    clear_above: np.ndarray = field(repr=False)
-
 
 #: Heights of the stroke scanned from the top, then bisection steps between two of them.
 LEVELS, BISECTIONS = 64, 16
 
 
+class DieVisit:
+    """The samples at which one station's upper die can come too near the robot, and how high
+    it must be at each.
+
+    Args:
+        station: the station (its press of given phase and its upper die).
+        tracks, place: the robot's bodies and their placements at every original sample.
+        margin: the margin of pairs no rule names [m]; rules: the cell's ``[[pairs]]``.
+
+    Attributes:
+        station: the station's name; press: its press.
+        samples: the samples' indices in the cycle, increasing, shape (m,).
+        clear_above: the height the underside must stay above at each [m], (m,).
+        exact: which of them python-fcl measured (the others are the spheres' safe bound).
+    """
+
+    def __init__(self, station: Station, tracks, place, margin: float, rules) -> None:
+        die = Track(solid_body(station.upper_die, moving=True), station.name, "upper_die")
+        self.sweep = DieSweep(tracks, place, die, station.upper_die.pose.matrix(), margin, rules)
+        self.station, self.press = station.name, station.press
+        z = self.press.underside(np.linspace(0.0, 1.0, 3601), 1.0)
+        self.top, self.bottom = float(z.max()), float(z.min())
+        self.samples, self.clear_above, self._floor = self._spheres()
+        self.exact = np.zeros(len(self.samples), dtype=bool)
+
+    def _clears(self, heights: np.ndarray, exact: np.ndarray | None = None) -> np.ndarray:
+        """Whether the underside at ``heights`` (one per sample, (n,)) clears every body at
+        each sample: by the spheres, or where ``exact`` (sample indices) by python-fcl."""
+        bound = self.sweep.bounds(heights)
+        if exact is None:
+            return bound.min(axis=0) >= 0.0
+        out = np.ones(len(exact), dtype=bool)
+        for j, k in enumerate(exact):
+            for row in np.nonzero(bound[:, k] < 0.0)[0]:
+                d = self.sweep._distance(row, k, float(heights[k]), False)
+                if d - self.sweep.needs[row] < 0.0:
+                    out[j] = False
+                    break
+        return out
+
+    def _spheres(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The samples the spheres bound, their heights, and the bottom of each one's band of
+        heights too low (below it the spheres clear the body again, or the stroke ends)."""
+        n = self.sweep.place.shape[1]
+        if not self.sweep.bodies:
+            return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+        levels = np.linspace(self.top, self.bottom, LEVELS + 1)
+        clear = np.full(n, levels[0])
+        shut = np.full(n, np.nan)
+        floor = np.full(n, self.bottom)
+        free = self._clears(np.full(n, levels[0]))
+        for level in levels[1:]:
+            ok = self._clears(np.full(n, level))
+            first = free & np.isnan(shut) & ~ok
+            shut[first] = level
+            clear[free & np.isnan(shut)] = level
+            floor[np.isfinite(shut) & (floor == self.bottom) & ok & (level < shut)] = level
+        samples = np.nonzero(np.isfinite(shut))[0]
+        high = self._bisect(samples, shut[samples], clear[samples], None)
+        return samples, high, floor[samples]
+
+    def _bisect(self, samples, low, high, exact) -> np.ndarray:
+        """Heights between ``low`` (too low) and ``high`` (clear) bisected at ``samples``."""
+        n = self.sweep.place.shape[1]
+        for _ in range(BISECTIONS):
+            middle = 0.5 * (low + high)
+            full = np.full(n, self.top)
+            full[samples] = middle
+            ok = self._clears(full, exact)
+            ok = ok[samples] if exact is None else ok
+            high, low = np.where(ok, middle, high), np.where(ok, low, middle)
+        return high
+
+    def refine(self, which: np.ndarray) -> None:
+        """The heights at ``which`` (indices into :attr:`samples`) measured by python-fcl: the
+        spheres' levels from their height down to their band's bottom, the first that is too
+        low bisected with the one above; none too low: the body is never hit, no bound."""
+        which = which[~self.exact[which]]
+        if not len(which):
+            return
+        n = self.sweep.place.shape[1]
+        samples, floor = self.samples[which], self._floor[which]
+        high = self.clear_above[which].copy()
+        low = np.full(len(which), np.nan)
+        for level in np.linspace(self.top, self.bottom, LEVELS + 1)[1:]:
+            ask = np.isnan(low) & (level < high) & (level > floor)
+            if not ask.any():
+                if level <= floor.min():
+                    break
+                continue
+            full = np.full(n, self.top)
+            full[samples[ask]] = level
+            ok = self._clears(full, samples[ask])
+            low[np.nonzero(ask)[0][~ok]] = level
+            high[np.nonzero(ask)[0][ok]] = level
+        hit = np.isfinite(low)
+        high[hit] = self._bisect(samples[hit], low[hit], high[hit], samples[hit])
+        high[~hit] = -np.inf  # never too near at any height of the stroke
+        self.clear_above[which] = high
+        self.exact[which] = True
+
+
 def die_visits(problem: Problem, cell: Cell) -> tuple[DieVisit, ...]:
-    """Every station of given phase whose upper die bounds the robot: its :class:`DieVisit`
-    (none without a robot or such stations)."""
+    """Every station of given phase whose upper die can come too near the robot: its
+    :class:`DieVisit` (none without a robot or such stations)."""
     stations = [
         s for s in cell.stations if s.upper_die is not None and s.press is not None
         and not s.auto_phase
@@ -61,48 +148,5 @@ def die_visits(problem: Problem, cell: Cell) -> tuple[DieVisit, ...]:
     times = np.arange(traj.n_samples) * traj.dt
     place = scene.placements(times)[scene.robot]
     tracks = [scene.tracks[i] for i in scene.robot]
-    out = []
-    for station in stations:
-        die = Track(solid_body(station.upper_die, moving=True), station.name, "upper_die")
-        pose = station.upper_die.pose.matrix()
-        sweep = DieSweep(tracks, place, die, pose, cell.safety_margin, cell.pairs)
-        samples, heights = _clear_above(sweep, station.press, problem.line_period)
-        if len(samples):
-            out.append(DieVisit(station.name, station.press, samples, heights))
-    return tuple(out)
-
-
-def _clear_above(sweep: DieSweep, press: Press, period: float) -> tuple[np.ndarray, np.ndarray]:
-    """The samples at which some underside of the stroke is too low, and at each the lowest
-    underside from which every higher one clears every body by its margin.
-
-    The die comes down from above, so what counts is the clear run of heights at the top of
-    the stroke (a die box lower than a body at the bottom of its stroke is passed through on
-    the way, and the continuous check sees that): heights are scanned from the top in
-    :data:`LEVELS` steps, then the first too low is bisected. Samples that no height clears (a
-    body beside the die at every height) are left out: no allocation changes them."""
-    z = press.underside(np.linspace(0.0, period, 3601), period)
-    n = sweep.place.shape[1]
-    if not sweep.bodies:
-        return np.zeros(0, dtype=int), np.zeros(0)
-
-    def clears(heights) -> np.ndarray:
-        return sweep.bounds(np.broadcast_to(heights, (n,))).min(axis=0) >= 0.0
-
-    levels = np.linspace(float(z.max()), float(z.min()), LEVELS + 1)
-    low, high = np.full(n, np.nan), np.full(n, levels[0])
-    open_ = clears(levels[0])
-    for level in levels[1:]:
-        shut = open_ & np.isnan(low) & ~clears(level)
-        low[shut] = level
-        high[np.isnan(low) & open_] = level
-    samples = np.nonzero(np.isfinite(low))[0]
-    low, high = low[samples], high[samples]
-    for _ in range(BISECTIONS):
-        middle = 0.5 * (low + high)
-        full = np.full(n, levels[0])
-        full[samples] = middle
-        ok = clears(full)[samples]
-        high = np.where(ok, middle, high)
-        low = np.where(ok, low, middle)
-    return samples, high
+    visits = [DieVisit(s, tracks, place, cell.safety_margin, cell.pairs) for s in stations]
+    return tuple(v for v in visits if len(v.samples))
