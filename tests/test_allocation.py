@@ -55,11 +55,13 @@ def uniform():
 
 
 def test_the_registry_offers_its_allocations_on_the_command_line(capsys):
-    assert list(ALLOCATIONS) == ["normal", "optimal", "warp"]
+    assert list(ALLOCATIONS) == ["convex", "normal", "optimal", "warp"]
     assert main(["retime", "--help"]) == 0
     help_text = " ".join(capsys.readouterr().out.split())
-    assert "kinetime.allocation: normal, optimal, warp (default" in help_text
-    with pytest.raises(ConfigError, match="'spline' is not one of 'normal', 'optimal', 'warp'"):
+    assert "kinetime.allocation: convex, normal, optimal, warp (default" in help_text
+    with pytest.raises(
+        ConfigError, match="'spline' is not one of 'convex', 'normal', 'optimal', 'warp'"
+    ):
         get_allocation("spline")
     with pytest.raises(ValueError, match="already registered"):
         register(Allocation("normal", "another", ALLOCATIONS["optimal"].choose))
@@ -90,7 +92,9 @@ def test_a_new_allocation_runs_through_the_api_and_the_command_line(uniform, tmp
     out = tmp_path / "out"
     argv = ["retime", str(tmp_path / "traj.csv"), "--out", str(out), "-q", "--no-plots"]
     assert main(["retime", "--help"]) == 0
-    assert "normal, optimal, warp, uniform (default" in " ".join(capsys.readouterr().out.split())
+    assert "convex, normal, optimal, warp, uniform (default" in " ".join(
+        capsys.readouterr().out.split()
+    )
     # a jump of the intervals at every district end: sharp points, as the paper warns
     assert main([*argv, "--allocation", "uniform"]) == 1
     doc = json.loads((out / "report.json").read_text())

@@ -1,0 +1,174 @@
+"""The convex allocation's model (:mod:`.convex`): the stretch's basis, each district's jerk
+as a function of its coefficients, and the cycle's line times with the presses' bounds on them.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from .line_times import line_time_rows, open_bounds
+
+if TYPE_CHECKING:
+    from ..method.timing import District, Timing
+    from ..run.problem import Problem
+
+#: Coefficients of ``u``'s B-spline on a district (its first and last four are zero).
+COEFFICIENTS = 40
+#: Degree of ``u``'s B-spline.
+DEGREE = 5
+#: A bounded line time within this of its bound [s] binds: its height is measured exactly.
+BINDING = 0.01
+#: Points a knot span at which 0 <= u <= u_max is held.
+PER_SPAN = 8
+
+
+def basis(x: np.ndarray, orders: tuple[int, ...] = (0,)) -> list[np.ndarray]:
+    """The free basis functions of ``u`` (and their derivatives ``orders`` in x) at ``x`` in
+    [0, 1], each shape (len(x), COEFFICIENTS - 8)."""
+    inner = np.linspace(0.0, 1.0, COEFFICIENTS - DEGREE + 1)
+    knots = np.concatenate([np.zeros(DEGREE), inner, np.ones(DEGREE)])
+    spline = BSpline(knots, np.eye(COEFFICIENTS), DEGREE)
+    free = slice(4, COEFFICIENTS - 4)
+    return [spline.derivative(m)(x)[:, free] if m else spline(x)[:, free] for m in orders]
+
+
+class DistrictModel:
+    """The district's squared jerk as a function of ``u``'s coefficients.
+
+    Args:
+        problem: the prepared original cycle.
+        district: the district.
+        scale: per measured column, what its integral of j^2 is divided by.
+    """
+
+    def __init__(self, problem: Problem, district: District, scale: np.ndarray) -> None:
+        dt = problem.trajectory.dt
+        n = district.intervals
+        self.length, self.extra, self.ds = n * dt, district.extra_time, dt
+        x = (np.arange(n) + 0.5) / n
+        s = (district.start + x * n) * dt
+        d1, d2, d3 = problem.original.derivatives(s, (1, 2, 3))
+        cols = problem.measured
+        self.r = (d1[:, cols], d2[:, cols], d3[:, cols])
+        b0, b1, b2 = basis(x, (0, 1, 2))
+        spans = COEFFICIENTS - DEGREE
+        #: ``u``'s basis where its bounds are held (PER_SPAN points a knot span)
+        self.grid = basis((np.arange(spans * PER_SPAN) + 0.5) / (spans * PER_SPAN))[0]
+        self.B = (b0, b1 / self.length, b2 / self.length**2)
+        self.weight = 1.0 / np.asarray(scale, dtype=float)
+        #: each measured column's |j| limit, as the final run's standard I holds it
+        self.j_max = np.array([problem.limits.j_max[name] for name in problem.names])
+        #: the extra time as ``area @ c == extra`` (the integral of u over the district)
+        self.area = self.B[0].sum(axis=0) * dt
+
+    def jerk(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+        """j at the nodes (n, cols), phi (n,), and dj / d(phi, phi', phi'') (each (n, cols))."""
+        u, du, ddu = (B @ c for B in self.B)
+        phi = 1.0 + u
+        r1, r2, r3 = self.r
+        p = phi[:, None]
+        dp, ddp = du[:, None], ddu[:, None]
+        j = r3 / p**3 - 3 * r2 * dp / p**4 - r1 * ddp / p**4 + 3 * r1 * dp**2 / p**5
+        d_phi = -3 * r3 / p**4 + 12 * r2 * dp / p**5 + 4 * r1 * ddp / p**5 - 15 * r1 * dp**2 / p**6
+        d_dphi = -3 * r2 / p**4 + 6 * r1 * dp / p**5
+        d_ddphi = -r1 / p**4
+        return j, phi, [d_phi, d_dphi, d_ddphi]
+
+    def cost(self, c: np.ndarray) -> float:
+        """Sum over the columns of integral j^2 dt over the district, each scaled."""
+        j, phi, _ = self.jerk(c)
+        return float(np.sum(phi[:, None] * j**2 * self.weight) * self.ds)
+
+    def start(self) -> np.ndarray:
+        """Coefficients of a smooth bump, sin^4 at the coefficients' Greville abscissae,
+        meeting the extra time."""
+        inner = np.linspace(0.0, 1.0, COEFFICIENTS - DEGREE + 1)
+        knots = np.concatenate([np.zeros(DEGREE), inner, np.ones(DEGREE)])
+        greville = np.convolve(knots[1:-1], np.ones(DEGREE) / DEGREE, "valid")[4:-4]
+        c = np.sin(np.pi * greville) ** 4
+        return c * (self.extra / float(self.area @ c))
+
+
+class CycleModel:
+    """Every district's :class:`DistrictModel`, their coefficients side by side, and the line
+    times the presses bound (:mod:`.line_times`).
+
+    Args:
+        problem: the prepared original cycle (its ``visits``: the samples under upper dies).
+        timing: the reference timing (the given parameters'): the presses' open runs are those
+            that hold each sample's time in it.
+        scale: per measured column, what its integral of j^2 is divided by.
+    """
+
+    def __init__(self, problem: Problem, timing: Timing, scale: np.ndarray) -> None:
+        self.districts = [DistrictModel(problem, d, scale) for d in timing.districts]
+        sizes = [m.B[0].shape[1] for m in self.districts]
+        self.blocks = np.cumsum([0, *sizes])
+        self.timing, self.visits = timing, problem.visits
+        #: the steps keep every column's |j| limit (else only the integral counts)
+        self.limit_jerk = False
+        bases = [m.B[0] for m in self.districts]
+        self._rows = [line_time_rows(timing, bases, v.samples) for v in self.visits]
+        self.refresh()
+
+    def refresh(self) -> None:
+        """The bounded line times from the visits' current heights: ``low <= times @ c <=
+        high``, and which visit and sample each row is."""
+        rows, low, high, which = [], [], [], []
+        for i, (visit, (const, G)) in enumerate(zip(self.visits, self._rows, strict=True)):
+            reference = self.timing.times[visit.samples]
+            lo, hi = open_bounds(visit.press, self.timing.line_period, reference, visit.clear_above)
+            keep = np.nonzero(np.isfinite(lo) & np.isfinite(hi))[0]
+            rows.append(G[keep])
+            low.append(lo[keep] - const[keep])
+            high.append(hi[keep] - const[keep])
+            which += [(i, k) for k in keep]
+        width = int(self.blocks[-1])
+        self.times = np.vstack(rows) if rows else np.zeros((0, width))
+        self.low = np.concatenate(low) if low else np.zeros(0)
+        self.high = np.concatenate(high) if high else np.zeros(0)
+        self.which = which
+
+    def refine_binding(self, c: np.ndarray) -> int:
+        """The visits' heights measured exactly where ``c``'s line time is within
+        :data:`BINDING` of its bound or beyond it, and not yet exact; returns how many were."""
+        t = self.times @ c
+        near = np.nonzero(np.minimum(t - self.low, self.high - t) < BINDING)[0]
+        count = 0
+        for i, visit in enumerate(self.visits):
+            ask = np.array([self.which[r][1] for r in near if self.which[r][0] == i], dtype=int)
+            ask = ask[~visit.exact[ask]]
+            visit.refine(ask)
+            count += len(ask)
+        if count:
+            self.refresh()
+        return count
+
+    @property
+    def jerk_cap(self) -> np.ndarray:
+        """Every (node, column)'s |j| limit, flattened as :func:`_jacobian` flattens j."""
+        return np.concatenate([np.tile(m.j_max, len(m.B[0])) for m in self.districts])
+
+    def excess(self, c: np.ndarray, bounded: bool) -> float:
+        """How far ``c`` is outside the jerk limits (relative, summed over the nodes; those
+        only when :attr:`limit_jerk`) and, when ``bounded``, the presses' bounds [s]; 0 inside
+        them."""
+        over = 0.0
+        for m, x in zip(self.districts, self.split(c), strict=True) if self.limit_jerk else ():
+            over += float(np.sum(np.maximum(np.abs(m.jerk(x)[0]) / m.j_max - 1.0, 0.0)))
+        if bounded and len(self.low):
+            t = self.times @ c
+            over += float(np.sum(np.maximum(self.low - t, 0) + np.maximum(t - self.high, 0)))
+        return over
+
+    def split(self, c: np.ndarray) -> list[np.ndarray]:
+        return [c[a:b] for a, b in zip(self.blocks[:-1], self.blocks[1:], strict=True)]
+
+    def cost(self, c: np.ndarray) -> float:
+        return sum(m.cost(x) for m, x in zip(self.districts, self.split(c), strict=True))
+
+    def start(self) -> np.ndarray:
+        return np.concatenate([m.start() for m in self.districts])

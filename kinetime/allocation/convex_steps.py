@@ -1,0 +1,181 @@
+"""The steps of the convex allocation (:mod:`.convex`): damped Gauss-Newton steps on the
+districts' squared jerk, each a quadratic program solved by Clarabel.
+
+Each step linearises the jerk around the last iterate (the weight ``phi`` of the integral
+frozen), and solves for the change of the coefficients: the districts' extra times as
+equalities, ``0 <= u <= u_max`` on a grid, and, as working sets grown by cutting planes, the
+columns' |j| limits and the presses' bounds on line times. One elastic slack, priced high,
+keeps a step from outside those limits solvable and leads back inside. A step is kept when it
+leaves less outside the limits, or from inside, stays inside and lowers the integral; the
+damping adapts as Levenberg-Marquardt's does.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .convex_model import CycleModel
+
+#: Gauss-Newton steps per district, at most.
+MAX_STEPS = 30
+#: Rounds of exact measurement where bounds bind, at most.
+ROUNDS = 6
+#: Relative fall of the objective below which the steps stop.
+TOLERANCE = 1e-5
+
+
+#: A bounded line time this near its bound [s] enters a step's QP from the start.
+WORKING = 0.002
+#: The share of each column's |j| limit the steps keep to (the final run measures the refit).
+JERK_SHARE = 0.95
+#: The price of the elastic slack of a step's limits, relative to the objective's gradient.
+ELASTIC = 1e3
+
+#: Default lowest squared path speed: the tool never slower than sqrt(B_MIN) of its original.
+B_MIN = 1e-3
+
+
+def optimise(
+    model: CycleModel, start: np.ndarray, bounded: bool = True, b_min: float = B_MIN
+) -> tuple[np.ndarray, int] | None:
+    """The coefficients minimising the model's squared jerk from ``start`` within the jerk
+    limits (and the presses' bounds when ``bounded``), and the QP steps taken; None when no
+    step reaches them. From outside them, a step is kept when it leaves less outside; from
+    inside, when it stays inside and the jerk's integral falls (Levenberg-Marquardt's damping)."""
+    u_max = 1.0 / np.sqrt(b_min) - 1.0
+    c, damping, steps = start, 1e-6, 0
+    cost, excess = model.cost(c), model.excess(c, bounded)
+    while steps < MAX_STEPS:
+        steps += 1
+        delta = _step(model, c, damping, u_max, bounded)
+        if delta is None:
+            break
+        trial, over = model.cost(c + delta), model.excess(c + delta, bounded)
+        better = over < excess if excess > 0 else over == 0 and trial < cost
+        if better:
+            # converged: an all but undamped step inside that gains almost nothing
+            done = excess == 0 and damping < 1e-5 and cost - trial < TOLERANCE * cost
+            c, cost, excess, damping = c + delta, trial, over, damping / 3.0
+            if done:
+                break
+        else:
+            damping *= 10.0
+            if damping > 1e2:  # no step along the gradient gains: a local minimum
+                break
+    return None if excess > 0 else (c, steps)
+
+
+def solve(model: CycleModel) -> tuple[np.ndarray, int, list[str]]:
+    """The coefficients, the QP steps taken and what could not be kept: the free optimum
+    first; from it, the optimum within the jerk limits and the presses' bounds, the heights
+    measured exactly where its bounds bind (:meth:`CycleModel.refine_binding`), in at most
+    :data:`ROUNDS` rounds; where no step keeps the jerk limits, the presses' bounds alone;
+    where none keeps those, the free optimum."""
+    c, steps = optimise(model, model.start(), bounded=False)
+    unmet = []
+    model.refine_binding(c)  # exact where the free optimum leaves or nears its bounds
+    for limit_jerk in (True, False):
+        model.limit_jerk, at = limit_jerk, c
+        for _ in range(ROUNDS):
+            found = optimise(model, at, bounded=bool(len(model.low)))
+            if found is None:
+                break
+            at, more = found
+            steps += more
+            if not model.refine_binding(at):
+                break
+        if found is not None:
+            return at, steps, unmet
+        unmet.append("the jerk limits" if limit_jerk else "the presses' open windows")
+    model.limit_jerk = False
+    return c, steps, unmet
+
+
+def _jacobian(model: CycleModel, c: np.ndarray):
+    """At ``c``: the weighted jerk residuals and their Jacobian, and the jerk itself at every
+    (node, column) of every district (flattened) with its Jacobian, block by block."""
+    from scipy.linalg import block_diag
+
+    residuals, weighted, jerks, raw = [], [], [], []
+    for m, x in zip(model.districts, model.split(c), strict=True):
+        j, phi, slopes = m.jerk(x)
+        root = np.sqrt(phi[:, None] * m.weight * m.ds)  # (n, cols)
+        J = sum(d[:, :, None] * B[:, None, :] for d, B in zip(slopes, m.B, strict=True))
+        weighted.append((root[:, :, None] * J).transpose(1, 0, 2).reshape(-1, len(x)))
+        residuals.append((root * j).T.ravel())
+        raw.append(J.reshape(-1, len(x)))
+        jerks.append(j.ravel())
+    return np.concatenate(residuals), block_diag(*weighted), np.concatenate(jerks), block_diag(*raw)
+
+
+def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounded: bool):
+    """The damped Gauss-Newton step from ``c`` (None when the QP is not solved).
+
+    Of the bounded line times only a working set enters the QP (those within
+    :data:`WORKING` of a bound at ``c``); a step that leaves any other bound adds it and is
+    solved again (cutting planes), so the QP keeps tens of rows, not thousands."""
+    from scipy import sparse
+
+    residual, J, jerk, dj = _jacobian(model, c)
+    hessian = 2.0 * (J.T @ J)
+    scale = float(np.trace(hessian)) / len(c)
+    P = sparse.triu(hessian + 2.0 * damping * scale * np.eye(len(c))).tocsc()
+    q = 2.0 * (J.T @ residual)
+    values = sparse.block_diag([m.grid for m in model.districts], format="csr")
+    areas = sparse.block_diag([m.area[None, :] for m in model.districts], format="csr")
+    extra = np.array([m.extra for m in model.districts])
+    u = values @ c
+    fixed = ([areas, -values, values], [extra - areas @ c, u, u_max - u])
+    cap = JERK_SHARE * model.jerk_cap
+    families = [(dj, -cap - jerk, cap - jerk, np.abs(jerk) > 0.7 * cap)] if model.limit_jerk else []
+    if bounded and len(model.low):
+        t = model.times @ c
+        lo, hi = model.low - t, model.high - t
+        families.append((model.times, lo, hi, np.minimum(-lo, hi) < WORKING))
+    working = [near.copy() for *_, near in families]
+    # elastic: one slack sigma >= 0 widens every working row, at a price that makes it the
+    # last resort, so a step from outside the limits exists and leads back inside
+    m = len(c)
+    P = sparse.block_diag([P, sparse.csc_matrix((1, 1))], format="csc")
+    q = np.append(q, ELASTIC * (np.abs(q).max() + scale))
+    pad = lambda block: sparse.hstack([block, sparse.csr_matrix((block.shape[0], 1))])  # noqa: E731
+    while True:
+        blocks = [pad(b) for b in fixed[0]] + [sparse.csr_matrix(np.eye(1, m + 1, m) * -1.0)]
+        limits = list(fixed[1]) + [np.zeros(1)]
+        for (M, lo, hi, _), rows in zip(families, working, strict=True):
+            part = sparse.csr_matrix(M[rows])
+            widen = sparse.csr_matrix(-np.ones((part.shape[0], 1)))
+            blocks += [sparse.hstack([part, widen]), sparse.hstack([-part, widen])]
+            limits += [hi[rows], -lo[rows]]
+        solution = _solve(P, q, blocks, limits, len(extra))
+        if solution is None:
+            return None
+        delta, sigma = solution[:m], solution[m]
+        added = False
+        for (M, lo, hi, _), rows in zip(families, working, strict=True):
+            moved = M @ delta
+            left = ~rows & ((moved < lo - sigma - 1e-9) | (moved > hi + sigma + 1e-9))
+            rows |= left
+            added |= bool(left.any())
+        if not added:
+            return delta
+
+
+def _solve(P, q, blocks, limits, equalities: int):
+    """Clarabel's solution of min 1/2 x'Px + q'x with the first ``equalities`` rows of
+    ``blocks @ x <= limits`` held as equalities (None when not solved)."""
+    import clarabel
+    from scipy import sparse
+
+    A = sparse.vstack(blocks).tocsc()
+    b = np.concatenate(limits)
+    cones = [clarabel.ZeroConeT(equalities), clarabel.NonnegativeConeT(len(b) - equalities)]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solution = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    if str(solution.status) not in ("Solved", "AlmostSolved"):
+        return None
+    return np.asarray(solution.x)

@@ -1,0 +1,142 @@
+"""The convex allocation (--allocation convex, issue 27): its shape, its model of the jerk, its
+line times and the presses' bounds it keeps."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from helpers import (
+    N_PAPER,
+    P_M_PAPER,
+    P_S_PAPER,
+    PARAMS_PAPER,
+    WINDOWS_PAPER,
+    feeder5_problem,
+    smooth_cycle,
+)
+
+from kinetime.allocation import convex
+from kinetime.allocation.convex import StretchShape
+from kinetime.allocation.convex_model import CycleModel, DistrictModel
+from kinetime.allocation.line_times import line_time_rows, open_bounds
+from kinetime.allocation.scoring import Window, largest_ignore, totals
+from kinetime.cell.press import CrankPress
+from kinetime.cell.reader import Cell
+from kinetime.run.press_windows import die_visits
+from kinetime.run.problem import prepare
+
+DT = P_M_PAPER / N_PAPER
+FREE = convex.COEFFICIENTS - 8
+
+
+@pytest.fixture(scope="module")
+def robot_free():
+    traj = smooth_cycle(channels=3)
+    cell = Cell(line_period=P_S_PAPER, die_areas=tuple(WINDOWS_PAPER))
+    return prepare(traj, cell)
+
+
+def test_the_stretch_is_positive_sums_to_one_and_joins_c3():
+    rng = np.random.default_rng(3)
+    for c in (np.ones(FREE), rng.uniform(0.1, 2.0, FREE)):
+        w = StretchShape(tuple(c)).weights(1315)
+        assert np.all(w >= 0) and abs(w.sum() - 1) < 1e-14
+        # u and its first three derivatives vanish at the ends: u ~ x^4 there
+        assert w[1] / w[0] == pytest.approx(3.0**4, rel=0.02)
+        assert w[-2] / w[-1] == pytest.approx(3.0**4, rel=0.02)
+
+
+def test_the_model_jerk_is_the_refit_jerk(robot_free):
+    """The district model's integral of j^2 (the chain rule in u) against the window refit's
+    (the quintic spline through the samples at their new times), for the same stretch."""
+    base = robot_free.timing(list(PARAMS_PAPER))
+    _, j2_total = totals(robot_free)
+    for k, d in enumerate(base.districts):
+        model = DistrictModel(robot_free, d, j2_total)
+        c = model.start()
+        win = Window(robot_free, d, largest_ignore(robot_free, base, k))
+        params = replace(d.params, ignore=0, shape=StretchShape(tuple(c)))
+        refit = win.score(params)
+        # the window's interior reaches MARGIN // 2 samples into the die areas on both sides,
+        # where j is the original's: the model's district integral is the refit's less those
+        assert model.cost(c) == pytest.approx(
+            float(np.sum(refit.j2 / j2_total)) - _die_area_part(robot_free, win, j2_total),
+            rel=0.02,
+        )
+
+
+def _die_area_part(problem, win, j2_total) -> float:
+    """The original's integral of j^2 over the window's interior outside its district."""
+    from kinetime.allocation.scoring import integrals
+
+    d, dt = win.district, problem.trajectory.dt
+    before = integrals(problem.original, win.inner[0] * dt, d.start * dt, win.cols)[1]
+    after = integrals(problem.original, d.end * dt, win.inner[1] * dt, win.cols)[1]
+    return float(np.sum((before + after) / j2_total))
+
+
+def test_convex_keeps_every_sample_the_period_and_the_die_areas_and_beats_the_given_curve(
+    robot_free,
+):
+    choice = convex.choose(robot_free, list(PARAMS_PAPER), DT, True)
+    timing, fitted, after = robot_free.evaluate(list(choice.params))
+    assert len(fitted.ignored) == 0  # every sample keeps its value
+    assert abs(timing.intervals.sum() - P_S_PAPER) < 1e-9
+    die = np.r_[531:1846, 2306:3552]
+    assert np.array_equal(timing.intervals[die], np.full(len(die), DT))
+    _, _, normal = robot_free.evaluate(list(PARAMS_PAPER))
+    before = robot_free.metrics.f2
+    assert np.sum(after.f2 / before) < 0.7 * np.sum(normal.f2 / before)
+
+
+def test_line_times_are_linear_in_the_coefficients(robot_free):
+    base = robot_free.timing(list(PARAMS_PAPER))
+    model = CycleModel(robot_free, base, totals(robot_free)[1])
+    c = np.random.default_rng(5).uniform(0.2, 1.5, int(model.blocks[-1]))
+    for k, m in enumerate(model.districts):  # each district's extra time spent exactly
+        part = model.split(c)[k]
+        part *= m.extra / float(m.area @ part)
+    params = [
+        replace(d.params, ignore=0, shape=StretchShape(tuple(x)))
+        for d, x in zip(base.districts, model.split(c), strict=True)
+    ]
+    timing = robot_free.timing(params)
+    samples = np.array([0, 5, 530, 531, 1846, 2000, 2306, 3552, 3600, N_PAPER - 1])
+    const, G = line_time_rows(base, [m.B[0] for m in model.districts], samples)
+    assert np.allclose(const + G @ c, timing.times[samples], atol=1e-12)
+
+
+def test_open_bounds_against_the_crank_by_hand():
+    """A crank press over a 2 s period: the open run at a height against the underside on a
+    grid 55 times finer (a run found to one step, inside its true ends)."""
+    press = CrankPress(stroke=1.0, rod_ratio=0.25, top=2.0, phase_deg=0.0)
+    period, height = 2.0, 1.75
+    low, high = open_bounds(press, period, np.array([1.9, 0.1, 1.0]), np.full(3, height))
+    grid = np.linspace(-1.0, 1.0, 200001)  # the run around t = 0 (top dead centre), unwrapped
+    above = grid[press.underside(grid % period, period) >= height]
+    step = period / 3600
+    assert low[1] == pytest.approx(above.min(), abs=2 * step) and low[1] >= above.min()
+    assert high[1] == pytest.approx(above.max(), abs=2 * step) and high[1] <= above.max()
+    # t = 1.9 s lies in the same run, a period on: unwrapped beside its own time
+    assert low[0] == pytest.approx(low[1] + period) and high[0] == pytest.approx(high[1] + period)
+    assert np.isnan(low[2])  # bottom dead centre: the press is shut then
+
+
+def test_feeder5_convex_keeps_the_presses_above_the_robot_and_passes():
+    from kinetime.run.pipeline import finish
+
+    problem, cell = feeder5_problem()
+    problem = replace(problem, visits=die_visits(problem, cell))
+    choice = convex.choose(problem, list(cell.districts), problem.trajectory.dt, True)
+    timing = problem.timing(list(choice.params))
+    given = problem.timing(list(cell.districts))
+    for visit in problem.visits:  # the bounds' invariant: open where the given timing is open
+        z_given = visit.press.underside(given.times[visit.samples], given.line_period)
+        kept = z_given >= visit.clear_above
+        z = visit.press.underside(timing.times[visit.samples], timing.line_period)
+        assert kept.sum() > 100 and np.all(z[kept] >= visit.clear_above[kept])
+    result = finish(problem, choice, problem.trajectory.dt, cell)
+    assert all(s.passed for s in result.standards.values())
+    _, _, normal = problem.evaluate(list(cell.districts))
+    before = problem.metrics.f2[problem.measured]
+    assert choice.report.f2_score_chosen < np.sum(normal.f2 / before)
