@@ -13,7 +13,8 @@ Rows (each retiming the same columns: task channels, redundant joints and the jo
 - warp-C3, warp-C4: closed-form time warps, warp-opt: the optimised C3 warp (``compare_warp``):
   every path point kept;
 - kinetime-paper (the given parameters), kinetime (step 7's search: the default of
-  ``kinetime retime``), kinetime-optimal (``--allocation optimal``).
+  ``kinetime retime``), kinetime-optimal (``--allocation optimal``), kinetime-convex
+  (``--allocation convex``).
 
 Every row goes through the same refit and measurement (``compare_measure``): f1, f2 (mean over
 the measured columns of after / before), peak jerk (largest after / before), path deviation
@@ -54,6 +55,7 @@ METHODS = (
     "kinetime-paper",
     "kinetime",
     "kinetime-optimal",
+    "kinetime-convex",
 )
 
 
@@ -71,6 +73,7 @@ def method_table(case, gentle) -> dict:
         "kinetime-paper": lambda: cm.kinetime(case, "paper"),
         "kinetime": lambda: cm.kinetime(case, "search"),
         "kinetime-optimal": lambda: cm.kinetime(case, "optimal"),
+        "kinetime-convex": lambda: cm.kinetime(case, "convex"),
     }
 
 
