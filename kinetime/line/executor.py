@@ -10,7 +10,6 @@ the same files at the same paths).
 
 from __future__ import annotations
 
-import ctypes
 import multiprocessing
 import os
 import signal
@@ -21,11 +20,10 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
 from ..errors import ConfigError
+from ..lifetime import signal_on_parent_death
 
 #: The most local worker processes.
 MAX_WORKERS = 256
-#: ``prctl`` option: the signal the kernel sends a process when its parent ends (Linux).
-_PR_SET_PDEATHSIG = 1
 
 
 def end_with_parent(parent: int) -> None:
@@ -33,10 +31,7 @@ def end_with_parent(parent: int) -> None:
     ``parent`` ends, even by SIGKILL (Linux ``PR_SET_PDEATHSIG`` with SIGKILL; elsewhere a
     thread that checks the parent every second). A worker only computes (the parent writes
     every file), so ending it at once loses nothing."""
-    try:
-        done = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL) == 0
-    except (OSError, AttributeError):  # not Linux
-        done = False
+    done = signal_on_parent_death(signal.SIGKILL)
     if os.getppid() != parent:  # the parent ended before the request took hold
         os._exit(1)
     if not done:

@@ -21,11 +21,14 @@ import io
 import ipaddress
 import os
 import re
+import signal
 import socket
 import subprocess
 import sys
 from pathlib import Path
 from urllib.parse import urlsplit
+
+from ..lifetime import signal_on_parent_death
 
 #: The address the live viewer listens on unless the user asks for another (``--host``).
 DEFAULT_HOST = "127.0.0.1"
@@ -128,17 +131,6 @@ def stop_process(proc: subprocess.Popen) -> None:
             proc.wait()
 
 
-def _die_with_parent() -> None:
-    """Ask Linux to send SIGTERM when the parent exits; elsewhere the poll below serves."""
-    try:
-        import ctypes
-        import signal
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):  # pragma: no cover - not Linux
-        pass
-
-
 def serve(host: str) -> None:
     """Run the bridge with its web port on ``host``; print where it listens."""
     import tornado.ioloop
@@ -171,7 +163,7 @@ def serve(host: str) -> None:
             return app
 
     parent = os.getppid()
-    _die_with_parent()
+    signal_on_parent_death(signal.SIGTERM)  # elsewhere than Linux, the poll below serves
     bridge = LocalBridge(host=host)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
