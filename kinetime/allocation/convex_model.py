@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import sparse
 from scipy.interpolate import BSpline
 
 from .line_times import line_time_rows, open_bounds
@@ -79,7 +80,10 @@ class DistrictModel:
 
     def cost(self, c: np.ndarray) -> float:
         """Sum over the columns of integral j^2 dt over the district, each scaled."""
-        j, phi, _ = self.jerk(c)
+        return self.cost_of(*self.jerk(c)[:2])
+
+    def cost_of(self, j: np.ndarray, phi: np.ndarray) -> float:
+        """:meth:`cost` from the jerk and ``phi`` at the nodes (:meth:`jerk`)."""
         return float(np.sum(phi[:, None] * j**2 * self.weight) * self.ds)
 
     def start(self) -> np.ndarray:
@@ -112,6 +116,10 @@ class CycleModel:
         self.limit_jerk = False
         bases = [m.B[0] for m in self.districts]
         self._rows = [line_time_rows(timing, bases, v.samples) for v in self.visits]
+        #: the constant rows of every step's QP: ``u`` on its grids, the extra times
+        self.grids = sparse.block_diag([m.grid for m in self.districts], format="csr")
+        self.areas = sparse.block_diag([m.area[None, :] for m in self.districts], format="csr")
+        self.extras = np.array([m.extra for m in self.districts])
         self.refresh()
 
     def refresh(self) -> None:
@@ -152,17 +160,20 @@ class CycleModel:
         """Every (node, column)'s |j| limit, flattened as :func:`_jacobian` flattens j."""
         return np.concatenate([np.tile(m.j_max, len(m.B[0])) for m in self.districts])
 
-    def excess(self, c: np.ndarray, bounded: bool) -> float:
-        """How far ``c`` is outside the jerk limits (relative, summed over the nodes; those
-        only when :attr:`limit_jerk`) and, when ``bounded``, the presses' bounds [s]; 0 inside
-        them."""
-        over = 0.0
-        for m, x in zip(self.districts, self.split(c), strict=True) if self.limit_jerk else ():
-            over += float(np.sum(np.maximum(np.abs(m.jerk(x)[0]) / m.j_max - 1.0, 0.0)))
+    def judge(self, c: np.ndarray, bounded: bool) -> tuple[float, float]:
+        """``c``'s cost (:meth:`cost`) and how far it is outside the jerk limits (relative,
+        summed over the nodes; those only when :attr:`limit_jerk`) and, when ``bounded``, the
+        presses' bounds [s] (0 inside them), each district's jerk computed once."""
+        cost = over = 0.0
+        for m, x in zip(self.districts, self.split(c), strict=True):
+            j, phi, _ = m.jerk(x)
+            cost += m.cost_of(j, phi)
+            if self.limit_jerk:
+                over += float(np.sum(np.maximum(np.abs(j) / m.j_max - 1.0, 0.0)))
         if bounded and len(self.low):
             t = self.times @ c
             over += float(np.sum(np.maximum(self.low - t, 0) + np.maximum(t - self.high, 0)))
-        return over
+        return cost, over
 
     def split(self, c: np.ndarray) -> list[np.ndarray]:
         return [c[a:b] for a, b in zip(self.blocks[:-1], self.blocks[1:], strict=True)]

@@ -47,13 +47,13 @@ def optimise(
     inside, when it stays inside and the jerk's integral falls (Levenberg-Marquardt's damping)."""
     u_max = 1.0 / np.sqrt(b_min) - 1.0
     c, damping, steps = start, 1e-6, 0
-    cost, excess = model.cost(c), model.excess(c, bounded)
+    cost, excess = model.judge(c, bounded)
     while steps < MAX_STEPS:
         steps += 1
         delta = _step(model, c, damping, u_max, bounded)
         if delta is None:
             break
-        trial, over = model.cost(c + delta), model.excess(c + delta, bounded)
+        trial, over = model.judge(c + delta, bounded)
         better = over < excess if excess > 0 else over == 0 and trial < cost
         if better:
             # converged: an all but undamped step inside that gains almost nothing
@@ -124,9 +124,7 @@ def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounde
     scale = float(np.trace(hessian)) / len(c)
     P = sparse.triu(hessian + 2.0 * damping * scale * np.eye(len(c))).tocsc()
     q = 2.0 * (J.T @ residual)
-    values = sparse.block_diag([m.grid for m in model.districts], format="csr")
-    areas = sparse.block_diag([m.area[None, :] for m in model.districts], format="csr")
-    extra = np.array([m.extra for m in model.districts])
+    values, areas, extra = model.grids, model.areas, model.extras
     u = values @ c
     fixed = ([areas, -values, values], [extra - areas @ c, u, u_max - u])
     cap = JERK_SHARE * model.jerk_cap

@@ -156,7 +156,7 @@ class DieSweep:
             if level[row, k] == SPHERES and run >= 0 and (row, run) not in searched:
                 searched.add((row, run))
                 k = self._search_run(row, self.runs[row][0][run], k, heights, low, level)
-            measured = self._distance(row, k, heights[k], hull=level[row, k] == SPHERES)
+            measured = self.distance(row, k, heights[k], hull=level[row, k] == SPHERES)
             self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
             d = measured - self.needs[row]
             # the die only translates along its stroke: it is |dh| from where it was at k
@@ -187,7 +187,7 @@ class DieSweep:
 
         def f(i: int) -> float:
             if i not in memo:
-                memo[i] = self._distance(row, k, heights[order[i]], hull=True)
+                memo[i] = self.distance(row, k, heights[order[i]], hull=True)
             return memo[i]
 
         lo, hi = 0, len(order) - 1
@@ -205,7 +205,7 @@ class DieSweep:
             level[row, idx] = np.maximum(level[row, idx], HULL)
         return int(order[i_least])
 
-    def _distance(self, row: int, k: int, height: float, hull: bool) -> float:
+    def distance(self, row: int, k: int, height: float, hull: bool) -> float:
         """python-fcl's distance of checked body ``row`` at sample k to the die with its
         underside at ``height`` [m]: on the body's hull, or its exact geometry (a convex mesh's
         is its hull: GJK on the ``fcl.Convex``, not the triangles' tree)."""

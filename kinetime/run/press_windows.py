@@ -65,7 +65,7 @@ class DieVisit:
         out = np.ones(len(exact), dtype=bool)
         for j, k in enumerate(exact):
             for row in np.nonzero(bound[:, k] < 0.0)[0]:
-                d = self.sweep._distance(row, k, float(heights[k]), False)
+                d = self.sweep.distance(row, k, float(heights[k]), False)
                 if d - self.sweep.needs[row] < 0.0:
                     out[j] = False
                     break
