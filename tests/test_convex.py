@@ -140,3 +140,32 @@ def test_feeder5_convex_keeps_the_presses_above_the_robot_and_passes():
     _, _, normal = problem.evaluate(list(cell.districts))
     before = problem.metrics.f2[problem.measured]
     assert choice.report.f2_score_chosen < np.sum(normal.f2 / before)
+
+
+def test_the_stretch_keeps_the_velocity_limits():
+    """A |v| limit met by the original everywhere but inside the districts (near a die area
+    the stretch vanishes, C3): the stretch at every node is at least what the limit needs
+    (|v| = |r'| / (1 + u)), at hundreds of nodes. Without the limit's rows the free optimum
+    stretches less than that near the district ends (checked)."""
+    traj = smooth_cycle(channels=3)
+    speed = np.abs(np.gradient(traj.values, traj.dt, axis=0))
+    cell = Cell(line_period=P_S_PAPER, die_areas=tuple(WINDOWS_PAPER))
+    inner = np.zeros(N_PAPER, dtype=bool)  # each district but its first and last 5%
+    for d in prepare(traj, cell).timing(list(PARAMS_PAPER)).districts:
+        idx = (d.start + np.arange(int(0.05 * d.intervals), int(0.95 * d.intervals))) % N_PAPER
+        inner[idx] = True
+    v_max = speed[~inner].max(axis=0)
+    limits = {
+        name: {"a_max": 1e6, "j_max": 1e6, "v_max": float(v)}
+        for name, v in zip(traj.names, v_max, strict=True)
+    }
+    problem = prepare(traj, cell, limits=limits)
+    choice = convex.choose(problem, list(PARAMS_PAPER), DT, True)
+    assert "could not be kept" not in choice.report.note
+    model = CycleModel(problem, problem.timing(list(PARAMS_PAPER)), totals(problem)[1])
+    needed = 0
+    for m, params in zip(model.districts, choice.params, strict=True):
+        u = m.B[0] @ np.asarray(params.shape.coefficients)
+        needed += int(np.sum(m.u_min > 0))
+        assert np.all(u >= m.u_min - 1e-6)
+    assert needed > 100

@@ -96,7 +96,7 @@ def choose(problem: Problem, given: list, dt_out: float, tune: bool) -> Choice:
         chosen.append(params)
         rows.append(DistrictChoice(k, params, d.params, change, None, None))
     kept = f"{len(model.low)} line times where the presses are open above the robot"
-    kept += ", every column's |j| limit" if "the jerk limits" not in unmet else ""
+    kept += ", every column's |v| and |j| limits" if "the columns' limits" not in unmet else ""
     presses = kept + "".join(f"; {what} could not be kept" for what in unmet)
     return judged_choice(
         problem,

@@ -62,6 +62,10 @@ class DistrictModel:
         self.weight = 1.0 / np.asarray(scale, dtype=float)
         #: each measured column's |j| limit, as the final run's standard I holds it
         self.j_max = np.array([problem.limits.j_max[name] for name in problem.names])
+        #: the least stretch at each node that keeps every column with a |v| limit within it
+        #: (|v| = |r'| / (1 + u)); 0 where the original's speed is within them
+        v_max = np.array([problem.limits.v_max.get(name, np.inf) for name in problem.names])
+        self.u_min = np.maximum(np.max(np.abs(self.r[0]) / v_max, axis=1, initial=0.0) - 1.0, 0)
         #: the extra time as ``area @ c == extra`` (the integral of u over the district)
         self.area = self.B[0].sum(axis=0) * dt
 
@@ -112,14 +116,19 @@ class CycleModel:
         sizes = [m.B[0].shape[1] for m in self.districts]
         self.blocks = np.cumsum([0, *sizes])
         self.timing, self.visits = timing, problem.visits
-        #: the steps keep every column's |j| limit (else only the integral counts)
-        self.limit_jerk = False
+        #: the steps keep every column's |v| and |j| limits (else only the integral counts)
+        self.limit_columns = False
         bases = [m.B[0] for m in self.districts]
         self._rows = [line_time_rows(timing, bases, v.samples) for v in self.visits]
         #: the constant rows of every step's QP: ``u`` on its grids, the extra times
         self.grids = sparse.block_diag([m.grid for m in self.districts], format="csr")
         self.areas = sparse.block_diag([m.area[None, :] for m in self.districts], format="csr")
         self.extras = np.array([m.extra for m in self.districts])
+        #: the stretch at the nodes where a |v| limit needs one: ``speed_rows @ c >= speed_min``
+        self.speed_rows = sparse.block_diag(
+            [m.B[0][m.u_min > 0] for m in self.districts], format="csr"
+        )
+        self.speed_min = np.concatenate([m.u_min[m.u_min > 0] for m in self.districts])
         self.refresh()
 
     def refresh(self) -> None:
@@ -161,15 +170,17 @@ class CycleModel:
         return np.concatenate([np.tile(m.j_max, len(m.B[0])) for m in self.districts])
 
     def judge(self, c: np.ndarray, bounded: bool) -> tuple[float, float]:
-        """``c``'s cost (:meth:`cost`) and how far it is outside the jerk limits (relative,
-        summed over the nodes; those only when :attr:`limit_jerk`) and, when ``bounded``, the
+        """``c``'s cost (:meth:`cost`) and how far it is outside the |j| limits (relative,
+        summed over the nodes), below the |v| limits' least stretch (summed), those two only when
+        :attr:`limit_columns`, and, when ``bounded``, the
         presses' bounds [s] (0 inside them), each district's jerk computed once."""
         cost = over = 0.0
         for m, x in zip(self.districts, self.split(c), strict=True):
             j, phi, _ = m.jerk(x)
             cost += m.cost_of(j, phi)
-            if self.limit_jerk:
+            if self.limit_columns:
                 over += float(np.sum(np.maximum(np.abs(j) / m.j_max - 1.0, 0.0)))
+                over += float(np.sum(np.maximum(m.u_min - m.B[0] @ x, 0.0)))
         if bounded and len(self.low):
             t = self.times @ c
             over += float(np.sum(np.maximum(self.low - t, 0) + np.maximum(t - self.high, 0)))

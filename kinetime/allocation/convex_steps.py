@@ -4,10 +4,10 @@ districts' squared jerk, each a quadratic program solved by Clarabel.
 Each step linearises the jerk around the last iterate (the weight ``phi`` of the integral
 frozen), and solves for the change of the coefficients: the districts' extra times as
 equalities, ``0 <= u <= u_max`` on a grid, and, as working sets grown by cutting planes, the
-columns' |j| limits and the presses' bounds on line times. One elastic slack, priced high,
-keeps a step from outside those limits solvable and leads back inside. A step is kept when it
-leaves less outside the limits, or from inside, stays inside and lowers the integral; the
-damping adapts as Levenberg-Marquardt's does.
+columns' |j| limits, the least stretch their |v| limits need, and the presses' bounds on line
+times. One elastic slack, priced high, keeps a step from outside those limits solvable and
+leads back inside. A step is kept when it leaves less outside the limits, or from inside, stays
+inside and lowers the integral; the damping adapts as Levenberg-Marquardt's does.
 """
 
 from __future__ import annotations
@@ -70,15 +70,16 @@ def optimise(
 
 def solve(model: CycleModel) -> tuple[np.ndarray, int, list[str]]:
     """The coefficients, the QP steps taken and what could not be kept: the free optimum
-    first; from it, the optimum within the jerk limits and the presses' bounds, the heights
-    measured exactly where its bounds bind (:meth:`CycleModel.refine_binding`), in at most
-    :data:`ROUNDS` rounds; where no step keeps the jerk limits, the presses' bounds alone;
-    where none keeps those, the free optimum."""
+    first; from it, the optimum within the columns' |v| and |j| limits and the presses'
+    bounds, the heights measured exactly where its bounds bind
+    (:meth:`CycleModel.refine_binding`), in at most :data:`ROUNDS` rounds; where no step
+    keeps the columns' limits, the presses' bounds alone; where none keeps those, the free
+    optimum."""
     c, steps = optimise(model, model.start(), bounded=False)
     unmet = []
     model.refine_binding(c)  # exact where the free optimum leaves or nears its bounds
-    for limit_jerk in (True, False):
-        model.limit_jerk, at = limit_jerk, c
+    for limit_columns in (True, False):
+        model.limit_columns, at = limit_columns, c
         for _ in range(ROUNDS):
             found = optimise(model, at, bounded=bool(len(model.low)))
             if found is None:
@@ -89,8 +90,8 @@ def solve(model: CycleModel) -> tuple[np.ndarray, int, list[str]]:
                 break
         if found is not None:
             return at, steps, unmet
-        unmet.append("the jerk limits" if limit_jerk else "the presses' open windows")
-    model.limit_jerk = False
+        unmet.append("the columns' limits" if limit_columns else "the presses' open windows")
+    model.limit_columns = False
     return c, steps, unmet
 
 
@@ -128,7 +129,12 @@ def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounde
     u = values @ c
     fixed = ([areas, -values, values], [extra - areas @ c, u, u_max - u])
     cap = JERK_SHARE * model.jerk_cap
-    families = [(dj, -cap - jerk, cap - jerk, np.abs(jerk) > 0.7 * cap)] if model.limit_jerk else []
+    families = []
+    if model.limit_columns:
+        families.append((dj, -cap - jerk, cap - jerk, np.abs(jerk) > 0.7 * cap))
+        stretch = model.speed_rows @ c
+        lo, hi = model.speed_min - stretch, u_max - stretch
+        families.append((model.speed_rows, lo, hi, np.ones(len(stretch), dtype=bool)))
     if bounded and len(model.low):
         t = model.times @ c
         lo, hi = model.low - t, model.high - t
