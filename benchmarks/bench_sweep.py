@@ -37,7 +37,7 @@ def main() -> None:
     seconds = best_of(lambda: manager_minimum(scene, grid), repeat=2)
     closest = manager_minimum(scene, grid).min()
     print(
-        f"the same poses with python-fcl's broad-phase managers (closest pair only, no per-pair "
+        f"the same poses with coal's broad-phase managers (closest pair only, no per-pair "
         f"table): {seconds:.3f} s; closest {closest:.4f} m"
     )
 

@@ -168,7 +168,7 @@ def test_excluded_pairs_and_per_pair_margins_are_stated():
 
 
 def test_sweep_agrees_with_fcls_broad_phase_managers():
-    """Two methods: the sweep's per-pair minima against python-fcl's dynamic AABB tree managers
+    """Two methods: the sweep's per-pair minima against coal's dynamic AABB tree managers
     finding the closest pair at every sample, on the shipped example's cell."""
     from kinetime.cell.collision import manager_minimum
     from kinetime.cell.reader import read_cell

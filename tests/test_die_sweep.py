@@ -1,4 +1,4 @@
-"""The phase search's die sweep (:mod:`kinetime.cell.die_sweep`) against python-fcl at every
+"""The phase search's die sweep (:mod:`kinetime.cell.die_sweep`) against coal at every
 sample: its branch and bound finds the same minimum with far fewer queries, a margin rule and an
 exclusion are applied, and what one phase measured bounds the next phase's figures."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinetime.cell.die_sweep import DieSweep
-from kinetime.cell.fcl_distance import FclDistance
+from kinetime.cell.distance import Distance
 from kinetime.cell.geometry import solid_body
 from kinetime.cell.model import PairRule, Pose, Solid
 from kinetime.cell.scene import Track
@@ -31,14 +31,14 @@ def _robot(n: int = 400):
 
 
 def _brute(tracks, place, heights, needs):
-    """Every body at every sample against the die, by python-fcl: the least distance - need."""
-    fcl, die = FclDistance(), Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    """Every body at every sample against the die, by coal: the least distance - need."""
+    exact, die = Distance(), Track(solid_body(DIE, moving=True), "press-1", "upper_die")
     best = np.inf
     for i, (track, need) in enumerate(zip(tracks, needs, strict=True)):
         for k, z in enumerate(heights):
             pd = np.eye(4)
             pd[2, 3] = z
-            best = min(best, fcl(i, track.body, place[i, k], -1, die.body, pd) - need)
+            best = min(best, exact(i, track.body, place[i, k], -1, die.body, pd) - need)
     return best
 
 
@@ -54,9 +54,10 @@ def test_minimum_is_the_exhaustive_one_with_fewer_queries():
         assert abs(found.value - expected) < 1e-12
         assert found.queries < 0.1 * 2 * len(t)
     # a die held at 0.62 m: the hand's top at 0.55 m (0.07 m less its 0.05 m margin: 0.02),
-    # the wrist's at 0.59 m (0.03 m less its rule's 0.02 m: 0.01, the minimum)
+    # the wrist's at 0.59 m (0.03 m less its rule's 0.02 m: 0.01, the minimum); coal's GJK
+    # stops within ~1e-11 m (below the true distance, never above)
     low = sweep.minimum(np.full(len(t), 0.62))
-    assert abs(low.value - 0.01) < 1e-12 and low.body == "wrist"
+    assert abs(low.value - 0.01) < 1e-10 and low.body == "wrist"
 
 
 def test_excluded_bodies_are_not_checked():
@@ -83,7 +84,7 @@ def test_a_still_body_beside_the_die_is_searched_as_one_pose():
     sweep = DieSweep((shoulder,), place, die, np.eye(4), 0.05)
     found = sweep.minimum(heights)
     # beside the die while it passes: 0.35 - 0.05 - 0.2 = 0.1 m, less the 0.05 m margin
-    assert abs(found.value - 0.05) < 1e-12
+    assert abs(found.value - 0.05) < 1e-10
     assert abs(found.value - _brute((shoulder,), place, heights, (0.05,))) < 1e-12
     assert found.queries <= 40
     creeping = place.copy()

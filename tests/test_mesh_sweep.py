@@ -1,5 +1,5 @@
 """The sweep on real robot geometry against an exhaustive exact-mesh sweep: an example-robot-data
-arm with collision meshes, two presses with mesh dies and two neighbours; python-fcl on the
+arm with collision meshes, two presses with mesh dies and two neighbours; coal on the
 original meshes for every robot-other pair at every time of a subsample."""
 
 import sys
@@ -19,20 +19,20 @@ from kinetime.run.pipeline import retime  # noqa: E402
 def exhaustive(scene, times) -> tuple[np.ndarray, list]:
     """The smallest exact distance over all robot-other pairs at each time, on the original
     geometry (BVH meshes), and the pair at each time."""
-    import fcl
+    import coal
 
     place = scene.placements(times)
     tracks = scene.tracks
-    objects = [fcl.CollisionObject(t.body.geometry, fcl.Transform()) for t in tracks]
-    request = fcl.DistanceRequest()
+    objects = [coal.CollisionObject(t.body.geometry, coal.Transform3s()) for t in tracks]
+    request = coal.DistanceRequest()
     out, who = np.full(len(times), np.inf), [None] * len(times)
     for k in range(len(times)):
         for i, t in enumerate(tracks):
             tf = place[i, k] @ t.body.local
-            objects[i].setTransform(fcl.Transform(tf[:3, :3], tf[:3, 3]))
+            objects[i].setTransform(coal.Transform3s(tf[:3, :3].copy(), tf[:3, 3].copy()))
         for a in scene.robot:
             for b in scene.others:
-                d = fcl.distance(objects[a], objects[b], request, fcl.DistanceResult())
+                d = coal.distance(objects[a], objects[b], request, coal.DistanceResult())
                 if d < out[k]:
                     out[k], who[k] = d, (tracks[a].label, tracks[b].label)
     return out, who
@@ -62,7 +62,7 @@ def test_a_hull_is_a_lower_bound_and_the_worst_pair_is_measured_on_the_mesh(tmp_
     """A non-convex mesh (a slab with a punch on it) and a small sphere 0.03 m above the slab
     beside the punch, where the hull's slanted face is nearer: the reported figure is the
     mesh's distance, not the hull's."""
-    import fcl
+    import coal
 
     from kinetime.cell.scene import Scene, Track
 
@@ -79,12 +79,9 @@ def test_a_hull_is_a_lower_bound_and_the_worst_pair_is_measured_on_the_mesh(tmp_
         out[0, :, :3, 3] = (x, y, 0.6 * h[2] + 0.01 + 0.03)
         return out
 
-    at = fcl.Transform(np.eye(3), placements([0.0])[0, 0, :3, 3])
-    to_hull = fcl.distance(
-        fcl.CollisionObject(ball.geometry, at),
-        fcl.CollisionObject(die.hull, fcl.Transform()),
-        fcl.DistanceRequest(),
-        fcl.DistanceResult(),
+    at = coal.Transform3s(np.eye(3), placements([0.0])[0, 0, :3, 3].copy())
+    to_hull = coal.distance(
+        ball.geometry, at, die.hull, coal.Transform3s(), coal.DistanceRequest(), coal.DistanceResult()
     )
     assert to_hull < 0.025  # the hull is nearer than the mesh
     res = sweep(Scene(tracks, placements), np.linspace(0, 1, 3), 0.05)

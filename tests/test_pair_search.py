@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from kinetime.cell.collision import sweep
-from kinetime.cell.fcl_distance import FclDistance
+from kinetime.cell.distance import Distance
 from kinetime.cell.geometry import make_body
 from kinetime.cell.pair_search import NEAR, far_pair, make_pair, run_start, search_pair
 from kinetime.cell.scene import Scene, Track
@@ -23,7 +23,7 @@ def _scene(poses):
 
 def _context(scene, times):
     place = scene.placements(times)
-    screen, exact = Screen(scene, place), FclDistance(place, {})
+    screen, exact = Screen(scene, place), Distance(place, {})
     for i in range(len(scene.tracks)):
         exact.runs[i] = np.concatenate([[0], np.cumsum(~screen.still[i])])
     return scene, place, exact, screen
@@ -83,7 +83,8 @@ def test_a_far_pair_is_the_searchs_answer_in_one_query():
         searched.refined,
         searched.picks,
     )
-    assert found.best >= bound.min() > 0.9  # python-fcl's box-box GJK: not the 1.0 m gap
+    assert bound.min() > 0.9
+    assert found.best == pytest.approx(1.0, abs=1e-9)  # coal's box-box: the 1.0 m gap (fcl#508)
 
 
 def test_run_start_by_hand():

@@ -1,15 +1,15 @@
 """The sweep's span bounds and per-run slack against the exhaustive answer: a still column
 beside an upper die riding a crank stroke (a plateau of equal distances over most of the
 period), a block passing under the die and a lower die, every pair's distance measured by
-python-fcl at every sample."""
+coal at every sample."""
 
-import fcl
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from trimesh.creation import box
 
 from kinetime.cell.collision import sweep
-from kinetime.cell.fcl_distance import FclDistance
+from kinetime.cell.distance import Distance
 from kinetime.cell.geometry import make_body
 from kinetime.cell.pair_search import make_pair
 from kinetime.cell.scene import Scene, Track
@@ -44,9 +44,9 @@ def _scene() -> Scene:
 
 
 def _exhaustive(scene: Scene, times: np.ndarray, hull=False) -> dict[tuple[str, str], np.ndarray]:
-    """Every robot-other pair's python-fcl distance at every sample: on the exact geometry
-    (the meshes' triangles), or as the sweep measures a convex mesh (its ``fcl.Convex``)."""
-    place, tracks, exact = scene.placements(times), scene.tracks, FclDistance()
+    """Every robot-other pair's coal distance at every sample: on the exact geometry
+    (the meshes' triangles), or as the sweep measures a convex mesh (its ``coal.Convex``)."""
+    place, tracks, exact = scene.placements(times), scene.tracks, Distance()
     out = {}
     for a in scene.robot:
         for b in scene.others:
@@ -86,7 +86,7 @@ def test_a_span_bound_never_exceeds_a_distance_in_its_span():
     times = np.arange(N) * (PERIOD / N)
     place = scene.placements(times)
     brute = _exhaustive(scene, times, hull=True)  # the figures the sweep's search measures
-    screen, exact = Screen(scene, place), FclDistance(place, {})
+    screen, exact = Screen(scene, place), Distance(place, {})
     for i in range(len(scene.tracks)):
         exact.runs[i] = np.concatenate([[0], np.cumsum(~screen.still[i])])
     for a, label in ((0, "column"), (1, "block")):
@@ -115,19 +115,17 @@ def test_only_a_box_riding_the_vertical_is_swept():
     scene = _scene()
     times = np.arange(64) * (PERIOD / 64)
     place = scene.placements(times)
-    screen, exact = Screen(scene, place), FclDistance(place, {})
+    screen, exact = Screen(scene, place), Distance(place, {})
     context = (scene, place, exact, screen)
     assert sweeps_a_box(make_pair(context, (0, 2, 0.05)))
     assert not sweeps_a_box(make_pair(context, (0, 3, 0.05)))  # the lower die stands still
     for kind, dims in (("box", (0.2, 0.2, 0.2)), ("sphere", (0.1,)), ("cylinder", (0.1, 0.2))):
-        # GJK on a curved primitive stops within its tolerance; python-fcl's box-box distance
-        # can come out too long (fcl#508): no bound from those
+        # GJK on a curved primitive stops within its tolerance; a box is bounded per sample:
+        # no span bound from those
         arm = Track(make_body("arm", "arm", kind, dims, np.eye(4)), "robot")
         other = Scene([arm, *scene.tracks[1:]], scene.placements)
         context = (other, place, exact, Screen(other, place))
         assert not sweeps_a_box(make_pair(context, (0, 2, 0.05)))
     tilted = place.copy()
-    tilted[2, :, :3, :3] = fcl.Transform(
-        np.array([1.0, 0.1, 0.0, 0.0]) / np.hypot(1, 0.1)
-    ).getRotation()
+    tilted[2, :, :3, :3] = Rotation.from_quat([0.1, 0.0, 0.0, 1.0]).as_matrix()
     assert not sweeps_a_box(make_pair((scene, tilted, exact, Screen(scene, tilted)), (0, 2, 0.05)))

@@ -3,8 +3,8 @@
 Every body of the retimed robot against every die (the upper dies at their press height at that
 moment) and every body of each neighbour (at its time-shifted pose). The sweep screens all pairs at
 all samples at once (:mod:`~kinetime.cell.screen`: bounding spheres, then sphere chains and the
-dies' oriented boxes), so python-fcl's distance runs only where a pair comes within :data:`NEAR`
-of its margin. A mesh is measured first by its convex hull (``fcl.Convex``, GJK: a lower bound of
+dies' oriented boxes), so coal's distance runs only where a pair comes within :data:`NEAR`
+of its margin. A mesh is measured first by its convex hull (``coal.Convex``, GJK: a lower bound of
 the mesh's distance, and the exact one for a convex mesh); the exact mesh is queried only where
 the hull comes within :data:`BAND` of the margin. Around each pair's closest sample the sweep
 refines in continuous time. A pair that never comes that near is reported with its distance at its
@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..progress import Progress
-from .fcl_distance import FclDistance
+from .distance import Distance
 from .interference import interference
 from .managers import manager_minimum
 from .model import PairRule
@@ -83,7 +83,7 @@ class SweepResult:
     Attributes:
         pairs: every robot-other pair, worst first.
         samples: the sweep's samples.
-        exact_queries: python-fcl distance queries, all kinds.
+        exact_queries: coal distance queries, all kinds.
         margin: the safety margin [m].
         rules: the pair rules applied.
         mesh_queries: of those, queries on non-convex meshes' exact triangles.
@@ -250,7 +250,7 @@ class _Bodies:
         self.placed = set(range(n)) if place is not None else set()
         self.place = np.zeros((n, len(times), 4, 4)) if place is None else place
         self.screen = Screen(self.scene, self.place, known, bodies=())
-        self.exact = FclDistance(self.place, {})
+        self.exact = Distance(self.place, {})
         self.step_bound: dict[int, float] = {}  # as first screened (the pairs' slack bound)
 
     @property
@@ -285,7 +285,7 @@ class MotionCache:
 
 
 def _results(
-    scene: Scene, found: list[Found], times, period, exact: FclDistance
+    scene: Scene, found: list[Found], times, period, exact: Distance
 ) -> list[PairResult]:
     """Every pair's closest approach: its sampled minimum, or what its golden-section searches
     found below it (all pairs' searches evaluated together, :func:`refine_all`)."""
@@ -309,7 +309,7 @@ def _results(
     return out
 
 
-def _batch_distance(scene: Scene, found: list[Found], exact: FclDistance):
+def _batch_distance(scene: Scene, found: list[Found], exact: Distance):
     """``f(t) -> distances``: task i's pair distance at line time ``t[i]`` [s] (the hull's; a
     mesh pair's exact one under its threshold), the scene placed once for all tasks."""
     bodies = sorted({i for f in found for i in (f.a, f.b)})
@@ -357,7 +357,7 @@ class _Progress:
     def __init__(self, say: Callable[[str], None] | None, total: int) -> None:
         self.lines, self.total, self.done = Progress(say), total, 0
 
-    def tick(self, exact: FclDistance) -> None:
+    def tick(self, exact: Distance) -> None:
         self.done += 1
         self.lines.tick(
             lambda: (

@@ -7,7 +7,7 @@ the die's box frame, at every sample that can come near the die; a phase then co
 and sample, the distance to the box at that sample's die height (a lower bound of the body's
 distance to the die: the spheres cover the body, the box holds the die). A best-first branch
 and bound over all (body, sample) candidates at once finds the minimum: the candidate with the
-lowest bound is measured next (python-fcl: a mesh's hull first, itself a lower bound, then the
+lowest bound is measured next (coal: a mesh's hull first, itself a lower bound, then the
 exact mesh), and the first exact distance that comes out lowest is the minimum over the samples.
 Only the pairs that bind are queried, not every pair's own minimum as the sweep of standard II
 finds them.
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fcl_distance import FclDistance
+from .distance import Distance
 from .rules import pair_rule
 from .scene import Track
 from .screen import body_motion, components, cover_spheres, motion_points, placed_components
@@ -46,7 +46,7 @@ class DieMinimum:
         value: the smallest clearance minus margin [m] (inf: no body checked).
         body: the robot body's label ("" when none).
         sample: its index into the sweep's times (-1 when none).
-        queries: python-fcl distance queries made.
+        queries: coal distance queries made.
     """
 
     value: float
@@ -93,7 +93,7 @@ class DieSweep:
         #: per checked body, its still runs [start, stop) and each sample's run (-1: none)
         self.runs = [still_runs(path) for path in self.path]
         # each body's FCL transform at a sample made once, for every phase that measures it
-        self.fcl = FclDistance(place, {i: np.arange(place.shape[1]) for i in self.bodies})
+        self.exact = Distance(place, {i: np.arange(place.shape[1]) for i in self.bodies})
         #: the last distance measured at each (body, sample) [m] and the underside then [m]: a
         #: distance changes by no more than the die moves, so it bounds any later phase's
         self.known: tuple[np.ndarray, np.ndarray] | None = None
@@ -137,7 +137,7 @@ class DieSweep:
         (their paths' lengths, ``reach``)."""
         if not self.bodies:
             return DieMinimum(np.inf, "", -1, 0)
-        start = self.fcl.count
+        start = self.exact.count
         low = self.bounds(heights)
         if self.known is not None:  # what earlier phases measured, moved by the die since
             d, z = self.known
@@ -172,9 +172,9 @@ class DieSweep:
             if d < best:
                 best, where = d, (row, k)
         if where[0] < 0:
-            return DieMinimum(np.inf, "", -1, self.fcl.count - start)
+            return DieMinimum(np.inf, "", -1, self.exact.count - start)
         label = self.tracks[self.bodies[where[0]]].label
-        return DieMinimum(float(best), label, where[1], self.fcl.count - start)
+        return DieMinimum(float(best), label, where[1], self.exact.count - start)
 
     def _search_run(self, row: int, run, k: int, heights, low, level) -> int:
         """Bound every sample of body ``row``'s still ``run`` (start, stop) from its least
@@ -206,16 +206,16 @@ class DieSweep:
         return int(order[i_least])
 
     def distance(self, row: int, k: int, height: float, hull: bool) -> float:
-        """python-fcl's distance of checked body ``row`` at sample k to the die with its
+        """Coal's distance of checked body ``row`` at sample k to the die with its
         underside at ``height`` [m]: on the body's hull, or its exact geometry (a convex mesh's
-        is its hull: GJK on the ``fcl.Convex``, not the triangles' tree)."""
+        is its hull: GJK on the ``coal.Convex``, not the triangles' tree)."""
         i, body, die = self.bodies[row], self.tracks[self.bodies[row]].body, self.die.body
         die_place = self.die_pose.copy()
         die_place[2, 3] += height
-        tf_die = self.fcl.transform(die_place @ die.local)
-        tf = self.fcl.sample_transform(i, body, k)
+        tf_die = self.exact.transform(die_place @ die.local)
+        tf = self.exact.sample_transform(i, body, k)
         on_hull = hull or not self.two_level[row]
-        return self.fcl.between(i, body, tf, -1, die, tf_die, hull=on_hull)
+        return self.exact.between(i, body, tf, -1, die, tf_die, hull=on_hull)
 
 
 def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):

@@ -1,9 +1,9 @@
-"""Collision geometry as python-fcl objects: a URDF's collision elements and the dies.
+"""Collision geometry as coal objects: a URDF's collision elements and the dies.
 
-Each :class:`Body` is one collision element: an FCL shape (boxes, cylinders, spheres) or a BVH
+Each :class:`Body` is one collision element: a coal shape (boxes, cylinders, spheres) or a BVH
 mesh (meshes read with trimesh), its fixed transform in its link's frame, a bounding sphere and
 an oriented bounding box for the sweep's screening, and the points of its hull. A mesh also
-carries its convex hull as an ``fcl.Convex`` (exact distances by GJK; a lower bound of the mesh's
+carries its convex hull as a ``coal.Convex`` (exact distances by GJK; a lower bound of the mesh's
 distance, equal to it where the mesh is convex) and whether it is convex.
 """
 
@@ -37,7 +37,7 @@ class Body:
             die's name ("press-1.lower_die").
         link: the URDF link it moves with, or None for a die.
         kind: "box", "cylinder", "sphere" or "mesh".
-        geometry: the FCL collision geometry.
+        geometry: the coal collision geometry.
         local: 4x4 transform of the geometry in the link (or placement) frame.
         center: bounding sphere centre in the link frame [m], shape (3,).
         radius: bounding sphere radius [m].
@@ -46,7 +46,7 @@ class Body:
         vertices: a mesh's vertices in its geometry frame [m], (m, 3) (meshes only).
         faces: a mesh's triangles, (k, 3) (meshes only).
         dims: a primitive's dimensions: box size, (radius, length), (radius,) [m].
-        hull: a mesh's convex hull as an ``fcl.Convex`` in the geometry frame (None otherwise).
+        hull: a mesh's convex hull as a ``coal.Convex`` in the geometry frame (None otherwise).
         convex: the geometry is convex (primitives; a mesh equal to its hull).
         box: an oriented bounding box of the body in the link frame: its frame (4, 4) and half
             extents (3,) [m].
@@ -105,20 +105,20 @@ def make_body(name, link, kind, dims, local, mesh=None) -> Body:
     """Build a body from a primitive (``dims``: box size, (radius, length), (radius,)) or a
     mesh (a trimesh mesh, or a :class:`MeshShape` several bodies share), at ``local`` in its
     frame."""
-    import fcl
+    import coal
 
     local = np.asarray(local, dtype=float)
     size = vertices = faces = hull = shape = None
     convex = True
     if kind == "box":
-        geometry = fcl.Box(*dims)
+        geometry = coal.Box(*(float(v) for v in dims))
         pts = _box_corners(dims)
         size = np.asarray(dims, dtype=float)
     elif kind == "cylinder":
-        geometry = fcl.Cylinder(dims[0], dims[1])
+        geometry = coal.Cylinder(float(dims[0]), float(dims[1]))
         pts = _cylinder_points(dims[0], dims[1])
     elif kind == "sphere":
-        geometry = fcl.Sphere(dims[0])
+        geometry = coal.Sphere(float(dims[0]))
         pts = _sphere_points(dims[0])
     elif kind == "mesh":
         shape = mesh if isinstance(mesh, MeshShape) else mesh_shape(mesh)

@@ -1,4 +1,4 @@
-"""The second method for standard II: python-fcl's broad-phase managers, sample by sample, to
+"""The second method for standard II: coal's broad-phase managers, sample by sample, to
 cross-check :func:`~kinetime.cell.collision.sweep`."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from .scene import Scene
 
 
 def manager_minimum(scene: Scene, times: np.ndarray) -> np.ndarray:
-    """The smallest robot-to-other distance at each time, from python-fcl's broad-phase
+    """The smallest robot-to-other distance at each time, from coal's broad-phase
     managers (a dynamic AABB tree for the robot's bodies and one for the others).
 
     The second method: per sample it moves every object and lets the two trees find the closest
@@ -19,24 +19,30 @@ def manager_minimum(scene: Scene, times: np.ndarray) -> np.ndarray:
     Returns:
         shape (len(times),) [m] (0 where bodies touch or overlap).
     """
-    import fcl
+    import coal
 
     place = scene.placements(times)
-    objects = [fcl.CollisionObject(t.body.geometry, fcl.Transform()) for t in scene.tracks]
-    robot = fcl.DynamicAABBTreeCollisionManager()
-    robot.registerObjects([objects[i] for i in scene.robot])
-    robot.setup()
-    others = fcl.DynamicAABBTreeCollisionManager()
-    others.registerObjects([objects[i] for i in scene.others])
-    others.setup()
+    objects = [coal.CollisionObject(t.body.geometry, coal.Transform3s()) for t in scene.tracks]
+    robot, others = _manager(objects, scene.robot), _manager(objects, scene.others)
     out = np.empty(len(times))
     for k in range(len(times)):
         for i, track in enumerate(scene.tracks):
             tf = place[i, k] @ track.body.local
-            objects[i].setTransform(fcl.Transform(tf[:3, :3], tf[:3, 3]))
+            objects[i].setTransform(coal.Transform3s(tf[:3, :3].copy(), tf[:3, 3].copy()))
         robot.update()
         others.update()
-        data = fcl.DistanceData(request=fcl.DistanceRequest())
-        robot.distance(others, data, fcl.defaultDistanceCallback)
-        out[k] = max(data.result.min_distance, 0.0)
+        callback = coal.DistanceCallBackDefault()
+        robot.distance(others, callback)
+        out[k] = max(callback.data.result.min_distance, 0.0)
     return out
+
+
+def _manager(objects: list, which):
+    """A dynamic AABB tree of ``objects[which]``."""
+    import coal
+
+    manager = coal.DynamicAABBTreeCollisionManager()
+    for i in which:
+        manager.registerObject(objects[i])
+    manager.setup()
+    return manager

@@ -170,8 +170,8 @@ class MeshShape:
     Attributes:
         file: the mesh file, or None (a mesh made in code).
         vertices: its vertices in its frame [m], (m, 3); faces: its triangles, (k, 3).
-        geometry: its ``fcl.BVHModel``.
-        hull: its convex hull as an ``fcl.Convex``.
+        geometry: its ``coal.BVHModelOBBRSS``.
+        hull: its convex hull as a ``coal.Convex``.
         points: the points a body screens with, in its frame [m], (p, 3): the hull's vertices
             (a large or flat mesh), else the mesh's own.
         convex: the mesh is its hull.
@@ -191,25 +191,33 @@ class MeshShape:
 def mesh_shape(mesh, file: Path | None = None) -> MeshShape:
     """A trimesh mesh's shared collision data: BVH, hull, screening points, oriented box (the
     hull and the box, the costly parts, made here once for every body of the mesh)."""
-    import fcl
-
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int64)
-    geometry = fcl.BVHModel()
-    geometry.beginModel(len(vertices), len(faces))
-    geometry.addSubModel(vertices, faces)
-    geometry.endModel()
+    geometry = _tree(vertices, faces)
     hull_mesh, flat = convex_hull(mesh)
     pts = np.asarray(hull_mesh.vertices if flat or len(vertices) > 64 else vertices, float)
-    hull, convex = _convex(fcl, hull_mesh), _is_convex(mesh, hull_mesh)
+    hull, convex = _convex(hull_mesh), _is_convex(mesh, hull_mesh)
     return MeshShape(file, vertices, faces, geometry, hull, pts, convex, _minimal_box(pts))
 
 
-def _convex(fcl, hull_mesh):
-    """An ``fcl.Convex`` of a trimesh convex hull."""
-    f = np.asarray(hull_mesh.faces, dtype=np.int64)
-    flat = np.hstack([np.full((len(f), 1), 3), f]).ravel()
-    return fcl.Convex(np.asarray(hull_mesh.vertices, dtype=float), len(f), flat)
+def _tree(vertices: np.ndarray, faces: np.ndarray):
+    """A coal triangle tree (oriented boxes and swept spheres) of a mesh."""
+    import coal
+
+    tree = coal.BVHModelOBBRSS()
+    tree.beginModel(len(faces), len(vertices))
+    tree.addVertices(vertices)
+    tree.addTriangles(faces)
+    tree.endModel()
+    return tree
+
+
+def _convex(hull_mesh):
+    """A ``coal.Convex`` of a trimesh convex hull (qhull's, with the vertices' neighbours that
+    coal's GJK climbs)."""
+    tree = _tree(np.asarray(hull_mesh.vertices, dtype=float), np.asarray(hull_mesh.faces, np.int64))
+    tree.buildConvexHull(True, "Qt")
+    return tree.convex
 
 
 def _is_convex(mesh, hull_mesh) -> bool:

@@ -11,7 +11,7 @@ How the optimum is found:
 1. A surrogate from the distance history: the highest robot point under the die's footprint at
    every sample (:func:`~kinetime.cell.interference.interference`) against the underside at that
    phase, on a grid of :data:`SURROGATE_STEP_DEG`; vectorised over phases and samples.
-2. The exact objective (python-fcl, the sweep of :mod:`~kinetime.cell.collision` restricted to the
+2. The exact objective (coal, the sweep of :mod:`~kinetime.cell.collision` restricted to the
    die and the samples where a robot body comes within reach of its footprint) maximised by
    scipy's bounded scalar minimiser in the surrogate's feasible run around its best phase, to
    0.05 deg (:func:`~kinetime.cell.circle.maximise_on_circle`). ``c`` rises as the die's
@@ -136,7 +136,7 @@ class PressObjective:
         self.evaluations = 0
         self._top_cache: list | None = None
         self._sweeps: dict[int, DieSweep] = {}
-        self.queries = 0  # python-fcl queries of the exact objective
+        self.queries = 0  # coal queries of the exact objective
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
         self.progress = Progress(say)
 

@@ -97,23 +97,20 @@ class SpanTree:
         size[axis] += z_hi - z_lo
         frame = self.frame.copy()
         frame[2, 3] = 0.5 * (z_lo + z_hi)
-        box = exact.fcl.Box(*size)
         ta = exact.sample_transform(pair.a, ba, k)
-        tb = exact.fcl.Transform(frame[:3, :3], frame[:3, 3])
-        hull = exact.to_geometry(pair.a, ba, ta, box, tb, hull=True)
+        hull = exact.to_box(pair.a, ba, ta, size, frame, hull=True)
         if not pair.two_level or hull >= self.threshold:
             return hull
-        mesh = exact.to_geometry(pair.a, ba, ta, box, tb, hull=False)
+        mesh = exact.to_box(pair.a, ba, ta, size, frame, hull=False)
         return max(hull, min(mesh, self.threshold))
 
 
 def sweeps_a_box(pair) -> bool:
     """The pair's other body is a box that only translates along the world's vertical, one of
     its own axes (an upper die), and its robot body a mesh: :class:`SpanTree` bounds it.
-    GJK on two polytopes (a mesh's ``fcl.Convex``, a box) ends on their exact closest
+    GJK on two polytopes (a mesh's ``coal.Convex``, a box) ends on their exact closest
     features; on a curved primitive it stops within its tolerance (~1e-7 m: a swept box's
-    distance could exceed a sample's), and python-fcl's default box-box distance can come out
-    too long (flexible-collision-library/fcl#508)."""
+    distance could exceed a sample's); a primitive robot body is measured per sample."""
     track = pair.scene.tracks[pair.b]
     if track.body.kind != "box" or track.body.size is None or pair.still[pair.b].all():
         return False

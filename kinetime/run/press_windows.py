@@ -12,7 +12,7 @@ That height is found in two grades. The cover spheres of the die sweep
 (:meth:`~kinetime.cell.die_sweep.DieSweep.bounds`, lower bounds of the distance) give a safe one
 for every sample at once: the stroke scanned from the top in :data:`LEVELS` steps, then
 bisected. It errs high (on press7 by 0.14 m on average). Where an allocation's bound binds,
-:meth:`DieVisit.refine` replaces it by python-fcl's exact height, on the same levels and then
+:meth:`DieVisit.refine` replaces it by coal's exact height, on the same levels and then
 bisected. A press with ``phase_deg = "auto"`` gives no bound: its phase
 is chosen after the allocation.
 """
@@ -44,7 +44,7 @@ class DieVisit:
         station: the station's name; press: its press.
         samples: the samples' indices in the cycle, increasing, shape (m,).
         clear_above: the height the underside must stay above at each [m], (m,).
-        exact: which of them python-fcl measured (the others are the spheres' safe bound).
+        exact: which of them coal measured (the others are the spheres' safe bound).
     """
 
     def __init__(self, station: Station, tracks, place, margin: float, rules) -> None:
@@ -58,7 +58,7 @@ class DieVisit:
 
     def _clears(self, heights: np.ndarray, exact: np.ndarray | None = None) -> np.ndarray:
         """Whether the underside at ``heights`` (one per sample, (n,)) clears every body at
-        each sample: by the spheres, or where ``exact`` (sample indices) by python-fcl."""
+        each sample: by the spheres, or where ``exact`` (sample indices) by coal."""
         bound = self.sweep.bounds(heights)
         if exact is None:
             return bound.min(axis=0) >= 0.0
@@ -105,7 +105,7 @@ class DieVisit:
         return high
 
     def refine(self, which: np.ndarray) -> None:
-        """The heights at ``which`` (indices into :attr:`samples`) measured by python-fcl: the
+        """The heights at ``which`` (indices into :attr:`samples`) measured by coal: the
         spheres' levels from their height down to their band's bottom, the first that is too
         low bisected with the one above; none too low: the body is never hit, no bound."""
         which = which[~self.exact[which]]
