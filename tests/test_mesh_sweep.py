@@ -81,7 +81,12 @@ def test_a_hull_is_a_lower_bound_and_the_worst_pair_is_measured_on_the_mesh(tmp_
 
     at = coal.Transform3s(np.eye(3), placements([0.0])[0, 0, :3, 3].copy())
     to_hull = coal.distance(
-        ball.geometry, at, die.hull, coal.Transform3s(), coal.DistanceRequest(), coal.DistanceResult()
+        ball.geometry,
+        at,
+        die.hull,
+        coal.Transform3s(),
+        coal.DistanceRequest(),
+        coal.DistanceResult(),
     )
     assert to_hull < 0.025  # the hull is nearer than the mesh
     res = sweep(Scene(tracks, placements), np.linspace(0, 1, 3), 0.05)

@@ -284,9 +284,7 @@ class MotionCache:
         self.ids, self.found = set(ids), {}
 
 
-def _results(
-    scene: Scene, found: list[Found], times, period, exact: Distance
-) -> list[PairResult]:
+def _results(scene: Scene, found: list[Found], times, period, exact: Distance) -> list[PairResult]:
     """Every pair's closest approach: its sampled minimum, or what its golden-section searches
     found below it (all pairs' searches evaluated together, :func:`refine_all`)."""
     tasks = [(f, k, d) for f in found for k, d in f.picks]
