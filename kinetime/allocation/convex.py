@@ -15,7 +15,7 @@ original time ``s`` as the path parameter and write the time stretch ``u(s) = dt
 zero, so ``u`` and its first three derivatives vanish at both ends: the district joins the die
 areas' timing C3. Each step linearises ``j`` in the coefficients around the last iterate (the
 weight ``phi`` frozen: a Gauss-Newton step) and solves the quadratic program (the extra time as
-an equality, ``0 <= u <= u_max`` at the intervals' midpoints, a damping term) with Clarabel;
+an equality, ``0 <= u <= u_max`` at the intervals' midpoints, a damping term) with DAQP;
 a step is kept when the model's integral of squared jerk falls, and the damping adapts as
 Levenberg-Marquardt's does. The squared-path-speed form of the same problem (``b = 1/phi^2``;
 Verscheure et al. 2009, Lipp and Boyd 2014) is what ``CONVEX.md`` describes; in ``u`` the period
@@ -108,7 +108,7 @@ def choose(problem: Problem, given: list, dt_out: float, tune: bool) -> Choice:
         steps,
         time.perf_counter() - start,
         "time stretch u = dt/ds - 1 a C3 quintic B-spline per district, minimising the "
-        f"relative integral of squared jerk by Gauss-Newton QP steps (Clarabel); {presses}; "
+        f"relative integral of squared jerk by Gauss-Newton QP steps (DAQP); {presses}; "
         "no ignored samples",
     )
 
@@ -116,7 +116,7 @@ def choose(problem: Problem, given: list, dt_out: float, tune: bool) -> Choice:
 CONVEX = register(
     Allocation(
         "convex",
-        "a jerk-optimal time stretch per district by sequential convex programming (Clarabel)",
+        "a jerk-optimal time stretch per district by sequential convex programming (DAQP)",
         choose,
         needs_visits=True,
     )
