@@ -4,7 +4,9 @@ their parameters) in :data:`ALLOCATIONS`, where the ``--allocation`` choices com
 
 - ``normal`` (:mod:`.normal`): the paper's normal curve, its parameters searched
   (:mod:`.search`) unless ``--no-tune``;
-- ``optimal`` (:mod:`.optimal`): a jerk-optimal smooth shape per district.
+- ``optimal`` (:mod:`.optimal`): a jerk-optimal smooth shape per district;
+- ``convex`` (:mod:`.convex`): every district's time stretch by sequential convex programming;
+- ``best`` (:mod:`.best`, the command's default): per district the best-judged of them.
 
 The choosers share :mod:`.scoring` (window refits, scores), :mod:`.verdict` (the final run's
 standards of a candidate) and :mod:`.die_move` (the die-area motion kept within
@@ -12,7 +14,7 @@ standards of a candidate) and :mod:`.die_move` (the die-area motion kept within
 the import line below.
 """
 
-from . import convex, normal, optimal, warp  # noqa: F401  (each registers itself)
+from . import best, convex, normal, optimal, warp  # noqa: F401  (each registers itself)
 from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
 from .registry import ALLOCATIONS, get_allocation, register
 

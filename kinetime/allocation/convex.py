@@ -34,6 +34,7 @@ from .choice import Allocation, Choice, DistrictChoice
 from .convex_model import COEFFICIENTS, CycleModel, basis
 from .convex_steps import solve
 from .registry import register
+from .scoring import totals
 
 if TYPE_CHECKING:
     from ..run.problem import Problem
@@ -76,39 +77,65 @@ class StretchShape:
         return f"convex time stretch ({COEFFICIENTS - 8} coefficients)"
 
 
+@dataclass(frozen=True)
+class Stretches:
+    """Every district's optimised stretch (see the module's description).
+
+    Attributes:
+        params: per district, in cycle order: the given parameters with the stretch as their
+            shape and no ignored samples.
+        given: the given parameters, per district.
+        steps: the QP steps taken.
+        kept: what the steps kept, in words (the presses' bounds, the columns' limits, and
+            what could not be kept).
+    """
+
+    params: tuple
+    given: tuple
+    steps: int
+    kept: str
+
+
+def stretches(problem: Problem, given: list) -> Stretches:
+    """Every district's stretch, optimised at once over the cycle."""
+    base = problem.timing(given)
+    model = CycleModel(problem, base, totals(problem)[1])
+    c, steps, unmet = solve(model)
+    params = tuple(
+        replace(d.params, ignore=0, shape=StretchShape(tuple(map(float, x))))
+        for d, x in zip(base.districts, model.split(c), strict=True)
+    )
+    kept = f"{len(model.low)} line times where the presses are open above the robot"
+    kept += ", every column's |v| and |j| limits" if "the columns' limits" not in unmet else ""
+    kept += "".join(f"; {what} could not be kept" for what in unmet)
+    return Stretches(params, tuple(d.params for d in base.districts), steps, kept)
+
+
 def choose(problem: Problem, given: list, dt_out: float, tune: bool) -> Choice:
     """``--allocation convex``: every district's stretch optimised (see the module's
     description); ``tune`` is not used."""
     from .choice import judged_choice
-    from .scoring import Window, largest_ignore, totals
+    from .scoring import Window, largest_ignore
 
     start = time.perf_counter()
-    base = problem.timing(given)
-    total_a2, total_j2 = totals(problem)
-    model = CycleModel(problem, base, total_j2)
-    c, steps, unmet = solve(model)
-    chosen, rows = [], []
-    for k, (d, x) in enumerate(zip(base.districts, model.split(c), strict=True)):
-        params = replace(d.params, ignore=0, shape=StretchShape(tuple(map(float, x))))
+    found = stretches(problem, given)
+    base, total_j2 = problem.timing(given), totals(problem)[1]
+    rows = []
+    for k, (d, params) in enumerate(zip(base.districts, found.params, strict=True)):
         win = Window(problem, d, largest_ignore(problem, base, k))
-        f = win.score(params)
-        change = float(np.sum((f.j2 - win.orig_j2) / total_j2))
-        chosen.append(params)
+        change = float(np.sum((win.score(params).j2 - win.orig_j2) / total_j2))
         rows.append(DistrictChoice(k, params, d.params, change, None, None))
-    kept = f"{len(model.low)} line times where the presses are open above the robot"
-    kept += ", every column's |v| and |j| limits" if "the columns' limits" not in unmet else ""
-    presses = kept + "".join(f"; {what} could not be kept" for what in unmet)
     return judged_choice(
         problem,
         "convex",
-        tuple(chosen),
-        tuple(d.params for d in base.districts),
+        found.params,
+        found.given,
         dt_out,
         tuple(rows),
-        steps,
+        found.steps,
         time.perf_counter() - start,
         "time stretch u = dt/ds - 1 a C3 quintic B-spline per district, minimising the "
-        f"relative integral of squared jerk by Gauss-Newton QP steps (DAQP); {presses}; "
+        f"relative integral of squared jerk by Gauss-Newton QP steps (DAQP); {found.kept}; "
         "no ignored samples",
     )
 

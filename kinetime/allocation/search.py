@@ -110,6 +110,8 @@ class _Scorer:
         self.units = [problem.units.get(n, "") for n in problem.names]
         self.solver = problem.ik_solver() if problem.robot is not None else None
         self.counts = {"refit": 0, "ik": 0, "judged": 0}
+        #: the output step where finalists are scored with the joints from IK (robot runs)
+        self.ik_step = dt_out if self.solver is not None else None
 
     def score(self, win: Window, p: DistrictParams, dt_out: float | None = None) -> _Scored:
         """The candidate's figures; with ``dt_out``, the joints from IK on that grid."""
@@ -149,7 +151,12 @@ class _Scorer:
 
 
 def search(
-    problem: Problem, given: list[DistrictParams], dt_out: float, warp: bool = True
+    problem: Problem,
+    given: list[DistrictParams],
+    dt_out: float,
+    warp: bool = True,
+    extra: tuple[DistrictParams, ...] = (),
+    name: str = "normal",
 ) -> Choice:
     """Choose each district's parameters (see the module's description).
 
@@ -160,6 +167,9 @@ def search(
         warp: weigh each district's path-exact warp (:mod:`.warp`) against the normal curve;
             the choice's ``without_warp`` then judges the normal-curve finalists alone (what
             ``warp=False`` chooses, with no district searched again).
+        extra: per district, one more finalist of another allocation (say the convex
+            stretch), weighed with the others; ``without_warp`` leaves it out too.
+        name: the allocation reported.
     """
     start = time.perf_counter()
     base = problem.timing(given)  # the districts, their extra time, the given parameters
@@ -175,22 +185,40 @@ def search(
         if warp:
             warped_p, warped_score = _warp_finalist(windows[k], scorer, dt_out)
             found[warped_p] = warped_score
+        if extra:
+            found[extra[k]] = scorer.score(windows[k], extra[k], scorer.ik_step)
         per_district.append((p, found))
     given_f2 = whole_score(problem, given_params, dt_out)
-    choice = _choose(per_district, windows, scorer, given_f2, start)
-    if not warp:
-        return choice
-    normal = [
-        (g, {p: f for p, f in scored.items() if not isinstance(p.shape, WarpShape)})
-        for g, scored in per_district
+    choice = _choose(per_district, windows, scorer, given_f2, start, name)
+    # the fallbacks where standard II fails: without the warps (which know nothing of the
+    # presses), then without the other allocation's finalists too: the normal curve's alone
+    levels = [lambda p: isinstance(p.shape, WarpShape)] if warp else []
+    levels += [lambda p: isinstance(p.shape, WarpShape) or p in extra] if extra else []
+    fall = _fallback(per_district, levels, (windows, scorer, given_f2, name))
+    return choice if fall is None else replace(choice, without_warp=fall)
+
+
+def _fallback(per_district, levels: list, context: tuple):
+    """The choice without the finalists ``levels[0]`` drops (a callable), itself falling back
+    on the next level; None without levels."""
+    if not levels:
+        return None
+    windows, scorer, given_f2, name = context
+    kept = [
+        (g, {p: f for p, f in scored.items() if not levels[0](p)}) for g, scored in per_district
     ]
-    return replace(
-        choice,
-        without_warp=lambda: _choose(normal, windows, scorer, given_f2, time.perf_counter()),
-    )
+    then = _fallback(kept, levels[1:], context)
+
+    def choice() -> Choice:
+        found = _choose(kept, windows, scorer, given_f2, time.perf_counter(), name)
+        return found if then is None else replace(found, without_warp=then)
+
+    return choice
 
 
-def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: float) -> Choice:
+def _choose(
+    per_district, windows, scorer: _Scorer, given_f2: float, start: float, name: str
+) -> Choice:
     """The best-judged combination of the districts' finalists (see the module's
     description); ``start`` is when the search began (perf_counter [s])."""
     problem = scorer.problem
@@ -214,7 +242,7 @@ def _choose(per_district, windows, scorer: _Scorer, given_f2: float, start: floa
     chosen = min(judged, key=lambda c: judged[c].key())
     return Choice(
         chosen,
-        _report(per_district, chosen, judged, given_f2, scorer, time.perf_counter() - start),
+        _report(per_district, chosen, judged, given_f2, scorer, time.perf_counter() - start, name),
     )
 
 
@@ -236,7 +264,7 @@ def _normal_finalists(
 def _warp_finalist(win: Window, scorer: _Scorer, dt_out: float) -> tuple[DistrictParams, _Scored]:
     """The district's path-exact warp (:mod:`.warp`) and its score (with IK on robot runs)."""
     p = warped(win.problem, win.district)
-    return p, scorer.score(win, p, dt_out if scorer.solver is not None else None)
+    return p, scorer.score(win, p, scorer.ik_step)
 
 
 def _district_search(win: Window, given_p: DistrictParams, scorer: _Scorer) -> dict:
@@ -330,7 +358,9 @@ def _kept(chosen: tuple, given: tuple, judged: dict) -> str:
     return "given (they did better on f2)"
 
 
-def _report(per_district, chosen, judged, given_f2, scorer: _Scorer, seconds) -> ChoiceReport:
+def _report(
+    per_district, chosen, judged, given_f2, scorer: _Scorer, seconds, name: str
+) -> ChoiceReport:
     given_params = tuple(g for g, _ in per_district)
     rows = []
     for k, ((given_p, scored), p) in enumerate(zip(per_district, chosen, strict=True)):
@@ -347,7 +377,7 @@ def _report(per_district, chosen, judged, given_f2, scorer: _Scorer, seconds) ->
         )
     c = scorer.counts
     return ChoiceReport(
-        allocation="normal",
+        allocation=name,
         candidates=c["refit"] + c["ik"],
         candidates_with_ik=c["ik"],
         candidates_judged=c["judged"],

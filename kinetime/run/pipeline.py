@@ -15,12 +15,11 @@ from pathlib import Path
 from threadpoolctl import threadpool_limits
 
 from ..allocation import Choice, get_allocation
-from ..allocation.warp import WarpShape
 from ..cell.model import Cell
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline
 from ..method.standards import Metrics, StandardResult, standard_one, standard_three, standard_two
-from ..method.timing import DieArea, DistrictParams, Timing
+from ..method.timing import DieArea, DistrictParams, NormalCurve, Timing
 from ..method.trajectory import MAX_SAMPLES, Trajectory
 from ..robot.model import Robot
 from ..robot.roles import Roles
@@ -112,23 +111,25 @@ def _chosen_and_finished(
     if searched is not None:
         clock.lap("search")
     result = finish(problem, choice, dt_out, cell, clock, say, search=searched)
-    if warp_failed_clearance(result, allocation, cell) and choice.without_warp is not None:
+    while warp_failed_clearance(result, allocation, cell) and choice.without_warp is not None:
         # a warp keeps the path but moves when the robot is where: standard II decides
-        say("the warped districts fail standard II: judging the normal curve's finalists alone")
+        say("the districts off the normal curve fail standard II: judging fewer finalists")
         choice = choice.without_warp()
         clock.lap("search")
         again = finish(problem, choice, dt_out, cell, clock, say, search=choice)
         if again.standards["II"].passed:
-            result = again
+            return again
     return result
 
 
 def warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:
-    """The searched (normal allocation) choice warps a district and fails standard II: then
-    the normal curve's finalists alone are judged (here, and by a line for its robots)."""
+    """The searched choice (the normal or the best allocation) takes a district off the normal
+    curve (a warp, a convex stretch) and fails standard II: then the normal curve's finalists
+    alone are judged (here, and by a line for its robots)."""
     two = result.standards.get("II")
-    warped = any(isinstance(d.params.shape, WarpShape) for d in result.timing.districts)
-    return allocation == "normal" and cell.tune and warped and two is not None and not two.passed
+    other = any(not isinstance(d.params.shape, NormalCurve) for d in result.timing.districts)
+    searched = allocation in ("normal", "best") and cell.tune
+    return searched and other and two is not None and not two.passed
 
 
 def _robot_and_roles(trajectory, cell, robot, roles, package_dirs):

@@ -1,0 +1,48 @@
+"""The allocation that takes the best (``--allocation best``, the command's default): per
+district, among the registered allocations' candidates (the normal curve's finalists of step 7's
+search, the path-exact warp, the convex stretch), the combination with the lowest f2 score that
+holds standards I and III and ``max_die_move``, judged whole by exactly the final run's
+standards (:mod:`.search`'s judging, with the convex stretch as one more finalist per
+district).
+
+Where the chosen districts are not all the normal curve's and the final run fails standard II,
+the run falls back on the normal curve's finalists alone (the choice's ``without_warp``), as
+the normal search does for its warps. With ``--no-tune`` the given parameters run as they are,
+as ``--allocation normal`` runs them.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..method.timing import DistrictParams
+from .choice import Allocation, Choice
+from .registry import register
+
+if TYPE_CHECKING:
+    from ..run.problem import Problem
+
+
+def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
+    """The best-judged combination of every allocation's candidates per district (the given
+    parameters as they are when ``tune`` is False)."""
+    from . import normal
+
+    if not tune:
+        return normal.choose(problem, given, dt_out, tune)
+    from .convex import stretches
+    from .search import search
+
+    found = stretches(problem, given)
+    return search(problem, given, dt_out, warp=problem.warp, extra=found.params, name="best")
+
+
+BEST = register(
+    Allocation(
+        "best",
+        "per district the lowest f2 among the normal curve's finalists, the warp and the "
+        "convex stretch that holds standards I and III (the default)",
+        choose,
+        needs_visits=True,
+    )
+)
