@@ -12,9 +12,10 @@ Rows (each retiming the same columns: task channels, redundant joints and the jo
 - ruckig: each district a state-to-state motion of minimum duration (limits 1.5 x);
 - warp-C3, warp-C4: closed-form time warps, warp-opt: the optimised C3 warp (``compare_warp``):
   every path point kept;
-- kinetime-paper (the given parameters), kinetime (step 7's search: the default of
-  ``kinetime retime``), kinetime-optimal (``--allocation optimal``), kinetime-convex
-  (``--allocation convex``).
+- kinetime-paper (the given parameters), kinetime-normal (step 7's search of the normal curve,
+  weighing the warp: ``--allocation normal``), kinetime-optimal (``--allocation optimal``),
+  kinetime-convex (``--allocation convex``), kinetime (``--allocation best``, the default of
+  ``kinetime retime``: per district the best-judged of them).
 
 Every row goes through the same refit and measurement (``compare_measure``): f1, f2 (mean over
 the measured columns of after / before), peak jerk (largest after / before), path deviation
@@ -53,9 +54,10 @@ METHODS = (
     "warp-C4",
     "warp-opt",
     "kinetime-paper",
-    "kinetime",
+    "kinetime-normal",
     "kinetime-optimal",
     "kinetime-convex",
+    "kinetime",
 )
 
 
@@ -71,9 +73,10 @@ def method_table(case, gentle) -> dict:
         "warp-C4": lambda: cm.warp(case, 4),
         "warp-opt": lambda: cm.warp(case, 3, optimised=True),
         "kinetime-paper": lambda: cm.kinetime(case, "paper"),
-        "kinetime": lambda: cm.kinetime(case, "search"),
+        "kinetime-normal": lambda: cm.kinetime(case, "normal"),
         "kinetime-optimal": lambda: cm.kinetime(case, "optimal"),
         "kinetime-convex": lambda: cm.kinetime(case, "convex"),
+        "kinetime": lambda: cm.kinetime(case, "best"),
     }
 
 

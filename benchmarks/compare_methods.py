@@ -113,10 +113,10 @@ def kinetime_samples(problem: Problem, params) -> Samples:
 
 
 def kinetime(case: Case, how: str) -> Samples:
-    """kinetime with the given parameters ("paper"), as ``kinetime retime`` decides by default
-    ("search": the search, weighing the warp, with standard II judged by the whole run), the
-    jerk-optimal allocation ("optimal") or ``--allocation convex`` ("convex": the whole run,
-    the cell's presses bounding it)."""
+    """kinetime with the given parameters ("paper"), the jerk-optimal allocation ("optimal"),
+    or the whole run of an allocation, standard II judged by it: "normal" (step 7's search,
+    weighing the warp), "convex" (the cell's presses bounding it) or "best" (the default of
+    ``kinetime retime``)."""
     from kinetime.allocation.optimal import optimise
     from kinetime.run.pipeline import retime
 
@@ -134,7 +134,7 @@ def kinetime(case: Case, how: str) -> Samples:
         line_period=p.line_period,
         die_areas=list(p.die_areas),
         districts=base,
-        allocation="convex" if how == "convex" else "normal",
+        allocation=how,
     )
     return kinetime_samples(p, [d.params for d in done.timing.districts])
 

@@ -112,12 +112,14 @@ def _add_retime_outputs(r) -> None:
     r.add_argument(
         "--allocation",
         choices=_AllocationNames(),
-        default="normal",
+        default=None,
         metavar="NAME",
         help="how each district's extra time is shared, one of the allocations registered in "
-        "kinetime.allocation: %(choices)s (default normal: the paper's curve, searched unless "
-        "--no-tune, weighing each district's path-exact warp; optimal: a jerk-optimal smooth "
-        "shape; warp: every district warped)",
+        "kinetime.allocation: %(choices)s (default best: per district the lowest f2 among the "
+        "normal curve's finalists, the warp and the convex stretch that holds standards I and "
+        "III; normal: the paper's curve, searched unless --no-tune, weighing each district's "
+        "path-exact warp; convex: every district's stretch by sequential QPs; optimal: a "
+        "jerk-optimal smooth shape; warp: every district warped)",
     )
     r.add_argument(
         "--html", action="store_true", help="also write playback.html, a standalone replay"

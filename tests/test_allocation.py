@@ -55,12 +55,12 @@ def uniform():
 
 
 def test_the_registry_offers_its_allocations_on_the_command_line(capsys):
-    assert list(ALLOCATIONS) == ["convex", "normal", "optimal", "warp"]
+    assert list(ALLOCATIONS) == ["normal", "best", "convex", "optimal", "warp"]
     assert main(["retime", "--help"]) == 0
     help_text = " ".join(capsys.readouterr().out.split())
-    assert "kinetime.allocation: convex, normal, optimal, warp (default" in help_text
+    assert "kinetime.allocation: normal, best, convex, optimal, warp (default best" in help_text
     with pytest.raises(
-        ConfigError, match="'spline' is not one of 'convex', 'normal', 'optimal', 'warp'"
+        ConfigError, match="'spline' is not one of 'normal', 'best', 'convex', 'optimal', 'warp'"
     ):
         get_allocation("spline")
     with pytest.raises(ValueError, match="already registered"):
@@ -92,7 +92,7 @@ def test_a_new_allocation_runs_through_the_api_and_the_command_line(uniform, tmp
     out = tmp_path / "out"
     argv = ["retime", str(tmp_path / "traj.csv"), "--out", str(out), "-q", "--no-plots"]
     assert main(["retime", "--help"]) == 0
-    assert "convex, normal, optimal, warp, uniform (default" in " ".join(
+    assert "normal, best, convex, optimal, warp, uniform (default" in " ".join(
         capsys.readouterr().out.split()
     )
     # a jump of the intervals at every district end: sharp points, as the paper warns

@@ -21,6 +21,7 @@ from scipy.interpolate import make_interp_spline
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtr
 
+from kinetime.allocation.convex import StretchShape
 from kinetime.allocation.warp import WarpShape
 from kinetime.cli import main
 from kinetime.method.timing import DieArea, DistrictParams, plan_timing
@@ -178,6 +179,8 @@ def new_times(doc: dict) -> np.ndarray:
         k, start = d["intervals"], d["start"]
         if d["allocation"] == "warp":  # the search chose the path-exact warp there
             w = WarpShape(tuple(d["warp"]), d["order"]).weights(k)
+        elif d["allocation"] == "convex":  # ... or the convex stretch
+            w = StretchShape(tuple(d["shape"])).weights(k)
         else:  # Eq. (5), (7) by hand
             x = -d["t_i"] + np.arange(k + 1) * (d["t_i"] + d["t_j"]) / k
             cdf = ndtr((x - d["mu"]) / d["sigma"])

@@ -106,7 +106,7 @@ ARMS = {
         (0.0, -1.3, 1.6, -1.9, -1.57, 0.0),
         ("shoulder_pan_joint", -1.2, 1.2),
         {"shoulder_lift_joint": 0.18, "elbow_joint": 0.1},
-        4.5,
+        11.0,  # the swing's 2.4 rad in 2.64 s: 1.99 rad/s at its peak (v_max 2.16)
         -100.0,
     ),
 }

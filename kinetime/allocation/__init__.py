@@ -16,10 +16,11 @@ the import line below.
 
 from . import best, convex, normal, optimal, warp  # noqa: F401  (each registers itself)
 from .choice import Allocation, Choice, ChoiceReport, DistrictChoice
-from .registry import ALLOCATIONS, get_allocation, register
+from .registry import ALLOCATIONS, DEFAULT_ALLOCATION, get_allocation, register
 
 __all__ = [
     "ALLOCATIONS",
+    "DEFAULT_ALLOCATION",
     "Allocation",
     "Choice",
     "ChoiceReport",

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from ..method.timing import DistrictParams
 from .choice import Allocation, Choice
+from .normal import choose as normal_choose
 from .registry import register
 
 if TYPE_CHECKING:
@@ -26,10 +27,8 @@ if TYPE_CHECKING:
 def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: bool) -> Choice:
     """The best-judged combination of every allocation's candidates per district (the given
     parameters as they are when ``tune`` is False)."""
-    from . import normal
-
     if not tune:
-        return normal.choose(problem, given, dt_out, tune)
+        return normal_choose(problem, given, dt_out, tune)
     from .convex import stretches
     from .search import search
 

@@ -12,6 +12,10 @@ from .choice import Allocation
 #: name -> allocation, in the order registered.
 ALLOCATIONS: dict[str, Allocation] = {}
 
+#: The allocation of ``kinetime retime`` and :func:`~kinetime.run.pipeline.retime` unless one
+#: is named (:mod:`.best`).
+DEFAULT_ALLOCATION = "best"
+
 
 def register(allocation: Allocation) -> Allocation:
     """Add ``allocation`` under its name; returns it (so a module can keep it as a constant).

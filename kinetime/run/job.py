@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..allocation.registry import DEFAULT_ALLOCATION
 from ..cell import Cell, read_cell
 from ..errors import ConfigError, KinetimeError
 from ..files import check_not_an_input
@@ -34,7 +35,7 @@ class Job:
             once), else None.
         out_dir: where the outputs go.
         package_dirs: where ``package://`` URIs resolve.
-        allocation: "normal" or "optimal" (``--allocation``).
+        allocation: a registered allocation's name (``--allocation``; default "best").
         max_samples: the most input or output samples (``--max-samples``).
         robot: the :class:`~kinetime.robot.Robot` loaded from ``urdf`` (its tool, base),
             or None.
@@ -49,7 +50,7 @@ class Job:
     limits: dict[str, dict[str, float]] | None
     out_dir: Path
     package_dirs: tuple[Path, ...] = ()
-    allocation: str = "normal"
+    allocation: str = DEFAULT_ALLOCATION
     max_samples: int = MAX_SAMPLES
     robot: object = None
     roles: object = None
@@ -134,7 +135,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
         limits=limits,
         out_dir=out_dir,
         package_dirs=package_dirs,
-        allocation=getattr(args, "allocation", "normal"),
+        allocation=getattr(args, "allocation", None) or DEFAULT_ALLOCATION,
         max_samples=max_samples,
         robot=found.robot,
         roles=found.roles,

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
-from ..allocation import Choice, get_allocation
+from ..allocation import DEFAULT_ALLOCATION, Choice, get_allocation
 from ..cell.model import Cell
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline
@@ -47,7 +47,7 @@ def retime(
     dt: float | None = None,
     limits: dict[str, dict[str, float]] | None = None,
     tune: bool | None = None,
-    allocation: str = "normal",
+    allocation: str = DEFAULT_ALLOCATION,
     package_dirs: tuple[Path, ...] = (),
     max_samples: int = MAX_SAMPLES,
     progress: Say | None = None,
@@ -72,8 +72,8 @@ def retime(
         limits: name -> {"a_max", "j_max"}; default the cell's limits file; names neither
             gives default to the original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
-        allocation: a name in :data:`kinetime.allocation.ALLOCATIONS`: "normal" (the
-            paper's curve, searched when ``tune``), "optimal", "warp".
+        allocation: a name in :data:`kinetime.allocation.ALLOCATIONS`: "best" (the default),
+            "normal" (the paper's curve, searched when ``tune``), "convex", "optimal", "warp".
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
         max_samples: the most output samples (a bound on work and memory).
         progress: called with a short line per stage.
