@@ -141,7 +141,7 @@ def read_trajectory(path: str | Path, max_samples: int = MAX_SAMPLES) -> Traject
     data = _parse_numbers(rows[1:], len(header), src)
     t = data[:, 0]
     values = data[:, 1:]
-    if _repeats_the_start(values):
+    if repeats_the_start(values):
         t, values = t[:-1], values[:-1]
     n = len(t)
     if n < MIN_SAMPLES:
@@ -153,7 +153,7 @@ def read_trajectory(path: str | Path, max_samples: int = MAX_SAMPLES) -> Traject
     return Trajectory(dt, tuple(header[1:]), values)
 
 
-def _repeats_the_start(values: np.ndarray) -> bool:
+def repeats_the_start(values: np.ndarray) -> bool:
     """The last row is the next cycle's first: equal to the first row, and not the end of a
     dwell (a robot that stands still across the cycle's end has its last rows equal too: that
     row is a sample of the cycle, and dropping it would shorten P_M by one interval)."""
@@ -259,13 +259,19 @@ def _checked(rows: list[list[str]], width: int, src: str) -> np.ndarray:
     return data
 
 
-def _uniform_interval(t: np.ndarray, src: str) -> float:
-    """The interval of the uniform grid fitted to ``t`` (least squares), checked against it."""
+def grid_fit(t: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """The uniform grid t0 + k dt fitted to ``t`` (least squares): dt [s], t0 [s] and each
+    time's distance from it [s], shape (len(t),)."""
     k = np.arange(len(t), dtype=float)
     dt, t0 = np.polyfit(k, t, 1)
+    return float(dt), float(t0), np.abs(t - (t0 + k * dt))
+
+
+def _uniform_interval(t: np.ndarray, src: str) -> float:
+    """The interval of the uniform grid fitted to ``t`` (least squares), checked against it."""
+    dt, _, off = grid_fit(t)
     if not dt > 0:
         raise TrajectoryError("'t' does not increase; the times must rise by a constant step", src)
-    off = np.abs(t - (t0 + k * dt))
     worst = int(np.argmax(off))
     if off[worst] > UNIFORM_TOLERANCE * dt:
         raise TrajectoryError(

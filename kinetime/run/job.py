@@ -16,6 +16,7 @@ from ..files import check_not_an_input
 from ..method.limits import read_limits_file
 from ..method.timing import DieArea
 from ..method.trajectory import MAX_SAMPLES, MIN_SAMPLES, Trajectory, read_trajectory
+from ..ros.options import Exports, exports_from_args
 from .inputs import resolve_robot_inputs
 from .resolve import apply_overrides, output_step, require_line_period, resolve_limits
 
@@ -39,6 +40,8 @@ class Job:
         robot: the :class:`~kinetime.robot.Robot` loaded from ``urdf`` (its tool, base),
             or None.
         roles: its joints' roles for the trajectory (checked), or None.
+        exports: the ROS 2 and controller outputs to write (:mod:`~kinetime.ros`).
+        notes: what the user should know about them (a controller file's drift).
     """
 
     trajectory_path: Path
@@ -53,6 +56,8 @@ class Job:
     max_samples: int = MAX_SAMPLES
     robot: object = None
     roles: object = None
+    exports: Exports = Exports()
+    notes: tuple[str, ...] = ()
 
     def run(self, progress: Callable[[str], None] = lambda _m: None):
         """Run every stage; returns a :class:`~kinetime.run.result.RetimeResult`."""
@@ -102,7 +107,8 @@ def job_from_args(args: argparse.Namespace) -> Job:
 
         check_urdf_path(urdf)
     max_samples = _max_samples(args)
-    trajectory = read_trajectory(traj_path, max_samples)
+    exports = exports_from_args(args)
+    trajectory = read_cycle(traj_path, max_samples, getattr(args, "topic", None))
     cell, from_line = _cell(args, traj_path)
     output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
     limits_path = getattr(args, "limits", None)
@@ -125,6 +131,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
     inputs = _input_files(traj_path, urdf, cell, limits_path) + list(found.files)
     check_not_an_input(out_dir, inputs + list(package_dirs), "--out")
+    notes = _export_notes(exports, trajectory, found.robot, cell)
     return Job(
         trajectory_path=traj_path,
         trajectory=trajectory,
@@ -138,7 +145,32 @@ def job_from_args(args: argparse.Namespace) -> Job:
         max_samples=max_samples,
         robot=found.robot,
         roles=found.roles,
+        exports=exports,
+        notes=notes,
     )
+
+
+def _export_notes(exports: Exports, trajectory: Trajectory, robot, cell: Cell) -> tuple:
+    """The ROS 2 and controller outputs checked against the run (see
+    :func:`~kinetime.ros.write.check_exports`), loading them only when asked for."""
+    if not exports.any:
+        return ()
+    from ..ros.write import check_exports
+
+    joints = robot.joint_names if robot is not None else None
+    return check_exports(exports, trajectory.names, joints, require_line_period(cell))
+
+
+def read_cycle(path: Path, max_samples: int, topic: str | None = None) -> Trajectory:
+    """The input cycle: a ROS 2 bag (a rosbag2 folder or an ``.mcap`` file, its ``topic``;
+    :mod:`~kinetime.ros.bag_reader`), else a trajectory CSV."""
+    if path.is_dir() or path.suffix.lower() == ".mcap":
+        from ..ros.bag_reader import read_bag
+
+        return read_bag(path, topic, max_samples)
+    if topic is not None:
+        raise ConfigError(f"reads a ROS 2 bag, and {path} is a CSV; drop --topic", "--topic")
+    return read_trajectory(path, max_samples)
 
 
 def _max_samples(args: argparse.Namespace) -> int:

@@ -6,12 +6,16 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import ConfigError
 from ..files import OutputFolder, write_text_atomic
 from ..method.trajectory import format_csv
 from ..report import report_dict, report_json, report_text
 from .result import RetimeResult
+
+if TYPE_CHECKING:
+    from ..ros.options import Exports
 
 
 def write_outputs(
@@ -21,11 +25,12 @@ def write_outputs(
     *,
     plots: bool = True,
     html: bool = False,
+    exports: Exports | None = None,
 ) -> str:
-    """Write retimed.csv, report.json, report.txt (and plots/, playback.html) and publish the
-    folder; return the report's text."""
+    """Write retimed.csv, report.json, report.txt (and plots/, playback.html, the ROS 2 and
+    controller outputs) and publish the folder; return the report's text."""
     with writing(folder):
-        text = write_result(result, folder.stage, progress, plots=plots, html=html)
+        text = write_result(result, folder.stage, progress, plots=plots, html=html, exports=exports)
     folder.publish()
     return text
 
@@ -51,10 +56,14 @@ def write_result(
     plots: bool = True,
     html: bool = False,
     figures: Mapping[str, bytes] | None = None,
+    exports: Exports | None = None,
+    start: float = 0.0,
 ) -> str:
     """Write one retime's files into the folder ``stage``; return the report's text.
     ``figures``: the figures already drawn (name -> PNG content, by a line's worker); default:
-    drawn here, after the text files."""
+    drawn here, after the text files. ``exports``: the ROS 2 and controller outputs to write
+    (:mod:`~kinetime.ros`), their clock starting at ``start`` [s] (a line's robot: its
+    offset)."""
     doc = report_dict(result)
     text = report_text(doc)
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
@@ -71,4 +80,8 @@ def write_result(
         page = standalone_html(replay_of_result(result))
         write_text_atomic(stage / "playback.html", page)
         progress(f"wrote the standalone replay ({len(page) / 1e6:.1f} MB)")
+    if exports is not None and exports.any:
+        from ..ros.write import write_exports
+
+        write_exports(result, stage, exports, progress, start)
     return text

@@ -1,0 +1,52 @@
+"""The retimed cycle as a ``control_msgs/action/FollowJointTrajectory`` goal in YAML, the form
+``ros2 action send_goal <controller>/follow_joint_trajectory
+control_msgs/action/FollowJointTrajectory "$(cat retimed.trajectory.yaml)"`` takes: the
+JointTrajectory of :func:`~kinetime.ros.bag.trajectory_points` (every value with the digits
+that read back to the same float)."""
+
+from __future__ import annotations
+
+import yaml
+
+from .bag import trajectory_points
+from .motion import JointMotion, split_ns
+
+try:  # libyaml's emitter where PyYAML has it: the same text, several times faster
+    from yaml import CSafeDumper as _Dumper
+except ImportError:  # pragma: no cover
+    from yaml import SafeDumper as _Dumper
+
+
+def goal_dict(motion: JointMotion, start: float = 0.0) -> dict:
+    """The goal as plain data: ``trajectory.{header, joint_names, points[]}``, each point's
+    ``positions``, ``velocities``, ``accelerations`` and ``time_from_start.{sec, nanosec}``."""
+    ns, (positions, velocities, accelerations) = trajectory_points(motion)
+    sec, nanosec = split_ns(round(start * 1e9))
+    points = [
+        {
+            "positions": p,
+            "velocities": v,
+            "accelerations": a,
+            "time_from_start": dict(zip(("sec", "nanosec"), split_ns(t), strict=True)),
+        }
+        for t, p, v, a in zip(
+            ns.tolist(),
+            positions.tolist(),
+            velocities.tolist(),
+            accelerations.tolist(),
+            strict=True,
+        )
+    ]
+    header = {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": ""}
+    return {"trajectory": {"header": header, "joint_names": list(motion.names), "points": points}}
+
+
+def goal_yaml(motion: JointMotion, start: float = 0.0) -> str:
+    """The YAML text of :func:`goal_dict` (lists in flow style, one point per item)."""
+    return yaml.dump(
+        goal_dict(motion, start),
+        Dumper=_Dumper,
+        sort_keys=False,
+        default_flow_style=None,
+        width=1 << 20,
+    )
