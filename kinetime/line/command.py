@@ -19,6 +19,7 @@ from threadpoolctl import threadpool_limits
 
 from ..errors import ConfigError
 from ..files import OutputFolder, check_not_an_input
+from ..ros.options import Exports, exports_from_args
 from .model import Line
 
 EXIT_OK, EXIT_FAILED_STANDARD = 0, 1
@@ -61,10 +62,13 @@ def run(args: argparse.Namespace, progress) -> int:
     for folder in extra:
         if not Path(folder).is_dir():
             raise ConfigError(f"{folder} is not a folder", "--package-dir")
+    exports = exports_from_args(args)
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
     for line in lines:  # every input of every robot loaded and checked before any work
         resolve_line_inputs(line)
+    for line in lines:
+        _check_exports(exports, line, args.period)
     dirs = out_dirs(args, lines)
     with ExitStack() as stack:
         stack.enter_context(threadpool_limits(limits=1, user_api="blas"))  # as each retime
@@ -81,7 +85,12 @@ def run(args: argparse.Namespace, progress) -> int:
         for p, folder in zip(pending, folders, strict=True):
             result = finish_line(p, progress, figures=not args.no_plots)
             text = write_line(
-                result, folder, progress, plots=not args.no_plots, fastest=fastest[len(results)]
+                result,
+                folder,
+                progress,
+                plots=not args.no_plots,
+                fastest=fastest[len(results)],
+                exports=exports,
             )
             results.append(result)
             if not args.quiet:
@@ -89,10 +98,30 @@ def run(args: argparse.Namespace, progress) -> int:
                 print(f"kinetime: wrote {folder.final}")
     if len(results) > 1 and not args.quiet:
         print(summary(results, dirs))
+    if exports.controller is not None:
+        from ..ros.write import check_controller
+
+        for r in results:
+            for note in check_controller(exports.controller, r.period, "--period"):
+                print(f"kinetime: warning: {r.line.path}: {note}", file=sys.stderr)
     for r in results:
         for name, key in r.failures()[:3]:
             print(f"kinetime: {r.line.path.name}: {name}: standard {key} fails", file=sys.stderr)
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED_STANDARD
+
+
+def _check_exports(exports: Exports, line: Line, period: float | None) -> None:
+    """Before any work: ``rosbags`` for ``--ros2``, and a controller file of enough rows at the
+    line's period where it is known (not ``"auto"``)."""
+    from ..ros.write import check_controller
+
+    if exports.ros2:
+        from ..ros.requirements import require_rosbags
+
+        require_rosbags("--ros2")
+    period = period if period is not None else line.period
+    if exports.controller is not None and period is not None:
+        check_controller(exports.controller, period)
 
 
 def summary(results, dirs: list[Path]) -> str:

@@ -1,16 +1,21 @@
 """Write a line run's outputs into one folder, published as one step: ``line.json``,
 ``line.txt``, ``plots/timeline.png`` and one folder per robot with its usual outputs
-(retimed.csv, report.json, report.txt, plots/)."""
+(retimed.csv, report.json, report.txt, plots/; with ``--ros2`` its bag and goal, on the line's
+clock: its cycle starts at its offset)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from ..files import OutputFolder, write_atomic, write_text_atomic
 from ..report.document import report_json
 from ..run.outputs import write_result, writing
 from .report import line_dict, line_text
 from .run import LineResult
+
+if TYPE_CHECKING:
+    from ..ros.options import Exports
 
 
 def write_line(
@@ -20,15 +25,26 @@ def write_line(
     *,
     plots: bool = True,
     fastest: dict | None = None,
+    exports: Exports | None = None,
 ) -> str:
-    """Write every file into the folder's stage and publish it; return line.txt's text."""
+    """Write every file into the folder's stage and publish it; return line.txt's text.
+    ``exports``: each robot's ROS 2 and controller outputs (:mod:`~kinetime.ros`), its bag's
+    and goal's clock the line's (the robot's cycle starting at its offset [s])."""
     doc = line_dict(result, fastest)
     text = line_text(doc)
     with writing(folder):
         stage = folder.stage
         for name, robot in result.robots.items():
             say = lambda m, n=name: progress(f"{n}: {m}")  # noqa: E731
-            write_result(robot, stage / name, say, plots=plots, figures=result.figures.get(name))
+            write_result(
+                robot,
+                stage / name,
+                say,
+                plots=plots,
+                figures=result.figures.get(name),
+                exports=exports,
+                start=result.line.robot(name).offset,
+            )
         write_text_atomic(stage / "line.json", report_json(doc))
         write_text_atomic(stage / "line.txt", text)
         if plots:

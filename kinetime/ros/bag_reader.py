@@ -10,9 +10,11 @@ cycle on a uniform grid.
   last point equal to the first closes the cycle (its time is the period) and is dropped.
 
 Stamps within 1% of a step of a uniform grid (as for a CSV) are taken as they are; others are
-resampled by the periodic quintic spline through the samples onto the grid of their median step
-that divides the period. A stream that does not come back to its start (part of a cycle), or
-that comes back and repeats itself (more than one cycle), is refused.
+resampled by the periodic quintic spline through the samples onto the grid nearest theirs (the
+least-squares fit to every stamp) that divides the period: the closing sample's time, else as
+many steps of the fitted grid as there are samples. A stream that does not come back to its
+start (part of a cycle), or that comes back and repeats itself (more than one cycle), is
+refused.
 """
 
 from __future__ import annotations
@@ -193,9 +195,8 @@ def cycle_of(
     dt, _, off = grid_fit(t)
     if np.all(off <= UNIFORM_TOLERANCE * dt):
         return Trajectory(dt, names, values)
-    step = float(np.median(np.diff(t)))
-    period = t[-1] + step if period is None else period
-    n = max(round(period / step), MIN_SAMPLES)
+    period = len(t) * dt if period is None else period  # the grid's, fitted to every stamp
+    n = max(round(period / dt), MIN_SAMPLES)
     if n > max_samples:
         raise TrajectoryError(f"resamples to {n} samples, more than {max_samples}", where)
     grid = uniform_grid(period, period / n)

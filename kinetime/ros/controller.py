@@ -68,8 +68,9 @@ def cycle_fit(controller: Controller, line_period: float) -> Cycle:
     return Cycle(rows, float(line_period), rows * controller.cycle)
 
 
-def drift_note(controller: Controller, cycle: Cycle) -> str | None:
-    """One line on the drift where P_S is not a whole number of cycles, else None."""
+def drift_note(controller: Controller, cycle: Cycle, option: str = "--line-period") -> str | None:
+    """One line on the drift where P_S is not a whole number of cycles, else None (``option``:
+    the one that sets the line period)."""
     if cycle.whole:
         return None
     return (
@@ -77,7 +78,7 @@ def drift_note(controller: Controller, cycle: Cycle) -> str | None:
         f"{controller.cycle * 1e3:g} ms cycles, so its {cycle.rows} rows replay in "
         f"{cycle.replay_period:.6g} s and drift {cycle.drift * 1e3:+.4g} ms a stroke against the "
         f"presses; the nearest period that is whole is {cycle.replay_period:.6g} s "
-        f"(--line-period {cycle.replay_period:.6g})"
+        f"({option} {cycle.replay_period:.6g})"
     )
 
 

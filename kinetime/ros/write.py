@@ -11,6 +11,7 @@ from ..files import write_text_atomic
 from ..run.result import RetimeResult
 from .motion import check_has_joints, joint_motion, joint_names_of
 from .options import Exports
+from .presets import Controller
 
 #: Where the outputs go in the output folder.
 BAG_FOLDER = "ros2"
@@ -51,9 +52,21 @@ def check_exports(
             f"{unknown[0]!r} is not a joint of the run; its joints are {', '.join(joints)}",
             "--controller-joints",
         )
+    return check_controller(exports.controller, line_period)
+
+
+def check_controller(
+    controller: Controller, line_period: float, option: str = "--line-period"
+) -> tuple[str, ...]:
+    """A controller file's rows at P_S = ``line_period`` [s] checked; its drift note, if any
+    (``option``: the one that sets the line period).
+
+    Raises:
+        ConfigError: fewer than :data:`~kinetime.ros.controller.MIN_ROWS` rows.
+    """
     from .controller import cycle_fit, drift_note
 
-    note = drift_note(exports.controller, cycle_fit(exports.controller, line_period))
+    note = drift_note(controller, cycle_fit(controller, line_period), option)
     return (note,) if note else ()
 
 
