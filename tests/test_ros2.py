@@ -43,7 +43,7 @@ def press7(tmp_path_factory):
     argv = ["retime", str(URDF), str(PRESS7 / "traj.csv"), "--out", str(out), "--no-plots"]
     job, result = run_job([*argv, "-q", "--ros2", "--controller", "kuka-rsi-12ms"])
     csv = read_trajectory(out / "retimed.csv")
-    return out, result, csv.select(result.joints.names)
+    return out, result, csv.select(result.joints.names), job
 
 
 def bag_messages(path):
@@ -56,7 +56,7 @@ def bag_messages(path):
 
 
 def test_the_bag_reads_back_with_anyreader_as_retimed_csv(press7):
-    out, result, joints = press7
+    out, result, joints, _ = press7
     found = bag_messages(out / "ros2")
     ((_, traj),) = found["/joint_trajectory"]
     states = found["/joint_states"]
@@ -86,7 +86,7 @@ def test_the_bag_reads_back_with_the_mcap_ros2_decoder(press7):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    out, _, joints = press7
+    out, _, joints, _ = press7
     with open(out / "ros2" / "ros2.mcap", "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         assert reader.get_header().profile == "ros2"
@@ -123,7 +123,9 @@ def test_sqlite3_storage_and_a_named_topic(tmp_path):
     path = write_case(tmp_path, smooth_cycle(n=400, period=2.0, channels=2), SMALL_CELL)
     out = tmp_path / "out"
     argv = ["retime", str(path), "--out", str(out), "-q", "--no-plots", "--ros2"]
-    _, result = run_job([*argv, "--ros2-storage", "sqlite3", "--ros2-topic", "/arm/goal"])
+    job, result = run_job([*argv, "--ros2-storage", "sqlite3", "--ros2-topic", "/arm/goal"])
+    # 521 points of 2 joints fit one shell argument: no note
+    assert job.notes == () and (out / "retimed.trajectory.yaml").stat().st_size < 131072
     info = yaml.safe_load((out / "ros2" / "metadata.yaml").read_text())
     info = info["rosbag2_bagfile_information"]
     assert info["storage_identifier"] == "sqlite3" and info["version"] == 8
@@ -139,8 +141,11 @@ SMALL_CELL = "line_period = 2.6\ndie_areas = [[40, 120], [220, 300]]\ntune = fal
 
 
 def test_the_goal_yaml_is_the_trajectory_send_goal_takes(press7):
-    out, result, joints = press7
+    out, result, joints, job = press7
     goal = yaml.safe_load((out / "retimed.trajectory.yaml").read_text())
+    # 2.5 MB: more than one shell argument takes, which the run says before it starts
+    assert (out / "retimed.trajectory.yaml").stat().st_size > 131072
+    assert [n for n in job.notes if "more than the 128 KiB one shell argument" in n]
     traj = goal["trajectory"]
     assert traj["joint_names"] == list(joints.names)
     assert traj["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
@@ -154,7 +159,7 @@ def test_the_goal_yaml_is_the_trajectory_send_goal_takes(press7):
 
 
 def test_the_kuka_file_has_round_ps_over_rate_rows_in_degrees(press7):
-    out, result, joints = press7
+    out, result, joints, _ = press7
     rows = np.loadtxt(out / "controller" / "kuka-rsi-12ms.csv", delimiter=",", skiprows=1)
     side = json.loads((out / "controller" / "kuka-rsi-12ms.json").read_text())
     assert rows.shape == (700, 8) and side["rows"] == 700  # round(8.4 / 0.012)
@@ -232,7 +237,7 @@ def test_a_retime_from_a_bag_equals_the_retime_from_its_csv(tmp_path):
 
 
 def test_the_output_bag_reads_back_as_the_retimed_cycle(press7):
-    out, _, joints = press7
+    out, _, joints, _ = press7
     for topic in ("/joint_states", "/joint_trajectory"):
         back = read_bag(out / "ros2", topic)
         assert back.names == joints.names and back.n_samples == 4800

@@ -17,6 +17,27 @@ except ImportError:  # pragma: no cover
     from yaml import SafeDumper as _Dumper
 
 
+#: The longest single argument Linux passes to a program (MAX_ARG_STRLEN) [bytes].
+MAX_ARGUMENT = 131072
+#: About the bytes one point of one joint takes (three values of ~20 digits, separators).
+POINT_BYTES_PER_JOINT = 72
+
+
+def goal_note(points: int, joints: int) -> str | None:
+    """A note when the goal of ``points`` points of ``joints`` joints is too long for one shell
+    argument (``ros2 action send_goal ... "$(cat retimed.trajectory.yaml)"`` then fails with
+    "Argument list too long"), else None."""
+    size = points * (joints * POINT_BYTES_PER_JOINT + 70)
+    if size <= MAX_ARGUMENT:
+        return None
+    return (
+        f"retimed.trajectory.yaml will hold {points} points (about {size / 1e6:.1f} MB), more than "
+        f"the {MAX_ARGUMENT // 1024} KiB one shell argument carries: ros2 action send_goal "
+        '"$(cat retimed.trajectory.yaml)" fails with it; send it from a script (an rclpy action '
+        "client) or write fewer points with a coarser --dt"
+    )
+
+
 def goal_dict(motion: JointMotion, start: float = 0.0) -> dict:
     """The goal as plain data: ``trajectory.{header, joint_names, points[]}``, each point's
     ``positions``, ``velocities``, ``accelerations`` and ``time_from_start.{sec, nanosec}``."""

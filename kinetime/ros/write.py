@@ -24,14 +24,17 @@ def check_exports(
     columns: tuple[str, ...],
     robot_joints: tuple[str, ...] | None,
     line_period: float,
+    rows: int = 0,
 ) -> tuple[str, ...]:
     """Check the options against the run (before any stage); return the notes to print (the
-    controller's drift where P_S is not a whole number of its cycles).
+    controller's drift where P_S is not a whole number of its cycles, a goal too long for one
+    shell argument).
 
     Args:
         columns: the trajectory's columns.
         robot_joints: the robot's joints (URDF order), or None for a robot-free run.
         line_period: P_S [s].
+        rows: the output samples (``retimed.csv``'s rows).
 
     Raises:
         ConfigError: no joints to write, a controller joint that is not one, too few rows.
@@ -39,20 +42,23 @@ def check_exports(
     if not exports.any:
         return ()
     check_has_joints(columns, robot_joints)
+    joints = joint_names_of(columns, robot_joints)
+    notes: tuple[str, ...] = ()
     if exports.ros2:
+        from .goal import goal_note
         from .requirements import require_rosbags
 
         require_rosbags("--ros2")
+        notes = tuple(n for n in [goal_note(rows + 1, len(joints))] if n)
     if exports.controller is None:
-        return ()
-    joints = joint_names_of(columns, robot_joints)
+        return notes
     unknown = [n for n in exports.controller_joints or () if n not in joints]
     if unknown:
         raise ConfigError(
             f"{unknown[0]!r} is not a joint of the run; its joints are {', '.join(joints)}",
             "--controller-joints",
         )
-    return check_controller(exports.controller, line_period)
+    return notes + check_controller(exports.controller, line_period)
 
 
 def check_controller(

@@ -110,7 +110,7 @@ def job_from_args(args: argparse.Namespace) -> Job:
     exports = exports_from_args(args)
     trajectory = read_cycle(traj_path, max_samples, getattr(args, "topic", None))
     cell, from_line = _cell(args, traj_path)
-    output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
+    step = output_step(trajectory, cell, args.dt, max_samples)  # cheap checks before any stage
     limits_path = getattr(args, "limits", None)
     limits = resolve_limits(cell, read_limits_file(limits_path) if limits_path else None)
     package_dirs = tuple(getattr(args, "package_dir", []) or [])
@@ -131,7 +131,8 @@ def job_from_args(args: argparse.Namespace) -> Job:
         raise ConfigError("the output folder is the input's folder; choose another --out", "--out")
     inputs = _input_files(traj_path, urdf, cell, limits_path) + list(found.files)
     check_not_an_input(out_dir, inputs + list(package_dirs), "--out")
-    notes = _export_notes(exports, trajectory, found.robot, cell)
+    rows = round(require_line_period(cell) / step)
+    notes = _export_notes(exports, trajectory, found.robot, cell, rows)
     return Job(
         trajectory_path=traj_path,
         trajectory=trajectory,
@@ -150,7 +151,9 @@ def job_from_args(args: argparse.Namespace) -> Job:
     )
 
 
-def _export_notes(exports: Exports, trajectory: Trajectory, robot, cell: Cell) -> tuple:
+def _export_notes(
+    exports: Exports, trajectory: Trajectory, robot, cell: Cell, rows: int
+) -> tuple[str, ...]:
     """The ROS 2 and controller outputs checked against the run (see
     :func:`~kinetime.ros.write.check_exports`), loading them only when asked for."""
     if not exports.any:
@@ -158,7 +161,7 @@ def _export_notes(exports: Exports, trajectory: Trajectory, robot, cell: Cell) -
     from ..ros.write import check_exports
 
     joints = robot.joint_names if robot is not None else None
-    return check_exports(exports, trajectory.names, joints, require_line_period(cell))
+    return check_exports(exports, trajectory.names, joints, require_line_period(cell), rows)
 
 
 def read_cycle(path: Path, max_samples: int, topic: str | None = None) -> Trajectory:
