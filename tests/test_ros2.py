@@ -117,6 +117,11 @@ def test_the_metadata_has_what_ros2_bag_info_needs(press7, tmp_path):
     assert topics["/joint_states"]["topic_metadata"]["type"] == "sensor_msgs/msg/JointState"
     assert [topics[n]["message_count"] for n in ("/joint_trajectory", "/joint_states")] == [1, 4800]
     assert {t["topic_metadata"]["serialization_format"] for t in topics.values()} == {"cdr"}
+    for t in topics.values():  # a YAML string, as Humble reads it (version 9's list it cannot)
+        qos = t["topic_metadata"]["offered_qos_profiles"]
+        assert isinstance(qos, str)
+        (profile,) = yaml.safe_load(qos)
+        assert (profile["reliability"], profile["durability"], profile["depth"]) == (1, 2, 10)
 
 
 def test_sqlite3_storage_and_a_named_topic(tmp_path):

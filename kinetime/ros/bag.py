@@ -57,8 +57,13 @@ def write_bag(
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     t0 = int(nanoseconds(start))
     with Writer(folder, version=BAG_VERSION, storage_plugin=plugin) as writer:
-        traj = writer.add_connection(topic, TRAJECTORY_TYPE, typestore=typestore)
-        states = writer.add_connection(states_topic, STATE_TYPE, typestore=typestore)
+        qos = [_reliable_qos()]
+        traj = writer.add_connection(
+            topic, TRAJECTORY_TYPE, typestore=typestore, offered_qos_profiles=qos
+        )
+        states = writer.add_connection(
+            states_topic, STATE_TYPE, typestore=typestore, offered_qos_profiles=qos
+        )
         message = _trajectory_message(types, motion, t0)
         writer.write(traj, t0, typestore.serialize_cdr(message, TRAJECTORY_TYPE))
         velocities = np.ascontiguousarray(motion.derivatives(motion.times, (1,))[0])
@@ -73,6 +78,26 @@ def write_bag(
             state = types[STATE_TYPE](header, list(motion.names), position, velocity, empty)
             writer.write(states, ns, typestore.serialize_cdr(state, STATE_TYPE))
     return 1 + len(motion.times)
+
+
+def _reliable_qos():
+    """The QoS ``ros2 bag play`` offers the topics with: reliable, volatile, keep last 10
+    (rclcpp's default), written into the metadata as Humble spells it (an empty profile list
+    is no profile to parse)."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    never = QosTime(sec=0, nsec=0)  # 0: the default, no deadline, lifespan or lease
+    return Qos(
+        QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE, never, never,
+        QosLiveliness.AUTOMATIC, never, False,
+    )  # fmt: skip
 
 
 def _header(types, ns: int):
