@@ -309,6 +309,9 @@ def test_bad_bags_are_refused_in_one_line_before_any_work(press7, tmp_path, caps
     two = np.vstack([cycle.values, cycle.values])
     twice = write_states_bag(tmp_path / "twice", cycle.names, np.arange(8000) * STEP_NS, two)
     assert "holds more than one cycle" in bag_error(run(twice), capsys)
+    (tmp_path / "plain").mkdir()
+    assert "a folder without metadata.yaml" in bag_error(run(tmp_path / "plain"), capsys)
+    assert "no such bag" in bag_error(run(tmp_path / "gone.mcap"), capsys)
     assert not (tmp_path / "o").exists()
 
 

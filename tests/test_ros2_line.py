@@ -43,7 +43,7 @@ def test_each_robots_bag_runs_on_the_line_clock(tmp_path, capsys):
         joints = csv.select(tuple(traj.joint_names))
         assert np.array_equal([m.position for _, m in found["/joint_states"]], joints.values)
         goal = yaml.safe_load((out / name / "retimed.trajectory.yaml").read_text())
-        stamp = goal["trajectory"]["header"]["stamp"]
-        assert stamp == {"sec": start // 10**9, "nanosec": start % 10**9}
+        # the goal starts on receipt (stamp 0): sending it at the offset is the cell's part
+        assert goal["trajectory"]["header"]["stamp"] == {"sec": 0, "nanosec": 0}
         side = json.loads((out / name / "controller" / "rate-0.007.json").read_text())
         assert side["rows"] == 1286 and side["line_period"] == 9.0

@@ -1,7 +1,7 @@
 """Write a line run's outputs into one folder, published as one step: ``line.json``,
 ``line.txt``, ``plots/timeline.png`` and one folder per robot with its usual outputs
-(retimed.csv, report.json, report.txt, plots/; with ``--ros2`` its bag and goal, on the line's
-clock: its cycle starts at its offset)."""
+(retimed.csv, report.json, report.txt, plots/; with ``--ros2`` its bag on the line's clock: its
+cycle starts at its offset)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def write_line(
 ) -> str:
     """Write every file into the folder's stage and publish it; return line.txt's text.
     ``exports``: each robot's ROS 2 and controller outputs (:mod:`~kinetime.ros`), its bag's
-    and goal's clock the line's (the robot's cycle starting at its offset [s])."""
+    clock the line's (the robot's cycle starting at its offset [s])."""
     doc = line_dict(result, fastest)
     text = line_text(doc)
     with writing(folder):

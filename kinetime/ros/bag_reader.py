@@ -44,11 +44,6 @@ CLOSING_STEPS = 4.0
 STILL = 1e-9
 
 
-def is_bag(path: Path) -> bool:
-    """A rosbag2 folder or an ``.mcap`` file (else a CSV)."""
-    return Path(path).is_dir() or Path(path).suffix.lower() == ".mcap"
-
-
 def read_bag(path: str | Path, topic: str | None = None, max_samples: int = 250_000) -> Trajectory:
     """The cycle on ``topic`` (default the bag's only JointState or JointTrajectory topic).
 
@@ -58,12 +53,20 @@ def read_bag(path: str | Path, topic: str | None = None, max_samples: int = 250_
     """
     from .requirements import require_rosbags, ros_modules
 
-    src = str(path)
+    src, path = str(path), Path(path)
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        raise TrajectoryError(
+            "is a folder without metadata.yaml, not a rosbag2 folder; give a bag (its folder "
+            "or its .mcap file) or a CSV",
+            src,
+        )
+    if not path.exists():
+        raise TrajectoryError("no such bag; give a rosbag2 folder, an .mcap file or a CSV", src)
     require_rosbags(src)
     from rosbags.highlevel import AnyReader
 
     try:
-        reader = AnyReader([Path(path)], default_typestore=ros_modules()[2])
+        reader = AnyReader([path], default_typestore=ros_modules()[2])
         reader.open()
     except Exception as exc:  # rosbags' own errors: no metadata, a bad file, an unknown version
         raise TrajectoryError(

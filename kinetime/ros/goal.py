@@ -38,11 +38,12 @@ def goal_note(points: int, joints: int) -> str | None:
     )
 
 
-def goal_dict(motion: JointMotion, start: float = 0.0) -> dict:
+def goal_dict(motion: JointMotion) -> dict:
     """The goal as plain data: ``trajectory.{header, joint_names, points[]}``, each point's
-    ``positions``, ``velocities``, ``accelerations`` and ``time_from_start.{sec, nanosec}``."""
+    ``positions``, ``velocities``, ``accelerations`` and ``time_from_start.{sec, nanosec}``.
+    Its header stamp is 0, which joint_trajectory_controller reads as "start on receipt" (a
+    stamp in the past would make it skip the points already due)."""
     ns, (positions, velocities, accelerations) = trajectory_points(motion)
-    sec, nanosec = split_ns(round(start * 1e9))
     points = [
         {
             "positions": p,
@@ -58,14 +59,14 @@ def goal_dict(motion: JointMotion, start: float = 0.0) -> dict:
             strict=True,
         )
     ]
-    header = {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": ""}
+    header = {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
     return {"trajectory": {"header": header, "joint_names": list(motion.names), "points": points}}
 
 
-def goal_yaml(motion: JointMotion, start: float = 0.0) -> str:
+def goal_yaml(motion: JointMotion) -> str:
     """The YAML text of :func:`goal_dict` (lists in flow style, one point per item)."""
     return yaml.dump(
-        goal_dict(motion, start),
+        goal_dict(motion),
         Dumper=_Dumper,
         sort_keys=False,
         default_flow_style=None,

@@ -84,8 +84,8 @@ def write_exports(
     start: float = 0.0,
 ) -> None:
     """Write ``ros2/``, ``retimed.trajectory.yaml`` and ``controller/<name>.csv|json`` (as
-    ``exports`` asks) into the folder ``stage``; ``start``: the cycle's start on the bag's and
-    goal's clock [s] (a line's robot: its offset)."""
+    ``exports`` asks) into the folder ``stage``; ``start``: the cycle's start on the bag's clock
+    [s] (a line's robot: its offset; the goal starts on receipt)."""
     if not exports.any:
         return
     motion = joint_motion(result)
@@ -102,7 +102,7 @@ def write_exports(
             states_topic=exports.states_topic,
             start=start,
         )
-        write_text_atomic(stage / GOAL_FILE, goal_yaml(motion, start))
+        write_text_atomic(stage / GOAL_FILE, goal_yaml(motion))
         progress(f"wrote the ROS 2 bag ({exports.storage}, {count} messages) and the goal")
     if exports.controller is not None:
         from .controller import controller_file, format_rows, sidecar

@@ -166,8 +166,9 @@ def _export_notes(
 
 def read_cycle(path: Path, max_samples: int, topic: str | None = None) -> Trajectory:
     """The input cycle: a ROS 2 bag (a rosbag2 folder or an ``.mcap`` file, its ``topic``;
-    :mod:`~kinetime.ros.bag_reader`), else a trajectory CSV."""
-    if path.is_dir() or path.suffix.lower() == ".mcap":
+    :mod:`~kinetime.ros.bag_reader`), else a trajectory CSV (any ``.csv`` path)."""
+    suffix = path.suffix.lower()
+    if suffix == ".mcap" or (suffix != ".csv" and path.is_dir()):
         from ..ros.bag_reader import read_bag
 
         return read_bag(path, topic, max_samples)
