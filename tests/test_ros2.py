@@ -15,6 +15,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from kinetime.cli import build_parser, main
+from kinetime.errors import TrajectoryError
 from kinetime.files import OutputFolder
 from kinetime.method.trajectory import Trajectory, read_trajectory
 from kinetime.ros.bag_reader import read_bag
@@ -277,6 +278,19 @@ def test_irregular_stamps_are_resampled_onto_one_uniform_cycle(tmp_path):
     back = read_bag(bag)
     assert back.n_samples == 600 and back.period == pytest.approx(3.0, rel=1e-4)
     assert np.max(np.abs(back.values - smooth_at(back.times))) < 1e-3
+
+
+def test_a_joint_that_turns_once_a_cycle_is_one_whole_cycle(tmp_path):
+    t = np.arange(500) * 0.004  # P = 2 s
+    w = 2 * np.pi / 2.0
+    values = np.column_stack([w * t + 0.3 * np.sin(w * t), 0.5 * np.sin(w * t)])
+    back = read_bag(write_states_bag(tmp_path / "b", ("turn", "arm"), t * 1e9, values))
+    assert back.n_samples == 500 and np.array_equal(back.values, values)
+    # the same stream half a turn short of the end is not a cycle
+    err = pytest.raises(TrajectoryError, read_bag, write_states_bag(
+        tmp_path / "h", ("turn", "arm"), t[:250] * 1e9, values[:250]
+    ))  # fmt: skip
+    assert "is not one whole cycle" in str(err.value)
 
 
 def bag_error(argv, capsys) -> str:

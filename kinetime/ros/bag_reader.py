@@ -40,6 +40,8 @@ from .motion import NS
 CYCLE_TYPES = (STATE_TYPE, TRAJECTORY_TYPE)
 #: The sample after the last may be this many of the largest steps from the first (it closes).
 CLOSING_STEPS = 4.0
+#: One turn [rad].
+TURN = 2 * np.pi
 #: A joint that moves less than this over the samples [rad or m] is still.
 STILL = 1e-9
 
@@ -92,7 +94,8 @@ def read_bag(path: str | Path, topic: str | None = None, max_samples: int = 250_
         closed = False
     else:
         names, ns, values = _trajectory(messages, where, max_samples)
-        closed = bool(np.all(np.abs(values[-1] - values[0]) <= REPEAT_TOLERANCE))
+        gap = values[-1] - values[0]  # whole turns of a winding joint close it too
+        closed = bool(np.all(np.abs(gap - TURN * np.round(gap / TURN)) <= REPEAT_TOLERANCE))
     return cycle_of(names, ns, values, where, closed, max_samples)
 
 
@@ -194,7 +197,9 @@ def cycle_of(
             f"{len(t)} samples in one cycle, expected at least {MIN_SAMPLES} (about 4000 suit)",
             where,
         )
-    check_one_cycle(t, values, where)
+    drift = turns(values)
+    span = t[-1] + (t[-1] - t[-2]) if period is None else period
+    check_one_cycle(t, values - np.multiply.outer(t / span, drift), where)
     dt, _, off = grid_fit(t)
     if np.all(off <= UNIFORM_TOLERANCE * dt):
         return Trajectory(dt, names, values)
@@ -203,7 +208,18 @@ def cycle_of(
     if n > max_samples:
         raise TrajectoryError(f"resamples to {n} samples, more than {max_samples}", where)
     grid = uniform_grid(period, period / n)
-    return Trajectory(period / n, names, fit_periodic(t, values, period)(grid))
+    return Trajectory(period / n, names, fit_periodic(t, values, period, drift)(grid))
+
+
+def turns(values: np.ndarray) -> np.ndarray:
+    """Per joint, the whole turns 2 pi k [rad] it gains over the cycle where the sample after
+    the last (extrapolated) is that many turns from the first within a few steps (a continuous
+    joint turning once a cycle), else 0; shape (n_joints,)."""
+    gap = 2 * values[-1] - values[-2] - values[0]
+    k = np.round(gap / TURN)
+    step = np.max(np.abs(np.diff(values, axis=0)), axis=0)
+    closes = np.abs(gap - TURN * k) <= CLOSING_STEPS * step + 1e-12
+    return np.where(closes, TURN * k, 0.0)
 
 
 def check_one_cycle(t: np.ndarray, values: np.ndarray, where: str) -> None:
