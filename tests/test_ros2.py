@@ -235,11 +235,9 @@ def test_a_retime_from_a_bag_equals_the_retime_from_its_csv(tmp_path):
     for name, given in (("csv", PRESS7 / "traj.csv"), ("bag", bag), ("mcap", bag / "bag.mcap")):
         out = tmp_path / f"out-{name}"
         assert main(["retime", str(URDF), str(given), "--out", str(out), *common]) == 0
-        runs[name] = read_trajectory(out / "retimed.csv")
-    for name in ("bag", "mcap"):
-        assert runs[name].names == runs["csv"].names
-        assert runs[name].dt == pytest.approx(runs["csv"].dt, rel=1e-12)
-        assert np.max(np.abs(runs[name].values - runs["csv"].values)) < 1e-9
+        runs[name] = (out / "retimed.csv").read_bytes()
+    # the stamps k x 1.75 ms read back to the CSV's grid and values: the same file, byte for byte
+    assert runs["bag"] == runs["csv"] and runs["mcap"] == runs["csv"]
 
 
 def test_the_output_bag_reads_back_as_the_retimed_cycle(press7):
