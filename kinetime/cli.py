@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from .errors import one_line  # light: paths printed as one line of plain text
-from .ros.options import add_export_arguments  # light: the ROS 2 and controller options
+from .ros.options import add_ros_arguments  # light: the ROS 2 and controller options
 
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: Failing figures printed on stderr after a run (the report lists them all).
@@ -57,13 +57,7 @@ def _add_retime(sub) -> None:
         "inputs",
         nargs="+",
         metavar="[URDF] TRAJ.csv",
-        help="the robot's URDF (optional) and one trajectory CSV (or a ROS 2 bag: a rosbag2 "
-        "folder or .mcap file)",
-    )
-    r.add_argument(
-        "--topic",
-        metavar="NAME",
-        help="the bag's JointState or JointTrajectory topic (default: the only one)",
+        help="the robot's URDF (optional) and one trajectory CSV (or ROS 2 bag, see --topic)",
     )
     r.add_argument("--cell", type=Path, help="cell file (default: cell.toml beside the trajectory)")
     r.add_argument(
@@ -135,7 +129,7 @@ def _add_retime_outputs(r) -> None:
         metavar="N",
         help="the most input or output samples, a bound on work and memory (default 250000)",
     )
-    add_export_arguments(r)
+    add_ros_arguments(r)
     _add_chatter(r)
 
 
@@ -186,7 +180,7 @@ def _add_line(sub) -> None:
         metavar="ADDRESS",
         help="run on an existing Dask distributed cluster (e.g. tcp://127.0.0.1:8786)",
     )
-    add_export_arguments(ln, joints=False)
+    add_ros_arguments(ln, retime=False)
     _add_chatter(ln)
     ln.set_defaults(run=_cmd_line)
 
@@ -349,9 +343,8 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
     with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
         result = job.run(progress)
-        text = write_outputs(
-            result, folder, progress, plots=not args.no_plots, html=args.html, exports=job.exports
-        )
+        plots, exports = not args.no_plots, job.exports
+        text = write_outputs(result, folder, progress, plots=plots, html=args.html, exports=exports)
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {one_line(str(job.out_dir))}")

@@ -84,26 +84,16 @@ def run(args: argparse.Namespace, progress) -> int:
         results = []
         for p, folder in zip(pending, folders, strict=True):
             result = finish_line(p, progress, figures=not args.no_plots)
-            text = write_line(
-                result,
-                folder,
-                progress,
-                plots=not args.no_plots,
-                fastest=fastest[len(results)],
-                exports=exports,
-            )
+            done = fastest[len(results)]
+            text = write_line(result, folder, progress, plots=not args.no_plots, fastest=done,
+                              exports=exports)  # fmt: skip
             results.append(result)
             if not args.quiet:
                 print(text, end="")
                 print(f"kinetime: wrote {folder.final}")
     if len(results) > 1 and not args.quiet:
         print(summary(results, dirs))
-    if exports.controller is not None:
-        from ..ros.write import check_controller
-
-        for r in results:
-            for note in check_controller(exports.controller, r.period, "--period"):
-                print(f"kinetime: warning: {r.line.path}: {note}", file=sys.stderr)
+    _print_notes(exports, results)
     for r in results:
         for name, key in r.failures()[:3]:
             print(f"kinetime: {r.line.path.name}: {name}: standard {key} fails", file=sys.stderr)
@@ -122,6 +112,17 @@ def _check_exports(exports: Exports, line: Line, period: float | None) -> None:
     period = period if period is not None else line.period
     if exports.controller is not None and period is not None:
         check_controller(exports.controller, period)
+
+
+def _print_notes(exports: Exports, results: list) -> None:
+    """The controller file's drift at each line's period, on stderr."""
+    if exports.controller is None:
+        return
+    from ..ros.write import check_controller
+
+    for r in results:
+        for note in check_controller(exports.controller, r.period, "--period"):
+            print(f"kinetime: warning: {r.line.path}: {note}", file=sys.stderr)
 
 
 def summary(results, dirs: list[Path]) -> str:

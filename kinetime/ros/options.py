@@ -1,6 +1,7 @@
 """The ROS 2 and controller outputs a run writes, as options: ``--ros2``, ``--ros2-storage``,
 ``--ros2-topic``, ``--rate`` / ``--controller``, ``--controller-joints``, checked before any
-stage runs. Light: the command line builds its parser from :func:`add_export_arguments`."""
+stage runs, and ``--topic`` (a bag's, in place of the CSV). Light: the command line builds its
+parser from :func:`add_ros_arguments`."""
 
 from __future__ import annotations
 
@@ -42,8 +43,16 @@ class Exports:
         return self.ros2 or self.controller is not None
 
 
-def add_export_arguments(parser: argparse.ArgumentParser, joints: bool = True) -> None:
-    """The options of :class:`Exports` (``joints``: with ``--controller-joints``)."""
+def add_ros_arguments(parser: argparse.ArgumentParser, retime: bool = True) -> None:
+    """The options of :class:`Exports` (``retime``: and ``--controller-joints``, and
+    ``--topic`` for a bag in place of the CSV)."""
+    if retime:
+        parser.add_argument(
+            "--topic",
+            metavar="NAME",
+            help="with a ROS 2 bag in place of the CSV: its JointState or JointTrajectory "
+            "topic (default: the only one)",
+        )
     parser.add_argument(
         "--ros2",
         action="store_true",
@@ -64,7 +73,7 @@ def add_export_arguments(parser: argparse.ArgumentParser, joints: bool = True) -
         metavar="NAME",
         help=f"also write a controller file for a preset: {', '.join(CONTROLLERS)}",
     )
-    if joints:
+    if retime:
         parser.add_argument(
             "--controller-joints",
             metavar="A,B",
