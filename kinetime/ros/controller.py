@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
+from ..method.trajectory import Trajectory, format_csv
 from .motion import JointMotion
 from .presets import Controller
 
@@ -121,12 +122,8 @@ def controller_file(
 
 def format_rows(found: ControllerFile) -> str:
     """The CSV text: a header ``t`` and the joints, then row k at t = k T (the controller's
-    clock), 17 significant digits."""
-    t = np.arange(found.cycle.rows) * found.controller.cycle
-    table = np.column_stack([t, found.values])
-    row = ",".join(["%.17g"] * table.shape[1])
-    lines = [",".join(("t", *found.names)), *(row % tuple(r) for r in table.tolist())]
-    return "\n".join(lines) + "\n"
+    clock), as ``retimed.csv`` is written (17 significant digits)."""
+    return format_csv(Trajectory(found.controller.cycle, found.names, found.values))
 
 
 def sidecar(found: ControllerFile) -> str:
