@@ -113,6 +113,29 @@ class PairRule:
     reason: str
 
 
+@dataclass(frozen=True)
+class Payload:
+    """A rigid body the tool carries (a panel on a crossbar), from the cell's ``[payload]``.
+
+    Attributes:
+        mass: its mass [kg].
+        com: its centre of mass in the tool frame [m].
+        inertia: its rotational inertia about ``com`` in the tool frame's axes [kg m^2],
+            shape (3, 3), symmetric; None for a point mass (or a ``box``).
+        box: the edge lengths [m] of a uniform box centred at ``com``, aligned with the tool
+            frame (its inertia from them), or None.
+        carried: the original cycle's sample windows (pick, drop) that carry it, each
+            inclusive, a window with pick > drop running across the cycle's end; None: the
+            whole cycle.
+    """
+
+    mass: float
+    com: tuple[float, float, float]
+    inertia: tuple[tuple[float, float, float], ...] | None = None
+    box: tuple[float, float, float] | None = None
+    carried: tuple[tuple[int, int], ...] | None = None
+
+
 #: The default ``max_die_move``: the largest change inside the die areas [m, rad].
 MAX_DIE_MOVE = (0.01, 0.01)
 
@@ -126,6 +149,7 @@ class Cell:
     ``limits_outside`` says what an input outside a joint's URDF range does: "refuse" (exit 2)
     or "report" (retimed, IK free to follow it, and reported). ``warp`` lets the search weigh
     each district's path-exact warp against the normal curve (false: the paper's curve only).
+    ``payload`` is what the tool carries, for the joint torques (:mod:`~kinetime.dynamics`).
     """
 
     path: Path | None = None
@@ -147,3 +171,4 @@ class Cell:
     ik_seed: dict[str, float] = field(default_factory=dict)
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
     limits_outside: str = "refuse"
+    payload: Payload | None = None

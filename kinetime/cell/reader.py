@@ -24,6 +24,7 @@ from .model import (
     Solid,
     Station,
 )
+from .payload import parse_payload
 from .press import CrankPress, Press, TablePress
 from .toml import Table, load_toml, short
 
@@ -89,6 +90,7 @@ def parse_cell(
         ik_seed=ik_seed,
         max_die_move=_max_die_move(top),
         limits_outside=_limits_outside(top),
+        payload=parse_payload(top.table("payload")),
     )
     names = [s.name for s in stations] + [n.name for n in neighbours]
     dup = sorted({n for n in names if names.count(n) > 1})

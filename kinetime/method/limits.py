@@ -6,6 +6,10 @@ name it does not cover, the original trajectory's own peak times :data:`DEFAULT_
 v_max from the file's ``max_velocity`` (``has_velocity_limits``; ``has_velocity_limits: false``
 removes the URDF's), else the URDF's ``velocity``; a name neither gives has none. The position
 range [lower, upper] is the URDF's (a continuous joint and a task channel have none).
+The torque limit (standard III's effort check, :mod:`~kinetime.dynamics`) is the file's
+``max_effort`` [N m, or N for a prismatic joint] (ros2_control's spelling, honouring
+``has_effort_limits``; ``has_effort_limits: false`` removes the URDF's), else the URDF's
+``effort``.
 """
 
 from __future__ import annotations
@@ -60,6 +64,8 @@ class Limits:
         v_source: name -> "joint_limits.yaml" or "URDF", for the names in ``v_max``.
         position: joint name -> (lower, upper) [m or rad], for the joints that have a range.
         enforce_range: whether leaving ``position`` fails standard III (else it is reported).
+        effort: joint name -> the limits file's torque limit [N m or N] (inf: the file removes
+            the URDF's), for the joints it gives one.
     """
 
     a_max: dict[str, float]
@@ -69,6 +75,7 @@ class Limits:
     v_source: dict[str, str] = field(default_factory=dict)
     position: dict[str, tuple[float, float]] = field(default_factory=dict)
     enforce_range: bool = True
+    effort: dict[str, float] = field(default_factory=dict)
 
 
 #: The retimed motion is "near" a limit within this fraction of the joint's range.
@@ -85,7 +92,8 @@ MAX_LIMITS_BYTES = 4 * 2**20
 
 
 def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
-    """Read a MoveIt ``joint_limits.yaml``: name -> {"v_max", "a_max", "j_max"} (those given).
+    """Read a MoveIt ``joint_limits.yaml``: name -> {"v_max", "a_max", "j_max", "tau_max"}
+    (those given).
 
     Raises:
         ConfigError: naming the file: not a regular file of at most MAX_LIMITS_BYTES, not YAML
@@ -108,6 +116,7 @@ def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
             ("max_velocity", "has_velocity_limits", "v_max"),
             ("max_acceleration", "has_acceleration_limits", "a_max"),
             ("max_jerk", "has_jerk_limits", "j_max"),
+            ("max_effort", "has_effort_limits", "tau_max"),
         ):
             if key in entry and entry.get(flag, True):
                 value = entry[key]
@@ -121,6 +130,8 @@ def read_limits_file(path: str | Path) -> dict[str, dict[str, float]]:
                 got[tag] = float(value)
         if entry.get("has_velocity_limits") is False:  # MoveIt: no velocity limit, not the URDF's
             got["v_max"] = math.inf
+        if entry.get("has_effort_limits") is False:  # no torque limit, not the URDF's either
+            got["tau_max"] = math.inf
         out[str(name)] = got
     return out
 
@@ -178,7 +189,7 @@ def resolve_limits(
     a_floor = STILL_FLOOR * float(np.max(a_peak_before))
     j_floor = STILL_FLOOR * float(np.max(j_peak_before))
     for i, name in enumerate(names):
-        entry = {k: v for k, v in given.get(name, {}).items() if k != "v_max"}
+        entry = {k: v for k, v in given.get(name, {}).items() if k in ("a_max", "j_max")}
         a_max[name] = entry.get("a_max", max(float(a_peak_before[i]) * margin, a_floor))
         j_max[name] = entry.get("j_max", max(float(j_peak_before[i]) * margin, j_floor))
         if entry:
@@ -186,7 +197,8 @@ def resolve_limits(
         else:
             source[name] = f"original peak x {margin:g}"
     position = {n: r for n, r in (position or {}).items() if n in names}
-    return Limits(a_max, j_max, source, v_max, v_source, position, enforce_range)
+    effort = {n: e["tau_max"] for n, e in given.items() if "tau_max" in e}
+    return Limits(a_max, j_max, source, v_max, v_source, position, enforce_range, effort)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,8 @@
 - Still channels (the original's range under ``limits.STILL_RANGE``, or its f2 under
   ``limits.STILL_JERK`` of the median f2) carry noise, not motion: I and III do not judge them,
   but III fails when the retime makes one move (its range grows by more than STILL_RANGE).
+- Standard III, with a robot whose URDF has inertias: every joint's peak |tau| within its
+  torque limit (:func:`with_effort`; the torques are :mod:`~kinetime.dynamics`').
 """
 
 from __future__ import annotations
@@ -256,6 +258,14 @@ def standard_three(
             "channels": per,
         },
     )
+
+
+def with_effort(three: StandardResult, effort: dict[str, dict]) -> StandardResult:
+    """Standard III with the joint torques' check (figures per joint with a torque limit,
+    :func:`~kinetime.dynamics.effort.effort_check`): a retimed peak |tau| above its joint's
+    limit fails III as ``"<joint>.effort"``."""
+    failing = three.figures["failing"] + [f"{n}.effort" for n, e in effort.items() if not e["pass"]]
+    return StandardResult(not failing, {**three.figures, "failing": failing, "effort": effort})
 
 
 def _velocity_figures(name: str, i: int, before: Metrics, after: Metrics, limits: Limits) -> dict:

@@ -53,6 +53,7 @@ def report_dict(result: RetimeResult) -> dict:
     doc["units"] = result.units
     if result.robot is not None:
         doc["robot"] = _robot(result)
+        doc["dynamics"] = None if result.dynamics is None else result.dynamics.as_dict()
     if result.ik is not None:
         doc["ik"] = dataclasses.asdict(result.ik)
     if result.collision is not None:

@@ -19,7 +19,14 @@ from ..allocation.warp import WarpShape
 from ..cell.model import Cell
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline
-from ..method.standards import Metrics, StandardResult, standard_one, standard_three, standard_two
+from ..method.standards import (
+    Metrics,
+    StandardResult,
+    standard_one,
+    standard_three,
+    standard_two,
+    with_effort,
+)
 from ..method.timing import DieArea, DistrictParams, Timing
 from ..method.trajectory import MAX_SAMPLES, Trajectory
 from ..robot.model import Robot
@@ -182,6 +189,8 @@ def finish(
     clock.lap("fk_check")
     standards = judge_smoothness(problem, channels, joints)
     clock.lap("metrics")
+    dynamics = _dynamics(problem, done, cell, standards)
+    clock.lap("dynamics")
     collision = _clearance(problem, done, cell, clock, say, others)
     if collision is not None:
         standards["II"] = standard_two(collision.sweep)
@@ -203,8 +212,20 @@ def finish(
         search=search,
         die_move=done.die_move,
         press_phases=find_press_phases(problem, done.timing, cell, collision),
+        dynamics=dynamics,
         seconds=clock.total(),
     )
+
+
+def _dynamics(problem: Problem, done: Evaluation, cell: Cell, standards: dict):
+    """The joint torques and energy (robot runs whose URDF has inertias, else None), and their
+    torque limits checked in standard III (``standards`` updated)."""
+    from ..dynamics import cycle_dynamics, effort_check
+
+    found = cycle_dynamics(problem, done, cell.payload)
+    if found is not None:
+        standards["III"] = with_effort(standards["III"], effort_check(found))
+    return found
 
 
 def _clearance(

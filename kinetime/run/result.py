@@ -27,6 +27,7 @@ if TYPE_CHECKING:  # the heavy stages load only when a run needs them
     from ..cell.phases import DieAreaPhase
     from ..cell.scene import Scene
     from ..cell.shift_choice import ShiftChoice
+    from ..dynamics.result import Dynamics
     from ..robot.model import Robot
     from ..robot.roles import Roles
 
@@ -118,6 +119,8 @@ class RetimeResult:
         die_move: the largest move inside the die areas per channel and joint, and the limit.
         press_phases: per die area, its line times and its station's press then
             (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
+        dynamics: the joint torques and energy before and after (robot runs whose URDF has
+            inertias), else None.
         seconds: compute time per stage [s], and "total".
         warnings: what the user should know about the input (e.g. a CSV rounded so coarsely
             that f2 measures the rounding, :mod:`~kinetime.method.rounding`).
@@ -139,6 +142,7 @@ class RetimeResult:
     search: Any = None
     die_move: DieAreaMove | None = None
     press_phases: tuple[DieAreaPhase, ...] = ()
+    dynamics: Dynamics | None = None
     seconds: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 

@@ -1,0 +1,91 @@
+"""What the dynamics stage finds: :class:`Dynamics`, the torques and the work of the original
+and of the retimed cycle, with the torque limits; ``as_dict`` is report.json's ``dynamics``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..cell.model import Payload
+from .energy import Energy
+from .profile import TorqueProfile
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Joint torques and energy of one retime, before and after.
+
+    Attributes:
+        names: the joints, in the robot's order.
+        before: the original cycle's torques (over P_M, on the input's sample grid).
+        after: the retimed cycle's (over P_S, on the output grid).
+        energy_before, energy_after: each cycle's work.
+        effort: joint -> torque limit [N m or N] (inf: none).
+        effort_from: joint -> "URDF", "joint_limits.yaml" or "none".
+        payload: what the tool carries (None: nothing).
+    """
+
+    names: tuple[str, ...]
+    before: TorqueProfile
+    after: TorqueProfile
+    energy_before: Energy
+    energy_after: Energy
+    effort: dict[str, float]
+    effort_from: dict[str, str]
+    payload: Payload | None = None
+
+    @property
+    def original_exceeds(self) -> list[str]:
+        """The joints whose original peak |tau| already exceeds their limit."""
+        peak = self.before.peak()
+        return [n for i, n in enumerate(self.names) if peak[i] > self.effort[n]]
+
+    def as_dict(self) -> dict:
+        """report.json's ``dynamics``: per joint, the torques [N m or N], their times [s], the
+        limit and the work [J]; the cycle's energy [J] and mean power [W]; the payload."""
+        b, a, eb, ea = self.before, self.after, self.energy_before, self.energy_after
+        figures = {
+            "tau_peak_before": b.peak(),
+            "tau_peak_time_before": b.peak_time(),
+            "tau_peak_after": a.peak(),
+            "tau_peak_time_after": a.peak_time(),
+            "tau_rms_before": b.rms(),
+            "tau_rms_after": a.rms(),
+            "work_before": eb.work,
+            "work_after": ea.work,
+            "positive_work_before": eb.positive,
+            "positive_work_after": ea.positive,
+            "mean_power_before": eb.mean_power,
+            "mean_power_after": ea.mean_power,
+        }
+        joints = {}
+        for i, name in enumerate(self.names):
+            limit = self.effort[name]
+            entry = {key: float(v[i]) for key, v in figures.items()}
+            entry["effort"] = limit if math.isfinite(limit) else None
+            entry["effort_from"] = self.effort_from[name]
+            entry["original_exceeds"] = bool(b.peak()[i] > limit)
+            entry["retimed_exceeds"] = bool(a.peak()[i] > limit)
+            joints[name] = entry
+        return {
+            "joints": joints,
+            "energy_per_cycle": _energy(eb, ea, "total"),
+            "positive_energy_per_cycle": _energy(eb, ea, "positive_total"),
+            "mean_power": {"before": eb.total / eb.period, "after": ea.total / ea.period},
+            "original_exceeds": self.original_exceeds,
+            "payload": None if self.payload is None else _payload(self.payload),
+        }
+
+
+def _energy(before: Energy, after: Energy, attr: str) -> dict:
+    return {"before": getattr(before, attr), "after": getattr(after, attr)}
+
+
+def _payload(p: Payload) -> dict:
+    return {
+        "mass": p.mass,
+        "com": list(p.com),
+        "inertia": None if p.inertia is None else [list(r) for r in p.inertia],
+        "box": None if p.box is None else list(p.box),
+        "carried": None if p.carried is None else [list(w) for w in p.carried],
+    }
