@@ -117,6 +117,7 @@ def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:
         elif name == "III":
             tol = doc["f_tolerance"]
             out += [_three(n, c, tol) for n, c in doc["channels"].items() if not c["pass"]]
+            out += [_effort(n, e) for n, e in doc.get("effort", {}).items() if not e["pass"]]
         elif name == "II" and doc.get("min_clearance") is not None:
             out.append(
                 f"II: clearance {doc['min_clearance']:.4g} m < margin {doc['margin']:.4g} m "
@@ -154,3 +155,13 @@ def _three(name: str, c: dict, tolerance: float) -> str:
     if not parts:  # a ratio left out of the JSON as not finite: still before, moving after
         parts.append("moves though the original holds it still")
     return f"III: {name} " + ", ".join(parts)
+
+
+def _effort(name: str, e: dict) -> str:
+    """A joint whose retimed peak |tau| exceeds its torque limit, e.g. ``"III: J1 |tau| peak
+    21030 N m at t = 6.977 s > effort 20000 (URDF)"``."""
+    was = "; the original's already exceeds it" if e["original_exceeds"] else ""
+    return (
+        f"III: {name} |tau| peak {e['tau_peak']:.5g} {e['unit']} at t = {e['tau_peak_time']:.4f} s "
+        f"> effort {e['effort']:.5g} {e['unit']} ({e['effort_from']}){was}"
+    )

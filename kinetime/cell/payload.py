@@ -11,7 +11,7 @@ Neither ``box`` nor ``inertia``: a point mass. A window [pick, drop] runs from t
 the part is picked to the sample where it is dropped (inclusive, in the original cycle's sample
 indices, like ``die_areas``); pick > drop runs across the cycle's end. The windows' upper bound
 (the trajectory's length) is checked when the trajectory is known
-(:func:`check_carried`).
+(:func:`check_payload`).
 """
 
 from __future__ import annotations
@@ -88,13 +88,22 @@ def _windows(t: Table) -> tuple[tuple[int, int], ...] | None:
     return tuple((int(a), int(b)) for a, b in value)
 
 
-def check_carried(payload: Payload | None, n_samples: int, source: str) -> None:
-    """Refuse a ``carried`` window past the trajectory's last sample ``n_samples - 1``.
+def check_payload(payload: Payload | None, n_samples: int, robot: bool, source: str) -> None:
+    """Refuse a payload without a robot, or a ``carried`` window past the trajectory's last
+    sample ``n_samples - 1``.
 
     Raises:
-        ConfigError: naming ``source`` (the cell file) and the window.
+        ConfigError: naming ``source`` (the cell file) and what is wrong.
     """
-    for pick, drop in () if payload is None or payload.carried is None else payload.carried:
+    if payload is None:
+        return
+    if not robot:
+        raise ConfigError(
+            "has a [payload] but the run has no robot: give the URDF before the trajectory, or "
+            "remove [payload]",
+            source,
+        )
+    for pick, drop in payload.carried or ():
         if max(pick, drop) >= n_samples:
             raise ConfigError(
                 f"payload.carried window [{pick}, {drop}] runs past the trajectory's last "

@@ -55,6 +55,7 @@ def effort_check(dynamics) -> dict[str, dict]:
             "tau_peak_time": float(time_a[i]),
             "effort": limit,
             "effort_from": dynamics.effort_from[name],
+            "unit": dynamics.units[i],
             "original_exceeds": bool(peak_b[i] > limit),
             "pass": bool(peak_a[i] <= limit),
         }

@@ -22,6 +22,7 @@ class Dynamics:
         energy_before, energy_after: each cycle's work.
         effort: joint -> torque limit [N m or N] (inf: none).
         effort_from: joint -> "URDF", "joint_limits.yaml" or "none".
+        units: each joint's torque unit: "N m" (revolute, continuous) or "N" (prismatic).
         payload: what the tool carries (None: nothing).
     """
 
@@ -32,6 +33,7 @@ class Dynamics:
     energy_after: Energy
     effort: dict[str, float]
     effort_from: dict[str, str]
+    units: tuple[str, ...]
     payload: Payload | None = None
 
     @property
@@ -64,6 +66,7 @@ class Dynamics:
             entry = {key: float(v[i]) for key, v in figures.items()}
             entry["effort"] = limit if math.isfinite(limit) else None
             entry["effort_from"] = self.effort_from[name]
+            entry["unit"] = self.units[i]
             entry["original_exceeds"] = bool(b.peak()[i] > limit)
             entry["retimed_exceeds"] = bool(a.peak()[i] > limit)
             joints[name] = entry

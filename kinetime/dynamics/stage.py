@@ -46,6 +46,7 @@ def cycle_dynamics(problem, done, payload: Payload | None) -> Dynamics | None:
         cycle_energy(after),
         limit,
         source,
+        tuple("N" if j.kind == "prismatic" else "N m" for j in robot.joints),
         payload,
     )
 

@@ -49,4 +49,4 @@ def joint_torques(
     v[iv], a[iv] = np.asarray(velocities, dtype=float).T, np.asarray(accelerations, dtype=float).T
     q = configurations(robot, values)
     tau = pin.rneaInParallel(1, pin.ModelPool(model), q, v, a)
-    return np.asarray(tau)[iv].T
+    return np.asarray(tau).reshape(model.nv, -1)[iv].T

@@ -4,6 +4,8 @@ clearances and the press phases."""
 
 from __future__ import annotations
 
+from .dynamics_text import dynamics_lines
+
 
 def report_text(doc: dict) -> str:
     """Table II and the standards, as a person reads them."""
@@ -13,6 +15,7 @@ def report_text(doc: dict) -> str:
     lines += _tuning_text(doc.get("tuning"), doc.get("timing", {}).get("search", 0.0))
     lines += _die_move_text(doc.get("die_area_move"))
     lines += _table_ii_text(doc, units)
+    lines += dynamics_lines(doc)
     lines += _standards_text(doc)
     lines += press_phase_lines(doc.get("press_phases", []))
     lines.append("")

@@ -17,6 +17,7 @@ from threadpoolctl import threadpool_limits
 from ..allocation import Choice, get_allocation
 from ..allocation.warp import WarpShape
 from ..cell.model import Cell
+from ..cell.payload import check_payload
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline
 from ..method.standards import (
@@ -95,6 +96,7 @@ def retime(
     dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
     robot, roles = _robot_and_roles(trajectory, cell, robot, roles, package_dirs)
+    check_payload(cell.payload, trajectory.n_samples, robot is not None, str(cell.path or "cell"))
     get_allocation(allocation)  # an unknown name is refused before any stage
     with threadpool_limits(limits=1, user_api="blas"):
         clock = Clock()
