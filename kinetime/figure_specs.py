@@ -67,7 +67,38 @@ class InterferenceSpec:
     dies: list[tuple[str, dict]]
 
 
-def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
+@dataclass(frozen=True)
+class TorqueSpec:
+    """The joint torques against their limits: a panel per joint, the original (over P_M) in
+    red, the retimed (over P_S) in blue, the torque limit +-effort dashed.
+
+    Attributes:
+        name: its file name; title: its title, wrapped; width: [in].
+        labels: each joint's label (name and unit).
+        t_orig, t_new: the original's and the retimed cycle's times [s].
+        before, after: the torques [N m or N], shape (len(t_orig | t_new), n_joints).
+        limits: each joint's torque limit [N m or N], or None.
+        shaded: the retimed die areas (start, end) [s].
+        t_end: every panel's time range [s].
+    """
+
+    name: str
+    title: str
+    width: float
+    labels: list[str]
+    t_orig: np.ndarray
+    t_new: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    limits: list[float | None]
+    shaded: list[tuple[float, float]]
+    t_end: float
+
+
+Spec = MotionSpec | InterferenceSpec | TorqueSpec
+
+
+def figure_specs(result: RetimeResult) -> list[Spec]:
     """What every figure of ``result`` shows, in plain arrays (nothing drawn yet)."""
     roles = result.roles
     groups = []
@@ -86,7 +117,7 @@ def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
         for tag, names, group in groups
         if set(names) <= still and names
     ]
-    specs: list[MotionSpec | InterferenceSpec] = [
+    specs: list[Spec] = [
         _motion_spec(
             result,
             group,
@@ -97,10 +128,39 @@ def figure_specs(result: RetimeResult) -> list[MotionSpec | InterferenceSpec]:
         )
         for k, (tag, names, group) in enumerate(moving)
     ]
+    if result.dynamics is not None:
+        specs.append(torque_spec(result))
     inter = result.collision.interference if result.collision is not None else None
     if inter:
         specs.append(InterferenceSpec("interference.png", list(inter.items())))
     return specs
+
+
+def torque_spec(result: RetimeResult) -> TorqueSpec:
+    """Every joint's torque over one cycle, before and after, against its limit."""
+    dyn, t = result.dynamics, result.timing
+    width = 3.6 * len(dyn.names) + 1
+    _, new_w = _window_times(result)
+    limits = [e if np.isfinite(e) else None for e in (dyn.effort[n] for n in dyn.names)]
+    carried = "" if dyn.payload is None else f", a payload of {dyn.payload.mass:g} kg where carried"
+    title = (
+        f"Joint torques (RNEA{carried}): original (red, P_M = {t.robot_period:.4f} s) and "
+        f"retimed (blue, P_S = {t.line_period:.4f} s); torque limits dashed; retimed die areas "
+        "shaded"
+    )
+    return TorqueSpec(
+        name="torques.png",
+        title=_wrapped(title, width),
+        width=width,
+        labels=[f"{n} [{u}]" for n, u in zip(dyn.names, dyn.units, strict=True)],
+        t_orig=dyn.before.times,
+        t_new=dyn.after.times,
+        before=dyn.before.torque,
+        after=dyn.after.torque,
+        limits=limits,
+        shaded=new_w,
+        t_end=max(t.robot_period, t.line_period),
+    )
 
 
 def still_columns(result: RetimeResult) -> set[str]:

@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator, StrMethodFormatter
 from matplotlib.transforms import ScaledTranslation
 
-from .figure_specs import ROWS, InterferenceSpec, MotionSpec, figure_specs
+from .figure_specs import ROWS, MotionSpec, Spec, TorqueSpec, figure_specs
 from .files import write_atomic
 
 if TYPE_CHECKING:
@@ -54,7 +54,7 @@ def draw_plots(result: RetimeResult) -> dict[str, bytes]:
     return {spec.name: render(spec) for spec in figure_specs(result)}
 
 
-def render(spec: MotionSpec | InterferenceSpec) -> bytes:
+def render(spec: Spec) -> bytes:
     """One figure as PNG content (``savefig`` into memory)."""
     with rc_context(STYLE):
         buffer = io.BytesIO()
@@ -64,11 +64,13 @@ def render(spec: MotionSpec | InterferenceSpec) -> bytes:
     return buffer.getvalue()
 
 
-def figure(spec: MotionSpec | InterferenceSpec):
+def figure(spec: Spec):
     """One figure (a matplotlib Figure) in the figures' :data:`STYLE`."""
     with rc_context(STYLE):
         if isinstance(spec, MotionSpec):
             return _draw_motion(spec)
+        if isinstance(spec, TorqueSpec):
+            return _torque_figure(spec)
         return _interference_figure(spec.dies)
 
 
@@ -259,4 +261,25 @@ def _interference_figure(items: list[tuple[str, dict]]):
     fig.suptitle(
         "Interference diagram: each upper die against the retimed robot over one line period"
     )
+    return fig
+
+
+def _torque_figure(spec: TorqueSpec):
+    """A panel per joint: its torque before and after, and its limit +-effort dashed."""
+    fig = _figure(spec.width, 3.4)
+    top = 0.9 - 0.05 * (spec.title.count("\n") + 1)
+    box = {"left": MARGIN_LEFT / spec.width, "right": 0.98, "bottom": 0.15, "top": top}
+    axes = _panels(fig, 1, len(spec.labels), spec.t_end, **box)[0]
+    for c, ax in enumerate(axes):
+        _shade(ax, spec.shaded)
+        ax.plot(spec.t_orig, spec.before[:, c], color=ORIGINAL, label="original")
+        ax.plot(spec.t_new, spec.after[:, c], color=RETIMED, label="retimed")
+        if spec.limits[c] is not None:
+            for sign in (1.0, -1.0):
+                ax.axhline(sign * spec.limits[c], color="0.3", ls="--", lw=0.9)
+        ax.set_title(spec.labels[c], fontsize=9)
+        ax.set_xlabel("t [s]", fontsize=9)
+    axes[0].set_ylabel("torque", fontsize=10)
+    axes[0].legend(loc="lower left", fontsize=7)
+    fig.suptitle(spec.title, fontsize=10)
     return fig

@@ -172,12 +172,27 @@ def test_the_interference_diagram_has_a_panel_a_die(result, specs):
     assert fig.axes[0].get_xlabel() == ""
 
 
-def test_the_example_writes_four_readable_pngs(result, specs, tmp_path):
+def test_the_torque_figure_has_a_panel_a_joint_with_its_limits(result, specs):
+    dyn = result.dynamics
+    fig = figure(specs["torques.png"])
+    assert len(fig.axes) == len(dyn.names) == 5
+    for c, ax in enumerate(fig.axes):
+        before, after, *limits = ax.get_lines()
+        assert np.array_equal(before.get_ydata(), dyn.before.torque[:, c])
+        assert np.array_equal(after.get_xdata(), dyn.after.times)
+        assert np.array_equal(after.get_ydata(), dyn.after.torque[:, c])
+        effort = dyn.effort[dyn.names[c]]
+        assert [line.get_ydata()[0] for line in limits] == [effort, -effort]
+        assert ax.get_title() == f"{dyn.names[c]} [{dyn.units[c]}]"
+
+
+def test_the_example_writes_five_readable_pngs(result, specs, tmp_path):
     files = write_plots(result, tmp_path / "plots")
     assert [f.name for f in files] == [
         "task.png",
         "redundant.png",
         "joints.png",
+        "torques.png",
         "interference.png",
     ]
     for f in files:  # the same content as each figure's render, byte for byte
@@ -243,7 +258,7 @@ def test_a_group_all_still_gets_no_figure_but_a_line_in_the_last_ones_title(resu
         "III": StandardResult(True, {**three.figures, "channels": per}),
     }
     specs = {s.name: s for s in figure_specs(replace(result, standards=standards))}
-    assert list(specs) == ["task.png", "joints.png", "interference.png"]
+    assert list(specs) == ["task.png", "joints.png", "torques.png", "interference.png"]
     joints = specs["joints.png"]
     assert joints.labels == [f"{n} [{result.units[n]}]" for n in roles.solved[1:]]
     title = joints.title.replace("\n", " ")
