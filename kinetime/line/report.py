@@ -44,6 +44,7 @@ def line_dict(result: LineResult, fastest: dict | None = None) -> dict:
         "pairs": machine_pairs(result),
         "timing": result.seconds,
     }
+    doc["energy"] = line_energy(doc["robots"], period)
     if fastest is not None:
         doc["fastest"] = fastest
     return _clean(doc)
@@ -85,6 +86,35 @@ def _robot(result: LineResult, name: str) -> dict:
         "min_clearance": None if worst is None else worst.clearance,
         "closest_pair": None if worst is None else [f"{name}/{worst.a}", _other(worst.b)],
         "closest_time": None if worst is None else (worst.time + robot.offset) % result.period,
+        "dynamics": _robot_dynamics(doc.get("dynamics")),
+    }
+
+
+def _robot_dynamics(dyn: dict | None) -> dict | None:
+    """A robot's energy per cycle [J], mean power [W] and the joints past their torque limit,
+    before and after (None: its URDF has no inertias)."""
+    if dyn is None:
+        return None
+    return {
+        "energy_per_cycle": dyn["energy_per_cycle"],
+        "mean_power": dyn["mean_power"],
+        "original_exceeds": dyn["original_exceeds"],
+        "retimed_exceeds": [n for n, j in dyn["joints"].items() if j["retimed_exceeds"]],
+        "payload_mass": None if dyn["payload"] is None else dyn["payload"]["mass"],
+    }
+
+
+def line_energy(robots: dict, period: float) -> dict:
+    """The line's mechanical work per line period [J] and mean power [W]: every robot with
+    torques, each running one retimed cycle a period; the robots without (no inertias)
+    named."""
+    known = {n: r["dynamics"] for n, r in robots.items() if r["dynamics"] is not None}
+    work = sum(d["energy_per_cycle"]["after"] for d in known.values())
+    return {
+        "energy_per_cycle": work if known else None,
+        "mean_power": work / period if known else None,
+        "robots": list(known),
+        "without_inertias": [n for n in robots if n not in known],
     }
 
 
@@ -221,9 +251,34 @@ def line_text(doc: dict) -> str:
             f"  {mark} {e['clearance']:8.4f} (margin {e['margin']:.3f}) at t = {e['time']:.4f}  "
             f"{' ~ '.join(e['bodies'])}"
         )
+    lines += energy_text(doc)
     verdict = "yes" if doc["passed"] else "no: " + "; ".join(doc["failed"][:3])
     lines += ["", f"Every robot meets standards I-III: {verdict}", ""]
     return "\n".join(lines)
+
+
+def energy_text(doc: dict) -> list[str]:
+    """The energy per cycle of each robot (before: over its own period; after: over the
+    line's) and of the line."""
+    lines = ["", "Energy per cycle (sum |tau q'| dt over the joints) [J]"]
+    for name, r in doc["robots"].items():
+        dyn = r["dynamics"]
+        if dyn is None:
+            lines.append(f"  {name:<12} none: its URDF has no inertias")
+            continue
+        e, p = dyn["energy_per_cycle"], dyn["mean_power"]
+        over = ", ".join(dyn["retimed_exceeds"]) or "none"
+        lines.append(
+            f"  {name:<12} {e['before']:10.5g} before, {e['after']:10.5g} after "
+            f"(mean {p['after']:.5g} W); past a torque limit: {over}"
+        )
+    line = doc["energy"]
+    if line["energy_per_cycle"] is not None:
+        lines.append(
+            f"  {'line':<12} {line['energy_per_cycle']:10.5g} a line period (mean "
+            f"{line['mean_power']:.5g} W)"
+        )
+    return lines
 
 
 def _pair_figure(pairs: list[dict], press: dict) -> str:
