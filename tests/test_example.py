@@ -174,3 +174,10 @@ def test_press7_example_exits_0_with_all_three_standards(tmp_path):
         assert np.abs(result.column(joint)).max() < 1e-6
     ratios = [c["f2_ratio"] for c in doc["standards"]["III"]["channels"].values() if c["f2_ratio"]]
     assert max(ratios) < 1.0
+    # the original already drives J1 past its URDF effort (26.9 kN m against 20 kN m, found
+    # outside kinetime): reported, not blamed on the retime, which keeps within it
+    j1 = doc["dynamics"]["joints"]["J1"]
+    assert j1["tau_peak_before"] == pytest.approx(26.9e3, rel=2e-3) and j1["effort"] == 20000.0
+    assert j1["original_exceeds"] and not j1["retimed_exceeds"] and j1["tau_peak_after"] < 20000.0
+    assert doc["dynamics"]["original_exceeds"] == ["J1"]
+    assert "the original already exceeds J1's torque limit" in (out / "report.txt").read_text()
