@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import ROOT
+from helpers import ROOT, planar_arm
 
 from kinetime.cell.model import Payload
 from kinetime.dynamics import (
@@ -28,39 +28,6 @@ from kinetime.robot.model import Robot
 G = 9.81
 #: The two-link arm: masses [kg], lengths [m], centres of mass [m], inertias about them [kg m^2].
 M1, M2, L1, L2, C1, C2, I1, I2 = 12.0, 7.0, 0.9, 0.6, 0.4, 0.25, 0.8, 0.3
-
-
-def _link(name: str, mass: float | None, com: float, inertia: float) -> str:
-    if mass is None:
-        return f'<link name="{name}"/>'
-    return (
-        f'<link name="{name}"><inertial><origin xyz="{com} 0 0"/><mass value="{mass}"/>'
-        f'<inertia ixx="{inertia}" iyy="{inertia}" izz="{inertia}" ixy="0" ixz="0" iyz="0"/>'
-        "</inertial></link>"
-    )
-
-
-def planar_arm(path, links, axis="0 -1 0", effort=100.0):
-    """A serial arm in the x-z plane: ``links`` is [(length, mass or None, com, inertia)];
-    each joint turns about ``axis`` (-y: a positive angle raises the link), the tool at the
-    last link's end."""
-    parts = ['<robot name="arm">', '<link name="base"/>']
-    parent, offset = "base", 0.0
-    for k, (length, mass, com, inertia) in enumerate(links, start=1):
-        parts.append(_link(f"link{k}", mass, com, inertia))
-        parts.append(
-            f'<joint name="j{k}" type="revolute"><parent link="{parent}"/>'
-            f'<child link="link{k}"/><origin xyz="{offset} 0 0"/><axis xyz="{axis}"/>'
-            f'<limit lower="-3" upper="3" effort="{effort}" velocity="10"/></joint>'
-        )
-        parent, offset = f"link{k}", length
-    parts.append('<link name="tool"/>')
-    parts.append(
-        f'<joint name="tool_joint" type="fixed"><parent link="{parent}"/><child link="tool"/>'
-        f'<origin xyz="{offset} 0 0"/></joint></robot>'
-    )
-    path.write_text("\n".join(parts))
-    return Robot(path, tool="tool")
 
 
 @pytest.fixture

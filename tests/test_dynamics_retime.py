@@ -11,8 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER_CELL, ROOT, joint_cycle, write_case
-from test_dynamics import planar_arm
+from helpers import PAPER_CELL, ROOT, joint_cycle, planar_arm, write_case
 
 from kinetime.cell.reader import read_cell
 from kinetime.cli import main
