@@ -56,6 +56,7 @@ def test_the_readme_command_exits_0_and_writes_everything(example_run):
         "task.png",
         "redundant.png",
         "joints.png",
+        "torques.png",
         "interference.png",
     }
     assert doc["passed"] is True

@@ -96,7 +96,11 @@ def choose(problem: Problem, given: list, dt_out: float, tune: bool) -> Choice:
         chosen.append(params)
         rows.append(DistrictChoice(k, params, d.params, change, None, None))
     kept = f"{len(model.low)} line times where the presses are open above the robot"
-    kept += ", every column's |v| and |j| limits" if "the columns' limits" not in unmet else ""
+    torque = {
+        "strict": " and the joints' torque limits",
+        "relaxed": " and the joints' torque limits (no worse than the original where it is not)",
+    }.get(model.limit_torque, "")
+    kept += f", every column's |v| and |j| limits{torque}" if model.limit_columns else ""
     presses = kept + "".join(f"; {what} could not be kept" for what in unmet)
     return judged_choice(
         problem,

@@ -10,6 +10,7 @@ import numpy as np
 from scipy import sparse
 from scipy.interpolate import BSpline
 
+from .convex_torque import torque_terms
 from .line_times import line_time_rows, open_bounds
 
 if TYPE_CHECKING:
@@ -68,6 +69,15 @@ class DistrictModel:
         self.u_min = np.maximum(np.max(np.abs(self.r[0]) / v_max, axis=1, initial=0.0) - 1.0, 0)
         #: the extra time as ``area @ c == extra`` (the integral of u over the district)
         self.area = self.B[0].sum(axis=0) * dt
+        #: the joints' torques at the nodes as functions of phi (None: no torque limits)
+        self.torque_terms = torque_terms(problem, s)
+
+    def torque(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The limited joints' torques at the nodes (n, k) and their Jacobian in ``c``
+        (n * k, len(c)), row-major like the torques flattened."""
+        tau, (d_phi, d_dphi) = self.torque_terms.torque(1.0 + self.B[0] @ c, self.B[1] @ c)
+        J = d_phi[:, :, None] * self.B[0][:, None, :] + d_dphi[:, :, None] * self.B[1][:, None, :]
+        return tau, J.reshape(-1, len(c))
 
     def jerk(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         """j at the nodes (n, cols), phi (n,), and dj / d(phi, phi', phi'') (each (n, cols))."""
@@ -118,6 +128,9 @@ class CycleModel:
         self.timing, self.visits = timing, problem.visits
         #: the steps keep every column's |v| and |j| limits (else only the integral counts)
         self.limit_columns = False
+        #: the joints' torque caps the steps keep (with ``limit_columns``): None, "strict" or
+        #: "relaxed" (:meth:`~.convex_torque.TorqueTerms.caps`)
+        self.limit_torque: str | None = None
         bases = [m.B[0] for m in self.districts]
         self._rows = [line_time_rows(timing, bases, v.samples) for v in self.visits]
         #: the constant rows of every step's QP: ``u`` on its grids, the extra times
@@ -165,13 +178,27 @@ class CycleModel:
         return count
 
     @property
+    def has_torque(self) -> bool:
+        """Whether the joints' torques are modelled (a robot with inertias and torque limits)."""
+        return bool(self.districts) and all(m.torque_terms is not None for m in self.districts)
+
+    def torques(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every district's limited torques at its nodes (flattened), their Jacobian in ``c``
+        (block by block) and their caps (flattened) as :attr:`limit_torque` says."""
+        found = [m.torque(x) for m, x in zip(self.districts, self.split(c), strict=True)]
+        caps = [m.torque_terms.caps(self.limit_torque).ravel() for m in self.districts]
+        jac = sparse.block_diag([J for _, J in found], format="csr")
+        return np.concatenate([tau.ravel() for tau, _ in found]), jac, np.concatenate(caps)
+
+    @property
     def jerk_cap(self) -> np.ndarray:
         """Every (node, column)'s |j| limit, flattened as :func:`_jacobian` flattens j."""
         return np.concatenate([np.tile(m.j_max, len(m.B[0])) for m in self.districts])
 
     def judge(self, c: np.ndarray, bounded: bool) -> tuple[float, float]:
         """``c``'s cost (:meth:`cost`) and how far it is outside the |j| limits (relative,
-        summed over the nodes), below the |v| limits' least stretch (summed), those two only when
+        summed over the nodes), below the |v| limits' least stretch (summed), above the joints'
+        torque limits (relative, summed; with :attr:`limit_torque`), those three only when
         :attr:`limit_columns`, and, when ``bounded``, the
         presses' bounds [s] (0 inside them), each district's jerk computed once."""
         cost = over = 0.0
@@ -181,6 +208,10 @@ class CycleModel:
             if self.limit_columns:
                 over += float(np.sum(np.maximum(np.abs(j) / m.j_max - 1.0, 0.0)))
                 over += float(np.sum(np.maximum(m.u_min - m.B[0] @ x, 0.0)))
+            if self.limit_columns and self.limit_torque:
+                tau = m.torque(x)[0]
+                cap = m.torque_terms.caps(self.limit_torque)
+                over += float(np.sum(np.maximum(np.abs(tau) / cap - 1.0, 0.0)))
         if bounded and len(self.low):
             t = self.times @ c
             over += float(np.sum(np.maximum(self.low - t, 0) + np.maximum(t - self.high, 0)))

@@ -1,13 +1,14 @@
 """The steps of the convex allocation (:mod:`.convex`): damped Gauss-Newton steps on the
 districts' squared jerk, each a quadratic program solved by Clarabel.
 
-Each step linearises the jerk around the last iterate (the weight ``phi`` of the integral
-frozen), and solves for the change of the coefficients: the districts' extra times as
-equalities, ``0 <= u <= u_max`` on a grid, and, as working sets grown by cutting planes, the
-columns' |j| limits, the least stretch their |v| limits need, and the presses' bounds on line
-times. One elastic slack, priced high, keeps a step from outside those limits solvable and
-leads back inside. A step is kept when it leaves less outside the limits, or from inside, stays
-inside and lowers the integral; the damping adapts as Levenberg-Marquardt's does.
+Each step linearises the jerk around the last iterate (the weight ``phi`` of the integral frozen),
+and solves for the change of the coefficients: the districts' extra times as equalities, ``0 <= u
+<= u_max`` on a grid, and, as working sets grown by cutting planes, the columns' |j| limits, the
+least stretch their |v| limits need, the joints' torque limits (:mod:`.convex_torque`), and the
+presses' bounds on line times. One elastic slack, priced high, keeps a step from outside those
+limits solvable and leads back inside. A step is kept when it leaves less outside the limits, or
+from inside, stays inside and lowers the integral; the damping adapts as Levenberg-Marquardt's
+does.
 """
 
 from __future__ import annotations
@@ -68,18 +69,32 @@ def optimise(
     return None if excess > 0 else (c, steps)
 
 
+#: What the steps keep, tier by tier until one is met: (the columns' |v| and |j| limits, the
+#: joints' torque caps), with the torque caps strict, then relaxed, then none; then the
+#: presses' bounds alone.
+TIERS = ((True, "strict"), (True, "relaxed"), (True, None), (False, None))
+#: What a tier left unmet is called in the report.
+UNMET = {
+    (True, "strict"): "the joints' torque limits everywhere",
+    (True, "relaxed"): "the joints' torque limits where the original keeps them",
+    (True, None): "the columns' limits",
+}
+
+
 def solve(model: CycleModel) -> tuple[np.ndarray, int, list[str]]:
     """The coefficients, the QP steps taken and what could not be kept: the free optimum
-    first; from it, the optimum within the columns' |v| and |j| limits and the presses'
-    bounds, the heights measured exactly where its bounds bind
-    (:meth:`CycleModel.refine_binding`), in at most :data:`ROUNDS` rounds; where no step
-    keeps the columns' limits, the presses' bounds alone; where none keeps those, the free
-    optimum."""
+    first; from it, the optimum within the columns' |v| and |j| limits, the joints' torque
+    limits and the presses' bounds, the heights measured exactly where its bounds bind
+    (:meth:`CycleModel.refine_binding`), in at most :data:`ROUNDS` rounds; where no step keeps
+    the torque limits, relaxed ones, then none (:data:`TIERS`); where none keeps the columns'
+    limits, the presses' bounds alone; where none keeps those, the free optimum."""
     c, steps = optimise(model, model.start(), bounded=False)
     unmet = []
     model.refine_binding(c)  # exact where the free optimum leaves or nears its bounds
-    for limit_columns in (True, False):
-        model.limit_columns, at = limit_columns, c
+    for tier in TIERS:
+        if tier[1] and not model.has_torque:
+            continue
+        (model.limit_columns, model.limit_torque), at = tier, c
         for _ in range(ROUNDS):
             found = optimise(model, at, bounded=bool(len(model.low)))
             if found is None:
@@ -90,8 +105,8 @@ def solve(model: CycleModel) -> tuple[np.ndarray, int, list[str]]:
                 break
         if found is not None:
             return at, steps, unmet
-        unmet.append("the columns' limits" if limit_columns else "the presses' open windows")
-    model.limit_columns = False
+        unmet.append(UNMET.get(tier, "the presses' open windows"))
+    model.limit_columns, model.limit_torque = False, None
     return c, steps, unmet
 
 
@@ -135,6 +150,9 @@ def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounde
         stretch = model.speed_rows @ c
         lo, hi = model.speed_min - stretch, u_max - stretch
         families.append((model.speed_rows, lo, hi, np.ones(len(stretch), dtype=bool)))
+    if model.limit_columns and model.limit_torque:
+        tau, dtau, tau_cap = model.torques(c)
+        families.append((dtau, -tau_cap - tau, tau_cap - tau, np.abs(tau) > 0.7 * tau_cap))
     if bounded and len(model.low):
         t = model.times @ c
         lo, hi = model.low - t, model.high - t

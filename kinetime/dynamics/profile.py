@@ -66,11 +66,26 @@ def torque_profile(
         carried: where ``loaded`` applies, shape (m,) bool.
     """
     q, v, a = spline.derivatives(times, (0, 1, 2))
-    tau = joint_torques(model, robot, q, v, a)
     carried = np.asarray(carried, dtype=bool) & (loaded is not None)
-    if carried.any():
-        tau[carried] = joint_torques(loaded, robot, q[carried], v[carried], a[carried])
+    tau = carried_torques(robot, model, loaded, q, v, a, carried)
     return TorqueProfile(times, tau, tau * v, spline.period, carried)
+
+
+def carried_torques(robot, model, loaded, q, v, a, carried: np.ndarray) -> np.ndarray:
+    """The torques (n, n_joints) of the samples q, q', q'' (each (n, n_joints)): by ``model``,
+    and by ``loaded`` (the model with the payload) where ``carried`` (n,) holds."""
+    tau = joint_torques(model, robot, q, v, a)
+    if loaded is not None and carried.any():
+        tau[carried] = joint_torques(loaded, robot, q[carried], v[carried], a[carried])
+    return tau
+
+
+def carried_windows(payload, time_of: np.ndarray) -> list[tuple[float, float]] | None:
+    """The payload's carried sample windows (pick, drop) as times [s] by ``time_of`` (the time
+    of each sample); None: always carried (or no payload)."""
+    if payload is None or payload.carried is None:
+        return None
+    return [(float(time_of[a]), float(time_of[b])) for a, b in payload.carried]
 
 
 def carried_mask(times: np.ndarray, windows: list[tuple[float, float]] | None) -> np.ndarray:

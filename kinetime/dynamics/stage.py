@@ -7,24 +7,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cell.model import Payload
 from .effort import effort_limits
 from .energy import cycle_energy
 from .model import dynamic_model, has_inertia
-from .profile import carried_mask, torque_profile
+from .profile import carried_mask, carried_windows, torque_profile
 from .result import Dynamics
 
 
-def cycle_dynamics(problem, done, payload: Payload | None) -> Dynamics | None:
+def cycle_dynamics(problem, done) -> Dynamics | None:
     """Torques and energy before and after for the evaluated retime ``done``.
 
     Args:
         problem: the :class:`~kinetime.run.problem.Problem` (the robot, the original spline,
-            the limits).
+            the limits, the payload).
         done: the :class:`~kinetime.run.evaluation.Evaluation` of the chosen parameters.
-        payload: the cell's payload, or None.
     """
-    robot = problem.robot
+    robot, payload = problem.robot, problem.payload
     if robot is None or not has_inertia(robot.model):
         return None
     model = dynamic_model(robot)
@@ -32,9 +30,8 @@ def cycle_dynamics(problem, done, payload: Payload | None) -> Dynamics | None:
     timing, n_ch = done.timing, problem.n_channels
     original = problem.original.columns(n_ch, n_ch + len(robot.joints))
     t_before = np.arange(timing.n_samples) * timing.dt
-    windows = None if payload is None else payload.carried
-    carried_before = carried_mask(t_before, _times(windows, t_before))
-    carried_after = carried_mask(done.grid, _times(windows, timing.times))
+    carried_before = carried_mask(t_before, carried_windows(payload, t_before))
+    carried_after = carried_mask(done.grid, carried_windows(payload, timing.times))
     before = torque_profile(robot, model, loaded, original, t_before, carried_before)
     after = torque_profile(robot, model, loaded, done.joint_spline, done.grid, carried_after)
     limit, source = effort_limits(robot, problem.limits)
@@ -49,10 +46,3 @@ def cycle_dynamics(problem, done, payload: Payload | None) -> Dynamics | None:
         tuple("N" if j.kind == "prismatic" else "N m" for j in robot.joints),
         payload,
     )
-
-
-def _times(windows, time_of: np.ndarray) -> list[tuple[float, float]] | None:
-    """Sample windows (pick, drop) as times [s] by ``time_of`` (the time of each sample)."""
-    if windows is None:
-        return None
-    return [(float(time_of[a]), float(time_of[b])) for a, b in windows]

@@ -191,7 +191,7 @@ def finish(
     clock.lap("fk_check")
     standards = judge_smoothness(problem, channels, joints)
     clock.lap("metrics")
-    dynamics = _dynamics(problem, done, cell, standards)
+    dynamics = _dynamics(problem, done, standards)
     clock.lap("dynamics")
     collision = _clearance(problem, done, cell, clock, say, others)
     if collision is not None:
@@ -219,12 +219,12 @@ def finish(
     )
 
 
-def _dynamics(problem: Problem, done: Evaluation, cell: Cell, standards: dict):
+def _dynamics(problem: Problem, done: Evaluation, standards: dict):
     """The joint torques and energy (robot runs whose URDF has inertias, else None), and their
     torque limits checked in standard III (``standards`` updated)."""
     from ..dynamics import cycle_dynamics, effort_check
 
-    found = cycle_dynamics(problem, done, cell.payload)
+    found = cycle_dynamics(problem, done)
     if found is not None:
         standards["III"] = with_effort(standards["III"], effort_check(found))
     return found

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..cell.model import MAX_DIE_MOVE
+from ..cell.model import MAX_DIE_MOVE, Payload
 from ..cell.reader import Cell
 from ..errors import IKError, RobotError, TimingError
 from ..method.limits import Limits, resolve_limits
@@ -62,6 +62,7 @@ class Problem:
         visits: the die areas' visits under presses of given phase
             (:class:`~kinetime.run.press_windows.DieVisit`), for an allocation that
             moves the die areas in line time; empty unless it asked for them.
+        payload: what the tool carries (the cell's ``[payload]``), for the joint torques.
     """
 
     trajectory: Trajectory
@@ -84,6 +85,7 @@ class Problem:
     ik_bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
     warp: bool = True
     visits: tuple = ()
+    payload: Payload | None = None
 
     @property
     def n_channels(self) -> int:
@@ -231,6 +233,7 @@ def prepare(
         outside_range=tuple(outside),
         ik_bounds=bounds,
         warp=cell.warp,
+        payload=cell.payload,
     )
     return _with_limits(problem, limits, cell.limits_outside == "refuse")
 
