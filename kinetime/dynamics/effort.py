@@ -43,6 +43,7 @@ def effort_check(dynamics) -> dict[str, dict]:
     before, after = dynamics.before, dynamics.after
     peak_b, time_b = before.peak(), before.peak_time()
     peak_a, time_a = after.peak(), after.peak_time()
+    was, now = dynamics.exceeds(before), dynamics.exceeds(after)
     out = {}
     for i, name in enumerate(dynamics.names):
         limit = dynamics.effort[name]
@@ -56,7 +57,7 @@ def effort_check(dynamics) -> dict[str, dict]:
             "effort": limit,
             "effort_from": dynamics.effort_from[name],
             "unit": dynamics.units[i],
-            "original_exceeds": bool(peak_b[i] > limit),
-            "pass": bool(peak_a[i] <= limit),
+            "original_exceeds": bool(was[i]),
+            "pass": not now[i],
         }
     return out

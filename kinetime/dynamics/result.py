@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..cell.model import Payload
 from .energy import Energy
 from .profile import TorqueProfile
@@ -36,11 +38,15 @@ class Dynamics:
     units: tuple[str, ...]
     payload: Payload | None = None
 
+    def exceeds(self, profile: TorqueProfile) -> np.ndarray:
+        """Which joints' peak |tau| in ``profile`` (:attr:`before` or :attr:`after`) is above
+        their limit, shape (n_joints,) bool."""
+        return profile.peak() > np.array([self.effort[n] for n in self.names])
+
     @property
     def original_exceeds(self) -> list[str]:
         """The joints whose original peak |tau| already exceeds their limit."""
-        peak = self.before.peak()
-        return [n for i, n in enumerate(self.names) if peak[i] > self.effort[n]]
+        return [n for n, x in zip(self.names, self.exceeds(self.before), strict=True) if x]
 
     def as_dict(self) -> dict:
         """report.json's ``dynamics``: per joint, the torques [N m or N], their times [s], the
@@ -61,14 +67,14 @@ class Dynamics:
             "mean_power_after": ea.mean_power,
         }
         joints = {}
+        was, now = self.exceeds(b), self.exceeds(a)
         for i, name in enumerate(self.names):
             limit = self.effort[name]
             entry = {key: float(v[i]) for key, v in figures.items()}
             entry["effort"] = limit if math.isfinite(limit) else None
             entry["effort_from"] = self.effort_from[name]
             entry["unit"] = self.units[i]
-            entry["original_exceeds"] = bool(b.peak()[i] > limit)
-            entry["retimed_exceeds"] = bool(a.peak()[i] > limit)
+            entry["original_exceeds"], entry["retimed_exceeds"] = bool(was[i]), bool(now[i])
             joints[name] = entry
         return {
             "joints": joints,
