@@ -24,7 +24,7 @@ CASES = {
     "press7": (ROOT / "robots/press7.urdf", ROOT / "examples/press7/traj.csv", None),
     "press7 + 30 kg": (
         ROOT / "robots/press7.urdf",
-        ROOT / "examples/press7_payload/traj.csv",
+        ROOT / "examples/press7/traj.csv",
         ROOT / "examples/press7_payload/cell.toml",
     ),
     "ur10": (ARMS / "robots/ur_description/urdf/ur10_robot.urdf", ARMS / "ur10.csv", None),

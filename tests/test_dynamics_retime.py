@@ -58,7 +58,7 @@ def test_press7_fails_iii_naming_j1_when_its_torque_limit_is_below_the_retimed_p
 def press7_both():
     """press7 retimed without and with the payload example's panel (the same cell else)."""
     cell = read_cell(PAYLOAD / "cell.toml")
-    traj = read_trajectory(PAYLOAD / "traj.csv")
+    traj = read_trajectory(PRESS7 / "traj.csv")
     loaded = retime(traj, cell, robot=URDF)
     bare = retime(traj, replace(cell, payload=None), robot=URDF)
     return bare, loaded
