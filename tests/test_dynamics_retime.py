@@ -150,3 +150,22 @@ def test_the_lines_energy_is_its_robots_retimed_work_a_line_period():
         "without_inertias": ["b"],
     }
     assert line_energy({"b": robot(None)}, 9.0)["energy_per_cycle"] is None
+
+
+def test_a_line_robots_payload_counts_in_its_torques_and_the_lines_energy(tmp_path):
+    text = (ROOT / "examples" / "line" / "line.toml").read_text()
+    text = text.replace('"../../robots/', f'"{ROOT}/robots/').replace('"../', f'"{ROOT}/examples/')
+    panel = "\n[robots.payload]\nmass = 30.0\ncom = [0.0, 0.0, 0.15]\ncarried = [[950, 2950]]\n"
+    (tmp_path / "line.toml").write_text(text + panel)  # the last robot's: the tender's
+    out = tmp_path / "out"
+    main(["line", str(tmp_path / "line.toml"), "--out", str(out), "-q", "--no-plots"])
+    doc = json.loads((out / "line.json").read_text())
+    tender, feeder = doc["robots"]["tender"]["dynamics"], doc["robots"]["feeder"]["dynamics"]
+    assert tender["payload_mass"] == 30.0 and feeder["payload_mass"] is None
+    total = tender["energy_per_cycle"]["after"] + feeder["energy_per_cycle"]["after"]
+    assert doc["energy"]["energy_per_cycle"] == pytest.approx(total, rel=1e-12)
+    assert doc["energy"]["mean_power"] == pytest.approx(total / doc["period"]["line"])
+    robot = json.loads((out / "tender" / "report.json").read_text())["dynamics"]
+    assert robot["payload"]["carried"] == [[950, 2950]]
+    assert robot["energy_per_cycle"] == tender["energy_per_cycle"]
+    assert "Energy per cycle" in (out / "line.txt").read_text()
