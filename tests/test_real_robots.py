@@ -313,6 +313,13 @@ EXPECT = {
 }
 
 
+#: The joints whose torque the original cycle already drives past the URDF's effort: Baxter's
+#: shoulders s1 (50 N m) holding the arms out against gravity (the right arm held, the left
+#: moving; the real arm's s1 gravity spring, which the URDF does not model, would carry part of
+#: that). Standard III fails on them; the report flags the original's excess.
+OVER_EFFORT = {"baxter": {"left_s1", "right_s1"}}
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_real_arm_in_a_two_press_cell(tmp_path, name):
     code, doc, (metres, radians) = run_case(tmp_path, name)
@@ -321,9 +328,12 @@ def test_real_arm_in_a_two_press_cell(tmp_path, name):
     assert set(doc["robot"]["held"]) == held
     assert sorted(doc["collision"]["unchecked_links"]) == sorted(unchecked)
     failing = {k: v.get("failing") for k, v in doc["standards"].items()}
-    assert code == 0, failing
+    over = OVER_EFFORT.get(name, set())
+    assert code == (1 if over else 0), failing
     assert set(doc["standards"]) == {"I", "II", "III"}
-    assert all(s["pass"] for s in doc["standards"].values())
+    assert doc["standards"]["I"]["pass"] and doc["standards"]["II"]["pass"]
+    assert set(failing["III"]) == {f"{joint}.effort" for joint in over}
+    assert all(doc["dynamics"]["joints"][joint]["original_exceeds"] for joint in over)
     assert doc["standards"]["II"]["min_clearance"] > 0
     assert metres <= MAX_DIE_MOVE[0] and radians <= MAX_DIE_MOVE[1], (metres, radians)
     assert doc["ik"]["failures"] == 0 and doc["ik"]["max_error"] <= doc["ik"]["tolerance"]
