@@ -1,6 +1,7 @@
 """report.txt's joint torques beside Table II: per joint the peak |tau| before and after with
-their times, the RMS and the torque limit; the energy per cycle; the joints the original
-already drives past their limit. One line when the URDF has no inertias."""
+their times, the RMS and the torque limit (the held joints only where they exceed it: the
+others are counted); the energy per cycle; the joints the original already drives past their
+limit. One line when the URDF has no inertias."""
 
 from __future__ import annotations
 
@@ -12,13 +13,16 @@ def dynamics_lines(doc: dict) -> list[str]:
     dyn = doc["dynamics"]
     if dyn is None:
         return ["", "Joint torques: none (the URDF has no <inertial> masses; nothing computed)"]
-    width = max([6, *map(len, dyn["joints"])])
+    held = set(doc.get("robot", {}).get("held", ()))
+    over = {n for n, j in dyn["joints"].items() if j["original_exceeds"] or j["retimed_exceeds"]}
+    rows = {n: j for n, j in dyn["joints"].items() if n not in held or n in over}
+    width = max([6, *map(len, rows)])
     lines = ["", f"Joint torques (RNEA, URDF inertias{_payload_text(dyn['payload'])})"]
     lines.append(
         f"  {'joint':<{width}} {'|tau| before':>12} {'at t [s]':>9} {'|tau| after':>12} "
         f"{'at t [s]':>9} {'RMS before':>11} {'RMS after':>11} {'effort':>9}  unit, from"
     )
-    for name, j in dyn["joints"].items():
+    for name, j in rows.items():
         flag = "  ORIGINAL EXCEEDS" if j["original_exceeds"] else ""
         flag += "  RETIMED EXCEEDS" if j["retimed_exceeds"] else ""
         effort = "-" if j["effort"] is None else f"{j['effort']:.5g}"
@@ -29,6 +33,9 @@ def dynamics_lines(doc: dict) -> list[str]:
             f"{j['unit']}, {j['effort_from']}{flag}"
         )
     lines.append("  (times: the original's over P_M, the retimed cycle's over P_S)")
+    quiet = len(dyn["joints"]) - len(rows)
+    if quiet:
+        lines.append(f"  {quiet} held joints not listed: none past a torque limit")
     lines += energy_lines(dyn)
     for name in dyn["original_exceeds"]:
         j = dyn["joints"][name]
