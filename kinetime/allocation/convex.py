@@ -106,7 +106,11 @@ def stretches(problem: Problem, given: list) -> Stretches:
         for d, x in zip(base.districts, model.split(c), strict=True)
     )
     kept = f"{len(model.low)} line times where the presses are open above the robot"
-    kept += ", every column's |v| and |j| limits" if "the columns' limits" not in unmet else ""
+    torque = {
+        "strict": " and the joints' torque limits",
+        "relaxed": " and the joints' torque limits (no worse than the original where it is not)",
+    }.get(model.limit_torque, "")
+    kept += f", every column's |v| and |j| limits{torque}" if model.limit_columns else ""
     kept += "".join(f"; {what} could not be kept" for what in unmet)
     return Stretches(params, tuple(d.params for d in base.districts), steps, kept)
 

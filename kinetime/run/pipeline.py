@@ -16,9 +16,17 @@ from threadpoolctl import threadpool_limits
 
 from ..allocation import DEFAULT_ALLOCATION, Choice, get_allocation
 from ..cell.model import Cell
+from ..cell.payload import check_payload
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline
-from ..method.standards import Metrics, StandardResult, standard_one, standard_three, standard_two
+from ..method.standards import (
+    Metrics,
+    StandardResult,
+    standard_one,
+    standard_three,
+    standard_two,
+    with_effort,
+)
 from ..method.timing import DieArea, DistrictParams, NormalCurve, Timing
 from ..method.trajectory import MAX_SAMPLES, Trajectory
 from ..robot.model import Robot
@@ -69,8 +77,8 @@ def retime(
         line_period: P_S [s]; die_areas: sample windows whose timing is kept.
         districts: per-district parameters, in cycle order after ``die_areas[0]``.
         dt: output grid step [s]; default the input's t_M.
-        limits: name -> {"a_max", "j_max"}; default the cell's limits file; names neither
-            gives default to the original's peaks x margin.
+        limits: name -> {"a_max", "j_max"}; default the cell's limits file, else the
+            original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
         allocation: a name in :data:`kinetime.allocation.ALLOCATIONS`: "best" (the default),
             "normal" (the paper's curve, searched when ``tune``), "convex", "optimal", "warp".
@@ -78,8 +86,7 @@ def retime(
         max_samples: the most output samples (a bound on work and memory).
         progress: called with a short line per stage.
 
-    It runs in this process, BLAS on one thread (its products and solves are small).
-    """
+    It runs in this process, BLAS on one thread (its products and solves are small)."""
     say = progress or (lambda _m: None)
     cell = apply_overrides(
         cell or Cell(), line_period=line_period, die_areas=die_areas, districts=districts, tune=tune
@@ -87,6 +94,7 @@ def retime(
     dt_out = output_step(trajectory, cell, dt, max_samples)
     limits = resolve_limits(cell, limits)
     robot, roles = _robot_and_roles(trajectory, cell, robot, roles, package_dirs)
+    check_payload(cell.payload, trajectory.n_samples, robot is not None, str(cell.path or "cell"))
     get_allocation(allocation)  # an unknown name is refused before any stage
     with threadpool_limits(limits=1, user_api="blas"):
         clock = Clock()
@@ -183,6 +191,8 @@ def finish(
     clock.lap("fk_check")
     standards = judge_smoothness(problem, channels, joints)
     clock.lap("metrics")
+    dynamics = _dynamics(problem, done, standards)
+    clock.lap("dynamics")
     collision = _clearance(problem, done, cell, clock, say, others)
     if collision is not None:
         standards["II"] = standard_two(collision.sweep)
@@ -204,8 +214,20 @@ def finish(
         search=search,
         die_move=done.die_move,
         press_phases=find_press_phases(problem, done.timing, cell, collision),
+        dynamics=dynamics,
         seconds=clock.total(),
     )
+
+
+def _dynamics(problem: Problem, done: Evaluation, standards: dict):
+    """The joint torques and energy (robot runs whose URDF has inertias, else None), and their
+    torque limits checked in standard III (``standards`` updated)."""
+    from ..dynamics import cycle_dynamics, effort_check
+
+    found = cycle_dynamics(problem, done)
+    if found is not None:
+        standards["III"] = with_effort(standards["III"], effort_check(found))
+    return found
 
 
 def _clearance(
