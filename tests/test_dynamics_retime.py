@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import shutil
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,34 +25,54 @@ PAYLOAD = ROOT / "examples" / "press7_payload"
 URDF = ROOT / "robots" / "press7.urdf"
 
 
-def test_press7_fails_iii_naming_j1_when_its_torque_limit_is_below_the_retimed_peak(
-    tmp_path, capsys
-):
+def _press7_with_j1_limit(tmp_path, limit: float, *extra: str) -> tuple[int, dict, Path]:
+    """press7 retimed with the limits file's J1 torque limit at ``limit`` [N m]."""
     limits = yaml.safe_load((PRESS7 / "joint_limits.yaml").read_text())
-    limits["joint_limits"]["J1"].update(has_effort_limits=True, max_effort=18000.0)
+    limits["joint_limits"]["J1"].update(has_effort_limits=True, max_effort=limit)
+    tmp_path.mkdir(exist_ok=True)
     path = tmp_path / "limits.yaml"
     path.write_text(yaml.safe_dump(limits))
     out = tmp_path / "out"
-    args = ["retime", str(URDF), str(PRESS7 / "traj.csv"), "--limits", str(path)]
+    args = ["retime", str(URDF), str(PRESS7 / "traj.csv"), "--limits", str(path), *extra]
     code = main([*args, "--out", str(out), "-q", "--no-plots"])
-    doc = json.loads((out / "report.json").read_text())
+    return code, json.loads((out / "report.json").read_text()), out
+
+
+def test_press7_fails_iii_naming_j1_when_its_torque_limit_is_below_the_retimed_peak(
+    tmp_path, capsys
+):
+    """16000 N m: below what any timing of press7's path reaches (the original exceeds it next
+    to the die areas, whose timing is kept), so the default retime fails III on J1."""
+    code, doc, out = _press7_with_j1_limit(tmp_path, 16000.0)
     j1 = doc["dynamics"]["joints"]["J1"]
     assert code == 1 and doc["standards"]["III"]["failing"] == ["J1.effort"]
     assert doc["standards"]["I"]["pass"] and doc["standards"]["II"]["pass"]
     # the original's peak (26.9 kN m, found outside kinetime) and the retimed one, below the
-    # URDF's 20000 but above the file's 18000
+    # URDF's 20000 but above the file's 16000
     assert j1["tau_peak_before"] == pytest.approx(26.9e3, rel=2e-3)
-    assert 18000.0 < j1["tau_peak_after"] < 20000.0
-    assert j1["effort"] == 18000.0 and j1["effort_from"] == "joint_limits.yaml"
+    assert 16000.0 < j1["tau_peak_after"] < 20000.0
+    assert j1["effort"] == 16000.0 and j1["effort_from"] == "joint_limits.yaml"
     assert j1["original_exceeds"] and j1["retimed_exceeds"]
     assert doc["dynamics"]["joints"]["J2"]["effort_from"] == "URDF"
     line = (
         f"III: J1 |tau| peak {j1['tau_peak_after']:.5g} N m at t = "
-        f"{j1['tau_peak_time_after']:.4f} s > effort 18000 N m (joint_limits.yaml)"
+        f"{j1['tau_peak_time_after']:.4f} s > effort 16000 N m (joint_limits.yaml)"
     )
     assert line in doc["failed"][0] and line in capsys.readouterr().err
     text = (out / "report.txt").read_text()
     assert "the original already exceeds J1's torque limit" in text
+
+
+def test_the_default_keeps_a_torque_limit_the_normal_curve_exceeds(tmp_path):
+    """18000 N m: the normal curve's retime peaks above it (exit 1, J1 named); the default's
+    convex stretch keeps the limit as a constraint and passes, its peak within it."""
+    code, doc, _ = _press7_with_j1_limit(tmp_path / "normal", 18000.0, "--allocation", "normal")
+    assert code == 1 and doc["standards"]["III"]["failing"] == ["J1.effort"]
+    assert doc["dynamics"]["joints"]["J1"]["tau_peak_after"] > 18000.0
+    code, doc, _ = _press7_with_j1_limit(tmp_path / "best", 18000.0)
+    assert code == 0 and doc["standards"]["III"]["pass"]
+    assert doc["dynamics"]["joints"]["J1"]["tau_peak_after"] <= 18000.0
+    assert {d["allocation"] for d in doc["districts"]} == {"convex"}
 
 
 @pytest.fixture(scope="module")

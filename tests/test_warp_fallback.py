@@ -29,11 +29,12 @@ def _warped(result) -> bool:
 def test_warp_false_searches_the_normal_curve_only():
     text = (FEEDER / "cell.toml").read_text()
     traj, robot = read_trajectory(FEEDER / "traj.csv"), ROOT / "robots/feeder5.urdf"
-    warped = retime(traj, parse_cell(tomllib.loads(text), FEEDER / "cell.toml"), robot=robot)
+    cell = parse_cell(tomllib.loads(text), FEEDER / "cell.toml")
+    warped = retime(traj, cell, robot=robot, allocation="normal")
     assert _warped(warped)  # the shipped example warps a district
     plain = parse_cell(tomllib.loads("warp = false\n" + text), FEEDER / "cell.toml")
     assert plain.warp is False
-    normal = retime(traj, plain, robot=robot)
+    normal = retime(traj, plain, robot=robot, allocation="normal")
     assert not _warped(normal) and normal.passed
     # the normal curve's finalists alone: what retime's own fallback would judge
     assert normal.search.report.candidates < warped.search.report.candidates

@@ -122,6 +122,12 @@ def _a_key(source: str | None) -> bool:
     return "/" not in source and not source.lower().endswith(_FILES)
 
 
+#: The line's allocation: the normal curve's search, weighing the warp. The line chooses its
+#: presses' phases after the retimes, so the convex stretch of the default (``best``) would have
+#: no press bounds to keep; the line's fallback (``warp`` False) is the normal curve's alone.
+LINE = "normal"
+
+
 def retime_robot(line: Line, name: str, period: float, warp: bool = True) -> RetimeResult:
     """One robot retimed to the line period (the worker's task).
 
@@ -146,7 +152,9 @@ def retime_robot(line: Line, name: str, period: float, warp: bool = True) -> Ret
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
             keep = tuple(DistrictParams(ignore=0) for _ in cell.die_areas)
             cell = replace(cell, tune=False, districts=keep)
-        result = retime(trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs)
+        result = retime(
+            trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs, allocation=LINE
+        )
     except KinetimeError as exc:
         if _a_key(exc.source):  # a key or an option's name: the robot's key in the line file
             exc.source = f"{line.path}: robot {name!r}, {(exc.source or '').lstrip('-')}"
@@ -213,7 +221,7 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
     fell = [
         n
         for n, r in first.checked.items()
-        if warp_failed_clearance(r, "normal", line.cell_for(n, period))
+        if warp_failed_clearance(r, LINE, line.cell_for(n, period))
     ]
     result = first
     if fell:
