@@ -117,8 +117,8 @@ def _add_retime_outputs(r) -> None:
         metavar="NAME",
         help="how each district's extra time is shared, one of the allocations registered in "
         "kinetime.allocation: %(choices)s (default best: per district the lowest f2 among the "
-        "normal curve's finalists and the convex stretch that holds standards I and III; "
-        "normal: the paper's curve, searched unless --no-tune, weighing each district's "
+        "normal curve's finalists, the warp and the convex stretch that holds standards I and "
+        "III; normal: the paper's curve, searched unless --no-tune, weighing each district's "
         "path-exact warp; convex: every district's stretch by sequential QPs; optimal: a "
         "jerk-optimal smooth shape; warp: every district warped)",
     )

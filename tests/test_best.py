@@ -6,7 +6,6 @@ import pytest
 from helpers import ROOT
 
 from kinetime.cell.reader import read_cell
-from kinetime.method.timing import NormalCurve
 from kinetime.method.trajectory import read_trajectory
 from kinetime.robot.model import Robot
 from kinetime.run.pipeline import retime
@@ -28,17 +27,17 @@ def _run(name: str, allocation: str | None):
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_the_default_is_at_most_the_lower_of_normal_and_convex(name):
     """Both allocations hold I-III on the shipped examples; the default's f2 score is at most
-    the lower of theirs, it holds I-III, and its districts are the normal curve's or the
-    convex stretch, each one of the two allocations' own candidates."""
+    the lower of theirs, it holds I-III, and its districts are the normal curve's, the warp or
+    the convex stretch, a convex one the convex allocation's own."""
     normal, convex, best = _run(name, "normal"), _run(name, "convex"), _run(name, None)
     assert normal.passed and convex.passed and best.passed
     assert best.search.report.allocation == "best"
     scores = [r.search.report.f2_score_chosen for r in (normal, convex)]
     assert best.search.report.f2_score_chosen <= min(scores) + 1e-9
     kinds = {d.params.shape.kind for d in best.timing.districts}
-    assert kinds <= {"normal", "convex"}
+    assert kinds <= {"normal", "warp", "convex"}
     convex_shapes = {d.params.shape for d in convex.timing.districts}
     for d in best.timing.districts:  # a convex district is the convex allocation's own
-        assert isinstance(d.params.shape, NormalCurve) or d.params.shape in convex_shapes
+        assert d.params.shape.kind != "convex" or d.params.shape in convex_shapes
     # the period is exact whatever each district takes
     assert best.timing.intervals.sum() == pytest.approx(best.timing.line_period, abs=1e-9)

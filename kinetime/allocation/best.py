@@ -1,18 +1,16 @@
 """The allocation that takes the best (``--allocation best``, the default): per district,
-among the normal curve's finalists of step 7's search and the convex stretch
-(:mod:`.convex`), the combination with the lowest f2 score that holds standards I and III and
-``max_die_move``, judged whole by exactly the final run's standards (:mod:`.search`'s judging,
-with the convex stretch as one more finalist per district).
+among the registered allocations' candidates (the normal curve's finalists of step 7's search,
+the path-exact warp and the convex stretch of :mod:`.convex`), the combination with the lowest
+f2 score that holds standards I and III and ``max_die_move``, judged whole by exactly the final
+run's standards (:mod:`.search`'s judging, with the convex stretch as one more finalist per
+district, and the best-predicted combinations with and without it both judged).
 
-The path-exact warp (:mod:`.warp`) is not weighed here: the convex stretch is the same kind of
-retime (every sample kept, only its time changed, C3 at the die areas), optimised with the
-presses' line-time bounds and the columns' limits that the warp ignores. Measured on the shipped
-examples, weighing the warp too gained 0.0045 of f2 score on feeder5 (6.5951 against 6.5996)
-and nothing on press7, where the warped choice failed standard II and cost a second final run.
-
-Where the chosen districts are not all the normal curve's and the final run fails standard II,
-the run falls back on the normal curve's finalists alone (the choice's ``without_warp``). With
-``--no-tune`` the given parameters run as they are, as ``--allocation normal`` runs them.
+Neither path-exact candidate wins everywhere: on example-robot-data's UR10 the warp's f2 score
+is 6.219 against the convex stretch's 6.354; on press7 the warp fails standard II and the
+convex stretch (7.751) wins. Where the chosen districts are not all the normal curve's and the
+final run fails standard II, the run falls back on the same without the warps, then on the
+normal curve's finalists alone (the choice's ``without_warp``). With ``--no-tune`` the given
+parameters run as they are, as ``--allocation normal`` runs them.
 """
 
 from __future__ import annotations
@@ -37,14 +35,14 @@ def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: b
     from .search import search
 
     found = stretches(problem, given)
-    return search(problem, given, dt_out, warp=False, extra=found.params, name="best")
+    return search(problem, given, dt_out, warp=problem.warp, extra=found.params, name="best")
 
 
 BEST = register(
     Allocation(
         "best",
-        "per district the lowest f2 among the normal curve's finalists and the convex stretch "
-        "that holds standards I and III (the default)",
+        "per district the lowest f2 among the normal curve's finalists, the warp and the "
+        "convex stretch that holds standards I and III (the default)",
         choose,
         needs_visits=True,
     )

@@ -189,7 +189,7 @@ def search(
             found[extra[k]] = scorer.score(windows[k], extra[k], scorer.ik_step)
         per_district.append((p, found))
     given_f2 = whole_score(problem, given_params, dt_out)
-    choice = _choose(per_district, windows, scorer, given_f2, start, name)
+    choice = _choose(per_district, windows, scorer, given_f2, start, name, extra)
     # the fallbacks where standard II fails: without the warps (which know nothing of the
     # presses), then without the other allocation's finalists too: the normal curve's alone
     levels = [lambda p: isinstance(p.shape, WarpShape)] if warp else []
@@ -217,19 +217,26 @@ def _fallback(per_district, levels: list, context: tuple):
 
 
 def _choose(
-    per_district, windows, scorer: _Scorer, given_f2: float, start: float, name: str
+    per_district, windows, scorer: _Scorer, given_f2: float, start: float, name: str, extra=()
 ) -> Choice:
     """The best-judged combination of the districts' finalists (see the module's
-    description); ``start`` is when the search began (perf_counter [s])."""
+    description); ``start`` is when the search began (perf_counter [s]). With ``extra`` (another
+    allocation's finalists), the best-predicted combinations with and without them are judged
+    until each kind has one that passes (the windows' prediction may rank either first)."""
     problem = scorer.problem
     given_params = tuple(g for g, _ in per_district)
     verdicts: dict[tuple, Verdict | None] = {}
+    kinds = {False, True} if extra else {False}
+    passing: set[bool] = set()
     for combo in _ranked_combinations(per_district, windows, scorer.totals, problem):
-        if len(verdicts) >= MAX_JUDGED:
-            break
+        kind = any(p in extra for p in combo)
+        if len(verdicts) >= MAX_JUDGED * len(kinds) or kind in passing:
+            continue
         verdicts[combo] = scorer.judge(combo)
         if verdicts[combo] is not None and verdicts[combo].passed:
-            break
+            passing.add(kind)
+            if passing == kinds:
+                break
     if _given_may_win(verdicts, given_params, given_f2):
         verdicts.setdefault(given_params, scorer.judge(given_params))
     if not any(v is not None and v.die_move.within for v in verdicts.values()):
