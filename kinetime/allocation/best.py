@@ -11,6 +11,12 @@ convex stretch (7.751) wins. Where the chosen districts are not all the normal c
 final run fails standard II, the run falls back on the same without the warps, then on the
 normal curve's finalists alone (the choice's ``without_warp``). With ``--no-tune`` the given
 parameters run as they are, as ``--allocation normal`` runs them.
+
+Where a press with an upper die has ``phase_deg = "auto"``, its phase is chosen for the retimed
+motion afterwards, so the convex stretch would have no bound from it; there the default weighs
+the normal curve and the warp only (``--allocation normal``'s search), and costs what it does.
+On example-robot-data's TIAGo cell that is 5.7 s of compute against 8.0 s with the convex
+stretch, for an f2 score 1% higher (9.133 against 9.041).
 """
 
 from __future__ import annotations
@@ -34,6 +40,8 @@ def choose(problem: Problem, given: list[DistrictParams], dt_out: float, tune: b
     from .convex import stretches
     from .search import search
 
+    if problem.auto_phased:  # the presses phased afterwards: the convex stretch is blind
+        return search(problem, given, dt_out, warp=problem.warp, name="best")
     found = stretches(problem, given)
     return search(problem, given, dt_out, warp=problem.warp, extra=found.params, name="best")
 

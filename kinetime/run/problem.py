@@ -63,6 +63,8 @@ class Problem:
             (:class:`~kinetime.run.press_windows.DieVisit`), for an allocation that
             moves the die areas in line time; empty unless it asked for them.
         payload: what the tool carries (the cell's ``[payload]``), for the joint torques.
+        auto_phased: a press with an upper die is phased after the retime (``phase_deg =
+            "auto"``): an allocation that keeps the die areas' line times cannot know them.
     """
 
     trajectory: Trajectory
@@ -86,6 +88,7 @@ class Problem:
     warp: bool = True
     visits: tuple = ()
     payload: Payload | None = None
+    auto_phased: bool = False
 
     @property
     def n_channels(self) -> int:
@@ -233,6 +236,9 @@ def prepare(
         outside_range=tuple(outside),
         ik_bounds=bounds,
         warp=cell.warp,
+        auto_phased=any(
+            s.auto_phase and s.upper_die is not None and s.press is not None for s in cell.stations
+        ),
         payload=cell.payload,
     )
     return _with_limits(problem, limits, cell.limits_outside == "refuse")
