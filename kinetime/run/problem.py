@@ -236,9 +236,7 @@ def prepare(
         outside_range=tuple(outside),
         ik_bounds=bounds,
         warp=cell.warp,
-        auto_phased=any(
-            s.auto_phase and s.upper_die is not None and s.press is not None for s in cell.stations
-        ),
+        auto_phased=_auto_phased(cell),
         payload=cell.payload,
     )
     return _with_limits(problem, limits, cell.limits_outside == "refuse")
@@ -367,3 +365,10 @@ def channel_values(
         task = roles.task.from_columns(trajectory.select(roles.task.columns).values)
     red = [robot.joint_names.index(n) for n in roles.redundant]
     return np.hstack([task, joints[:, red]])
+
+
+def _auto_phased(cell: Cell) -> bool:
+    """A press with an upper die is phased after the retime (``phase_deg = "auto"``)."""
+    return any(
+        s.auto_phase and s.upper_die is not None and s.press is not None for s in cell.stations
+    )
