@@ -59,7 +59,7 @@ class DistrictModel:
         spans = COEFFICIENTS - DEGREE
         #: ``u``'s basis where its bounds are held (PER_SPAN points a knot span)
         self.grid = basis((np.arange(spans * PER_SPAN) + 0.5) / (spans * PER_SPAN))[0]
-        self.B = (b0, b1 / self.length, b2 / self.length**2)
+        self.B = np.stack((b0, b1 / self.length, b2 / self.length**2))
         self.weight = 1.0 / np.asarray(scale, dtype=float)
         #: each measured column's |j| limit, as the final run's standard I holds it
         self.j_max = np.array([problem.limits.j_max[name] for name in problem.names])
@@ -187,7 +187,7 @@ class CycleModel:
         (block by block) and their caps (flattened) as :attr:`limit_torque` says."""
         found = [m.torque(x) for m, x in zip(self.districts, self.split(c), strict=True)]
         caps = [m.torque_terms.caps(self.limit_torque).ravel() for m in self.districts]
-        jac = sparse.block_diag([J for _, J in found], format="csr")
+        jac = RowBlocks([J for _, J in found])
         return np.concatenate([tau.ravel() for tau, _ in found]), jac, np.concatenate(caps)
 
     @property
@@ -225,3 +225,26 @@ class CycleModel:
 
     def start(self) -> np.ndarray:
         return np.concatenate([m.start() for m in self.districts])
+
+
+class RowBlocks:
+    """A block-diagonal matrix kept as its blocks (each district's rows touch only its own
+    coefficients): the rows a step's working set takes, and its product with a step."""
+
+    def __init__(self, blocks: list[np.ndarray]) -> None:
+        self.blocks = blocks
+        self.rows = np.cumsum([0] + [len(b) for b in blocks])
+        self.cols = np.cumsum([0] + [b.shape[1] for b in blocks])
+
+    def __getitem__(self, mask: np.ndarray) -> np.ndarray:
+        out = np.zeros((int(np.count_nonzero(mask)), int(self.cols[-1])))
+        at = 0
+        for k, block in enumerate(self.blocks):
+            take = block[mask[self.rows[k] : self.rows[k + 1]]]
+            out[at : at + len(take), self.cols[k] : self.cols[k + 1]] = take
+            at += len(take)
+        return out
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        parts = [b @ x[self.cols[k] : self.cols[k + 1]] for k, b in enumerate(self.blocks)]
+        return np.concatenate(parts)

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .convex_model import RowBlocks
+
 if TYPE_CHECKING:
     from .convex_model import CycleModel
 
@@ -120,7 +122,7 @@ def _jacobian(model: CycleModel, c: np.ndarray):
     for m, x in zip(model.districts, model.split(c), strict=True):
         j, phi, slopes = m.jerk(x)
         root = np.sqrt(phi[:, None] * m.weight * m.ds)  # (n, cols)
-        J = np.einsum("knc,knm->ncm", np.asarray(slopes), np.asarray(m.B))  # (n, cols, m)
+        J = np.einsum("knc,knm->ncm", np.asarray(slopes), m.B)  # (n, cols, m)
         weighted = (root[:, :, None] * J).reshape(-1, len(x))
         grams.append(weighted.T @ weighted)
         gradients.append(weighted.T @ (root * j).ravel())
@@ -134,45 +136,20 @@ def _jacobian(model: CycleModel, c: np.ndarray):
     )
 
 
-class RowBlocks:
-    """A block-diagonal matrix kept as its blocks (each district's rows touch only its own
-    coefficients): the rows a step's working set takes, and its product with a step."""
-
-    def __init__(self, blocks: list[np.ndarray]) -> None:
-        self.blocks = blocks
-        self.rows = np.cumsum([0] + [len(b) for b in blocks])
-        self.cols = np.cumsum([0] + [b.shape[1] for b in blocks])
-
-    def __getitem__(self, mask: np.ndarray) -> np.ndarray:
-        out = np.zeros((int(np.count_nonzero(mask)), int(self.cols[-1])))
-        at = 0
-        for k, block in enumerate(self.blocks):
-            take = block[mask[self.rows[k] : self.rows[k + 1]]]
-            out[at : at + len(take), self.cols[k] : self.cols[k + 1]] = take
-            at += len(take)
-        return out
-
-    def __matmul__(self, x: np.ndarray) -> np.ndarray:
-        parts = [b @ x[self.cols[k] : self.cols[k + 1]] for k, b in enumerate(self.blocks)]
-        return np.concatenate(parts)
-
-
 def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounded: bool):
     """The damped Gauss-Newton step from ``c`` (None when the QP is not solved).
 
     Of the bounded line times only a working set enters the QP (those within
     :data:`WORKING` of a bound at ``c``); a step that leaves any other bound adds it and is
     solved again (cutting planes), so the QP keeps tens of rows, not thousands."""
-    from scipy import sparse
-
     gram, gradient, jerk, dj = _jacobian(model, c)
     hessian = 2.0 * gram
     scale = float(np.trace(hessian)) / len(c)
-    P = sparse.triu(hessian + 2.0 * damping * scale * np.eye(len(c))).tocsc()
+    damped = np.triu(hessian + 2.0 * damping * scale * np.eye(len(c)))
     q = 2.0 * gradient
     values, areas, extra = model.grids, model.areas, model.extras
     u = values @ c
-    fixed = ([areas, -values, values], [extra - areas @ c, u, u_max - u])
+    fixed = ([_dense(areas), -_dense(values), _dense(values)], [extra - areas @ c, u, u_max - u])
     cap = JERK_SHARE * model.jerk_cap
     families = []
     if model.limit_columns:
@@ -191,16 +168,17 @@ def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounde
     # elastic: one slack sigma >= 0 widens every working row, at a price that makes it the
     # last resort, so a step from outside the limits exists and leads back inside
     m = len(c)
-    P = sparse.block_diag([P, sparse.csc_matrix((1, 1))], format="csc")
+    P = np.zeros((m + 1, m + 1))
+    P[:m, :m] = damped + np.triu(damped, 1).T
     q = np.append(q, ELASTIC * (np.abs(q).max() + scale))
-    pad = lambda block: sparse.hstack([block, sparse.csr_matrix((block.shape[0], 1))])  # noqa: E731
     while True:
-        blocks = [pad(b) for b in fixed[0]] + [sparse.csr_matrix(np.eye(1, m + 1, m) * -1.0)]
+        blocks = [np.hstack([b, np.zeros((len(b), 1))]) for b in fixed[0]]
+        blocks.append(-np.eye(1, m + 1, m))
         limits = list(fixed[1]) + [np.zeros(1)]
         for (M, lo, hi, _), rows in zip(families, working, strict=True):
-            part = sparse.csr_matrix(M[rows])
-            widen = sparse.csr_matrix(-np.ones((part.shape[0], 1)))
-            blocks += [sparse.hstack([part, widen]), sparse.hstack([-part, widen])]
+            part = _dense(M[rows])
+            widen = -np.ones((len(part), 1))
+            blocks += [np.hstack([part, widen]), np.hstack([-part, widen])]
             limits += [hi[rows], -lo[rows]]
         solution = _solve(P, q, blocks, limits, len(extra))
         if solution is None:
@@ -216,24 +194,26 @@ def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounde
             return delta
 
 
+def _dense(rows) -> np.ndarray:
+    """Rows of a QP block as a dense array (the model keeps its constant rows sparse)."""
+    return rows.toarray() if hasattr(rows, "toarray") else np.asarray(rows)
+
+
 def _solve(P, q, blocks, limits, equalities: int):
-    """DAQP's solution of min 1/2 x'Px + q'x (``P`` its upper triangle) with the first
-    ``equalities`` rows of ``blocks @ x <= limits`` held as equalities (None when not solved).
+    """DAQP's solution of min 1/2 x'Px + q'x with the first ``equalities`` rows of
+    ``blocks @ x <= limits`` held as equalities (None when not solved); all dense.
 
     A dual active-set method on the dense problem: tens of unknowns against a thousand rows,
     warm in a few active rows; 2.7 ms a step on press7 where Clarabel's interior point took
     87 ms, to the same objective (within 2e-5, DAQP's the lower). The elastic slack has no
     curvature: DAQP's automatic proximal regularisation takes the singular Hessian."""
     import daqp
-    from scipy import sparse
 
-    H = P.toarray()
-    H = H + np.triu(H, 1).T
-    A = sparse.vstack(blocks).toarray()
+    A = np.vstack(blocks)
     upper = np.concatenate(limits)
     lower = np.full(len(upper), -1e30)
     lower[:equalities] = upper[:equalities]
     sense = np.zeros(len(upper), dtype=np.intc)
     sense[:equalities] = 5  # DAQP's equality
-    x, _, flag, _ = daqp.solve(H, q, A, upper, lower, sense)
+    x, _, flag, _ = daqp.solve(P, q, A, upper, lower, sense)
     return np.asarray(x) if flag in (1, 2) else None
