@@ -15,8 +15,8 @@ parameters run as they are, as ``--allocation normal`` runs them.
 Where a press with an upper die has ``phase_deg = "auto"``, its phase is chosen for the retimed
 motion afterwards, so the convex stretch would have no bound from it; there the default weighs
 the normal curve and the warp only (``--allocation normal``'s search), and costs what it does.
-On example-robot-data's TIAGo cell that is 5.7 s of compute against 8.0 s with the convex
-stretch, for an f2 score 1% higher (9.133 against 9.041).
+On example-robot-data's TIAGo cell (one pair of runs, alternating) that was 5.7 s of compute
+against 8.0 s with the convex stretch, for an f2 score 1% higher (9.133 against 9.041).
 """
 
 from __future__ import annotations
@@ -53,5 +53,6 @@ BEST = register(
         "convex stretch that holds standards I and III (the default)",
         choose,
         needs_visits=True,
+        falls_back=True,
     )
 )

@@ -157,12 +157,15 @@ class Allocation:
             (``--no-tune`` makes it False).
         needs_visits: the chooser reads the problem's ``visits`` (the presses' open windows
             at the die areas), which the run then finds first.
+        falls_back: a searched choice off the normal curve that fails standard II is judged
+            again on the normal curve's finalists (the choice's ``without_warp``).
     """
 
     name: str
     help: str
     choose: Chooser
     needs_visits: bool = False
+    falls_back: bool = False
 
 
 def judged_choice(

@@ -35,5 +35,6 @@ NORMAL = register(
         "normal",
         "the paper's normal curve per district (its sigma, mu, ignore searched unless --no-tune)",
         choose,
+        falls_back=True,
     )
 )

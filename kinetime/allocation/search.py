@@ -204,9 +204,8 @@ def _fallback(per_district, levels: list, context: tuple):
     if not levels:
         return None
     windows, scorer, given_f2, name = context
-    kept = [
-        (g, {p: f for p, f in scored.items() if not levels[0](p)}) for g, scored in per_district
-    ]
+    drop = levels[0]
+    kept = [(g, {p: f for p, f in scored.items() if not drop(p)}) for g, scored in per_district]
     then = _fallback(kept, levels[1:], context)
 
     def choice() -> Choice:

@@ -131,12 +131,12 @@ def _chosen_and_finished(
 
 
 def warp_failed_clearance(result: RetimeResult, allocation: str, cell: Cell) -> bool:
-    """The searched choice (the normal or the best allocation) takes a district off the normal
-    curve (a warp, a convex stretch) and fails standard II: then the normal curve's finalists
-    alone are judged (here, and by a line for its robots)."""
+    """The searched choice of an allocation that falls back (normal, best) takes a district
+    off the normal curve (a warp, a convex stretch) and fails standard II: then the normal
+    curve's finalists alone are judged (here, and by a line for its robots)."""
     two = result.standards.get("II")
     other = any(not isinstance(d.params.shape, NormalCurve) for d in result.timing.districts)
-    searched = allocation in ("normal", "best") and cell.tune
+    searched = get_allocation(allocation).falls_back and cell.tune
     return searched and other and two is not None and not two.passed
 
 
