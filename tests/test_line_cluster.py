@@ -18,10 +18,15 @@ EXAMPLE = ROOT / "examples" / "line" / "line.toml"
 
 
 def _without_timing(doc):
+    """The document without its timings, every float compared to 9 digits (a phase or a
+    clearance found in another worker process, after other work there, may differ in its 12th
+    digit: 2e-9 deg of a phase chosen to 0.05 deg, 3e-12 m of a clearance)."""
     if isinstance(doc, dict):
         return {k: _without_timing(v) for k, v in doc.items() if k != "timing"}
     if isinstance(doc, list):
         return [_without_timing(v) for v in doc]
+    if isinstance(doc, float):
+        return pytest.approx(doc, rel=1e-9, abs=1e-9)
     return doc
 
 

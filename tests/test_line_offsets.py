@@ -14,13 +14,18 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "line" / "line.toml"
 
 
-def _tent_search(values: np.ndarray, step: float, fixed=None) -> GridSearch:
-    """A search of ``values`` whose bound is the true Lipschitz tent of each evaluation."""
+def _tent_search(values: np.ndarray, step: float, fixed=None, lazy=False) -> GridSearch:
+    """A search of ``values`` whose bound is the true Lipschitz tent of each evaluation; with
+    ``lazy``, an evaluation that may stop below ``enough`` returns the point halfway between
+    its value and ``enough`` (an upper bound, as a sweep that stops early gives)."""
     n = len(values)
 
-    def evaluate(k):
+    def evaluate(k, enough):
         gap = np.abs(np.arange(n) - k)
-        return values[k], values[k] + step * np.minimum(gap, n - gap)
+        value = values[k]
+        if lazy and value < enough:
+            value = 0.5 * (value + enough)
+        return value, value + step * np.minimum(gap, n - gap)
 
     return GridSearch(evaluate, np.full(n, np.nan) if fixed is None else fixed)
 
@@ -34,6 +39,22 @@ def test_the_grid_search_finds_the_exhaustive_maximum_evaluating_few():
     best = search.maximise(1e-9)
     assert best == int(np.argmax(values))
     assert len(search.evaluated) < n / 10
+
+
+def test_evaluations_that_stop_below_the_best_known_change_nothing():
+    """Upper bounds in place of the values the search ruled out: the same maximum, the same
+    range ends, and the exact value wherever a range end is decided."""
+    n = 3600
+    angle = np.arange(n) * 2 * np.pi / n
+    values = 0.3 * np.sin(angle) + 0.1 * np.sin(5 * angle + 1.0) - 0.2
+    step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+    exact, lazy = _tent_search(values, step), _tent_search(values, step, lazy=True)
+    best = exact.maximise(1e-9)
+    assert lazy.maximise(1e-9) == best == int(np.argmax(values))
+    assert lazy.bounded.any()  # some evaluations stopped early
+    assert lazy.at(best) == values[best]
+    for direction in (-1, +1):
+        assert lazy.edge(best, direction, 40) == exact.edge(best, direction, 40)
 
 
 def test_the_range_ends_are_bisected_to_one_index():
@@ -95,6 +116,25 @@ def test_every_evaluations_bounds_hold_at_every_other_offset(auto_line):
     for _, ceiling in found:
         assert (ceiling[ks] >= values - 1e-9).all()
     assert values.max() - values.min() > 0.3  # the bounds were put to the test
+
+
+def test_the_press_ceiling_bounds_the_press_term_at_every_offset(auto_line):
+    """The press term of every offset at once (the robot's surrogate over its own phases, its
+    best phase against the others') is at or above the term each evaluation computes, and
+    within twice what the press moves in half a ceiling step of it (the term at the nearest
+    ceiling offset, raised by that move)."""
+    from kinetime.line.offsets import CEILING_STEP_DEG, OffsetObjective
+
+    line, results = auto_line
+    objective = OffsetObjective(line, "tender", 9.0, results)
+    n = 7200
+    ceiling = objective.press_ceiling(n)
+    ks = np.arange(0, n, 37)
+    exact = np.array([objective._press_slack(360.0 * k / n) for k in ks])
+    assert (ceiling[ks] >= exact).all()
+    ratio = round(CEILING_STEP_DEG * n / 360.0)
+    assert (ceiling[ks] - exact).max() <= 2 * objective.press_step(n) * (ratio // 2) + 1e-8
+    assert exact.max() - exact.min() > 0.1  # the term varies: the bound was put to the test
 
 
 def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):
@@ -168,3 +208,33 @@ def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
         worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules, {})
         assert (worst.a, worst.b) == (whole.worst.a, whole.worst.b)
         assert worst.clearance == pytest.approx(whole.worst.clearance, abs=1e-12)
+
+
+def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
+    """With ``enough`` above the worst, the figure is below ``enough`` and at or above the
+    exact worst (an upper bound); with ``enough`` below it, the exact worst."""
+    from kinetime.cell.scene import Scene
+    from kinetime.cell.worst_pair import worst_pair
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
+    checked = 0
+    for angle in (0.0, 90.0, 180.0, 300.0):
+        shift = pair.base_shift + angle / 360.0 * pair.period
+
+        def placements(t, only=None, shift=shift):
+            t = np.atleast_1d(np.asarray(t, dtype=float))
+            return np.concatenate([pair.placements(t), pair._other_place(t, shift)])
+
+        scene = Scene([*pair.tracks, *pair.other_tracks], placements)
+        place = placements(pair.times)
+        args = (scene, pair.times, place, pair.margin, pair.rules)
+        whole = worst_pair(*args, {})
+        value = whole.clearance - whole.margin
+        below = worst_pair(*args, {}, value - 0.01)
+        assert below.clearance - below.margin == pytest.approx(value, abs=1e-12)
+        above = worst_pair(*args, {}, value + 0.05)
+        assert value - 1e-12 <= above.clearance - above.margin < value + 0.05
+        checked += 1
+    assert checked == 4

@@ -127,6 +127,7 @@ def sweep(
     refine: bool = True,
     motions: MotionCache | None = None,
     diagram: bool = False,
+    enough: float = -np.inf,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -152,25 +153,24 @@ def sweep(
         motions: the motion of tracks whose placements repeat from sweep to sweep.
         diagram: also make the interference diagram's data (:func:`interference`): the
             result's ``interference``.
+        enough: a pair's search stops once shown below this [m] on the exact geometry (its
+            figure then an upper bound of its minimum: a search needs no more of it).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})
     bodies.ready(scene.robot)
-    needs = _needs(scene, margin, rules)
+    needs, how = _needs(scene, margin, rules), (refine, enough)
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     found: dict[tuple[int, int], Found] = {}
     for owner in _owners(scene):  # a station's dies, a neighbour's links: placed as they come
-        found.update(_owner_pairs(bodies, owner, needs, rules, refine, clock))
-    data = None
-    if diagram:
-        bodies.ready(scene.robot + scene.upper_dies)
-        data = interference(scene, times, bodies.place)
+        found.update(_owner_pairs(bodies, owner, needs, rules, how, clock))
+    data = _diagram(bodies, times) if diagram else None
     screen, exact = bodies.screen, bodies.exact
     if motions is not None:
         motions.found.update({i: screen.known(i) for i in motions.ids if i in screen.still})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
-    _exact_worst(results, lambda i: _exact_pair(bodies, order[i], needs, refine), times, period)
+    _exact_worst(results, lambda i: _exact_pair(bodies, order[i], needs, how), times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in scene.tracks}
     return SweepResult(
@@ -178,11 +178,20 @@ def sweep(
     )
 
 
-def _exact_pair(bodies: _Bodies, ab: tuple[int, int], needs: dict, refine: bool) -> PairSearch:
-    """The search state of the pair ``ab`` on the exact meshes, to the sweep's tolerance."""
+def _diagram(bodies: _Bodies, times: np.ndarray) -> dict:
+    """The interference diagram's data of the sweep's robot against its upper dies."""
+    bodies.ready(bodies.scene.robot + bodies.scene.upper_dies)
+    return interference(bodies.scene, times, bodies.place)
+
+
+def _exact_pair(bodies: _Bodies, ab: tuple[int, int], needs: dict, how: tuple) -> PairSearch:
+    """The search state of the pair ``ab`` on the exact meshes, to the sweep's tolerance
+    (``how``: the sweep's refine and enough)."""
+    refine, enough = how
     bodies.ready(list(ab))
     pair = make_pair(bodies.context, (*ab, needs[ab]))
     pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
+    pair.give_up = enough + needs[ab]
     return pair
 
 
@@ -197,11 +206,13 @@ def _needs(scene: Scene, margin: float, rules: tuple[PairRule, ...]) -> dict[tup
 
 
 def _owner_pairs(
-    bodies: _Bodies, owner: list[int], needs: dict, rules, refine: bool, clock: _Progress
+    bodies: _Bodies, owner: list[int], needs: dict, rules, how: tuple, clock: _Progress
 ) -> dict[tuple[int, int], Found]:
     """The branch and bound of every robot body against each of one owner's bodies: that
-    body's box frames screened once, then every robot body."""
+    body's box frames screened once, then every robot body (``how``: the sweep's refine and
+    enough)."""
     scene, screen = bodies.scene, bodies.screen
+    refine, enough = how
     bodies.ready(owner)
     found = {}
     for b in owner:
@@ -220,6 +231,7 @@ def _owner_pairs(
             else:
                 pair = make_pair(bodies.context, key, bound, floor, slack_up[a])
                 pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
+                pair.give_up = enough + needs[a, b]
                 found[a, b] = search_pair(pair, threshold, _excluded(rule), refine)
             clock.tick(bodies.exact)
     return found

@@ -22,33 +22,40 @@ class GridSearch:
     """What is known of the objective on the grid.
 
     Attributes:
-        evaluate: ``evaluate(k) -> (value, ceiling)``: the objective at index k [m] (exact,
-            expensive) and an upper bound of it at every index, (n,).
+        evaluate: ``evaluate(k, enough) -> (value, ceiling)``: the objective at index k [m]
+            (expensive; exact, or once shown below ``enough`` an upper bound of it below
+            ``enough``) and an upper bound of it at every index, (n,).
         fixed: (n,) the values known without ``evaluate`` (NaN where not).
+        bound: (n,) upper bounds of the values known without ``evaluate`` (None: none).
         evaluated: index -> its exact value, for every ``evaluate`` call made.
     """
 
     evaluate: Callable[[int], tuple[float, np.ndarray]]
     fixed: np.ndarray
+    bound: np.ndarray | None = None
     evaluated: dict[int, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.open = np.isnan(self.fixed)  # not known yet
         self.known = np.where(self.open, -np.inf, self.fixed)  # exact values, -inf if unknown
+        self.bounded = np.zeros(self.n, dtype=bool)  # known only as an upper bound (below all)
         self.ceiling = np.where(self.open, np.inf, self.fixed)
+        if self.bound is not None:
+            self._lower(np.asarray(self.bound, dtype=float))
 
     @property
     def n(self) -> int:
         return len(self.fixed)
 
-    def at(self, k: int) -> float:
-        """The exact value at index k (cyclic), evaluated if not known."""
+    def at(self, k: int, enough: float = -np.inf) -> float:
+        """The value at index k (cyclic), evaluated if not known: exact, or once shown below
+        ``enough`` an upper bound of it below ``enough``."""
         k = int(k) % self.n
-        if self.open[k]:
-            value, ceiling = self.evaluate(k)
+        if self.open[k] or (self.bounded[k] and self.known[k] >= enough):
+            value, ceiling = self.evaluate(k, enough)
             self.evaluated[k] = float(value)
             self._lower(ceiling)
-            self.open[k] = False
+            self.open[k], self.bounded[k] = False, value < enough
             self.known[k] = self.ceiling[k] = float(value)
         return float(self.known[k])
 
@@ -61,7 +68,7 @@ class GridSearch:
         k = int(k) % self.n
         if self.open[k] and self.ceiling[k] < 0:
             return False
-        return self.at(k) >= 0
+        return self.at(k, 0.0) >= 0
 
     def maximise(
         self, tolerance: float, start: Sequence[int] = (), floor: float | None = None
@@ -69,20 +76,24 @@ class GridSearch:
         """The index of the largest value (the lowest index among equals), within ``tolerance``
         [m] of the grid's maximum.
 
+        An evaluation may stop once it shows its value below the best known (and ``floor``):
+        that index can no longer be the result.
+
         Args:
             tolerance: how far below the grid's maximum the result may be [m].
             start: indices evaluated first (a previous search's best).
             floor: stop, returning None, once no index can reach this value [m] (None: never).
         """
+        least = -np.inf if floor is None else floor
         for k in start:
-            self.at(k)
+            self.at(k, max(self.known.max(), least))
         while self.open.any():
             k = int(np.argmax(np.where(self.open, self.ceiling, -np.inf)))
             if floor is not None and max(self.ceiling[k], self.known.max()) < floor:
                 return None
             if self.ceiling[k] <= self.known.max() + tolerance:
                 break
-            self.at(k)
+            self.at(k, max(self.known.max(), least))
         if floor is not None and self.known.max() < floor:
             return None
         return int(np.argmax(self.known))

@@ -35,6 +35,7 @@ class PairSearch:
         self.scene, self.place, self.exact = scene, place, exact
         self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
         self.tolerance = 0.0
+        self.give_up = -np.inf  # stop once an exact distance is below this [m]
         ba, bb = scene.tracks[a].body, scene.tracks[b].body
         self.bodies = (ba, bb)
         self.two_level = not (ba.convex and bb.convex)
@@ -75,7 +76,9 @@ class PairSearch:
         between; beside a die riding its stroke, a whole span of runs is bounded by one query
         (:class:`~.span_bound.SpanTree`). It stops when the lowest bound exceeds the best
         found, or margin + NEAR (+ the slack that lets the refinement see every sample around
-        the minimum: each run's own in a refined sweep, to :data:`EXACT_TOLERANCE`)."""
+        the minimum: each run's own in a refined sweep, to :data:`EXACT_TOLERANCE`), or once
+        a distance on the exact geometry is below ``give_up`` (the figure then an upper bound
+        of the minimum: all a search needs of a pair that rules its candidate out)."""
         bound, need, slack = self.bound, self.need, self.slack
         cand = np.nonzero(bound <= need + NEAR + slack)[0]
         if not len(cand):
@@ -111,6 +114,8 @@ class PairSearch:
             low[i] = np.inf
             if d < best:
                 best, best_k = d, k
+                if d < self.give_up and on_mesh[k]:
+                    break
                 bar, pad = self._bar(best, run_slack)
                 if spans is not None:
                     spans.close(low, best - EXACT_TOLERANCE)

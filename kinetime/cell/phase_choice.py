@@ -234,11 +234,18 @@ class PressObjective:
             offsets_deg if offsets_deg is not None else [v.phase_offset_deg for v in self.visitors]
         )
         out = np.full(len(phases_deg), np.inf)
-        for (t, top), offset in zip(self._tops(), offsets, strict=True):
-            if len(t):
-                z = self._undersides(np.asarray(phases_deg, dtype=float) + offset, t)
-                out = np.minimum(out, (z + self.pose[2, 3] - top).min(axis=1) - self.margin)
+        for k, offset in enumerate(offsets):
+            out = np.minimum(out, self.visitor_surrogate(k, np.asarray(phases_deg) + offset))
         return out
+
+    def visitor_surrogate(self, k: int, phases_deg: np.ndarray) -> np.ndarray:
+        """:meth:`surrogate` of visitor ``k`` alone at the phases ``phases_deg`` [deg] of its
+        own clock (the line phase plus its offset), (len(phases_deg),) [m]."""
+        t, top = self._tops()[k]
+        if not len(t):
+            return np.full(len(phases_deg), np.inf)
+        z = self._undersides(np.asarray(phases_deg, dtype=float), t)
+        return (z + self.pose[2, 3] - top).min(axis=1) - self.margin
 
     def _tops(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per visitor, its samples under the die's footprint and its highest point there."""

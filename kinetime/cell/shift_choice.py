@@ -115,6 +115,7 @@ class ShiftObjective:
         self.links = list(dict.fromkeys(b.link for b in bodies))
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
+        self._bounds: set[tuple[float, int]] = set()  # keys cached as an upper bound only
         self._motions: dict[int, dict] = {}
         self._moves: np.ndarray | None = None
         self.name, self.progress = name, Progress(say)
@@ -123,10 +124,14 @@ class ShiftObjective:
         placed = self.other.link_placements(self.joints((times + shift) % self.period), self.links)
         return np.stack([placed[self.links.index(t.body.link)] for t in self.other_tracks])
 
-    def __call__(self, angle_deg: float, stride: int = 1):
+    def __call__(self, angle_deg: float, stride: int = 1, enough: float = -np.inf):
         """(clearance minus margin [m], the binding pair, its time [s]) at the shift
-        ``angle_deg / 360 * P_S`` (+ the base shift), on every ``stride``-th sample."""
+        ``angle_deg / 360 * P_S`` (+ the base shift), on every ``stride``-th sample; once
+        shown below ``enough`` [m], that figure (an upper bound of the exact one there)."""
         key = (round(float(angle_deg) % 360.0, 9), stride)
+        if key in self._bounds and not self._cache[key][0] < enough:  # a bound, too high now
+            self._bounds.discard(key)
+            del self._cache[key]
         if key not in self._cache:
             self.evaluations += 1
             shift = self.base_shift + key[0] / 360.0 * self.period
@@ -139,11 +144,13 @@ class ShiftObjective:
             place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
             scene = Scene([*self.tracks, *self.other_tracks], placements)
             known = self._motions.setdefault(stride, {})
-            worst = worst_pair(scene, times, place, self.margin, self.rules, known)
+            worst = worst_pair(scene, times, place, self.margin, self.rules, known, enough)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
             self._cache[key] = found
+            if found[0] < enough:
+                self._bounds.add(key)
             self.progress.tick(
                 lambda: f"choosing {self.name}'s time shift: {self.evaluations} sweeps"
             )

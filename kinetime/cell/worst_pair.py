@@ -62,6 +62,7 @@ def worst_pair(
     margin: float,
     rules: tuple[PairRule, ...],
     known: dict,
+    enough: float = -np.inf,
 ) -> PairResult | None:
     """The worst pair of ``sweep(scene, times, margin, rules, place=place, refine=False)``
     (None when every pair is excluded): first the pair with the least bound, then the pairs
@@ -72,21 +73,25 @@ def worst_pair(
         place: ``scene.placements(times)``, (n_bodies, n, 4, 4).
         known: robot track -> (motion, still), kept between calls whose robot tracks are
             placed the same way (filled here).
+        enough: stop once the worst is shown below this [m] (:func:`sweep`'s): the figure is
+            then an upper bound of the worst, below ``enough``.
     """
     floors = pair_floors(scene, place, margin, rules, known)
     if not (floors < np.inf).any():
         return None
     first = np.zeros(floors.shape, dtype=bool)
     first.flat[int(np.argmin(floors))] = True
-    found = _sub_sweep(scene, times, place, margin, rules, known, first)
+    found = _sub_sweep(scene, times, place, margin, rules, known, first, enough)
+    if found.clearance - found.margin < enough:
+        return found
     rest = (floors <= found.clearance - found.margin) & ~first
     if rest.any():
-        more = _sub_sweep(scene, times, place, margin, rules, known, rest)
+        more = _sub_sweep(scene, times, place, margin, rules, known, rest, enough)
         found = min(found, more, key=lambda p: p.clearance - p.margin)
     return found
 
 
-def _sub_sweep(scene, times, place, margin, rules, known, pairs: np.ndarray) -> PairResult:
+def _sub_sweep(scene, times, place, margin, rules, known, pairs: np.ndarray, enough) -> PairResult:
     """The worst pair of the sweep of every robot body of a pair in ``pairs`` (a mask,
     (len(scene.robot), len(scene.others))) against every other body of one."""
     rows, cols = np.nonzero(pairs)
@@ -100,6 +105,9 @@ def _sub_sweep(scene, times, place, margin, rules, known, pairs: np.ndarray) -> 
     sub = Scene([scene.tracks[k] for k in chosen], placements)
     motions = MotionCache(range(len(robot)))
     motions.found = {n: known[a] for n, a in enumerate(robot) if a in known}
-    found = sweep(sub, times, margin, rules, None, place[chosen], refine=False, motions=motions)
+    found = sweep(
+        sub, times, margin, rules, None, place[chosen], refine=False, motions=motions,
+        enough=enough,
+    )  # fmt: skip
     known.update({robot[n]: m for n, m in motions.found.items()})
     return found.worst

@@ -46,6 +46,14 @@ from .plan import Visit, separation, visits
 #: The surrogate's phase grid [deg] while an offset is chosen.
 PHASE_STEP_DEG = 1.0
 
+#: The grid of offsets [deg] on which :meth:`OffsetObjective.press_ceiling` evaluates the press
+#: term (a multiple of the offsets' grid that divides :data:`PHASE_STEP_DEG`).
+CEILING_STEP_DEG = 0.25
+
+#: Added to a press ceiling [m]: the same surrogate as an evaluation's, its phases summed in
+#: another order (rounding of 1e-13 deg).
+CEILING_PAD = 1e-9
+
 
 class OffsetObjective:
     """``c(o)`` of one robot's offset (see the module's docstring); ``o`` as an angle [deg]."""
@@ -124,6 +132,44 @@ class OffsetObjective:
             out = min(out, float(objective.surrogate(phases, offsets).max()))
         return out
 
+    def press_ceiling(self, n: int) -> np.ndarray:
+        """Upper bounds of the press term at every offset ``i / n * P_S`` at once, (n,) [m]:
+        each press's surrogate of the robot over a grid of its own phases (every
+        :data:`CEILING_STEP_DEG`), the other robots' over the line's phases, and the best
+        phase of their minimum at each of those offsets; in between, raised by what the
+        presses move (:meth:`press_step`) to the nearest."""
+        ratio = int(round(CEILING_STEP_DEG * n / 360.0))
+        coarse = np.full(n // ratio, np.inf)
+        for objective, servers in self.presses:
+            coarse = np.minimum(coarse, self._one_press_ceiling(objective, servers, n // ratio))
+        j = np.arange(n)
+        nearest = (j + ratio // 2) // ratio
+        return coarse[nearest % len(coarse)] + self.press_step(n) * np.abs(j - ratio * nearest)
+
+    def _one_press_ceiling(self, objective, servers: list[str], m: int) -> np.ndarray:
+        """One press's term at the offsets ``i / m * P_S`` [m], (m,)."""
+        mine = servers.index(self.name)
+        offsets = [360.0 * self.line.robot(s).offset / self.period for s in servers]
+        station = objective.station
+        phases = (
+            np.arange(0.0, 360.0, PHASE_STEP_DEG)
+            if station.auto_phase
+            else np.array([station.press.phase_deg])
+        )
+        others = np.full(len(phases), np.inf)
+        for k, offset in enumerate(offsets):
+            if k != mine:
+                others = np.minimum(others, objective.visitor_surrogate(k, phases + offset))
+        grid = np.arange(m) * (360.0 / m)
+        if not station.auto_phase:
+            return np.minimum(others[0], objective.visitor_surrogate(mine, phases[0] + grid))
+        shift = int(round(PHASE_STEP_DEG * m / 360.0))
+        own = np.concatenate(
+            [objective.visitor_surrogate(mine, part) for part in np.array_split(grid, 8)]
+        )
+        index = (np.arange(m)[:, None] + shift * np.arange(len(phases))[None, :]) % m
+        return np.minimum(others[None, :], own[index]).max(axis=1) + CEILING_PAD
+
     def step_change(self, n: int) -> float:
         """The most c's clearance terms change over one step of ``n`` [m] (its resolution in
         value: the grid's maximum is within this of the maximum between its points)."""
@@ -135,22 +181,24 @@ class OffsetObjective:
         gap = float(self.separations(np.array([angle]))[0])
         return -1.0 + gap if gap < 0 else self._clearances(angle)[0]
 
-    def _clearances(self, angle: float) -> tuple[float, float, list[tuple]]:
-        """c at the offset ``angle`` [deg] where its visits are apart, its press term, and each
-        other robot's :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
+    def _clearances(self, angle: float, enough=-np.inf) -> tuple[float, float, list[tuple]]:
+        """c at the offset ``angle`` [deg] where its visits are apart (once shown below
+        ``enough``, an upper bound of it), its press term, and each other robot's
+        :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
         press = self._press_slack(angle)
-        found = [other(angle) for other in self.others]
+        found = [other(angle, enough=enough) for other in self.others]
         return min([press, *(f[0] for f in found)]), press, found
 
-    def evaluate(self, k: int, n: int) -> tuple[float, np.ndarray]:
-        """c at the offset ``k / n * P_S`` [m] (its visits kept apart), and upper bounds of c
-        at every offset ``i / n * P_S``, (n,): the press term moved by at most
-        :meth:`press_step` a step, each robot pair's by its other robot's motion
+    def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
+        """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
+        ``enough``, an upper bound of it), and upper bounds of c at every offset
+        ``i / n * P_S``, (n,): the press term moved by at most :meth:`press_step` a step, each
+        robot pair's by its other robot's motion
         (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
         angle = 360.0 * k / n
-        value, press, found = self._clearances(angle)
+        value, press, found = self._clearances(angle, enough)
         steps = np.abs(np.arange(n) - k)
         ceiling = press + self.press_step(n) * np.minimum(steps, n - steps)
         for other, figure in zip(self.others, found, strict=True):
@@ -204,7 +252,9 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
     objective = OffsetObjective(line, name, period, results, say)
     gaps = objective.separations(np.arange(n) * step)
     fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
-    search = GridSearch(lambda k: objective.evaluate(k, n), fixed)
+    search = GridSearch(
+        lambda k, enough: objective.evaluate(k, n, enough), fixed, objective.press_ceiling(n)
+    )
     start = [] if hint is None else [int(round(hint / to_s / step)) % n]
     tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
     best = search.maximise(tolerance, start, floor)
