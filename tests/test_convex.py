@@ -169,3 +169,45 @@ def test_the_stretch_keeps_the_velocity_limits():
         needed += int(np.sum(m.u_min > 0))
         assert np.all(u >= m.u_min - 1e-6)
     assert needed > 100
+
+
+def test_the_model_acceleration_and_its_jacobian(robot_free):
+    """Unstretched, a is the original's r''; stretched, its Jacobian is the central difference
+    of a in each coefficient."""
+    base = robot_free.timing(list(PARAMS_PAPER))
+    model = DistrictModel(robot_free, base.districts[0], totals(robot_free)[1])
+    a0, _ = model.acceleration(np.zeros(FREE))
+    assert np.array_equal(a0, model.r[1])
+    c = model.start()
+    a, J = model.acceleration(c)
+    h = 1e-6
+    for k in (0, FREE // 2, FREE - 1):
+        e = np.eye(FREE)[k] * h
+        diff = (model.acceleration(c + e)[0] - model.acceleration(c - e)[0]).ravel() / (2 * h)
+        assert np.allclose(J[:, k], diff, rtol=1e-5, atol=1e-8 * np.abs(a).max())
+
+
+def test_the_stretch_keeps_the_acceleration_limits():
+    """An |a| limit the free stretch exceeds (but the die areas' own motion keeps): with the
+    limit's rows, every node's |a| is within it and nothing is reported unkept."""
+    traj = smooth_cycle(channels=3)
+    cell = Cell(line_period=P_S_PAPER, die_areas=tuple(WINDOWS_PAPER))
+    loose = {n: {"a_max": 1e6, "j_max": 1e6} for n in traj.names}
+    free = prepare(traj, cell, limits=loose)
+    model = CycleModel(free, free.timing(list(PARAMS_PAPER)), totals(free)[1])
+    c_free = np.concatenate(
+        [p.shape.coefficients for p in convex.choose(free, list(PARAMS_PAPER), DT, True).params]
+    )
+    peak_free = np.abs(model.accelerations(c_free)[0].reshape(-1, 3)).max(axis=0)
+    accel = np.abs(np.gradient(np.gradient(traj.values, traj.dt, axis=0), traj.dt, axis=0))
+    in_areas = np.concatenate([accel[w.enter : w.exit] for w in WINDOWS_PAPER]).max(axis=0)
+    a_max = np.maximum(0.85 * peak_free, 1.05 * in_areas)
+    assert np.any(peak_free > a_max * 1.02)  # the limit binds somewhere
+    tight = {n: {"a_max": float(a), "j_max": 1e6} for n, a in zip(traj.names, a_max, strict=True)}
+    problem = prepare(traj, cell, limits=tight)
+    choice = convex.choose(problem, list(PARAMS_PAPER), DT, True)
+    assert "could not be kept" not in choice.report.note
+    c = np.concatenate([p.shape.coefficients for p in choice.params])
+    held = CycleModel(problem, problem.timing(list(PARAMS_PAPER)), totals(problem)[1])
+    peak = np.abs(held.accelerations(c)[0].reshape(-1, 3)).max(axis=0)
+    assert np.all(peak <= a_max * (1 + 1e-6))

@@ -62,7 +62,7 @@ def test_where_the_limit_cannot_hold_the_steps_keep_the_original_no_worse(press7
     note = result.search.report.as_dict()["note"]
     assert "the joints' torque limits everywhere could not be kept" in note
     assert "torque limits (no worse than the original where it is not)" in note
-    assert "every column's |v| and |j| limits" in note  # kept: not lost with the torques
+    assert "every column's |v|, |a| and |j| limits" in note  # kept: not lost with the torques
     three = result.standards["III"].figures
     assert three["failing"] == ["J1.effort"] and result.standards["I"].passed
     # the excess is the original's, next to the die areas: the retimed J1 peak stays below it

@@ -110,7 +110,7 @@ def stretches(problem: Problem, given: list) -> Stretches:
         "strict": " and the joints' torque limits",
         "relaxed": " and the joints' torque limits (no worse than the original where it is not)",
     }.get(model.limit_torque, "")
-    kept += f", every column's |v| and |j| limits{torque}" if model.limit_columns else ""
+    kept += f", every column's |v|, |a| and |j| limits{torque}" if model.limit_columns else ""
     kept += "".join(f"; {what} could not be kept" for what in unmet)
     return Stretches(params, tuple(d.params for d in base.districts), steps, kept)
 

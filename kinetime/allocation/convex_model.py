@@ -61,7 +61,8 @@ class DistrictModel:
         self.grid = basis((np.arange(spans * PER_SPAN) + 0.5) / (spans * PER_SPAN))[0]
         self.B = np.stack((b0, b1 / self.length, b2 / self.length**2))
         self.weight = 1.0 / np.asarray(scale, dtype=float)
-        #: each measured column's |j| limit, as the final run's standard I holds it
+        #: each measured column's |a| and |j| limits, as the final run's standard III holds them
+        self.a_max = np.array([problem.limits.a_max[name] for name in problem.names])
         self.j_max = np.array([problem.limits.j_max[name] for name in problem.names])
         #: the least stretch at each node that keeps every column with a |v| limit within it
         #: (|v| = |r'| / (1 + u)); 0 where the original's speed is within them
@@ -78,6 +79,17 @@ class DistrictModel:
         tau, (d_phi, d_dphi) = self.torque_terms.torque(1.0 + self.B[0] @ c, self.B[1] @ c)
         J = d_phi[:, :, None] * self.B[0][:, None, :] + d_dphi[:, :, None] * self.B[1][:, None, :]
         return tau, J.reshape(-1, len(c))
+
+    def acceleration(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """a = r''/phi^2 - r' phi'/phi^3 at the nodes (n, cols) and its Jacobian in ``c``
+        (n * cols, len(c)), row-major like a flattened."""
+        u, du = self.B[0] @ c, self.B[1] @ c
+        r1, r2, _ = self.r
+        p, dp = (1.0 + u)[:, None], du[:, None]
+        a = r2 / p**2 - r1 * dp / p**3
+        d_phi, d_dphi = -2 * r2 / p**3 + 3 * r1 * dp / p**4, -r1 / p**3
+        J = d_phi[:, :, None] * self.B[0][:, None, :] + d_dphi[:, :, None] * self.B[1][:, None, :]
+        return a, J.reshape(-1, len(c))
 
     def jerk(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         """j at the nodes (n, cols), phi (n,), and dj / d(phi, phi', phi'') (each (n, cols))."""
@@ -126,7 +138,7 @@ class CycleModel:
         sizes = [m.B[0].shape[1] for m in self.districts]
         self.blocks = np.cumsum([0, *sizes])
         self.timing, self.visits = timing, problem.visits
-        #: the steps keep every column's |v| and |j| limits (else only the integral counts)
+        #: the steps keep every column's |v|, |a| and |j| limits (else only the integral counts)
         self.limit_columns = False
         #: the joints' torque caps the steps keep (with ``limit_columns``): None, "strict" or
         #: "relaxed" (:meth:`~.convex_torque.TorqueTerms.caps`)
@@ -190,23 +202,33 @@ class CycleModel:
         jac = RowBlocks([J for _, J in found])
         return np.concatenate([tau.ravel() for tau, _ in found]), jac, np.concatenate(caps)
 
+    def accelerations(self, c: np.ndarray) -> tuple[np.ndarray, RowBlocks, np.ndarray]:
+        """Every district's accelerations at its nodes (flattened), their Jacobian in ``c``
+        (block by block) and their |a| limits (flattened)."""
+        found = [m.acceleration(x) for m, x in zip(self.districts, self.split(c), strict=True)]
+        caps = [np.tile(m.a_max, len(m.B[0])) for m in self.districts]
+        jac = RowBlocks([J for _, J in found])
+        return np.concatenate([a.ravel() for a, _ in found]), jac, np.concatenate(caps)
+
     @property
     def jerk_cap(self) -> np.ndarray:
         """Every (node, column)'s |j| limit, flattened as :func:`_jacobian` flattens j."""
         return np.concatenate([np.tile(m.j_max, len(m.B[0])) for m in self.districts])
 
     def judge(self, c: np.ndarray, bounded: bool) -> tuple[float, float]:
-        """``c``'s cost (:meth:`cost`) and how far it is outside the |j| limits (relative,
-        summed over the nodes), below the |v| limits' least stretch (summed), above the joints'
-        torque limits (relative, summed; with :attr:`limit_torque`), those three only when
-        :attr:`limit_columns`, and, when ``bounded``, the
-        presses' bounds [s] (0 inside them), each district's jerk computed once."""
+        """``c``'s cost (:meth:`cost`) and how far it is outside the |a| and |j| limits
+        (relative, summed over the nodes), below the |v| limits' least stretch (summed), above
+        the joints' torque limits (relative, summed; with :attr:`limit_torque`), those only
+        when :attr:`limit_columns`, and, when ``bounded``, the presses' bounds [s] (0 inside
+        them), each district's jerk computed once."""
         cost = over = 0.0
         for m, x in zip(self.districts, self.split(c), strict=True):
             j, phi, _ = m.jerk(x)
             cost += m.cost_of(j, phi)
             if self.limit_columns:
                 over += float(np.sum(np.maximum(np.abs(j) / m.j_max - 1.0, 0.0)))
+                a = m.acceleration(x)[0]
+                over += float(np.sum(np.maximum(np.abs(a) / m.a_max - 1.0, 0.0)))
                 over += float(np.sum(np.maximum(m.u_min - m.B[0] @ x, 0.0)))
             if self.limit_columns and self.limit_torque:
                 tau = m.torque(x)[0]

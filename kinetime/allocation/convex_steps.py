@@ -3,12 +3,12 @@ districts' squared jerk, each a quadratic program solved by DAQP (a dual active-
 
 Each step linearises the jerk around the last iterate (the weight ``phi`` of the integral frozen),
 and solves for the change of the coefficients: the districts' extra times as equalities, ``0 <= u
-<= u_max`` on a grid, and, as working sets grown by cutting planes, the columns' |j| limits, the
-least stretch their |v| limits need, the joints' torque limits (:mod:`.convex_torque`), and the
-presses' bounds on line times. One elastic slack, priced high, keeps a step from outside those
-limits solvable and leads back inside. A step is kept when it leaves less outside the limits, or
-from inside, stays inside and lowers the integral; the damping adapts as Levenberg-Marquardt's
-does.
+<= u_max`` on a grid, and, as working sets grown by cutting planes, the columns' |a| and |j|
+limits (each linearised: ``a = r''/phi^2 - r' phi'/phi^3``), the least stretch their |v| limits
+need, the joints' torque limits (:mod:`.convex_torque`), and the presses' bounds on line times.
+One elastic slack, priced high, keeps a step from outside those limits solvable and leads back
+inside. A step is kept when it leaves less outside the limits, or from inside, stays inside and
+lowers the integral; the damping adapts as Levenberg-Marquardt's does.
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ TOLERANCE = 1e-5
 
 #: A bounded line time this near its bound [s] enters a step's QP from the start.
 WORKING = 0.002
-#: The share of each column's |j| limit the steps keep to (the final run measures the refit).
-JERK_SHARE = 0.95
+#: The share of each column's |a| and |j| limits the steps keep to (the final run measures the
+#: refit).
+LIMIT_SHARE = 0.95
 #: The price of the elastic slack of a step's limits, relative to the objective's gradient.
 ELASTIC = 1e3
 
@@ -71,7 +72,7 @@ def optimise(
     return None if excess > 0 else (c, steps)
 
 
-#: What the steps keep, tier by tier until one is met: (the columns' |v| and |j| limits, the
+#: What the steps keep, tier by tier until one is met: (the columns' |v|, |a| and |j| limits, the
 #: joints' torque caps), with the torque caps strict, then relaxed, then none; then the
 #: presses' bounds alone.
 TIERS = ((True, "strict"), (True, "relaxed"), (True, None), (False, None))
@@ -85,7 +86,7 @@ UNMET = {
 
 def solve(model: CycleModel) -> tuple[np.ndarray, int, list[str]]:
     """The coefficients, the QP steps taken and what could not be kept: the free optimum
-    first; from it, the optimum within the columns' |v| and |j| limits, the joints' torque
+    first; from it, the optimum within the columns' |v|, |a| and |j| limits, the joints' torque
     limits and the presses' bounds, the heights measured exactly where its bounds bind
     (:meth:`CycleModel.refine_binding`), in at most :data:`ROUNDS` rounds; where no step keeps
     the torque limits, relaxed ones, then none (:data:`TIERS`); where none keeps the columns'
@@ -150,10 +151,13 @@ def _step(model: CycleModel, c: np.ndarray, damping: float, u_max: float, bounde
     values, areas, extra = model.grids, model.areas, model.extras
     u = values @ c
     fixed = ([_dense(areas), -_dense(values), _dense(values)], [extra - areas @ c, u, u_max - u])
-    cap = JERK_SHARE * model.jerk_cap
+    cap = LIMIT_SHARE * model.jerk_cap
     families = []
     if model.limit_columns:
         families.append((dj, -cap - jerk, cap - jerk, np.abs(jerk) > 0.7 * cap))
+        acc, da, a_cap = model.accelerations(c)
+        a_cap = LIMIT_SHARE * a_cap
+        families.append((da, -a_cap - acc, a_cap - acc, np.abs(acc) > 0.7 * a_cap))
         stretch = model.speed_rows @ c
         lo, hi = model.speed_min - stretch, u_max - stretch
         families.append((model.speed_rows, lo, hi, np.ones(len(stretch), dtype=bool)))
