@@ -183,6 +183,15 @@ def test_a_robot_that_must_clear_but_cannot_ends_the_search(auto_line):
     _, full = choose_offsets(tight, 9.0, results)
     assert full["tender"].clearance < -SEARCH_TOLERANCE
     assert full["tender"].range is None
+    assert any("no offset keeps tender clear" in line for line in said) is False
+    # the least bad offset (chosen on every 8th sample): its c measured on every sample
+    from kinetime.line.offsets import OffsetObjective
+
+    objective = OffsetObjective(tight, "tender", 9.0, results)
+    angle = full["tender"].time_shift / 9.0 * 360.0
+    assert full["tender"].clearance == pytest.approx(objective(angle), abs=1e-12)
+    coarse = [objective(a) for a in np.arange(0.0, 360.0, 10.0)]
+    assert full["tender"].clearance >= max(coarse) - 0.02  # near the best of a plain scan
 
 
 def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):

@@ -36,7 +36,7 @@ from ..cell.circle import BRACKET_STEP_DEG, RESOLUTION_DEG
 from ..cell.collision import SEARCH_TOLERANCE
 from ..cell.grid_search import GridSearch
 from ..cell.phase_choice import PressObjective, Visitor
-from ..cell.shift_choice import MOVE_PAD, ShiftChoice, ShiftObjective
+from ..cell.shift_choice import COARSE_STRIDE, MOVE_PAD, ShiftChoice, ShiftObjective
 from ..progress import Progress
 from ..run.result import RetimeResult
 from .check import placed_robot
@@ -90,6 +90,10 @@ class OffsetObjective:
             if q.name != name
         ]  # fmt: skip
         self.evaluations = 0
+        #: the robot pairs' sweeps take every ``stride``-th sample (1: every one)
+        self.stride = 1
+        #: :meth:`press_ceiling`'s last bounds (empty before it)
+        self.press_bound = np.zeros(0)
         self.progress = Progress(say)
 
     def separations(self, angles: np.ndarray) -> np.ndarray:
@@ -144,7 +148,9 @@ class OffsetObjective:
             coarse = np.minimum(coarse, self._one_press_ceiling(objective, servers, n // ratio))
         j = np.arange(n)
         nearest = (j + ratio // 2) // ratio
-        return coarse[nearest % len(coarse)] + self.press_step(n) * np.abs(j - ratio * nearest)
+        bound = coarse[nearest % len(coarse)] + self.press_step(n) * np.abs(j - ratio * nearest)
+        self.press_bound = bound
+        return bound
 
     def _one_press_ceiling(self, objective, servers: list[str], m: int) -> np.ndarray:
         """One press's term at the offsets ``i / m * P_S`` [m], (m,)."""
@@ -181,15 +187,19 @@ class OffsetObjective:
         gap = float(self.separations(np.array([angle]))[0])
         return -1.0 + gap if gap < 0 else self._clearances(angle)[0]
 
-    def _clearances(self, angle: float, enough=-np.inf) -> tuple[float, float, list[tuple]]:
+    def _clearances(
+        self, angle: float, enough=-np.inf, press_bound=np.inf
+    ) -> tuple[float, float, list[tuple]]:
         """c at the offset ``angle`` [deg] where its visits are apart (once shown below
-        ``enough``, an upper bound of it), its press term, and each other robot's
+        ``enough``, an upper bound of it), its press term (``press_bound``, an upper bound of
+        it, where the robot pairs already show c below ``enough``), and each other robot's
         :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
-        press = self._press_slack(angle)
-        found = [other(angle, enough=enough) for other in self.others]
-        return min([press, *(f[0] for f in found)]), press, found
+        found = [other(angle, self.stride, enough) for other in self.others]
+        pairs = min((f[0] for f in found), default=np.inf)
+        press = press_bound if pairs < enough else self._press_slack(angle)
+        return min(press, pairs), press, found
 
     def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
@@ -198,7 +208,8 @@ class OffsetObjective:
         robot pair's by its other robot's motion
         (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
         angle = 360.0 * k / n
-        value, press, found = self._clearances(angle, enough)
+        bound = self.press_bound[k] if len(self.press_bound) == n else np.inf
+        value, press, found = self._clearances(angle, enough, bound)
         steps = np.abs(np.arange(n) - k)
         ceiling = press + self.press_step(n) * np.minimum(steps, n - steps)
         for other, figure in zip(self.others, found, strict=True):
@@ -246,21 +257,36 @@ def choose_offsets(
 
 
 def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice | None:
-    """One robot's offset (see :func:`choose_offsets`; None: c stays below ``floor``)."""
+    """One robot's offset (see :func:`choose_offsets`; None: c stays below ``floor``).
+
+    The search first looks for an offset that keeps the robot clear (c >= 0 within the
+    sweeps' tolerance; an evaluation stops at the first sample it shows below that). Where
+    none does and the robot need not clear, the least bad offset is the best on every
+    :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (measuring how deep the
+    robots overlap at every overlapping sample of every offset is what a line that cannot
+    pass spent its time on), its c then measured on every sample."""
     n = int(round(360.0 / RESOLUTION_DEG))
     step, to_s = 360.0 / n, period / 360.0
     objective = OffsetObjective(line, name, period, results, say)
     gaps = objective.separations(np.arange(n) * step)
     fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
-    search = GridSearch(
-        lambda k, enough: objective.evaluate(k, n, enough), fixed, objective.press_ceiling(n)
-    )
+    ceiling = objective.press_ceiling(n)
     start = [] if hint is None else [int(round(hint / to_s / step)) % n]
     tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
-    best = search.maximise(tolerance, start, floor)
-    if best is None:
+    search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
+    best = search.maximise(tolerance, start, -SEARCH_TOLERANCE if floor is None else floor)
+    if best is None and floor is not None:
         return None
-    value = search.at(best)
+    if best is None:
+        if say is not None:
+            say(f"no offset keeps {name} clear: the least bad on every {COARSE_STRIDE}th sample")
+        objective.stride = COARSE_STRIDE
+        search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
+        best = search.maximise(tolerance, start)
+        objective.stride = 1
+        value = objective._clearances(360.0 * best / n)[0]
+    else:
+        value = search.at(best)
     found = None
     if value >= 0:
         bracket = int(round(BRACKET_STEP_DEG / step))
