@@ -40,8 +40,12 @@ def test_each_robots_bag_runs_on_the_line_clock(tmp_path, capsys):
         # each stamp rounded from its own k P_S / n: no drift over the cycle
         assert np.array_equal(times, start + np.rint(np.arange(n) * 9e9 / n).astype(int))
         assert np.diff(times).min() >= step - 1 and np.diff(times).max() <= step + 1
-        joints = csv.select(tuple(traj.joint_names))
-        assert np.array_equal([m.position for _, m in found["/joint_states"]], joints.values)
+        # the JointState stream: every joint; the JointTrajectory: those that move, in order
+        states = [m for _, m in found["/joint_states"]]
+        joints = csv.select(tuple(states[0].name))
+        assert np.array_equal([m.position for m in states], joints.values)
+        span = np.ptp(joints.values, axis=0)
+        assert list(traj.joint_names) == [j for j, s in zip(joints.names, span) if s > 1e-9]
         goal = yaml.safe_load((out / name / "retimed.trajectory.yaml").read_text())
         # the goal starts on receipt (stamp 0): sending it at the offset is the cell's part
         assert goal["trajectory"]["header"]["stamp"] == {"sec": 0, "nanosec": 0}

@@ -1,7 +1,8 @@
 """The retimed cycle as a rosbag2 folder that ROS 2 Humble reads (metadata version 8), written
 with ``rosbags`` (pure Python, no ROS install): one ``trajectory_msgs/msg/JointTrajectory``
 (positions, velocities and accelerations, so joint_trajectory_controller interpolates
-quintically) and the ``sensor_msgs/msg/JointState`` stream at the output step.
+quintically) of the exported joints (:mod:`.joints`) and the ``sensor_msgs/msg/JointState``
+stream of every joint at the output step.
 
 The trajectory has one point per row of ``retimed.csv`` and a last one at P_S, the next cycle's
 start, so that a controller given it ends where the next cycle begins. Its header stamp is the
@@ -42,16 +43,19 @@ def write_bag(
     topic: str = "/joint_trajectory",
     states_topic: str = "/joint_states",
     start: float = 0.0,
+    states: JointMotion | None = None,
 ) -> int:
     """Write the rosbag2 folder ``folder`` (it must not exist); return the messages written.
 
     Args:
-        motion: the joints of the retimed cycle.
+        motion: the JointTrajectory's joints of the retimed cycle.
         storage: "mcap" (rosbag2's default) or "sqlite3".
         topic: the JointTrajectory's topic.
         states_topic: the JointState stream's topic.
         start: the cycle's start on the bag's clock [s] (a line's robot: its offset).
+        states: the JointState stream's joints (default ``motion``'s).
     """
+    states_motion = motion if states is None else states
     Writer, StoragePlugin, typestore = ros_modules()
     types = typestore.types
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
@@ -61,23 +65,29 @@ def write_bag(
         traj = writer.add_connection(
             topic, TRAJECTORY_TYPE, typestore=typestore, offered_qos_profiles=qos
         )
-        states = writer.add_connection(
+        stream = writer.add_connection(
             states_topic, STATE_TYPE, typestore=typestore, offered_qos_profiles=qos
         )
         message = _trajectory_message(types, motion, t0)
         writer.write(traj, t0, typestore.serialize_cdr(message, TRAJECTORY_TYPE))
-        velocities = np.ascontiguousarray(motion.derivatives(motion.times, (1,))[0])
-        empty = np.zeros(0)
-        for ns, position, velocity in zip(
-            motion.stamps(start).tolist(),
-            np.ascontiguousarray(motion.positions),
-            velocities,
-            strict=True,
-        ):
-            header = _header(types, ns)
-            state = types[STATE_TYPE](header, list(motion.names), position, velocity, empty)
-            writer.write(states, ns, typestore.serialize_cdr(state, STATE_TYPE))
-    return 1 + len(motion.times)
+        _write_states(writer, stream, typestore, states_motion, start)
+    return 1 + len(states_motion.times)
+
+
+def _write_states(writer, connection, typestore, motion: JointMotion, start: float) -> None:
+    """The JointState stream: one message per row of ``retimed.csv``, stamped (and logged) at
+    the cycle's ``start`` [s] plus its row's time, with the spline's velocities."""
+    types = typestore.types
+    velocities = np.ascontiguousarray(motion.derivatives(motion.times, (1,))[0])
+    empty, names = np.zeros(0), list(motion.names)
+    for ns, position, velocity in zip(
+        motion.stamps(start).tolist(),
+        np.ascontiguousarray(motion.positions),
+        velocities,
+        strict=True,
+    ):
+        state = types[STATE_TYPE](_header(types, ns), names, position, velocity, empty)
+        writer.write(connection, ns, typestore.serialize_cdr(state, STATE_TYPE))
 
 
 def _reliable_qos():

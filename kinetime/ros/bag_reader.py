@@ -34,6 +34,7 @@ from ..method.trajectory import (
     repeats_the_start,
 )
 from .bag import STATE_TYPE, TRAJECTORY_TYPE
+from .joints import STILL  # a joint that moves less over the samples is still
 from .motion import NS
 
 #: The message types a cycle is read from.
@@ -42,8 +43,6 @@ CYCLE_TYPES = (STATE_TYPE, TRAJECTORY_TYPE)
 CLOSING_STEPS = 4.0
 #: One turn [rad].
 TURN = 2 * np.pi
-#: A joint that moves less than this over the samples [rad or m] is still.
-STILL = 1e-9
 
 
 def read_bag(path: str | Path, topic: str | None = None, max_samples: int = 250_000) -> Trajectory:

@@ -102,22 +102,18 @@ class ControllerFile:
     values: np.ndarray
 
 
-def controller_file(
-    motion: JointMotion, controller: Controller, order: tuple[str, ...] | None = None
-) -> ControllerFile:
-    """The controller file of ``motion``; ``order``: its joints (default every joint, URDF
-    order)."""
-    names = tuple(order) if order else motion.names
-    index = [motion.names.index(n) for n in names]
+def controller_file(motion: JointMotion, controller: Controller) -> ControllerFile:
+    """The controller file of ``motion``'s joints, in its order (:meth:`JointMotion.select`
+    picks and orders them)."""
     cycle = cycle_fit(controller, motion.period)
     times = np.arange(cycle.rows) * (motion.period / cycle.rows)
-    values = motion.derivatives(times, (0,))[0][:, index]
-    units = [motion.units[i] for i in index]
+    values = motion.derivatives(times, (0,))[0]
+    units = list(motion.units)
     if controller.degrees:
         scale = np.array([180.0 / np.pi if u == "rad" else 1e3 for u in units])
         values = values * scale
         units = ["deg" if u == "rad" else "mm" for u in units]
-    return ControllerFile(controller, cycle, names, tuple(units), values)
+    return ControllerFile(controller, cycle, motion.names, tuple(units), values)
 
 
 def format_rows(found: ControllerFile) -> str:
@@ -126,9 +122,10 @@ def format_rows(found: ControllerFile) -> str:
     return format_csv(Trajectory(found.controller.cycle, found.names, found.values))
 
 
-def sidecar(found: ControllerFile) -> str:
-    """The JSON that says what the file is: controller, cycle [s], rows, units per joint, P_S,
-    the replay period N T, the drift a stroke [s] and the nearest whole period [s]."""
+def sidecar(found: ControllerFile, left_out: tuple[str, ...] = ()) -> str:
+    """The JSON that says what the file is: controller, cycle [s], rows, its joints and the
+    run's joints ``left_out`` of it, units per joint, P_S, the replay period N T, the drift a
+    stroke [s] and the nearest whole period [s]."""
     c, fit = found.controller, found.cycle
     doc = {
         "controller": c.name,
@@ -136,6 +133,7 @@ def sidecar(found: ControllerFile) -> str:
         "cycle": c.cycle,
         "rows": fit.rows,
         "joints": list(found.names),
+        "joints_left_out": list(left_out),
         "units": dict(zip(found.names, found.units, strict=True)),
         "line_period": fit.line_period,
         "replay_period": fit.replay_period,

@@ -23,18 +23,20 @@ MAX_ARGUMENT = 131072
 POINT_BYTES_PER_JOINT = 72
 
 
-def goal_note(points: int, joints: int) -> str | None:
+def goal_note(points: int, joints: int, at_most: bool = False) -> str | None:
     """A note when the goal of ``points`` points of ``joints`` joints is too long for one shell
     argument (``ros2 action send_goal ... "$(cat retimed.trajectory.yaml)"`` then fails with
-    "Argument list too long"), else None."""
+    "Argument list too long"), else None; ``at_most``: ``joints`` is an upper bound (the still
+    joints, left out, are not known before the run)."""
     size = points * (joints * POINT_BYTES_PER_JOINT + 70)
     if size <= MAX_ARGUMENT:
         return None
+    about = "up to about" if at_most else "about"
     return (
-        f"retimed.trajectory.yaml will hold {points} points (about {size / 1e6:.1f} MB), more than "
-        f"the {MAX_ARGUMENT // 1024} KiB one shell argument carries: ros2 action send_goal "
-        '"$(cat retimed.trajectory.yaml)" fails with it; send it from a script (an rclpy action '
-        "client) or write fewer points with a coarser --dt"
+        f"retimed.trajectory.yaml will hold {points} points ({about} {size / 1e6:.1f} MB), "
+        f"more than the {MAX_ARGUMENT // 1024} KiB one shell argument carries: ros2 action "
+        'send_goal "$(cat retimed.trajectory.yaml)" fails with it; send it from a script (an '
+        "rclpy action client) or write fewer points with a coarser --dt"
     )
 
 

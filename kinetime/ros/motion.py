@@ -45,6 +45,16 @@ class JointMotion:
         """The spline's derivatives ``orders`` at times ``t`` [s], each (len(t), n_joints)."""
         return self.spline.derivatives(np.asarray(t, dtype=float), orders)
 
+    def select(self, names: tuple[str, ...]) -> JointMotion:
+        """The joints ``names`` (any order, each one of :attr:`names`): their units, columns
+        of ``positions`` and spline."""
+        index = [self.names.index(n) for n in names]
+        units = tuple(self.units[i] for i in index)
+        positions = self.positions[:, index]
+        return JointMotion(
+            tuple(names), units, self.period, self.times, positions, _pick(self.spline, index)
+        )
+
     def stamps(self, start: float = 0.0) -> np.ndarray:
         """The grid's times as whole nanoseconds from ``start`` [s], shape (n,): each rounded
         from its own k * dt (no sum of steps, so no drift)."""

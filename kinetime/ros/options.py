@@ -1,5 +1,5 @@
 """The ROS 2 and controller outputs a run writes, as options: ``--ros2``, ``--ros2-storage``,
-``--ros2-topic``, ``--rate`` / ``--controller``, ``--controller-joints``, checked before any
+``--ros2-topic``, ``--rate`` / ``--controller``, ``--joints``, checked before any
 stage runs, and ``--topic`` (a bag's, in place of the CSV). Light: the command line builds its
 parser from :func:`add_ros_arguments`."""
 
@@ -28,7 +28,8 @@ class Exports:
         topic: the JointTrajectory's topic.
         states_topic: the JointState stream's topic.
         controller: write ``controller/<name>.csv`` and ``.json`` for it, or None.
-        controller_joints: the controller's joint order (default every joint, URDF order).
+        joints: the joints the goal, the bag's JointTrajectory and the controller file carry,
+            in this order (default the moving ones, URDF order: :mod:`.joints`).
     """
 
     ros2: bool = False
@@ -36,7 +37,7 @@ class Exports:
     topic: str = "/joint_trajectory"
     states_topic: str = "/joint_states"
     controller: Controller | None = None
-    controller_joints: tuple[str, ...] | None = None
+    joints: tuple[str, ...] | None = None
 
     @property
     def any(self) -> bool:
@@ -44,7 +45,7 @@ class Exports:
 
 
 def add_ros_arguments(parser: argparse.ArgumentParser, retime: bool = True) -> None:
-    """The options of :class:`Exports` (``retime``: and ``--controller-joints``, and
+    """The options of :class:`Exports` (``retime``: and ``--joints``, and
     ``--topic`` for a bag in place of the CSV)."""
     if retime:
         parser.add_argument(
@@ -75,9 +76,12 @@ def add_ros_arguments(parser: argparse.ArgumentParser, retime: bool = True) -> N
     )
     if retime:
         parser.add_argument(
+            "--joints",
             "--controller-joints",
+            dest="joints",
             metavar="A,B",
-            help="the controller file's joints, in its order (default every joint, URDF order)",
+            help="the joints the goal, the bag's JointTrajectory and the controller file carry, "
+            "in the controller's order (default: the joints the cycle moves, URDF order)",
         )
 
 
@@ -85,7 +89,8 @@ def exports_from_args(args: argparse.Namespace) -> Exports:
     """The :class:`Exports` the options give, checked.
 
     Raises:
-        ConfigError: a bag option without ``--ros2``, a bad topic name, a bad controller.
+        ConfigError: a bag option without ``--ros2``, a bad topic name, a bad controller,
+            ``--joints`` without an export or naming a joint twice.
     """
     ros2 = bool(getattr(args, "ros2", False))
     storage, topic = getattr(args, "ros2_storage", None), getattr(args, "ros2_topic", None)
@@ -99,18 +104,23 @@ def exports_from_args(args: argparse.Namespace) -> Exports:
             "--ros2-topic",
         )
     controller = controller_of(getattr(args, "rate", None), getattr(args, "controller", None))
-    text = getattr(args, "controller_joints", None)
-    order = tuple(n.strip() for n in text.split(",") if n.strip()) if text else None
-    if order is not None and controller is None:
+    text = getattr(args, "joints", None)
+    order = tuple(n.strip() for n in text.split(",") if n.strip()) if text is not None else None
+    if order is not None and not order:
+        raise ConfigError(f"{text!r} names no joint; e.g. --joints J1,J2", "--joints")
+    if order is not None and not ros2 and controller is None:
         raise ConfigError(
-            "orders a controller file: give --rate or --controller", "--controller-joints"
+            "chooses the joints of the ROS 2 and controller outputs: give --ros2, --rate or "
+            "--controller with it",
+            "--joints",
         )
     if order is not None and len(set(order)) < len(order):
-        raise ConfigError(f"{text!r} names a joint twice; name each once", "--controller-joints")
+        twice = next(n for n in order if order.count(n) > 1)
+        raise ConfigError(f"{text!r} names the joint {twice!r} twice; name each once", "--joints")
     return Exports(
         ros2=ros2,
         storage=storage or "mcap",
         topic=topic or Exports.topic,
         controller=controller,
-        controller_joints=order,
+        joints=order,
     )

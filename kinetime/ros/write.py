@@ -6,9 +6,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from ..errors import ConfigError
 from ..files import write_text_atomic
 from ..run.result import RetimeResult
+from .joints import check_joint_names, exported_joints
 from .motion import check_has_joints, joint_motion, joint_names_of
 from .options import Exports
 from .presets import Controller
@@ -17,6 +17,8 @@ from .presets import Controller
 BAG_FOLDER = "ros2"
 GOAL_FILE = "retimed.trajectory.yaml"
 CONTROLLER_FOLDER = "controller"
+#: The report the line on the exported joints is added to.
+REPORT_FILE = "report.txt"
 
 
 def check_exports(
@@ -37,27 +39,25 @@ def check_exports(
         rows: the output samples (``retimed.csv``'s rows).
 
     Raises:
-        ConfigError: no joints to write, a controller joint that is not one, too few rows.
+        ConfigError: no joints to write, a ``--joints`` name that is not a joint, too few rows.
     """
     if not exports.any:
         return ()
     check_has_joints(columns, robot_joints)
     joints = joint_names_of(columns, robot_joints)
+    if exports.joints is not None:
+        check_joint_names(exports.joints, joints, columns)
     notes: tuple[str, ...] = ()
     if exports.ros2:
         from .goal import goal_note
         from .requirements import require_rosbags
 
         require_rosbags("--ros2")
-        notes = tuple(n for n in [goal_note(rows + 1, len(joints))] if n)
+        named = exports.joints is not None  # else the still joints, not known yet, are left out
+        count = len(exports.joints) if named else len(joints)
+        notes = tuple(n for n in [goal_note(rows + 1, count, at_most=not named)] if n)
     if exports.controller is None:
         return notes
-    unknown = [n for n in exports.controller_joints or () if n not in joints]
-    if unknown:
-        raise ConfigError(
-            f"{unknown[0]!r} is not a joint of the run; its joints are {', '.join(joints)}",
-            "--controller-joints",
-        )
     return notes + check_controller(exports.controller, line_period)
 
 
@@ -85,30 +85,45 @@ def write_exports(
 ) -> None:
     """Write ``ros2/``, ``retimed.trajectory.yaml`` and ``controller/<name>.csv|json`` (as
     ``exports`` asks) into the folder ``stage``; ``start``: the cycle's start on the bag's clock
-    [s] (a line's robot: its offset; the goal starts on receipt)."""
+    [s] (a line's robot: its offset; the goal starts on receipt). The goal, the bag's
+    JointTrajectory and the controller file carry the joints of :mod:`.joints` (the JointState
+    stream every joint); report.txt says which, in one line."""
     if not exports.any:
         return
     motion = joint_motion(result)
+    chosen = exported_joints(motion, exports.joints)
     if exports.ros2:
         from .bag import write_bag
         from .goal import goal_yaml
 
         stage.mkdir(parents=True, exist_ok=True)
         count = write_bag(
-            motion,
+            chosen.motion,
             stage / BAG_FOLDER,
+            states=motion,
             storage=exports.storage,
             topic=exports.topic,
             states_topic=exports.states_topic,
             start=start,
         )
-        write_text_atomic(stage / GOAL_FILE, goal_yaml(motion))
+        write_text_atomic(stage / GOAL_FILE, goal_yaml(chosen.motion))
         progress(f"wrote the ROS 2 bag ({exports.storage}, {count} messages) and the goal")
     if exports.controller is not None:
         from .controller import controller_file, format_rows, sidecar
 
-        found = controller_file(motion, exports.controller, exports.controller_joints)
+        found = controller_file(chosen.motion, exports.controller)
         folder = stage / CONTROLLER_FOLDER
         write_text_atomic(folder / f"{found.controller.name}.csv", format_rows(found))
-        write_text_atomic(folder / f"{found.controller.name}.json", sidecar(found))
+        write_text_atomic(folder / f"{found.controller.name}.json", sidecar(found, chosen.left_out))
         progress(f"wrote the controller file ({found.cycle.rows} rows)")
+    line = chosen.summary(_what(exports))
+    report = stage / REPORT_FILE
+    if report.is_file():  # written just before, by the run's outputs
+        write_text_atomic(report, report.read_text() + line + "\n")
+    progress(line)
+
+
+def _what(exports: Exports) -> str:
+    """The joint exports a run writes, as report.txt's line names them."""
+    kinds = ["ros2"] * exports.ros2 + ["controller"] * (exports.controller is not None)
+    return " and ".join(kinds)
