@@ -43,13 +43,18 @@ class ExportedJoints:
     def summary(self, what: str) -> str:
         """One line for report.txt: which joints ``what`` ("ros2", "controller") carries and
         how many were left out."""
-        names = self.motion.names
-        line = f"{what}: {len(names)} joints exported ({', '.join(names)})"
-        if not self.left_out:
+        names, out = self.motion.names, len(self.left_out)
+        line = f"{what}: {_count(len(names), 'joint')} exported ({', '.join(names)})"
+        if not out:
             return line + "; none left out"
         if self.named:
-            return line + f" as {OPTION} names them; {len(self.left_out)} joints left out"
-        return line + f"; {len(self.left_out)} held joints left out: pass {OPTION} to name them"
+            return line + f" as {OPTION} names them; {_count(out, 'joint')} left out"
+        return line + f"; {_count(out, 'held joint')} left out: pass {OPTION} to name them"
+
+
+def _count(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless one."""
+    return f"{n} {noun}" + ("s" if n != 1 else "")
 
 
 def moving_joints(motion: JointMotion) -> tuple[str, ...]:

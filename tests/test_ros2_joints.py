@@ -1,0 +1,159 @@
+"""The joint exports carry the joints the cycle drives (follow-up of issue 29): a robot-free
+cycle with one column held still writes a goal, a JointTrajectory and a controller file of the
+moving columns only (the JointState stream every one); ``--joints`` names them in another order;
+bad names are refused in one line before any work."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from helpers import ROOT, smooth_cycle, write_case
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from kinetime.cli import main
+from kinetime.method.trajectory import Trajectory, read_trajectory
+from kinetime.ros.joints import STILL, moving_joints
+from kinetime.ros.motion import JointMotion
+
+STORE = get_typestore(Stores.ROS2_HUMBLE)
+CELL = "line_period = 2.6\ndie_areas = [[40, 120], [220, 300]]\ntune = false\n"
+#: The held column's value [rad].
+HELD = 0.4
+
+
+@pytest.fixture(scope="module")
+def held_case(tmp_path_factory):
+    """A 3-column robot-free cycle whose c1 stays at HELD."""
+    folder = tmp_path_factory.mktemp("held")
+    cycle = smooth_cycle(n=400, period=2.0, channels=3)
+    values = cycle.values.copy()
+    values[:, 1] = HELD
+    return write_case(folder, Trajectory(cycle.dt, cycle.names, values), CELL)
+
+
+def run(case, out, *more) -> None:
+    argv = ["retime", str(case), "--out", str(out), "-q", "--no-plots", "--ros2"]
+    assert main([*argv, "--rate", "0.01", *more]) in (0, 1)  # 1: its jerk limits, no matter
+
+
+def outputs(out):
+    """retimed.csv, the goal, the bag's (JointTrajectory, JointState messages), the controller
+    file's header and rows, its sidecar."""
+    csv = read_trajectory(out / "retimed.csv")
+    goal = yaml.safe_load((out / "retimed.trajectory.yaml").read_text())["trajectory"]
+    with AnyReader([out / "ros2"], default_typestore=STORE) as reader:
+        found: dict = {}
+        for con, _, raw in reader.messages():
+            found.setdefault(con.topic, []).append(reader.deserialize(raw, con.msgtype))
+    (traj,) = found["/joint_trajectory"]
+    text = (out / "controller" / "rate-0.01.csv").read_text().splitlines()
+    rows = np.loadtxt(text[1:], delimiter=",")
+    side = json.loads((out / "controller" / "rate-0.01.json").read_text())
+    return csv, goal, (traj, found["/joint_states"]), (text[0], rows), side
+
+
+def check_exports(out, names: tuple[str, ...]) -> None:
+    """The goal, the JointTrajectory and the controller file name exactly ``names`` with
+    retimed.csv's columns; the JointState stream every column."""
+    csv, goal, (traj, states), (header, rows), side = outputs(out)
+    n = csv.n_samples
+    expect = csv.select(names).values
+    assert goal["joint_names"] == list(names) and tuple(traj.joint_names) == names
+    assert np.array_equal([p["positions"] for p in goal["points"][:n]], expect)
+    assert np.array_equal([p.positions for p in traj.points[:n]], expect)
+    assert all(tuple(m.name) == ("c0", "c1", "c2") for m in states) and len(states) == n
+    assert np.array_equal([m.position for m in states], csv.select(("c0", "c1", "c2")).values)
+    assert header == "t," + ",".join(names) and side["joints"] == list(names)
+    # 260 rows at k P_S / 260 = k 10 ms; retimed.csv's step is 5 ms (520 rows over 2.6 s):
+    # controller row k is retimed.csv's row 2 k
+    assert rows.shape == (260, 1 + len(names)) and n == 520
+    assert np.max(np.abs(rows[:, 1:] - expect[::2])) < 1e-12
+
+
+def test_a_held_column_is_left_out_of_the_joint_exports(held_case, tmp_path):
+    out = tmp_path / "out"
+    run(held_case, out)
+    check_exports(out, ("c0", "c2"))
+    csv = read_trajectory(out / "retimed.csv")
+    held = csv.select(("c1",)).values  # still: the refit's rounding only, within STILL
+    assert np.ptp(held) <= STILL and np.max(np.abs(held - HELD)) < 1e-12
+    assert json.loads((out / "controller" / "rate-0.01.json").read_text())["joints_left_out"] == [
+        "c1"
+    ]
+    line = (out / "report.txt").read_text().splitlines()[-1]
+    assert line == (
+        "ros2 and controller: 2 joints exported (c0, c2); 1 held joint left out: pass --joints "
+        "to name them"
+    )
+
+
+def test_joints_name_the_exports_in_the_controllers_order(held_case, tmp_path):
+    out = tmp_path / "out"
+    run(held_case, out, "--joints", "c2,c1")  # reversed, and the held one named
+    check_exports(out, ("c2", "c1"))
+    _, goal, _, (_, rows), side = outputs(out)
+    assert np.max(np.abs(rows[:, 2] - HELD)) < 1e-12 and side["joints_left_out"] == ["c0"]
+    velocities = np.array([p["velocities"][1] for p in goal["points"]])
+    assert np.max(np.abs(velocities)) < 1e-9  # held: the spline is flat
+    line = (out / "report.txt").read_text().splitlines()[-1]
+    assert line == (
+        "ros2 and controller: 2 joints exported (c2, c1) as --joints names them; 1 joint left out"
+    )
+
+
+def test_controller_joints_is_the_old_name_of_joints(held_case, tmp_path):
+    out = tmp_path / "out"
+    run(held_case, out, "--controller-joints", "c1,c0,c2")
+    check_exports(out, ("c1", "c0", "c2"))
+    assert (out / "report.txt").read_text().splitlines()[-1].endswith("; none left out")
+
+
+def one_line_error(argv, capsys) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("kinetime: error: --joints: ")
+    return err
+
+
+def test_bad_joints_are_refused_in_one_line_before_any_work(held_case, tmp_path, capsys):
+    (tmp_path / "t").mkdir()
+    plain = smooth_cycle(n=400, period=2.0, channels=2)
+    with_x = write_case(tmp_path / "t", Trajectory(plain.dt, ("c0", "x"), plain.values), CELL)
+    out = tmp_path / "o"
+    base = ["retime", str(held_case), "--out", str(out), "-q", "--ros2", "--joints"]
+    err = one_line_error([*base, "c0,c9"], capsys)
+    assert "'c9' is not a joint of the run; its joints are c0, c1, c2" in err
+    assert "names the joint 'c2' twice" in one_line_error([*base, "c2,c0,c2"], capsys)
+    assert "names no joint" in one_line_error([*base, ","], capsys)
+    err = one_line_error(["retime", str(held_case), "--out", str(out), "--joints", "c0"], capsys)
+    assert "give --ros2, --rate or --controller" in err
+    err = one_line_error(
+        ["retime", str(with_x), "--out", str(out), "--ros2", "--joints", "x"], capsys
+    )
+    assert "'x' is a task channel" in err and "no joint position" in err and "c0" in err
+    assert not out.exists()
+
+
+def test_still_is_a_range_of_stillness():
+    t = np.arange(8) * 0.1
+    ramp = np.linspace(0.0, 1.0, 8)
+    columns = [ramp, np.full(8, 2.0), 2.0 + STILL / 2 * ramp, 2.0 + 2 * STILL * ramp]
+    motion = JointMotion(("a", "b", "c", "d"), ("rad",) * 4, 0.8, t, np.column_stack(columns), None)
+    assert moving_joints(motion) == ("a", "d")  # ranges 1, 0, STILL / 2, 2 STILL
+
+
+def test_press7s_joints_reorder_the_goal(tmp_path):
+    out = tmp_path / "out"
+    urdf, example = ROOT / "robots" / "press7.urdf", ROOT / "examples" / "press7"
+    argv = ["retime", str(urdf), str(example / "traj.csv"), "--out", str(out), "-q", "--ros2"]
+    assert main([*argv, "--no-plots", "--joints", "J7,J4,J1"]) == 0
+    csv = read_trajectory(out / "retimed.csv")
+    goal = yaml.safe_load((out / "retimed.trajectory.yaml").read_text())["trajectory"]
+    assert goal["joint_names"] == ["J7", "J4", "J1"]
+    positions = np.array([p["positions"] for p in goal["points"][:-1]])
+    assert np.array_equal(positions, csv.select(("J7", "J4", "J1")).values)
+    assert np.all(positions[:, 1] == 0.0)  # press7's J4 is held at 0
