@@ -157,3 +157,26 @@ def test_press7s_joints_reorder_the_goal(tmp_path):
     positions = np.array([p["positions"] for p in goal["points"][:-1]])
     assert np.array_equal(positions, csv.select(("J7", "J4", "J1")).values)
     assert np.all(positions[:, 1] == 0.0)  # press7's J4 is held at 0
+
+
+def test_the_goal_is_libyamls_text_and_reads_back_equal():
+    from kinetime.method.spline import fit_periodic
+    from kinetime.ros import goal
+
+    cycle = smooth_cycle(n=200, period=2.0, channels=3)
+    values = cycle.values * np.array([1.0, 1e-7, 3.0]) + np.array([0.0, -2.5e-5, 1e5])
+    spline = fit_periodic(cycle.times, values, 2.0)
+    motion = JointMotion(cycle.names, ("rad", "m", "rad"), 2.0, cycle.times, values, spline)
+    text = goal.goal_yaml(motion)
+    assert goal._Dumper is yaml.CSafeDumper  # libyaml's emitter where PyYAML has it
+    assert text == yaml.dump(
+        goal.goal_dict(motion),
+        Dumper=yaml.SafeDumper,
+        sort_keys=False,
+        default_flow_style=None,
+        width=1 << 20,
+    )  # the pure-Python dumper's text, byte for byte
+    back = yaml.safe_load(text)
+    assert back == goal.goal_dict(motion)  # every float, int and name read back equal
+    positions = np.array([p["positions"] for p in back["trajectory"]["points"][:-1]])
+    assert np.array_equal(positions, values)
