@@ -64,8 +64,15 @@ def moving_joints(motion: JointMotion) -> tuple[str, ...]:
 
 
 def exported_joints(motion: JointMotion, named: tuple[str, ...] | None) -> ExportedJoints:
-    """The joints of ``motion`` the exports carry: ``named`` in its order (checked before the
-    run by :func:`check_joint_names`), else the moving ones (every joint if none moves)."""
+    """The joints of ``motion`` the exports carry: ``named`` in its order, else the moving
+    ones (every joint if none moves).
+
+    Raises:
+        ConfigError: a name in ``named`` that is not one of ``motion``'s joints (a run checks
+            them before any stage, :func:`check_joint_names`).
+    """
+    if named:
+        check_joint_names(named, motion.names, motion.names)
     names = tuple(named) if named else (moving_joints(motion) or motion.names)
     left_out = tuple(n for n in motion.names if n not in names)
     return ExportedJoints(motion.select(names), left_out, bool(named))
