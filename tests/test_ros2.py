@@ -27,10 +27,6 @@ URDF = ROOT / "robots" / "press7.urdf"
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 #: press7's output step: P_S = 8.4 s over 4800 rows, 1.75 ms, a whole number of ns.
 STEP_NS = 1_750_000
-#: press7's joints that move: its CSV holds J4 and J6 at 0 all cycle, so the goal, the bag's
-#: JointTrajectory and the controller file leave them out (the JointState stream keeps all 7).
-MOVING = ("J1", "J2", "J3", "J5", "J7")
-MOVING_INDEX = [0, 1, 2, 4, 6]
 
 
 def run_job(argv: list[str]):
@@ -48,12 +44,7 @@ def press7(tmp_path_factory):
     argv = ["retime", str(URDF), str(PRESS7 / "traj.csv"), "--out", str(out), "--no-plots"]
     job, result = run_job([*argv, "-q", "--ros2", "--controller", "kuka-rsi-12ms"])
     csv = read_trajectory(out / "retimed.csv")
-    return out, result, csv.select(MOVING), job
-
-
-def every_joint(out, result) -> Trajectory:
-    """retimed.csv's columns of every joint of the robot, URDF order."""
-    return read_trajectory(out / "retimed.csv").select(result.joints.names)
+    return out, result, csv.select(result.joints.names), job
 
 
 def bag_messages(path):
@@ -72,12 +63,10 @@ def test_the_bag_reads_back_with_anyreader_as_retimed_csv(press7):
     states = found["/joint_states"]
     n = joints.n_samples
     assert n == 4800 and len(states) == n and len(traj.points) == n + 1
-    assert tuple(traj.joint_names) == MOVING == joints.names
-    assert all(tuple(m.name) == result.robot.joint_names for _, m in states)  # all 7
+    assert tuple(traj.joint_names) == result.robot.joint_names == joints.names
     positions = np.array([p.positions for p in traj.points])
     assert np.array_equal(positions[:n], joints.values)  # the very floats of retimed.csv
-    every = every_joint(out, result)
-    assert np.array_equal([m.position for _, m in states], every.values)
+    assert np.array_equal([m.position for _, m in states], joints.values)
     # the last point is P_S, the next cycle's start
     ns = [p.time_from_start.sec * 10**9 + p.time_from_start.nanosec for p in traj.points]
     assert ns == [k * STEP_NS for k in range(n + 1)] and ns[-1] == 8_400_000_000
@@ -86,11 +75,9 @@ def test_the_bag_reads_back_with_anyreader_as_retimed_csv(press7):
     assert stamps == [t for t, _ in states] == ns[:n]
     grid = np.arange(n + 1) * (8.4 / n)
     vel, acc = result.joints.after.derivatives(grid, (1, 2))
-    moving_vel, moving_acc = vel[:, MOVING_INDEX], acc[:, MOVING_INDEX]
-    assert np.max(np.abs(np.array([p.velocities for p in traj.points]) - moving_vel)) < 1e-9
-    assert np.max(np.abs(np.array([p.accelerations for p in traj.points]) - moving_acc)) < 1e-9
+    assert np.max(np.abs(np.array([p.velocities for p in traj.points]) - vel)) < 1e-9
+    assert np.max(np.abs(np.array([p.accelerations for p in traj.points]) - acc)) < 1e-9
     assert np.max(np.abs(np.array([m.velocity for _, m in states]) - vel[:n])) < 1e-9
-    vel = moving_vel
     # cross-check: the velocities are the slope of retimed.csv's positions (central differences)
     central = (np.roll(joints.values, -1, 0) - np.roll(joints.values, 1, 0)) / (2 * 8.4 / n)
     assert np.max(np.abs(central - vel[:n])) < 1e-3 * np.max(np.abs(vel))
@@ -100,7 +87,7 @@ def test_the_bag_reads_back_with_the_mcap_ros2_decoder(press7):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    out, result, joints, _ = press7
+    out, _, joints, _ = press7
     with open(out / "ros2" / "ros2.mcap", "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         assert reader.get_header().profile == "ros2"
@@ -115,7 +102,7 @@ def test_the_bag_reads_back_with_the_mcap_ros2_decoder(press7):
     traj = seen["/joint_trajectory", "trajectory_msgs/msg/JointTrajectory"][0]
     assert np.array_equal([list(p.positions) for p in traj.points[:-1]], joints.values)
     states = seen["/joint_states", "sensor_msgs/msg/JointState"]
-    assert np.array_equal([list(m.position) for m in states], every_joint(out, result).values)
+    assert np.array_equal([list(m.position) for m in states], joints.values)
 
 
 def test_the_metadata_has_what_ros2_bag_info_needs(press7, tmp_path):
@@ -173,7 +160,7 @@ def test_the_goal_yaml_is_the_trajectory_send_goal_takes(press7):
     assert np.array_equal([p["positions"] for p in points[:-1]], joints.values)
     assert points[-1]["time_from_start"] == {"sec": 8, "nanosec": 400_000_000}
     assert points[7]["time_from_start"] == {"sec": 0, "nanosec": 7 * STEP_NS}
-    acc = result.joints.after(np.arange(4801) * 8.4 / 4800, 2)[:, MOVING_INDEX]
+    acc = result.joints.after(np.arange(4801) * 8.4 / 4800, 2)
     assert np.max(np.abs(np.array([p["accelerations"] for p in points]) - acc)) < 1e-9
 
 
@@ -181,8 +168,7 @@ def test_the_kuka_file_has_round_ps_over_rate_rows_in_degrees(press7):
     out, result, joints, _ = press7
     rows = np.loadtxt(out / "controller" / "kuka-rsi-12ms.csv", delimiter=",", skiprows=1)
     side = json.loads((out / "controller" / "kuka-rsi-12ms.json").read_text())
-    assert rows.shape == (700, 6) and side["rows"] == 700  # round(8.4 / 0.012), t and 5 joints
-    assert side["joints"] == list(MOVING) and side["joints_left_out"] == ["J4", "J6"]
+    assert rows.shape == (700, 8) and side["rows"] == 700  # round(8.4 / 0.012)
     assert side["whole"] is True and side["drift_per_stroke"] == 0.0
     assert set(side["units"].values()) == {"deg"}
     assert np.allclose(rows[:, 0], np.arange(700) * 0.012, atol=1e-12)
@@ -255,9 +241,8 @@ def test_a_retime_from_a_bag_equals_the_retime_from_its_csv(tmp_path):
 
 
 def test_the_output_bag_reads_back_as_the_retimed_cycle(press7):
-    out, result, moving, _ = press7
-    every = every_joint(out, result)
-    for topic, joints in (("/joint_states", every), ("/joint_trajectory", moving)):
+    out, _, joints, _ = press7
+    for topic in ("/joint_states", "/joint_trajectory"):
         back = read_bag(out / "ros2", topic)
         assert back.names == joints.names and back.n_samples == 4800
         assert np.array_equal(back.values, joints.values)

@@ -1,7 +1,8 @@
-"""The joint exports carry the joints the cycle drives (follow-up of issue 29): a robot-free
-cycle with one column held still writes a goal, a JointTrajectory and a controller file of the
-moving columns only (the JointState stream every one); ``--joints`` names them in another order;
-bad names are refused in one line before any work."""
+"""The joint exports carry the joints the cycle drives (follow-up of issue 29): a robot's held
+joints (off the tool's chain, or the cell's ``[hold]``) are left out of the goal, the
+JointTrajectory and the controller file (the JointState stream keeps every one); a robot-free
+run's every column, a still one too; ``--joints`` names them in another order; bad names are
+refused in one line before any work."""
 
 from __future__ import annotations
 
@@ -16,7 +17,6 @@ from rosbags.typesys import Stores, get_typestore
 
 from kinetime.cli import main
 from kinetime.method.trajectory import Trajectory, read_trajectory
-from kinetime.ros.joints import STILL, moving_joints
 from kinetime.ros.motion import JointMotion
 
 STORE = get_typestore(Stores.ROS2_HUMBLE)
@@ -74,19 +74,62 @@ def check_exports(out, names: tuple[str, ...]) -> None:
     assert np.max(np.abs(rows[:, 1:] - expect[::2])) < 1e-12
 
 
-def test_a_held_column_is_left_out_of_the_joint_exports(held_case, tmp_path):
+def test_a_still_column_of_a_robot_free_run_is_exported(held_case, tmp_path):
+    """Without a robot nothing is held: every column is a joint of the controller, a still one
+    too (press7's controller owns its J4, which its cycle keeps at 0)."""
     out = tmp_path / "out"
     run(held_case, out)
-    check_exports(out, ("c0", "c2"))
+    check_exports(out, ("c0", "c1", "c2"))
+    held = read_trajectory(out / "retimed.csv").select(("c1",)).values
+    assert np.max(np.abs(held - HELD)) < 1e-12
+    assert (out / "report.txt").read_text().splitlines()[-1] == (
+        "ros2 and controller: 3 joints exported (c0, c1, c2); none left out"
+    )
+
+
+def _arm_with_a_camera(path):
+    """A planar two-link arm whose base also carries a camera on a joint of its own (off the
+    tool's chain: held)."""
+    from helpers import planar_arm
+
+    planar_arm(path, [(0.5, 1.0, 0.25, 0.01), (0.4, 1.0, 0.2, 0.01)])
+    text = path.read_text().replace(
+        "</robot>",
+        '<link name="camera"/><joint name="camera_pan" type="revolute"><parent link="base"/>'
+        '<child link="camera"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>',
+    )
+    path.write_text(text)
+
+
+def test_a_robots_held_joint_is_left_out_of_the_joint_exports(tmp_path):
+    """The arm's two joints are exported, the camera's (held) left out of the goal, the
+    JointTrajectory and the controller file, and kept in the JointState stream."""
+    urdf = tmp_path / "arm.urdf"
+    _arm_with_a_camera(urdf)
+    cycle = smooth_cycle(n=400, period=2.0, channels=2)
+    bent = 0.3 * cycle.values + np.array([0.0, 1.0])  # the elbow bent: no singular pose
+    case = write_case(tmp_path, Trajectory(cycle.dt, ("j1", "j2"), bent), CELL)
+    out = tmp_path / "out"
+    argv = ["retime", str(urdf), str(case), "--out", str(out), "-q", "--no-plots", "--ros2"]
+    assert main([*argv, "--task", "x,z", "--rate", "0.01"]) in (0, 1)
     csv = read_trajectory(out / "retimed.csv")
-    held = csv.select(("c1",)).values  # still: the refit's rounding only, within STILL
-    assert np.ptp(held) <= STILL and np.max(np.abs(held - HELD)) < 1e-12
-    assert json.loads((out / "controller" / "rate-0.01.json").read_text())["joints_left_out"] == [
-        "c1"
-    ]
-    line = (out / "report.txt").read_text().splitlines()[-1]
-    assert line == (
-        "ros2 and controller: 2 joints exported (c0, c2); 1 held joint left out: pass --joints "
+    goal = yaml.safe_load((out / "retimed.trajectory.yaml").read_text())["trajectory"]
+    assert goal["joint_names"] == ["j1", "j2"]
+    positions = [p["positions"] for p in goal["points"][: csv.n_samples]]
+    assert np.array_equal(positions, csv.select(("j1", "j2")).values)
+    with AnyReader([out / "ros2"], default_typestore=STORE) as reader:
+        names = {
+            con.topic: tuple(getattr(reader.deserialize(raw, con.msgtype), attr))
+            for con, _, raw in reader.messages()
+            for attr in ["joint_names" if con.topic == "/joint_trajectory" else "name"]
+        }
+    every = ("camera_pan", "j1", "j2")  # the robot's order (Pinocchio's tree)
+    assert names == {"/joint_trajectory": ("j1", "j2"), "/joint_states": every}
+    side = json.loads((out / "controller" / "rate-0.01.json").read_text())
+    assert side["joints"] == ["j1", "j2"] and side["joints_left_out"] == ["camera_pan"]
+    assert (out / "report.txt").read_text().splitlines()[-1] == (
+        "ros2 and controller: 2 joints exported (j1, j2); 1 held joint left out: pass --joints "
         "to name them"
     )
 
@@ -136,14 +179,6 @@ def test_bad_joints_are_refused_in_one_line_before_any_work(held_case, tmp_path,
     )
     assert "'x' is a task channel" in err and "no joint position" in err and "c0" in err
     assert not out.exists()
-
-
-def test_still_is_a_range_of_stillness():
-    t = np.arange(8) * 0.1
-    ramp = np.linspace(0.0, 1.0, 8)
-    columns = [ramp, np.full(8, 2.0), 2.0 + STILL / 2 * ramp, 2.0 + 2 * STILL * ramp]
-    motion = JointMotion(("a", "b", "c", "d"), ("rad",) * 4, 0.8, t, np.column_stack(columns), None)
-    assert moving_joints(motion) == ("a", "d")  # ranges 1, 0, STILL / 2, 2 STILL
 
 
 def test_press7s_joints_reorder_the_goal(tmp_path):

@@ -17,8 +17,6 @@ LINE = ROOT / "examples" / "line" / "line.toml"
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 #: The line file's robots and offsets [ns]: the tender's cycle starts at line time 2.2426 s.
 OFFSETS = {"feeder": 0, "tender": 2_242_600_000}
-#: The joints each robot's cycle moves: the tender (press7) holds J4 and J6 at 0.
-MOVING = {"feeder": ["D1", "R2", "D4", "R5", "R6"], "tender": ["J1", "J2", "J3", "J5", "J7"]}
 
 
 def test_each_robots_bag_runs_on_the_line_clock(tmp_path, capsys):
@@ -42,13 +40,8 @@ def test_each_robots_bag_runs_on_the_line_clock(tmp_path, capsys):
         # each stamp rounded from its own k P_S / n: no drift over the cycle
         assert np.array_equal(times, start + np.rint(np.arange(n) * 9e9 / n).astype(int))
         assert np.diff(times).min() >= step - 1 and np.diff(times).max() <= step + 1
-        # the JointState stream: every joint; the JointTrajectory: those that move, in order
-        states = [m for _, m in found["/joint_states"]]
-        joints = csv.select(tuple(states[0].name))
-        assert np.array_equal([m.position for m in states], joints.values)
-        span = np.ptp(joints.values, axis=0).tolist()
-        moving = [j for j, s in zip(joints.names, span, strict=True) if s > 1e-9]
-        assert list(traj.joint_names) == moving == MOVING[name]
+        joints = csv.select(tuple(traj.joint_names))
+        assert np.array_equal([m.position for _, m in found["/joint_states"]], joints.values)
         goal = yaml.safe_load((out / name / "retimed.trajectory.yaml").read_text())
         # the goal starts on receipt (stamp 0): sending it at the offset is the cell's part
         assert goal["trajectory"]["header"]["stamp"] == {"sec": 0, "nanosec": 0}

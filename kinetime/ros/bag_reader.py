@@ -34,8 +34,10 @@ from ..method.trajectory import (
     repeats_the_start,
 )
 from .bag import STATE_TYPE, TRAJECTORY_TYPE
-from .joints import STILL  # a joint that moves less over the samples is still
 from .motion import NS
+
+#: A joint whose position ranges over no more than this [rad or m] is still.
+STILL = 1e-9
 
 #: The message types a cycle is read from.
 CYCLE_TYPES = (STATE_TYPE, TRAJECTORY_TYPE)

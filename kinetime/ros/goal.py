@@ -26,8 +26,8 @@ POINT_BYTES_PER_JOINT = 72
 def goal_note(points: int, joints: int, at_most: bool = False) -> str | None:
     """A note when the goal of ``points`` points of ``joints`` joints is too long for one shell
     argument (``ros2 action send_goal ... "$(cat retimed.trajectory.yaml)"`` then fails with
-    "Argument list too long"), else None; ``at_most``: ``joints`` is an upper bound (the still
-    joints, left out, are not known before the run)."""
+    "Argument list too long"), else None; ``at_most``: ``joints`` is an upper bound (the held
+    joints, left out, are resolved with the run)."""
     size = points * (joints * POINT_BYTES_PER_JOINT + 70)
     if size <= MAX_ARGUMENT:
         return None

@@ -4,24 +4,23 @@ controller file.
 A ros2_control joint_trajectory_controller refuses a goal that names a joint it does not own, so
 an export naming every URDF joint of a robot that drives 8 of its 48 (TIAGo: torso and arm; the
 fingers, head and wheels held still) is of no use to the arm's controller. By default the
-exports carry the joints the cycle drives: those whose retimed position ranges over more than
-:data:`STILL`, in URDF order (column order for a robot-free run). ``--joints A,B`` names them
-instead, in the controller's own order. The bag's JointState stream keeps every joint:
-robot_state_publisher computes a link's transform only from a JointState that gives its joint.
+exports carry the joints the cycle drives: every joint the run does not hold (the cell's
+``[hold]``, the joints off the tool's chain), in URDF order, whether or not it happens to move
+(press7's J4 and J6 stay at 0 through its cycle, but its controller owns all seven); a
+robot-free run's every joint column. ``--joints A,B`` names them instead, in the controller's
+own order. The bag's JointState stream keeps every joint: robot_state_publisher computes a
+link's transform only from a JointState that gives its joint.
 """
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
-
-import numpy as np
 
 from ..errors import ConfigError
 from ..robot.tasks import TASK_CHANNELS
 from .motion import JointMotion
 
-#: A joint whose position ranges over no more than this [rad or m] is still (held).
-STILL = 1e-9
 #: The option that names the exported joints (``--controller-joints`` is its old name).
 OPTION = "--joints"
 
@@ -33,7 +32,7 @@ class ExportedJoints:
     Attributes:
         motion: those joints (their names, units, positions and spline), in export order.
         left_out: the run's other joints, in URDF (column) order.
-        named: the user named them (``--joints``); else they are the moving ones.
+        named: the user named them (``--joints``); else they are the joints not held.
     """
 
     motion: JointMotion
@@ -57,15 +56,11 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}" + ("s" if n != 1 else "")
 
 
-def moving_joints(motion: JointMotion) -> tuple[str, ...]:
-    """The joints whose retimed position ranges over more than :data:`STILL`, in order."""
-    span = np.ptp(motion.positions, axis=0)
-    return tuple(n for n, s in zip(motion.names, span.tolist(), strict=True) if s > STILL)
-
-
-def exported_joints(motion: JointMotion, named: tuple[str, ...] | None) -> ExportedJoints:
-    """The joints of ``motion`` the exports carry: ``named`` in its order, else the moving
-    ones (every joint if none moves).
+def exported_joints(
+    motion: JointMotion, named: tuple[str, ...] | None, held: Collection[str] = ()
+) -> ExportedJoints:
+    """The joints of ``motion`` the exports carry: ``named`` in its order, else those not
+    ``held`` (every joint if all are).
 
     Raises:
         ConfigError: a name in ``named`` that is not one of ``motion``'s joints (a run checks
@@ -73,7 +68,8 @@ def exported_joints(motion: JointMotion, named: tuple[str, ...] | None) -> Expor
     """
     if named:
         check_joint_names(named, motion.names, motion.names)
-    names = tuple(named) if named else (moving_joints(motion) or motion.names)
+    driven = tuple(n for n in motion.names if n not in set(held))
+    names = tuple(named) if named else (driven or motion.names)
     left_out = tuple(n for n in motion.names if n not in names)
     return ExportedJoints(motion.select(names), left_out, bool(named))
 

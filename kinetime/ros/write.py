@@ -53,7 +53,7 @@ def check_exports(
         from .requirements import require_rosbags
 
         require_rosbags("--ros2")
-        named = exports.joints is not None  # else the still joints, not known yet, are left out
+        named = exports.joints is not None  # else the held ones (not resolved yet) are left out
         count = len(exports.joints) if named else len(joints)
         notes = tuple(n for n in [goal_note(rows + 1, count, at_most=not named)] if n)
     if exports.controller is None:
@@ -91,7 +91,8 @@ def write_exports(
     if not exports.any:
         return
     motion = joint_motion(result)
-    chosen = exported_joints(motion, exports.joints)
+    held = () if result.roles is None else tuple(result.roles.held)
+    chosen = exported_joints(motion, exports.joints, held)
     if exports.ros2:
         from .bag import write_bag
         from .goal import goal_yaml
