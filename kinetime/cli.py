@@ -354,9 +354,10 @@ def _cmd_retime(args: argparse.Namespace) -> int:
 
     for warning in result.warnings + job.notes:
         print(f"kinetime: warning: {one_line(warning)}", file=sys.stderr)
-    failed = result_failures(result.standards, result.die_move)
+    failed = result_failures(result.standards, result.die_move, result.path_speed)
     for line in failed[:SHOWN_FAILURES]:
-        print(f"kinetime: standard {line}", file=sys.stderr)
+        kind = "standard" if line.partition(":")[0] in ("I", "II", "III") else "bound:"
+        print(f"kinetime: {kind} {line}", file=sys.stderr)
     if len(failed) > SHOWN_FAILURES:
         print(f"kinetime: and {len(failed) - SHOWN_FAILURES} more in report.txt", file=sys.stderr)
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD

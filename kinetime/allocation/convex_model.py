@@ -25,6 +25,12 @@ DEGREE = 5
 BINDING = 0.01
 #: Points a knot span at which 0 <= u <= u_max is held.
 PER_SPAN = 8
+#: The slowest path speed of a stretch without the cell's ``min_speed``, a fraction of the
+#: original's (the squared path speed b = 1 / (1 + u)^2 at least 1e-3).
+SLOWEST = float(np.sqrt(1e-3))
+#: The share of the largest stretch a ``min_speed`` allows that the steps hold ``u`` to (it is
+#: held on a grid of PER_SPAN points a span; the intervals' midpoints lie between them).
+STRETCH_SHARE = 0.99
 
 
 def basis(x: np.ndarray, orders: tuple[int, ...] = (0,)) -> list[np.ndarray]:
@@ -138,6 +144,9 @@ class CycleModel:
         sizes = [m.B[0].shape[1] for m in self.districts]
         self.blocks = np.cumsum([0, *sizes])
         self.timing, self.visits = timing, problem.visits
+        #: the largest stretch: the path never slower than ``min_speed`` of its original speed
+        speed = problem.min_speed
+        self.u_max = 1.0 / SLOWEST - 1.0 if speed is None else STRETCH_SHARE * (1.0 / speed - 1)
         #: the steps keep every column's |v|, |a| and |j| limits (else only the integral counts)
         self.limit_columns = False
         #: the joints' torque caps the steps keep (with ``limit_columns``): None, "strict" or

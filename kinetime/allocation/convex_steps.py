@@ -38,18 +38,15 @@ LIMIT_SHARE = 0.95
 #: The price of the elastic slack of a step's limits, relative to the objective's gradient.
 ELASTIC = 1e3
 
-#: Default lowest squared path speed: the tool never slower than sqrt(B_MIN) of its original.
-B_MIN = 1e-3
-
 
 def optimise(
-    model: CycleModel, start: np.ndarray, bounded: bool = True, b_min: float = B_MIN
+    model: CycleModel, start: np.ndarray, bounded: bool = True
 ) -> tuple[np.ndarray, int] | None:
     """The coefficients minimising the model's squared jerk from ``start`` within the jerk
     limits (and the presses' bounds when ``bounded``), and the QP steps taken; None when no
     step reaches them. From outside them, a step is kept when it leaves less outside; from
     inside, when it stays inside and the jerk's integral falls (Levenberg-Marquardt's damping)."""
-    u_max = 1.0 / np.sqrt(b_min) - 1.0
+    u_max = model.u_max
     c, damping, steps = start, 1e-6, 0
     cost, excess = model.judge(c, bounded)
     while steps < MAX_STEPS:

@@ -8,12 +8,13 @@ combinations of the districts' finalists are ranked by the standard III they pre
 few are then judged whole by exactly the final run's standards (:func:`~.verdict.judge`), and so
 are the given (e.g. the paper's) parameters unless a judged set already passes with a lower f2
 score: the best verdict is kept, the least f2 score among equals, so the search never does worse
-than the given parameters. Should no judged set keep the
-die areas within ``max_die_move``, the given parameters without ignored samples are judged too.
+than the given parameters. Should no judged set keep the die areas within ``max_die_move``, the
+given parameters without ignored samples are judged too.
 
-``max_die_move`` is a constraint on the finalists, the combinations and the verdict, not on the
-coordinate search's path (which follows a_max, j_max and the sharpness): where the limit does not
-bind, the search visits and chooses what it would without it.
+``max_die_move`` (and the cell's ``min_speed``) is a constraint on the finalists, the
+combinations and the verdict, not on the coordinate search's path (which follows a_max, j_max
+and the sharpness): where the limit does not bind, the search visits and chooses what it would
+without it.
 
 The curve's shape depends only on t_i / sigma and mu / sigma, so t_i = t_j stay at the given
 values (8, the paper's) and sigma and mu are searched, with the ignored samples.
@@ -28,18 +29,12 @@ import numpy as np
 
 from ..errors import IKError, TimingError
 from ..method.limits import still as still_channels
+from ..method.path_speed import slowness
 from ..method.standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK
 from ..method.timing import DistrictParams, NormalCurve
 from ..run.problem import Problem
 from .choice import Choice, ChoiceReport, DistrictChoice
-from .scoring import (
-    Window,
-    die_move_excess,
-    largest_ignore,
-    moves_by_unit,
-    totals,
-    whole_score,
-)
+from .scoring import Window, die_move_excess, largest_ignore, moves_by_unit, totals, whole_score
 from .verdict import Verdict, judge
 from .warp import WarpShape, warped
 
@@ -128,6 +123,7 @@ class _Scorer:
             + np.maximum(f.sharpness / self.sharp - 1, 0).sum()
         )
         die = die_move_excess(moved, self.problem.max_die_move)
+        die += slowness(win.dt, win.district, p, self.problem.min_speed)
         change = (f.j2 - win.orig_j2) / self.totals[1]
         rel_a2 = float(np.sum((f.a2 - win.orig_a2) / self.totals[0]))
         return _Scored(

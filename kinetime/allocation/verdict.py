@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from ..method.path_speed import PathSpeed
 from ..method.standards import Metrics, StandardResult, standard_one, standard_three
 from ..method.timing import DistrictParams
 from ..robot.ik import IKSolver
@@ -28,6 +29,7 @@ class Verdict:
     Attributes:
         standards: "I" and "III" as the final run computes them.
         die_move: the largest die-area moves and ``max_die_move``.
+        path_speed: the slowest path speed and ``min_speed`` (None: not measured).
         f2_score: sum over the measured names of f2 after / before (joints: the refit of their
             samples, the score the choosers compare).
         evaluation: the whole retime judged (the final run of the chosen parameters takes it).
@@ -37,16 +39,25 @@ class Verdict:
     die_move: DieAreaMove
     f2_score: float
     evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
+    path_speed: PathSpeed | None = None
+
+    @property
+    def bounded(self) -> bool:
+        """The die areas move within ``max_die_move`` and the path within ``min_speed``."""
+        speed = self.path_speed is None or self.path_speed.within
+        return self.die_move.within and speed
 
     @property
     def passed(self) -> bool:
-        """Standards I and III hold and the die areas move within ``max_die_move``."""
-        return self.die_move.within and all(s.passed for s in self.standards.values())
+        """Standards I and III hold, the die areas move within ``max_die_move`` and the path
+        within ``min_speed``."""
+        return self.bounded and all(s.passed for s in self.standards.values())
 
     @property
     def failed(self) -> list[str]:
-        """The die-area moves beyond the limit, then the failing figures."""
-        return result_failures(self.standards, self.die_move)
+        """The die-area moves beyond the limit, the path below ``min_speed``, then the failing
+        figures."""
+        return result_failures(self.standards, self.die_move, self.path_speed)
 
     def __getstate__(self) -> dict:
         """Pickled without ``evaluation`` (a result sent between processes, say a line's
@@ -54,8 +65,9 @@ class Verdict:
         return {**self.__dict__, "evaluation": None}
 
     def key(self) -> tuple:
-        """Sort key: within ``max_die_move`` first, then passing, then the least f2 score."""
-        return (not self.die_move.within, not self.passed, self.f2_score)
+        """Sort key: within ``max_die_move`` and ``min_speed`` first, then passing, then the
+        least f2 score."""
+        return (not self.bounded, not self.passed, self.f2_score)
 
 
 def judge(
@@ -88,17 +100,21 @@ def judge(
         "III": standard_three(problem.names, before, after, problem.limits),
     }
     score = f2_score(problem, done.whole.take(problem.measured))
-    return Verdict(standards, done.die_move, score, done)
+    return Verdict(standards, done.die_move, score, done, done.path_speed)
 
 
 def result_failures(
-    standards: Mapping[str, StandardResult | dict], die_move: DieAreaMove | None
+    standards: Mapping[str, StandardResult | dict],
+    die_move: DieAreaMove | None,
+    path_speed: PathSpeed | None = None,
 ) -> list[str]:
     """Every die-area move beyond ``max_die_move`` (e.g. ``"die-area move x 0.01244 m > 0.01 m
-    (max_die_move)"``), then the figures that make standards fail (:func:`failed_figures`): a
-    result that misses a bound fails its check, it is not bad input."""
+    (max_die_move)"``), the path below ``min_speed``, then the figures that make standards fail
+    (:func:`failed_figures`): a result that misses a bound fails its check, it is not bad
+    input."""
     moved = [] if die_move is None else die_move.exceeded()
-    return [f"die-area move {m} (max_die_move)" for m in moved] + failed_figures(standards)
+    slow = [] if path_speed is None or path_speed.within else [path_speed.failure()]
+    return [f"die-area move {m} (max_die_move)" for m in moved] + slow + failed_figures(standards)
 
 
 def failed_figures(standards: Mapping[str, StandardResult | dict]) -> list[str]:

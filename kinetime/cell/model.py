@@ -150,6 +150,8 @@ class Cell:
     or "report" (retimed, IK free to follow it, and reported). ``warp`` lets the search weigh
     each district's path-exact warp against the normal curve (false: the paper's curve only).
     ``payload`` is what the tool carries, for the joint torques (:mod:`~kinetime.dynamics`).
+    ``min_speed`` bounds how slowly the retime moves the tool along its path, as a fraction of
+    the original's speed there (:mod:`~kinetime.method.path_speed`; None: no bound).
     """
 
     path: Path | None = None
@@ -172,3 +174,4 @@ class Cell:
     max_die_move: tuple[float, float] = MAX_DIE_MOVE
     limits_outside: str = "refuse"
     payload: Payload | None = None
+    min_speed: float | None = None

@@ -91,6 +91,7 @@ def parse_cell(
         max_die_move=_max_die_move(top),
         limits_outside=_limits_outside(top),
         payload=parse_payload(top.table("payload")),
+        min_speed=_min_speed(top),
     )
     names = [s.name for s in stations] + [n.name for n in neighbours]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -140,6 +141,20 @@ def _limits_outside(top: Table) -> str:
             f"= {short(value)}; give one of {', '.join(map(repr, LIMITS_OUTSIDE))}",
         )
     return value
+
+
+def _min_speed(top: Table) -> float | None:
+    value = top.get("min_speed")
+    if value is None:
+        return None
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not number or not 0.0 < value < 1.0:
+        raise top.err(
+            "min_speed",
+            f"= {short(value)} must be a fraction of the original's path speed, between 0 and "
+            "1 (e.g. 0.2)",
+        )
+    return float(value)
 
 
 def _max_die_move(top: Table) -> tuple[float, float]:

@@ -51,7 +51,7 @@ def line_dict(result: LineResult, fastest: dict | None = None) -> dict:
 
 
 def _failed(result) -> list[str]:
-    return result_failures(result.standards, result.die_move)
+    return result_failures(result.standards, result.die_move, result.path_speed)
 
 
 def _robot(result: LineResult, name: str) -> dict:

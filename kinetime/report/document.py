@@ -44,7 +44,7 @@ def report_dict(result: RetimeResult) -> dict:
         "channels": _group(result.channels, result),
         "standards": {k: v.as_dict() for k, v in result.standards.items()},
         "passed": result.passed,
-        "failed": result_failures(result.standards, result.die_move),
+        "failed": result_failures(result.standards, result.die_move, result.path_speed),
         "timing": result.seconds,
         "warnings": list(result.warnings),
     }
@@ -67,6 +67,8 @@ def report_dict(result: RetimeResult) -> dict:
         doc["tuning"] = result.search.report.as_dict()
     if result.die_move is not None:
         doc["die_area_move"] = result.die_move.as_dict()
+    if result.path_speed is not None:
+        doc["path_speed"] = result.path_speed.as_dict()
     doc["die_areas_from"] = result.die_areas_from
     if result.press_phases:
         doc["press_phases"] = [p.as_dict() for p in result.press_phases]

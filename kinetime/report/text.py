@@ -14,6 +14,7 @@ def report_text(doc: dict) -> str:
     lines += _districts_text(doc, units)
     lines += _tuning_text(doc.get("tuning"), doc.get("timing", {}).get("search", 0.0))
     lines += _die_move_text(doc.get("die_area_move"))
+    lines += _path_speed_text(doc.get("path_speed"))
     lines += _table_ii_text(doc, units)
     lines += dynamics_lines(doc)
     lines += _standards_text(doc)
@@ -209,6 +210,18 @@ def _die_move_text(move: dict | None) -> list[str]:
             parts.append(f"{value:.3g} {unit} ({name}; max {limit:g} {unit})")
     verdict = "within max_die_move" if move["within"] else "BEYOND max_die_move"
     return ["", f"Die-area move     largest {', '.join(parts) or 'none'}: {verdict}"]
+
+
+def _path_speed_text(speed: dict | None) -> list[str]:
+    """The slowest path speed, where, and ``min_speed``."""
+    if not speed:
+        return []
+    line = f"Path speed        slowest {speed['slowest']:.3g} of the original's at t = "
+    line += f"{speed['time']:.4f} s"
+    if speed["min_speed"] is not None:
+        verdict = "within" if speed["within"] else "BELOW"
+        line += f": {verdict} min_speed {speed['min_speed']:g}"
+    return [line]
 
 
 def _table(title: str, group: dict, units: dict, width: int = 10) -> list[str]:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..allocation.die_move import DieAreaMove, die_area_moves
+from ..method.path_speed import PathSpeed, path_speed
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline, fit_periodic, uniform_grid
 from ..method.standards import Metrics, measure
@@ -37,6 +38,7 @@ class Evaluation:
         joint_spline: the solved joints refitted over P_S (robot runs; else None).
         joint_metrics: its metrics, every joint (robot runs; else None).
         die_move: the largest moves inside the die areas.
+        path_speed: the slowest path speed and the problem's ``min_speed``.
     """
 
     params: tuple[DistrictParams, ...]
@@ -50,6 +52,7 @@ class Evaluation:
     joint_spline: PeriodicSpline | None = field(repr=False)
     joint_metrics: Metrics | None = field(repr=False)
     die_move: DieAreaMove = field(repr=False)
+    path_speed: PathSpeed | None = field(default=None, repr=False)
 
     def of(self, params, dt_out: float) -> bool:
         """Whether this is the evaluation of ``params`` on the grid of step ``dt_out``."""
@@ -93,4 +96,5 @@ def evaluate(
         joint_spline=joint_spline,
         joint_metrics=joint_metrics,
         die_move=die_area_moves(problem, timing, channels, joint_spline),
+        path_speed=path_speed(timing, problem.min_speed),
     )

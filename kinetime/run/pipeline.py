@@ -213,6 +213,7 @@ def finish(
         collision=collision,
         search=search,
         die_move=done.die_move,
+        path_speed=done.path_speed,
         press_phases=find_press_phases(problem, done.timing, cell, collision),
         dynamics=dynamics,
         seconds=clock.total(),

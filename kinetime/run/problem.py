@@ -65,6 +65,8 @@ class Problem:
         payload: what the tool carries (the cell's ``[payload]``), for the joint torques.
         auto_phased: a press with an upper die is phased after the retime (``phase_deg =
             "auto"``): an allocation that keeps the die areas' line times cannot know them.
+        min_speed: the slowest path speed allowed, a fraction of the original's (the cell's
+            ``min_speed``), or None.
     """
 
     trajectory: Trajectory
@@ -89,6 +91,7 @@ class Problem:
     visits: tuple = ()
     payload: Payload | None = None
     auto_phased: bool = False
+    min_speed: float | None = None
 
     @property
     def n_channels(self) -> int:
@@ -213,8 +216,7 @@ def prepare(
     die_areas = tuple(cell.die_areas)
     if not die_areas:
         die_areas, die_areas_from = _die_areas_from_stations(cell, tool_x), "die_area_x"
-    angular = np.array([units.get(n) == "rad" for n in channels + joint_names])
-    drift = winding(samples, angular)
+    drift = winding(samples, np.array([units.get(n) == "rad" for n in channels + joint_names]))
     original = original_spline(samples, trajectory.dt, drift)
     problem = Problem(
         trajectory=trajectory,
@@ -238,6 +240,7 @@ def prepare(
         warp=cell.warp,
         auto_phased=_auto_phased(cell),
         payload=cell.payload,
+        min_speed=cell.min_speed,
     )
     return _with_limits(problem, limits, cell.limits_outside == "refuse")
 

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..method.limits import Limits
+from ..method.path_speed import PathSpeed
 from ..method.refit import Refit
 from ..method.spline import PeriodicSpline
 from ..method.standards import Metrics, StandardResult
@@ -117,6 +118,7 @@ class RetimeResult:
         collision: standard II's scene, sweep and interference data, or None.
         search: the step-7 choice (its parameters and report), or None when not searched.
         die_move: the largest move inside the die areas per channel and joint, and the limit.
+        path_speed: the slowest path speed and the cell's ``min_speed``, or None.
         press_phases: per die area, its line times and its station's press then
             (:class:`~kinetime.cell.phases.DieAreaPhase`); empty without stations.
         dynamics: the joint torques and energy before and after (robot runs whose URDF has
@@ -141,6 +143,7 @@ class RetimeResult:
     collision: CollisionCheck | None = None
     search: Any = None
     die_move: DieAreaMove | None = None
+    path_speed: PathSpeed | None = None
     press_phases: tuple[DieAreaPhase, ...] = ()
     dynamics: Dynamics | None = None
     seconds: dict[str, float] = field(default_factory=dict)
@@ -148,8 +151,10 @@ class RetimeResult:
 
     @property
     def passed(self) -> bool:
-        """True when every standard holds and the die areas move within ``max_die_move``."""
+        """True when every standard holds, the die areas move within ``max_die_move`` and the
+        path within ``min_speed``."""
         within = self.die_move is None or self.die_move.within
+        within = within and (self.path_speed is None or self.path_speed.within)
         return within and all(s.passed for s in self.standards.values())
 
     @property
