@@ -99,18 +99,21 @@ class DieSweep:
         self.known: tuple[np.ndarray, np.ndarray] | None = None
         self._fixed: dict[int, np.ndarray] = {}
 
-    def bounds(self, heights: np.ndarray) -> np.ndarray:
-        """Lower bounds of every checked body's clearance minus margin at every sample with the
-        underside at ``heights`` [m] (n,) -> (n_checked, n). The box axes across the stroke
-        (``lift`` 0: a vertical die's two horizontal axes) add the same excess at any phase:
-        those terms are summed once (:meth:`_fixed_excess`), the others per phase."""
+    def bounds(self, heights: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
+        """Lower bounds of every checked body's clearance minus margin at every sample (or at
+        ``samples`` only, indices) with the underside at ``heights`` [m] (one per sample
+        bounded) -> (n_checked, len(heights)). The box axes across the stroke (``lift`` 0: a
+        vertical die's two horizontal axes) add the same excess at any phase: those terms are
+        summed once (:meth:`_fixed_excess`), the others per phase."""
         out = np.empty((len(self.bodies), len(heights)))
         for row, (local, radii) in enumerate(self.local):
-            total = self._fixed_excess(row).copy()
+            fixed = self._fixed_excess(row)
+            total = fixed.copy() if samples is None else fixed[:, samples]
             for j in range(3):
                 if self.lift[j] == 0.0:
                     continue
-                loc = local[:, j] - self.lift[j] * heights[None, :]
+                along = local[:, j] if samples is None else local[:, j, samples]
+                loc = along - self.lift[j] * heights[None, :]
                 excess = np.maximum(np.abs(loc) - self.half[j], 0.0)
                 total += excess * excess
             out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]

@@ -58,13 +58,14 @@ class DieVisit:
 
     def _clears(self, heights: np.ndarray, exact: np.ndarray | None = None) -> np.ndarray:
         """Whether the underside at ``heights`` (one per sample, (n,)) clears every body at
-        each sample: by the spheres, or where ``exact`` (sample indices) by coal."""
-        bound = self.sweep.bounds(heights)
+        each sample: by the spheres, or where ``exact`` (sample indices) by coal (the spheres
+        bounding only those samples)."""
         if exact is None:
-            return bound.min(axis=0) >= 0.0
+            return self.sweep.bounds(heights).min(axis=0) >= 0.0
+        bound = self.sweep.bounds(heights[exact], exact)
         out = np.ones(len(exact), dtype=bool)
         for j, k in enumerate(exact):
-            for row in np.nonzero(bound[:, k] < 0.0)[0]:
+            for row in np.nonzero(bound[:, j] < 0.0)[0]:
                 d = self.sweep.distance(row, k, float(heights[k]), False)
                 if d - self.sweep.needs[row] < 0.0:
                     out[j] = False
