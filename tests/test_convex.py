@@ -184,7 +184,7 @@ def test_the_model_acceleration_and_its_jacobian(robot_free):
     for k in (0, FREE // 2, FREE - 1):
         e = np.eye(FREE)[k] * h
         diff = (model.acceleration(c + e)[0] - model.acceleration(c - e)[0]).ravel() / (2 * h)
-        assert np.allclose(J[:, k], diff, rtol=1e-5, atol=1e-8 * np.abs(a).max())
+        assert np.allclose(J.dense()[:, k], diff, rtol=1e-5, atol=1e-8 * np.abs(a).max())
 
 
 def test_the_stretch_keeps_the_acceleration_limits():

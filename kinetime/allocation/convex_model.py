@@ -79,23 +79,21 @@ class DistrictModel:
         #: the joints' torques at the nodes as functions of phi (None: no torque limits)
         self.torque_terms = torque_terms(problem, s)
 
-    def torque(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def torque(self, c: np.ndarray) -> tuple[np.ndarray, Chain]:
         """The limited joints' torques at the nodes (n, k) and their Jacobian in ``c``
-        (n * k, len(c)), row-major like the torques flattened."""
+        (:class:`Chain`, n * k rows, row-major like the torques flattened)."""
         tau, (d_phi, d_dphi) = self.torque_terms.torque(1.0 + self.B[0] @ c, self.B[1] @ c)
-        J = d_phi[:, :, None] * self.B[0][:, None, :] + d_dphi[:, :, None] * self.B[1][:, None, :]
-        return tau, J.reshape(-1, len(c))
+        return tau, Chain((d_phi, d_dphi), self.B[:2])
 
-    def acceleration(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def acceleration(self, c: np.ndarray) -> tuple[np.ndarray, Chain]:
         """a = r''/phi^2 - r' phi'/phi^3 at the nodes (n, cols) and its Jacobian in ``c``
-        (n * cols, len(c)), row-major like a flattened."""
+        (:class:`Chain`, n * cols rows, row-major like a flattened)."""
         u, du = self.B[0] @ c, self.B[1] @ c
         r1, r2, _ = self.r
         p, dp = (1.0 + u)[:, None], du[:, None]
         a = r2 / p**2 - r1 * dp / p**3
         d_phi, d_dphi = -2 * r2 / p**3 + 3 * r1 * dp / p**4, -r1 / p**3
-        J = d_phi[:, :, None] * self.B[0][:, None, :] + d_dphi[:, :, None] * self.B[1][:, None, :]
-        return a, J.reshape(-1, len(c))
+        return a, Chain((d_phi, d_dphi), self.B[:2])
 
     def jerk(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         """j at the nodes (n, cols), phi (n,), and dj / d(phi, phi', phi'') (each (n, cols))."""
@@ -258,9 +256,40 @@ class CycleModel:
         return np.concatenate([m.start() for m in self.districts])
 
 
+class Chain:
+    """One district's Jacobian of a figure at its nodes that depends on ``phi`` and ``phi'``
+    there (the acceleration, a torque), kept as its chain rule's factors: row (node, col) is
+    ``sum_i coeffs[i][node, col] * bases[i][node]``, row-major. Its product with a step and the
+    few rows a working set takes cost n * cols, not the n * cols * len(c) of the whole matrix.
+    """
+
+    def __init__(self, coeffs: tuple[np.ndarray, ...], bases) -> None:
+        self.coeffs, self.bases = coeffs, bases
+        n, self.width = coeffs[0].shape
+        self.shape = (n * self.width, bases[0].shape[1])
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, mask: np.ndarray) -> np.ndarray:
+        node, col = np.divmod(np.flatnonzero(mask), self.width)
+        pairs = zip(self.coeffs, self.bases, strict=True)
+        parts = [c[node, col][:, None] * B[node] for c, B in pairs]
+        return sum(parts[1:], parts[0])
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        parts = [c * (B @ x)[:, None] for c, B in zip(self.coeffs, self.bases, strict=True)]
+        return sum(parts[1:], parts[0]).ravel()
+
+    def dense(self) -> np.ndarray:
+        """The whole matrix, (n * cols, len(c))."""
+        return self[np.ones(len(self), dtype=bool)]
+
+
 class RowBlocks:
     """A block-diagonal matrix kept as its blocks (each district's rows touch only its own
-    coefficients): the rows a step's working set takes, and its product with a step."""
+    coefficients; a block is an array or a :class:`Chain`): the rows a step's working set takes,
+    and its product with a step."""
 
     def __init__(self, blocks: list[np.ndarray]) -> None:
         self.blocks = blocks
