@@ -122,6 +122,52 @@ def test_open_bounds_against_the_crank_by_hand():
     assert np.isnan(low[2])  # bottom dead centre: the press is shut then
 
 
+def _open_bounds_by_scan(press, period, reference, clear_above):
+    """The open runs found sample by sample, as open_bounds did before its binary lifting: the
+    shut steps of the underside's grid, the last one before each sample's step and the first
+    after it."""
+    from kinetime.allocation.line_times import GRID
+
+    step = period / GRID
+    z = press.underside(np.arange(GRID) * step, period)
+    low, high = np.full(len(reference), np.nan), np.full(len(reference), np.nan)
+    for j, (t, height) in enumerate(zip(reference, clear_above, strict=True)):
+        k = int(np.floor((t % period) / step)) % GRID
+        shut = np.nonzero(z < height)[0]
+        if not len(shut):
+            low[j], high[j] = -np.inf, np.inf
+            continue
+        if z[k] < height or z[(k + 1) % GRID] < height:
+            continue
+        after = np.searchsorted(shut, k + 1)
+        right = shut[after] if after < len(shut) else shut[0] + GRID
+        left = shut[after - 1] if after > 0 else shut[-1] - GRID
+        base = t - (t % period)
+        low[j], high[j] = base + (left + 1) * step, base + (right - 1) * step
+    return low, high
+
+
+def test_open_bounds_are_the_sample_by_sample_scan():
+    """Every sample's open run, for a crank and for a servo table with two openings a cycle,
+    at random times over three periods and heights over the whole stroke: the scan's, exactly
+    (NaN where shut, +-inf where never shut)."""
+    from kinetime.cell.press import TablePress
+
+    rng = np.random.default_rng(7)
+    crank = CrankPress(stroke=1.0, rod_ratio=0.25, top=2.0, phase_deg=30.0)
+    angles = (0.0, 60.0, 120.0, 180.0, 240.0, 300.0)
+    table = TablePress(angles, None, (2.0, 1.2, 1.9, 1.0, 1.8, 1.3))
+    for press in (crank, table):
+        reference = rng.uniform(-2.0, 4.0, 4000)
+        heights = rng.uniform(0.9, 2.05, 4000)
+        fast = open_bounds(press, 2.0, reference, heights)
+        slow = _open_bounds_by_scan(press, 2.0, reference, heights)
+        for a, b in zip(fast, slow, strict=True):
+            assert np.array_equal(a, b, equal_nan=True)
+        assert np.isnan(fast[0]).sum() > 100 and np.isfinite(fast[0]).sum() > 100
+        assert np.isinf(fast[0]).sum() > 10
+
+
 def test_feeder5_convex_keeps_the_presses_above_the_robot_and_passes():
     from kinetime.run.pipeline import finish
 

@@ -49,22 +49,41 @@ def open_bounds(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per sample, the run of line time ``(low, high)`` [s] around its ``reference`` time in
     which the press's underside stays above ``clear_above`` (unwrapped: ``low <= reference <=
-    high``; -inf/inf when always open; NaN where the reference time is not open)."""
+    high``; -inf/inf when always open; NaN where the reference time is not open).
+
+    On the grid: the last step at or before the sample's where the underside is below its
+    height, and the first after it, for every sample at once by binary lifting on the range
+    minima of the underside over three periods (log2 of the grid's steps per sample)."""
     step = period / GRID
     z = press.underside(np.arange(GRID) * step, period)
+    reference, height = np.asarray(reference, dtype=float), np.asarray(clear_above, dtype=float)
     low = np.full(len(reference), np.nan)
     high = np.full(len(reference), np.nan)
-    for j, (t, height) in enumerate(zip(reference, clear_above, strict=True)):
-        k = int(np.floor((t % period) / step)) % GRID
-        shut = np.nonzero(z < height)[0]
-        if not len(shut):
-            low[j], high[j] = -np.inf, np.inf
-            continue
-        if z[k] < height or z[(k + 1) % GRID] < height:
-            continue
-        after = np.searchsorted(shut, k + 1)
-        right = shut[after] if after < len(shut) else shut[0] + GRID
-        left = shut[after - 1] if after > 0 else shut[-1] - GRID
-        base = t - (t % period)
-        low[j], high[j] = base + (left + 1) * step, base + (right - 1) * step
+    k = np.floor((reference % period) / step).astype(int) % GRID
+    always = height <= z.min()
+    low[always], high[always] = -np.inf, np.inf
+    ask = ~always & (z[k] >= height) & (z[(k + 1) % GRID] >= height)
+    tables = _range_minima(np.tile(z, 3))
+    at, h = k[ask] + GRID, height[ask]
+    right, left = at + 1, at.copy()  # the first shut step after, the last one at or before
+    for level in range(len(tables) - 1, -1, -1):
+        size, table = 1 << level, tables[level]
+        forward = (right < len(table)) & (table[np.minimum(right, len(table) - 1)] >= h)
+        right = np.where(forward, right + size, right)
+        back = left - size
+        backward = (back >= 0) & (table[np.maximum(back, 0)] >= h)
+        left = np.where(backward, back, left)
+    base = reference[ask] - reference[ask] % period
+    low[ask] = base + (left - GRID) * step  # the step after the last shut one
+    high[ask] = base + (right - GRID - 1) * step  # the step before the first shut one
     return low, high
+
+
+def _range_minima(values: np.ndarray) -> list[np.ndarray]:
+    """``tables[L][i]`` = the least of ``values[i : i + 2**L]`` (as far as ``values`` goes),
+    for every L up to the longest run that fits."""
+    tables = [values]
+    while 2 * (1 << (len(tables) - 1)) <= len(values):
+        prev, size = tables[-1], 1 << (len(tables) - 1)
+        tables.append(np.minimum(prev[: len(prev) - size], prev[size:]))
+    return tables
