@@ -104,3 +104,20 @@ def test_still_runs_by_hand():
     # the 20 still samples, then moving samples alone, then the last 31 (0.05 from index 24)
     assert runs == [(0, 20), (24, 55)]
     assert (of[:20] == 0).all() and (of[20:24] == -1).all() and (of[24:] == 1).all()
+
+
+def test_beside_holds_every_sample_that_some_height_brings_near():
+    """Outside :meth:`DieSweep.beside`, the spheres' bound clears every body at every height
+    of the stroke (and coal agrees); inside, some height brings a body within its margin."""
+    tracks, place, t = _robot()
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    sweep = DieSweep(tracks, place, die, np.eye(4), 0.05)
+    near = sweep.beside()
+    far = np.setdiff1d(np.arange(len(t)), near)
+    assert 0 < len(near) < len(t) and len(far) > 50  # the swing passes under the die and away
+    lowest = np.full(len(t), np.inf)
+    for h in np.linspace(0.0, 1.5, 151):  # the die from the floor to well above the bodies
+        lowest = np.minimum(lowest, sweep.bounds(np.full(len(t), h)).min(axis=0))
+    assert np.all(lowest[far] >= 0.0)
+    assert np.all(lowest[near] < 0.0)  # every one it keeps is near at some height
+    assert _brute(tracks, place[:, far], np.full(len(far), 0.55), (0.05, 0.05)) > 0

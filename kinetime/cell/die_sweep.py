@@ -119,6 +119,16 @@ class DieSweep:
             out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
         return out
 
+    def beside(self) -> np.ndarray:
+        """The samples at which some body's cover spheres come within its margin of the die's
+        box across the stroke (the box axes the stroke does not move), increasing: at the
+        others :meth:`bounds` clears every body at any height."""
+        near = np.zeros(self.place.shape[1], dtype=bool)
+        for row, (_, radii) in enumerate(self.local):
+            across = np.sqrt(self._fixed_excess(row)) - radii[:, None]
+            near |= across.min(axis=0) - self.needs[row] < 0.0
+        return np.nonzero(near)[0]
+
     def _fixed_excess(self, row: int) -> np.ndarray:
         """The squared excess of body ``row``'s spheres beyond the box along the axes the
         stroke does not move, (k, n) (made when first asked)."""

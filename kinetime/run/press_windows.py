@@ -53,15 +53,20 @@ class DieVisit:
         self.station, self.press = station.name, station.press
         z = self.press.underside(np.linspace(0.0, 1.0, 3601), 1.0)
         self.top, self.bottom = float(z.max()), float(z.min())
+        self._near = self.sweep.beside()
         self.samples, self.clear_above, self._floor = self._spheres()
         self.exact = np.zeros(len(self.samples), dtype=bool)
 
     def _clears(self, heights: np.ndarray, exact: np.ndarray | None = None) -> np.ndarray:
         """Whether the underside at ``heights`` (one per sample, (n,)) clears every body at
-        each sample: by the spheres, or where ``exact`` (sample indices) by coal (the spheres
-        bounding only those samples)."""
+        each sample: by the spheres (where they can be near, :meth:`DieSweep.beside`), or
+        where ``exact`` (sample indices) by coal (the spheres bounding only those samples)."""
         if exact is None:
-            return self.sweep.bounds(heights).min(axis=0) >= 0.0
+            out = np.ones(len(heights), dtype=bool)
+            if len(self._near):
+                near = self._near
+                out[near] = self.sweep.bounds(heights[near], near).min(axis=0) >= 0.0
+            return out
         bound = self.sweep.bounds(heights[exact], exact)
         out = np.ones(len(exact), dtype=bool)
         for j, k in enumerate(exact):
