@@ -18,12 +18,15 @@ EXAMPLE = ROOT / "examples" / "line" / "line.toml"
 
 
 def _without_timing(doc):
-    """The document without its timings, every float compared to 9 digits (a phase or a
-    clearance found in another worker process, after other work there, may differ in its 12th
-    digit: 2e-9 deg of a phase chosen to 0.05 deg, 3e-12 m of a clearance)."""
+    """The document without its timings, every float compared to 9 digits and the body pairs
+    by name (a phase or a clearance found in another worker process, after other work there,
+    may differ in its 10th-12th digit: 2e-9 deg of a phase chosen to 0.05 deg, 1e-10 m of a
+    clearance, which reorders pairs of nearly equal clearance)."""
     if isinstance(doc, dict):
         return {k: _without_timing(v) for k, v in doc.items() if k != "timing"}
     if isinstance(doc, list):
+        if doc and all(isinstance(v, dict) and {"a", "b"} <= set(v) for v in doc):
+            doc = sorted(doc, key=lambda v: (v["a"], v["b"]))  # body pairs: near-ties swap
         return [_without_timing(v) for v in doc]
     if isinstance(doc, float):
         return pytest.approx(doc, rel=1e-9, abs=1e-9)

@@ -196,10 +196,21 @@ class OffsetObjective:
         :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
-        found = [other(angle, self.stride, enough) for other in self.others]
+        found = self._pairs(angle, enough)
         pairs = min((f[0] for f in found), default=np.inf)
         press = press_bound if pairs < enough else self._press_slack(angle)
         return min(press, pairs), press, found
+
+    def _pairs(self, angle: float, enough: float) -> list[tuple]:
+        """Each other robot's :class:`~kinetime.cell.shift_choice.ShiftObjective` figure at
+        ``angle``: where only a figure at or above ``enough`` is of use, first on every
+        :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (fewer samples: an upper
+        bound of the figure), on every sample only if that does not already fall below it."""
+        if self.stride == 1 and np.isfinite(enough):
+            coarse = [other(angle, COARSE_STRIDE, enough) for other in self.others]
+            if min((f[0] for f in coarse), default=np.inf) < enough:
+                return coarse
+        return [other(angle, self.stride, enough) for other in self.others]
 
     def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
