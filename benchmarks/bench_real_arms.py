@@ -6,7 +6,8 @@ with moving upper dies, ``phase_deg = "auto"``, a neighbour), and a line of two 
 Per arm it prints the line period, the compute (report.json ``timing.total`` and its stages)
 and the whole command's wall time (the figures included); for the line, its wall time against
 its slowest robot alone. Targets: compute at most half the line period, the command within one
-line period, the line within 1.3x its slowest robot alone. Run from the repository root:
+line period, the line within 1.3x its slowest robot alone (the line at 12 s, where no offset keeps
+the two PR2s clear, and at 20 s, where one does). Run from the repository root:
 python benchmarks/real_arms/make_cycles.py && python benchmarks/bench_real_arms.py [arm ...]
 """
 
@@ -27,7 +28,8 @@ sys.path.insert(0, str(HERE))
 import make_cycles  # noqa: E402
 
 ROBOTS = HERE / "robots"
-LINE = HERE / "line.toml"
+#: The lines: two PR2s over three presses at 12 s (no offset keeps them clear) and at 20 s.
+LINES = (HERE / "line.toml", HERE / "line_20s.toml")
 
 
 def kinetime(args: list[str]) -> tuple[float, int, str]:
@@ -60,18 +62,18 @@ def arm(name: str, out: Path) -> dict:
     }
 
 
-def line(out: Path) -> dict:
+def line(path: Path, out: Path) -> dict:
     """The line of two arms, and each of its robots alone in the cell the line gives it."""
-    spec = tomllib.loads(LINE.read_text())
+    spec = tomllib.loads(path.read_text())
     alone = {}
     for robot in spec["robots"]:
-        urdf = (LINE.parent / robot["urdf"]).resolve()
-        traj = (LINE.parent / robot["trajectory"]).resolve()
-        args = ["retime", str(urdf), str(traj), "--cell", str(LINE), "--robot", robot["name"]]
+        urdf = (path.parent / robot["urdf"]).resolve()
+        traj = (path.parent / robot["trajectory"]).resolve()
+        args = ["retime", str(urdf), str(traj), "--cell", str(path), "--robot", robot["name"]]
         folder = out / f"alone-{robot['name']}"
         args += ["--package-dir", str(ROBOTS), "--out", str(folder), "-q"]
         alone[robot["name"]] = kinetime(args)
-    args = ["line", str(LINE), "--workers", "2", "--out", str(out / "line"), "-q"]
+    args = ["line", str(path), "--workers", "2", "--out", str(out / "line"), "-q"]
     wall, code, tail = kinetime(args)
     return {"wall": wall, "exit": code, "tail": tail, "alone": alone}
 
@@ -94,13 +96,14 @@ def main(names: list[str]) -> None:
                 f"| {r['wall']:.1f} | {r['exit']} | {stages} |",
                 flush=True,
             )
-        if LINE.exists() and not names_only(names):
-            r = line(Path(tmp))
+        for path in LINES if not names_only(names) else ():
+            r = line(path, Path(tmp) / path.stem)
             slowest = max(w for w, _, _ in r["alone"].values())
             alone = ", ".join(f"{k} {w:.1f} s (exit {c})" for k, (w, c, _) in r["alone"].items())
             print(
-                f"line: {r['wall']:.1f} s (exit {r['exit']}), {r['wall'] / slowest:.2f}x its "
-                f"slowest robot alone; alone: {alone}"
+                f"{path.name}: {r['wall']:.1f} s (exit {r['exit']}), {r['wall'] / slowest:.2f}x "
+                f"its slowest robot alone; alone: {alone}",
+                flush=True,
             )
 
 
