@@ -127,3 +127,13 @@ def planar_arm(path, links, axis="0 -1 0", effort=100.0):
     from kinetime.robot.model import Robot
 
     return Robot(path, tool="tool")
+
+
+def one_line_exit_2(argv, capsys, starts: str = "kinetime: error: ") -> str:
+    """``kinetime argv`` exits 2 with one line on stderr beginning ``starts``; that line."""
+    from kinetime.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(starts)
+    return err

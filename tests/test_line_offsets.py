@@ -198,21 +198,13 @@ def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
     """A shift's figure from the pairs whose sphere bound is below the worst found is the whole
     sweep's worst (every pair), at offsets near and far from contact."""
     from kinetime.cell.collision import sweep
-    from kinetime.cell.scene import Scene
     from kinetime.cell.worst_pair import worst_pair
     from kinetime.line.offsets import OffsetObjective
 
     line, results = auto_line
     pair = OffsetObjective(line, "tender", 9.0, results).others[0]
     for angle in (0.0, 60.0, 90.0, 180.0, 300.0):
-        shift = pair.base_shift + angle / 360.0 * pair.period
-
-        def placements(t, only=None, shift=shift):
-            t = np.atleast_1d(np.asarray(t, dtype=float))
-            return np.concatenate([pair.placements(t), pair._other_place(t, shift)])
-
-        scene = Scene([*pair.tracks, *pair.other_tracks], placements)
-        place = placements(pair.times)
+        scene, place = _scene_at(pair, angle)
         whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
         worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules, {})
         assert (worst.a, worst.b) == (whole.worst.a, whole.worst.b)
@@ -222,7 +214,6 @@ def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
 def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
     """With ``enough`` above the worst, the figure is below ``enough`` and at or above the
     exact worst (an upper bound); with ``enough`` below it, the exact worst."""
-    from kinetime.cell.scene import Scene
     from kinetime.cell.worst_pair import worst_pair
     from kinetime.line.offsets import OffsetObjective
 
@@ -230,14 +221,7 @@ def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
     pair = OffsetObjective(line, "tender", 9.0, results).others[0]
     checked = 0
     for angle in (0.0, 90.0, 180.0, 300.0):
-        shift = pair.base_shift + angle / 360.0 * pair.period
-
-        def placements(t, only=None, shift=shift):
-            t = np.atleast_1d(np.asarray(t, dtype=float))
-            return np.concatenate([pair.placements(t), pair._other_place(t, shift)])
-
-        scene = Scene([*pair.tracks, *pair.other_tracks], placements)
-        place = placements(pair.times)
+        scene, place = _scene_at(pair, angle)
         args = (scene, pair.times, place, pair.margin, pair.rules)
         whole = worst_pair(*args, {})
         value = whole.clearance - whole.margin
@@ -247,3 +231,17 @@ def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
         assert value - 1e-12 <= above.clearance - above.margin < value + 0.05
         checked += 1
     assert checked == 4
+
+
+def _scene_at(pair, angle: float):
+    """The robot and the other robot shifted by ``angle`` [deg] as one scene, and its
+    placements at the pair's samples."""
+    from kinetime.cell.scene import Scene
+
+    shift = pair.base_shift + angle / 360.0 * pair.period
+
+    def placements(t, only=None):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return np.concatenate([pair.placements(t), pair._other_place(t, shift)])
+
+    return Scene([*pair.tracks, *pair.other_tracks], placements), placements(pair.times)

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 import yaml
-from helpers import ROOT, smooth_cycle, write_case
+from helpers import ROOT, one_line_exit_2, smooth_cycle, write_case
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -292,10 +292,7 @@ def test_a_joint_that_turns_once_a_cycle_is_one_whole_cycle(tmp_path):
 
 
 def bag_error(argv, capsys) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("kinetime: error: ")
-    return err
+    return one_line_exit_2(argv, capsys)
 
 
 def test_bad_bags_are_refused_in_one_line_before_any_work(press7, tmp_path, capsys):

@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 import yaml
-from helpers import ROOT, smooth_cycle, write_case
+from helpers import ROOT, one_line_exit_2, smooth_cycle, write_case
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
@@ -156,10 +156,7 @@ def test_controller_joints_is_the_old_name_of_joints(held_case, tmp_path):
 
 
 def one_line_error(argv, capsys) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("kinetime: error: --joints: ")
-    return err
+    return one_line_exit_2(argv, capsys, "kinetime: error: --joints: ")
 
 
 def test_bad_joints_are_refused_in_one_line_before_any_work(held_case, tmp_path, capsys):
