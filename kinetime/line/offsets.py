@@ -14,15 +14,20 @@ The objective of an offset ``o`` for robot ``r`` [m] is the smallest of:
 
 It is maximised over a grid of :data:`~kinetime.cell.circle.RESOLUTION_DEG` of the period by
 branch and bound (:class:`~kinetime.cell.grid_search.GridSearch`). The separation term is known
-at every offset at once (the visits are intervals). Each exact evaluation bounds c from above at
-every other offset: its press term moved by at most what the press's underside moves in that
-time, each robot pair's binding bodies at their binding time moved by at most what the other
-robot's body points travel along its trajectory between the two offsets (little where it
-dwells). The offset whose bound is highest is evaluated next, until none is above the best found
-plus what c can change over one grid step (:meth:`OffsetObjective.step_change`, at least the
-sweeps' :data:`~kinetime.cell.collision.SEARCH_TOLERANCE`): the result is within that of an
-exhaustive search of the grid. The feasible range's ends are bracketed and bisected to one grid
-step, as before. The presses' phases are then chosen with the offsets fixed.
+at every offset at once (the visits are intervals), and so is an upper bound of the press term
+(:meth:`OffsetObjective.press_ceiling`). Each exact evaluation bounds c from above at every other
+offset: its press term moved by at most what the press's underside moves in that time, each
+robot pair's binding bodies at their binding time moved by at most what the other robot's body
+points travel along its trajectory between the two offsets (little where it dwells). The offset
+whose bound is highest is evaluated next, until none is above the best found plus what c can
+change over one grid step (:meth:`OffsetObjective.step_change`, at least the sweeps'
+:data:`~kinetime.cell.collision.SEARCH_TOLERANCE`): the result is within that of an exhaustive
+search of the grid. An evaluation stops once it shows its offset below the best found (the robot
+pairs swept on every 8th sample first, then on every one; each pair's search stops at a distance
+below it), since such an offset cannot be the result. The search first looks for an offset that
+keeps the robot clear; where none does, the least bad is chosen on every 8th sample. The feasible
+range's ends are bracketed and bisected to one grid step. The presses' phases are then chosen
+with the offsets fixed.
 """
 
 from __future__ import annotations
@@ -295,7 +300,7 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
         search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
         best = search.maximise(tolerance, start)
         objective.stride = 1
-        value = objective._clearances(360.0 * best / n)[0]
+        value = objective(360.0 * best / n)
     else:
         value = search.at(best)
     found = None
