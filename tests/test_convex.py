@@ -39,7 +39,8 @@ def robot_free():
 def test_the_stretch_is_positive_sums_to_one_and_joins_c3():
     rng = np.random.default_rng(3)
     for c in (np.ones(FREE), rng.uniform(0.1, 2.0, FREE)):
-        w = StretchShape(tuple(c)).weights(1315)
+        # many intervals a knot span: the first two midpoints lie where u's x^4 term leads
+        w = StretchShape(tuple(c)).weights(100 * convex.COEFFICIENTS)
         assert np.all(w >= 0) and abs(w.sum() - 1) < 1e-14
         # u and its first three derivatives vanish at the ends: u ~ x^4 there
         assert w[1] / w[0] == pytest.approx(3.0**4, rel=0.02)
@@ -215,6 +216,28 @@ def test_the_stretch_keeps_the_velocity_limits():
         needed += int(np.sum(m.u_min > 0))
         assert np.all(u >= m.u_min - 1e-6)
     assert needed > 100
+
+
+def test_the_normal_matrix_from_local_blocks_is_the_dense_one(robot_free):
+    """The Gauss-Newton normal matrix summed from each node's (6 x 6) block equals J'WJ with
+    the whole (nodes x columns x coefficients) Jacobian, and the gradient is the cost's own
+    (the weight phi's share included): half of central differences of :meth:`cost`."""
+    base = robot_free.timing(list(PARAMS_PAPER))
+    model = DistrictModel(robot_free, base.districts[1], totals(robot_free)[1])
+    c = model.start() * np.random.default_rng(5).uniform(0.5, 1.5, FREE)
+    gram, gradient, j, jac = model.gauss_newton(c)
+    _, phi, slopes = model.jerk(c)
+    J = np.einsum("knc,knm->ncm", np.asarray(slopes), model.B)  # (nodes, columns, FREE)
+    w = (phi[:, None] * model.weight * model.ds)[:, :, None]
+    dense = np.einsum("ncm,ncp->mp", w * J, J)
+    assert np.allclose(gram, dense, rtol=1e-12, atol=1e-12 * np.abs(dense).max())
+    assert np.array_equal(jac.dense(), J.reshape(-1, FREE))
+    h = 1e-6
+    for k in (0, FREE // 3, FREE - 1):
+        e = np.eye(FREE)[k] * h
+        slope = (model.cost(c + e) - model.cost(c - e)) / (2 * h)
+        assert gradient[k] == pytest.approx(0.5 * slope, rel=1e-5)
+    assert np.count_nonzero(np.abs(gram) > 0) < 11 * FREE  # banded: |i - k| <= 5
 
 
 def test_the_model_acceleration_and_its_jacobian(robot_free):

@@ -23,6 +23,8 @@ COEFFICIENTS = 40
 DEGREE = 5
 #: A bounded line time within this of its bound [s] binds: its height is measured exactly.
 BINDING = 0.01
+#: Coefficients that touch a point (a B-spline of degree DEGREE: DEGREE + 1).
+WINDOW = DEGREE + 1
 #: Points a knot span at which 0 <= u <= u_max is held.
 PER_SPAN = 8
 #: The slowest path speed of a stretch without the cell's ``min_speed``, a fraction of the
@@ -66,6 +68,14 @@ class DistrictModel:
         #: ``u``'s basis where its bounds are held (PER_SPAN points a knot span)
         self.grid = basis((np.arange(spans * PER_SPAN) + 0.5) / (spans * PER_SPAN))[0]
         self.B = np.stack((b0, b1 / self.length, b2 / self.length**2))
+        #: each node's window of the coefficients that touch it (a B-spline's local support):
+        #: ``B[:, i, first[i] : first[i] + WINDOW]`` holds all of node i's nonzero entries
+        self.first = np.minimum(
+            np.argmax(np.any(self.B != 0, axis=0), axis=1), b0.shape[1] - WINDOW
+        )
+        self.local = np.take_along_axis(
+            self.B, self.first[None, :, None] + np.arange(WINDOW), axis=2
+        )
         self.weight = 1.0 / np.asarray(scale, dtype=float)
         #: each measured column's |a| and |j| limits, as the final run's standard III holds them
         self.a_max = np.array([problem.limits.a_max[name] for name in problem.names])
@@ -107,6 +117,28 @@ class DistrictModel:
         d_dphi = -3 * r2 / p**4 + 6 * r1 * dp / p**5
         d_ddphi = -r1 / p**4
         return j, phi, [d_phi, d_dphi, d_ddphi]
+
+    def gauss_newton(self, c: np.ndarray):
+        """At ``c``: the Gauss-Newton normal matrix ``J'WJ`` and gradient ``J'Wj`` of
+        :meth:`cost` (the weight ``phi`` frozen), the jerk at the nodes (n, cols) and its
+        Jacobian (:class:`Chain`). Each node's row of J touches only its :attr:`local`
+        window, so the normal matrix is summed from (WINDOW x WINDOW) blocks: n * WINDOW^2,
+        not n * cols * len(c)^2."""
+        j, phi, slopes = self.jerk(c)
+        S = np.stack(slopes)  # (3, n, cols): dj / d(phi, phi', phi'')
+        w = phi[:, None] * self.weight * self.ds  # (n, cols)
+        inner = (S * w).transpose(1, 0, 2) @ S.transpose(1, 2, 0)  # (n, 3, 3)
+        local = self.local.transpose(1, 2, 0)  # (n, WINDOW, 3)
+        blocks = local @ inner @ local.transpose(0, 2, 1)  # (n, WINDOW, WINDOW)
+        at = self.first[:, None] + np.arange(WINDOW)  # (n, WINDOW)
+        m = len(c)
+        flat = (at[:, :, None] * m + at[:, None, :]).ravel()
+        gram = np.bincount(flat, blocks.ravel(), minlength=m * m).reshape(m, m)
+        pulled = np.sum(S * (w * j), axis=2).T  # (n, 3)
+        gradient = np.bincount(at.ravel(), (local @ pulled[:, :, None]).ravel(), minlength=m)
+        # the weight phi's own share of the gradient: the model's gradient is exact
+        gradient += 0.5 * (self.B[0].T @ np.sum(j**2 * self.weight, axis=1)) * self.ds
+        return gram, gradient, j, Chain(tuple(slopes), self.B)
 
     def cost(self, c: np.ndarray) -> float:
         """Sum over the columns of integral j^2 dt over the district, each scaled."""
@@ -236,7 +268,8 @@ class CycleModel:
                 over += float(np.sum(np.maximum(np.abs(j) / m.j_max - 1.0, 0.0)))
                 a = m.acceleration(x)[0]
                 over += float(np.sum(np.maximum(np.abs(a) / m.a_max - 1.0, 0.0)))
-                over += float(np.sum(np.maximum(m.u_min - m.B[0] @ x, 0.0)))
+                short = (m.u_min - m.B[0] @ x)[m.u_min > 0]  # u >= 0 is held on the grid
+                over += float(np.sum(np.maximum(short, 0.0)))
             if self.limit_columns and self.limit_torque:
                 tau = m.torque(x)[0]
                 cap = m.torque_terms.caps(self.limit_torque)
