@@ -24,10 +24,11 @@ URDF = ROOT / "robots" / "press7.urdf"
 
 @pytest.fixture(scope="module")
 def press7_convex(tmp_path_factory):
-    """press7 retimed by the convex allocation with J1's torque limit 16000 N m (below the
-    original's 26.9 kN m next to the die areas, whose timing is kept), and its problem."""
+    """press7 retimed by the convex allocation with J1's torque limit 9000 N m (below the
+    original's at the districts' ends, 10.1-11.7 kN m, where the timing joins the die areas'
+    and cannot change), and its problem."""
     limits = yaml.safe_load((PRESS7 / "joint_limits.yaml").read_text())
-    limits["joint_limits"]["J1"].update(has_effort_limits=True, max_effort=16000.0)
+    limits["joint_limits"]["J1"].update(has_effort_limits=True, max_effort=9000.0)
     path = tmp_path_factory.mktemp("limits") / "limits.yaml"
     path.write_text(yaml.safe_dump(limits))
     cell, traj = read_cell(PRESS7 / "cell.toml"), read_trajectory(PRESS7 / "traj.csv")

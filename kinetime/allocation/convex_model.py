@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from ..run.problem import Problem
 
 #: Coefficients of ``u``'s B-spline on a district (its first and last four are zero).
-COEFFICIENTS = 40
+COEFFICIENTS = 80
 #: Degree of ``u``'s B-spline.
 DEGREE = 5
 #: A bounded line time within this of its bound [s] binds: its height is measured exactly.
