@@ -119,6 +119,25 @@ class DieSweep:
             out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
         return out
 
+    def least_bounds(self, low: np.ndarray, high: np.ndarray, samples: np.ndarray) -> np.ndarray:
+        """Lower bounds of every checked body's clearance minus margin at ``samples`` over
+        every underside height in ``[low, high]`` (one band per sample) -> (n_checked,
+        len(samples)): each sphere's excess along a moving box axis is least at the height
+        nearest its centre's, clamped to the band (per axis: a sum of the axes' least values
+        bounds the least sum)."""
+        out = np.empty((len(self.bodies), len(samples)))
+        for row, (local, radii) in enumerate(self.local):
+            total = self._fixed_excess(row)[:, samples].copy()
+            for j in range(3):
+                if self.lift[j] == 0.0:
+                    continue
+                along = local[:, j, samples]
+                level = np.clip(along / self.lift[j], low, high)
+                excess = np.maximum(np.abs(along - self.lift[j] * level) - self.half[j], 0.0)
+                total += excess * excess
+            out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
+        return out
+
     def beside(self) -> np.ndarray:
         """The samples at which some body's cover spheres come within its margin of the die's
         box across the stroke (the box axes the stroke does not move), increasing: at the
@@ -218,17 +237,34 @@ class DieSweep:
             level[row, idx] = np.maximum(level[row, idx], HULL)
         return int(order[i_least])
 
-    def distance(self, row: int, k: int, height: float, hull: bool) -> float:
+    def distance(self, row: int, k: int, height: float, hull: bool, result=None) -> float:
         """Coal's distance of checked body ``row`` at sample k to the die with its
         underside at ``height`` [m]: on the body's hull, or its exact geometry (a convex mesh's
-        is its hull: GJK on the ``coal.Convex``, not the triangles' tree)."""
+        is its hull: GJK on the ``coal.Convex``, not the triangles' tree); its witnesses and
+        normal (from the body to the die) in ``result``, a ``coal.DistanceResult``."""
         i, body, die = self.bodies[row], self.tracks[self.bodies[row]].body, self.die.body
         die_place = self.die_pose.copy()
         die_place[2, 3] += height
         tf_die = self.exact.transform(die_place @ die.local)
         tf = self.exact.sample_transform(i, body, k)
         on_hull = hull or not self.two_level[row]
-        return self.exact.between(i, body, tf, -1, die, tf_die, hull=on_hull)
+        return self.exact.between(i, body, tf, -1, die, tf_die, hull=on_hull, result=result)
+
+    def rising(self, row: int, k: int, height: float) -> tuple[float, float]:
+        """:meth:`distance` on the exact geometry and its rate in the underside's height
+        (the normal's vertical component, body to die). On a convex pair the distance is a
+        convex function of the height, so the tangent bounds it from below."""
+        import coal
+
+        result = coal.DistanceResult()
+        d = self.distance(row, k, height, False, result)
+        return d, float(result.normal[2])
+
+    @property
+    def convex(self) -> list[bool]:
+        """Per checked body, whether it and the die are convex (:meth:`rising`'s tangent then
+        bounds the distance)."""
+        return [not two for two in self.two_level]
 
 
 def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):

@@ -57,11 +57,12 @@ class Distance:
         ta, tb = self.sample_transform(i, a, k), self.sample_transform(j, b, k)
         return self.between(i, a, ta, j, b, tb, hull)
 
-    def between(self, i, a: Body, ta, j, b: Body, tb, hull: bool) -> float:
-        """The distance with the bodies' geometries at coal transforms ``ta`` and ``tb``."""
+    def between(self, i, a: Body, ta, j, b: Body, tb, hull: bool, result=None) -> float:
+        """The distance with the bodies' geometries at coal transforms ``ta`` and ``tb`` (its
+        witness points and normal, from a to b, in ``result``: a ``coal.DistanceResult``)."""
         if not hull and not (a.convex and b.convex):
             self.mesh_count += 1
-        return self._signed(_shape(a, hull), ta, _shape(b, hull), tb)
+        return self._signed(_shape(a, hull), ta, _shape(b, hull), tb, result)
 
     def to_box(self, i, a: Body, ta, size: np.ndarray, frame: np.ndarray, hull: bool) -> float:
         """The distance of body i (its hull, or its exact geometry) at coal transform ``ta`` to
@@ -72,11 +73,12 @@ class Distance:
         box = coal.Box(*np.asarray(size, dtype=float))
         return self._signed(_shape(a, hull), ta, box, self.transform(frame))
 
-    def _signed(self, ga, ta, gb, tb) -> float:
+    def _signed(self, ga, ta, gb, tb, result=None) -> float:
         """Coal's distance of two placed geometries, their penetration depth (< 0) where they
         overlap (a mesh's triangle tree gives no depth by distance: its contacts do)."""
         self.count += 1
-        d = coal.distance(ga, ta, gb, tb, self.request, coal.DistanceResult())
+        result = coal.DistanceResult() if result is None else result
+        d = coal.distance(ga, ta, gb, tb, self.request, result)
         if d <= 0.0 and (isinstance(ga, coal.BVHModelBase) or isinstance(gb, coal.BVHModelBase)):
             res = coal.CollisionResult()
             coal.collide(ga, ta, gb, tb, self.contact, res)

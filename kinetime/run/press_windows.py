@@ -29,6 +29,10 @@ from .problem import Problem
 
 #: Heights of the stroke scanned from the top, then bisection steps between two of them.
 LEVELS, BISECTIONS = 64, 16
+#: A trace whose next step is this short [m] has met the die (:meth:`DieVisit._traced`) ...
+TRACED = 1e-5
+#: ... or after this many steps of the trace.
+TRACE_STEPS = 8
 
 
 class DieVisit:
@@ -111,10 +115,67 @@ class DieVisit:
         return high
 
     def refine(self, which: np.ndarray) -> None:
-        """The heights at ``which`` (indices into :attr:`samples`) measured by coal: the
-        spheres' levels from their height down to their band's bottom, the first that is too
-        low bisected with the one above; none too low: the body is never hit, no bound."""
+        """The heights at ``which`` (indices into :attr:`samples`) measured by coal: each body
+        that the spheres let near the die traced down from the sample's height
+        (:meth:`_traced`); where a trace does not settle, the spheres' levels scanned down to
+        the band's bottom, the first too low bisected with the one above (:meth:`_scanned`).
+        The highest height at which a body comes within its margin is the sample's; none
+        does: the body is never hit, no bound."""
         which = which[~self.exact[which]]
+        if not len(which):
+            return
+        near = self._near_bodies(which)
+        unsettled = []
+        for j, i in enumerate(which):
+            k, high, found = int(self.samples[i]), float(self.clear_above[i]), -np.inf
+            for row in np.nonzero(near[:, j])[0]:
+                low = max(float(self._floor[i]), found)
+                height = self._traced(row, k, high, low)
+                if height is None:
+                    unsettled.append(i)
+                    break
+                found = max(found, height)
+            else:
+                self.clear_above[i] = found
+        self._scanned(np.array(unsettled, dtype=int))
+        self.exact[which] = True
+
+    def _near_bodies(self, which: np.ndarray) -> np.ndarray:
+        """(bodies, len(which)): whether the spheres let each body near the die at some
+        height between each sample's and its band's bottom."""
+        samples = self.samples[which]
+        band = self._floor[which], self.clear_above[which]
+        return self.sweep.least_bounds(*band, samples) < 0.0
+
+    def _traced(self, row: int, k: int, high: float, low: float) -> float | None:
+        """The height at which body ``row`` at sample ``k`` meets its margin (to
+        :data:`TRACED`) as the underside comes down from ``high`` (where it clears) to ``low``; -inf
+        when it stays clear; None when :data:`TRACE_STEPS` steps do not settle it.
+
+        Every step keeps the body clear at every height it passes: the distance changes by no
+        more than the die moves, so the die may come down by the body's clearance over its
+        margin (sphere tracing); on a convex pair the distance is a convex function of the
+        height, so it may come down to where the tangent meets the margin (Newton's step from
+        the clear side, which converges quadratically), and a distance that does not fall as
+        the die comes down never falls below."""
+        convex, height = self.sweep.convex[row], high
+        for _ in range(TRACE_STEPS):
+            d, rate = self.sweep.rising(row, k, height)
+            gap = d - self.sweep.needs[row]
+            if convex and rate <= 0.0 and gap >= 0.0:
+                return -np.inf
+            step = gap / rate if convex else gap
+            if step < TRACED:
+                return height
+            height -= step
+            if height < low:
+                return -np.inf
+        return None
+
+    def _scanned(self, which: np.ndarray) -> None:
+        """The heights at ``which`` by coal on the spheres' levels from their height down to
+        their band's bottom, the first that is too low bisected with the one above; none too
+        low: the body is never hit, no bound."""
         if not len(which):
             return
         n = self.sweep.place.shape[1]
@@ -136,7 +197,34 @@ class DieVisit:
         high[hit] = self._bisect(samples[hit], low[hit], high[hit], samples[hit])
         high[~hit] = -np.inf  # never too near at any height of the stroke
         self.clear_above[which] = high
-        self.exact[which] = True
+
+    def too_low(self, times: np.ndarray, period: float) -> np.ndarray:
+        """The cycle samples at which the underside is below the height it must clear when
+        every cycle sample comes at ``times`` (line times, (n,)), increasing: coal's heights
+        where the spheres' are not met (measured here once, then kept)."""
+
+        def below(which):
+            z = self.press.underside(times[self.samples[which]], period)
+            return which[z < self.clear_above[which]]
+
+        self.refine(below(np.arange(len(self.samples))))
+        return self.samples[below(np.arange(len(self.samples)))]
+
+
+def die_clearance(visits: tuple[DieVisit, ...], times: np.ndarray, period: float) -> list[str]:
+    """Standard II's figure that the die visits predict for a timing that brings each cycle
+    sample at ``times`` (line times [s], (n,)): per upper die that comes down too near the
+    robot, one line, e.g. ``"II (predicted): press-2's upper die too low at 51 samples from t
+    = 7.3781 s"`` (none: every upper die clears the robot at every sample)."""
+    out = []
+    for visit in visits:
+        low = visit.too_low(times, period)
+        if len(low):
+            out.append(
+                f"II (predicted): {visit.station}'s upper die too low at {len(low)} samples "
+                f"from t = {times[low[0]]:.4f} s"
+            )
+    return out
 
 
 def die_visits(problem: Problem, cell: Cell) -> tuple[DieVisit, ...]:
