@@ -16,20 +16,26 @@ CASES = {
 }
 
 
-def _run(name: str, allocation: str | None):
+def _run(name: str, allocation: str | None, said: list | None = None):
     urdf, folder = CASES[name]
     traj = read_trajectory(ROOT / folder / "traj.csv")
     cell = read_cell(ROOT / folder / "cell.toml")
     extra = {} if allocation is None else {"allocation": allocation}
-    return retime(traj, cell, robot=Robot(ROOT / urdf), **extra)
+    say = said.append if said is not None else None
+    return retime(traj, cell, robot=Robot(ROOT / urdf), progress=say, **extra)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_the_default_is_at_most_the_lower_of_normal_and_convex(name):
     """Both allocations hold I-III on the shipped examples; the default's f2 score is at most
     the lower of theirs, it holds I-III, and its districts are the normal curve's, the warp or
-    the convex stretch, a convex one the convex allocation's own."""
-    normal, convex, best = _run(name, "normal"), _run(name, "convex"), _run(name, None)
+    the convex stretch, a convex one the convex allocation's own. Its choice is finished once:
+    the combinations whose timing brings an upper die down on the robot (press7's warps) are
+    not chosen (the die visits predict standard II)."""
+    said: list[str] = []
+    normal, convex, best = _run(name, "normal"), _run(name, "convex"), _run(name, None, said)
+    assert not any("fail standard II" in line for line in said)
+    assert sum(line.startswith("IK at") for line in said) == 1
     assert normal.passed and convex.passed and best.passed
     assert best.search.report.allocation == "best"
     scores = [r.search.report.f2_score_chosen for r in (normal, convex)]

@@ -32,6 +32,7 @@ from ..method.limits import still as still_channels
 from ..method.path_speed import slowness
 from ..method.standards import F_TOLERANCE, SHARPNESS_LIMIT, SHARPNESS_SLACK
 from ..method.timing import DistrictParams, NormalCurve
+from ..run.press_windows import die_clearance
 from ..run.problem import Problem
 from .choice import Choice, ChoiceReport, DistrictChoice
 from .scoring import Window, die_move_excess, largest_ignore, moves_by_unit, totals, whole_score
@@ -223,15 +224,21 @@ def _choose(
     verdicts: dict[tuple, Verdict | None] = {}
     kinds = {False, True} if extra else {False}
     passing: set[bool] = set()
+    shut = []  # combinations whose timing brings an upper die down on the robot
     for combo in _ranked_combinations(per_district, windows, scorer.totals, problem):
         kind = any(p in extra for p in combo)
         if len(verdicts) >= MAX_JUDGED * len(kinds) or kind in passing:
+            continue
+        if not _dies_clear(problem, combo):
+            shut.append(combo)
             continue
         verdicts[combo] = scorer.judge(combo)
         if verdicts[combo] is not None and verdicts[combo].passed:
             passing.add(kind)
             if passing == kinds:
                 break
+    for combo in shut[: MAX_JUDGED * len(kinds)] if not passing else ():
+        verdicts[combo] = scorer.judge(combo)  # none clears: the least bad of them all
     if _given_may_win(verdicts, given_params, given_f2):
         verdicts.setdefault(given_params, scorer.judge(given_params))
     if not any(v is not None and v.die_move.within for v in verdicts.values()):
@@ -246,6 +253,19 @@ def _choose(
         chosen,
         _report(per_district, chosen, judged, given_f2, scorer, time.perf_counter() - start, name),
     )
+
+
+def _dies_clear(problem: Problem, combo: tuple) -> bool:
+    """Whether the combination's timing keeps every upper die of the problem's visits above
+    the robot at every sample (:func:`~kinetime.run.press_windows.die_clearance`; True where
+    it makes no timing: judging says so)."""
+    if not problem.visits:
+        return True
+    try:
+        times = problem.timing(list(combo)).times
+    except TimingError:
+        return True
+    return not die_clearance(problem.visits, times, problem.line_period)
 
 
 def _normal_finalists(

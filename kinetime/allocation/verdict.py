@@ -3,7 +3,9 @@
 :func:`judge` retimes the whole cycle as the pipeline does (refit, IK at every output sample, the
 joints refitted, the metrics on the output grid) and applies standards I and III with the run's
 a_max and j_max, and ``max_die_move``: what it says of the chosen parameters is what the final
-report says (standard II, the collision sweep, is left to the run). :func:`failed_figures` names
+report says. Standard II, the collision sweep, is left to the run; where the problem has die
+visits (:mod:`~kinetime.run.press_windows`), the verdict predicts its part under the upper dies
+at the cycle's samples. :func:`failed_figures` names
 the figures that fail, e.g. ``"shoulder_pan |j| peak 1385 > j_max 1313"``.
 """
 
@@ -17,6 +19,7 @@ from ..method.standards import Metrics, StandardResult, standard_one, standard_t
 from ..method.timing import DistrictParams
 from ..robot.ik import IKSolver
 from ..run.evaluation import Evaluation, evaluate
+from ..run.press_windows import die_clearance
 from ..run.problem import Problem
 from .die_move import DieAreaMove
 from .scoring import f2_score
@@ -30,6 +33,9 @@ class Verdict:
         standards: "I" and "III" as the final run computes them.
         die_move: the largest die-area moves and ``max_die_move``.
         path_speed: the slowest path speed and ``min_speed`` (None: not measured).
+        presses: standard II as the die visits predict it (:func:`~.press_windows.die_clearance`):
+            a line per upper die that comes down too near the robot (none: they clear it, or
+            the problem has no visits).
         f2_score: sum over the measured names of f2 after / before (joints: the refit of their
             samples, the score the choosers compare).
         evaluation: the whole retime judged (the final run of the chosen parameters takes it).
@@ -40,6 +46,7 @@ class Verdict:
     f2_score: float
     evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
     path_speed: PathSpeed | None = None
+    presses: tuple[str, ...] = ()
 
     @property
     def bounded(self) -> bool:
@@ -49,15 +56,17 @@ class Verdict:
 
     @property
     def passed(self) -> bool:
-        """Standards I and III hold, the die areas move within ``max_die_move`` and the path
-        within ``min_speed``."""
-        return self.bounded and all(s.passed for s in self.standards.values())
+        """Standards I and III hold, the die areas move within ``max_die_move``, the path
+        within ``min_speed``, and the upper dies clear the robot at every sample."""
+        passed = self.bounded and not self.presses
+        return passed and all(s.passed for s in self.standards.values())
 
     @property
     def failed(self) -> list[str]:
-        """The die-area moves beyond the limit, the path below ``min_speed``, then the failing
-        figures."""
-        return result_failures(self.standards, self.die_move, self.path_speed)
+        """The die-area moves beyond the limit, the path below ``min_speed``, the upper dies
+        too low, then the failing figures."""
+        bounds = result_failures({}, self.die_move, self.path_speed)
+        return bounds + list(self.presses) + failed_figures(self.standards)
 
     def __getstate__(self) -> dict:
         """Pickled without ``evaluation`` (a result sent between processes, say a line's
@@ -100,7 +109,9 @@ def judge(
         "III": standard_three(problem.names, before, after, problem.limits),
     }
     score = f2_score(problem, done.whole.take(problem.measured))
-    return Verdict(standards, done.die_move, score, done, done.path_speed)
+    times = done.timing.times
+    presses = tuple(die_clearance(problem.visits, times, problem.line_period))
+    return Verdict(standards, done.die_move, score, done, done.path_speed, presses)
 
 
 def result_failures(
