@@ -41,22 +41,22 @@ def _press7_with_j1_limit(tmp_path, limit: float, *extra: str) -> tuple[int, dic
 def test_press7_fails_iii_naming_j1_when_its_torque_limit_is_below_the_retimed_peak(
     tmp_path, capsys
 ):
-    """16000 N m: below what any timing of press7's path reaches (the original exceeds it next
-    to the die areas, whose timing is kept), so the default retime fails III on J1."""
-    code, doc, out = _press7_with_j1_limit(tmp_path, 16000.0)
+    """12000 N m: below what any timing of press7's path reaches (the die areas' own motion,
+    whose timing is kept, peaks at 13975 N m), so the default retime fails III on J1."""
+    code, doc, out = _press7_with_j1_limit(tmp_path, 12000.0)
     j1 = doc["dynamics"]["joints"]["J1"]
     assert code == 1 and doc["standards"]["III"]["failing"] == ["J1.effort"]
     assert doc["standards"]["I"]["pass"] and doc["standards"]["II"]["pass"]
     # the original's peak (26.9 kN m, found outside kinetime) and the retimed one, below the
-    # URDF's 20000 but above the file's 16000
+    # URDF's 20000 but above the file's 12000
     assert j1["tau_peak_before"] == pytest.approx(26.9e3, rel=2e-3)
-    assert 16000.0 < j1["tau_peak_after"] < 20000.0
-    assert j1["effort"] == 16000.0 and j1["effort_from"] == "joint_limits.yaml"
+    assert 12000.0 < j1["tau_peak_after"] < 20000.0
+    assert j1["effort"] == 12000.0 and j1["effort_from"] == "joint_limits.yaml"
     assert j1["original_exceeds"] and j1["retimed_exceeds"]
     assert doc["dynamics"]["joints"]["J2"]["effort_from"] == "URDF"
     line = (
         f"III: J1 |tau| peak {j1['tau_peak_after']:.5g} N m at t = "
-        f"{j1['tau_peak_time_after']:.4f} s > effort 16000 N m (joint_limits.yaml)"
+        f"{j1['tau_peak_time_after']:.4f} s > effort 12000 N m (joint_limits.yaml)"
     )
     assert line in doc["failed"][0] and line in capsys.readouterr().err
     text = (out / "report.txt").read_text()
