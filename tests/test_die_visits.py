@@ -1,6 +1,7 @@
 """The die visits (:mod:`kinetime.run.press_windows`) on the shipped feeder5 cell: the exact
-heights traced down against the scan of levels they replace, the spheres' least bound over a
-band of heights, and standard II as the visits predict it against the collision sweep."""
+heights traced down and the spheres' bands in closed form against the scans of levels they
+replace, the spheres' least bound over a band of heights, and standard II as the visits
+predict it against the collision sweep."""
 
 from __future__ import annotations
 
@@ -18,6 +19,19 @@ from kinetime.run.press_windows import TRACED, die_clearance, die_visits
 def feeder5():
     problem, cell = feeder5_problem()
     return problem, cell, die_visits(problem, cell)
+
+
+def test_the_spheres_bands_in_closed_form_are_the_levels_scan(feeder5):
+    """Where the stroke moves one box axis, each sphere's band of too-near heights in closed
+    form gives the same samples as the scan of 64 levels and 16 bisections, the same heights
+    (to the bisection's 0.4 um), and band bottoms the levels round down by under a step."""
+    _, _, visits = feeder5
+    for visit in visits:
+        samples, high, low = visit._levels()
+        assert np.array_equal(samples, visit.samples) and len(samples) > 500
+        assert np.all(np.abs(visit.clear_above - high) < 1e-6)
+        step = (visit.top - visit.bottom) / 64
+        assert np.all((visit._floor >= low) & (visit._floor < low + step))
 
 
 def test_traced_heights_are_the_scanned_ones_and_err_safe(feeder5):

@@ -138,6 +138,34 @@ class DieSweep:
             out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
         return out
 
+    def touch_bands(self, top: float, bottom: float):
+        """Where the cover spheres let the die come too near a body, in closed form, for a
+        stroke along one box axis: a sphere is within its margin of the box at the underside
+        heights of one open interval (its centre within the box's half-width plus what the
+        other axes leave of the radius and margin). Returns ``(samples, high, low)``: the
+        samples at which some sphere's interval meets ``[bottom, top)`` and none holds
+        ``top``, the highest height of those intervals (the die clears every sphere above it)
+        and the lowest (at or below the band's bottom); None for a stroke across box axes."""
+        axes = np.nonzero(self.lift)[0]
+        if len(axes) != 1:
+            return None
+        j = int(axes[0])
+        n = self.place.shape[1]
+        high, low = np.full(n, -np.inf), np.full(n, np.inf)
+        at_top = np.zeros(n, dtype=bool)
+        for row, (local, radii) in enumerate(self.local):
+            reach = (radii[:, None] + self.needs[row]) ** 2 - self._fixed_excess(row)
+            width = self.half[j] + np.sqrt(np.maximum(reach, 0.0))
+            ends = (local[:, j] - width) / self.lift[j], (local[:, j] + width) / self.lift[j]
+            lo, hi = np.minimum(*ends), np.maximum(*ends)
+            touch = reach > 0.0
+            at_top |= np.any(touch & (lo < top) & (hi > top), axis=0)
+            meets = touch & (hi > bottom) & (lo < top)
+            high = np.maximum(high, np.where(meets, hi, -np.inf).max(axis=0))
+            low = np.minimum(low, np.where(meets, lo, np.inf).min(axis=0))
+        samples = np.nonzero(np.isfinite(high) & ~at_top)[0]
+        return samples, high[samples], np.maximum(low[samples], bottom)
+
     def beside(self) -> np.ndarray:
         """The samples at which some body's cover spheres come within its margin of the die's
         box across the stroke (the box axes the stroke does not move), increasing: at the

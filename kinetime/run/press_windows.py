@@ -10,10 +10,11 @@ through it on the way, which the continuous check sees).
 
 That height is found in two grades. The cover spheres of the die sweep
 (:meth:`~kinetime.cell.die_sweep.DieSweep.bounds`, lower bounds of the distance) give a safe one
-for every sample at once: the stroke scanned from the top in :data:`LEVELS` steps, then
-bisected. It errs high (on press7 by 0.14 m on average). Where an allocation's bound binds,
-:meth:`DieVisit.refine` replaces it by coal's exact height, on the same levels and then
-bisected. A press with ``phase_deg = "auto"`` gives no bound: its phase
+for every sample at once: in closed form for a die whose stroke moves one axis of its box
+(each sphere is too near on one interval of heights), else on the stroke scanned from the top
+in :data:`LEVELS` steps, then bisected. It errs high (on press7 by 0.14 m on average). Where an
+allocation's bound binds, :meth:`DieVisit.refine` replaces it by coal's exact height, each body
+traced down from the spheres' height. A press with ``phase_deg = "auto"`` gives no bound: its phase
 is chosen after the allocation.
 """
 
@@ -83,10 +84,18 @@ class DieVisit:
 
     def _spheres(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The samples the spheres bound, their heights, and the bottom of each one's band of
-        heights too low (below it the spheres clear the body again, or the stroke ends)."""
-        n = self.sweep.place.shape[1]
+        heights too low (below it the spheres clear the body again, or the stroke ends): in
+        closed form where the stroke moves one box axis (:meth:`DieSweep.touch_bands`), else
+        on the levels (:meth:`_levels`)."""
         if not self.sweep.bodies:
             return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+        band = self.sweep.touch_bands(self.top, self.bottom)
+        return band if band is not None else self._levels()
+
+    def _levels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_spheres` on :data:`LEVELS` levels of the stroke from the top, the first
+        too low bisected with the one above."""
+        n = self.sweep.place.shape[1]
         levels = np.linspace(self.top, self.bottom, LEVELS + 1)
         clear = np.full(n, levels[0])
         shut = np.full(n, np.nan)
