@@ -217,17 +217,22 @@ def _choose(
 ) -> Choice:
     """The best-judged combination of the districts' finalists (see the module's
     description); ``start`` is when the search began (perf_counter [s]). With ``extra`` (another
-    allocation's finalists), the best-predicted combinations with and without them are judged
-    until each kind has one that passes (the windows' prediction may rank either first)."""
+    allocation's finalists), the best-predicted combinations are judged until one without them
+    and one with them in every district pass, a mix of the two only until a combination passes
+    (the windows' prediction may rank either first, and each district's prediction misses how
+    the whole refit joins them: on example-robot-data's UR10 the convex stretch in both
+    districts is best, in one of them worse than in none)."""
     problem = scorer.problem
     given_params = tuple(g for g, _ in per_district)
     verdicts: dict[tuple, Verdict | None] = {}
-    kinds = {False, True} if extra else {False}
-    passing: set[bool] = set()
+    kinds = {"none", "all"} if extra else {"none"}
+    passing: set[str] = set()
     shut = []  # combinations whose timing brings an upper die down on the robot
     for combo in _ranked_combinations(per_district, windows, scorer.totals, problem):
-        kind = any(p in extra for p in combo)
+        kind = _kind(combo, extra)
         if len(verdicts) >= MAX_JUDGED * len(kinds) or kind in passing:
+            continue
+        if kind == "some" and passing:  # a mix only while it is the best predicted to pass
             continue
         if not _dies_clear(problem, combo):
             shut.append(combo)
@@ -235,7 +240,7 @@ def _choose(
         verdicts[combo] = scorer.judge(combo)
         if verdicts[combo] is not None and verdicts[combo].passed:
             passing.add(kind)
-            if passing == kinds:
+            if kinds <= passing:
                 break
     for combo in shut[: MAX_JUDGED * len(kinds)] if not passing else ():
         verdicts[combo] = scorer.judge(combo)  # none clears: the least bad of them all
@@ -253,6 +258,13 @@ def _choose(
         chosen,
         _report(per_district, chosen, judged, given_f2, scorer, time.perf_counter() - start, name),
     )
+
+
+def _kind(combo: tuple, extra: tuple) -> str:
+    """Whether ``combo`` takes the other allocation's finalist in "none", "all" or "some" of
+    its districts."""
+    taken = sum(p in extra for p in combo)
+    return "none" if not taken else "all" if taken == len(combo) else "some"
 
 
 def _dies_clear(problem: Problem, combo: tuple) -> bool:
