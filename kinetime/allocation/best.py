@@ -1,13 +1,15 @@
 """The allocation that takes the best (``--allocation best``, the default): per district,
 among the registered allocations' candidates (the normal curve's finalists of step 7's search,
 the path-exact warp and the convex stretch of :mod:`.convex`), the combination with the lowest
-f2 score that holds standards I and III and ``max_die_move``, judged whole by exactly the final
+f2 score that holds standards I and III and ``max_die_move`` and whose timing keeps the upper
+dies above the robot (as the die visits predict standard II), judged whole by exactly the final
 run's standards (:mod:`.search`'s judging, with the convex stretch as one more finalist per
-district, and the best-predicted combinations with and without it both judged).
+district, and the best-predicted combinations without it and with it everywhere both judged).
 
-Neither path-exact candidate wins everywhere: on example-robot-data's UR10 the warp's f2 score
-is 6.219 against the convex stretch's 6.354; on press7 the warp fails standard II and the
-convex stretch (7.751) wins. Where the chosen districts are not all the normal curve's and the
+Neither path-exact candidate wins everywhere: on example-robot-data's UR10 the convex stretch's
+f2 score is 6.194 against the warp's 6.219, and the warp in one district with the convex
+stretch in the other 6.238; on press7 the warps bring the upper dies down on the robot and the
+convex stretch (7.320) wins. Where the chosen districts are not all the normal curve's and the
 final run fails standard II, the run falls back on the same without the warps, then on the
 normal curve's finalists alone (the choice's ``without_warp``). With ``--no-tune`` the given
 parameters run as they are, as ``--allocation normal`` runs them.

@@ -1,14 +1,16 @@
 """The steps of the convex allocation (:mod:`.convex`): damped Gauss-Newton steps on the
 districts' squared jerk, each a quadratic program solved by DAQP (a dual active-set QP solver).
 
-Each step linearises the jerk around the last iterate (the weight ``phi`` of the integral frozen),
-and solves for the change of the coefficients: the districts' extra times as equalities, ``0 <= u
-<= u_max`` on a grid, and, as working sets grown by cutting planes, the columns' |a| and |j|
-limits (each linearised: ``a = r''/phi^2 - r' phi'/phi^3``), the least stretch their |v| limits
-need, the joints' torque limits (:mod:`.convex_torque`), and the presses' bounds on line times.
-One elastic slack, priced high, keeps a step from outside those limits solvable and leads back
-inside. A step is kept when it leaves less outside the limits, or from inside, stays inside and
-lowers the integral; the damping adapts as Levenberg-Marquardt's does.
+Each step linearises the jerk around the last iterate (Gauss-Newton's normal matrix, the
+gradient the integral's own, the weight ``phi``'s share included) and solves for the change of
+the coefficients: the districts' extra times as equalities and, as working sets grown by cutting
+planes (:class:`Rows`), ``0 <= u <= u_max`` on a grid, the columns' |a| and |j| limits (each
+linearised: ``a = r''/phi^2 - r' phi'/phi^3``), the least stretch their |v| limits need, the
+joints' torque limits (:mod:`.convex_torque`), and the presses' bounds on line times. Where that
+QP has no solution, one elastic slack, priced high, keeps a step from outside those limits
+solvable and leads back inside. A step is kept when it leaves less outside the limits (an excess
+within :data:`INSIDE` is none), or from inside, stays inside and lowers the integral; the
+damping adapts as Levenberg-Marquardt's does.
 """
 
 from __future__ import annotations
