@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from helpers import feeder5_problem
 
+from kinetime.cell.die_heights import TRACED
 from kinetime.run.pipeline import finish
-from kinetime.run.press_windows import TRACED, die_clearance, die_visits
+from kinetime.run.press_windows import die_clearance, die_visits
 
 
 @pytest.fixture(scope="module")
