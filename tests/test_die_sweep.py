@@ -60,6 +60,65 @@ def test_minimum_is_the_exhaustive_one_with_fewer_queries():
     assert abs(low.value - 0.01) < 1e-10 and low.body == "wrist"
 
 
+def test_below_answers_whether_the_minimum_falls_below_with_fewer_queries():
+    """Asked only whether the minimum is below a figure, the sweep says so as the exhaustive
+    minimum does (an exact figure below it, or a bound at or above it), at phases on either
+    side, with fewer queries than the minimum itself takes."""
+    tracks, place, t = _robot()
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    saved = 0
+    for phase in np.linspace(0.0, 1.0, 21, endpoint=False):
+        heights = 0.62 + 0.3 * (1 + np.cos(2 * np.pi * (t + phase)))
+        expected = _brute(tracks, place, heights, (0.05, 0.05))
+        for below in (0.0, 0.05, expected + 1e-6, expected - 1e-6):
+            full = DieSweep(tracks, place, die, np.eye(4), 0.05).minimum(heights)
+            asked = DieSweep(tracks, place, die, np.eye(4), 0.05).minimum(heights, 0.0, below)
+            assert (asked.value < below) == (expected < below)
+            if asked.value < below:  # an exact figure: the minimum is no higher
+                assert asked.value >= expected - 1e-12
+            else:  # a bound: the minimum is no lower
+                assert asked.value <= expected + 1e-12
+            saved += full.queries - asked.queries
+            assert asked.queries <= full.queries
+    assert saved > 0
+
+
+def test_heights_traced_on_a_mesh_are_the_scanned_ones():
+    """A fork (two prongs, not convex: its hull spans the gap) swinging under the die: each
+    sample's exact height traced down (Newton on the hull, then steps of the mesh's clearance)
+    is the one the scan of levels and bisections finds, to TRACED, never below it."""
+    import trimesh
+
+    from kinetime.cell.die_heights import TRACED, DieHeights
+    from kinetime.cell.geometry import make_body
+    from kinetime.cell.mesh import mesh_shape
+
+    prongs = [trimesh.creation.box((0.3, 0.05, 0.1)) for _ in range(2)]
+    prongs[0].apply_translation((0.0, -0.1, 0.0))
+    prongs[1].apply_translation((0.0, 0.1, 0.0))
+    shape = mesh_shape(trimesh.util.concatenate(prongs))
+    assert not shape.convex
+    fork = Track(make_body("fork", "fork", "mesh", None, np.eye(4), shape), "robot")
+    _, place, t = _robot()
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    heights = DieHeights(DieSweep((fork,), place[:1], die, np.eye(4), 0.05), 1.2, 0.3)
+    which = np.arange(len(heights.samples))
+    spheres = heights.clear_above.copy()
+    scans = []
+    scan, heights._scanned = heights._scanned, lambda w: scans.append(len(w))
+    heights.refine(which)  # every trace settles: the scan is not called on any sample
+    heights._scanned = scan
+    assert sum(scans) == 0
+    traced = heights.clear_above.copy()
+    heights.clear_above = spheres.copy()
+    heights._scanned(which)
+    hit = np.isfinite(traced)
+    assert np.array_equal(hit, np.isfinite(heights.clear_above)) and hit.sum() > 20
+    assert np.all(traced[hit] >= heights.clear_above[hit] - 1e-6)
+    assert np.all(traced[hit] <= heights.clear_above[hit] + 2 * TRACED)
+    assert np.all(traced[hit] <= spheres[hit])
+
+
 def test_excluded_bodies_are_not_checked():
     tracks, place, t = _robot(100)
     die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")

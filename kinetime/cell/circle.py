@@ -23,7 +23,11 @@ BRACKET_STEP_DEG = 2.0
 
 
 def maximise_on_circle(
-    value: Callable[[float], float], grid: np.ndarray, coarse: np.ndarray, pad: float
+    value: Callable[[float], float],
+    grid: np.ndarray,
+    coarse: np.ndarray,
+    pad: float,
+    clears: Callable[[float], float] | None = None,
 ) -> tuple[float, tuple[float, float] | None]:
     """The angle [deg] where ``value`` is largest, and the feasible range around it.
 
@@ -32,6 +36,8 @@ def maximise_on_circle(
         grid: the coarse grid's angles [deg], evenly spaced over [0, 360).
         coarse: the coarse estimate at them.
         pad: how far beyond the coarse feasible run the search looks [deg].
+        clears: a cheaper figure of an angle, >= 0 exactly where ``value`` is, on which the
+            range's ends are bracketed and bisected (default ``value``).
 
     Returns:
         The best angle (not wrapped), and (low, high) with low <= best <= high where ``value``
@@ -45,9 +51,10 @@ def maximise_on_circle(
     angle = _maximum(value, low - pad, high + pad)
     if value(angle) < 0:
         return angle, None
+    edge = clears or value
     return angle, (
-        _edge(value, angle, min(low, angle), -1.0),
-        _edge(value, angle, max(high, angle), +1.0),
+        _edge(edge, angle, min(low, angle), -1.0),
+        _edge(edge, angle, max(high, angle), +1.0),
     )
 
 

@@ -145,22 +145,38 @@ class DieHeights:
 
     def _traced(self, row: int, k: int, high: float, low: float) -> float | None:
         """The height at which body ``row`` at sample ``k`` meets its margin (to
-        :data:`TRACED`) as the underside comes down from ``high`` (where it clears) to ``low``; -inf
-        when it stays clear; None when :data:`TRACE_STEPS` steps do not settle it.
+        :data:`TRACED`) as the underside comes down from ``high`` (where it clears) to
+        ``low``; -inf when it stays clear; None when :data:`TRACE_STEPS` steps do not settle it.
 
-        Every step keeps the body clear at every height it passes: the distance changes by no
-        more than the die moves, so the die may come down by the body's clearance over its
-        margin (sphere tracing); on a convex pair the distance is a convex function of the
-        height, so it may come down to where the tangent meets the margin (Newton's step from
-        the clear side, which converges quadratically), and a distance that does not fall as
-        the die comes down never falls below."""
-        convex, height = self.sweep.convex[row], high
+        Every step keeps the body clear at every height it passes. On a convex pair the
+        distance is a convex function of the height, so the die may come down to where the
+        tangent meets the margin (Newton's step from the clear side, which converges
+        quadratically), and a distance that does not fall as the die comes down never falls
+        below. A mesh is traced so on its hull first (never nearer than the mesh), then on the
+        mesh by steps of its clearance over the margin (the distance moves no faster than the
+        die: sphere tracing)."""
+        convex = self.sweep.convex[row]
+        height = self._newton(row, k, high, low, hull=not convex)
+        if convex or height is None or height == -np.inf:
+            return height
         for _ in range(TRACE_STEPS):
-            d, rate = self.sweep.rising(row, k, height)
-            gap = d - self.sweep.needs[row]
-            if convex and rate <= 0.0 and gap >= 0.0:
+            gap = self.sweep.distance(row, k, height, False) - self.sweep.needs[row]
+            if gap < TRACED:
+                return height
+            height -= gap
+            if height < low:
                 return -np.inf
-            step = gap / rate if convex else gap
+        return None
+
+    def _newton(self, row: int, k: int, high: float, low: float, hull: bool) -> float | None:
+        """:meth:`_traced`'s Newton steps on a convex pair (the body's hull with ``hull``)."""
+        height = high
+        for _ in range(TRACE_STEPS):
+            d, rate = self.sweep.rising(row, k, height, hull)
+            gap = d - self.sweep.needs[row]
+            if rate <= 0.0 and gap >= 0.0:
+                return -np.inf
+            step = gap / rate
             if step < TRACED:
                 return height
             height -= step

@@ -189,12 +189,18 @@ class DieSweep:
             self._fixed[row] = total
         return self._fixed[row]
 
-    def minimum(self, heights: np.ndarray, tolerance: float = 0.0) -> DieMinimum:
+    def minimum(
+        self, heights: np.ndarray, tolerance: float = 0.0, below: float | None = None
+    ) -> DieMinimum:
         """The smallest clearance minus margin over the samples with the underside at
         ``heights`` [m] (n,), to ``tolerance`` [m]: best-first branch and bound from
         :meth:`bounds`. Every distance measured at a sample also bounds the body's other
         samples: a distance changes by no more than the body and the die move in between
-        (their paths' lengths, ``reach``)."""
+        (their paths' lengths, ``reach``).
+
+        With ``below``, only whether the minimum is below it is wanted: the search stops at
+        the first exact figure below it (then an upper bound of the minimum), or once every
+        bound is at or above it (the figure then the least bound, a lower bound)."""
         if not self.bodies:
             return DieMinimum(np.inf, "", -1, 0)
         start = self.exact.count
@@ -207,10 +213,14 @@ class DieSweep:
         level = np.zeros(low.shape, dtype=np.int8)
         best, where, searched = np.inf, (-1, -1), set()
         least = low.min(axis=1)  # each body's least bound: only the measured body's changes
-        while True:
+        while below is None or best >= below:
             row = int(np.argmin(least))
             k = int(np.argmin(low[row]))
-            if not low[row, k] < best - tolerance:
+            cap = best - tolerance if below is None else below
+            if not low[row, k] < cap:
+                if below is not None and low[row, k] < best:  # all at or above: a bound
+                    label = self.tracks[self.bodies[row]].label
+                    return DieMinimum(float(low[row, k]), label, k, self.exact.count - start)
                 break
             run = self.runs[row][1][k]
             if level[row, k] == SPHERES and run >= 0 and (row, run) not in searched:
@@ -278,14 +288,15 @@ class DieSweep:
         on_hull = hull or not self.two_level[row]
         return self.exact.between(i, body, tf, -1, die, tf_die, hull=on_hull, result=result)
 
-    def rising(self, row: int, k: int, height: float) -> tuple[float, float]:
-        """:meth:`distance` on the exact geometry and its rate in the underside's height
-        (the normal's vertical component, body to die). On a convex pair the distance is a
-        convex function of the height, so the tangent bounds it from below."""
+    def rising(self, row: int, k: int, height: float, hull: bool = False) -> tuple[float, float]:
+        """:meth:`distance` (on the body's hull, or its exact geometry) and its rate in the
+        underside's height (the normal's vertical component, body to die). On a convex pair
+        (a hull and the die's box are) the distance is a convex function of the height, so
+        the tangent bounds it from below."""
         import coal
 
         result = coal.DistanceResult()
-        d = self.distance(row, k, height, False, result)
+        d = self.distance(row, k, height, hull, result)
         return d, float(result.normal[2])
 
     @property

@@ -134,6 +134,7 @@ class PressObjective:
         self.visitors = list(visitors)
         self.near = [self._near(v) for v in self.visitors]
         self.evaluations = 0
+        self.decisions = 0  # sweeps asked only whether c falls below 0 (:meth:`clears`)
         self._top_cache: list | None = None
         self._sweeps: dict[int, DieSweep] = {}
         self.queries = 0  # coal queries of the exact objective
@@ -183,17 +184,26 @@ class PressObjective:
         z = self.station.press.underside(t, self.period)
         return float(z.min()) - 1e-3, float(z.max()) + 1e-3
 
-    def _visitor_clearance(self, k: int, phase_deg: float):
+    def _sweep(self, k: int) -> DieSweep | None:
+        """Visitor ``k``'s near bodies against the die on its near samples (made once; None
+        when none comes near)."""
         v, (bodies, near) = self.visitors[k], self.near[k]
         if not len(near):
-            return np.inf, ("", ""), 0.0
+            return None
         if k not in self._sweeps:
             place = v.place[bodies][:, near]
             tracks = [v.tracks[i] for i in bodies]
             self._sweeps[k] = DieSweep(tracks, place, self.die, self.pose, self.margin, v.rules)
+        return self._sweeps[k]
+
+    def _visitor_clearance(self, k: int, phase_deg: float):
+        v, near = self.visitors[k], self.near[k][1]
+        sweep = self._sweep(k)
+        if sweep is None:
+            return np.inf, ("", ""), 0.0
         times = v.times[near]
         heights = self._press(phase_deg + v.phase_offset_deg).underside(times, self.period)
-        worst = self._sweeps[k].minimum(heights, SEARCH_TOLERANCE)
+        worst = sweep.minimum(heights, SEARCH_TOLERANCE)
         self.queries += worst.queries
         if worst.sample < 0:  # every pair excluded
             return np.inf, ("", ""), 0.0
@@ -220,6 +230,29 @@ class PressObjective:
 
     def value(self, phase_deg: float) -> float:
         return self(phase_deg)[0]
+
+    def clears(self, phase_deg: float) -> float:
+        """A figure >= 0 exactly where ``c`` is, at a line phase: each visitor's sweep asked
+        only whether it falls below 0 (:meth:`~.die_sweep.DieSweep.minimum` with ``below``:
+        it stops at the first exact figure below 0, or once every bound is at or above it).
+        The range's ends are bisected on it."""
+        key = round(float(phase_deg) % 360.0, 9)
+        if key in self._cache:
+            return self._cache[key][0]
+        least = np.inf
+        for k, v in enumerate(self.visitors):
+            sweep = self._sweep(k)
+            if sweep is None:
+                continue
+            times = v.times[self.near[k][1]]
+            heights = self._press(key + v.phase_offset_deg).underside(times, self.period)
+            found = sweep.minimum(heights, SEARCH_TOLERANCE, below=0.0)
+            self.queries += found.queries
+            least = min(least, found.value)
+            if least < 0.0:
+                break
+        self.decisions += 1
+        return least
 
     def surrogate(self, phases_deg: np.ndarray, offsets_deg=None) -> np.ndarray:
         """The vertical clearance minus margin at each phase [m]: the underside against the
@@ -273,7 +306,8 @@ def choose_phase(objective: PressObjective) -> PhaseChoice:
     """The phase that maximises the press's objective, and its feasible range (see the module's
     docstring)."""
     grid = np.arange(0.0, 360.0, SURROGATE_STEP_DEG)
-    phase, phase_range = maximise_on_circle(objective.value, grid, objective.surrogate(grid), 3.0)
+    coarse = objective.surrogate(grid)
+    phase, phase_range = maximise_on_circle(objective.value, grid, coarse, 3.0, objective.clears)
     value, pair, when = objective(phase)
     return PhaseChoice(
         objective.station.name,
