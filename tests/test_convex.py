@@ -17,7 +17,7 @@ from helpers import (
 
 from kinetime.allocation import convex
 from kinetime.allocation.convex import StretchShape
-from kinetime.allocation.convex_model import CycleModel, DistrictModel
+from kinetime.allocation.convex_model import CycleModel, DistrictModel, basis
 from kinetime.allocation.line_times import line_time_rows, open_bounds
 from kinetime.allocation.scoring import Window, largest_ignore, totals
 from kinetime.cell.press import CrankPress
@@ -88,6 +88,21 @@ def test_convex_keeps_every_sample_the_period_and_the_die_areas_and_beats_the_gi
     _, _, normal = robot_free.evaluate(list(PARAMS_PAPER))
     before = robot_free.metrics.f2
     assert np.sum(after.f2 / before) < 0.7 * np.sum(normal.f2 / before)
+
+
+def test_the_chosen_stretch_joins_the_die_areas_c3(robot_free):
+    """The stretch the steps choose: u and its first three derivatives in x are zero at both
+    ends of every district (below 1e-9 of their largest inside), its fourth is not (C3, the
+    die areas' timing joined exactly)."""
+    choice = convex.choose(robot_free, list(PARAMS_PAPER), DT, True)
+    inside = np.linspace(0.0, 1.0, 2001)
+    for params in choice.params:
+        c = np.asarray(params.shape.coefficients)
+        ends = [B @ c for B in basis(np.array([0.0, 1.0]), (0, 1, 2, 3, 4))]
+        scale = [np.abs(B @ c).max() for B in basis(inside, (0, 1, 2, 3, 4))]
+        for m in range(4):
+            assert np.all(np.abs(ends[m]) <= 1e-9 * scale[m]), m
+        assert np.all(np.abs(ends[4]) > 1e-6 * scale[4])  # not numerically zero
 
 
 def test_line_times_are_linear_in_the_coefficients(robot_free):
