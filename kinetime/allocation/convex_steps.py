@@ -29,6 +29,9 @@ if TYPE_CHECKING:
 MAX_STEPS = 30
 #: Rounds of exact measurement where bounds bind, at most.
 ROUNDS = 6
+#: Steps in a row from outside the limits, each damped ten times more, that may leave no less
+#: outside before the steps give up on the limits (a tier that cannot hold them).
+OUTSIDE_TRIES = 4
 #: Relative fall of the objective below which the steps stop.
 TOLERANCE = 1e-5
 
@@ -60,7 +63,7 @@ def optimise(
     limits (and the presses' bounds when ``bounded``), and the QP steps taken; None when no
     step reaches them. From outside them, a step is kept when it leaves less outside; from
     inside, when it stays inside and the jerk's integral falls (Levenberg-Marquardt's damping)."""
-    c, damping, steps = start, 1e-6, 0
+    c, damping, steps, missed = start, 1e-6, 0, 0
     cost, excess = _judge(model, c, bounded)
     while steps < MAX_STEPS:
         steps += 1
@@ -72,12 +75,15 @@ def optimise(
         if better:
             # converged: an all but undamped step inside that gains almost nothing
             done = excess == 0 and damping < 1e-5 and cost - trial < TOLERANCE * cost
-            c, cost, excess, damping = c + delta, trial, over, damping / 3.0
+            c, cost, excess, damping, missed = c + delta, trial, over, damping / 3.0, 0
             if done:
                 break
         else:
             damping *= 10.0
             if damping > 1e2:  # no step along the gradient gains: a local minimum
+                break
+            missed = missed + 1 if excess > 0 else 0
+            if missed >= OUTSIDE_TRIES:  # from outside, shorter steps get no nearer either
                 break
     return None if excess > 0 else (c, steps)
 
