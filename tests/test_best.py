@@ -36,6 +36,10 @@ def test_the_default_is_at_most_the_lower_of_normal_and_convex(name):
     normal, convex, best = _run(name, "normal"), _run(name, "convex"), _run(name, None, said)
     assert not any("fail standard II" in line for line in said)
     assert sum(line.startswith("IK at") for line in said) == 1
+    # the visits predicted standard II under the upper dies, and the final sweep agrees
+    assert best.search.report.as_dict()["predicted_upper_dies_clear"] is True
+    assert best.standards["II"].passed
+    assert normal.search.report.as_dict()["predicted_upper_dies_clear"] is None  # no visits
     assert normal.passed and convex.passed and best.passed
     assert best.search.report.allocation == "best"
     scores = [r.search.report.f2_score_chosen for r in (normal, convex)]

@@ -99,6 +99,7 @@ class ChoiceReport:
             "predicted_standards_I_III": None if v is None else v.passed,
             "predicted_failures": None if v is None else v.failed,
             "predicted_die_move": None if v is None else v.die_move.largest(),
+            "predicted_upper_dies_clear": None if v is None or v.presses is None else not v.presses,
             "f2_score_chosen": self.f2_score_chosen,
             "f2_score_given": self.f2_score_given,
             "districts": [d.as_dict() for d in self.districts],

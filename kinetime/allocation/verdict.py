@@ -34,8 +34,8 @@ class Verdict:
         die_move: the largest die-area moves and ``max_die_move``.
         path_speed: the slowest path speed and ``min_speed`` (None: not measured).
         presses: standard II as the die visits predict it (:func:`~.press_windows.die_clearance`):
-            a line per upper die that comes down too near the robot (none: they clear it, or
-            the problem has no visits).
+            a line per upper die that comes down too near the robot (empty: they clear it;
+            None: the problem has no visits, nothing predicted).
         f2_score: sum over the measured names of f2 after / before (joints: the refit of their
             samples, the score the choosers compare).
         evaluation: the whole retime judged (the final run of the chosen parameters takes it).
@@ -46,7 +46,7 @@ class Verdict:
     f2_score: float
     evaluation: Evaluation | None = field(default=None, repr=False, compare=False)
     path_speed: PathSpeed | None = None
-    presses: tuple[str, ...] = ()
+    presses: tuple[str, ...] | None = None
 
     @property
     def bounded(self) -> bool:
@@ -66,7 +66,7 @@ class Verdict:
         """The die-area moves beyond the limit, the path below ``min_speed``, the upper dies
         too low, then the failing figures."""
         bounds = result_failures({}, self.die_move, self.path_speed)
-        return bounds + list(self.presses) + failed_figures(self.standards)
+        return bounds + list(self.presses or ()) + failed_figures(self.standards)
 
     def __getstate__(self) -> dict:
         """Pickled without ``evaluation`` (a result sent between processes, say a line's
@@ -109,8 +109,8 @@ def judge(
         "III": standard_three(problem.names, before, after, problem.limits),
     }
     score = f2_score(problem, done.whole.take(problem.measured))
-    times = done.timing.times
-    presses = tuple(die_clearance(problem.visits, times, problem.line_period))
+    times, period = done.timing.times, problem.line_period
+    presses = tuple(die_clearance(problem.visits, times, period)) if problem.visits else None
     return Verdict(standards, done.die_move, score, done, done.path_speed, presses)
 
 

@@ -178,10 +178,10 @@ def _tuning_text(tuning: dict | None, seconds: float) -> list[str]:
     ]
     if predicted is not None:
         failures = "; ".join(tuning.get("predicted_failures") or [])
-        lines.append(
-            "  predicted: "
-            + ("standards I, III and max_die_move hold" if predicted else f"fails: {failures}")
-        )
+        held = "standards I, III and max_die_move hold"
+        if tuning.get("predicted_upper_dies_clear"):
+            held += ", and the upper dies clear the robot at every sample"
+        lines.append("  predicted: " + (held if predicted else f"fails: {failures}"))
     for row in tuning["districts"]:
         lines.append(
             f"  district {row['district']}: {row['chosen_text']}  (given: {row['given_text']})"
