@@ -88,6 +88,7 @@ class DistrictModel:
         self.area = self.B[0].sum(axis=0) * dt
         #: the joints' torques at the nodes as functions of phi (None: no torque limits)
         self.torque_terms = torque_terms(problem, s)
+        self._last_jerk: tuple[bytes | None, tuple] = (None, ())
 
     def torque(self, c: np.ndarray) -> tuple[np.ndarray, Chain]:
         """The limited joints' torques at the nodes (n, k) and their Jacobian in ``c``
@@ -106,7 +107,14 @@ class DistrictModel:
         return a, Chain((d_phi, d_dphi), self.B[:2])
 
     def jerk(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-        """j at the nodes (n, cols), phi (n,), and dj / d(phi, phi', phi'') (each (n, cols))."""
+        """j at the nodes (n, cols), phi (n,), and dj / d(phi, phi', phi'') (each (n, cols)),
+        kept for the last ``c`` (a step judges a trial, then linearises at it)."""
+        key = np.asarray(c, dtype=float).tobytes()
+        if self._last_jerk[0] != key:
+            self._last_jerk = (key, self._jerk(c))
+        return self._last_jerk[1]
+
+    def _jerk(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         u, du, ddu = (B @ c for B in self.B)
         phi = 1.0 + u
         r1, r2, r3 = self.r
