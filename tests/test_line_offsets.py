@@ -137,6 +137,54 @@ def test_the_press_ceiling_bounds_the_press_term_at_every_offset(auto_line):
     assert exact.max() - exact.min() > 0.1  # the term varies: the bound was put to the test
 
 
+def test_the_press_term_with_the_others_part_made_once_is_the_whole_surrogates(auto_line):
+    """The press term of an evaluation (the other robots' part of each press's surrogate made
+    once, the robot's own at each offset) equals the surrogate of every robot at once at the
+    best phase, at offsets all round the period."""
+    from kinetime.line.offsets import PHASE_STEP_DEG, OffsetObjective
+
+    line, results = auto_line
+    objective = OffsetObjective(line, "tender", 9.0, results)
+    phases = np.arange(0.0, 360.0, PHASE_STEP_DEG)
+    terms = []
+    for angle in np.arange(0.0, 360.0, 7.3):
+        whole = np.inf
+        for press, servers in objective.presses:
+            offsets = [
+                angle if s == "tender" else 360.0 * line.robot(s).offset / 9.0 for s in servers
+            ]
+            whole = min(whole, float(press.surrogate(phases, offsets).max()))
+        assert objective._press_slack(angle) == pytest.approx(whole, abs=1e-12)
+        terms.append(whole)
+    assert max(terms) - min(terms) > 0.1  # the term varies: the cross-check was put to the test
+
+
+def test_an_evaluation_stops_at_the_press_term_below_what_is_of_use(auto_line):
+    """Where the robot pairs on every 8th sample stay above ``enough`` and the press term falls
+    below it, the evaluation's figure is the press term (exact, below ``enough``) and the
+    pairs are not swept on every sample."""
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    stopped = 0
+    for angle in np.arange(0.0, 360.0, 15.0):
+        objective = OffsetObjective(line, "tender", 9.0, results)
+        if objective.separations(np.array([angle]))[0] < 0:
+            continue
+        press = objective._press_slack(angle)
+        pairs = objective.others[0](angle, 8)[0]
+        if not press < pairs - 0.01:
+            continue
+        enough = 0.5 * (press + pairs)
+        value, term, _ = objective._clearances(angle, enough)
+        assert value == term == pytest.approx(press, abs=1e-12)
+        assert (round(angle, 9), 1) not in objective.others[0]._cache
+        exact = OffsetObjective(line, "tender", 9.0, results)._clearances(angle)
+        assert exact[0] == pytest.approx(press, abs=1e-12)  # the press term is c there
+        stopped += 1
+    assert stopped >= 2
+
+
 def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):
     """Against the search this one replaced (a 72-offset coarse scan, Brent's method and
     bisected range ends, on the same objective: run on integrate at 744ba6a, clearance

@@ -99,6 +99,7 @@ class OffsetObjective:
         self.stride = 1
         #: :meth:`press_ceiling`'s last bounds (empty before it)
         self.press_bound = np.zeros(0)
+        self._others: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.progress = Progress(say)
 
     def separations(self, angles: np.ndarray) -> np.ndarray:
@@ -126,20 +127,34 @@ class OffsetObjective:
         return MOVE_PAD * max(moves, default=0.0)
 
     def _press_slack(self, angle: float) -> float:
+        """The press term at the offset ``angle`` [deg] [m]: each of the robot's presses'
+        surrogate at its best phase (every :data:`PHASE_STEP_DEG` where ``"auto"``), the other
+        robots' part of it made once."""
         out = np.inf
-        for objective, servers in self.presses:
-            offsets = [
-                angle if s == self.name else 360.0 * self.line.robot(s).offset / self.period
-                for s in servers
-            ]
+        for i, (objective, servers) in enumerate(self.presses):
+            phases, others = self._others_part(i)
+            own = objective.visitor_surrogate(servers.index(self.name), phases + angle)
+            out = min(out, float(np.minimum(others, own).max()))
+        return out
+
+    def _others_part(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Press i's phases [deg] and the other robots' surrogate at each of them [m] (+inf
+        where none serves it), at their offsets (fixed while this robot's is chosen)."""
+        if i not in self._others:
+            objective, servers = self.presses[i]
             station = objective.station
             phases = (
                 np.arange(0.0, 360.0, PHASE_STEP_DEG)
                 if station.auto_phase
                 else np.array([station.press.phase_deg])
             )
-            out = min(out, float(objective.surrogate(phases, offsets).max()))
-        return out
+            others = np.full(len(phases), np.inf)
+            for k, s in enumerate(servers):
+                if s != self.name:
+                    offset = 360.0 * self.line.robot(s).offset / self.period
+                    others = np.minimum(others, objective.visitor_surrogate(k, phases + offset))
+            self._others[i] = (phases, others)
+        return self._others[i]
 
     def press_ceiling(self, n: int) -> np.ndarray:
         """Upper bounds of the press term at every offset ``i / n * P_S`` at once, (n,) [m]:
@@ -149,28 +164,20 @@ class OffsetObjective:
         presses move (:meth:`press_step`) to the nearest."""
         ratio = int(round(CEILING_STEP_DEG * n / 360.0))
         coarse = np.full(n // ratio, np.inf)
-        for objective, servers in self.presses:
-            coarse = np.minimum(coarse, self._one_press_ceiling(objective, servers, n // ratio))
+        for i in range(len(self.presses)):
+            coarse = np.minimum(coarse, self._one_press_ceiling(i, n // ratio))
         j = np.arange(n)
         nearest = (j + ratio // 2) // ratio
         bound = coarse[nearest % len(coarse)] + self.press_step(n) * np.abs(j - ratio * nearest)
         self.press_bound = bound
         return bound
 
-    def _one_press_ceiling(self, objective, servers: list[str], m: int) -> np.ndarray:
-        """One press's term at the offsets ``i / m * P_S`` [m], (m,)."""
+    def _one_press_ceiling(self, i: int, m: int) -> np.ndarray:
+        """Press i's term at the offsets ``j / m * P_S`` [m], (m,)."""
+        objective, servers = self.presses[i]
         mine = servers.index(self.name)
-        offsets = [360.0 * self.line.robot(s).offset / self.period for s in servers]
         station = objective.station
-        phases = (
-            np.arange(0.0, 360.0, PHASE_STEP_DEG)
-            if station.auto_phase
-            else np.array([station.press.phase_deg])
-        )
-        others = np.full(len(phases), np.inf)
-        for k, offset in enumerate(offsets):
-            if k != mine:
-                others = np.minimum(others, objective.visitor_surrogate(k, phases + offset))
+        phases, others = self._others_part(i)
         grid = np.arange(m) * (360.0 / m)
         if not station.auto_phase:
             return np.minimum(others[0], objective.visitor_surrogate(mine, phases[0] + grid))
@@ -198,24 +205,29 @@ class OffsetObjective:
         """c at the offset ``angle`` [deg] where its visits are apart (once shown below
         ``enough``, an upper bound of it), its press term (``press_bound``, an upper bound of
         it, where the robot pairs already show c below ``enough``), and each other robot's
-        :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
+        :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there (an upper bound of it
+        where c is shown below ``enough`` first).
+
+        Where only a figure at or above ``enough`` is of use, the cheapest test goes first: the
+        robot pairs on every :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (an
+        upper bound of their figure), then the press term, and the pairs on every sample only
+        if neither already falls below ``enough``."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
-        found = self._pairs(angle, enough)
-        pairs = min((f[0] for f in found), default=np.inf)
-        press = press_bound if pairs < enough else self._press_slack(angle)
-        return min(press, pairs), press, found
-
-    def _pairs(self, angle: float, enough: float) -> list[tuple]:
-        """Each other robot's :class:`~kinetime.cell.shift_choice.ShiftObjective` figure at
-        ``angle``: where only a figure at or above ``enough`` is of use, first on every
-        :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (fewer samples: an upper
-        bound of the figure), on every sample only if that does not already fall below it."""
+        press = None
         if self.stride == 1 and np.isfinite(enough):
             coarse = [other(angle, COARSE_STRIDE, enough) for other in self.others]
-            if min((f[0] for f in coarse), default=np.inf) < enough:
-                return coarse
-        return [other(angle, self.stride, enough) for other in self.others]
+            pairs = min((f[0] for f in coarse), default=np.inf)
+            if pairs < enough:
+                return min(press_bound, pairs), press_bound, coarse
+            press = self._press_slack(angle)
+            if press < enough:
+                return press, press, coarse
+        found = [other(angle, self.stride, enough) for other in self.others]
+        pairs = min((f[0] for f in found), default=np.inf)
+        if press is None:
+            press = press_bound if pairs < enough else self._press_slack(angle)
+        return min(press, pairs), press, found
 
     def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
