@@ -259,6 +259,29 @@ def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
         assert worst.clearance == pytest.approx(whole.worst.clearance, abs=1e-12)
 
 
+def test_the_floors_never_exceed_what_the_sweep_measures(auto_line):
+    """At offsets near and far from contact: every pair's window floor is at or below its
+    floor at every sample, and that at or below the pair's figure in the whole sweep; the
+    windows' floor stays close (the first level prunes)."""
+    from kinetime.cell.collision import sweep
+    from kinetime.cell.worst_pair import PairFloors
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
+    for angle in (0.0, 90.0, 180.0, 300.0):
+        scene, place = _scene_at(pair, angle)
+        floors = PairFloors(scene, place, pair.margin, pair.rules, {})
+        exact = floors.exact(np.ones(floors.needs.shape, dtype=bool))
+        assert (floors.coarse <= exact).all()
+        whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
+        labels = [t.label for t in scene.tracks]
+        for p in whole.pairs:
+            i, j = scene.robot.index(labels.index(p.a)), scene.others.index(labels.index(p.b))
+            assert exact[i, j] <= p.clearance - p.margin + 1e-12
+        assert np.median(exact - floors.coarse) < 0.05
+
+
 def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
     """With ``enough`` above the worst, the figure is below ``enough`` and at or above the
     exact worst (an upper bound); with ``enough`` below it, the exact worst."""

@@ -2,12 +2,13 @@
 every pair's minimum.
 
 A time-shift search needs only the sweep's worst pair. Every robot-other pair's bounding-sphere
-bound (:class:`~kinetime.cell.screen.Screen`, one array operation per other body) less its
-margin is a lower bound of what the sweep would report for it; the pair with the least bound is
-swept first, and its figure bounds the worst from above. Only the bodies of the pairs whose
-bound is at or below that figure are swept then: the rest can never be the worst, so the figure
-is the one :func:`~kinetime.cell.collision.sweep` of the whole scene gives, at a fraction of its
-pairs.
+bound (:class:`~kinetime.cell.screen.Screen`) less its margin is a lower bound of what the sweep
+would report for it; the pair with the least bound is swept first, and its figure bounds the
+worst from above. Only the bodies of the pairs whose bound is at or below that figure are swept
+then: the rest can never be the worst, so the figure is the one
+:func:`~kinetime.cell.collision.sweep` of the whole scene gives, at a fraction of its pairs. The
+bounds themselves are made in two levels (:class:`PairFloors`): every pair's over windows of
+samples first, at every sample only for the pairs that one leaves below the figure that matters.
 """
 
 from __future__ import annotations
@@ -20,30 +21,78 @@ from .rules import pair_rule
 from .scene import Scene
 from .screen import Screen
 
+#: Samples per window of the floors' first level (one sphere per body and window).
+WINDOW = 16
 
-def pair_floors(
-    scene: Scene, place: np.ndarray, margin: float, rules: tuple[PairRule, ...], known: dict
-) -> np.ndarray:
-    """Every robot-other pair's lower bound of its clearance minus margin over the samples [m],
-    (len(scene.robot), len(scene.others)): the least signed distance of its bounding spheres
-    less its margin (a penetration is never deeper than the spheres' overlap, which moving the
-    bodies apart by it undoes); +inf for a pair a rule excludes.
+
+class PairFloors:
+    """Every robot-other pair's lower bound of its clearance minus margin over the samples [m]:
+    the least signed distance of its bounding spheres less its margin (a penetration is never
+    deeper than the spheres' overlap, which moving the bodies apart by it undoes); +inf for a
+    pair a rule excludes.
+
+    Made in two levels: for every pair at once, each body's sphere over each window of
+    :data:`WINDOW` samples (its centre at the window's middle sample, its radius grown by how
+    far the centre strays from it there), a lower bound of the floor (:attr:`coarse`); the
+    floor itself (:meth:`exact`) only for the pairs asked, at every sample.
 
     Args:
         known: robot track -> (motion, still) already made (see :class:`Screen`).
     """
-    screen = Screen(scene, place, known)
-    robot, others = scene.robot, scene.others
-    centers, radii = screen.centers, screen.radii
-    floors = np.empty((len(robot), len(others)))
-    for j, b in enumerate(others):  # as Screen.against's spheres, not clipped at 0
-        diff = centers[b][None] - centers[robot]
-        gaps = np.sqrt(np.einsum("bin,bin->bn", diff, diff)).min(axis=1)
-        floors[:, j] = gaps - radii[robot] - radii[b]
-    for j, b in enumerate(others):
-        for i, a in enumerate(robot):
-            floors[i, j] -= pair_need(scene.tracks[a].label, scene.tracks[b].label, margin, rules)
-    return floors
+
+    def __init__(
+        self, scene: Scene, place: np.ndarray, margin: float, rules: tuple[PairRule, ...], known
+    ) -> None:
+        screen = Screen(scene, place, known)
+        self.robot, self.others = scene.robot, scene.others
+        self.centers, self.radii = screen.centers, screen.radii
+        self.needs = np.array(
+            [
+                [pair_need(scene.tracks[a].label, scene.tracks[b].label, margin, rules)
+                 for b in self.others]
+                for a in self.robot
+            ]
+        )  # fmt: skip
+        mid, spread = _windows(self.centers)
+        grown = self.radii[:, None] + spread  # (n_bodies, n_windows)
+        self.coarse = np.empty(self.needs.shape)
+        for j, b in enumerate(self.others):
+            diff = mid[b][None] - mid[self.robot]
+            gaps = np.sqrt(np.einsum("bin,bin->bn", diff, diff)) - grown[self.robot] - grown[b]
+            self.coarse[:, j] = gaps.min(axis=1)
+        self.coarse = _less(self.coarse, self.needs)
+        self.values = np.full(self.needs.shape, np.nan)  # the floors made so far
+
+    def exact(self, pairs: np.ndarray) -> np.ndarray:
+        """The floors of the pairs in the mask ``pairs`` (len(robot), len(others)), +inf
+        elsewhere (each made once)."""
+        todo = pairs & np.isnan(self.values)
+        for j in np.nonzero(todo.any(axis=0))[0]:
+            rows = np.nonzero(todo[:, j])[0]
+            a = [self.robot[i] for i in rows]
+            diff = self.centers[self.others[j]][None] - self.centers[a]
+            gaps = np.sqrt(np.einsum("bin,bin->bn", diff, diff)).min(axis=1)
+            gaps = gaps - self.radii[a] - self.radii[self.others[j]]
+            self.values[rows, j] = _less(gaps, self.needs[rows, j])
+        return np.where(pairs, self.values, np.inf)
+
+
+def _less(floors: np.ndarray, needs: np.ndarray) -> np.ndarray:
+    """Floors less the pairs' margins; +inf where a rule excludes the pair (its need +inf)."""
+    return np.where(np.isinf(needs), np.inf, floors - np.where(np.isinf(needs), 0.0, needs))
+
+
+def _windows(centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each body's centre at the middle sample of every window of :data:`WINDOW` samples,
+    (n_bodies, 3, n_windows), and how far the centre strays from it in the window [m],
+    (n_bodies, n_windows) (the last window padded with its last sample)."""
+    n = centers.shape[2]
+    m = -(-n // WINDOW)
+    index = np.minimum(np.arange(m * WINDOW), n - 1)
+    grouped = centers[:, :, index].reshape(len(centers), 3, m, WINDOW)
+    mid = grouped[:, :, :, WINDOW // 2]
+    stray = np.sqrt(((grouped - mid[..., None]) ** 2).sum(axis=1)).max(axis=2)
+    return mid, stray * (1.0 + 1e-12) + 1e-12
 
 
 def pair_need(a: str, b: str, margin: float, rules: tuple[PairRule, ...]) -> float:
@@ -76,15 +125,21 @@ def worst_pair(
         enough: stop once the worst is shown below this [m] (:func:`sweep`'s): the figure is
             then an upper bound of the worst, below ``enough``.
     """
-    floors = pair_floors(scene, place, margin, rules, known)
-    if not (floors < np.inf).any():
+    floors = PairFloors(scene, place, margin, rules, known)
+    if not (floors.needs < np.inf).any():
         return None
-    first = np.zeros(floors.shape, dtype=bool)
-    first.flat[int(np.argmin(floors))] = True
+    # the least floor: only a pair whose first level is at or below some pair's floor can hold it
+    probe = np.zeros(floors.needs.shape, dtype=bool)
+    probe.flat[int(np.argmin(floors.coarse))] = True
+    least = float(floors.exact(probe).min())
+    exact = floors.exact(floors.coarse <= least)
+    first = np.zeros(exact.shape, dtype=bool)
+    first.flat[int(np.argmin(exact))] = True
     found = _sub_sweep(scene, times, place, margin, rules, known, first, enough)
     if found.clearance - found.margin < enough:
         return found
-    rest = (floors <= found.clearance - found.margin) & ~first
+    rest = (floors.exact(floors.coarse <= found.clearance - found.margin)
+            <= found.clearance - found.margin) & ~first  # fmt: skip
     if rest.any():
         more = _sub_sweep(scene, times, place, margin, rules, known, rest, enough)
         found = min(found, more, key=lambda p: p.clearance - p.margin)
