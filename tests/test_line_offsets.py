@@ -271,9 +271,13 @@ def test_the_floors_never_exceed_what_the_sweep_measures(auto_line):
     pair = OffsetObjective(line, "tender", 9.0, results).others[0]
     for angle in (0.0, 90.0, 180.0, 300.0):
         scene, place = _scene_at(pair, angle)
-        floors = PairFloors(scene, place, pair.margin, pair.rules, {})
+        centres: dict = {}
+        floors = PairFloors(scene, place, pair.margin, pair.rules, centres)
         exact = floors.exact(np.ones(floors.needs.shape, dtype=bool))
         assert (floors.coarse <= exact).all()
+        assert set(centres) == set(scene.robot)  # kept for the next shift: the same floors
+        again = PairFloors(scene, place, pair.margin, pair.rules, centres)
+        assert np.array_equal(again.coarse, floors.coarse)
         whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
         labels = [t.label for t in scene.tracks]
         for p in whole.pairs:

@@ -116,7 +116,8 @@ class ShiftObjective:
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
         self._bounds: set[tuple[float, int]] = set()  # keys cached as an upper bound only
-        self._motions: dict[int, dict] = {}
+        self._motions: dict[int, dict] = {}  # stride -> robot track -> (motion, still)
+        self._centres: dict[int, dict] = {}  # stride -> robot track -> its centres (3, n)
         self._moves: np.ndarray | None = None
         self.name, self.progress = name, Progress(say)
 
@@ -144,7 +145,9 @@ class ShiftObjective:
             place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
             scene = Scene([*self.tracks, *self.other_tracks], placements)
             known = self._motions.setdefault(stride, {})
-            worst = worst_pair(scene, times, place, self.margin, self.rules, known, enough)
+            centres = self._centres.setdefault(stride, {})
+            args = (scene, times, place, self.margin, self.rules, known, enough, centres)
+            worst = worst_pair(*args)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))

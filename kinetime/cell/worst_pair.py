@@ -19,7 +19,7 @@ from .collision import MotionCache, PairResult, sweep
 from .model import PairRule
 from .rules import pair_rule
 from .scene import Scene
-from .screen import Screen
+from .screen import components, placed_from
 
 #: Samples per window of the floors' first level (one sphere per body and window).
 WINDOW = 16
@@ -37,15 +37,21 @@ class PairFloors:
     floor itself (:meth:`exact`) only for the pairs asked, at every sample.
 
     Args:
-        known: robot track -> (motion, still) already made (see :class:`Screen`).
+        centres: robot track -> its bounding sphere's centre at every sample, (3, n), kept
+            between calls whose robot tracks are placed the same way (filled here).
     """
 
     def __init__(
-        self, scene: Scene, place: np.ndarray, margin: float, rules: tuple[PairRule, ...], known
+        self,
+        scene: Scene,
+        place: np.ndarray,
+        margin: float,
+        rules: tuple[PairRule, ...],
+        centres: dict | None = None,
     ) -> None:
-        screen = Screen(scene, place, known)
         self.robot, self.others = scene.robot, scene.others
-        self.centers, self.radii = screen.centers, screen.radii
+        self.centers = _centres(scene, place, {} if centres is None else centres)
+        self.radii = np.array([t.body.radius for t in scene.tracks])
         self.needs = np.array(
             [
                 [pair_need(scene.tracks[a].label, scene.tracks[b].label, margin, rules)
@@ -75,6 +81,20 @@ class PairFloors:
             gaps = gaps - self.radii[a] - self.radii[self.others[j]]
             self.values[rows, j] = _less(gaps, self.needs[rows, j])
         return np.where(pairs, self.values, np.inf)
+
+
+def _centres(scene: Scene, place: np.ndarray, known: dict) -> np.ndarray:
+    """Every body's bounding sphere's centre at every sample, (n_bodies, 3, n) (as
+    :class:`Screen`'s), the robot's from ``known`` where there (and kept there)."""
+    out = np.empty((len(scene.tracks), 3, place.shape[1]))
+    for i, track in enumerate(scene.tracks):
+        if i in known:
+            out[i] = known[i]
+            continue
+        out[i] = placed_from(components(place[i]), track.body.center[None, :])[0]
+        if i in scene.robot:
+            known[i] = out[i]
+    return out
 
 
 def _less(floors: np.ndarray, needs: np.ndarray) -> np.ndarray:
@@ -112,6 +132,7 @@ def worst_pair(
     rules: tuple[PairRule, ...],
     known: dict,
     enough: float = -np.inf,
+    centres: dict | None = None,
 ) -> PairResult | None:
     """The worst pair of ``sweep(scene, times, margin, rules, place=place, refine=False)``
     (None when every pair is excluded): first the pair with the least bound, then the pairs
@@ -124,8 +145,10 @@ def worst_pair(
             placed the same way (filled here).
         enough: stop once the worst is shown below this [m] (:func:`sweep`'s): the figure is
             then an upper bound of the worst, below ``enough``.
+        centres: robot track -> its sphere's centre at every sample (:class:`PairFloors`),
+            kept as ``known`` is.
     """
-    floors = PairFloors(scene, place, margin, rules, known)
+    floors = PairFloors(scene, place, margin, rules, centres)
     if not (floors.needs < np.inf).any():
         return None
     # the least floor: only a pair whose first level is at or below some pair's floor can hold it
