@@ -140,11 +140,14 @@ def test_the_press_ceiling_bounds_the_press_term_at_every_offset(auto_line):
 def test_the_press_term_with_the_others_part_made_once_is_the_whole_surrogates(auto_line):
     """The press term of an evaluation (the other robots' part of each press's surrogate made
     once, the robot's own at each offset) equals the surrogate of every robot at once at the
-    best phase, at offsets all round the period."""
+    best phase, at offsets all round the period; so does the term made at the phases whose
+    bound from the ceiling's grid may beat the best (the bound never below the surrogate)."""
     from kinetime.line.offsets import PHASE_STEP_DEG, OffsetObjective
 
     line, results = auto_line
     objective = OffsetObjective(line, "tender", 9.0, results)
+    pruned = OffsetObjective(line, "tender", 9.0, results)
+    pruned.press_ceiling(7200)  # the robot's part then made only at the phases that may win
     phases = np.arange(0.0, 360.0, PHASE_STEP_DEG)
     terms = []
     for angle in np.arange(0.0, 360.0, 7.3):
@@ -155,6 +158,10 @@ def test_the_press_term_with_the_others_part_made_once_is_the_whole_surrogates(a
             ]
             whole = min(whole, float(press.surrogate(phases, offsets).max()))
         assert objective._press_slack(angle) == pytest.approx(whole, abs=1e-12)
+        assert pruned._press_slack(angle) == objective._press_slack(angle)
+        for k, (press, servers) in enumerate(pruned.presses):
+            own = press.visitor_surrogate(servers.index("tender"), phases + angle)
+            assert (pruned._own_bound(k, phases + angle) >= own).all()  # never below
         terms.append(whole)
     assert max(terms) - min(terms) > 0.1  # the term varies: the cross-check was put to the test
 

@@ -100,6 +100,10 @@ class OffsetObjective:
         #: :meth:`press_ceiling`'s last bounds (empty before it)
         self.press_bound = np.zeros(0)
         self._others: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        #: press -> the robot's own surrogate on the ceiling's grid of phases, and the
+        #: search's grid n (:meth:`press_ceiling`)
+        self._own_grid: dict[int, tuple[np.ndarray, int]] = {}
+        self._press_steps: dict[int, float] = {}
         self.progress = Progress(say)
 
     def separations(self, angles: np.ndarray) -> np.ndarray:
@@ -119,23 +123,47 @@ class OffsetObjective:
         """The most the press term changes between offsets one step of ``n`` apart [m]: the
         farthest one of the robot's presses' undersides moves in ``P_S / n`` (chords on a
         uniform grid, times :data:`~kinetime.cell.shift_choice.MOVE_PAD`)."""
-        times = np.arange(n + 1) * (self.period / n)
-        moves = [
-            float(np.abs(np.diff(objective.station.press.underside(times, self.period))).max())
-            for objective, _ in self.presses
-        ]
-        return MOVE_PAD * max(moves, default=0.0)
+        if n not in self._press_steps:
+            times = np.arange(n + 1) * (self.period / n)
+            moves = [
+                float(np.abs(np.diff(objective.station.press.underside(times, self.period))).max())
+                for objective, _ in self.presses
+            ]
+            self._press_steps[n] = MOVE_PAD * max(moves, default=0.0)
+        return self._press_steps[n]
 
     def _press_slack(self, angle: float) -> float:
         """The press term at the offset ``angle`` [deg] [m]: each of the robot's presses'
         surrogate at its best phase (every :data:`PHASE_STEP_DEG` where ``"auto"``), the other
-        robots' part of it made once."""
+        robots' part of it made once. After :meth:`press_ceiling`, the robot's own part is
+        made only at the phases whose bound (its value on the ceiling's grid of phases, moved
+        by what the press moves to the nearest) lies above the best phase found: the same
+        figure from a fraction of the phases."""
         out = np.inf
         for i, (objective, servers) in enumerate(self.presses):
             phases, others = self._others_part(i)
-            own = objective.visitor_surrogate(servers.index(self.name), phases + angle)
-            out = min(out, float(np.minimum(others, own).max()))
+            mine, mine_at = servers.index(self.name), phases + angle
+            upper = np.minimum(others, self._own_bound(i, mine_at))
+            best = -np.inf
+            for part in np.array_split(np.argsort(-upper, kind="stable"), len(phases) // 24 + 1):
+                if not len(part) or upper[part[0]] <= best:
+                    break
+                own = objective.visitor_surrogate(mine, mine_at[part])
+                best = max(best, float(np.minimum(others[part], own).max()))
+            out = min(out, best)
         return out
+
+    def _own_bound(self, i: int, phases: np.ndarray) -> np.ndarray:
+        """Upper bounds of the robot's own surrogate of press i at ``phases`` [deg] of its
+        clock [m]: its value at the nearest phase of :meth:`press_ceiling`'s grid plus what
+        the press moves in between (+inf before the ceiling, or at a press of a given phase)."""
+        if i not in self._own_grid:
+            return np.full(len(phases), np.inf)
+        own, n = self._own_grid[i]
+        m, step = len(own), 360.0 / n
+        nearest = np.rint(phases / (360.0 / m))
+        steps = np.ceil(np.abs(phases - nearest * (360.0 / m)) / step - 1e-9)
+        return own[nearest.astype(int) % m] + self.press_step(n) * steps + CEILING_PAD
 
     def _others_part(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Press i's phases [deg] and the other robots' surrogate at each of them [m] (+inf
@@ -165,15 +193,15 @@ class OffsetObjective:
         ratio = int(round(CEILING_STEP_DEG * n / 360.0))
         coarse = np.full(n // ratio, np.inf)
         for i in range(len(self.presses)):
-            coarse = np.minimum(coarse, self._one_press_ceiling(i, n // ratio))
+            coarse = np.minimum(coarse, self._one_press_ceiling(i, n // ratio, n))
         j = np.arange(n)
         nearest = (j + ratio // 2) // ratio
         bound = coarse[nearest % len(coarse)] + self.press_step(n) * np.abs(j - ratio * nearest)
         self.press_bound = bound
         return bound
 
-    def _one_press_ceiling(self, i: int, m: int) -> np.ndarray:
-        """Press i's term at the offsets ``j / m * P_S`` [m], (m,)."""
+    def _one_press_ceiling(self, i: int, m: int, n: int) -> np.ndarray:
+        """Press i's term at the offsets ``j / m * P_S`` [m], (m,) (``n``: the search's grid)."""
         objective, servers = self.presses[i]
         mine = servers.index(self.name)
         station = objective.station
@@ -185,6 +213,7 @@ class OffsetObjective:
         own = np.concatenate(
             [objective.visitor_surrogate(mine, part) for part in np.array_split(grid, 8)]
         )
+        self._own_grid[i] = (own, n)
         index = (np.arange(m)[:, None] + shift * np.arange(len(phases))[None, :]) % m
         return np.minimum(others[None, :], own[index]).max(axis=1) + CEILING_PAD
 
