@@ -73,6 +73,21 @@ def test_the_range_ends_are_bisected_to_one_index():
     assert (search.edge(best, -1, 40), search.edge(best, +1, 40)) == (lo, hi)
 
 
+def test_a_certificate_of_clear_values_changes_no_range_end_and_saves_evaluations():
+    """Indices shown >= 0 without an evaluation (here: where the value is at least 0.02) give
+    the same range ends as the evaluations alone, from fewer evaluations."""
+    n = 3600
+    values = 0.3 * np.sin(np.arange(n) * 2 * np.pi / n) - 0.2
+    step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+    plain, certified = _tent_search(values, step), _tent_search(values, step)
+    certified.certify = lambda k: bool(values[k] >= 0.02)
+    best = plain.maximise(1e-9)
+    assert certified.maximise(1e-9) == best
+    ends = [certified.edge(best, d, 40) for d in (-1, +1)]
+    assert ends == [plain.edge(best, d, 40) for d in (-1, +1)]
+    assert len(certified.evaluated) < len(plain.evaluated)
+
+
 def test_fixed_values_are_never_evaluated_and_a_floor_stops_the_search():
     n = 720
     values = -0.5 + 0.4 * np.cos(np.arange(n) * 2 * np.pi / n)  # below 0 everywhere
@@ -190,6 +205,31 @@ def test_an_evaluation_stops_at_the_press_term_below_what_is_of_use(auto_line):
         assert exact[0] == pytest.approx(press, abs=1e-12)  # the press term is c there
         stopped += 1
     assert stopped >= 2
+
+
+def test_a_pairs_floor_never_exceeds_its_figure_near_the_shifts_measured(auto_line):
+    """The lower bound of a robot pair's figure from the figures made (each less the sweeps'
+    tolerance and what the other robot can travel between the two shifts) is at or below the
+    figure measured afresh at shifts 1 to 40 grid steps from them, and within 5 cm of it
+    a step or two away."""
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    measured = OffsetObjective(line, "tender", 9.0, results).others[0]
+    fresh = OffsetObjective(line, "tender", 9.0, results).others[0]
+    n, checked = 7200, 0
+    assert measured.floor(10.0, n) == -np.inf  # nothing measured yet
+    for centre in (30.0, 130.0, 145.0, 170.0):
+        measured(centre)
+        for steps in (1, 2, 5, 13, 40, -3, -20):
+            angle = centre + steps * 360.0 / n
+            exact = fresh(angle)[0]
+            floor = measured.floor(angle, n)
+            assert floor <= exact + 1e-12
+            if abs(steps) <= 2 and exact < 0.2:
+                assert floor > exact - 0.05
+                checked += 1
+    assert checked >= 2
 
 
 def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):

@@ -27,12 +27,15 @@ class GridSearch:
             ``enough``) and an upper bound of it at every index, (n,).
         fixed: (n,) the values known without ``evaluate`` (NaN where not).
         bound: (n,) upper bounds of the values known without ``evaluate`` (None: none).
+        certify: ``certify(k) -> bool``: True only where the value at index k is >= 0, shown
+            more cheaply than by ``evaluate`` (from lower bounds; None: never tried).
         evaluated: index -> its exact value, for every ``evaluate`` call made.
     """
 
     evaluate: Callable[[int], tuple[float, np.ndarray]]
     fixed: np.ndarray
     bound: np.ndarray | None = None
+    certify: Callable[[int], bool] | None = None
     evaluated: dict[int, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -68,6 +71,8 @@ class GridSearch:
         k = int(k) % self.n
         if self.open[k] and self.ceiling[k] < 0:
             return False
+        if self.open[k] and self.certify is not None and self.certify(k):
+            return True
         return self.at(k, 0.0) >= 0
 
     def maximise(

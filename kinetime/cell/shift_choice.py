@@ -21,6 +21,7 @@ from ..method.spline import PeriodicSpline
 from ..progress import Progress
 from ..robot.model import Robot
 from .circle import RESOLUTION_DEG, maximise_on_circle
+from .collision import NEAR, SEARCH_TOLERANCE
 from .geometry import robot_bodies
 from .model import PairRule
 from .scene import Scene, Track
@@ -177,6 +178,25 @@ class ShiftObjective:
         start = np.interp((origin + angle_deg / 360.0 * n) % n, np.arange(n + 1), cumulative)
         ahead = (at - start) % total if total > 0 else np.zeros(n)
         return value + np.minimum(ahead, total - ahead)
+
+    def floor(self, angle_deg: float, n: int) -> float:
+        """A lower bound of the figure at the shift ``angle_deg`` [deg] [m] from every figure
+        made on every sample: each (capped at :data:`~kinetime.cell.pair_search.NEAR`, beyond
+        which a sweep's figure is a far pair's, not its minimum) less the sweeps'
+        :data:`~kinetime.cell.collision.SEARCH_TOLERANCE` and the most the other robot's body
+        points travel along its trajectory in any stretch of as many of ``n`` steps as the two
+        shifts lie apart (:meth:`moves`); -inf before any such figure."""
+        moves = MOVE_PAD * self.moves(n)
+        cumulative = np.concatenate([[0.0], np.cumsum(np.tile(moves, 2))])
+        out = -np.inf
+        for key, (value, _, _) in self._cache.items():
+            if key[1] != 1 or key in self._bounds:
+                continue
+            apart = abs(key[0] - float(angle_deg) % 360.0) / (360.0 / n)
+            steps = min(int(np.ceil(min(apart, n - apart) - 1e-9)), n)
+            travel = float((cumulative[steps : steps + n] - cumulative[:n]).max())
+            out = max(out, min(value, NEAR) - SEARCH_TOLERANCE - travel)
+        return out
 
     def moves(self, n: int) -> np.ndarray:
         """The farthest any hull point of the other robot's bodies moves [m] over each of ``n``

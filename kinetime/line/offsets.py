@@ -258,6 +258,17 @@ class OffsetObjective:
             press = press_bound if pairs < enough else self._press_slack(angle)
         return min(press, pairs), press, found
 
+    def certify(self, k: int, n: int) -> bool:
+        """Whether c at the offset ``k / n * P_S`` is shown >= 0 without a sweep: its visits
+        apart, each robot pair's lower bound from the figures made on every sample
+        (:meth:`~kinetime.cell.shift_choice.ShiftObjective.floor`) and its press term >= 0."""
+        angle = 360.0 * k / n
+        if self.separations(np.array([angle]))[0] < 0:
+            return False
+        if min((other.floor(angle, n) for other in self.others), default=np.inf) < 0:
+            return False
+        return self._press_slack(angle) >= 0
+
     def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
         ``enough``, an upper bound of it), and upper bounds of c at every offset
@@ -330,7 +341,10 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
     ceiling = objective.press_ceiling(n)
     start = [] if hint is None else [int(round(hint / to_s / step)) % n]
     tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
-    search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
+    search = GridSearch(
+        lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
+        lambda k: objective.certify(k, n),
+    )  # fmt: skip
     best = search.maximise(tolerance, start, -SEARCH_TOLERANCE if floor is None else floor)
     if best is None and floor is not None:
         return None
@@ -338,7 +352,10 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
         if say is not None:
             say(f"no offset keeps {name} clear: the least bad on every {COARSE_STRIDE}th sample")
         objective.stride = COARSE_STRIDE
-        search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
+        search = GridSearch(
+            lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
+            lambda k: objective.certify(k, n),
+        )  # fmt: skip
         best = search.maximise(tolerance, start)
         objective.stride = 1
         value = objective(360.0 * best / n)
