@@ -22,12 +22,18 @@ points travel along its trajectory between the two offsets (little where it dwel
 whose bound is highest is evaluated next, until none is above the best found plus what c can
 change over one grid step (:meth:`OffsetObjective.step_change`, at least the sweeps'
 :data:`~kinetime.cell.collision.SEARCH_TOLERANCE`): the result is within that of an exhaustive
-search of the grid. An evaluation stops once it shows its offset below the best found (the robot
-pairs swept on every 8th sample first, then on every one; each pair's search stops at a distance
-below it), since such an offset cannot be the result. The search first looks for an offset that
-keeps the robot clear; where none does, the least bad is chosen on every 8th sample. The feasible
-range's ends are bracketed and bisected to one grid step. The presses' phases are then chosen
-with the offsets fixed.
+search of the grid. An evaluation stops once it shows its offset below the best found, since
+such an offset cannot be the result: the robot pairs swept on every 8th sample first (an upper
+bound of their figure), then the press term, then the pairs on every sample (each pair's search
+stops at a distance below it). The press term is made from the other robots' part of each
+surrogate (fixed while ``r``'s offset is chosen) and ``r``'s own only at the phases whose bound
+from the ceiling's grid of phases can beat the best phase found. The search first looks for an
+offset that keeps the robot clear; where none does, the least bad is chosen on every 8th sample.
+The feasible range's ends are bracketed and bisected to one grid step; a probe there is decided
+by the bounds where they can: below 0 by the ceiling, at or above 0 by each robot pair's lower
+bound (:meth:`~kinetime.cell.shift_choice.ShiftObjective.floor`: a figure made, less the sweeps'
+tolerance and what the other robot travels between the two offsets) with the press term. The
+presses' phases are then chosen with the offsets fixed.
 """
 
 from __future__ import annotations
