@@ -73,6 +73,21 @@ def test_the_range_ends_are_bisected_to_one_index():
     assert (search.edge(best, -1, 40), search.edge(best, +1, 40)) == (lo, hi)
 
 
+def test_a_certificate_of_clear_values_changes_no_range_end_and_saves_evaluations():
+    """Indices shown >= 0 without an evaluation (here: where the value is at least 0.02) give
+    the same range ends as the evaluations alone, from fewer evaluations."""
+    n = 3600
+    values = 0.3 * np.sin(np.arange(n) * 2 * np.pi / n) - 0.2
+    step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+    plain, certified = _tent_search(values, step), _tent_search(values, step)
+    certified.certify = lambda k: bool(values[k] >= 0.02)
+    best = plain.maximise(1e-9)
+    assert certified.maximise(1e-9) == best
+    ends = [certified.edge(best, d, 40) for d in (-1, +1)]
+    assert ends == [plain.edge(best, d, 40) for d in (-1, +1)]
+    assert len(certified.evaluated) < len(plain.evaluated)
+
+
 def test_fixed_values_are_never_evaluated_and_a_floor_stops_the_search():
     n = 720
     values = -0.5 + 0.4 * np.cos(np.arange(n) * 2 * np.pi / n)  # below 0 everywhere
@@ -135,6 +150,86 @@ def test_the_press_ceiling_bounds_the_press_term_at_every_offset(auto_line):
     ratio = round(CEILING_STEP_DEG * n / 360.0)
     assert (ceiling[ks] - exact).max() <= 2 * objective.press_step(n) * (ratio // 2) + 1e-8
     assert exact.max() - exact.min() > 0.1  # the term varies: the bound was put to the test
+
+
+def test_the_press_term_with_the_others_part_made_once_is_the_whole_surrogates(auto_line):
+    """The press term of an evaluation (the other robots' part of each press's surrogate made
+    once, the robot's own at each offset) equals the surrogate of every robot at once at the
+    best phase, at offsets all round the period; so does the term made at the phases whose
+    bound from the ceiling's grid may beat the best (the bound never below the surrogate)."""
+    from kinetime.line.offsets import PHASE_STEP_DEG, OffsetObjective
+
+    line, results = auto_line
+    objective = OffsetObjective(line, "tender", 9.0, results)
+    pruned = OffsetObjective(line, "tender", 9.0, results)
+    pruned.press_ceiling(7200)  # the robot's part then made only at the phases that may win
+    phases = np.arange(0.0, 360.0, PHASE_STEP_DEG)
+    terms = []
+    for angle in np.arange(0.0, 360.0, 7.3):
+        whole = np.inf
+        for press, servers in objective.presses:
+            offsets = [
+                angle if s == "tender" else 360.0 * line.robot(s).offset / 9.0 for s in servers
+            ]
+            whole = min(whole, float(press.surrogate(phases, offsets).max()))
+        assert objective._press_slack(angle) == pytest.approx(whole, abs=1e-12)
+        assert pruned._press_slack(angle) == objective._press_slack(angle)
+        for k, (press, servers) in enumerate(pruned.presses):
+            own = press.visitor_surrogate(servers.index("tender"), phases + angle)
+            assert (pruned._own_bound(k, phases + angle) >= own).all()  # never below
+        terms.append(whole)
+    assert max(terms) - min(terms) > 0.1  # the term varies: the cross-check was put to the test
+
+
+def test_an_evaluation_stops_at_the_press_term_below_what_is_of_use(auto_line):
+    """Where the robot pairs on every 8th sample stay above ``enough`` and the press term falls
+    below it, the evaluation's figure is the press term (exact, below ``enough``) and the
+    pairs are not swept on every sample."""
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    stopped = 0
+    for angle in np.arange(0.0, 360.0, 15.0):
+        objective = OffsetObjective(line, "tender", 9.0, results)
+        if objective.separations(np.array([angle]))[0] < 0:
+            continue
+        press = objective._press_slack(angle)
+        pairs = objective.others[0](angle, 8)[0]
+        if not press < pairs - 0.01:
+            continue
+        enough = 0.5 * (press + pairs)
+        value, term, _ = objective._clearances(angle, enough)
+        assert value == term == pytest.approx(press, abs=1e-12)
+        assert (round(angle, 9), 1) not in objective.others[0]._cache
+        exact = OffsetObjective(line, "tender", 9.0, results)._clearances(angle)
+        assert exact[0] == pytest.approx(press, abs=1e-12)  # the press term is c there
+        stopped += 1
+    assert stopped >= 2
+
+
+def test_a_pairs_floor_never_exceeds_its_figure_near_the_shifts_measured(auto_line):
+    """The lower bound of a robot pair's figure from the figures made (each less the sweeps'
+    tolerance and what the other robot can travel between the two shifts) is at or below the
+    figure measured afresh at shifts 1 to 40 grid steps from them, and within 5 cm of it
+    a step or two away."""
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    measured = OffsetObjective(line, "tender", 9.0, results).others[0]
+    fresh = OffsetObjective(line, "tender", 9.0, results).others[0]
+    n, checked = 7200, 0
+    assert measured.floor(10.0, n) == -np.inf  # nothing measured yet
+    for centre in (30.0, 130.0, 145.0, 170.0):
+        measured(centre)
+        for steps in (1, 2, 5, 13, 40, -3, -20):
+            angle = centre + steps * 360.0 / n
+            exact = fresh(angle)[0]
+            floor = measured.floor(angle, n)
+            assert floor <= exact + 1e-12
+            if abs(steps) <= 2 and exact < 0.2:
+                assert floor > exact - 0.05
+                checked += 1
+    assert checked >= 2
 
 
 def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):
@@ -209,6 +304,33 @@ def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
         worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules, {})
         assert (worst.a, worst.b) == (whole.worst.a, whole.worst.b)
         assert worst.clearance == pytest.approx(whole.worst.clearance, abs=1e-12)
+
+
+def test_the_floors_never_exceed_what_the_sweep_measures(auto_line):
+    """At offsets near and far from contact: every pair's window floor is at or below its
+    floor at every sample, and that at or below the pair's figure in the whole sweep; the
+    windows' floor stays close (the first level prunes)."""
+    from kinetime.cell.collision import sweep
+    from kinetime.cell.worst_pair import PairFloors
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
+    for angle in (0.0, 90.0, 180.0, 300.0):
+        scene, place = _scene_at(pair, angle)
+        centres: dict = {}
+        floors = PairFloors(scene, place, pair.margin, pair.rules, centres)
+        exact = floors.exact(np.ones(floors.needs.shape, dtype=bool))
+        assert (floors.coarse <= exact).all()
+        assert set(centres) == set(scene.robot)  # kept for the next shift: the same floors
+        again = PairFloors(scene, place, pair.margin, pair.rules, centres)
+        assert np.array_equal(again.coarse, floors.coarse)
+        whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
+        labels = [t.label for t in scene.tracks]
+        for p in whole.pairs:
+            i, j = scene.robot.index(labels.index(p.a)), scene.others.index(labels.index(p.b))
+            assert exact[i, j] <= p.clearance - p.margin + 1e-12
+        assert np.median(exact - floors.coarse) < 0.05
 
 
 def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):

@@ -21,6 +21,7 @@ from ..method.spline import PeriodicSpline
 from ..progress import Progress
 from ..robot.model import Robot
 from .circle import RESOLUTION_DEG, maximise_on_circle
+from .collision import NEAR, SEARCH_TOLERANCE
 from .geometry import robot_bodies
 from .model import PairRule
 from .scene import Scene, Track
@@ -116,7 +117,8 @@ class ShiftObjective:
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
         self._bounds: set[tuple[float, int]] = set()  # keys cached as an upper bound only
-        self._motions: dict[int, dict] = {}
+        self._motions: dict[int, dict] = {}  # stride -> robot track -> (motion, still)
+        self._centres: dict[int, dict] = {}  # stride -> robot track -> its centres (3, n)
         self._moves: np.ndarray | None = None
         self.name, self.progress = name, Progress(say)
 
@@ -144,7 +146,9 @@ class ShiftObjective:
             place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
             scene = Scene([*self.tracks, *self.other_tracks], placements)
             known = self._motions.setdefault(stride, {})
-            worst = worst_pair(scene, times, place, self.margin, self.rules, known, enough)
+            centres = self._centres.setdefault(stride, {})
+            args = (scene, times, place, self.margin, self.rules, known, enough, centres)
+            worst = worst_pair(*args)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
@@ -174,6 +178,25 @@ class ShiftObjective:
         start = np.interp((origin + angle_deg / 360.0 * n) % n, np.arange(n + 1), cumulative)
         ahead = (at - start) % total if total > 0 else np.zeros(n)
         return value + np.minimum(ahead, total - ahead)
+
+    def floor(self, angle_deg: float, n: int) -> float:
+        """A lower bound of the figure at the shift ``angle_deg`` [deg] [m] from every figure
+        made on every sample: each (capped at :data:`~kinetime.cell.pair_search.NEAR`, beyond
+        which a sweep's figure is a far pair's, not its minimum) less the sweeps'
+        :data:`~kinetime.cell.collision.SEARCH_TOLERANCE` and the most the other robot's body
+        points travel along its trajectory in any stretch of as many of ``n`` steps as the two
+        shifts lie apart (:meth:`moves`); -inf before any such figure."""
+        moves = MOVE_PAD * self.moves(n)
+        cumulative = np.concatenate([[0.0], np.cumsum(np.tile(moves, 2))])
+        out = -np.inf
+        for key, (value, _, _) in self._cache.items():
+            if key[1] != 1 or key in self._bounds:
+                continue
+            apart = abs(key[0] - float(angle_deg) % 360.0) / (360.0 / n)
+            steps = min(int(np.ceil(min(apart, n - apart) - 1e-9)), n)
+            travel = float((cumulative[steps : steps + n] - cumulative[:n]).max())
+            out = max(out, min(value, NEAR) - SEARCH_TOLERANCE - travel)
+        return out
 
     def moves(self, n: int) -> np.ndarray:
         """The farthest any hull point of the other robot's bodies moves [m] over each of ``n``

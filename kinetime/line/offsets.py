@@ -22,12 +22,18 @@ points travel along its trajectory between the two offsets (little where it dwel
 whose bound is highest is evaluated next, until none is above the best found plus what c can
 change over one grid step (:meth:`OffsetObjective.step_change`, at least the sweeps'
 :data:`~kinetime.cell.collision.SEARCH_TOLERANCE`): the result is within that of an exhaustive
-search of the grid. An evaluation stops once it shows its offset below the best found (the robot
-pairs swept on every 8th sample first, then on every one; each pair's search stops at a distance
-below it), since such an offset cannot be the result. The search first looks for an offset that
-keeps the robot clear; where none does, the least bad is chosen on every 8th sample. The feasible
-range's ends are bracketed and bisected to one grid step. The presses' phases are then chosen
-with the offsets fixed.
+search of the grid. An evaluation stops once it shows its offset below the best found, since
+such an offset cannot be the result: the robot pairs swept on every 8th sample first (an upper
+bound of their figure), then the press term, then the pairs on every sample (each pair's search
+stops at a distance below it). The press term is made from the other robots' part of each
+surrogate (fixed while ``r``'s offset is chosen) and ``r``'s own only at the phases whose bound
+from the ceiling's grid of phases can beat the best phase found. The search first looks for an
+offset that keeps the robot clear; where none does, the least bad is chosen on every 8th sample.
+The feasible range's ends are bracketed and bisected to one grid step; a probe there is decided
+by the bounds where they can: below 0 by the ceiling, at or above 0 by each robot pair's lower
+bound (:meth:`~kinetime.cell.shift_choice.ShiftObjective.floor`: a figure made, less the sweeps'
+tolerance and what the other robot travels between the two offsets) with the press term. The
+presses' phases are then chosen with the offsets fixed.
 """
 
 from __future__ import annotations
@@ -99,6 +105,11 @@ class OffsetObjective:
         self.stride = 1
         #: :meth:`press_ceiling`'s last bounds (empty before it)
         self.press_bound = np.zeros(0)
+        self._others: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        #: press -> the robot's own surrogate on the ceiling's grid of phases, and the
+        #: search's grid n (:meth:`press_ceiling`)
+        self._own_grid: dict[int, tuple[np.ndarray, int]] = {}
+        self._press_steps: dict[int, float] = {}
         self.progress = Progress(say)
 
     def separations(self, angles: np.ndarray) -> np.ndarray:
@@ -118,28 +129,66 @@ class OffsetObjective:
         """The most the press term changes between offsets one step of ``n`` apart [m]: the
         farthest one of the robot's presses' undersides moves in ``P_S / n`` (chords on a
         uniform grid, times :data:`~kinetime.cell.shift_choice.MOVE_PAD`)."""
-        times = np.arange(n + 1) * (self.period / n)
-        moves = [
-            float(np.abs(np.diff(objective.station.press.underside(times, self.period))).max())
-            for objective, _ in self.presses
-        ]
-        return MOVE_PAD * max(moves, default=0.0)
+        if n not in self._press_steps:
+            times = np.arange(n + 1) * (self.period / n)
+            moves = [
+                float(np.abs(np.diff(objective.station.press.underside(times, self.period))).max())
+                for objective, _ in self.presses
+            ]
+            self._press_steps[n] = MOVE_PAD * max(moves, default=0.0)
+        return self._press_steps[n]
 
     def _press_slack(self, angle: float) -> float:
+        """The press term at the offset ``angle`` [deg] [m]: each of the robot's presses'
+        surrogate at its best phase (every :data:`PHASE_STEP_DEG` where ``"auto"``), the other
+        robots' part of it made once. After :meth:`press_ceiling`, the robot's own part is
+        made only at the phases whose bound (its value on the ceiling's grid of phases, moved
+        by what the press moves to the nearest) lies above the best phase found: the same
+        figure from a fraction of the phases."""
         out = np.inf
-        for objective, servers in self.presses:
-            offsets = [
-                angle if s == self.name else 360.0 * self.line.robot(s).offset / self.period
-                for s in servers
-            ]
+        for i, (objective, servers) in enumerate(self.presses):
+            phases, others = self._others_part(i)
+            mine, mine_at = servers.index(self.name), phases + angle
+            upper = np.minimum(others, self._own_bound(i, mine_at))
+            best = -np.inf
+            for part in np.array_split(np.argsort(-upper, kind="stable"), len(phases) // 24 + 1):
+                if not len(part) or upper[part[0]] <= best:
+                    break
+                own = objective.visitor_surrogate(mine, mine_at[part])
+                best = max(best, float(np.minimum(others[part], own).max()))
+            out = min(out, best)
+        return out
+
+    def _own_bound(self, i: int, phases: np.ndarray) -> np.ndarray:
+        """Upper bounds of the robot's own surrogate of press i at ``phases`` [deg] of its
+        clock [m]: its value at the nearest phase of :meth:`press_ceiling`'s grid plus what
+        the press moves in between (+inf before the ceiling, or at a press of a given phase)."""
+        if i not in self._own_grid:
+            return np.full(len(phases), np.inf)
+        own, n = self._own_grid[i]
+        m, step = len(own), 360.0 / n
+        nearest = np.rint(phases / (360.0 / m))
+        steps = np.ceil(np.abs(phases - nearest * (360.0 / m)) / step - 1e-9)
+        return own[nearest.astype(int) % m] + self.press_step(n) * steps + CEILING_PAD
+
+    def _others_part(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Press i's phases [deg] and the other robots' surrogate at each of them [m] (+inf
+        where none serves it), at their offsets (fixed while this robot's is chosen)."""
+        if i not in self._others:
+            objective, servers = self.presses[i]
             station = objective.station
             phases = (
                 np.arange(0.0, 360.0, PHASE_STEP_DEG)
                 if station.auto_phase
                 else np.array([station.press.phase_deg])
             )
-            out = min(out, float(objective.surrogate(phases, offsets).max()))
-        return out
+            others = np.full(len(phases), np.inf)
+            for k, s in enumerate(servers):
+                if s != self.name:
+                    offset = 360.0 * self.line.robot(s).offset / self.period
+                    others = np.minimum(others, objective.visitor_surrogate(k, phases + offset))
+            self._others[i] = (phases, others)
+        return self._others[i]
 
     def press_ceiling(self, n: int) -> np.ndarray:
         """Upper bounds of the press term at every offset ``i / n * P_S`` at once, (n,) [m]:
@@ -149,28 +198,20 @@ class OffsetObjective:
         presses move (:meth:`press_step`) to the nearest."""
         ratio = int(round(CEILING_STEP_DEG * n / 360.0))
         coarse = np.full(n // ratio, np.inf)
-        for objective, servers in self.presses:
-            coarse = np.minimum(coarse, self._one_press_ceiling(objective, servers, n // ratio))
+        for i in range(len(self.presses)):
+            coarse = np.minimum(coarse, self._one_press_ceiling(i, n // ratio, n))
         j = np.arange(n)
         nearest = (j + ratio // 2) // ratio
         bound = coarse[nearest % len(coarse)] + self.press_step(n) * np.abs(j - ratio * nearest)
         self.press_bound = bound
         return bound
 
-    def _one_press_ceiling(self, objective, servers: list[str], m: int) -> np.ndarray:
-        """One press's term at the offsets ``i / m * P_S`` [m], (m,)."""
+    def _one_press_ceiling(self, i: int, m: int, n: int) -> np.ndarray:
+        """Press i's term at the offsets ``j / m * P_S`` [m], (m,) (``n``: the search's grid)."""
+        objective, servers = self.presses[i]
         mine = servers.index(self.name)
-        offsets = [360.0 * self.line.robot(s).offset / self.period for s in servers]
         station = objective.station
-        phases = (
-            np.arange(0.0, 360.0, PHASE_STEP_DEG)
-            if station.auto_phase
-            else np.array([station.press.phase_deg])
-        )
-        others = np.full(len(phases), np.inf)
-        for k, offset in enumerate(offsets):
-            if k != mine:
-                others = np.minimum(others, objective.visitor_surrogate(k, phases + offset))
+        phases, others = self._others_part(i)
         grid = np.arange(m) * (360.0 / m)
         if not station.auto_phase:
             return np.minimum(others[0], objective.visitor_surrogate(mine, phases[0] + grid))
@@ -178,6 +219,7 @@ class OffsetObjective:
         own = np.concatenate(
             [objective.visitor_surrogate(mine, part) for part in np.array_split(grid, 8)]
         )
+        self._own_grid[i] = (own, n)
         index = (np.arange(m)[:, None] + shift * np.arange(len(phases))[None, :]) % m
         return np.minimum(others[None, :], own[index]).max(axis=1) + CEILING_PAD
 
@@ -198,24 +240,40 @@ class OffsetObjective:
         """c at the offset ``angle`` [deg] where its visits are apart (once shown below
         ``enough``, an upper bound of it), its press term (``press_bound``, an upper bound of
         it, where the robot pairs already show c below ``enough``), and each other robot's
-        :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there."""
+        :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there (an upper bound of it
+        where c is shown below ``enough`` first).
+
+        Where only a figure at or above ``enough`` is of use, the cheapest test goes first: the
+        robot pairs on every :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (an
+        upper bound of their figure), then the press term, and the pairs on every sample only
+        if neither already falls below ``enough``."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
-        found = self._pairs(angle, enough)
-        pairs = min((f[0] for f in found), default=np.inf)
-        press = press_bound if pairs < enough else self._press_slack(angle)
-        return min(press, pairs), press, found
-
-    def _pairs(self, angle: float, enough: float) -> list[tuple]:
-        """Each other robot's :class:`~kinetime.cell.shift_choice.ShiftObjective` figure at
-        ``angle``: where only a figure at or above ``enough`` is of use, first on every
-        :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (fewer samples: an upper
-        bound of the figure), on every sample only if that does not already fall below it."""
+        press = None
         if self.stride == 1 and np.isfinite(enough):
             coarse = [other(angle, COARSE_STRIDE, enough) for other in self.others]
-            if min((f[0] for f in coarse), default=np.inf) < enough:
-                return coarse
-        return [other(angle, self.stride, enough) for other in self.others]
+            pairs = min((f[0] for f in coarse), default=np.inf)
+            if pairs < enough:
+                return min(press_bound, pairs), press_bound, coarse
+            press = self._press_slack(angle)
+            if press < enough:
+                return press, press, coarse
+        found = [other(angle, self.stride, enough) for other in self.others]
+        pairs = min((f[0] for f in found), default=np.inf)
+        if press is None:
+            press = press_bound if pairs < enough else self._press_slack(angle)
+        return min(press, pairs), press, found
+
+    def certify(self, k: int, n: int) -> bool:
+        """Whether c at the offset ``k / n * P_S`` is shown >= 0 without a sweep: its visits
+        apart, each robot pair's lower bound from the figures made on every sample
+        (:meth:`~kinetime.cell.shift_choice.ShiftObjective.floor`) and its press term >= 0."""
+        angle = 360.0 * k / n
+        if self.separations(np.array([angle]))[0] < 0:
+            return False
+        if min((other.floor(angle, n) for other in self.others), default=np.inf) < 0:
+            return False
+        return self._press_slack(angle) >= 0
 
     def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
@@ -289,7 +347,10 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
     ceiling = objective.press_ceiling(n)
     start = [] if hint is None else [int(round(hint / to_s / step)) % n]
     tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
-    search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
+    search = GridSearch(
+        lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
+        lambda k: objective.certify(k, n),
+    )  # fmt: skip
     best = search.maximise(tolerance, start, -SEARCH_TOLERANCE if floor is None else floor)
     if best is None and floor is not None:
         return None
@@ -297,7 +358,10 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
         if say is not None:
             say(f"no offset keeps {name} clear: the least bad on every {COARSE_STRIDE}th sample")
         objective.stride = COARSE_STRIDE
-        search = GridSearch(lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling)
+        search = GridSearch(
+            lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
+            lambda k: objective.certify(k, n),
+        )  # fmt: skip
         best = search.maximise(tolerance, start)
         objective.stride = 1
         value = objective(360.0 * best / n)
