@@ -90,6 +90,9 @@ class DieSweep:
             self.path.append(np.concatenate([[0.0], np.cumsum(motion)]))
             self.two_level.append(not (track.body.convex and die.body.convex))
         self.needs = np.asarray(self.needs, dtype=float)
+        #: per checked body, whether it and the die are convex (:meth:`rising`'s tangent then
+        #: bounds the distance)
+        self.convex = [not two for two in self.two_level]
         #: per checked body, its still runs [start, stop) and each sample's run (-1: none)
         self.runs = [still_runs(path) for path in self.path]
         # each body's FCL transform at a sample made once, for every phase that measures it
@@ -105,19 +108,7 @@ class DieSweep:
         bounded) -> (n_checked, len(heights)). The box axes across the stroke (``lift`` 0: a
         vertical die's two horizontal axes) add the same excess at any phase: those terms are
         summed once (:meth:`_fixed_excess`), the others per phase."""
-        out = np.empty((len(self.bodies), len(heights)))
-        for row, (local, radii) in enumerate(self.local):
-            fixed = self._fixed_excess(row)
-            total = fixed.copy() if samples is None else fixed[:, samples]
-            for j in range(3):
-                if self.lift[j] == 0.0:
-                    continue
-                along = local[:, j] if samples is None else local[:, j, samples]
-                loc = along - self.lift[j] * heights[None, :]
-                excess = np.maximum(np.abs(loc) - self.half[j], 0.0)
-                total += excess * excess
-            out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
-        return out
+        return self._sphere_bounds(heights, None, samples)
 
     def least_bounds(self, low: np.ndarray, high: np.ndarray, samples: np.ndarray) -> np.ndarray:
         """Lower bounds of every checked body's clearance minus margin at ``samples`` over
@@ -125,14 +116,20 @@ class DieSweep:
         len(samples)): each sphere's excess along a moving box axis is least at the height
         nearest its centre's, clamped to the band (per axis: a sum of the axes' least values
         bounds the least sum)."""
-        out = np.empty((len(self.bodies), len(samples)))
+        return self._sphere_bounds(low, high, samples)
+
+    def _sphere_bounds(self, low, high, samples) -> np.ndarray:
+        """:meth:`bounds` at the heights ``low`` (``high`` None), or :meth:`least_bounds` over
+        the bands ``[low, high]``."""
+        out = np.empty((len(self.bodies), len(low)))
         for row, (local, radii) in enumerate(self.local):
-            total = self._fixed_excess(row)[:, samples].copy()
+            fixed = self._fixed_excess(row)
+            total = fixed.copy() if samples is None else fixed[:, samples]
             for j in range(3):
                 if self.lift[j] == 0.0:
                     continue
-                along = local[:, j, samples]
-                level = np.clip(along / self.lift[j], low, high)
+                along = local[:, j] if samples is None else local[:, j, samples]
+                level = low if high is None else np.clip(along / self.lift[j], low, high)
                 excess = np.maximum(np.abs(along - self.lift[j] * level) - self.half[j], 0.0)
                 total += excess * excess
             out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
@@ -298,12 +295,6 @@ class DieSweep:
         result = coal.DistanceResult()
         d = self.distance(row, k, height, hull, result)
         return d, float(result.normal[2])
-
-    @property
-    def convex(self) -> list[bool]:
-        """Per checked body, whether it and the die are convex (:meth:`rising`'s tangent then
-        bounds the distance)."""
-        return [not two for two in self.two_level]
 
 
 def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):

@@ -196,17 +196,23 @@ class PressObjective:
             self._sweeps[k] = DieSweep(tracks, place, self.die, self.pose, self.margin, v.rules)
         return self._sweeps[k]
 
-    def _visitor_clearance(self, k: int, phase_deg: float):
-        v, near = self.visitors[k], self.near[k][1]
-        sweep = self._sweep(k)
+    def _visitor_minimum(self, k: int, phase_deg: float, below: float | None = None):
+        """Visitor ``k``'s die sweep at a line phase (:meth:`~.die_sweep.DieSweep.minimum`,
+        ``below`` as there), and its near samples' times; None when no body comes near."""
+        v, sweep = self.visitors[k], self._sweep(k)
         if sweep is None:
-            return np.inf, ("", ""), 0.0
-        times = v.times[near]
+            return None
+        times = v.times[self.near[k][1]]
         heights = self._press(phase_deg + v.phase_offset_deg).underside(times, self.period)
-        worst = sweep.minimum(heights, SEARCH_TOLERANCE)
-        self.queries += worst.queries
-        if worst.sample < 0:  # every pair excluded
+        found = sweep.minimum(heights, SEARCH_TOLERANCE, below)
+        self.queries += found.queries
+        return found, times
+
+    def _visitor_clearance(self, k: int, phase_deg: float):
+        v, measured = self.visitors[k], self._visitor_minimum(k, phase_deg)
+        if measured is None or measured[0].sample < 0:  # none near, or every pair excluded
             return np.inf, ("", ""), 0.0
+        worst, times = measured
         t_line = (times[worst.sample] + v.phase_offset_deg / 360.0 * self.period) % self.period
         body = f"{v.name}/{worst.body}" if v.name else worst.body
         return worst.value, (body, self.die.label), float(t_line)
@@ -240,15 +246,9 @@ class PressObjective:
         if key in self._cache:
             return self._cache[key][0]
         least = np.inf
-        for k, v in enumerate(self.visitors):
-            sweep = self._sweep(k)
-            if sweep is None:
-                continue
-            times = v.times[self.near[k][1]]
-            heights = self._press(key + v.phase_offset_deg).underside(times, self.period)
-            found = sweep.minimum(heights, SEARCH_TOLERANCE, below=0.0)
-            self.queries += found.queries
-            least = min(least, found.value)
+        for k in range(len(self.visitors)):
+            measured = self._visitor_minimum(k, key, below=0.0)
+            least = least if measured is None else min(least, measured[0].value)
             if least < 0.0:
                 break
         self.decisions += 1
