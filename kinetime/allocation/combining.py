@@ -5,7 +5,7 @@ windows predict, the best few judged whole by exactly the final run's standards
 A combination whose timing brings an upper die down on the robot (the die visits' prediction of
 standard II, :func:`~kinetime.run.press_windows.die_clearance`) is judged only when none clears.
 With another allocation's finalists (the default's convex stretch), the best-predicted
-combination without them and the one with them in every district are both judged.
+combinations without them, with them in every district and with them in some are all judged.
 """
 
 from __future__ import annotations
@@ -33,22 +33,22 @@ def choose_combination(
     """The best-judged combination of the districts' finalists (``per_district``: the given
     parameters and the scored finalists, per district; ``scorer``: the search's, which judges);
     ``start`` is when the search began (perf_counter [s]). With ``extra`` (another
-    allocation's finalists), the best-predicted combinations are judged until one without them
-    and one with them in every district pass, a mix of the two only until a combination passes
-    (the windows' prediction may rank either first, and each district's prediction misses how
-    the whole refit joins them: on example-robot-data's UR10 the convex stretch in both
-    districts is best, in one of them worse than in none)."""
+    allocation's finalists), the best-predicted combinations are judged until one without them,
+    one with them in every district and one with them in some pass (the windows' prediction
+    may rank any first, and each district's prediction misses how the whole refit joins them:
+    on example-robot-data's UR10 the convex stretch in both districts is best, in one of them
+    worse than in none; on its TIAGo, with the phases written in, the mix is best)."""
     problem = scorer.problem
     given_params = tuple(g for g, _ in per_district)
     verdicts: dict[tuple, Verdict | None] = {}
-    kinds = {"none", "all"} if extra else {"none"}
+    kinds = {"none"}  # of each kind, the best-predicted combination that passes
+    if extra:
+        kinds |= {"all", "some"} if len(given_params) > 1 else {"all"}
     passing: set[str] = set()
     shut = []  # combinations whose timing brings an upper die down on the robot
     for combo in _ranked_combinations(per_district, windows, scorer.totals, problem):
         kind = _kind(combo, extra)
         if len(verdicts) >= MAX_JUDGED * len(kinds) or kind in passing:
-            continue
-        if kind == "some" and passing:  # a mix only while it is the best predicted to pass
             continue
         if not _dies_clear(problem, combo):
             shut.append(combo)
