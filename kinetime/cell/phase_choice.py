@@ -35,6 +35,7 @@ from .interference import interference
 from .model import PairRule, Station
 from .press import CrankPress
 from .scene import Scene, Track
+from .stroke_floor import least_gaps
 
 #: The surrogate's grid of phases [deg].
 SURROGATE_STEP_DEG = 0.25
@@ -275,10 +276,14 @@ class PressObjective:
         """:meth:`surrogate` of visitor ``k`` alone at the phases ``phases_deg`` [deg] of its
         own clock (the line phase plus its offset), (len(phases_deg),) [m]."""
         t, top = self._tops()[k]
+        phases_deg = np.asarray(phases_deg, dtype=float)
         if not len(t):
             return np.full(len(phases_deg), np.inf)
-        z = self._undersides(np.asarray(phases_deg, dtype=float), t)
-        return (z + self.pose[2, 3] - top).min(axis=1) - self.margin
+        press, lift = self.station.press, self.pose[2, 3]
+        if isinstance(press, CrankPress):
+            return least_gaps(press, phases_deg, t, top, self.period, lift) - self.margin
+        z = np.stack([self._press(p).underside(t, self.period) for p in phases_deg])
+        return (z + lift - top).min(axis=1) - self.margin
 
     def _tops(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per visitor, its samples under the die's footprint and its highest point there."""
@@ -292,14 +297,6 @@ class PressObjective:
                 under = np.isfinite(top)
                 self._top_cache.append((v.times[under], top[under]))
         return self._top_cache
-
-    def _undersides(self, phases_deg: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """The underside at times ``t`` for each phase, (n_phases, n_t) [m]."""
-        press = self.station.press
-        if isinstance(press, CrankPress):
-            theta = np.radians(phases_deg)[:, None] + (2 * np.pi / self.period) * t[None, :]
-            return press.top - press.slide(theta)
-        return np.stack([self._press(p).underside(t, self.period) for p in phases_deg])
 
 
 def choose_phase(objective: PressObjective) -> PhaseChoice:

@@ -43,6 +43,15 @@ class CrankPress:
         """z_ud(t) = top - s(theta(t)) [m]."""
         return self.top - self.slide(self.crank_angle(t, line_period))
 
+    def deepest(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The most the slide travels at any crank angle in [lo, hi] [m] (``lo <= hi`` [rad],
+        the intervals shorter than a turn): s rises from top dead centre to bottom dead centre
+        (theta = pi) and falls back, so its greatest value is at an end or, where the interval
+        holds a bottom dead centre, the stroke."""
+        bottom = np.pi + 2 * np.pi * np.floor((hi - np.pi) / (2 * np.pi))  # the last BDC <= hi
+        ends = np.maximum(self.slide(lo), self.slide(hi))
+        return np.where(bottom >= lo, self.stroke, ends)
+
 
 @dataclass(frozen=True)
 class TablePress:

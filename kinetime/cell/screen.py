@@ -210,7 +210,9 @@ class Screen:
 
         With ``below`` (per body [m], (len(bodies),)), a box's bound is made only where the
         spheres' bound (never above it, nor more than ``b``'s radius below it) is at most
-        ``below`` or within that radius of its least; elsewhere the spheres' bound stands.
+        ``below`` or within that radius of its least; elsewhere the spheres' bound stands. A
+        body whose spheres' bound is above ``below`` at every sample keeps the spheres' bound
+        whole (floor +inf): the box can only lift it, and its pair is far either way.
 
         Returns:
             the bounds, and per body a floor [m]: where a row is partial, the full bound is
@@ -226,12 +228,15 @@ class Screen:
         box = self.box(b)
         radii = self.radii[bodies]
         if below is not None:
-            floors = np.maximum(below, spheres.min(axis=1) + self.radii[b] + 1e-9)
+            least = spheres.min(axis=1)
+            far = least > below
+            floors = np.where(far, -np.inf, np.maximum(below, least + self.radii[b] + 1e-9))
             rows, cols = np.nonzero(spheres <= floors[:, None])
             if 2 * len(rows) < spheres.size:  # else the whole rows cost about as much
                 points = centers[rows, :, cols].T[None]  # (1, 3, m)
                 boxed = box.distance(points, cols)[0] - radii[rows]
                 spheres[rows, cols] = np.maximum(boxed, 0.0)
+                floors[far] = np.inf
                 return spheres, floors
             floors[:] = np.inf
         return np.maximum(box.distance(centers) - radii[:, None], 0.0), floors
