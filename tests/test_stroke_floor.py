@@ -42,7 +42,9 @@ def test_deepest_is_the_slides_largest_travel_over_each_interval():
     rng = np.random.default_rng(3)
     lo = rng.uniform(-10.0, 10.0, 400)
     hi = lo + rng.uniform(0.0, 6.0, 400)
-    dense = np.array([press.slide(np.linspace(a, b, 20001)).max() for a, b in zip(lo, hi)])
+    dense = np.array(
+        [press.slide(np.linspace(a, b, 20001)).max() for a, b in zip(lo, hi, strict=True)]
+    )
     got = press.deepest(lo, hi)
     assert np.all(got >= dense - 1e-15)  # never below any angle's travel in the interval
     assert np.abs(got - dense).max() < 1e-7  # and reached (to the dense grid's spacing)
