@@ -101,7 +101,7 @@ class PairSearch:
             least = float(key[i])
             if not math.isfinite(least) or (values and least > bar):
                 break
-            pad_i = float(np.broadcast_to(pad, low.shape)[i])
+            pad_i = float(pad[i] if isinstance(pad, np.ndarray) else pad)
             if spans is not None and spans.split(i, low) and low[i] - pad_i > bar:
                 continue  # the new span's bound lifts run i over the bar: measured no more
             k = int(firsts[i])

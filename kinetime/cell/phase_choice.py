@@ -117,6 +117,8 @@ class PressObjective:
         period: P_S [s].
         margin: the safety margin [m] of pairs no rule names (each visitor has its rules).
         say: where the search's progress lines go (None: nowhere).
+        tops: per visitor, its samples under the die's footprint and its highest point there,
+            if already known (:func:`robot_tops`); else made when first wanted.
     """
 
     def __init__(
@@ -126,6 +128,7 @@ class PressObjective:
         period: float,
         margin: float,
         say: Callable[[str], None] | None = None,
+        tops: list | None = None,
     ) -> None:
         from .geometry import solid_body
 
@@ -136,7 +139,7 @@ class PressObjective:
         self.near = [self._near(v) for v in self.visitors]
         self.evaluations = 0
         self.decisions = 0  # sweeps asked only whether c falls below 0 (:meth:`clears`)
-        self._top_cache: list | None = None
+        self._top_cache: list | None = tops
         self._sweeps: dict[int, DieSweep] = {}
         self.queries = 0  # coal queries of the exact objective
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
@@ -342,13 +345,42 @@ def choose_cell_phases(
     visitor = Visitor("", tracks, placements, times, place[ids], 0.0, cell.pairs)
     stations = list(cell.stations)
     auto = [i for i, st in enumerate(stations) if st.auto_phase]
+    tops = robot_tops(scene, place, times)
 
     # a phase moves only its press's die: the presses are chosen apart
     found = {
-        i: choose_phase(PressObjective(stations[i], [visitor], period, cell.safety_margin, say))
+        i: choose_phase(
+            PressObjective(
+                stations[i], [visitor], period, cell.safety_margin, say, tops.get(stations[i].name)
+            )
+        )
         for i in auto
     }
     for i in auto:
         press = replace(stations[i].press, phase_deg=found[i].phase_deg)
         stations[i] = replace(stations[i], press=press)
     return replace(cell, stations=tuple(stations)), tuple(found[i] for i in auto)
+
+
+def robot_tops(scene: Scene, place: np.ndarray, times: np.ndarray) -> dict[str, list]:
+    """Per station whose upper die's footprint does not tilt with its stroke (every phase has
+    the same footprint), the robot's samples under it and its highest point there, as
+    :class:`PressObjective` takes them (``tops``): every die's made in one pass over the robot's
+    bodies (:func:`~kinetime.cell.interference.interference`)."""
+    dies = [i for i in scene.upper_dies if _level(scene.tracks[i], place[i, 0])]
+    if not dies:
+        return {}
+    found = interference(scene, times, place)
+    out = {}
+    for i in dies:
+        top = found[scene.tracks[i].body.name]["robot_top"]
+        under = np.isfinite(top)
+        out[scene.tracks[i].owner] = [(times[under], top[under])]
+    return out
+
+
+def _level(die: Track, placed: np.ndarray) -> bool:
+    """Whether the die's footprint axes have no vertical component (its footprint then the same
+    at any height)."""
+    rot = (placed @ die.body.local)[:3, :3]
+    return bool(rot[2, 0] == 0.0 and rot[2, 1] == 0.0)
