@@ -36,6 +36,12 @@ SPHERES, HULL, EXACT = 0, 1, 2
 RUN_DRIFT = 2.5e-4
 #: ... when it is at least this many samples long.
 RUN_SHORTEST = 16
+#: Added to the radius of the sphere that holds a body's chain [m]: its bound then stays below
+#: the chain's through rounding, so the chains refined as bodies come up lowest give the branch
+#: and bound the order (and the result) of every chain made at once.
+ENCLOSE = 1e-9
+#: Samples per block of the enclosing spheres' floors.
+BLOCK = 32
 
 
 @dataclass(frozen=True)
@@ -73,34 +79,67 @@ class DieSweep:
         frame = die_pose @ frame_local
         self.rot, self.origin = frame[:3, :3], frame[:3, 3]
         self.lift = self.rot[2]  # the box-frame components of a unit rise of the die
-        self.bodies, self.needs, self.local, self.path, self.two_level = [], [], [], [], []
+        self.bodies, self.needs, self.two_level = [], [], []
+        self.coarse = []  # per checked body, one sphere holding its chain (:meth:`minimum`)
         for i, track in enumerate(tracks):
             rule = pair_rule(track.label, die.label, rules)
             if rule is not None and rule.exclude:
                 continue
-            need = rule.margin if rule is not None and rule.margin is not None else margin
-            points, radii = cover_spheres(track.body)
-            world = placed_components(place[i], points)  # (k, 3, n)
-            rel = world - self.origin[None, :, None]
-            local = np.einsum("kmn,mj->kjn", rel, self.rot)  # (k, 3, n) in the box frame
             self.bodies.append(i)
-            self.needs.append(need)
-            self.local.append((local, radii))
-            motion = body_motion(components(place[i]), motion_points(track.body))
-            self.path.append(np.concatenate([[0.0], np.cumsum(motion)]))
+            self.needs.append(
+                rule.margin if rule is not None and rule.margin is not None else margin
+            )
+            # one sphere about the body's centre holding all of its chain's
+            points, radii = cover_spheres(track.body)
+            centre = track.body.center
+            enclosing = np.linalg.norm(points - centre, axis=1) + radii
+            self.coarse.append(
+                (self._in_box(place[i], centre[None, :]), np.array([enclosing.max() + ENCLOSE]))
+            )
             self.two_level.append(not (track.body.convex and die.body.convex))
         self.needs = np.asarray(self.needs, dtype=float)
         #: per checked body, whether it and the die are convex (:meth:`rising`'s tangent then
         #: bounds the distance)
         self.convex = [not two for two in self.two_level]
-        #: per checked body, its still runs [start, stop) and each sample's run (-1: none)
-        self.runs = [still_runs(path) for path in self.path]
+        # per checked body, made when first wanted (a phase's minimum wants a few bodies'):
+        # its chain in the box frame, its path (cumulative motion [m]) and its still runs
+        self._chains: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._paths: dict[int, np.ndarray] = {}
+        self._runs: dict[int, tuple] = {}
         # each body's FCL transform at a sample made once, for every phase that measures it
         self.exact = Distance(place, {i: np.arange(place.shape[1]) for i in self.bodies})
         #: the last distance measured at each (body, sample) [m] and the underside then [m]: a
         #: distance changes by no more than the die moves, so it bounds any later phase's
         self.known: tuple[np.ndarray, np.ndarray] | None = None
         self._fixed: dict[int, np.ndarray] = {}
+        self._blocks: tuple | None = None  # the enclosing spheres' boxes (:meth:`minimum`)
+
+    def chain(self, row: int) -> tuple[np.ndarray, np.ndarray]:
+        """Checked body ``row``'s cover spheres in the box frame, (k, 3, n), and radii (k,)."""
+        if row not in self._chains:
+            points, radii = cover_spheres(self.tracks[self.bodies[row]].body)
+            self._chains[row] = (self._in_box(self.place[self.bodies[row]], points), radii)
+        return self._chains[row]
+
+    def path(self, row: int) -> np.ndarray:
+        """Checked body ``row``'s path: how far its points can have moved by each sample [m]
+        (the cumulative :func:`~.screen.body_motion`), (n,)."""
+        if row not in self._paths:
+            i = self.bodies[row]
+            motion = body_motion(components(self.place[i]), motion_points(self.tracks[i].body))
+            self._paths[row] = np.concatenate([[0.0], np.cumsum(motion)])
+        return self._paths[row]
+
+    def runs(self, row: int) -> tuple:
+        """Checked body ``row``'s still runs [start, stop) and each sample's run (-1: none)."""
+        if row not in self._runs:
+            self._runs[row] = still_runs(self.path(row))
+        return self._runs[row]
+
+    def _in_box(self, place: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Points (k, 3) of a body placed at (n, 4, 4), in the die's box frame: (k, 3, n)."""
+        rel = placed_components(place, points) - self.origin[None, :, None]
+        return np.einsum("kmn,mj->kjn", rel, self.rot)
 
     def bounds(self, heights: np.ndarray, samples: np.ndarray | None = None) -> np.ndarray:
         """Lower bounds of every checked body's clearance minus margin at every sample (or at
@@ -122,18 +161,49 @@ class DieSweep:
         """:meth:`bounds` at the heights ``low`` (``high`` None), or :meth:`least_bounds` over
         the bands ``[low, high]``."""
         out = np.empty((len(self.bodies), len(low)))
-        for row, (local, radii) in enumerate(self.local):
-            fixed = self._fixed_excess(row)
-            total = fixed.copy() if samples is None else fixed[:, samples]
-            for j in range(3):
-                if self.lift[j] == 0.0:
-                    continue
-                along = local[:, j] if samples is None else local[:, j, samples]
-                level = low if high is None else np.clip(along / self.lift[j], low, high)
-                excess = np.maximum(np.abs(along - self.lift[j] * level) - self.half[j], 0.0)
-                total += excess * excess
-            out[row] = (np.sqrt(total) - radii[:, None]).min(axis=0) - self.needs[row]
+        for row in range(len(self.bodies)):
+            out[row] = self._row_bound(row, low, high, samples) - self.needs[row]
         return out
+
+    def _coarse_floors(self, heights: np.ndarray) -> np.ndarray:
+        """Per checked body, a bound of its chain's least bound over every sample with the
+        underside at ``heights`` (one per sample), less its margin, (n_checked,): its enclosing
+        sphere's centre over each block of :data:`BLOCK` samples lies in a box of the die's
+        frame and the die within its heights there, so per axis the least excess is the two
+        intervals' gap (a sum of the axes' least values bounds the least sum)."""
+        if self._blocks is None:
+            local = np.concatenate([c for c, _ in self.coarse])  # (n_checked, 3, n)
+            starts = np.arange(0, local.shape[2], BLOCK)
+            self._blocks = (
+                starts,
+                np.minimum.reduceat(local, starts, axis=2),
+                np.maximum.reduceat(local, starts, axis=2),
+                np.concatenate([r for _, r in self.coarse]) + self.needs,
+            )
+        starts, lo, hi, reach = self._blocks
+        h_lo, h_hi = np.minimum.reduceat(heights, starts), np.maximum.reduceat(heights, starts)
+        total = np.zeros((lo.shape[0], len(starts)))
+        for j in range(3):
+            rise = self.lift[j] * np.stack([h_lo, h_hi])  # (2, n_blocks)
+            gap = np.maximum(lo[:, j] - rise.max(axis=0), rise.min(axis=0) - hi[:, j])
+            excess = np.maximum(gap - self.half[j], 0.0)
+            total += excess * excess
+        return np.sqrt(total).min(axis=1) - reach
+
+    def _row_bound(self, row: int, low, high=None, samples=None) -> np.ndarray:
+        """Body ``row``'s spheres' least distance to the box (:meth:`_sphere_bounds`'s row
+        before the margin)."""
+        local, radii = self.chain(row)
+        fixed = self._fixed_excess(row)
+        total = fixed.copy() if samples is None else fixed[:, samples]
+        for j in range(3):
+            if self.lift[j] == 0.0:
+                continue
+            along = local[:, j] if samples is None else local[:, j, samples]
+            level = low if high is None else np.clip(along / self.lift[j], low, high)
+            excess = np.maximum(np.abs(along - self.lift[j] * level) - self.half[j], 0.0)
+            total += excess * excess
+        return (np.sqrt(total) - radii[:, None]).min(axis=0)
 
     def touch_bands(self, top: float, bottom: float):
         """Where the cover spheres let the die come too near a body, in closed form, for a
@@ -150,7 +220,8 @@ class DieSweep:
         n = self.place.shape[1]
         high, low = np.full(n, -np.inf), np.full(n, np.inf)
         at_top = np.zeros(n, dtype=bool)
-        for row, (local, radii) in enumerate(self.local):
+        for row in range(len(self.bodies)):
+            local, radii = self.chain(row)
             reach = (radii[:, None] + self.needs[row]) ** 2 - self._fixed_excess(row)
             width = self.half[j] + np.sqrt(np.maximum(reach, 0.0))
             ends = (local[:, j] - width) / self.lift[j], (local[:, j] + width) / self.lift[j]
@@ -168,7 +239,8 @@ class DieSweep:
         box across the stroke (the box axes the stroke does not move), increasing: at the
         others :meth:`bounds` clears every body at any height."""
         near = np.zeros(self.place.shape[1], dtype=bool)
-        for row, (_, radii) in enumerate(self.local):
+        for row in range(len(self.bodies)):
+            radii = self.chain(row)[1]
             across = np.sqrt(self._fixed_excess(row)) - radii[:, None]
             near |= across.min(axis=0) - self.needs[row] < 0.0
         return np.nonzero(near)[0]
@@ -177,7 +249,7 @@ class DieSweep:
         """The squared excess of body ``row``'s spheres beyond the box along the axes the
         stroke does not move, (k, n) (made when first asked)."""
         if row not in self._fixed:
-            local = self.local[row][0]
+            local = self.chain(row)[0]
             total = np.zeros(local.shape[::2])
             for j in range(3):
                 if self.lift[j] == 0.0:
@@ -201,17 +273,25 @@ class DieSweep:
         if not self.bodies:
             return DieMinimum(np.inf, "", -1, 0)
         start = self.exact.count
-        low = self.bounds(heights)
-        if self.known is not None:  # what earlier phases measured, moved by the die since
-            d, z = self.known
-            np.maximum(low, d - np.abs(heights - z) - self.needs[:, None], out=low)
-        else:
-            self.known = (np.full(low.shape, -np.inf), np.zeros(low.shape))
-        level = np.zeros(low.shape, dtype=np.int8)
+        shape = (len(self.bodies), len(heights))
+        if self.known is None:
+            self.known = (np.full(shape, -np.inf), np.zeros(shape))
+        # each body's floor from its enclosing sphere first; its chain's bounds at every
+        # sample once the body comes up lowest (rows of ``low`` are made then)
+        least = self._coarse_floors(heights)  # each body's least bound
+        chained = np.zeros(len(self.bodies), dtype=bool)
+        low = np.empty(shape)
+        level = np.zeros(shape, dtype=np.int8)
         best, where, searched = np.inf, (-1, -1), set()
-        least = low.min(axis=1)  # each body's least bound: only the measured body's changes
         while below is None or best >= below:
             row = int(np.argmin(least))
+            if not chained[row]:  # the enclosing sphere is never above the chain: refine
+                chain = self._row_bound(row, heights) - self.needs[row]
+                # and what earlier phases measured, moved by the die since
+                d, z = self.known[0][row], self.known[1][row]
+                np.maximum(chain, d - np.abs(heights - z) - self.needs[row], out=low[row])
+                chained[row], least[row] = True, low[row].min()
+                continue
             k = int(np.argmin(low[row]))
             cap = best - tolerance if below is None else below
             if not low[row, k] < cap:
@@ -219,15 +299,17 @@ class DieSweep:
                     label = self.tracks[self.bodies[row]].label
                     return DieMinimum(float(low[row, k]), label, k, self.exact.count - start)
                 break
-            run = self.runs[row][1][k]
+            runs, of = self.runs(row)
+            run = of[k]
             if level[row, k] == SPHERES and run >= 0 and (row, run) not in searched:
                 searched.add((row, run))
-                k = self._search_run(row, self.runs[row][0][run], k, heights, low, level)
+                k = self._search_run(row, runs[run], k, heights, low, level)
             measured = self.distance(row, k, heights[k], hull=level[row, k] == SPHERES)
             self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
             d = measured - self.needs[row]
             # the die only translates along its stroke: it is |dh| from where it was at k
-            reach = np.abs(self.path[row] - self.path[row][k]) + np.abs(heights - heights[k])
+            path = self.path(row)
+            reach = np.abs(path - path[k]) + np.abs(heights - heights[k])
             np.maximum(low[row], d - reach, out=low[row])
             if level[row, k] == SPHERES and self.two_level[row]:
                 level[row, k], low[row, k] = HULL, d
@@ -265,7 +347,8 @@ class DieSweep:
             else:
                 lo = m1
         i_least = min(range(lo, hi + 1), key=f)
-        least = f(i_least) - np.abs(self.path[row][idx] - self.path[row][k])
+        path = self.path(row)
+        least = f(i_least) - np.abs(path[idx] - path[k])
         low[row, idx] = np.maximum(low[row, idx], least - self.needs[row])
         self.known[0][row, idx], self.known[1][row, idx] = least, heights[idx]
         if self.two_level[row]:  # bounded by the hull's: what is left to measure is the mesh
