@@ -71,9 +71,12 @@ class DieSweep:
         die_pose: the die's placement at underside height 0 (4, 4).
         margin: the margin of pairs no rule names [m].
         rules: the robot's pair rules (the die's label "station.upper_die").
+        among: the indices of the bodies to check (default all).
     """
 
-    def __init__(self, tracks, place, die: Track, die_pose, margin: float, rules=()) -> None:
+    def __init__(
+        self, tracks, place, die: Track, die_pose, margin: float, rules=(), among=None
+    ) -> None:
         self.tracks, self.place, self.die, self.die_pose = tracks, place, die, die_pose
         frame_local, self.half = die.body.box
         frame = die_pose @ frame_local
@@ -81,7 +84,8 @@ class DieSweep:
         self.lift = self.rot[2]  # the box-frame components of a unit rise of the die
         self.bodies, self.needs, self.two_level = [], [], []
         self.coarse = []  # per checked body, one sphere holding its chain (:meth:`minimum`)
-        for i, track in enumerate(tracks):
+        for i in range(len(tracks)) if among is None else among:
+            track = tracks[i]
             rule = pair_rule(track.label, die.label, rules)
             if rule is not None and rule.exclude:
                 continue

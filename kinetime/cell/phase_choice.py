@@ -195,9 +195,12 @@ class PressObjective:
         if not len(near):
             return None
         if k not in self._sweeps:
-            place = v.place[bodies][:, near]
-            tracks = [v.tracks[i] for i in bodies]
-            self._sweeps[k] = DieSweep(tracks, place, self.die, self.pose, self.margin, v.rules)
+            place = (
+                v.place if len(near) == len(v.times) else v.place[:, near]
+            )  # a view, or one copy
+            self._sweeps[k] = DieSweep(
+                v.tracks, place, self.die, self.pose, self.margin, v.rules, among=bodies
+            )
         return self._sweeps[k]
 
     def _visitor_minimum(self, k: int, phase_deg: float, below: float | None = None):
