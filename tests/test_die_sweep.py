@@ -180,3 +180,21 @@ def test_beside_holds_every_sample_that_some_height_brings_near():
     assert np.all(lowest[far] >= 0.0)
     assert np.all(lowest[near] < 0.0)  # every one it keeps is near at some height
     assert _brute(tracks, place[:, far], np.full(len(far), 0.55), (0.05, 0.05)) > 0
+
+
+def test_enclosing_sphere_floors_are_never_above_the_chains_least_bound():
+    """Each body's floor over blocks of samples (one sphere holding its chain, the die within
+    each block's heights) bounds its chain's bound at every sample from below, so refining a
+    body only once it comes up lowest keeps the branch and bound's order; the minimum is the
+    one made with every chain at once (the eager sweep: every body's bounds up front)."""
+    tracks, place, t = _robot(333)  # a short last block
+    die = Track(solid_body(DIE, moving=True), "press-1", "upper_die")
+    sweep = DieSweep(tracks, place, die, np.eye(4), 0.05)
+    for phase in np.linspace(0.0, 1.0, 13, endpoint=False):
+        heights = 0.62 + 0.3 * (1 + np.cos(2 * np.pi * (t + phase)))
+        floors = sweep._coarse_floors(heights)
+        chains = sweep.bounds(heights)
+        assert np.all(floors <= chains.min(axis=1))
+        assert np.all(floors > chains.min(axis=1) - 0.5)  # a floor, not -inf
+        eager = _brute(tracks, place, heights, (0.05, 0.05))
+        assert abs(sweep.minimum(heights).value - eager) < 1e-12
