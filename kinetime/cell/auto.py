@@ -30,10 +30,13 @@ def choose_auto(
     others: tuple = (),
     lap: Callable[[str], None] = lambda _s: None,
     say: Callable[[str], None] = lambda _m: None,
+    tops: dict | None = None,
 ):
     """The cell with its ``"auto"`` shifts and phases chosen, its scene, and the choices.
 
-    ``place`` (``scene.placements(grid)``) is updated in place for the bodies that moved.
+    ``place`` (``scene.placements(grid)``) is updated in place for the bodies that moved;
+    ``tops``: the robot's highest points under the level upper dies
+    (:func:`~.phase_choice.robot_tops`), if already made.
 
     Returns:
         (cell, scene, shifts, phases): the choices as tuples, empty when nothing was auto.
@@ -56,7 +59,7 @@ def choose_auto(
     if any(st.auto_phase for st in cell.stations):
         from .phase_choice import choose_cell_phases
 
-        cell, phases = choose_cell_phases(scene, place, grid, cell, period, say)
+        cell, phases = choose_cell_phases(scene, place, grid, cell, period, say, tops)
         scene = again("upper_die")
         lap("phases")
         say("press phases: " + ", ".join(f"{c.station} {c.phase_deg:.2f} deg" for c in phases))

@@ -128,6 +128,7 @@ def sweep(
     motions: MotionCache | None = None,
     diagram: bool = False,
     enough: float = -np.inf,
+    tops: dict | None = None,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -155,6 +156,8 @@ def sweep(
             result's ``interference``.
         enough: a pair's search stops once shown below this [m] on the exact geometry (its
             figure then an upper bound of its minimum: a search needs no more of it).
+        tops: the diagram's robot tops already made, by die name
+            (:func:`~.phase_choice.robot_tops`).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})
@@ -164,7 +167,7 @@ def sweep(
     found: dict[tuple[int, int], Found] = {}
     for owner in _owners(scene):  # a station's dies, a neighbour's links: placed as they come
         found.update(_owner_pairs(bodies, owner, needs, rules, how, clock))
-    data = _diagram(bodies, times) if diagram else None
+    data = _diagram(bodies, times, tops) if diagram else None
     screen, exact = bodies.screen, bodies.exact
     if motions is not None:
         motions.found.update({i: screen.known(i) for i in motions.ids if i in screen.still})
@@ -178,10 +181,11 @@ def sweep(
     )
 
 
-def _diagram(bodies: _Bodies, times: np.ndarray) -> dict:
-    """The interference diagram's data of the sweep's robot against its upper dies."""
+def _diagram(bodies: _Bodies, times: np.ndarray, tops: dict | None) -> dict:
+    """The interference diagram's data of the sweep's robot against its upper dies (``tops``:
+    the robot's tops under some of them, already made)."""
     bodies.ready(bodies.scene.robot + bodies.scene.upper_dies)
-    return interference(bodies.scene, times, bodies.place)
+    return interference(bodies.scene, times, bodies.place, tops)
 
 
 def _exact_pair(bodies: _Bodies, ab: tuple[int, int], needs: dict, how: tuple) -> PairSearch:

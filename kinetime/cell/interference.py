@@ -16,26 +16,32 @@ CHUNK = 4096
 BOX_SLACK = 1e-6
 
 
-def interference(scene: Scene, times: np.ndarray, place: np.ndarray) -> dict[str, dict]:
+def interference(
+    scene: Scene, times: np.ndarray, place: np.ndarray, known: dict | None = None
+) -> dict[str, dict]:
     """For each upper die: its underside over time, and the highest point of the retimed
     robot inside the die's footprint (NaN when none is inside).
+
+    Args:
+        known: die name -> its ``robot_top`` at ``times``, where already made (a level die's
+            does not depend on its phase: :func:`~.phase_choice.robot_tops`).
 
     Returns:
         die name -> {"time": [s], "underside": [m], "robot_top": [m]}.
     """
-    dies = scene.upper_dies
+    known = known or {}
+    dies = [i for i in scene.upper_dies if scene.tracks[i].body.name not in known]
     tops = np.full((len(dies), len(times)), -np.inf)
-    for s in range(0, len(times), CHUNK):
+    for s in range(0, len(times) if dies else 0, CHUNK):
         chunk = slice(s, s + CHUNK)
         tops[:, chunk] = _robot_tops(scene, place[:, chunk], dies)
-    return {
-        scene.tracks[i].body.name: {
-            "time": times,
-            "underside": place[i, :, 2, 3],
-            "robot_top": np.where(np.isfinite(top), top, np.nan),
-        }
-        for i, top in zip(dies, tops, strict=True)
-    }
+    made = dict(zip(dies, tops, strict=True))
+    out = {}
+    for i in scene.upper_dies:
+        name = scene.tracks[i].body.name
+        top = known[name] if name in known else np.where(np.isfinite(made[i]), made[i], np.nan)
+        out[name] = {"time": times, "underside": place[i, :, 2, 3], "robot_top": top}
+    return out
 
 
 def _footprint(body) -> np.ndarray:

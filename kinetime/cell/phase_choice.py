@@ -325,9 +325,10 @@ def choose_phase(objective: PressObjective) -> PhaseChoice:
 
 
 def choose_cell_phases(
-    scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float, say=None
+    scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float, say=None, tops=None
 ):
-    """A cell's ``"auto"`` presses phased for its retimed robot (``say``: its progress lines).
+    """A cell's ``"auto"`` presses phased for its retimed robot (``say``: its progress lines;
+    ``tops``: :func:`robot_tops`, if already made).
 
     Args:
         scene: the cell's scene (the robot's placements do not depend on the phases).
@@ -348,13 +349,17 @@ def choose_cell_phases(
     visitor = Visitor("", tracks, placements, times, place[ids], 0.0, cell.pairs)
     stations = list(cell.stations)
     auto = [i for i, st in enumerate(stations) if st.auto_phase]
-    tops = robot_tops(scene, place, times)
+    tops = robot_tops(scene, place, times) if tops is None else tops
+
+    def known(station) -> list | None:  # the objective's form: the samples under the die
+        top = tops.get(station.upper_die.name)
+        return None if top is None else [(times[np.isfinite(top)], top[np.isfinite(top)])]
 
     # a phase moves only its press's die: the presses are chosen apart
     found = {
         i: choose_phase(
             PressObjective(
-                stations[i], [visitor], period, cell.safety_margin, say, tops.get(stations[i].name)
+                stations[i], [visitor], period, cell.safety_margin, say, known(stations[i])
             )
         )
         for i in auto
@@ -365,25 +370,21 @@ def choose_cell_phases(
     return replace(cell, stations=tuple(stations)), tuple(found[i] for i in auto)
 
 
-def robot_tops(scene: Scene, place: np.ndarray, times: np.ndarray) -> dict[str, list]:
-    """Per station whose upper die's footprint does not tilt with its stroke (every phase has
-    the same footprint), the robot's samples under it and its highest point there, as
-    :class:`PressObjective` takes them (``tops``): every die's made in one pass over the robot's
-    bodies (:func:`~kinetime.cell.interference.interference`)."""
-    dies = [i for i in scene.upper_dies if _level(scene.tracks[i], place[i, 0])]
-    if not dies:
+def robot_tops(scene: Scene, place: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:
+    """Per upper die whose footprint does not tilt with its stroke (every phase has the same
+    footprint), by its body's name: the robot's highest point under it at ``times`` (NaN where
+    none is), every such die's made in one pass over the robot's bodies
+    (:func:`~kinetime.cell.interference.interference`); what the phase stage and the sweep's
+    interference diagram both take."""
+    level = {scene.tracks[i].body.name for i in scene.upper_dies if _level(scene, place, i)}
+    if not level:
         return {}
     found = interference(scene, times, place)
-    out = {}
-    for i in dies:
-        top = found[scene.tracks[i].body.name]["robot_top"]
-        under = np.isfinite(top)
-        out[scene.tracks[i].owner] = [(times[under], top[under])]
-    return out
+    return {name: data["robot_top"] for name, data in found.items() if name in level}
 
 
-def _level(die: Track, placed: np.ndarray) -> bool:
-    """Whether the die's footprint axes have no vertical component (its footprint then the same
-    at any height)."""
-    rot = (placed @ die.body.local)[:3, :3]
+def _level(scene: Scene, place: np.ndarray, i: int) -> bool:
+    """Whether upper die ``i``'s footprint axes have no vertical component (its footprint then
+    the same at any height)."""
+    rot = (place[i, 0] @ scene.tracks[i].body.local)[:3, :3]
     return bool(rot[2, 0] == 0.0 and rot[2, 1] == 0.0)

@@ -10,6 +10,7 @@ import numpy as np
 from ..cell.auto import choose_auto, wants_auto
 from ..cell.collision import sweep
 from ..cell.model import Cell
+from ..cell.phase_choice import robot_tops
 from ..cell.scene import build_scene
 from ..method.spline import PeriodicSpline
 from ..robot.model import Robot
@@ -42,12 +43,13 @@ def check_clearance(
     place = scene.placements(grid) if auto else None
     clock.lap("scene")
     shifts = choices = ()
-    if auto:
+    tops = None
+    if auto:  # the robot's tops under the dies: for the phases and the diagram alike
+        tops = robot_tops(scene, place, grid)
         cell, scene, shifts, choices = choose_auto(
-            scene, place, grid, robot, joints, cell, line_period, others, clock.lap, say
+            scene, place, grid, robot, joints, cell, line_period, others, clock.lap, say, tops
         )
-    swept = sweep(
-        scene, grid, cell.safety_margin, cell.pairs, line_period, place, say, diagram=True
-    )
+    margin, rules = cell.safety_margin, cell.pairs
+    swept = sweep(scene, grid, margin, rules, line_period, place, say, diagram=True, tops=tops)
     clock.lap("collision")
     return CollisionCheck(scene, swept, swept.interference, cell, choices, shifts)
