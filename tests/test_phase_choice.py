@@ -101,3 +101,36 @@ def test_an_auto_time_shift_is_no_worse_than_the_hand_set_one():
     upstream = next(n for n in result.collision.cell.neighbours if n.name == choice.name)
     assert upstream.time_shift == pytest.approx(choice.time_shift)
     assert result.standards["II"].passed
+
+
+def test_robot_tops_are_the_diagrams_at_any_phase():
+    """The robot's highest points under a level die's footprint do not depend on the die's
+    phase, so the phase stage's serve the diagram too: made once, they equal what the diagram
+    makes itself at the chosen phases and with the dies elsewhere on their stroke."""
+    from kinetime.cell.interference import interference
+    from kinetime.cell.phase_choice import robot_tops
+    from kinetime.cell.scene import Scene
+
+    result = retime(
+        read_trajectory(FEEDER / "traj.csv"),
+        read_cell(FEEDER / "cell.toml"),
+        robot=ROOT / "robots/feeder5.urdf",
+    )
+    scene, grid = result.collision.scene, result.grid
+    place = scene.placements(grid)
+    tops = robot_tops(scene, place, grid)
+    assert set(tops) == {"press-1.upper_die", "press-2.upper_die"}
+    for name, data in interference(scene, grid, place).items():
+        assert np.array_equal(tops[name], data["robot_top"], equal_nan=True)
+        assert np.isfinite(tops[name]).sum() > 100  # the robot goes under every die
+    # the dies 0.1 m higher (another phase): other undersides, the same tops
+    tracks = list(scene.tracks)
+    for i in scene.upper_dies:
+        moved = place[i].copy()
+        moved[:, 2, 3] += 0.1
+        place[i] = moved
+    again = interference(Scene(tracks, None), grid, place, known=tops)
+    fresh = interference(Scene(tracks, None), grid, place)
+    for name in tops:
+        assert np.array_equal(again[name]["robot_top"], fresh[name]["robot_top"], equal_nan=True)
+        assert np.array_equal(again[name]["underside"], fresh[name]["underside"])
