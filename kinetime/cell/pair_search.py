@@ -84,7 +84,8 @@ class PairSearch:
         if not len(cand):
             return self._far(threshold)
         self._runs()
-        firsts = self.starts[np.unique(self.run[cand])]
+        runs = self.run[cand]  # nondecreasing: each run once, in order
+        firsts = self.starts[runs[np.r_[True, runs[1:] != runs[:-1]]]]
         low = bound[firsts].astype(float)  # lower bounds of the runs' distances
         hull_known = np.zeros(len(firsts), dtype=bool)
         reach = self.reach[firsts]
