@@ -156,7 +156,7 @@ def test_a_still_body_beside_the_die_is_searched_as_one_pose():
 
 
 def test_still_runs_by_hand():
-    from kinetime.cell.die_sweep import still_runs
+    from kinetime.cell.screen import still_runs
 
     path = np.concatenate([np.zeros(20), np.arange(1, 6) * 0.01, np.full(30, 0.05)])
     runs, of = still_runs(path, drift=1e-3, shortest=16)

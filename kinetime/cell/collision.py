@@ -147,17 +147,14 @@ def sweep(
         times: the sweep's samples [s], increasing (the output grid of one line period).
         margin: the safety margin [m] of pairs no rule names.
         rules: per-pair margins and exclusions.
-        period: the line period [s], for refining across the wrap.
-        place: ``scene.placements(times)`` if already computed.
+        period, place: the line period [s] (across its wrap), ``scene.placements(times)`` if made.
         progress: called with a short line every second once the sweep has run a second.
         refine: refine in continuous time (False: the sampled minimum, for a search's sweeps).
         motions: the motion of tracks whose placements repeat from sweep to sweep.
-        diagram: also make the interference diagram's data (:func:`interference`): the
-            result's ``interference``.
+        diagram: also make the interference diagram's data (:func:`interference`, its robot
+            tops ``tops`` where made: :func:`~.phase_choice.robot_tops`), as ``interference``.
         enough: a pair's search stops once shown below this [m] on the exact geometry (its
             figure then an upper bound of its minimum: a search needs no more of it).
-        tops: the diagram's robot tops already made, by die name
-            (:func:`~.phase_choice.robot_tops`).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})

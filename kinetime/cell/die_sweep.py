@@ -28,14 +28,17 @@ import numpy as np
 from .distance import Distance
 from .rules import pair_rule
 from .scene import Track
-from .screen import body_motion, components, cover_spheres, motion_points, placed_components
+from .screen import (
+    body_motion,
+    components,
+    cover_spheres,
+    motion_points,
+    placed_components,
+    still_runs,
+)
 
 #: The levels of a candidate's figure: the spheres' bound, a mesh hull's distance, exact.
 SPHERES, HULL, EXACT = 0, 1, 2
-#: A run of samples over which a body moves at most this far [m] is searched as one pose ...
-RUN_DRIFT = 2.5e-4
-#: ... when it is at least this many samples long.
-RUN_SHORTEST = 16
 #: Added to the radius of the sphere that holds a body's chain [m]: its bound then stays below
 #: the chain's through rounding, so the chains refined as bodies come up lowest give the branch
 #: and bound the order (and the result) of every chain made at once.
@@ -290,10 +293,7 @@ class DieSweep:
         while below is None or best >= below:
             row = int(np.argmin(least))
             if not chained[row]:  # the enclosing sphere is never above the chain: refine
-                chain = self._row_bound(row, heights) - self.needs[row]
-                # and what earlier phases measured, moved by the die since
-                d, z = self.known[0][row], self.known[1][row]
-                np.maximum(chain, d - np.abs(heights - z) - self.needs[row], out=low[row])
+                self._chain_row(row, heights, low)
                 chained[row], least[row] = True, low[row].min()
                 continue
             k = int(np.argmin(low[row]))
@@ -308,13 +308,7 @@ class DieSweep:
             if level[row, k] == SPHERES and run >= 0 and (row, run) not in searched:
                 searched.add((row, run))
                 k = self._search_run(row, runs[run], k, heights, low, level)
-            measured = self.distance(row, k, heights[k], hull=level[row, k] == SPHERES)
-            self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
-            d = measured - self.needs[row]
-            # the die only translates along its stroke: it is |dh| from where it was at k
-            path = self.path(row)
-            reach = np.abs(path - path[k]) + np.abs(heights - heights[k])
-            np.maximum(low[row], d - reach, out=low[row])
+            d = self._measure(row, k, heights, low[row], level[row, k] == SPHERES)
             if level[row, k] == SPHERES and self.two_level[row]:
                 level[row, k], low[row, k] = HULL, d
             else:
@@ -328,6 +322,25 @@ class DieSweep:
             return DieMinimum(np.inf, "", -1, self.exact.count - start)
         label = self.tracks[self.bodies[where[0]]].label
         return DieMinimum(float(best), label, where[1], self.exact.count - start)
+
+    def _chain_row(self, row: int, heights: np.ndarray, low: np.ndarray) -> None:
+        """Body ``row``'s bounds at every sample into ``low[row]``: its chain's, and what
+        earlier phases measured, moved by the die since."""
+        d, z = self.known[0][row], self.known[1][row]
+        chain = self._row_bound(row, heights) - self.needs[row]
+        np.maximum(chain, d - np.abs(heights - z) - self.needs[row], out=low[row])
+
+    def _measure(self, row: int, k: int, heights, low_row: np.ndarray, hull: bool) -> float:
+        """Body ``row``'s clearance minus margin at sample k (on its hull, or exact), kept for
+        later phases, and the bounds ``low_row`` of its other samples raised by it: the die
+        only translates along its stroke, so it is ``|dh|`` from where it was at k."""
+        measured = self.distance(row, k, heights[k], hull=hull)
+        self.known[0][row, k], self.known[1][row, k] = measured, heights[k]
+        d = measured - self.needs[row]
+        path = self.path(row)
+        reach = np.abs(path - path[k]) + np.abs(heights - heights[k])
+        np.maximum(low_row, d - reach, out=low_row)
+        return d
 
     def _search_run(self, row: int, run, k: int, heights, low, level) -> int:
         """Bound every sample of body ``row``'s still ``run`` (start, stop) from its least
@@ -382,20 +395,3 @@ class DieSweep:
         result = coal.DistanceResult()
         d = self.distance(row, k, height, hull, result)
         return d, float(result.normal[2])
-
-
-def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):
-    """The runs [start, stop) of at least ``shortest`` samples over which a body's ``path``
-    (its cumulative motion [m], nondecreasing) grows by at most ``drift``, taken first to last
-    without overlap, and each sample's run (-1 where none)."""
-    stops = np.searchsorted(path, path + drift, side="right")
-    starts = np.nonzero(stops - np.arange(len(path)) >= shortest)[0]
-    runs, of = [], np.full(len(path), -1)
-    at = 0
-    while at < len(starts):
-        start = int(starts[at])
-        stop = int(stops[start])
-        of[start:stop] = len(runs)
-        runs.append((start, stop))
-        at = int(np.searchsorted(starts, stop))
-    return runs, of

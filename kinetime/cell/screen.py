@@ -16,6 +16,10 @@ from .scene import Scene
 
 #: Most spheres in a body's chain.
 CHAIN = 8
+#: A run of samples over which a body moves at most this far [m] is searched as one pose ...
+RUN_DRIFT = 2.5e-4
+#: ... when it is at least this many samples long (:func:`still_runs`).
+RUN_SHORTEST = 16
 
 
 def place_points(place: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -310,3 +314,20 @@ def _step_bound(comp: np.ndarray, center: np.ndarray, radius: float) -> float:
     move = np.sqrt(np.einsum("in,in->n", dc, dc))
     turn = np.sqrt(np.einsum("ijn,ijn->n", dr, dr))
     return float((move + radius * turn).max()) * (1.0 + 1e-9) + 1e-9
+
+
+def still_runs(path: np.ndarray, drift: float = RUN_DRIFT, shortest: int = RUN_SHORTEST):
+    """The runs [start, stop) of at least ``shortest`` samples over which a body's ``path``
+    (its cumulative motion [m], nondecreasing) grows by at most ``drift``, taken first to last
+    without overlap, and each sample's run (-1 where none)."""
+    stops = np.searchsorted(path, path + drift, side="right")
+    starts = np.nonzero(stops - np.arange(len(path)) >= shortest)[0]
+    runs, of = [], np.full(len(path), -1)
+    at = 0
+    while at < len(starts):
+        start = int(starts[at])
+        stop = int(stops[start])
+        of[start:stop] = len(runs)
+        runs.append((start, stop))
+        at = int(np.searchsorted(starts, stop))
+    return runs, of
