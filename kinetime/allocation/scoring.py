@@ -71,7 +71,12 @@ class Window:
         turns = np.floor_divide(self.idx, n)
         self.values = problem.samples[self.idx % n] + turns[:, None] * problem.drift[None, :]
         self.cols = problem.measured
-        self.measured_values = self.values[:, self.cols]  # a refit-only score's samples
+        # a column constant over the whole cycle (a held joint) stays so under any retime:
+        # scored as the original, not through the refit's rounding (whose jerk, over a limit
+        # made from the original's rounding, would be an excess)
+        self.live = np.flatnonzero(problem.moving)
+        # the moving columns' samples, as a refit-only score fits them
+        self.measured_values = self.values[:, self.cols[self.live]]
         inner = MARGIN // 2
         self.inner = (lo + inner, hi - inner)  # sample indices bounding the scored region
         # the original's integrals over the same stretch of motion
@@ -114,9 +119,11 @@ class Window:
         breaks = knots[(knots >= t0) & (knots <= t1)]
         nodes, weights = gauss_nodes(breaks)
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
+        if not len(self.live):
+            return self._figures(None, None, None, None, None)
         if solver is None:
             spline = make_interp_spline(knots, self.measured_values[kept], DEGREE)
-            parts = [(np.arange(len(self.cols)), spline, None)]
+            parts = [(np.arange(len(self.live)), spline, None)]
             measured = _Columns([(where, s) for where, s, _ in parts])
         else:  # every column: IK needs the joints' samples as seeds
             spline = make_interp_spline(knots, self.values[kept], DEGREE)
@@ -126,28 +133,39 @@ class Window:
             measured = _Columns([(where, s) for where, s, _ in parts])
         # a candidate's figures only rank it: its acceleration and jerk come from the derivative
         # splines' pieces (see BSpline.derivative), the verdict's are evaluated as the final run's
-        acc, jerk, jerk_grid = _motion(parts, breaks, nodes, grid, len(self.cols))
+        acc, jerk, jerk_grid = _motion(parts, breaks, nodes, grid, len(self.live))
         at_drop = measured(t[drop])
-        moves = np.zeros(len(self.cols))
+        moves = np.zeros(len(self.live))
         if drop.any():
             moves = np.abs(at_drop - self.measured_values[drop]).max(axis=0)
-        return WindowFigures(
-            weights @ acc**2,
-            weights @ jerk**2,
+        return self._figures(
+            (weights @ acc**2, weights @ jerk**2),
             np.abs(acc).max(axis=0),
             np.abs(jerk).max(axis=0),
             sharpness(jerk_grid, self.dt),
             moves,
         )
 
+    def _figures(self, integrals_, a_peak, j_peak, sharp, moves) -> WindowFigures:
+        """Every measured column's figures from the moving columns' (None: none moves): a
+        constant column's integrals the original's, its peaks and moves 0."""
+        a2, j2 = self.orig_a2.copy(), self.orig_j2.copy()
+        full = [np.zeros(len(self.cols)) for _ in range(4)]
+        if integrals_ is not None:
+            a2[self.live], j2[self.live] = integrals_
+            for out, part in zip(full, (a_peak, j_peak, sharp, moves), strict=True):
+                out[self.live] = part
+        return WindowFigures(a2, j2, *full)
+
     def _parts(self, spline: BSpline, joints: BSpline, at: np.ndarray) -> list[tuple]:
-        """The measured columns as ``(where, spline, its breaks)`` parts: the channels' of the
-        refit (None: the candidate's times), the joints' of the joints' fit through ``at``."""
-        n_ch = self.problem.n_channels
-        is_joint = self.cols >= n_ch
+        """The moving measured columns as ``(where, spline, its breaks)`` parts: the channels'
+        of the refit (None: the candidate's times), the joints' of the joints' fit through
+        ``at``."""
+        n_ch, cols = self.problem.n_channels, self.cols[self.live]
+        is_joint = cols >= n_ch
         parts = [
-            (np.flatnonzero(~is_joint), columns(spline, self.cols[~is_joint]), None),
-            (np.flatnonzero(is_joint), columns(joints, self.cols[is_joint] - n_ch), at),
+            (np.flatnonzero(~is_joint), columns(spline, cols[~is_joint]), None),
+            (np.flatnonzero(is_joint), columns(joints, cols[is_joint] - n_ch), at),
         ]
         return [part for part in parts if len(part[0])]
 
@@ -212,17 +230,21 @@ def integrals(
 
 def totals(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """Integral a^2 and j^2 of each measured column over the original cycle (1 for a column
-    that never moves, so relative changes stay finite), each shape (n_measured,)."""
+    that never moves, so relative changes stay finite: one constant over the cycle, whose
+    figures are the fit's rounding, :attr:`~kinetime.run.problem.Problem.moving`), each shape
+    (n_measured,)."""
     m, cols, period = problem.metrics, problem.measured, problem.trajectory.period
     a2, j2 = m.f1[cols] ** 2 * period, m.f2[cols] ** 2 * period
-    return np.where(a2 > 0, a2, 1.0), np.where(j2 > 0, j2, 1.0)
+    moving = problem.moving
+    return np.where(moving & (a2 > 0), a2, 1.0), np.where(moving & (j2 > 0), j2, 1.0)
 
 
 def f2_score(problem: Problem, after: Metrics) -> float:
-    """The f2 score: sum over the measured names of f2 after / f2 before."""
+    """The f2 score: sum over the measured names that move of f2 after / f2 before (a name
+    constant over the cycle has the fit's rounding for f2, before and after)."""
     before = problem.metrics.f2[problem.measured]
     scale = np.where(before > 1e-12, before, 1.0)
-    return float(np.sum(after.f2 / scale))
+    return float(np.sum((after.f2 / scale)[problem.moving]))
 
 
 def whole_score(problem: Problem, params, dt_out: float) -> float:

@@ -104,6 +104,14 @@ class Problem:
         joints = [self.n_channels + i for i, n in enumerate(self.joint_names) if n not in redundant]
         return np.array(list(range(self.n_channels)) + joints, dtype=int)
 
+    @property
+    def moving(self) -> np.ndarray:
+        """Per measured column, whether it moves: a column constant over the cycle (a held
+        joint; no drift) stays so under any retime, and its derivatives are the refit's
+        rounding, not motion (scores leave it out)."""
+        cycle = self.samples[:, self.measured]
+        return np.any(cycle != cycle[:1], axis=0) | (self.drift[self.measured] != 0)
+
     def ik_solver(self) -> IKSolver:
         """The IK solver of the non-redundant joints (robot runs only)."""
         return IKSolver.for_roles(self.robot, self.roles, self.ik_bounds)
