@@ -5,8 +5,9 @@ robot-free runs: every channel), a column per channel that moves: a channel stan
 still in the original and still in the retimed cycle (:func:`~kinetime.method.limits.still`:
 its range under ``STILL_RANGE``, or jerk that is noise) gets no four flat panels of round-off
 but its value in the title, and a group with nothing that moves no figure (its channels and
-values in the last motion figure's title). Then the interference diagram.
-:mod:`~kinetime.plots` draws them.
+values in the last motion figure's title). The torque figure the same way: a panel per joint
+whose torque moves (:func:`torque_drawn`), the others named in its title with their value.
+Then the interference diagram. :mod:`~kinetime.plots` draws them.
 """
 
 from __future__ import annotations
@@ -29,6 +30,15 @@ ROWS = (
 )
 #: Title characters a figure's inch holds (10 pt).
 TITLE_CHARS_PER_INCH = 13
+#: A joint's torque is drawn when it moves (its range, before and after) by more than this share
+#: of its torque limit: its panel spans +-limit, so less is under a pixel of the panel's height.
+TORQUE_SHARE = 0.01
+#: The same for a joint without a torque limit [N m or N]: RNEA's round-off is ~1e-12.
+TORQUE_RANGE = 1e-3
+#: A joint whose |tau| comes within this share of its limit (or past it) is always drawn.
+TORQUE_NEAR = 0.9
+#: The torque figure's columns, at most (its panels in rows).
+TORQUE_WIDEST = 8
 
 
 @dataclass(frozen=True)
@@ -69,15 +79,17 @@ class InterferenceSpec:
 
 @dataclass(frozen=True)
 class TorqueSpec:
-    """The joint torques against their limits: a panel per joint, the original (over P_M) in
-    red, the retimed (over P_S) in blue, the torque limit +-effort dashed.
+    """The joint torques against their limits: a panel per joint drawn (in rows of
+    :data:`TORQUE_WIDEST` at most), the original (over P_M) in red, the retimed (over P_S) in
+    blue, the torque limit +-effort dashed.
 
     Attributes:
         name: its file name; title: its title, wrapped; width: [in].
-        labels: each joint's label (name and unit).
+        labels: each drawn joint's label (name and unit).
         t_orig, t_new: the original's and the retimed cycle's times [s].
-        before, after: the torques [N m or N], shape (len(t_orig | t_new), n_joints).
-        limits: each joint's torque limit [N m or N], or None.
+        before, after: the drawn joints' torques [N m or N], shape (len(t_orig | t_new),
+            len(labels)).
+        limits: each drawn joint's torque limit [N m or N], or None.
         shaded: the retimed die areas (start, end) [s].
         t_end: every panel's time range [s].
     """
@@ -128,39 +140,90 @@ def figure_specs(result: RetimeResult) -> list[Spec]:
         )
         for k, (tag, names, group) in enumerate(moving)
     ]
-    if result.dynamics is not None:
-        specs.append(torque_spec(result))
+    torques = torque_spec(result) if result.dynamics is not None else None
+    if torques is not None:
+        specs.append(torques)
     inter = result.collision.interference if result.collision is not None else None
     if inter:
         specs.append(InterferenceSpec("interference.png", list(inter.items())))
     return specs
 
 
-def torque_spec(result: RetimeResult) -> TorqueSpec:
-    """Every joint's torque over one cycle, before and after, against its limit."""
+def torque_spec(result: RetimeResult) -> TorqueSpec | None:
+    """Each joint's torque over one cycle, before and after, against its limit: a panel per
+    joint whose torque moves or comes near its limit (:func:`torque_drawn`), the others named
+    in the title with their value (the middle of their range); None when no joint's moves."""
     dyn, t = result.dynamics, result.timing
-    width = 3.6 * len(dyn.names) + 1
+    effort = np.array([dyn.effort[n] for n in dyn.names], dtype=float)
+    drawn = torque_drawn(dyn.before.torque, dyn.after.torque, effort)
+    cols = np.flatnonzero(drawn)
+    if not len(cols):
+        return None
+    width = 3.6 * torque_columns(len(cols)) + 1
     _, new_w = _window_times(result)
-    limits = [e if np.isfinite(e) else None for e in (dyn.effort[n] for n in dyn.names)]
     carried = "" if dyn.payload is None else f", a payload of {dyn.payload.mass:g} kg where carried"
     title = (
         f"Joint torques (RNEA{carried}): original (red, P_M = {t.robot_period:.4f} s) and "
         f"retimed (blue, P_S = {t.line_period:.4f} s); torque limits dashed; retimed die areas "
         "shaded"
     )
+    held = np.flatnonzero(~drawn)
+    if len(held):
+        both = np.vstack([dyn.before.torque[:, held], dyn.after.torque[:, held]])
+        middle = 0.5 * (both.min(axis=0) + both.max(axis=0))
+        values = ", ".join(
+            f"{dyn.names[k]} = {_rounded(v):.3g} {dyn.units[k]}"
+            for k, v in zip(held, middle, strict=True)
+        )
+        title += (
+            f"\nnot drawn, their torque moving under {TORQUE_SHARE:.0%} of their limit "
+            f"({TORQUE_RANGE:g} where none): {values}"
+        )
     return TorqueSpec(
         name="torques.png",
         title=_wrapped(title, width),
         width=width,
-        labels=[f"{n} [{u}]" for n, u in zip(dyn.names, dyn.units, strict=True)],
+        labels=[f"{dyn.names[k]} [{dyn.units[k]}]" for k in cols],
         t_orig=dyn.before.times,
         t_new=dyn.after.times,
-        before=dyn.before.torque,
-        after=dyn.after.torque,
-        limits=limits,
+        before=dyn.before.torque[:, cols],
+        after=dyn.after.torque[:, cols],
+        limits=[float(effort[k]) if np.isfinite(effort[k]) else None for k in cols],
         shaded=new_w,
         t_end=max(t.robot_period, t.line_period),
     )
+
+
+def torque_drawn(before: np.ndarray, after: np.ndarray, effort: np.ndarray) -> np.ndarray:
+    """Which joints the torque figure draws, shape (n_joints,) bool: those whose torque moves
+    over both cycles by more than :data:`TORQUE_SHARE` of their limit (:data:`TORQUE_RANGE`
+    [N m or N] where none is finite), and those whose |tau| comes within :data:`TORQUE_NEAR`
+    of it.
+
+    Args:
+        before, after: the original's and the retimed cycle's torques [N m or N], shapes
+            (m, n_joints) and (m', n_joints).
+        effort: each joint's torque limit [N m or N] (inf, NaN or 0: none), shape (n_joints,).
+    """
+    both = np.vstack([before, after])
+    spread = both.max(axis=0) - both.min(axis=0)
+    peak = np.abs(both).max(axis=0)
+    limited = np.isfinite(effort) & (effort > 0)
+    limit = np.where(limited, effort, np.inf)
+    tolerance = np.where(limited, TORQUE_SHARE * limit, TORQUE_RANGE)
+    return (spread > tolerance) | (peak >= TORQUE_NEAR * limit)
+
+
+def torque_columns(n: int) -> int:
+    """The torque figure's columns for ``n`` panels: rows of at most :data:`TORQUE_WIDEST`,
+    as even as they go (26 panels: 4 rows of 7, the last with 5)."""
+    rows = max(1, -(-n // TORQUE_WIDEST))
+    return max(1, -(-n // rows))
+
+
+def _rounded(value: float) -> float:
+    """``value`` with RNEA's round-off (under 1e-9) shown as 0."""
+    return 0.0 if abs(value) < 1e-9 else float(value)
 
 
 def still_columns(result: RetimeResult) -> set[str]:

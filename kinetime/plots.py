@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator, StrMethodFormatter
 from matplotlib.transforms import ScaledTranslation
 
-from .figure_specs import ROWS, MotionSpec, Spec, TorqueSpec, figure_specs
+from .figure_specs import ROWS, MotionSpec, Spec, TorqueSpec, figure_specs, torque_columns
 from .files import write_atomic
 
 if TYPE_CHECKING:
@@ -85,6 +85,8 @@ MARGIN_LEFT = 0.9
 GAP_Y, GAP_X = 0.16, 0.3
 #: The time label's top under a panel, the row label's bottom (its right) left of it [pt].
 LABEL_BELOW, LABEL_LEFT = 15, 33
+#: A row of the torque figure, and its title's top below the figure's [in].
+TORQUE_ROW, TORQUE_TITLE_TOP = 2.6, 0.07
 #: Inside a panel, above and below its curves, in panel heights.
 PAD = 0.07
 #: Ticks per panel, at most (value, time).
@@ -112,31 +114,34 @@ def _figure(width: float, height: float):
     return fig
 
 
-def _panels(fig, rows: int, cols: int, t_end: float, **box):
+def _panels(fig, rows: int, cols: int, t_end: float, count: int | None = None, **box):
     """A grid of Axes (rows, cols) over the time range [0, ``t_end``] [s], placed by ``box``
-    (``subplots_adjust``'s left, right, bottom, top); each with at most :data:`VALUE_TICKS`
-    value ticks, the time ticks (at most :data:`TIME_TICKS` bins) under the bottom row only and
-    every panel's vertical grid lines at them as one collection (an Axis makes a Tick, five
-    artists, for each location: the panels above the bottom row need none)."""
+    (``subplots_adjust``'s left, right, bottom, top), the first ``count`` of them (row by row;
+    default all: the others removed from ``fig``); each with at most :data:`VALUE_TICKS` value
+    ticks, the time ticks (at most :data:`TIME_TICKS` bins) under each column's lowest panel
+    only and every panel's vertical grid lines at them as one collection (an Axis makes a Tick,
+    five artists, for each location: the panels above need none)."""
     axes = fig.subplots(rows, cols, squeeze=False)
     fig.subplots_adjust(wspace=GAP_X, hspace=GAP_Y, **box)
+    count = rows * cols if count is None else count
+    for ax in axes.flat[count:]:
+        ax.remove()
     times = time_ticks(t_end)
     below, left = _shifted(fig, 0, -LABEL_BELOW), _shifted(fig, -LABEL_LEFT, 0)
-    for r, row in enumerate(axes):
-        for ax in row:
-            ax.set_xlim(0.0, t_end)
-            ax.grid(False, axis="x")
-            ax.add_collection(_verticals(ax, times), autolim=False)
-            if r < rows - 1:
-                ax.xaxis.set_major_locator(NullLocator())
-            else:
-                ax.xaxis.set_major_locator(FixedLocator(times))
-                ax.xaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
-            ax.yaxis.set_major_locator(_InView(VALUE_TICKS, PAD))
-            ax.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
-            # fixed label places: none measured from the tick labels' boxes at each draw
-            ax.xaxis.set_label_coords(0.5, 0.0, ax.transAxes + below)
-            ax.yaxis.set_label_coords(0.0, 0.5, ax.transAxes + left)
+    for k, ax in enumerate(axes.flat[:count]):
+        ax.set_xlim(0.0, t_end)
+        ax.grid(False, axis="x")
+        ax.add_collection(_verticals(ax, times), autolim=False)
+        if k + cols < count:  # a panel below it
+            ax.xaxis.set_major_locator(NullLocator())
+        else:
+            ax.xaxis.set_major_locator(FixedLocator(times))
+            ax.xaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+        ax.yaxis.set_major_locator(_InView(VALUE_TICKS, PAD))
+        ax.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+        # fixed label places: none measured from the tick labels' boxes at each draw
+        ax.xaxis.set_label_coords(0.5, 0.0, ax.transAxes + below)
+        ax.yaxis.set_label_coords(0.0, 0.5, ax.transAxes + left)
     return axes
 
 
@@ -265,11 +270,18 @@ def _interference_figure(items: list[tuple[str, dict]]):
 
 
 def _torque_figure(spec: TorqueSpec):
-    """A panel per joint: its torque before and after, and its limit +-effort dashed."""
-    fig = _figure(spec.width, 3.4)
-    top = 0.9 - 0.05 * (spec.title.count("\n") + 1)
-    box = {"left": MARGIN_LEFT / spec.width, "right": 0.98, "bottom": 0.15, "top": top}
-    axes = _panels(fig, 1, len(spec.labels), spec.t_end, **box)[0]
+    """A panel per drawn joint, in rows of :func:`~kinetime.figure_specs.torque_columns`: its
+    torque before and after, and its limit +-effort dashed."""
+    n = len(spec.labels)
+    cols = torque_columns(n)
+    rows = -(-n // cols)
+    lines = spec.title.count("\n") + 1
+    title_in = TORQUE_TITLE_TOP + 0.17 * lines + 0.3  # above the panels: the title, theirs [in]
+    height = title_in + TORQUE_ROW * rows + 0.4
+    fig = _figure(spec.width, height)
+    box = {"left": MARGIN_LEFT / spec.width, "right": 0.98}
+    box.update(bottom=0.5 / height, top=1 - title_in / height)
+    axes = _panels(fig, rows, cols, spec.t_end, count=n, **box).flat[:n]
     for c, ax in enumerate(axes):
         _shade(ax, spec.shaded)
         ax.plot(spec.t_orig, spec.before[:, c], color=ORIGINAL, label="original")
@@ -278,8 +290,10 @@ def _torque_figure(spec: TorqueSpec):
             for sign in (1.0, -1.0):
                 ax.axhline(sign * spec.limits[c], color="0.3", ls="--", lw=0.9)
         ax.set_title(spec.labels[c], fontsize=9)
-        ax.set_xlabel("t [s]", fontsize=9)
-    axes[0].set_ylabel("torque", fontsize=10)
+        if c + cols >= n:  # the lowest in its column
+            ax.set_xlabel("t [s]", fontsize=9)
+    for ax in axes[::cols]:
+        ax.set_ylabel("torque", fontsize=10)
     axes[0].legend(loc="lower left", fontsize=7)
-    fig.suptitle(spec.title, fontsize=10)
+    fig.suptitle(spec.title, fontsize=10, y=1 - TORQUE_TITLE_TOP / height)
     return fig
