@@ -3,7 +3,10 @@
 The shipped example's four figures (``robots/feeder5.urdf examples/feeder5/traj.csv``) are
 specified once here (:func:`~kinetime.plots.figure_specs`: plain arrays, pickled), then drawn to
 PNG content by each tree's :func:`~kinetime.plots.render` in fresh processes, runs interleaved
-(A B A B ...) so a busy machine slows both alike. Each process reports
+(A B A B ...) so a busy machine slows both alike. With ``--arm NAME`` the figures are a real
+arm's (``benchmarks/real_arms``, see bench_real_arms.py: run make_cycles.py once first), each
+tree retiming it and specifying its own (what a tree draws is part of what it costs), and each
+tree drawing its own. Each process reports
 
 - ``cold``: importing ``kinetime.plots`` (matplotlib) and drawing the four figures once, as a
   ``kinetime retime`` run pays it;
@@ -13,7 +16,7 @@ each as wall-clock and CPU time [s]. With ``--e2e`` it also times whole ``kineti
 of the example with figures (wall-clock, fresh processes, interleaved the same way).
 
 Run from the repository root: ``python benchmarks/bench_figures.py [--base /work/head]
-[--runs 5] [--repeat 3] [--e2e]``.
+[--runs 5] [--repeat 3] [--e2e] [--arm tiago]``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,25 @@ from pathlib import Path
 from _common import ROOT
 
 EXAMPLE = [str(ROOT / "robots" / "feeder5.urdf"), str(ROOT / "examples" / "feeder5" / "traj.csv")]
+ARMS = ROOT / "benchmarks" / "real_arms"
+
+#: In a fresh process of one tree: a real arm retimed in its cell, its figures' specs pickled
+#: into argv[2], their Axes counted on stdout.
+ARM_SPECS = """
+import pickle, sys
+sys.path.insert(0, sys.argv[3])
+import make_cycles
+from kinetime.cli import build_parser
+from kinetime.plots import figure, figure_specs
+from kinetime.run.job import job_from_args
+name, here = sys.argv[1], sys.argv[3]
+arm = make_cycles.ARMS[name]
+args = [f"{here}/robots/{arm.urdf}", f"{here}/{name}.csv", "--cell", f"{here}/{name}.toml"]
+args = ["retime", *args, "--package-dir", f"{here}/robots", "--out", sys.argv[2] + ".out"]
+specs = figure_specs(job_from_args(build_parser().parse_args(args)).run(lambda m: None))
+open(sys.argv[2], "wb").write(pickle.dumps(specs))
+print(sum(len(figure(spec).axes) for spec in specs))
+"""
 
 #: In a fresh process: the cold and the warm drawing of the pickled specs, as JSON on stdout.
 DRAW = """
@@ -67,6 +89,17 @@ def make_specs(path: Path) -> int:
     specs = figure_specs(result)
     path.write_bytes(pickle.dumps(specs))
     return len(specs)
+
+
+def arm_specs(tree: Path, name: str, path: Path) -> int:
+    """Retime the real arm ``name`` with ``tree`` and pickle its figures' specs into ``path``;
+    their Axes in all."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    command = [sys.executable, "-c", ARM_SPECS, name, str(path), str(ARMS)]
+    proc = subprocess.run(command, cwd=path.parent, env=env, capture_output=True, text=True)
+    if proc.returncode:
+        raise SystemExit(f"{tree}: {name}: {proc.stderr.strip().splitlines()[-1]}")
+    return int(proc.stdout)
 
 
 def draw(tree: Path, specs: Path, repeat: int) -> dict:
@@ -105,15 +138,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=5, help="fresh processes per side")
     parser.add_argument("--repeat", type=int, default=3, help="warm drawings per process")
     parser.add_argument("--e2e", action="store_true", help="also time whole retime runs")
+    parser.add_argument("--arm", help="a real arm's figures (tiago, pr2, talos, ur10)")
     args = parser.parse_args(argv)
     trees = {"new": ROOT, "base": args.base.resolve()}
     with tempfile.TemporaryDirectory() as tmp:
-        specs = Path(tmp) / "specs.pickle"
-        print(f"{make_specs(specs)} figures of the example; {args.runs} runs a side, interleaved")
+        specs = {side: Path(tmp) / f"specs-{side}.pickle" for side in trees}
+        if args.arm is None:
+            print(f"{make_specs(specs['new'])} figures of the example", end="")
+            specs["base"] = specs["new"]
+        else:
+            axes = {side: arm_specs(tree, args.arm, specs[side]) for side, tree in trees.items()}
+            print(f"{args.arm}'s figures: {axes['new']} Axes new, {axes['base']} base", end="")
+        print(f"; {args.runs} runs a side, interleaved")
         times: dict[str, dict[str, list[float]]] = {side: {} for side in trees}
         for _ in range(args.runs):
             for side, tree in trees.items():  # A B A B ...
-                got = draw(tree, specs, args.repeat)
+                got = draw(tree, specs[side], args.repeat)
                 for key in ("cold", "warm"):
                     for clock, value in zip(("wall", "cpu"), got[key], strict=True):
                         times[side].setdefault(f"{key} {clock}", []).append(value)
