@@ -13,7 +13,9 @@ tree drawing its own. Each process reports
 - ``warm``: the best of ``--repeat`` further drawings of the four (matplotlib's own time);
 
 each as wall-clock and CPU time [s]. With ``--e2e`` it also times whole ``kinetime retime`` runs
-of the example with figures (wall-clock, fresh processes, interleaved the same way).
+with figures (of the example, or of ``--arm``), fresh processes interleaved the same way: wall,
+CPU (the process's user + system: less moved by a busy machine than the wall) and report.json's
+``timing.total`` (the compute), and the wall outside the compute.
 
 Run from the repository root: ``python benchmarks/bench_figures.py [--base /work/head]
 [--runs 5] [--repeat 3] [--e2e] [--arm tiago]``.
@@ -25,6 +27,7 @@ import argparse
 import json
 import os
 import pickle
+import resource
 import statistics
 import subprocess
 import sys
@@ -116,14 +119,29 @@ def draw(tree: Path, specs: Path, repeat: int) -> dict:
     return json.loads(proc.stdout)
 
 
-def retime_run(tree: Path, out: Path) -> float:
-    """One fresh ``kinetime retime`` of the example with figures, from ``tree``: wall [s]."""
+def retime_run(tree: Path, out: Path, arm: str | None = None) -> tuple[float, float, float]:
+    """One fresh ``kinetime retime`` with figures from ``tree``, of the example or of the real
+    arm ``arm`` in its cell: wall, CPU (the child's user + system) and report.json's
+    ``timing.total`` [s]."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
     main = "import sys; from kinetime.cli import main; sys.exit(main(sys.argv[1:]))"
-    command = [sys.executable, "-c", main, "retime", *EXAMPLE, "-q", "--out", str(out)]
+    inputs = EXAMPLE
+    if arm is not None:
+        sys.path.insert(0, str(ARMS))
+        import make_cycles
+
+        urdf, here = make_cycles.ARMS[arm].urdf, str(ARMS)
+        inputs = [f"{here}/robots/{urdf}", f"{here}/{arm}.csv", "--cell", f"{here}/{arm}.toml"]
+        inputs += ["--package-dir", f"{here}/robots"]
+    command = [sys.executable, "-c", main, "retime", *inputs, "-q", "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run(command, cwd=out.parent, env=env, check=True, capture_output=True)
-    return time.perf_counter() - start
+    subprocess.run(command, cwd=out.parent, env=env, capture_output=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    total = json.loads((out / "report.json").read_text())["timing"]["total"]
+    return wall, cpu, total
 
 
 def _line(name: str, new: list[float], old: list[float]) -> str:
@@ -139,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="warm drawings per process")
     parser.add_argument("--e2e", action="store_true", help="also time whole retime runs")
     parser.add_argument("--arm", help="a real arm's figures (tiago, pr2, talos, ur10)")
+    parser.add_argument("--no-draw", action="store_true", help="only the --e2e runs")
     args = parser.parse_args(argv)
     trees = {"new": ROOT, "base": args.base.resolve()}
     with tempfile.TemporaryDirectory() as tmp:
@@ -151,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{args.arm}'s figures: {axes['new']} Axes new, {axes['base']} base", end="")
         print(f"; {args.runs} runs a side, interleaved")
         times: dict[str, dict[str, list[float]]] = {side: {} for side in trees}
-        for _ in range(args.runs):
+        for _ in range(0 if args.no_draw else args.runs):
             for side, tree in trees.items():  # A B A B ...
                 got = draw(tree, specs[side], args.repeat)
                 for key in ("cold", "warm"):
@@ -161,8 +180,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.e2e:
             for k in range(args.runs):
                 for side, tree in trees.items():
-                    wall = retime_run(tree, Path(tmp) / f"{side}{k}")
-                    times[side].setdefault("retime wall", []).append(wall)
+                    got = retime_run(tree, Path(tmp) / f"{side}{k}", args.arm)
+                    for key, value in zip(
+                        ("retime wall", "retime cpu", "compute"), got, strict=True
+                    ):
+                        times[side].setdefault(key, []).append(value)
+                    times[side].setdefault("wall - compute", []).append(got[0] - got[2])
     for key in times["new"]:
         print(_line(key, times["new"][key], times["base"][key]))
     print("(medians over the runs; new/base < 1: this tree is faster)")
