@@ -7,10 +7,11 @@ figure shows (the channels that move; the still ones named in its title) is
 over one time range, on an Agg canvas (no pyplot state), saved with ``savefig``; PNG files
 written atomically. matplotlib's Axes and ticks are most of the drawing time (an Axis makes a
 Tick of five artists for each location; benchmarks/bench_figures.py), so: no layout engine
-(fixed ``subplots_adjust``), locators giving only the ticks in view, time ticks under the bottom
-row only and every panel's time grid lines as one collection, titles and axis labels at fixed
-places (not measured from the tick labels at each draw), one collection for a panel's shaded
-die areas, and zlib level 1 for the PNG files.
+(fixed ``subplots_adjust``), locators giving only the ticks in view, time ticks under each
+column's lowest panel only and every panel's time grid lines as one collection, titles and axis
+labels at fixed places (not measured from the tick labels at each draw), one collection for a
+panel's shaded die areas, and zlib level 1 for the PNG files; an Axes costs about the same
+whatever it draws, so a figure draws only what moves (:mod:`~kinetime.figure_specs`).
 """
 
 from __future__ import annotations
