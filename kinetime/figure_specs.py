@@ -188,7 +188,7 @@ def torque_spec(result: RetimeResult) -> TorqueSpec | None:
         t_new=dyn.after.times,
         before=dyn.before.torque[:, cols],
         after=dyn.after.torque[:, cols],
-        limits=[float(effort[k]) if np.isfinite(effort[k]) else None for k in cols],
+        limits=[float(v) if np.isfinite(v) else None for v in torque_limits(effort)[cols]],
         shaded=new_w,
         t_end=max(t.robot_period, t.line_period),
     )
@@ -208,10 +208,16 @@ def torque_drawn(before: np.ndarray, after: np.ndarray, effort: np.ndarray) -> n
     both = np.vstack([before, after])
     spread = both.max(axis=0) - both.min(axis=0)
     peak = np.abs(both).max(axis=0)
-    limited = np.isfinite(effort) & (effort > 0)
-    limit = np.where(limited, effort, np.inf)
-    tolerance = np.where(limited, TORQUE_SHARE * limit, TORQUE_RANGE)
+    limit = torque_limits(effort)
+    tolerance = np.where(np.isfinite(limit), TORQUE_SHARE * limit, TORQUE_RANGE)
     return (spread > tolerance) | (peak >= TORQUE_NEAR * limit)
+
+
+def torque_limits(effort: np.ndarray) -> np.ndarray:
+    """Each joint's torque limit [N m or N], inf where it has none (an effort that is inf, NaN,
+    0 or below), shape (n_joints,)."""
+    effort = np.asarray(effort, dtype=float)
+    return np.where(np.isfinite(effort) & (effort > 0), effort, np.inf)
 
 
 def torque_columns(n: int) -> int:

@@ -16,6 +16,7 @@ from kinetime.figure_specs import (
     figure_specs,
     torque_columns,
     torque_drawn,
+    torque_limits,
     torque_spec,
 )
 from kinetime.method.trajectory import read_trajectory
@@ -42,6 +43,9 @@ def test_a_torque_is_drawn_past_one_percent_of_its_limit_or_near_the_limit():
     moved = after.copy()
     moved[5, 1] += 0.2
     assert torque_drawn(before, moved, effort).tolist()[1] is True
+    # no limit: inf, NaN, 0 or below alike (no dashed lines at +-0)
+    limits = torque_limits(np.array([10.0, np.inf, np.nan, 0.0, -5.0]))
+    assert limits.tolist() == [10.0, np.inf, np.inf, np.inf, np.inf]
 
 
 @pytest.mark.parametrize(("n", "columns"), [(1, 1), (5, 5), (8, 8), (9, 5), (26, 7), (48, 8)])
@@ -134,3 +138,13 @@ def test_no_torque_moves_no_torque_figure(result):
         held = _held(held, k, 1.0 + k, 0.0)
     assert torque_spec(held) is None
     assert "torques.png" not in [s.name for s in figure_specs(held)]
+
+
+def test_a_joint_without_a_limit_is_drawn_without_dashed_lines(result):
+    """R6's effort made 0 (no limit, as an URDF's effort="0" reads): its torque moves by far
+    more than 1e-3 N m, so it is drawn, its panel the two curves alone."""
+    dyn = result.dynamics
+    spec = torque_spec(replace(result, dynamics=replace(dyn, effort={**dyn.effort, "R6": 0.0})))
+    assert spec.labels[-1] == "R6 [N m]" and spec.limits[-1] is None
+    assert spec.limits[:-1] == [dyn.effort[n] for n in dyn.names[:-1]]
+    assert [len(ax.get_lines()) for ax in figure(spec).axes] == [4, 4, 4, 4, 2]
