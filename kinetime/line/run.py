@@ -181,14 +181,15 @@ def checked_robot(
 ):
     """Robot ``name``'s standard II in the line (a worker's task,
     :func:`~kinetime.line.check.check_in_line`), its scene left out (it holds FCL objects, and
-    the reports read the sweep), and its figures drawn (name -> PNG content) when asked."""
+    the reports read the sweep), and its check's figure drawn (name -> PNG content) when asked
+    (:func:`~kinetime.line.figures.check_figures`: its retime's are drawn apart)."""
     result = check_in_line(results[name], line, name, period, phases, results)
     result = replace(result, collision=replace(result.collision, scene=None))
     if not figures:
         return result, None
-    from ..plots import draw_plots
+    from .figures import check_figures
 
-    return result, draw_plots(result)
+    return result, check_figures(result)
 
 
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
@@ -216,6 +217,7 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
     line, period = pending.line, pending.period
     results = {name: f.result() for name, f in pending.futures.items()}
     clock = {"retime": time.perf_counter() - pending.start}
+    drawing = _draw_retimes(pending.pool, results) if figures else {}
     say(f"{line.path}: retimed {len(results)} robots to {period:.4f} s")
     first = _checked_line(line, period, results, pending.pool, say, figures, clock)
     fell = [
@@ -235,13 +237,25 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         second = _checked_line(line, period, redone, pending.pool, say, figures, {}, (hints, fell))
         if second is not None and _better(first.checked, second.checked, fell):
             result = second
+            if figures:  # the robots retimed again: their retime's figures drawn anew
+                drawing.update(_draw_retimes(pending.pool, {n: redone[n] for n in fell}))
         else:
             say("the normal curve's finalists do not pass either: the warped districts kept")
+    drawn = {n: {**f.result(), **result.drawn.get(n, {})} for n, f in drawing.items()}
     clock["total"] = time.perf_counter() - pending.start
     return LineResult(
         result.line, period, pending.own_periods, result.checked, result.phases, result.choices,
-        result.found, {**clock, **result.clock}, result.offsets, result.drawn,
+        result.found, {**clock, **result.clock}, result.offsets, drawn,
     )  # fmt: skip
+
+
+def _draw_retimes(pool: Executor, results: dict[str, RetimeResult]) -> dict:
+    """Each robot's retime figures submitted (:func:`~kinetime.line.figures.retime_figures`):
+    robot -> its future. Submitted as the retimes come in, they are drawn in the workers while
+    this process chooses the offsets and phases."""
+    from .figures import retime_figures
+
+    return {name: pool.submit(retime_figures, r) for name, r in results.items()}
 
 
 def _better(first: dict, second: dict, fell: list[str]) -> bool:
