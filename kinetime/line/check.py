@@ -28,10 +28,13 @@ Say = Callable[[str], None]
 
 @dataclass(frozen=True)
 class Placed:
-    """A retimed robot's bodies over the line period, in its own time frame."""
+    """A retimed robot's bodies over the line period, in its own time frame: its tracks, the
+    placements at any of its times (``placements(times) -> (n_bodies, n, 4, 4)``), its output
+    samples ``times`` [s] and the placements there."""
 
     tracks: tuple[Track, ...]
     placements: Callable[..., np.ndarray]
+    times: np.ndarray
     place: np.ndarray
 
 
@@ -50,39 +53,43 @@ def placed_robot(result: RetimeResult) -> Placed:
         return np.stack([placed[links.index(b.link)] for b in bodies])
 
     tracks = tuple(Track(b, "robot") for b in bodies)
-    return Placed(tracks, placements, placements(result.grid))
+    return Placed(tracks, placements, result.grid, placements(result.grid))
+
+
+def placed_robots(results: dict[str, RetimeResult]) -> dict[str, Placed]:
+    """Every robot's :func:`placed_robot`, made once for the offsets and the phases."""
+    return {name: placed_robot(r) for name, r in results.items()}
 
 
 def line_phases(
-    line: Line, period: float, results: dict[str, RetimeResult], pool=None
+    line: Line,
+    period: float,
+    results: dict[str, RetimeResult],
+    placed: dict[str, Placed] | None = None,
 ) -> dict[str, PhaseChoice]:
     """Every ``"auto"`` press's phase (line time) for all the robots that serve it: the phase
     that maximises their smallest clearance minus margin against its upper die
-    (:func:`~kinetime.cell.phase_choice.choose_phase`). One task per press on ``pool`` (default:
-    this process): a phase moves only its press's die."""
-    from .executor import InProcess
+    (:func:`~kinetime.cell.phase_choice.choose_phase`), a press at a time (a phase moves only
+    its press's die). In this process, on the robots' placements the offset search made
+    (``placed``, default made here): a worker would be sent every robot's whole result
+    (about 16 MB for a PR2) to place it again, while the workers draw the retimes' figures."""
+    placed = placed_robots(results) if placed is None else placed
+    return {
+        press.name: press_phase(line, period, press.name, placed)
+        for press in line.presses
+        if press.auto_phase
+    }
 
-    pool = pool or InProcess()
-    futures = {}
-    for press in line.presses:
-        if press.auto_phase:
-            served = {r.name: results[r.name] for r in line.served_by(press.name)}
-            futures[press.name] = pool.submit(press_phase, line, period, press.name, served)
-    return {name: f.result() for name, f in futures.items()}
 
-
-def press_phase(
-    line: Line, period: float, press: str, results: dict[str, RetimeResult]
-) -> PhaseChoice:
-    """One press's phase for the robots that serve it (``results``: theirs), a worker's task."""
+def press_phase(line: Line, period: float, press: str, placed: dict[str, Placed]) -> PhaseChoice:
+    """One press's phase for the robots that serve it (``placed``: their placements)."""
     visitors = []
     for robot in line.served_by(press):
-        r = results[robot.name]
-        p = placed_robot(r)
+        p = placed[robot.name]
         offset_deg = 360.0 * robot.offset / period
         visitors.append(
             Visitor(
-                robot.name, p.tracks, p.placements, r.grid, p.place, offset_deg, robot.cell.pairs
+                robot.name, p.tracks, p.placements, p.times, p.place, offset_deg, robot.cell.pairs
             )
         )
     return choose_phase(PressObjective(line.press(press), visitors, period, line.safety_margin))

@@ -50,7 +50,7 @@ from ..cell.phase_choice import PressObjective, Visitor
 from ..cell.shift_choice import COARSE_STRIDE, MOVE_PAD, ShiftChoice, ShiftObjective
 from ..progress import Progress
 from ..run.result import RetimeResult
-from .check import placed_robot
+from .check import Placed, placed_robots
 from .model import Line
 from .plan import Visit, separation, visits
 
@@ -70,11 +70,17 @@ class OffsetObjective:
     """``c(o)`` of one robot's offset (see the module's docstring); ``o`` as an angle [deg]."""
 
     def __init__(
-        self, line: Line, name: str, period: float, results: dict[str, RetimeResult], say=None
+        self,
+        line: Line,
+        name: str,
+        period: float,
+        results: dict[str, RetimeResult],
+        say=None,
+        placed: dict[str, Placed] | None = None,
     ):
         self.line, self.name, self.period = line, name, period
         robot = line.robot(name)
-        placed = {r.name: placed_robot(results[r.name]) for r in line.robots}
+        placed = placed_robots(results) if placed is None else placed
         self.visits = visits(line, period, results)
         self.presses = []
         for press in robot.presses:
@@ -82,7 +88,7 @@ class OffsetObjective:
             visitors = [
                 Visitor(
                     s.name, placed[s.name].tracks, placed[s.name].placements,
-                    results[s.name].grid, placed[s.name].place,
+                    placed[s.name].times, placed[s.name].place,
                     360.0 * s.offset / period, s.cell.pairs,
                 )
                 for s in servers
@@ -298,6 +304,7 @@ def choose_offsets(
     say=None,
     hints: dict[str, float] | None = None,
     must_clear: Collection[str] = (),
+    placed: dict[str, Placed] | None = None,
 ):
     """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed).
 
@@ -307,6 +314,8 @@ def choose_offsets(
             robots: a good first bound prunes more).
         must_clear: robots for which only an offset with c >= 0 is of use (a line check kept
             only if they pass standard II): the search stops once none can reach it.
+        placed: every robot's placements (:func:`~kinetime.line.check.placed_robots`),
+            default made here.
 
     Returns:
         The line with the chosen offsets (None when a ``must_clear`` robot has no offset
@@ -314,12 +323,13 @@ def choose_offsets(
         :class:`ShiftChoice`, its ``time_shift`` the offset [s]).
     """
     choices = {}
+    placed = placed_robots(results) if placed is None else placed
     for robot in line.robots:
         if not robot.auto_offset:
             continue
         hint = (hints or {}).get(robot.name)
         floor = -SEARCH_TOLERANCE if robot.name in must_clear else None
-        choice = _choose_offset(line, robot.name, period, results, say, hint, floor)
+        choice = _choose_offset(line, robot.name, period, results, say, hint, floor, placed)
         if choice is None:
             return None, choices
         choices[robot.name] = choice
@@ -330,7 +340,7 @@ def choose_offsets(
     return line, choices
 
 
-def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice | None:
+def _choose_offset(line, name, period, results, say, hint, floor, placed) -> ShiftChoice | None:
     """One robot's offset (see :func:`choose_offsets`; None: c stays below ``floor``).
 
     The search first looks for an offset that keeps the robot clear (c >= 0 within the
@@ -341,7 +351,7 @@ def _choose_offset(line, name, period, results, say, hint, floor) -> ShiftChoice
     pass spent its time on), its c then measured on every sample."""
     n = int(round(360.0 / RESOLUTION_DEG))
     step, to_s = 360.0 / n, period / 360.0
-    objective = OffsetObjective(line, name, period, results, say)
+    objective = OffsetObjective(line, name, period, results, say, placed)
     gaps = objective.separations(np.arange(n) * step)
     fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
     ceiling = objective.press_ceiling(n)

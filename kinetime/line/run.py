@@ -18,7 +18,7 @@ from ..cell.phase_choice import PhaseChoice
 from ..errors import KinetimeError
 from ..run.pipeline import warp_failed_clearance
 from ..run.result import RetimeResult
-from .check import check_in_line, line_phases
+from .check import check_in_line, line_phases, placed_robots
 from .executor import InProcess
 from .model import Line
 from .plan import Visit, check_one_robot_per_die, visits
@@ -290,12 +290,14 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     one of those has an ``"auto"`` offset and no offset keeps it clear."""
     clock = dict(clock)
     offsets = {}
+    auto = any(r.auto_offset for r in line.robots) or any(p.auto_phase for p in line.presses)
+    placed = placed_robots(results) if auto else {}  # the offsets' and the phases'
     if any(r.auto_offset for r in line.robots):
         from .offsets import choose_offsets
 
         mark = time.perf_counter()
         hints, fell = again or ({}, ())
-        line, offsets = choose_offsets(line, period, results, say, hints, fell)
+        line, offsets = choose_offsets(line, period, results, say, hints, fell, placed)
         clock["offsets"] = time.perf_counter() - mark
         if line is None:
             say("no offset keeps the robots that fell back clear")
@@ -304,7 +306,7 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
     mark = time.perf_counter()
-    choices = line_phases(line, period, results, pool)
+    choices = line_phases(line, period, results, placed)
     phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
     phases.update({name: c.phase_deg for name, c in choices.items()})
     clock["phases"] = time.perf_counter() - mark
