@@ -96,15 +96,15 @@ def press_phase(line: Line, period: float, press: str, placed: dict[str, Placed]
 
 
 def others_of(line: Line, name: str, results: dict[str, RetimeResult]) -> tuple[RunningRobot, ...]:
-    """The line's other robots as robot ``name`` sees them: each at its base, on its own
-    retimed trajectory, shifted into ``name``'s time frame."""
+    """The line's other robots of ``results`` as robot ``name`` sees them: each at its base,
+    on its own retimed trajectory, shifted into ``name``'s time frame."""
     me = line.robot(name)
     return tuple(
         RunningRobot(
             r.name, results[r.name].robot, results[r.name].joints.after, me.offset - r.offset
         )
         for r in line.robots
-        if r.name != name
+        if r.name != name and r.name in results
     )
 
 
@@ -118,7 +118,7 @@ def check_in_line(
     say: Say = lambda _m: None,
 ) -> RetimeResult:
     """Robot ``name``'s standard II in the line: its presses at the line's phases, the other
-    robots on their own trajectories. The rest of its result is kept."""
+    robots of ``results`` on their own trajectories. The rest of its result is kept."""
     cell = line.cell_for(name, period, phases)
     return check_again(result, cell, others_of(line, name, results), say)
 

@@ -313,15 +313,35 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     if choices:
         say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
     mark = time.perf_counter()
-    futures = {
-        name: pool.submit(checked_robot, line, name, period, phases, results, figures)
-        for name in results
-    }
-    done = {name: f.result() for name, f in futures.items()}
-    checked = {name: r for name, (r, _) in done.items()}
-    drawn = {name: png for name, (_, png) in done.items() if png is not None}
+    overlapping = [n for n, c in offsets.items() if c.clearance < 0]
+    checked, drawn = _checks(line, period, phases, results, pool, figures, overlapping)
     clock["check"] = time.perf_counter() - mark
     return _Checked(line, offsets, found, choices, phases, checked, drawn, clock)
+
+
+def _checks(line, period, phases, results, pool, figures, overlapping) -> tuple[dict, dict]:
+    """Every robot checked beside the others, each pair of robots measured once
+    (:mod:`~kinetime.line.shared_pairs`; but the ``overlapping`` robots'): robot -> its
+    checked result, and robot -> its check's figures where drawn. A robot's task is sent only
+    the robots its own sweep measures."""
+    from .shared_pairs import measured_by, needs_own_sweep, with_pairs_of
+
+    taken = measured_by(line, results, overlapping)
+    futures = {}
+    for name in results:
+        mine = {n: r for n, r in results.items() if n not in taken[name]}
+        futures[name] = pool.submit(checked_robot, line, name, period, phases, mine, figures)
+    checked, drawn = {}, {}
+    for name, future in futures.items():  # file order: the robots a check takes from are in
+        result, png = future.result()
+        if taken[name]:
+            result = with_pairs_of(result, line, name, {q: checked[q] for q in taken[name]})
+            if needs_own_sweep(result, taken[name]):
+                result, png = checked_robot(line, name, period, phases, results, figures)
+        checked[name] = result
+        if png is not None:
+            drawn[name] = png
+    return checked, drawn
 
 
 def run_line(
