@@ -3,7 +3,7 @@ check takes the earlier's figures, and gives the same figures as measuring the p
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import pytest
 from helpers import ROOT
@@ -11,7 +11,7 @@ from helpers import ROOT
 from kinetime.cell.collision import NEAR, PairResult, SweepResult
 from kinetime.cell.model import PairRule
 from kinetime.line import read_line
-from kinetime.line.check import check_in_line
+from kinetime.line.check import CHECKED_FIELDS, check_in_line
 from kinetime.line.run import run_line
 from kinetime.line.shared_pairs import measured_by, mirrored, needs_own_sweep
 
@@ -34,6 +34,10 @@ def test_the_tender_takes_the_feeders_figures_and_they_are_the_ones_it_measures(
     again = check_in_line(
         result.robots["tender"], line, "tender", result.period, result.phases, result.robots
     )
+    # a check replaces only its fields: a worker sends back those alone
+    for f in fields(again):
+        if f.name not in CHECKED_FIELDS:
+            assert getattr(again, f.name) is getattr(result.robots["tender"], f.name), f.name
     once, twice = _pairs(result.robots["tender"]), _pairs(again)
     assert once.keys() == twice.keys()
     robot_pairs = [k for k in once if k[1].startswith("feeder/")]

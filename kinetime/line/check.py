@@ -134,6 +134,10 @@ def phases_at(result: RetimeResult, stations, interference=None, margin: float =
     return tuple(press_phases(timing, stations, tool_x, found, interference, margin))
 
 
+#: The fields of a result that :func:`check_again` replaces (the rest it keeps).
+CHECKED_FIELDS = ("collision", "standards", "press_phases", "seconds")
+
+
 def check_again(
     result: RetimeResult, cell, others: tuple[RunningRobot, ...] = (), say: Say = lambda _m: None
 ) -> RetimeResult:

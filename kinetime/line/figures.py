@@ -3,34 +3,43 @@ the line's check does not change (it replaces standard II and the collision data
 they are drawn as soon as the retime is in, in a worker, while the line chooses its offsets
 and phases; the interference diagram shows the line's check, and is drawn with it.
 
-A robot retimed again (the line's fallback) has its retime's figures drawn again only when the
-line keeps that round. Both parts together are the figures ``kinetime retime`` draws
-(:func:`~kinetime.plots.draw_plots`), in its order.
+A worker is sent the figures' specs (plain arrays, about 3 MB for a PR2), not the retime
+(about 16 MB). A robot retimed again (the line's fallback) has its retime's figures drawn again
+only when the line keeps that round. Both parts together are the figures ``kinetime retime``
+draws (:func:`~kinetime.plots.draw_plots`), in its order.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 from ..run.result import RetimeResult
 
+if TYPE_CHECKING:
+    from ..figure_specs import Spec
 
-def _drawn(result: RetimeResult, checked: bool) -> dict[str, bytes]:
+
+def _specs(result: RetimeResult, checked: bool) -> list[Spec]:
     from ..figure_specs import InterferenceSpec, figure_specs
+
+    return [s for s in figure_specs(result) if isinstance(s, InterferenceSpec) == checked]
+
+
+def retime_specs(result: RetimeResult) -> list[Spec]:
+    """What the figures of the robot's retime show: every figure but the interference
+    diagram."""
+    return _specs(result, checked=False)
+
+
+def rendered(specs: Sequence[Spec]) -> dict[str, bytes]:
+    """The figures drawn (file name -> PNG content; a worker's task)."""
     from ..plots import render
 
-    return {
-        spec.name: render(spec)
-        for spec in figure_specs(result)
-        if isinstance(spec, InterferenceSpec) == checked
-    }
-
-
-def retime_figures(result: RetimeResult) -> dict[str, bytes]:
-    """The figures of the robot's retime (file name -> PNG content): every one but the
-    interference diagram (a worker's task)."""
-    return _drawn(result, checked=False)
+    return {spec.name: render(spec) for spec in specs}
 
 
 def check_figures(result: RetimeResult) -> dict[str, bytes]:
     """The figures of the robot's check in the line (file name -> PNG content): its
     interference diagram, where its presses have upper dies."""
-    return _drawn(result, checked=True)
+    return rendered(_specs(result, checked=True))

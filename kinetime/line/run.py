@@ -18,7 +18,7 @@ from ..cell.phase_choice import PhaseChoice
 from ..errors import KinetimeError
 from ..run.pipeline import warp_failed_clearance
 from ..run.result import RetimeResult
-from .check import check_in_line, line_phases, placed_robots
+from .check import CHECKED_FIELDS, check_in_line, line_phases, placed_robots
 from .executor import InProcess
 from .model import Line
 from .plan import Visit, check_one_robot_per_die, visits
@@ -180,16 +180,19 @@ def checked_robot(
     line: Line, name: str, period: float, phases: dict[str, float], results: dict, figures: bool
 ):
     """Robot ``name``'s standard II in the line (a worker's task,
-    :func:`~kinetime.line.check.check_in_line`), its scene left out (it holds FCL objects, and
-    the reports read the sweep), and its check's figure drawn (name -> PNG content) when asked
+    :func:`~kinetime.line.check.check_in_line`): the fields of its result the check replaces
+    (:data:`~kinetime.line.check.CHECKED_FIELDS`: the rest is the retime's, which the caller
+    has), its scene left out (it holds FCL objects, and the reports read the sweep); and its
+    check's figure drawn (name -> PNG content) when asked
     (:func:`~kinetime.line.figures.check_figures`: its retime's are drawn apart)."""
     result = check_in_line(results[name], line, name, period, phases, results)
     result = replace(result, collision=replace(result.collision, scene=None))
+    changed = {key: getattr(result, key) for key in CHECKED_FIELDS}
     if not figures:
-        return result, None
+        return changed, None
     from .figures import check_figures
 
-    return result, check_figures(result)
+    return changed, check_figures(result)
 
 
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
@@ -250,12 +253,12 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
 
 
 def _draw_retimes(pool: Executor, results: dict[str, RetimeResult]) -> dict:
-    """Each robot's retime figures submitted (:func:`~kinetime.line.figures.retime_figures`):
+    """Each robot's retime figures submitted (:func:`~kinetime.line.figures.retime_specs`):
     robot -> its future. Submitted as the retimes come in, they are drawn in the workers while
     this process chooses the offsets and phases."""
-    from .figures import retime_figures
+    from .figures import rendered, retime_specs
 
-    return {name: pool.submit(retime_figures, r) for name, r in results.items()}
+    return {name: pool.submit(rendered, retime_specs(r)) for name, r in results.items()}
 
 
 def _better(first: dict, second: dict, fell: list[str]) -> bool:
@@ -333,11 +336,13 @@ def _checks(line, period, phases, results, pool, figures, overlapping) -> tuple[
         futures[name] = pool.submit(checked_robot, line, name, period, phases, mine, figures)
     checked, drawn = {}, {}
     for name, future in futures.items():  # file order: the robots a check takes from are in
-        result, png = future.result()
+        changed, png = future.result()
+        result = replace(results[name], **changed)
         if taken[name]:
             result = with_pairs_of(result, line, name, {q: checked[q] for q in taken[name]})
             if needs_own_sweep(result, taken[name]):
-                result, png = checked_robot(line, name, period, phases, results, figures)
+                changed, png = checked_robot(line, name, period, phases, results, figures)
+                result = replace(results[name], **changed)
         checked[name] = result
         if png is not None:
             drawn[name] = png
