@@ -18,7 +18,7 @@ from ..cell.phase_choice import PhaseChoice
 from ..errors import KinetimeError
 from ..run.pipeline import warp_failed_clearance
 from ..run.result import RetimeResult
-from .check import check_in_line, line_phases
+from .check import CHECKED_FIELDS, check_in_line, line_phases, placed_robots
 from .executor import InProcess
 from .model import Line
 from .plan import Visit, check_one_robot_per_die, visits
@@ -180,15 +180,19 @@ def checked_robot(
     line: Line, name: str, period: float, phases: dict[str, float], results: dict, figures: bool
 ):
     """Robot ``name``'s standard II in the line (a worker's task,
-    :func:`~kinetime.line.check.check_in_line`), its scene left out (it holds FCL objects, and
-    the reports read the sweep), and its figures drawn (name -> PNG content) when asked."""
+    :func:`~kinetime.line.check.check_in_line`): the fields of its result the check replaces
+    (:data:`~kinetime.line.check.CHECKED_FIELDS`: the rest is the retime's, which the caller
+    has), its scene left out (it holds FCL objects, and the reports read the sweep); and its
+    check's figure drawn (name -> PNG content) when asked
+    (:func:`~kinetime.line.figures.check_figures`: its retime's are drawn apart)."""
     result = check_in_line(results[name], line, name, period, phases, results)
     result = replace(result, collision=replace(result.collision, scene=None))
+    changed = {key: getattr(result, key) for key in CHECKED_FIELDS}
     if not figures:
-        return result, None
-    from ..plots import draw_plots
+        return changed, None
+    from .figures import check_figures
 
-    return result, draw_plots(result)
+    return changed, check_figures(result)
 
 
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
@@ -216,6 +220,7 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
     line, period = pending.line, pending.period
     results = {name: f.result() for name, f in pending.futures.items()}
     clock = {"retime": time.perf_counter() - pending.start}
+    drawing = _draw_retimes(pending.pool, results) if figures else {}
     say(f"{line.path}: retimed {len(results)} robots to {period:.4f} s")
     first = _checked_line(line, period, results, pending.pool, say, figures, clock)
     fell = [
@@ -235,13 +240,25 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         second = _checked_line(line, period, redone, pending.pool, say, figures, {}, (hints, fell))
         if second is not None and _better(first.checked, second.checked, fell):
             result = second
+            if figures:  # the robots retimed again: their retime's figures drawn anew
+                drawing.update(_draw_retimes(pending.pool, {n: redone[n] for n in fell}))
         else:
             say("the normal curve's finalists do not pass either: the warped districts kept")
+    drawn = {n: {**f.result(), **result.drawn.get(n, {})} for n, f in drawing.items()}
     clock["total"] = time.perf_counter() - pending.start
     return LineResult(
         result.line, period, pending.own_periods, result.checked, result.phases, result.choices,
-        result.found, {**clock, **result.clock}, result.offsets, result.drawn,
+        result.found, {**clock, **result.clock}, result.offsets, drawn,
     )  # fmt: skip
+
+
+def _draw_retimes(pool: Executor, results: dict[str, RetimeResult]) -> dict:
+    """Each robot's retime figures submitted (:func:`~kinetime.line.figures.retime_specs`):
+    robot -> its future. Submitted as the retimes come in, they are drawn in the workers while
+    this process chooses the offsets and phases."""
+    from .figures import rendered, retime_specs
+
+    return {name: pool.submit(rendered, retime_specs(r)) for name, r in results.items()}
 
 
 def _better(first: dict, second: dict, fell: list[str]) -> bool:
@@ -276,12 +293,14 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     one of those has an ``"auto"`` offset and no offset keeps it clear."""
     clock = dict(clock)
     offsets = {}
+    auto = any(r.auto_offset for r in line.robots) or any(p.auto_phase for p in line.presses)
+    placed = placed_robots(results) if auto else {}  # the offsets' and the phases'
     if any(r.auto_offset for r in line.robots):
         from .offsets import choose_offsets
 
         mark = time.perf_counter()
         hints, fell = again or ({}, ())
-        line, offsets = choose_offsets(line, period, results, say, hints, fell)
+        line, offsets = choose_offsets(line, period, results, say, hints, fell, placed)
         clock["offsets"] = time.perf_counter() - mark
         if line is None:
             say("no offset keeps the robots that fell back clear")
@@ -290,22 +309,44 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
     mark = time.perf_counter()
-    choices = line_phases(line, period, results, pool)
+    choices = line_phases(line, period, results, placed)
     phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
     phases.update({name: c.phase_deg for name, c in choices.items()})
     clock["phases"] = time.perf_counter() - mark
     if choices:
         say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
     mark = time.perf_counter()
-    futures = {
-        name: pool.submit(checked_robot, line, name, period, phases, results, figures)
-        for name in results
-    }
-    done = {name: f.result() for name, f in futures.items()}
-    checked = {name: r for name, (r, _) in done.items()}
-    drawn = {name: png for name, (_, png) in done.items() if png is not None}
+    overlapping = [n for n, c in offsets.items() if c.clearance < 0]
+    checked, drawn = _checks(line, period, phases, results, pool, figures, overlapping)
     clock["check"] = time.perf_counter() - mark
     return _Checked(line, offsets, found, choices, phases, checked, drawn, clock)
+
+
+def _checks(line, period, phases, results, pool, figures, overlapping) -> tuple[dict, dict]:
+    """Every robot checked beside the others, each pair of robots measured once
+    (:mod:`~kinetime.line.shared_pairs`; but the ``overlapping`` robots'): robot -> its
+    checked result, and robot -> its check's figures where drawn. A robot's task is sent only
+    the robots its own sweep measures."""
+    from .shared_pairs import measured_by, needs_own_sweep, with_pairs_of
+
+    taken = measured_by(line, results, overlapping)
+    futures = {}
+    for name in results:
+        mine = {n: r for n, r in results.items() if n not in taken[name]}
+        futures[name] = pool.submit(checked_robot, line, name, period, phases, mine, figures)
+    checked, drawn = {}, {}
+    for name, future in futures.items():  # file order: the robots a check takes from are in
+        changed, png = future.result()
+        result = replace(results[name], **changed)
+        if taken[name]:
+            result = with_pairs_of(result, line, name, {q: checked[q] for q in taken[name]})
+            if needs_own_sweep(result, taken[name]):
+                changed, png = checked_robot(line, name, period, phases, results, figures)
+                result = replace(results[name], **changed)
+        checked[name] = result
+        if png is not None:
+            drawn[name] = png
+    return checked, drawn
 
 
 def run_line(
