@@ -395,5 +395,16 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return view(args)
 
 
+def command() -> None:
+    """The ``kinetime`` command: :func:`main`, then exit with its code. Every output is
+    written by then, so the run's objects are frozen first (``gc.freeze``): the interpreter's
+    last collection at exit would only walk them (0.6-0.9 s after a TIAGo run)."""
+    code = main()
+    import gc
+
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    command()
