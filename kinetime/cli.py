@@ -13,10 +13,10 @@ import argparse
 import os
 import signal
 import sys
-import time
 from pathlib import Path
 
 from .errors import one_line  # light: paths printed as one line of plain text
+from .progress import RunLines  # light: the run's lines on stderr
 from .ros.options import add_ros_arguments  # light: the ROS 2 and controller options
 
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -313,34 +313,12 @@ def _lifted_bound(args: argparse.Namespace) -> str | None:
     return f"--max-samples {given}" if given is not None and given > MAX_SAMPLES else None
 
 
-class Progress:
-    """A short line per stage on stderr once a run has taken about a second (always with -v)."""
-
-    def __init__(self, quiet: bool, verbose: bool) -> None:
-        self.quiet, self.verbose = quiet, verbose
-        self.start = time.perf_counter()
-        self.pending: list[str] = []
-
-    def __call__(self, message: str) -> None:
-        if self.quiet:
-            return
-        elapsed = time.perf_counter() - self.start
-        line = f"kinetime: [{elapsed:6.2f} s] {one_line(message)}"
-        if self.verbose or elapsed > 1.0:
-            for p in self.pending:
-                print(p, file=sys.stderr)
-            self.pending.clear()
-            print(line, file=sys.stderr)
-        else:
-            self.pending.append(line)
-
-
 def _cmd_retime(args: argparse.Namespace) -> int:
     from .files import OutputFolder
     from .run.job import job_from_args
     from .run.outputs import write_outputs
 
-    progress = Progress(args.quiet, args.verbose)
+    progress = RunLines(args.quiet, args.verbose)
     job = job_from_args(args)
     progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
     with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
@@ -370,7 +348,7 @@ def _cmd_line(args: argparse.Namespace) -> int:
         from .errors import ConfigError
 
         raise ConfigError("give --workers or --scheduler, not both", "kinetime line")
-    return run(args, Progress(args.quiet, args.verbose))
+    return run(args, RunLines(args.quiet, args.verbose))
 
 
 def _cmd_view(args: argparse.Namespace) -> int:

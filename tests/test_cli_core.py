@@ -226,9 +226,9 @@ def test_a_closed_stdout_ends_the_run_quietly_as_sigpipe(case):
 
 
 def test_a_progress_line_naming_an_odd_path_is_one_plain_line(capsys):
-    from kinetime.cli import Progress
+    from kinetime.progress import RunLines
 
-    Progress(quiet=False, verbose=True)("read /tmp/a\nb\x1b[2J.csv (16 samples)")
+    RunLines(quiet=False, verbose=True)("read /tmp/a\nb\x1b[2J.csv (16 samples)")
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and err.rstrip("\n").isprintable(), err
     assert err.endswith("read /tmp/a\\nb\\x1b[2J.csv (16 samples)\n")
