@@ -195,9 +195,8 @@ class PressObjective:
         if not len(near):
             return None
         if k not in self._sweeps:
-            place = (
-                v.place if len(near) == len(v.times) else v.place[:, near]
-            )  # a view, or one copy
+            # the visitor's placements as they are where every sample is near, else one copy
+            place = v.place if len(near) == len(v.times) else v.place[:, near]
             self._sweeps[k] = DieSweep(
                 v.tracks, place, self.die, self.pose, self.margin, v.rules, among=bodies
             )
