@@ -376,7 +376,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def command() -> None:
     """The ``kinetime`` command: :func:`main`, then exit with its code. Every output is
     written by then, so the run's objects are frozen first (``gc.freeze``): the interpreter's
-    last collection at exit would only walk them (0.6-0.9 s after a TIAGo run)."""
+    last collection at exit would only walk them (0.42-0.47 s after a TIAGo run, 0.07-0.08 s
+    frozen)."""
     code = main()
     import gc
 
