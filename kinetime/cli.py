@@ -10,6 +10,7 @@ stderr, nothing written), 3 an internal error (a bug: please report it).
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -379,8 +380,6 @@ def command() -> None:
     last collection at exit would only walk them (0.42-0.47 s after a TIAGo run, 0.07-0.08 s
     frozen)."""
     code = main()
-    import gc
-
     gc.freeze()
     sys.exit(code)
 

@@ -107,8 +107,7 @@ def test_robot_tops_are_the_diagrams_at_any_phase():
     """The robot's highest points under a level die's footprint do not depend on the die's
     phase, so the phase stage's serve the diagram too: made once, they equal what the diagram
     makes itself at the chosen phases and with the dies elsewhere on their stroke."""
-    from kinetime.cell.interference import interference
-    from kinetime.cell.phase_choice import robot_tops
+    from kinetime.cell.interference import interference, robot_tops
     from kinetime.cell.scene import Scene
 
     result = retime(

@@ -112,6 +112,8 @@ class Window:
         With an IK ``solver``, the joints come from IK of the refitted channels on a grid of
         step ``dt_out`` [s] (as the pipeline makes them) instead of the refit of their samples.
         """
+        if not len(self.live):  # nothing moves: every figure the original's
+            return self._figures(None, None, None, None, None)
         t, drop = self.times(params), self.dropped(params)
         t0, t1 = t[self.inner[0] - self.idx[0]], t[self.inner[1] - self.idx[0]]
         kept = ~drop
@@ -119,8 +121,6 @@ class Window:
         breaks = knots[(knots >= t0) & (knots <= t1)]
         nodes, weights = gauss_nodes(breaks)
         grid = np.arange(t0, t1, self.dt)  # a uniform grid for the sharpness
-        if not len(self.live):
-            return self._figures(None, None, None, None, None)
         if solver is None:
             spline = make_interp_spline(knots, self.measured_values[kept], DEGREE)
             parts = [(np.arange(len(self.live)), spline, None)]

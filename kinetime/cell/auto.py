@@ -36,7 +36,7 @@ def choose_auto(
 
     ``place`` (``scene.placements(grid)``) is updated in place for the bodies that moved;
     ``tops``: the robot's highest points under the level upper dies
-    (:func:`~.phase_choice.robot_tops`), if already made.
+    (:func:`~.interference.robot_tops`), if already made.
 
     Returns:
         (cell, scene, shifts, phases): the choices as tuples, empty when nothing was auto.

@@ -152,7 +152,7 @@ def sweep(
         refine: refine in continuous time (False: the sampled minimum, for a search's sweeps).
         motions: the motion of tracks whose placements repeat from sweep to sweep.
         diagram: also make the interference diagram's data (:func:`interference`, its robot
-            tops ``tops`` where made: :func:`~.phase_choice.robot_tops`), as ``interference``.
+            tops ``tops`` where made: :func:`~.interference.robot_tops`), as ``interference``.
         enough: a pair's search stops once shown below this [m] on the exact geometry (its
             figure then an upper bound of its minimum: a search needs no more of it).
     """

@@ -1,6 +1,7 @@
 """The interference diagram's data: each upper die's underside over the line period, and the
 highest point of the retimed robot inside the die's footprint (the robot's hull points, placed a
-chunk of samples at a time)."""
+chunk of samples at a time); that of a level die, the same at any phase, made once for the phase
+stage and the diagram (:func:`robot_tops`)."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ def interference(
 
     Args:
         known: die name -> its ``robot_top`` at ``times``, where already made (a level die's
-            does not depend on its phase: :func:`~.phase_choice.robot_tops`).
+            does not depend on its phase: :func:`robot_tops`).
 
     Returns:
         die name -> {"time": [s], "underside": [m], "robot_top": [m]}.
@@ -112,3 +113,22 @@ def _heights(comp: np.ndarray, points: np.ndarray) -> np.ndarray:
     out += points[:, 1, None] * comp[2, 1]
     out += points[:, 2, None] * comp[2, 2]
     return out
+
+
+def robot_tops(scene: Scene, place: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:
+    """Per upper die whose footprint does not tilt with its stroke (every phase has the same
+    footprint), by its body's name: the robot's highest point under it at ``times`` (NaN where
+    none is), every such die's made in one pass over the robot's bodies (:func:`interference`):
+    what the phase stage and the sweep's interference diagram both take."""
+    level = {scene.tracks[i].body.name for i in scene.upper_dies if _level(scene, place, i)}
+    if not level:
+        return {}
+    found = interference(scene, times, place)
+    return {name: data["robot_top"] for name, data in found.items() if name in level}
+
+
+def _level(scene: Scene, place: np.ndarray, i: int) -> bool:
+    """Whether upper die ``i``'s footprint axes have no vertical component (its footprint then
+    the same at any height)."""
+    rot = (place[i, 0] @ scene.tracks[i].body.local)[:3, :3]
+    return bool(rot[2, 0] == 0.0 and rot[2, 1] == 0.0)

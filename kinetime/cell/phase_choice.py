@@ -31,7 +31,7 @@ from ..progress import Progress
 from .circle import RESOLUTION_DEG, maximise_on_circle
 from .collision import NEAR, SEARCH_TOLERANCE
 from .die_sweep import DieSweep
-from .interference import interference
+from .interference import interference, robot_tops
 from .model import PairRule, Station
 from .press import CrankPress
 from .scene import Scene, Track
@@ -117,8 +117,9 @@ class PressObjective:
         period: P_S [s].
         margin: the safety margin [m] of pairs no rule names (each visitor has its rules).
         say: where the search's progress lines go (None: nowhere).
-        tops: per visitor, its samples under the die's footprint and its highest point there,
-            if already known (:func:`robot_tops`); else made when first wanted.
+        tops: per visitor, its highest point under the die's footprint at its times (NaN where
+            none is), if already made (:func:`~.interference.robot_tops`); else made when first
+            wanted.
     """
 
     def __init__(
@@ -139,7 +140,8 @@ class PressObjective:
         self.near = [self._near(v) for v in self.visitors]
         self.evaluations = 0
         self.decisions = 0  # sweeps asked only whether c falls below 0 (:meth:`clears`)
-        self._top_cache: list | None = tops
+        self._given_tops = tops
+        self._top_cache: list | None = None
         self._sweeps: dict[int, DieSweep] = {}
         self.queries = 0  # coal queries of the exact objective
         self._cache: dict[float, tuple[float, tuple[str, str], float]] = {}
@@ -294,11 +296,14 @@ class PressObjective:
         """Per visitor, its samples under the die's footprint and its highest point there."""
         if self._top_cache is None:
             self._top_cache = []
-            for v in self.visitors:
-                scene = Scene([*v.tracks, self.die], None)
-                die = self._die_place(v.times, self.station.press)[None]
-                top = interference(scene, v.times, np.concatenate([v.place, die], axis=0))
-                top = top[self.die.body.name]["robot_top"]
+            for k, v in enumerate(self.visitors):
+                if self._given_tops is not None:
+                    top = self._given_tops[k]
+                else:
+                    scene = Scene([*v.tracks, self.die], None)
+                    die = self._die_place(v.times, self.station.press)[None]
+                    top = interference(scene, v.times, np.concatenate([v.place, die], axis=0))
+                    top = top[self.die.body.name]["robot_top"]
                 under = np.isfinite(top)
                 self._top_cache.append((v.times[under], top[under]))
         return self._top_cache
@@ -327,7 +332,7 @@ def choose_cell_phases(
     scene: Scene, place: np.ndarray, times: np.ndarray, cell, period: float, say=None, tops=None
 ):
     """A cell's ``"auto"`` presses phased for its retimed robot (``say``: its progress lines;
-    ``tops``: :func:`robot_tops`, if already made).
+    ``tops``: :func:`~.interference.robot_tops`, if already made).
 
     Args:
         scene: the cell's scene (the robot's placements do not depend on the phases).
@@ -350,9 +355,9 @@ def choose_cell_phases(
     auto = [i for i, st in enumerate(stations) if st.auto_phase]
     tops = robot_tops(scene, place, times) if tops is None else tops
 
-    def known(station) -> list | None:  # the objective's form: the samples under the die
+    def known(station) -> list | None:  # the one visitor's, where made
         top = tops.get(station.upper_die.name)
-        return None if top is None else [(times[np.isfinite(top)], top[np.isfinite(top)])]
+        return None if top is None else [top]
 
     # a phase moves only its press's die: the presses are chosen apart
     found = {
@@ -367,23 +372,3 @@ def choose_cell_phases(
         press = replace(stations[i].press, phase_deg=found[i].phase_deg)
         stations[i] = replace(stations[i], press=press)
     return replace(cell, stations=tuple(stations)), tuple(found[i] for i in auto)
-
-
-def robot_tops(scene: Scene, place: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:
-    """Per upper die whose footprint does not tilt with its stroke (every phase has the same
-    footprint), by its body's name: the robot's highest point under it at ``times`` (NaN where
-    none is), every such die's made in one pass over the robot's bodies
-    (:func:`~kinetime.cell.interference.interference`); what the phase stage and the sweep's
-    interference diagram both take."""
-    level = {scene.tracks[i].body.name for i in scene.upper_dies if _level(scene, place, i)}
-    if not level:
-        return {}
-    found = interference(scene, times, place)
-    return {name: data["robot_top"] for name, data in found.items() if name in level}
-
-
-def _level(scene: Scene, place: np.ndarray, i: int) -> bool:
-    """Whether upper die ``i``'s footprint axes have no vertical component (its footprint then
-    the same at any height)."""
-    rot = (place[i, 0] @ scene.tracks[i].body.local)[:3, :3]
-    return bool(rot[2, 0] == 0.0 and rot[2, 1] == 0.0)

@@ -3,13 +3,12 @@ its die, at many phases at once, by branch and bound over blocks of samples.
 
 At phase p the gap at sample t is ``top - s(p + w t) + lift - h(t)`` (``s`` the slide's travel,
 ``w`` the crank's rate, ``lift`` the die's placement height, ``h`` the robot's highest point under
-the footprint). Over a block of
-consecutive samples the gap is at least ``top - max s - max h``, the slide's greatest travel over
-the block's crank angles (:meth:`~.press.CrankPress.deepest`) and its highest point (and the
-lift); any sample's
-own gap is at most the phase's least. Only blocks whose floor is at most that are evaluated
-sample by sample, with the same arithmetic as the full grid of phases by samples: the minima are
-the full grid's to the last bit.
+the footprint). Over a block of consecutive samples the gap is at least ``top - max s + lift -
+max h``: the slide's greatest travel over the block's crank angles
+(:meth:`~.press.CrankPress.deepest`) and the block's highest point. Any sample's own gap is at
+least the phase's least, so only the blocks whose floor is at most the least of the blocks'
+first gaps can hold it: those are evaluated sample by sample, with the same arithmetic as the
+full grid of phases by samples, and the minima are the full grid's to the last bit.
 """
 
 from __future__ import annotations

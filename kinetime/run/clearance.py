@@ -9,8 +9,8 @@ import numpy as np
 
 from ..cell.auto import choose_auto, wants_auto
 from ..cell.collision import sweep
+from ..cell.interference import robot_tops
 from ..cell.model import Cell
-from ..cell.phase_choice import robot_tops
 from ..cell.scene import build_scene
 from ..method.spline import PeriodicSpline
 from ..robot.model import Robot
