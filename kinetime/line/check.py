@@ -61,26 +61,6 @@ def placed_robots(results: dict[str, RetimeResult]) -> dict[str, Placed]:
     return {name: placed_robot(r) for name, r in results.items()}
 
 
-def line_phases(
-    line: Line,
-    period: float,
-    results: dict[str, RetimeResult],
-    placed: dict[str, Placed] | None = None,
-) -> dict[str, PhaseChoice]:
-    """Every ``"auto"`` press's phase (line time) for all the robots that serve it: the phase
-    that maximises their smallest clearance minus margin against its upper die
-    (:func:`~kinetime.cell.phase_choice.choose_phase`), a press at a time (a phase moves only
-    its press's die). In this process, on the robots' placements the offset search made
-    (``placed``, default made here): a worker would be sent every robot's whole result
-    (about 16 MB for a PR2) to place it again, while the workers draw the retimes' figures."""
-    placed = placed_robots(results) if placed is None else placed
-    return {
-        press.name: press_phase(line, period, press.name, placed)
-        for press in line.presses
-        if press.auto_phase
-    }
-
-
 def press_phase(line: Line, period: float, press: str, placed: dict[str, Placed]) -> PhaseChoice:
     """One press's phase for the robots that serve it (``placed``: their placements)."""
     visitors = []

@@ -18,7 +18,8 @@ from ..cell.phase_choice import PhaseChoice
 from ..errors import KinetimeError
 from ..run.pipeline import warp_failed_clearance
 from ..run.result import RetimeResult
-from .check import CHECKED_FIELDS, check_in_line, line_phases, placed_robots
+from .check import placed_robots
+from .check_stage import check_line
 from .executor import InProcess
 from .model import Line
 from .plan import Visit, check_one_robot_per_die, visits
@@ -176,25 +177,6 @@ class Pending:
     pool: Executor
 
 
-def checked_robot(
-    line: Line, name: str, period: float, phases: dict[str, float], results: dict, figures: bool
-):
-    """Robot ``name``'s standard II in the line (a worker's task,
-    :func:`~kinetime.line.check.check_in_line`): the fields of its result the check replaces
-    (:data:`~kinetime.line.check.CHECKED_FIELDS`: the rest is the retime's, which the caller
-    has), its scene left out (it holds FCL objects, and the reports read the sweep); and its
-    check's figure drawn (name -> PNG content) when asked
-    (:func:`~kinetime.line.figures.check_figures`: its retime's are drawn apart)."""
-    result = check_in_line(results[name], line, name, period, phases, results)
-    result = replace(result, collision=replace(result.collision, scene=None))
-    changed = {key: getattr(result, key) for key in CHECKED_FIELDS}
-    if not figures:
-        return changed, None
-    from .figures import check_figures
-
-    return changed, check_figures(result)
-
-
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
     """Read the robots' own periods, fix the line period and submit every robot's retime to
     ``pool`` (default: this process). Several lines can be submitted before any is finished."""
@@ -308,45 +290,12 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
         say("offsets: " + ", ".join(f"{n} {c.time_shift:.4f} s" for n, c in offsets.items()))
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
-    mark = time.perf_counter()
-    choices = line_phases(line, period, results, placed)
-    phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
-    phases.update({name: c.phase_deg for name, c in choices.items()})
-    clock["phases"] = time.perf_counter() - mark
-    if choices:
-        say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
-    mark = time.perf_counter()
     overlapping = [n for n, c in offsets.items() if c.clearance < 0]
-    checked, drawn = _checks(line, period, phases, results, pool, figures, overlapping)
-    clock["check"] = time.perf_counter() - mark
+    choices, phases, checked, drawn, stages = check_line(
+        line, period, results, pool, placed, overlapping, figures, say
+    )
+    clock.update(stages)
     return _Checked(line, offsets, found, choices, phases, checked, drawn, clock)
-
-
-def _checks(line, period, phases, results, pool, figures, overlapping) -> tuple[dict, dict]:
-    """Every robot checked beside the others, each pair of robots measured once
-    (:mod:`~kinetime.line.shared_pairs`; but the ``overlapping`` robots'): robot -> its
-    checked result, and robot -> its check's figures where drawn. A robot's task is sent only
-    the robots its own sweep measures."""
-    from .shared_pairs import measured_by, needs_own_sweep, with_pairs_of
-
-    taken = measured_by(line, results, overlapping)
-    futures = {}
-    for name in results:
-        mine = {n: r for n, r in results.items() if n not in taken[name]}
-        futures[name] = pool.submit(checked_robot, line, name, period, phases, mine, figures)
-    checked, drawn = {}, {}
-    for name, future in futures.items():  # file order: the robots a check takes from are in
-        changed, png = future.result()
-        result = replace(results[name], **changed)
-        if taken[name]:
-            result = with_pairs_of(result, line, name, {q: checked[q] for q in taken[name]})
-            if needs_own_sweep(result, taken[name]):
-                changed, png = checked_robot(line, name, period, phases, results, figures)
-                result = replace(results[name], **changed)
-        checked[name] = result
-        if png is not None:
-            drawn[name] = png
-    return checked, drawn
 
 
 def run_line(
