@@ -15,6 +15,8 @@ from kinetime.line.timeline import (
     district_intervals,
     draw_timeline,
     open_intervals,
+    timeline_png,
+    timetable,
     wrapped,
 )
 
@@ -42,6 +44,19 @@ def test_the_figure_is_a_png_of_the_expected_size(result, tmp_path):
         grey = np.asarray(img.convert("L"), dtype=float)
     assert path.stat().st_size > 20_000
     assert grey.std() > 20  # drawn, not blank
+
+
+def test_the_timetable_a_worker_draws_is_the_runs_figure_byte_for_byte(result, tmp_path):
+    import pickle
+
+    path = tmp_path / "timeline.png"
+    draw_timeline(result, path)
+    table = timetable(result)
+    sent = pickle.dumps(table)
+    assert len(sent) < len(pickle.dumps(result)) / 10  # the retimes stay behind
+    assert timeline_png(pickle.loads(sent)) == path.read_bytes()
+    for press in ("press-1", "press-2", "press-3"):
+        assert clearance_height(table, press) == clearance_height(result, press)
 
 
 def same(pieces, expected):

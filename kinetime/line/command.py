@@ -55,6 +55,7 @@ def run(args: argparse.Namespace, progress) -> int:
     from .outputs import write_line
     from .reader import read_line, resolve_line_inputs
     from .run import finish_line, submit_line
+    from .timeline import timeline_png, timetable
 
     if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
         raise ConfigError(f"= {args.period} must be a positive number of seconds", "--period")
@@ -73,6 +74,8 @@ def run(args: argparse.Namespace, progress) -> int:
     with ExitStack() as stack:
         stack.enter_context(threadpool_limits(limits=1, user_api="blas"))  # as each retime
         folders = [stack.enter_context(OutputFolder(d)) for d in dirs]  # reserved up front
+        if not args.no_plots:  # forked after this, the workers that draw start with matplotlib
+            from .. import plots  # noqa: F401
         pool, width = stack.enter_context(executor(args.workers, args.scheduler))
         periods, fastest = [args.period] * len(lines), [None] * len(lines)
         if args.fastest:
@@ -85,8 +88,9 @@ def run(args: argparse.Namespace, progress) -> int:
         for p, folder in zip(pending, folders, strict=True):
             result = finish_line(p, progress, figures=not args.no_plots)
             done = fastest[len(results)]
+            drawing = None if args.no_plots else pool.submit(timeline_png, timetable(result))
             text = write_line(result, folder, progress, plots=not args.no_plots, fastest=done,
-                              exports=exports)  # fmt: skip
+                              exports=exports, timeline=drawing)  # fmt: skip
             results.append(result)
             if not args.quiet:
                 print(text, end="")

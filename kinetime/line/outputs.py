@@ -6,6 +6,7 @@ cycle starts at its offset)."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import Future
 from typing import TYPE_CHECKING
 
 from ..files import OutputFolder, write_atomic, write_text_atomic
@@ -26,10 +27,13 @@ def write_line(
     plots: bool = True,
     fastest: dict | None = None,
     exports: Exports | None = None,
+    timeline: Future | None = None,
 ) -> str:
     """Write every file into the folder's stage and publish it; return line.txt's text.
     ``exports``: each robot's ROS 2 and controller outputs (:mod:`~kinetime.ros`), its bag's
-    clock the line's (the robot's cycle starting at its offset [s])."""
+    clock the line's (the robot's cycle starting at its offset [s]). ``timeline``: the
+    timeline being drawn (its PNG content, :func:`~kinetime.line.timeline.timeline_png`, in a
+    worker while this writes the robots' files), else drawn here."""
     doc = line_dict(result, fastest)
     text = line_text(doc)
     with writing(folder):
@@ -50,6 +54,10 @@ def write_line(
         if plots:
             from .timeline import draw_timeline
 
-            write_atomic(stage / "plots" / "timeline.png", lambda p: draw_timeline(result, p))
+            path = stage / "plots" / "timeline.png"
+            if timeline is None:
+                write_atomic(path, lambda p: draw_timeline(result, p))
+            else:
+                write_atomic(path, data=timeline.result())
     folder.publish()
     return text

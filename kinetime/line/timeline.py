@@ -13,12 +13,16 @@ clearance height: its row shows the stroke curve only.
 
 from __future__ import annotations
 
-from dataclasses import replace
+import io
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
 
+from ..method.timing import Timing
+from .model import Line
+from .plan import Visit
 from .run import LineResult
 
 #: One colour per robot, in file order (matplotlib's tab10).
@@ -29,6 +33,41 @@ CLOSED_COLOUR = "#ececec"
 CURVE_SAMPLES = 720
 
 Interval = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class RobotTimes:
+    """What the timeline draws of one robot: its retimed timing (die areas, districts) and its
+    presses' phases and open windows (``RetimeResult.press_phases``)."""
+
+    timing: Timing
+    press_phases: tuple
+
+
+@dataclass(frozen=True)
+class Timetable:
+    """What the timeline draws of a line run (a :class:`~kinetime.line.run.LineResult`'s
+    ``line``, ``period`` [s], ``phases`` [deg], ``visits``, and its robots' times): a few
+    hundred kB, where the run holds every robot's whole retime, so a worker can draw it."""
+
+    line: Line
+    period: float
+    phases: dict[str, float]
+    visits: list[Visit]
+    robots: dict[str, RobotTimes]
+
+
+def timetable(result: LineResult) -> Timetable:
+    """The run's :class:`Timetable`."""
+    robots = {n: RobotTimes(r.timing, r.press_phases) for n, r in result.robots.items()}
+    return Timetable(result.line, result.period, result.phases, result.visits, robots)
+
+
+def timeline_png(table: Timetable) -> bytes:
+    """The timeline drawn, as PNG content (a worker's task: :func:`draw_timeline`)."""
+    out = io.BytesIO()
+    draw_timeline(table, out)
+    return out.getvalue()
 
 
 def wrapped(start: float, duration: float, period: float) -> list[Interval]:
@@ -84,7 +123,7 @@ def open_intervals(press, period: float, height: float) -> list[Interval]:
     return [(float(a), float(b)) for a, b in pieces if b > a]
 
 
-def clearance_height(result: LineResult, press: str) -> float | None:
+def clearance_height(result: Timetable | LineResult, press: str) -> float | None:
     """The largest open-window height [m] among the robots that go under ``press``'s upper die,
     or None when none does."""
     heights = [
@@ -96,7 +135,7 @@ def clearance_height(result: LineResult, press: str) -> float | None:
     return max(heights) if heights else None
 
 
-def district_intervals(result: LineResult, name: str) -> list[list[Interval]]:
+def district_intervals(result: Timetable | LineResult, name: str) -> list[list[Interval]]:
     """Robot ``name``'s districts in line time: per district, its pieces inside [0, P_S] [s]."""
     timing = result.robots[name].timing
     offset = result.line.robot(name).offset
@@ -107,9 +146,9 @@ def district_intervals(result: LineResult, name: str) -> list[list[Interval]]:
     return out
 
 
-def draw_timeline(result: LineResult, path: Path) -> None:
+def draw_timeline(result: Timetable | LineResult, path: Path | io.BytesIO) -> None:
     """Draw the line's timeline into the PNG file ``path`` (written directly; the caller makes
-    it atomic)."""
+    it atomic), or into a buffer."""
     from matplotlib.patches import Patch
 
     from ..plots import _figure
@@ -157,7 +196,9 @@ def _bars(ax, pieces: list[Interval], y: float, height: float, **style) -> None:
     ax.broken_barh([(a, b - a) for a, b in pieces], (y, height), **style)
 
 
-def _press_row(ax, result: LineResult, station, base: float, colour: dict[str, str]) -> None:
+def _press_row(
+    ax, result: Timetable | LineResult, station, base: float, colour: dict[str, str]
+) -> None:
     """A press's row: open/closed shading, its stroke curve, the robots' occupancy bars."""
     period = result.period
     press = replace(station.press, phase_deg=result.phases[station.name])
@@ -180,7 +221,7 @@ def _press_row(ax, result: LineResult, station, base: float, colour: dict[str, s
         _label(ax, pieces[0], base + 0.4, visit.robot, color="white")
 
 
-def _robot_row(ax, result: LineResult, name: str, base: float, colour: str) -> None:
+def _robot_row(ax, result: Timetable | LineResult, name: str, base: float, colour: str) -> None:
     """A robot's row: its districts (light, numbered) and its die areas (solid, by press)."""
     districts = result.robots[name].timing.districts
     for k, pieces in enumerate(district_intervals(result, name)):
