@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from helpers import ROOT
 
@@ -77,10 +78,13 @@ def test_joined_keeps_the_scenes_order_among_equal_figures_and_judges_them_all(r
 def test_each_robot_is_ready_once_its_presses_are_phased(result):
     line = result.line
     placed = placed_robots(result.robots)
-    calls = []
-    choices, phases = phase_presses(
-        line, result.period, placed, lambda name, known: calls.append((name, set(known), known))
-    )
+    calls, made = [], {}
+
+    def ready(name, known, tops):
+        calls.append((name, set(known), known))
+        made[name] = tops
+
+    choices, phases = phase_presses(line, result.period, placed, ready)
     assert set(choices) == {"press-1", "press-2", "press-3"}
     assert {n: c.phase_deg for n, c in choices.items()} == {n: result.phases[n] for n in choices}
     assert [name for name, _, _ in calls] == [r.name for r in line.robots]
@@ -92,3 +96,13 @@ def test_each_robot_is_ready_once_its_presses_are_phased(result):
     unchosen = line.press("press-3").press.phase_deg
     assert known["feeder"]["press-3"] == unchosen != phases["press-3"]
     assert known["tender"]["press-3"] == phases["press-3"]
+    # the tops made for the phases are those a check's interference diagram makes itself
+    for name, tops in made.items():
+        dies = {f"{p}.upper_die" for p in line.robot(name).presses}
+        assert set(tops) == dies
+        alone = {name: result.robots[name]}
+        own = check_in_line(alone[name], line, name, result.period, result.phases, alone)
+        diagram = own.collision.interference
+        for die, top in tops.items():
+            assert np.array_equal(top, diagram[die]["robot_top"], equal_nan=True)
+            assert np.isfinite(top).sum() > 100  # the robot goes under it

@@ -150,11 +150,6 @@ class PressObjective:
     def _press(self, phase_deg: float):
         return replace(self.station.press, phase_deg=float(phase_deg))
 
-    def _die_place(self, times: np.ndarray, press) -> np.ndarray:
-        out = np.broadcast_to(self.pose, (len(times), 4, 4)).copy()
-        out[:, 2, 3] = self.pose[2, 3] + press.underside(times, self.period)
-        return out
-
     def _near(self, v: Visitor) -> tuple[list[int], np.ndarray]:
         """The robot bodies that ever come within reach (the largest margin + NEAR) of the die at
         any phase, and the samples where one does: elsewhere no phase brings the die that near.
@@ -301,12 +296,21 @@ class PressObjective:
                     top = self._given_tops[k]
                 else:
                     scene = Scene([*v.tracks, self.die], None)
-                    die = self._die_place(v.times, self.station.press)[None]
+                    die = upper_die_place(self.station, v.times, self.period)[None]
                     top = interference(scene, v.times, np.concatenate([v.place, die], axis=0))
                     top = top[self.die.body.name]["robot_top"]
                 under = np.isfinite(top)
                 self._top_cache.append((v.times[under], top[under]))
         return self._top_cache
+
+
+def upper_die_place(station: Station, times: np.ndarray, period: float) -> np.ndarray:
+    """The world placements of the station's upper die at its press's phase, at line times
+    ``times`` [s], (len(times), 4, 4) (``period``: P_S [s])."""
+    pose = station.upper_die.pose.matrix()
+    out = np.broadcast_to(pose, (len(times), 4, 4)).copy()
+    out[:, 2, 3] = pose[2, 3] + station.press.underside(times, period)
+    return out
 
 
 def choose_phase(objective: PressObjective) -> PhaseChoice:

@@ -14,9 +14,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..cell.phase_choice import PhaseChoice, PressObjective, Visitor, choose_phase
+from ..cell.interference import robot_tops
+from ..cell.phase_choice import PhaseChoice, PressObjective, Visitor, choose_phase, upper_die_place
 from ..cell.phases import press_phases
-from ..cell.scene import RunningRobot, Track
+from ..cell.scene import RunningRobot, Scene, Track
 from ..method.standards import standard_two
 from ..run.clearance import check_clearance
 from ..run.clock import Clock
@@ -61,9 +62,27 @@ def placed_robots(results: dict[str, RetimeResult]) -> dict[str, Placed]:
     return {name: placed_robot(r) for name, r in results.items()}
 
 
-def press_phase(line: Line, period: float, press: str, placed: dict[str, Placed]) -> PhaseChoice:
-    """One press's phase for the robots that serve it (``placed``: their placements)."""
-    visitors = []
+def tops_under_presses(line: Line, period: float, name: str, p: Placed) -> dict[str, np.ndarray]:
+    """Robot ``name``'s highest point under each of its presses' upper dies that stay level
+    (:func:`~kinetime.cell.interference.robot_tops`, all in one pass over its bodies), by the
+    die's body name, at its samples ``p.times`` (NaN where none is): what the phase stage and
+    the interference diagram of its check both take (``p``: its placements)."""
+    from ..cell.geometry import solid_body
+
+    stations = [line.press(n) for n in line.robot(name).presses]
+    stations = [st for st in stations if st.upper_die is not None and st.press is not None]
+    dies = [Track(solid_body(st.upper_die, moving=True), st.name, "upper_die") for st in stations]
+    place = [upper_die_place(st, p.times, period)[None] for st in stations]
+    return robot_tops(Scene([*p.tracks, *dies], None), np.concatenate([p.place, *place]), p.times)
+
+
+def press_phase(
+    line: Line, period: float, press: str, placed: dict[str, Placed], tops: dict | None = None
+) -> PhaseChoice:
+    """One press's phase for the robots that serve it (``placed``: their placements; ``tops``:
+    robot -> its :func:`tops_under_presses`, where made)."""
+    station = line.press(press)
+    visitors, known = [], []
     for robot in line.served_by(press):
         p = placed[robot.name]
         offset_deg = 360.0 * robot.offset / period
@@ -72,7 +91,10 @@ def press_phase(line: Line, period: float, press: str, placed: dict[str, Placed]
                 robot.name, p.tracks, p.placements, p.times, p.place, offset_deg, robot.cell.pairs
             )
         )
-    return choose_phase(PressObjective(line.press(press), visitors, period, line.safety_margin))
+        known.append((tops or {}).get(robot.name, {}).get(station.upper_die.name))
+    given = None if any(top is None for top in known) else known
+    objective = PressObjective(station, visitors, period, line.safety_margin, tops=given)
+    return choose_phase(objective)
 
 
 def others_of(line: Line, name: str, results: dict[str, RetimeResult]) -> tuple[RunningRobot, ...]:
@@ -96,11 +118,13 @@ def check_in_line(
     phases: dict[str, float],
     results: dict[str, RetimeResult],
     say: Say = lambda _m: None,
+    tops: dict | None = None,
 ) -> RetimeResult:
     """Robot ``name``'s standard II in the line: its presses at the line's phases, the other
-    robots of ``results`` on their own trajectories. The rest of its result is kept."""
+    robots of ``results`` on their own trajectories (``tops``: its
+    :func:`tops_under_presses`, where made). The rest of its result is kept."""
     cell = line.cell_for(name, period, phases)
-    return check_again(result, cell, others_of(line, name, results), say)
+    return check_again(result, cell, others_of(line, name, results), say, tops)
 
 
 def phases_at(result: RetimeResult, stations, interference=None, margin: float = 0.0) -> tuple:
@@ -119,15 +143,22 @@ CHECKED_FIELDS = ("collision", "standards", "press_phases", "seconds")
 
 
 def check_again(
-    result: RetimeResult, cell, others: tuple[RunningRobot, ...] = (), say: Say = lambda _m: None
+    result: RetimeResult,
+    cell,
+    others: tuple[RunningRobot, ...] = (),
+    say: Say = lambda _m: None,
+    tops: dict | None = None,
 ) -> RetimeResult:
     """Standard II again for a finished retime, in another cell or beside other robots: the
-    sweep, the interference data and the press phases; the rest of the result is kept. Its
-    stage times are added under ``line.*``."""
+    sweep, the interference data (``tops``: the robot's tops under some upper dies, where
+    made) and the press phases; the rest of the result is kept. Its stage times are added
+    under ``line.*``."""
     clock = Clock()
     period = result.timing.line_period
     joints = result.joints.after
-    collision = check_clearance(result.robot, joints, cell, period, result.grid, clock, say, others)
+    collision = check_clearance(
+        result.robot, joints, cell, period, result.grid, clock, say, others, tops
+    )
     standards = {**result.standards, "II": standard_two(collision.sweep)}
     phases = phases_at(result, collision.cell.stations, collision.interference, cell.safety_margin)
     seconds = {**result.seconds, **{f"line.{k}": v for k, v in clock.total().items()}}

@@ -27,7 +27,14 @@ from ..method.spline import PeriodicSpline
 from ..method.standards import standard_two
 from ..robot.model import Robot
 from ..run.result import RetimeResult
-from .check import CHECKED_FIELDS, Placed, check_in_line, others_of, press_phase
+from .check import (
+    CHECKED_FIELDS,
+    Placed,
+    check_in_line,
+    others_of,
+    press_phase,
+    tops_under_presses,
+)
 from .model import Line
 from .shared_pairs import measured_by, needs_own_sweep, with_pairs_of
 
@@ -108,25 +115,32 @@ def phase_presses(
     line: Line, period: float, placed: dict[str, Placed], ready
 ) -> tuple[dict[str, PhaseChoice], dict[str, float]]:
     """Every ``"auto"`` press phased (:func:`~kinetime.line.check.press_phase`), in file order;
-    ``ready(name, phases)`` is called for each robot as soon as all its presses have their
-    phases (``phases``: press -> line phase [deg], those known then). Returns the choices and
-    every press's phase. In this process, on the robots' placements the offset search made
-    (``placed``): a worker would be sent every robot's whole result (about 16 MB for a PR2) to
-    place it again."""
+    ``ready(name, phases, tops)`` is called for each robot as soon as all its presses have
+    their phases (``phases``: press -> line phase [deg], those known then; ``tops``: its
+    :func:`~kinetime.line.check.tops_under_presses`, made for the first of its presses phased,
+    or None). Returns the choices and every press's phase. In this process, on the robots'
+    placements the offset search made (``placed``): a worker would be sent every robot's whole
+    result (about 16 MB for a PR2) to place it again."""
     phases = {p.name: p.press.phase_deg for p in line.presses if p.press is not None}
     pending = {p.name for p in line.presses if p.auto_phase}
     choices: dict[str, PhaseChoice] = {}
     waiting = list(line.robots)
+    tops: dict[str, dict] = {}
 
     def call_ready() -> None:
         for robot in [r for r in waiting if not pending & set(r.presses)]:
             waiting.remove(robot)
-            ready(robot.name, dict(phases))
+            ready(robot.name, dict(phases), tops.get(robot.name))
 
     call_ready()
     for press in line.presses:
         if press.auto_phase:
-            choices[press.name] = press_phase(line, period, press.name, placed)
+            for robot in line.served_by(press.name):
+                if robot.name not in tops:
+                    tops[robot.name] = tops_under_presses(
+                        line, period, robot.name, placed[robot.name]
+                    )
+            choices[press.name] = press_phase(line, period, press.name, placed, tops)
             phases[press.name] = choices[press.name].phase_deg
             pending.discard(press.name)
             call_ready()
@@ -134,15 +148,22 @@ def phase_presses(
 
 
 def checked_robot(
-    line: Line, name: str, period: float, phases: dict[str, float], results: dict, figures: bool
+    line: Line,
+    name: str,
+    period: float,
+    phases: dict[str, float],
+    results: dict,
+    figures: bool,
+    tops: dict | None = None,
 ):
     """Robot ``name``'s standard II in the line (a worker's task,
-    :func:`~kinetime.line.check.check_in_line`, beside the other robots of ``results``): the
+    :func:`~kinetime.line.check.check_in_line`, beside the other robots of ``results``, its
+    ``tops`` under its presses' dies where made): the
     fields of its result the check replaces (:data:`~kinetime.line.check.CHECKED_FIELDS`: the
     rest is the retime's, which the caller has), its scene left out (it holds FCL objects, and
     the reports read the sweep); and its check's figure drawn (name -> PNG content) when asked
     (:func:`~kinetime.line.figures.check_figures`: its retime's are drawn apart)."""
-    result = check_in_line(results[name], line, name, period, phases, results)
+    result = check_in_line(results[name], line, name, period, phases, results, tops=tops)
     result = replace(result, collision=replace(result.collision, scene=None))
     changed = {key: getattr(result, key) for key in CHECKED_FIELDS}
     if not figures:
@@ -170,10 +191,10 @@ def check_line(line, period, results, pool, placed, overlapping, figures, say=la
     pairs = submit_robot_pairs(line, period, results, pool, taken)
     dies, spent = {}, [time.perf_counter() - start]
 
-    def ready(name: str, phases: dict[str, float]) -> None:
+    def ready(name: str, phases: dict[str, float], tops: dict | None) -> None:
         mark = time.perf_counter()
         alone = {name: results[name]}
-        dies[name] = pool.submit(checked_robot, line, name, period, phases, alone, figures)
+        dies[name] = pool.submit(checked_robot, line, name, period, phases, alone, figures, tops)
         spent.append(time.perf_counter() - mark)
 
     mark = time.perf_counter()

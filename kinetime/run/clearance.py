@@ -29,6 +29,7 @@ def check_clearance(
     clock: Clock,
     say: Say = lambda _m: None,
     others: tuple = (),
+    tops: dict | None = None,
 ) -> CollisionCheck:
     """Standard II's sweep: the scene over one line period, the ``"auto"`` shifts and phases
     (:mod:`~kinetime.cell.auto`), every body pair's closest approach and the interference
@@ -36,6 +37,9 @@ def check_clearance(
 
     Args:
         others: a line's other robots, each running its own trajectory.
+        tops: the robot's highest point under some of the upper dies at ``grid``, by die
+            (:func:`~kinetime.cell.interference.robot_tops`), where already made; else made
+            here for the ``"auto"`` choices and the diagram.
     """
     scene = build_scene(robot, joints, cell, line_period, others=others)
     # the auto choices place every body first; else each of the sweep's lanes places its own
@@ -43,9 +47,8 @@ def check_clearance(
     place = scene.placements(grid) if auto else None
     clock.lap("scene")
     shifts = choices = ()
-    tops = None
     if auto:  # the robot's tops under the dies: for the phases and the diagram alike
-        tops = robot_tops(scene, place, grid)
+        tops = robot_tops(scene, place, grid) if tops is None else tops
         cell, scene, shifts, choices = choose_auto(
             scene, place, grid, robot, joints, cell, line_period, others, clock.lap, say, tops
         )
