@@ -1,6 +1,6 @@
-"""The line's check in two parts (kinetime.line.check_stage): a robot's sweep against the other
-robots and its sweep against its dies, joined, are the one sweep of its whole check, and each
-robot's die check is started once its presses are phased."""
+"""The line's check in two parts (kinetime.line.check_stage): a robot's sweep against its lower
+dies and the other robots and its sweep against its upper dies, assembled, are its whole check,
+and each robot's second part is started once its presses are phased."""
 
 from __future__ import annotations
 
@@ -13,8 +13,10 @@ from helpers import ROOT
 from kinetime.cell.collision import PairResult, SweepResult
 from kinetime.line import read_line
 from kinetime.line.check import check_in_line, others_of, placed_robots
-from kinetime.line.check_stage import joined, phase_presses, robot_pairs
+from kinetime.line.check_stage import assembled, die_part, phase_presses, robot_part
+from kinetime.line.figures import check_figures
 from kinetime.line.run import run_line
+from kinetime.run.result import CollisionCheck
 
 EXAMPLE = ROOT / "examples" / "line" / "line.toml"
 
@@ -24,55 +26,61 @@ def result():
     return run_line(read_line(EXAMPLE))
 
 
-def test_the_two_parts_joined_are_the_whole_sweep(result):
+def test_the_two_parts_assembled_are_the_whole_check(result):
     line, period, robots = result.line, result.period, result.robots
     feeder = robots["feeder"]  # the first robot: it measures the tender itself
     whole = check_in_line(feeder, line, "feeder", period, result.phases, robots)
-    dies = check_in_line(feeder, line, "feeder", period, result.phases, {"feeder": feeder})
     others = others_of(line, "feeder", robots)
-    pairs, seconds = robot_pairs(
+    robots_ = robot_part(
         line, "feeder", period, feeder.robot, feeder.joints.after, feeder.grid, others
     )
-    assert seconds > 0
-    assert {p.b.partition("/")[0] for p in pairs.pairs} == {"tender"}
-    assert not any(p.b.startswith("tender/") for p in dies.collision.sweep.pairs)
-    both = joined(dies, pairs, seconds)
+    dies, seconds, png = die_part(line, "feeder", period, result.phases, feeder, None, True)
+    assert robots_[1] > 0 and seconds["collision"] > 0
+    assert {p.b.partition("/")[0] for p in robots_[0].pairs} == {"tender"}
+    assert {p.b.partition(".")[2] for p in dies.sweep.pairs} == {"lower_die", "upper_die"}
+    both = assembled(feeder, dies, seconds, robots_)
     a, b = whole.collision.sweep, both.collision.sweep
-    assert len(a.pairs) == len(dies.collision.sweep.pairs) + len(pairs.pairs) > 50
+    assert len(a.pairs) == len(robots_[0].pairs) + len(dies.sweep.pairs) > 50
     assert a.pairs == b.pairs  # every figure, and in the same order
+    assert (a.samples, a.margin, a.rules) == (b.samples, b.margin, b.rules)
     assert (a.exact_queries, a.mesh_queries) == (b.exact_queries, b.mesh_queries)
     assert list(a.geometry.items()) == list(b.geometry.items())
-    assert a.worst == b.worst
     assert whole.standards["II"] == both.standards["II"]
+    assert whole.press_phases == both.press_phases
+    assert whole.collision.cell == both.collision.cell
     assert str(whole.collision.interference) == str(both.collision.interference)
-    assert both.seconds["line.collision"] == pytest.approx(dies.seconds["line.collision"] + seconds)
+    assert png == check_figures(whole)
+    assert both.seconds["line.collision"] == pytest.approx(seconds["collision"] + robots_[1])
 
 
-def test_joined_keeps_the_scenes_order_among_equal_figures_and_judges_them_all(result):
+def test_the_order_of_equal_figures_is_the_scenes(result):
     r = result.robots["tender"]
     near = PairResult("crossbar#1", "press-2.upper_die", 0.04, 1.0, 0.05, False, True)
-    dies = SweepResult([replace(near, a="slider"), near], 10, 3, 0.05, geometry={})
-    dies = replace(dies, geometry={"slider": "box", "crossbar#1": "box", "press-2.upper_die": "x"})
-    theirs = replace(near, b="feeder/wrist")
-    pairs = SweepResult(
-        [theirs],
-        10,
-        2,
-        0.05,
-        mesh_queries=1,
-        geometry={"slider": "box", "crossbar#1": "box", "feeder/wrist": "y"},
-    )
-    checked = replace(r, collision=replace(r.collision, sweep=dies))
-    both = joined(checked, pairs).collision.sweep
-    # equal figures: the robot's bodies in order, and the other robot's before the dies
-    assert [(p.a, p.b) for p in both.pairs] == [
+    lower = replace(near, b="press-2.lower_die")
+    geometry = {"slider": "box", "crossbar#1": "box"}
+    dies = SweepResult(
+        [replace(near, a="slider"), near, lower], 10, 3, 0.05,
+        geometry={**geometry, lower.b: "box", near.b: "box"},
+    )  # fmt: skip
+    theirs = SweepResult(
+        [replace(near, b="feeder/wrist")], 10, 2, 0.05, mesh_queries=1,
+        geometry={**geometry, "feeder/wrist": "y"},
+    )  # fmt: skip
+    checked = CollisionCheck(None, dies, {}, r.collision.cell)
+    both = assembled(r, checked, {"scene": 0.1, "collision": 0.2}, (theirs, 0.3))
+    swept = both.collision.sweep
+    # equal figures: the robot's bodies in order, then the other robot's, each press's lower
+    # die before its upper die
+    assert [(p.a, p.b) for p in swept.pairs] == [
         ("slider", "press-2.upper_die"),
         ("crossbar#1", "feeder/wrist"),
+        ("crossbar#1", "press-2.lower_die"),
         ("crossbar#1", "press-2.upper_die"),
     ]
-    assert (both.exact_queries, both.mesh_queries) == (5, 1)
-    assert not joined(checked, pairs).standards["II"].passed  # 0.04 m < 0.05 m
-    assert joined(checked, None) is checked
+    assert list(swept.geometry)[2:] == ["feeder/wrist", "press-2.lower_die", "press-2.upper_die"]
+    assert (swept.exact_queries, swept.mesh_queries) == (5, 1)
+    assert not both.standards["II"].passed  # 0.04 m < 0.05 m
+    assert both.seconds["line.total"] == pytest.approx(0.6)
 
 
 def test_each_robot_is_ready_once_its_presses_are_phased(result):

@@ -159,13 +159,21 @@ def check_again(
     collision = check_clearance(
         result.robot, joints, cell, period, result.grid, clock, say, others, tops
     )
+    return with_check(result, collision, clock.total())
+
+
+def with_check(result: RetimeResult, collision, seconds: dict[str, float]) -> RetimeResult:
+    """The result with a check's findings (a
+    :class:`~kinetime.run.result.CollisionCheck`): standard II judged on its sweep, the press
+    phases of its cell's stations with the open windows of its interference data, and the
+    check's stage times ``seconds`` [s] added under ``line.*``."""
     standards = {**result.standards, "II": standard_two(collision.sweep)}
-    phases = phases_at(result, collision.cell.stations, collision.interference, cell.safety_margin)
-    seconds = {**result.seconds, **{f"line.{k}": v for k, v in clock.total().items()}}
+    margin = collision.cell.safety_margin
+    phases = phases_at(result, collision.cell.stations, collision.interference, margin)
     return replace(
         result,
         collision=collision,
         standards=standards,
         press_phases=phases,
-        seconds=seconds,
+        seconds={**result.seconds, **{f"line.{k}": v for k, v in seconds.items()}},
     )

@@ -1,18 +1,23 @@
 """The line's phase and check stages, overlapped: each robot's standard II is measured in two
 parts, which together are the one sweep of its check (:func:`~kinetime.line.check.check_in_line`).
 
-- its bodies against the line's other robots (:func:`robot_pairs`): no press phase moves them,
+- its bodies against the line's other robots (:func:`robot_part`): no press phase moves them,
   so this part is submitted to the pool as soon as the offsets are fixed, and runs while this
   process chooses the presses' phases;
-- its bodies against its presses' dies (:func:`~kinetime.line.run.checked_robot` with the
-  robot alone), submitted as soon as the last of its ``"auto"`` presses is phased.
+- its bodies against its presses' dies, with the interference diagram and its figure
+  (:func:`die_part`): submitted as soon as the last of its ``"auto"`` presses is phased.
 
 A sweep measures each body pair on its own (its screening, branch and bound and refinement
 depend on that pair's bodies alone), so each part's figures are those the whole sweep makes;
-:func:`joined` puts them in its order. Each part measures its own worst pair on the exact
+:func:`assembled` puts them in its order. Each part measures its own worst pair on the exact
 meshes where its figure is a hull's; the whole sweep does so only for the worst of all, so a
 part's worst may be exact where the whole's is a hull's lower bound of it (never lower, and
-the worst of all is exact either way).
+the worst of all is exact either way); such a pair is more than ``BAND`` beyond its margin.
+On the 20 s and 12 s real-arm lines and ``examples/line`` the robot part's worst is exact
+either way (its robots come within ``BAND`` of their margin, or their bodies are primitives),
+so every figure is the whole sweep's. The lower dies, whose pairs often stay a hull's figure
+(the 20 s line's pr2-b: 0.12 m at a margin of 0), are measured with the upper dies for that
+reason, though no phase moves them.
 """
 
 from __future__ import annotations
@@ -21,12 +26,13 @@ import time
 from dataclasses import replace
 
 from ..cell.collision import SweepResult, sweep
+from ..cell.model import Cell
 from ..cell.phase_choice import PhaseChoice
 from ..cell.scene import RunningRobot, build_scene
 from ..method.spline import PeriodicSpline
-from ..method.standards import standard_two
 from ..robot.model import Robot
-from ..run.result import RetimeResult
+from ..run.clock import Clock
+from ..run.result import CollisionCheck, RetimeResult
 from .check import (
     CHECKED_FIELDS,
     Placed,
@@ -34,12 +40,19 @@ from .check import (
     others_of,
     press_phase,
     tops_under_presses,
+    with_check,
 )
 from .model import Line
 from .shared_pairs import measured_by, needs_own_sweep, with_pairs_of
 
 
-def robot_pairs(
+def _bare(cell: Cell, dies: bool) -> Cell:
+    """The cell with its stations' dies or none, no neighbours and no rules (the sweep takes
+    the rules: a part's scene holds only some of the bodies they name)."""
+    return replace(cell, stations=cell.stations if dies else (), neighbours=(), pairs=())
+
+
+def robot_part(
     line: Line,
     name: str,
     period: float,
@@ -58,54 +71,89 @@ def robot_pairs(
     """
     start = time.perf_counter()
     cell = line.cell_for(name, period)
-    # the rules are the sweep's; the scene's bodies are only some of those they name
-    bare = replace(cell, stations=(), neighbours=(), pairs=())
-    scene = build_scene(robot, joints, bare, period, others=others)
+    scene = build_scene(robot, joints, _bare(cell, False), period, others=others)
     swept = sweep(scene, grid, cell.safety_margin, cell.pairs, period)
     return swept, time.perf_counter() - start
 
 
-def joined(result: RetimeResult, pairs: SweepResult | None, seconds: float = 0.0) -> RetimeResult:
-    """A robot's check against its dies with its sweep against other robots (``pairs``, which
-    took ``seconds``) added: the pairs in the whole sweep's order (worst first, ties in the
-    scene's order: the robot's bodies, the other robots', the dies'), its query counts and
-    bodies, and standard II judged on them all."""
-    if pairs is None:
-        return result
-    dies = result.collision.sweep
-    geometry = {**pairs.geometry, **dies.geometry}
-    order = {label: i for i, label in enumerate(geometry)}
-    merged = sorted(
-        [*dies.pairs, *pairs.pairs], key=lambda p: (p.clearance - p.margin, order[p.a], order[p.b])
+def die_part(
+    line: Line,
+    name: str,
+    period: float,
+    phases: dict[str, float],
+    result: RetimeResult,
+    tops: dict | None,
+    figures: bool,
+) -> tuple[CollisionCheck, dict[str, float], dict | None]:
+    """Robot ``name``'s bodies against its presses' dies at the line's ``phases`` [deg]
+    (a worker's task): the check's collision data of those pairs and the interference diagram
+    (its ``tops`` under them where made; no scene: it holds FCL objects), its stage times
+    [s], and the check's figure (name -> PNG content) when asked
+    (:func:`~kinetime.line.figures.check_figures`)."""
+    clock = Clock()
+    cell = line.cell_for(name, period, phases)
+    scene = build_scene(result.robot, result.joints.after, _bare(cell, True), period)
+    clock.lap("scene")
+    swept = sweep(
+        scene, result.grid, cell.safety_margin, cell.pairs, period, diagram=True, tops=tops
     )
-    swept = replace(
-        dies,
-        pairs=merged,
-        exact_queries=dies.exact_queries + pairs.exact_queries,
-        mesh_queries=dies.mesh_queries + pairs.mesh_queries,
-        geometry=geometry,
-    )
-    standards = {**result.standards, "II": standard_two(swept)}
-    spent = {k: result.seconds.get(k, 0.0) + seconds for k in ("line.collision", "line.total")}
-    return replace(
-        result,
-        collision=replace(result.collision, sweep=swept),
-        standards=standards,
-        seconds={**result.seconds, **spent},
-    )
+    clock.lap("collision")
+    collision = CollisionCheck(None, swept, swept.interference, cell)
+    if not figures:
+        return collision, clock.seconds, None
+    from .figures import check_figures
+
+    return collision, clock.seconds, check_figures(replace(result, collision=collision))
 
 
-def submit_robot_pairs(line, period, results, pool, taken: dict) -> dict:
-    """Every robot's sweep against the other robots it measures itself (all but those whose
-    figures it takes, ``taken``) submitted: robot -> its future (none where it measures no
-    other robot). A task is sent the robots and their joints, not their whole results."""
+def assembled(
+    result: RetimeResult,
+    dies: CollisionCheck,
+    seconds: dict[str, float],
+    robots: tuple[SweepResult, float] | None = None,
+) -> RetimeResult:
+    """A robot's check from its two parts (:func:`die_part`'s collision data and stage times
+    [s], :func:`robot_part`'s sweep and time, or None where it measures no other robot): the
+    pairs in the whole sweep's order (worst first, ties in its scene's order: the robot's
+    bodies, the other robots', the dies'), its query counts, bodies and rules, judged as
+    :func:`~kinetime.line.check.check_again` judges the whole."""
+    cell, swept = dies.cell, dies.sweep
+    parts = [swept] if robots is None else [robots[0], swept]
+    kinds = {label: kind for part in parts for label, kind in part.geometry.items()}
+    named = [d.name for st in cell.stations for d in (st.lower_die, st.upper_die) if d is not None]
+    labels = [k for k in kinds if k not in named] + [d for d in named if d in kinds]
+    order = {label: i for i, label in enumerate(labels)}
+    pairs = sorted(
+        (p for part in parts for p in part.pairs),
+        key=lambda p: (p.clearance - p.margin, order[p.a], order[p.b]),
+    )
+    whole = SweepResult(
+        pairs,
+        swept.samples,
+        sum(part.exact_queries for part in parts),
+        cell.safety_margin,
+        tuple(cell.pairs),
+        sum(part.mesh_queries for part in parts),
+        {label: kinds[label] for label in labels},
+        swept.interference,
+    )
+    extra = 0.0 if robots is None else robots[1]
+    times = {"scene": seconds["scene"], "collision": seconds["collision"] + extra}
+    times["total"] = sum(times.values())
+    return with_check(result, replace(dies, sweep=whole), times)
+
+
+def submit_robot_parts(line, period, results, pool, taken: dict) -> dict:
+    """Every robot's :func:`robot_part` submitted (against all the other robots but those
+    whose figures it takes, ``taken``): robot -> its future (none where it measures no other
+    robot). A task is sent the robots and their joints, not their whole results."""
     futures = {}
     for name, result in results.items():
         mine = {n: r for n, r in results.items() if n not in taken[name]}
         others = others_of(line, name, mine)
         if others:
             futures[name] = pool.submit(
-                robot_pairs, line, name, period, result.robot, result.joints.after,
+                robot_part, line, name, period, result.robot, result.joints.after,
                 result.grid, others,
             )  # fmt: skip
     return futures
@@ -148,22 +196,15 @@ def phase_presses(
 
 
 def checked_robot(
-    line: Line,
-    name: str,
-    period: float,
-    phases: dict[str, float],
-    results: dict,
-    figures: bool,
-    tops: dict | None = None,
+    line: Line, name: str, period: float, phases: dict[str, float], results: dict, figures: bool
 ):
-    """Robot ``name``'s standard II in the line (a worker's task,
-    :func:`~kinetime.line.check.check_in_line`, beside the other robots of ``results``, its
-    ``tops`` under its presses' dies where made): the
-    fields of its result the check replaces (:data:`~kinetime.line.check.CHECKED_FIELDS`: the
-    rest is the retime's, which the caller has), its scene left out (it holds FCL objects, and
-    the reports read the sweep); and its check's figure drawn (name -> PNG content) when asked
-    (:func:`~kinetime.line.figures.check_figures`: its retime's are drawn apart)."""
-    result = check_in_line(results[name], line, name, period, phases, results, tops=tops)
+    """Robot ``name``'s whole check in one sweep (:func:`~kinetime.line.check.check_in_line`,
+    beside the other robots of ``results``), where it must measure a robot whose figures it
+    would take (:func:`~kinetime.line.shared_pairs.needs_own_sweep`): the fields of its result
+    the check replaces (:data:`~kinetime.line.check.CHECKED_FIELDS`), its scene left out (it
+    holds FCL objects, and the reports read the sweep); and its check's figure drawn (name ->
+    PNG content) when asked (:func:`~kinetime.line.figures.check_figures`)."""
+    result = check_in_line(results[name], line, name, period, phases, results)
     result = replace(result, collision=replace(result.collision, scene=None))
     changed = {key: getattr(result, key) for key in CHECKED_FIELDS}
     if not figures:
@@ -188,13 +229,13 @@ def check_line(line, period, results, pool, placed, overlapping, figures, say=la
     """
     start = time.perf_counter()
     taken = measured_by(line, results, overlapping)
-    pairs = submit_robot_pairs(line, period, results, pool, taken)
+    pairs = submit_robot_parts(line, period, results, pool, taken)
     dies, spent = {}, [time.perf_counter() - start]
 
     def ready(name: str, phases: dict[str, float], tops: dict | None) -> None:
         mark = time.perf_counter()
-        alone = {name: results[name]}
-        dies[name] = pool.submit(checked_robot, line, name, period, phases, alone, figures, tops)
+        task = (line, name, period, phases, results[name], tops, figures)
+        dies[name] = pool.submit(die_part, *task)
         spent.append(time.perf_counter() - mark)
 
     mark = time.perf_counter()
@@ -205,10 +246,9 @@ def check_line(line, period, results, pool, placed, overlapping, figures, say=la
     mark = time.perf_counter()
     checked, drawn = {}, {}
     for name in results:  # file order: the robots a check takes from are in
-        changed, png = dies[name].result()
-        result = replace(results[name], **changed)
-        if name in pairs:
-            result = joined(result, *pairs[name].result())
+        collision, seconds, png = dies[name].result()
+        measured = pairs[name].result() if name in pairs else None
+        result = assembled(results[name], collision, seconds, measured)
         if taken[name]:
             result = with_pairs_of(result, line, name, {q: checked[q] for q in taken[name]})
             if needs_own_sweep(result, taken[name]):
