@@ -45,9 +45,9 @@ def test_a_line_robot_whose_warp_fails_in_the_line_falls_back(monkeypatch):
     calls, said = [], []
     real_retime, real_decision = line_run.retime_robot, line_run.warp_failed_clearance
 
-    def recorded(line_, name, period, warp=True):
+    def recorded(line_, name, period, warp=True, **given):
         calls.append((name, warp))
-        return real_retime(line_, name, period, warp)
+        return real_retime(line_, name, period, warp, **given)
 
     first = {"feeder": True}
 

@@ -59,10 +59,9 @@ def resolve_line_inputs(line: Line) -> list[Path]:
             ``LINE: robot 'NAME', key``).
     """
     from ..method.limits import read_limits_file
-    from ..method.trajectory import read_trajectory
     from ..run.inputs import resolve_robot_inputs
 
-    trajectories = {r.name: _checked(read_trajectory, r.trajectory) for r in line.robots}
+    trajectories = line_cycles(line)
     period = line.period or max(t.period for t in trajectories.values())
     files: list[Path] = [line.path, *line.package_dirs]
     for robot in line.robots:
@@ -78,6 +77,24 @@ def resolve_line_inputs(line: Line) -> list[Path]:
             raise _robot_named(exc, line, robot) from None
         files += [robot.trajectory, *([cell.limits] if cell.limits else []), *found.files]
     return list(dict.fromkeys(files))
+
+
+def line_cycles(line: Line) -> dict:
+    """Every robot's own cycle (robot -> its :class:`~kinetime.method.trajectory.Trajectory`),
+    each distinct CSV read once (a line's robots often run one).
+
+    Raises:
+        KinetimeError: naming the CSV that is wrong.
+    """
+    from ..method.trajectory import read_trajectory
+
+    read, out = {}, {}
+    for robot in line.robots:
+        path = Path(robot.trajectory).resolve()
+        if path not in read:
+            read[path] = _checked(read_trajectory, robot.trajectory)
+        out[robot.name] = read[path]
+    return out
 
 
 def _checked(read, path: Path):

@@ -74,17 +74,13 @@ class LineResult:
         ]
 
 
-def own_periods(line: Line) -> dict[str, float]:
-    """Every robot's own cycle period P_M [s] (its CSV read)."""
-    from ..method.trajectory import read_trajectory
+def own_periods(line: Line, cycles: dict | None = None) -> dict[str, float]:
+    """Every robot's own cycle period P_M [s] (``cycles``: robot -> its cycle, default read:
+    :func:`~kinetime.line.reader.line_cycles`)."""
+    from .reader import line_cycles
 
-    out = {}
-    for robot in line.robots:
-        try:
-            out[robot.name] = read_trajectory(robot.trajectory).period
-        except KinetimeError as exc:
-            raise exc.naming(str(robot.trajectory)) from None
-    return out
+    cycles = line_cycles(line) if cycles is None else cycles
+    return {name: cycle.period for name, cycle in cycles.items()}
 
 
 def line_period(line: Line, periods: dict[str, float], period: float | None = None) -> float:
@@ -129,8 +125,11 @@ def _a_key(source: str | None) -> bool:
 LINE = "normal"
 
 
-def retime_robot(line: Line, name: str, period: float, warp: bool = True) -> RetimeResult:
-    """One robot retimed to the line period (the worker's task).
+def retime_robot(
+    line: Line, name: str, period: float, warp: bool = True, trajectory=None
+) -> RetimeResult:
+    """One robot retimed to the line period (the worker's task; ``trajectory``: its cycle,
+    where read, else read here).
 
     Its presses come without their dies: the die areas are found and the press phases read as
     in its own cell, but standard II waits for the line's check, beside the other robots and
@@ -149,7 +148,8 @@ def retime_robot(line: Line, name: str, period: float, warp: bool = True) -> Ret
     )
     cell = replace(full, stations=bare, pairs=(), warp=full.warp and warp)
     try:
-        trajectory = read_trajectory(robot.trajectory)
+        if trajectory is None:
+            trajectory = read_trajectory(robot.trajectory)
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
             keep = tuple(DistrictParams(ignore=0) for _ in cell.die_areas)
             cell = replace(cell, tune=False, districts=keep)
@@ -175,17 +175,25 @@ class Pending:
     futures: dict
     start: float
     pool: Executor
+    cycles: dict = field(default_factory=dict)
 
 
 def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
     """Read the robots' own periods, fix the line period and submit every robot's retime to
-    ``pool`` (default: this process). Several lines can be submitted before any is finished."""
+    ``pool`` (default: this process), each with its cycle (each CSV read once, here).
+    Several lines can be submitted before any is finished."""
+    from .reader import line_cycles
+
     start = time.perf_counter()
-    periods = own_periods(line)
+    cycles = line_cycles(line)
+    periods = own_periods(line, cycles)
     period = line_period(line, periods, period)
     pool = pool or InProcess()
-    futures = {r.name: pool.submit(retime_robot, line, r.name, period) for r in line.robots}
-    return Pending(line, period, periods, futures, start, pool)
+    futures = {
+        r.name: pool.submit(retime_robot, line, r.name, period, trajectory=cycles[r.name])
+        for r in line.robots
+    }
+    return Pending(line, period, periods, futures, start, pool, cycles)
 
 
 def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = False) -> LineResult:
@@ -215,7 +223,12 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         say(f"{', '.join(fell)}: the warped districts fail standard II in the line; judging the "
             "normal curve's finalists alone")  # fmt: skip
         mark = time.perf_counter()
-        again = {n: pending.pool.submit(retime_robot, line, n, period, False) for n in fell}
+        again = {
+            n: pending.pool.submit(
+                retime_robot, line, n, period, False, trajectory=pending.cycles.get(n)
+            )
+            for n in fell
+        }
         redone = {**results, **{n: f.result() for n, f in again.items()}}
         clock["fallback"] = time.perf_counter() - mark
         hints = {n: c.time_shift for n, c in first.offsets.items()}
