@@ -53,7 +53,7 @@ def run(args: argparse.Namespace, progress) -> int:
     from .executor import executor
     from .fastest import fastest_period
     from .outputs import write_line
-    from .reader import read_line, resolve_line_inputs
+    from .reader import line_cycles, read_line, resolve_line_inputs
     from .run import finish_line, submit_line
     from .timeline import timeline_png, timetable
 
@@ -66,8 +66,9 @@ def run(args: argparse.Namespace, progress) -> int:
     exports = exports_from_args(args)
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
-    for line in lines:  # every input of every robot loaded and checked before any work
-        resolve_line_inputs(line)
+    cycles = [line_cycles(line) for line in lines]  # each CSV read once, for all that follows
+    for line, read in zip(lines, cycles, strict=True):  # every input loaded and checked first
+        resolve_line_inputs(line, read)
     for line in lines:
         _check_exports(exports, line, args.period)
     dirs = out_dirs(args, lines)
@@ -83,7 +84,10 @@ def run(args: argparse.Namespace, progress) -> int:
                 found = fastest_period(line, pool, width, args.period, progress)
                 periods[i], fastest[i] = found.period, found.as_dict()
                 progress(f"{line.path}: fastest period {found.period:.4f} s ({found.binding})")
-        pending = [submit_line(ln, p, pool) for ln, p in zip(lines, periods, strict=True)]
+        pending = [
+            submit_line(ln, p, pool, read)
+            for ln, p, read in zip(lines, periods, cycles, strict=True)
+        ]
         results = []
         for p, folder in zip(pending, folders, strict=True):
             result = finish_line(p, progress, figures=not args.no_plots)

@@ -46,13 +46,14 @@ def read_line(path: str | Path) -> Line:
     return parse_line(doc, path)
 
 
-def resolve_line_inputs(line: Line) -> list[Path]:
+def resolve_line_inputs(line: Line, cycles: dict | None = None) -> list[Path]:
     """The line's resolution stage, before any work: every robot's trajectory, limits file,
     URDF (model, tool, roles), meshes, pairs against the bodies of the line (its presses' dies,
     the other robots) and districts against its die areas, as
     :func:`~kinetime.run.inputs.resolve_robot_inputs` checks a retime's. Returns every file
     and package folder the line reads (the line file, every robot's URDF, trajectory, limits
     file and collision meshes, the presses' die meshes): an output folder must hold none.
+    ``cycles``: the robots' cycles (:func:`line_cycles`), default read here.
 
     Raises:
         KinetimeError: the first input that is wrong, naming it (a robot's key as
@@ -61,7 +62,7 @@ def resolve_line_inputs(line: Line) -> list[Path]:
     from ..method.limits import read_limits_file
     from ..run.inputs import resolve_robot_inputs
 
-    trajectories = line_cycles(line)
+    trajectories = line_cycles(line) if cycles is None else cycles
     period = line.period or max(t.period for t in trajectories.values())
     files: list[Path] = [line.path, *line.package_dirs]
     for robot in line.robots:

@@ -178,14 +178,17 @@ class Pending:
     cycles: dict = field(default_factory=dict)
 
 
-def submit_line(line: Line, period: float | None = None, pool: Executor | None = None) -> Pending:
+def submit_line(
+    line: Line, period: float | None = None, pool: Executor | None = None, cycles=None
+) -> Pending:
     """Read the robots' own periods, fix the line period and submit every robot's retime to
-    ``pool`` (default: this process), each with its cycle (each CSV read once, here).
-    Several lines can be submitted before any is finished."""
+    ``pool`` (default: this process), each with its cycle (``cycles``, default each CSV read
+    once here: :func:`~kinetime.line.reader.line_cycles`). Several lines can be submitted
+    before any is finished."""
     from .reader import line_cycles
 
     start = time.perf_counter()
-    cycles = line_cycles(line)
+    cycles = line_cycles(line) if cycles is None else cycles
     periods = own_periods(line, cycles)
     period = line_period(line, periods, period)
     pool = pool or InProcess()
