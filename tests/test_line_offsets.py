@@ -301,7 +301,7 @@ def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
     for angle in (0.0, 60.0, 90.0, 180.0, 300.0):
         scene, place = _scene_at(pair, angle)
         whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
-        worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules, {})
+        worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules)
         assert (worst.a, worst.b) == (whole.worst.a, whole.worst.b)
         assert worst.clearance == pytest.approx(whole.worst.clearance, abs=1e-12)
 
@@ -311,19 +311,19 @@ def test_the_floors_never_exceed_what_the_sweep_measures(auto_line):
     floor at every sample, and that at or below the pair's figure in the whole sweep; the
     windows' floor stays close (the first level prunes)."""
     from kinetime.cell.collision import sweep
-    from kinetime.cell.worst_pair import PairFloors
+    from kinetime.cell.worst_pair import Kept, PairFloors
     from kinetime.line.offsets import OffsetObjective
 
     line, results = auto_line
     pair = OffsetObjective(line, "tender", 9.0, results).others[0]
     for angle in (0.0, 90.0, 180.0, 300.0):
         scene, place = _scene_at(pair, angle)
-        centres: dict = {}
-        floors = PairFloors(scene, place, pair.margin, pair.rules, centres)
+        kept = Kept()
+        floors = PairFloors(scene, place, pair.margin, pair.rules, kept)
         exact = floors.exact(np.ones(floors.needs.shape, dtype=bool))
         assert (floors.coarse <= exact).all()
-        assert set(centres) == set(scene.robot)  # kept for the next shift: the same floors
-        again = PairFloors(scene, place, pair.margin, pair.rules, centres)
+        assert set(kept.centres) == set(kept.windows) == set(scene.robot)  # for the next shift
+        again = PairFloors(scene, place, pair.margin, pair.rules, kept)
         assert np.array_equal(again.coarse, floors.coarse)
         whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
         labels = [t.label for t in scene.tracks]
@@ -345,11 +345,11 @@ def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
     for angle in (0.0, 90.0, 180.0, 300.0):
         scene, place = _scene_at(pair, angle)
         args = (scene, pair.times, place, pair.margin, pair.rules)
-        whole = worst_pair(*args, {})
+        whole = worst_pair(*args)
         value = whole.clearance - whole.margin
-        below = worst_pair(*args, {}, value - 0.01)
+        below = worst_pair(*args, None, value - 0.01)
         assert below.clearance - below.margin == pytest.approx(value, abs=1e-12)
-        above = worst_pair(*args, {}, value + 0.05)
+        above = worst_pair(*args, None, value + 0.05)
         assert value - 1e-12 <= above.clearance - above.margin < value + 0.05
         checked += 1
     assert checked == 4
@@ -364,6 +364,6 @@ def _scene_at(pair, angle: float):
 
     def placements(t, only=None):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        return np.concatenate([pair.placements(t), pair._other_place(t, shift)])
+        return np.concatenate([pair.placements(t), np.stack(pair._other_place(t, shift))])
 
     return Scene([*pair.tracks, *pair.other_tracks], placements), placements(pair.times)

@@ -26,7 +26,7 @@ from .geometry import robot_bodies
 from .model import PairRule
 from .scene import Scene, Track
 from .screen import body_motion, components, motion_points
-from .worst_pair import worst_pair
+from .worst_pair import Kept, worst_pair
 
 #: Shifts of the coarse scan (every 360 / this deg of the period).
 COARSE_STEPS = 48
@@ -117,14 +117,14 @@ class ShiftObjective:
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
         self._bounds: set[tuple[float, int]] = set()  # keys cached as an upper bound only
-        self._motions: dict[int, dict] = {}  # stride -> robot track -> (motion, still)
-        self._centres: dict[int, dict] = {}  # stride -> robot track -> its centres (3, n)
+        self._kept: dict[int, Kept] = {}  # stride -> what the floors and sweeps keep
         self._moves: np.ndarray | None = None
         self.name, self.progress = name, Progress(say)
 
-    def _other_place(self, times: np.ndarray, shift: float) -> np.ndarray:
+    def _other_place(self, times: np.ndarray, shift: float) -> list[np.ndarray]:
+        """The other robot's tracks' placements at ``times`` (+ ``shift``), (n, 4, 4) each."""
         placed = self.other.link_placements(self.joints((times + shift) % self.period), self.links)
-        return np.stack([placed[self.links.index(t.body.link)] for t in self.other_tracks])
+        return [placed[self.links.index(t.body.link)] for t in self.other_tracks]
 
     def __call__(self, angle_deg: float, stride: int = 1, enough: float = -np.inf):
         """(clearance minus margin [m], the binding pair, its time [s]) at the shift
@@ -141,14 +141,12 @@ class ShiftObjective:
 
             def placements(t, only=None):
                 t = np.atleast_1d(np.asarray(t, dtype=float))
-                return np.concatenate([self.placements(t), self._other_place(t, shift)])
+                return np.concatenate([self.placements(t), np.stack(self._other_place(t, shift))])
 
-            place = np.concatenate([self.place[:, ::stride], self._other_place(times, shift)])
+            place = [*self.place[:, ::stride], *self._other_place(times, shift)]
             scene = Scene([*self.tracks, *self.other_tracks], placements)
-            known = self._motions.setdefault(stride, {})
-            centres = self._centres.setdefault(stride, {})
-            args = (scene, times, place, self.margin, self.rules, known, enough, centres)
-            worst = worst_pair(*args)
+            kept = self._kept.setdefault(stride, Kept())
+            worst = worst_pair(scene, times, place, self.margin, self.rules, kept, enough)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))

@@ -13,6 +13,8 @@ samples first, at every sample only for the pairs that one leaves below the figu
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from .collision import MotionCache, PairResult, sweep
@@ -37,29 +39,26 @@ class PairFloors:
     floor itself (:meth:`exact`) only for the pairs asked, at every sample.
 
     Args:
-        centres: robot track -> its bounding sphere's centre at every sample, (3, n), kept
-            between calls whose robot tracks are placed the same way (filled here).
+        place: every track's placements at the samples, (n, 4, 4) each (an array of them, or
+            a sequence: the robot's and the other's kept apart, not copied into one).
+        kept: what stays the same between calls whose robot tracks are placed the same way
+            (:class:`Kept`, filled here).
     """
 
     def __init__(
         self,
         scene: Scene,
-        place: np.ndarray,
+        place,
         margin: float,
         rules: tuple[PairRule, ...],
-        centres: dict | None = None,
+        kept: Kept | None = None,
     ) -> None:
+        kept = Kept() if kept is None else kept
         self.robot, self.others = scene.robot, scene.others
-        self.centers = _centres(scene, place, {} if centres is None else centres)
+        self.centers = _centres(scene, place, kept.centres)
         self.radii = np.array([t.body.radius for t in scene.tracks])
-        self.needs = np.array(
-            [
-                [pair_need(scene.tracks[a].label, scene.tracks[b].label, margin, rules)
-                 for b in self.others]
-                for a in self.robot
-            ]
-        )  # fmt: skip
-        mid, spread = _windows(self.centers)
+        self.needs = kept.needs_of(scene, margin, rules)
+        mid, spread = _kept_windows(self.centers, scene.robot, kept.windows)
         grown = self.radii[:, None] + spread  # (n_bodies, n_windows)
         self.coarse = np.empty(self.needs.shape)
         for j, b in enumerate(self.others):
@@ -83,10 +82,39 @@ class PairFloors:
         return np.where(pairs, self.values, np.inf)
 
 
-def _centres(scene: Scene, place: np.ndarray, known: dict) -> np.ndarray:
+@dataclass
+class Kept:
+    """What :class:`PairFloors` keeps between the calls of a search whose robot tracks are
+    placed the same way and whose other tracks carry the same labels.
+
+    Attributes:
+        centres: robot track -> its bounding sphere's centre at every sample, (3, n).
+        windows: robot track -> its centre at every window's middle sample, (3, m), and how
+            far it strays there, (m,).
+        needs: every robot-other pair's margin (+inf where a rule excludes it), or None.
+        motions: robot track -> (motion, still) (:class:`~.collision.MotionCache`'s).
+    """
+
+    centres: dict = field(default_factory=dict)
+    windows: dict = field(default_factory=dict)
+    needs: np.ndarray | None = None
+    motions: dict = field(default_factory=dict)
+
+    def needs_of(self, scene: Scene, margin: float, rules: tuple[PairRule, ...]) -> np.ndarray:
+        """Every robot-other pair's :func:`pair_need`, (len(robot), len(others)), made once."""
+        if self.needs is None:
+            labels = [t.label for t in scene.tracks]
+            self.needs = np.array(
+                [[pair_need(labels[a], labels[b], margin, rules) for b in scene.others]
+                 for a in scene.robot]
+            )  # fmt: skip
+        return self.needs
+
+
+def _centres(scene: Scene, place, known: dict) -> np.ndarray:
     """Every body's bounding sphere's centre at every sample, (n_bodies, 3, n) (as
     :class:`Screen`'s), the robot's from ``known`` where there (and kept there)."""
-    out = np.empty((len(scene.tracks), 3, place.shape[1]))
+    out = np.empty((len(scene.tracks), 3, len(place[0])))
     for i, track in enumerate(scene.tracks):
         if i in known:
             out[i] = known[i]
@@ -95,6 +123,21 @@ def _centres(scene: Scene, place: np.ndarray, known: dict) -> np.ndarray:
         if i in scene.robot:
             known[i] = out[i]
     return out
+
+
+def _kept_windows(centers: np.ndarray, robot, known: dict) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_windows` of every body, the robot's from ``known`` where there (and kept)."""
+    fresh = [i for i in range(len(centers)) if i not in known]
+    mid, stray = _windows(centers[fresh])
+    out_mid = np.empty((len(centers), 3, mid.shape[2]))
+    out_stray = np.empty((len(centers), mid.shape[2]))
+    out_mid[fresh], out_stray[fresh] = mid, stray
+    for i in range(len(centers)):
+        if i in known:
+            out_mid[i], out_stray[i] = known[i]
+        elif i in robot:
+            known[i] = out_mid[i], out_stray[i]
+    return out_mid, out_stray
 
 
 def _less(floors: np.ndarray, needs: np.ndarray) -> np.ndarray:
@@ -127,12 +170,11 @@ def pair_need(a: str, b: str, margin: float, rules: tuple[PairRule, ...]) -> flo
 def worst_pair(
     scene: Scene,
     times: np.ndarray,
-    place: np.ndarray,
+    place,
     margin: float,
     rules: tuple[PairRule, ...],
-    known: dict,
+    kept: Kept | None = None,
     enough: float = -np.inf,
-    centres: dict | None = None,
 ) -> PairResult | None:
     """The worst pair of ``sweep(scene, times, margin, rules, place=place, refine=False)``
     (None when every pair is excluded): first the pair with the least bound, then the pairs
@@ -140,15 +182,15 @@ def worst_pair(
 
     Args:
         scene: the robot's tracks first, then the other bodies.
-        place: ``scene.placements(times)``, (n_bodies, n, 4, 4).
-        known: robot track -> (motion, still), kept between calls whose robot tracks are
-            placed the same way (filled here).
+        place: ``scene.placements(times)``: every track's, (n, 4, 4) each (an array of them,
+            or a sequence).
+        kept: what stays the same between calls whose robot tracks are placed the same way
+            (:class:`Kept`, filled here).
         enough: stop once the worst is shown below this [m] (:func:`sweep`'s): the figure is
             then an upper bound of the worst, below ``enough``.
-        centres: robot track -> its sphere's centre at every sample (:class:`PairFloors`),
-            kept as ``known`` is.
     """
-    floors = PairFloors(scene, place, margin, rules, centres)
+    kept = Kept() if kept is None else kept
+    floors = PairFloors(scene, place, margin, rules, kept)
     if not (floors.needs < np.inf).any():
         return None
     # the least floor: only a pair whose first level is at or below some pair's floor can hold it
@@ -158,13 +200,13 @@ def worst_pair(
     exact = floors.exact(floors.coarse <= least)
     first = np.zeros(exact.shape, dtype=bool)
     first.flat[int(np.argmin(exact))] = True
-    found = _sub_sweep(scene, times, place, margin, rules, known, first, enough)
+    found = _sub_sweep(scene, times, place, margin, rules, kept.motions, first, enough)
     if found.clearance - found.margin < enough:
         return found
     rest = (floors.exact(floors.coarse <= found.clearance - found.margin)
             <= found.clearance - found.margin) & ~first  # fmt: skip
     if rest.any():
-        more = _sub_sweep(scene, times, place, margin, rules, known, rest, enough)
+        more = _sub_sweep(scene, times, place, margin, rules, kept.motions, rest, enough)
         found = min(found, more, key=lambda p: p.clearance - p.margin)
     return found
 
@@ -183,9 +225,9 @@ def _sub_sweep(scene, times, place, margin, rules, known, pairs: np.ndarray, eno
     sub = Scene([scene.tracks[k] for k in chosen], placements)
     motions = MotionCache(range(len(robot)))
     motions.found = {n: known[a] for n, a in enumerate(robot) if a in known}
+    placed = np.stack([place[k] for k in chosen])
     found = sweep(
-        sub, times, margin, rules, None, place[chosen], refine=False, motions=motions,
-        enough=enough,
-    )  # fmt: skip
+        sub, times, margin, rules, None, placed, refine=False, motions=motions, enough=enough
+    )
     known.update({robot[n]: m for n, m in motions.found.items()})
     return found.worst
