@@ -129,6 +129,7 @@ def sweep(
     diagram: bool = False,
     enough: float = -np.inf,
     tops: dict | None = None,
+    cap: float = np.inf,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -155,11 +156,14 @@ def sweep(
             tops ``tops`` where made: :func:`~.interference.robot_tops`), as ``interference``.
         enough: a pair's search stops once shown below this [m] on the exact geometry (its
             figure then an upper bound of its minimum: a search needs no more of it).
+        cap: a pair's search stops once shown above this [m] (its figure then above it, not
+            its minimum: a search after the worst pair needs no more of a pair above a
+            figure it has).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})
     bodies.ready(scene.robot)
-    needs, how = _needs(scene, margin, rules), (refine, enough)
+    needs, how = _needs(scene, margin, rules), (refine, enough, cap)
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     found: dict[tuple[int, int], Found] = {}
     for owner in _owners(scene):  # a station's dies, a neighbour's links: placed as they come
@@ -187,12 +191,17 @@ def _diagram(bodies: _Bodies, times: np.ndarray, tops: dict | None) -> dict:
 
 def _exact_pair(bodies: _Bodies, ab: tuple[int, int], needs: dict, how: tuple) -> PairSearch:
     """The search state of the pair ``ab`` on the exact meshes, to the sweep's tolerance
-    (``how``: the sweep's refine and enough)."""
-    refine, enough = how
+    (``how``: the sweep's refine, enough and cap)."""
     bodies.ready(list(ab))
-    pair = make_pair(bodies.context, (*ab, needs[ab]))
+    return _limited(make_pair(bodies.context, (*ab, needs[ab])), how)
+
+
+def _limited(pair: PairSearch, how: tuple) -> PairSearch:
+    """A pair's search told the sweep's tolerance and where it may stop (``how``: the sweep's
+    refine, enough and cap; clearances minus margin [m])."""
+    refine, enough, cap = how
     pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-    pair.give_up = enough + needs[ab]
+    pair.give_up, pair.cap = enough + pair.need, cap + pair.need
     return pair
 
 
@@ -210,10 +219,10 @@ def _owner_pairs(
     bodies: _Bodies, owner: list[int], needs: dict, rules, how: tuple, clock: _Progress
 ) -> dict[tuple[int, int], Found]:
     """The branch and bound of every robot body against each of one owner's bodies: that
-    body's box frames screened once, then every robot body (``how``: the sweep's refine and
-    enough)."""
+    body's box frames screened once, then every robot body (``how``: the sweep's refine, enough
+    and cap)."""
     scene, screen = bodies.scene, bodies.screen
-    refine, enough = how
+    refine = how[0]
     bodies.ready(owner)
     found = {}
     for b in owner:
@@ -230,9 +239,7 @@ def _owner_pairs(
                     bodies.context, key, bound, threshold, _excluded(rule), refine
                 )
             else:
-                pair = make_pair(bodies.context, key, bound, floor, slack_up[a])
-                pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-                pair.give_up = enough + needs[a, b]
+                pair = _limited(make_pair(bodies.context, key, bound, floor, slack_up[a]), how)
                 found[a, b] = search_pair(pair, threshold, _excluded(rule), refine)
             clock.tick(bodies.exact)
     return found

@@ -36,6 +36,7 @@ class PairSearch:
         self.a, self.b, self.need, self.bound, self.slack = a, b, need, bound, slack
         self.tolerance = 0.0
         self.give_up = -np.inf  # stop once an exact distance is below this [m]
+        self.cap = np.inf  # stop once every bound is above this [m]
         ba, bb = scene.tracks[a].body, scene.tracks[b].body
         self.bodies = (ba, bb)
         self.two_level = not (ba.convex and bb.convex)
@@ -78,7 +79,9 @@ class PairSearch:
         found, or margin + NEAR (+ the slack that lets the refinement see every sample around
         the minimum: each run's own in a refined sweep, to :data:`EXACT_TOLERANCE`), or once
         a distance on the exact geometry is below ``give_up`` (the figure then an upper bound
-        of the minimum: all a search needs of a pair that rules its candidate out)."""
+        of the minimum: all a search needs of a pair that rules its candidate out), or once
+        every bound is above ``cap`` after one figure (the figure then above the cap too:
+        all a search for the worst pair needs of a pair above a figure it has)."""
         bound, need, slack = self.bound, self.need, self.slack
         cand = np.nonzero(bound <= need + NEAR + slack)[0]
         if not len(cand):
@@ -155,7 +158,7 @@ class PairSearch:
         the best), the pair's while the best is above margin + NEAR (the cap); for a search's
         sweep (``tolerance`` > 0), the best less the tolerance while it is positive (a
         penetration is measured whole, to the pair's slack)."""
-        top = min(best, self.need + NEAR)
+        top = min(best, self.need + NEAR, self.cap)
         if self.tolerance > 0:
             return (
                 (top - self.tolerance, 0.0) if top > self.tolerance else (max(top, 0.0), self.slack)

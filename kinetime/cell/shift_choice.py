@@ -146,7 +146,10 @@ class ShiftObjective:
             place = [*self.place[:, ::stride], *self._other_place(times, shift)]
             scene = Scene([*self.tracks, *self.other_tracks], placements)
             kept = self._kept.setdefault(stride, Kept())
-            worst = worst_pair(scene, times, place, self.margin, self.rules, kept, enough)
+            coarse = self._cache.get((key[0], COARSE_STRIDE)) if stride == 1 else None
+            hint = None if coarse is None or not np.isfinite(coarse[0]) else (coarse[1], coarse[0])
+            args = (scene, times, place, self.margin, self.rules, kept, enough, hint)
+            worst = worst_pair(*args)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))

@@ -175,10 +175,11 @@ def worst_pair(
     rules: tuple[PairRule, ...],
     kept: Kept | None = None,
     enough: float = -np.inf,
+    hint: tuple[tuple[str, str], float] | None = None,
 ) -> PairResult | None:
     """The worst pair of ``sweep(scene, times, margin, rules, place=place, refine=False)``
-    (None when every pair is excluded): first the pair with the least bound, then the pairs
-    whose bound is at or below the worst found.
+    (None when every pair is excluded): first the pair with the least bound (or the pair of
+    ``hint``), then the pairs whose bound is at or below the worst found.
 
     Args:
         scene: the robot's tracks first, then the other bodies.
@@ -188,32 +189,53 @@ def worst_pair(
             (:class:`Kept`, filled here).
         enough: stop once the worst is shown below this [m] (:func:`sweep`'s): the figure is
             then an upper bound of the worst, below ``enough``.
+        hint: a pair's labels and a clearance minus margin it has at one of ``times`` [m]
+            (the worst of a sweep of every few samples): that pair is swept first, and no pair
+            whose bound is above that figure is swept.
     """
     kept = Kept() if kept is None else kept
     floors = PairFloors(scene, place, margin, rules, kept)
     if not (floors.needs < np.inf).any():
         return None
-    # the least floor: only a pair whose first level is at or below some pair's floor can hold it
-    probe = np.zeros(floors.needs.shape, dtype=bool)
-    probe.flat[int(np.argmin(floors.coarse))] = True
-    least = float(floors.exact(probe).min())
-    exact = floors.exact(floors.coarse <= least)
-    first = np.zeros(exact.shape, dtype=bool)
-    first.flat[int(np.argmin(exact))] = True
+    first = _first(floors, scene, hint)
     found = _sub_sweep(scene, times, place, margin, rules, kept.motions, first, enough)
     if found.clearance - found.margin < enough:
         return found
-    rest = (floors.exact(floors.coarse <= found.clearance - found.margin)
-            <= found.clearance - found.margin) & ~first  # fmt: skip
+    top = min(found.clearance - found.margin, np.inf if hint is None else hint[1])
+    rest = (floors.exact(floors.coarse <= top) <= top) & ~first
     if rest.any():
-        more = _sub_sweep(scene, times, place, margin, rules, kept.motions, rest, enough)
+        more = _sub_sweep(scene, times, place, margin, rules, kept.motions, rest, enough, top)
         found = min(found, more, key=lambda p: p.clearance - p.margin)
     return found
 
 
-def _sub_sweep(scene, times, place, margin, rules, known, pairs: np.ndarray, enough) -> PairResult:
+def _first(floors: PairFloors, scene: Scene, hint) -> np.ndarray:
+    """The mask of the pair to sweep first: ``hint``'s where the scene has it and no rule
+    excludes it, else the pair with the least floor (only a pair whose first level is at or
+    below some pair's floor can hold it)."""
+    first = np.zeros(floors.needs.shape, dtype=bool)
+    labels = [t.label for t in scene.tracks]
+    if hint is not None and hint[0][0] in labels and hint[0][1] in labels:
+        a, b = labels.index(hint[0][0]), labels.index(hint[0][1])
+        if a in floors.robot and b in floors.others:
+            i, j = floors.robot.index(a), floors.others.index(b)
+            if floors.needs[i, j] < np.inf:
+                first[i, j] = True
+                return first
+    probe = first.copy()
+    probe.flat[int(np.argmin(floors.coarse))] = True
+    least = float(floors.exact(probe).min())
+    first.flat[int(np.argmin(floors.exact(floors.coarse <= least)))] = True
+    return first
+
+
+def _sub_sweep(
+    scene, times, place, margin, rules, known, pairs: np.ndarray, enough, cap=np.inf
+) -> PairResult:
     """The worst pair of the sweep of every robot body of a pair in ``pairs`` (a mask,
-    (len(scene.robot), len(scene.others))) against every other body of one."""
+    (len(scene.robot), len(scene.others))) against every other body of one (each pair's
+    search stopped once shown above ``cap`` [m]: the worst is exact where it is at most
+    that)."""
     rows, cols = np.nonzero(pairs)
     robot = [scene.robot[i] for i in sorted(set(rows.tolist()))]
     others = [scene.others[j] for j in sorted(set(cols.tolist()))]
@@ -227,7 +249,8 @@ def _sub_sweep(scene, times, place, margin, rules, known, pairs: np.ndarray, eno
     motions.found = {n: known[a] for n, a in enumerate(robot) if a in known}
     placed = np.stack([place[k] for k in chosen])
     found = sweep(
-        sub, times, margin, rules, None, placed, refine=False, motions=motions, enough=enough
-    )
+        sub, times, margin, rules, None, placed, refine=False, motions=motions, enough=enough,
+        cap=cap,
+    )  # fmt: skip
     known.update({robot[n]: m for n, m in motions.found.items()})
     return found.worst
