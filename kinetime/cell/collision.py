@@ -174,7 +174,8 @@ def sweep(
         motions.found.update({i: screen.known(i) for i in motions.ids if i in screen.still})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
-    _exact_worst(results, lambda i: _exact_pair(bodies, order[i], needs, how), times, period)
+    again = (lambda i: _exact_pair(bodies, order[i], needs, how), refine)
+    _exact_worst(results, again, times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in scene.tracks}
     return SweepResult(
@@ -352,11 +353,11 @@ def _batch_distance(scene: Scene, found: list[Found], exact: Distance):
     return distances
 
 
-def _exact_worst(
-    results: list[PairResult], pair: Callable[[int], PairSearch], times, period
-) -> None:
-    """Measure on the exact meshes every pair whose hull figure is (still) the worst (``pair(i)``
-    rebuilds the search state of ``results[i]``)."""
+def _exact_worst(results: list[PairResult], again: tuple, times, period) -> None:
+    """Measure on the exact meshes every pair whose hull figure is (still) the worst (``again``:
+    ``pair(i)``, which rebuilds the search state of ``results[i]``, and whether to refine in
+    continuous time: the sweep's ``refine``)."""
+    pair, refine = again
     while True:
         checked = [i for i, p in enumerate(results) if not p.excluded]
         if not checked:
@@ -365,7 +366,7 @@ def _exact_worst(
         if results[i].measured == "exact":
             return
         state = pair(i)
-        found = search_pair(state, np.inf, results[i].excluded)
+        found = search_pair(state, np.inf, results[i].excluded, refine)
         results[i] = _results(state.scene, [found], times, period, state.exact)[0]
 
 
