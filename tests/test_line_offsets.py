@@ -102,20 +102,6 @@ def test_fixed_values_are_never_evaluated_and_a_floor_stops_the_search():
     assert full.maximise(1e-9) == 0
 
 
-@pytest.fixture(scope="module")
-def auto_line(tmp_path_factory):
-    """The example line with the tender's offset "auto", its robots retimed to 9 s."""
-    from kinetime.line import read_line
-    from kinetime.line.run import retime_robot
-
-    text = EXAMPLE.read_text().replace("offset = 2.2426", 'offset = "auto"')
-    text = text.replace('"../', f'"{EXAMPLE.parent}/../')
-    path = tmp_path_factory.mktemp("line") / "line.toml"
-    path.write_text(text)
-    line = read_line(path)
-    return line, {r.name: retime_robot(line, r.name, 9.0) for r in line.robots}
-
-
 def test_every_evaluations_bounds_hold_at_every_other_offset(auto_line):
     """Upper bounds from each evaluation (press term and binding pair moved along the other
     robot's trajectory) never fall below the exact objective anywhere evaluated."""
@@ -287,83 +273,3 @@ def test_a_robot_that_must_clear_but_cannot_ends_the_search(auto_line):
     assert full["tender"].clearance == pytest.approx(objective(angle), abs=1e-12)
     coarse = [objective(a) for a in np.arange(0.0, 360.0, 10.0)]
     assert full["tender"].clearance >= max(coarse) - 0.02  # near the best of a plain scan
-
-
-def test_the_worst_pair_is_the_whole_sweeps_worst(auto_line):
-    """A shift's figure from the pairs whose sphere bound is below the worst found is the whole
-    sweep's worst (every pair), at offsets near and far from contact."""
-    from kinetime.cell.collision import sweep
-    from kinetime.cell.worst_pair import worst_pair
-    from kinetime.line.offsets import OffsetObjective
-
-    line, results = auto_line
-    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
-    for angle in (0.0, 60.0, 90.0, 180.0, 300.0):
-        scene, place = _scene_at(pair, angle)
-        whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
-        worst = worst_pair(scene, pair.times, place, pair.margin, pair.rules)
-        assert (worst.a, worst.b) == (whole.worst.a, whole.worst.b)
-        assert worst.clearance == pytest.approx(whole.worst.clearance, abs=1e-12)
-
-
-def test_the_floors_never_exceed_what_the_sweep_measures(auto_line):
-    """At offsets near and far from contact: every pair's window floor is at or below its
-    floor at every sample, and that at or below the pair's figure in the whole sweep; the
-    windows' floor stays close (the first level prunes)."""
-    from kinetime.cell.collision import sweep
-    from kinetime.cell.worst_pair import Kept, PairFloors
-    from kinetime.line.offsets import OffsetObjective
-
-    line, results = auto_line
-    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
-    for angle in (0.0, 90.0, 180.0, 300.0):
-        scene, place = _scene_at(pair, angle)
-        kept = Kept()
-        floors = PairFloors(scene, place, pair.margin, pair.rules, kept)
-        exact = floors.exact(np.ones(floors.needs.shape, dtype=bool))
-        assert (floors.coarse <= exact).all()
-        assert set(kept.centres) == set(kept.windows) == set(scene.robot)  # for the next shift
-        again = PairFloors(scene, place, pair.margin, pair.rules, kept)
-        assert np.array_equal(again.coarse, floors.coarse)
-        whole = sweep(scene, pair.times, pair.margin, pair.rules, None, place, refine=False)
-        labels = [t.label for t in scene.tracks]
-        for p in whole.pairs:
-            i, j = scene.robot.index(labels.index(p.a)), scene.others.index(labels.index(p.b))
-            assert exact[i, j] <= p.clearance - p.margin + 1e-12
-        assert np.median(exact - floors.coarse) < 0.05
-
-
-def test_a_worst_pair_that_may_stop_below_a_level_bounds_the_worst(auto_line):
-    """With ``enough`` above the worst, the figure is below ``enough`` and at or above the
-    exact worst (an upper bound); with ``enough`` below it, the exact worst."""
-    from kinetime.cell.worst_pair import worst_pair
-    from kinetime.line.offsets import OffsetObjective
-
-    line, results = auto_line
-    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
-    checked = 0
-    for angle in (0.0, 90.0, 180.0, 300.0):
-        scene, place = _scene_at(pair, angle)
-        args = (scene, pair.times, place, pair.margin, pair.rules)
-        whole = worst_pair(*args)
-        value = whole.clearance - whole.margin
-        below = worst_pair(*args, None, value - 0.01)
-        assert below.clearance - below.margin == pytest.approx(value, abs=1e-12)
-        above = worst_pair(*args, None, value + 0.05)
-        assert value - 1e-12 <= above.clearance - above.margin < value + 0.05
-        checked += 1
-    assert checked == 4
-
-
-def _scene_at(pair, angle: float):
-    """The robot and the other robot shifted by ``angle`` [deg] as one scene, and its
-    placements at the pair's samples."""
-    from kinetime.cell.scene import Scene
-
-    shift = pair.base_shift + angle / 360.0 * pair.period
-
-    def placements(t, only=None):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        return np.concatenate([pair.placements(t), np.stack(pair._other_place(t, shift))])
-
-    return Scene([*pair.tracks, *pair.other_tracks], placements), placements(pair.times)

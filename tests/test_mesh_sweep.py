@@ -124,6 +124,45 @@ def test_a_search_sweep_measures_the_worst_mesh_pair_to_its_tolerance(tmp_path):
     assert searched.mesh_queries < strict.mesh_queries
 
 
+def test_a_search_sweep_measures_a_far_worst_mesh_pair_again_at_its_samples():
+    """A worst pair whose figure is its hull's (beyond margin + BAND, so the mesh was not
+    measured) is measured again on the mesh: at the samples in a search's sweep, like every
+    other pair of it, and between them in a refined sweep. A sphere 0.12 m above a slab dips
+    to its lowest at t = 0.5, between the samples 1/3 and 2/3."""
+    import coal
+
+    from kinetime.cell.scene import Scene, Track
+
+    die = make_body("press-1.lower_die", None, "mesh", None, np.eye(4), mesh_cell.die_mesh(1))
+    ball = make_body("tool", "tool", "sphere", (0.01,), np.eye(4))
+    h = mesh_cell.DIE
+    top = 0.6 * h[2] + 0.01  # the mesh's top beside the punch, plus the ball's radius
+
+    def placements(times, only=None):
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        out = np.tile(np.eye(4), (2, len(times), 1, 1))
+        out[0, :, 0, 3], out[0, :, 1, 3] = 0.45 * h[0], 0.45 * h[1]
+        out[0, :, 2, 3] = top + 0.12 + 0.3 * np.abs(times - 0.5)
+        return out
+
+    scene = Scene([Track(ball, "robot"), Track(die, "press-1", "lower_die")], placements)
+    times = np.linspace(0.0, 1.0, 4)
+    searched = sweep(scene, times, 0.0, refine=False).pairs[0]
+    refined = sweep(scene, times, 0.0, period=None).pairs[0]
+    assert searched.measured == refined.measured == "exact"
+    assert searched.time in times[1:3]
+
+    def on_the_mesh(t: float) -> float:
+        at = coal.Transform3s(np.eye(3), placements(t)[0, 0, :3, 3].copy())
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        return coal.distance(ball.geometry, at, die.geometry, coal.Transform3s(), request, result)
+
+    assert searched.clearance == pytest.approx(on_the_mesh(searched.time), abs=1e-9)
+    assert refined.time == pytest.approx(0.5, abs=1e-3)
+    assert refined.clearance == pytest.approx(on_the_mesh(0.5), abs=5e-4)
+    assert refined.clearance < searched.clearance - 0.01
+
+
 def test_trimesh_and_matplotlib_load_only_for_the_runs_that_need_them(tmp_path):
     """The optional heavy parts load lazily: the example (primitive bodies) with --no-plots
     imports neither trimesh nor matplotlib."""

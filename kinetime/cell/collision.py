@@ -134,14 +134,13 @@ def sweep(
     """The closest approach of every robot-other body pair over the sampled times.
 
     Per pair: bounds at every sample (bounding spheres, then sphere chains and die boxes where
-    those come within margin + NEAR); distances in increasing order of the bound until the bound
+    those come within margin + NEAR); distances in increasing order of the bound until it
     exceeds the best distance found, or margin + NEAR (branch and bound: the minimum over the
-    samples is exact for every pair that comes that near, the deepest penetration too; meshes on
-    their hulls, the exact mesh within margin + BAND); then a golden-section search in
-    continuous time around every sample whose distance is within what the bodies can close
-    between two samples of that minimum (the searches of all pairs step together, the scene
-    placed once per step for all of them). Finally the worst pair, if its figure is a hull's,
-    is measured again on the exact meshes.
+    samples is exact for every pair that comes that near, the deepest penetration too; meshes
+    on their hulls, the exact mesh within margin + BAND); then a golden-section search in
+    continuous time around every sample within what the bodies can close between two samples
+    of that minimum (all pairs' searches step together, the scene placed once per step). The
+    worst pair, if its figure is a hull's, is measured again on the exact meshes.
 
     Args:
         scene: the bodies and their placements.
@@ -154,11 +153,8 @@ def sweep(
         motions: the motion of tracks whose placements repeat from sweep to sweep.
         diagram: also make the interference diagram's data (:func:`interference`, its robot
             tops ``tops`` where made: :func:`~.interference.robot_tops`), as ``interference``.
-        enough: a pair's search stops once shown below this [m] on the exact geometry (its
-            figure then an upper bound of its minimum: a search needs no more of it).
-        cap: a pair's search stops once shown above this [m] (its figure then above it, not
-            its minimum: a search after the worst pair needs no more of a pair above a
-            figure it has).
+        enough, cap: a pair's search stops once shown below ``enough`` [m] on the exact
+            geometry, or above ``cap`` (its figure then one of its distances there).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})
@@ -174,8 +170,7 @@ def sweep(
         motions.found.update({i: screen.known(i) for i in motions.ids if i in screen.still})
     order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
-    again = (lambda i: _exact_pair(bodies, order[i], needs, how), refine)
-    _exact_worst(results, again, times, period)
+    _exact_worst(results, lambda i: _exact_pair(bodies, order[i], needs, how), times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
     geometry = {t.label: t.body.geometry_kind for t in scene.tracks}
     return SweepResult(
@@ -353,11 +348,12 @@ def _batch_distance(scene: Scene, found: list[Found], exact: Distance):
     return distances
 
 
-def _exact_worst(results: list[PairResult], again: tuple, times, period) -> None:
-    """Measure on the exact meshes every pair whose hull figure is (still) the worst (``again``:
-    ``pair(i)``, which rebuilds the search state of ``results[i]``, and whether to refine in
-    continuous time: the sweep's ``refine``)."""
-    pair, refine = again
+def _exact_worst(
+    results: list[PairResult], pair: Callable[[int], PairSearch], times, period
+) -> None:
+    """Measure on the exact meshes every pair whose hull figure is (still) the worst (``pair(i)``
+    rebuilds the search state of ``results[i]``), as the sweep measured it: refined in
+    continuous time in a refined sweep (its tolerance 0), at the samples in a search's."""
     while True:
         checked = [i for i, p in enumerate(results) if not p.excluded]
         if not checked:
@@ -366,7 +362,7 @@ def _exact_worst(results: list[PairResult], again: tuple, times, period) -> None
         if results[i].measured == "exact":
             return
         state = pair(i)
-        found = search_pair(state, np.inf, results[i].excluded, refine)
+        found = search_pair(state, np.inf, results[i].excluded, state.tolerance == 0)
         results[i] = _results(state.scene, [found], times, period, state.exact)[0]
 
 

@@ -3,12 +3,14 @@ robot-robot part of a line robot's ``offset = "auto"`` (:mod:`~kinetime.line.off
 
 The objective of a shift ``s`` is the smallest clearance minus margin between the robot's bodies
 and the other robot's, the other on its own trajectory (for a cell's neighbour, the robot's) at
-``t + s``. The robot's placements are computed once; each shift costs the other robot's FK and
-one sweep of the robot-other pairs that may be the worst (:mod:`~kinetime.cell.worst_pair`). A
-shift is an angle of the line period (360 deg = P_S), so it
-is found as a phase is (:func:`~kinetime.cell.circle.maximise_on_circle`): a coarse scan of
-:data:`COARSE_STEPS` shifts on every :data:`COARSE_STRIDE`-th sample, a bounded Brent search in the
-best run, the feasible range's ends bisected, to 0.05 deg of the period (under 1 ms at 5.7 s).
+``t + s``. The robot's placements are computed once, and the other robot's sphere centres on a
+grid of its cycle; each shift costs one sweep of the robot-other pairs that may be the worst
+(:mod:`~kinetime.cell.worst_pair`), the other robot's FK made only for the bodies of those pairs
+(on a full evaluation, first the pair its sweep of every :data:`COARSE_STRIDE`-th sample found
+worst). A shift is an angle of the line period (360 deg = P_S), so it is found as a phase is
+(:func:`~kinetime.cell.circle.maximise_on_circle`): a coarse scan of :data:`COARSE_STEPS` shifts
+on every :data:`COARSE_STRIDE`-th sample, a bounded Brent search in the best run, the feasible
+range's ends bisected, to 0.05 deg of the period (under 1 ms at 5.7 s).
 """
 
 from __future__ import annotations
@@ -25,8 +27,8 @@ from .collision import NEAR, SEARCH_TOLERANCE
 from .geometry import robot_bodies
 from .model import PairRule
 from .scene import Scene, Track
-from .screen import body_motion, components, motion_points
-from .worst_pair import Kept, worst_pair
+from .screen import body_motion, components, motion_points, placed_from
+from .worst_pair import Kept, Near, worst_pair
 
 #: Shifts of the coarse scan (every 360 / this deg of the period).
 COARSE_STEPS = 48
@@ -119,12 +121,40 @@ class ShiftObjective:
         self._bounds: set[tuple[float, int]] = set()  # keys cached as an upper bound only
         self._kept: dict[int, Kept] = {}  # stride -> what the floors and sweeps keep
         self._moves: np.ndarray | None = None
+        self._table: tuple[np.ndarray, np.ndarray] | None = None
         self.name, self.progress = name, Progress(say)
 
     def _other_place(self, times: np.ndarray, shift: float) -> list[np.ndarray]:
         """The other robot's tracks' placements at ``times`` (+ ``shift``), (n, 4, 4) each."""
         placed = self.other.link_placements(self.joints((times + shift) % self.period), self.links)
         return [placed[self.links.index(t.body.link)] for t in self.other_tracks]
+
+    def _near(self, times: np.ndarray, shift: float) -> Near:
+        """Where the other robot's tracks are at ``times`` (+ ``shift``): each sphere centre
+        from the nearest earlier sample of a grid of as many samples over its cycle as the
+        robot has (made once), within the farthest it moves in one step of that grid (its
+        chord, :data:`MOVE_PAD`); its placements by FK of the links asked only."""
+        grid = len(self.times)
+        if self._table is None:
+            place = self._other_place(np.arange(grid + 1) * (self.period / grid), 0.0)
+            centres = np.stack(
+                [placed_from(components(p), t.body.center[None, :])[0]
+                 for p, t in zip(place, self.other_tracks, strict=True)]
+            )  # fmt: skip
+            chords = np.sqrt((np.diff(centres, axis=2) ** 2).sum(axis=1))
+            self._table = centres, MOVE_PAD * chords * (1.0 + 1e-12) + 1e-12
+        centres, grow = self._table
+        at = (times + shift) % self.period
+        step = np.minimum((at / (self.period / grid)).astype(int), grid - 1)
+        values = self.joints(at)
+
+        def make(positions: list[int]) -> list[np.ndarray]:
+            tracks = [self.other_tracks[j] for j in positions]
+            links = list(dict.fromkeys(t.body.link for t in tracks))
+            placed = self.other.link_placements(values, links)
+            return [placed[links.index(t.body.link)] for t in tracks]
+
+        return Near(centres[:, :, step], grow[:, step], make)
 
     def __call__(self, angle_deg: float, stride: int = 1, enough: float = -np.inf):
         """(clearance minus margin [m], the binding pair, its time [s]) at the shift
@@ -143,13 +173,13 @@ class ShiftObjective:
                 t = np.atleast_1d(np.asarray(t, dtype=float))
                 return np.concatenate([self.placements(t), np.stack(self._other_place(t, shift))])
 
-            place = [*self.place[:, ::stride], *self._other_place(times, shift)]
+            place = [*self.place[:, ::stride], *[None] * len(self.other_tracks)]
             scene = Scene([*self.tracks, *self.other_tracks], placements)
             kept = self._kept.setdefault(stride, Kept())
             coarse = self._cache.get((key[0], COARSE_STRIDE)) if stride == 1 else None
             hint = None if coarse is None or not np.isfinite(coarse[0]) else (coarse[1], coarse[0])
             args = (scene, times, place, self.margin, self.rules, kept, enough, hint)
-            worst = worst_pair(*args)
+            worst = worst_pair(*args, self._near(times, shift))
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))

@@ -9,10 +9,14 @@ then: the rest can never be the worst, so the figure is the one
 :func:`~kinetime.cell.collision.sweep` of the whole scene gives, at a fraction of its pairs. The
 bounds themselves are made in two levels (:class:`PairFloors`): every pair's over windows of
 samples first, at every sample only for the pairs that one leaves below the figure that matters.
+The pairs swept after the first stop once shown above its figure (the sweep's ``cap``). The other
+bodies may come as sphere centres that hold them within a margin (:class:`Near`: another robot
+from a grid of its cycle), their placements then made only for the pairs swept.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,6 +47,7 @@ class PairFloors:
             a sequence: the robot's and the other's kept apart, not copied into one).
         kept: what stays the same between calls whose robot tracks are placed the same way
             (:class:`Kept`, filled here).
+        near: the other tracks' centres where their placements are not made (:class:`Near`).
     """
 
     def __init__(
@@ -52,14 +57,18 @@ class PairFloors:
         margin: float,
         rules: tuple[PairRule, ...],
         kept: Kept | None = None,
+        near: Near | None = None,
     ) -> None:
         kept = Kept() if kept is None else kept
         self.robot, self.others = scene.robot, scene.others
-        self.centers = _centres(scene, place, kept.centres)
+        self.centers = _centres(scene, place, kept.centres, near)
         self.radii = np.array([t.body.radius for t in scene.tracks])
+        self.grow = {} if near is None else dict(zip(self.others, near.grow, strict=True))
         self.needs = kept.needs_of(scene, margin, rules)
         mid, spread = _kept_windows(self.centers, scene.robot, kept.windows)
         grown = self.radii[:, None] + spread  # (n_bodies, n_windows)
+        for b, grow in self.grow.items():
+            grown[b] += _window_max(grow)
         self.coarse = np.empty(self.needs.shape)
         for j, b in enumerate(self.others):
             diff = mid[b][None] - mid[self.robot]
@@ -75,9 +84,11 @@ class PairFloors:
         for j in np.nonzero(todo.any(axis=0))[0]:
             rows = np.nonzero(todo[:, j])[0]
             a = [self.robot[i] for i in rows]
-            diff = self.centers[self.others[j]][None] - self.centers[a]
-            gaps = np.sqrt(np.einsum("bin,bin->bn", diff, diff)).min(axis=1)
-            gaps = gaps - self.radii[a] - self.radii[self.others[j]]
+            b = self.others[j]
+            diff = self.centers[b][None] - self.centers[a]
+            gaps = np.sqrt(np.einsum("bin,bin->bn", diff, diff))
+            gaps = (gaps if b not in self.grow else gaps - self.grow[b]).min(axis=1)
+            gaps = gaps - self.radii[a] - self.radii[b]
             self.values[rows, j] = _less(gaps, self.needs[rows, j])
         return np.where(pairs, self.values, np.inf)
 
@@ -111,13 +122,18 @@ class Kept:
         return self.needs
 
 
-def _centres(scene: Scene, place, known: dict) -> np.ndarray:
+def _centres(scene: Scene, place, known: dict, near: Near | None) -> np.ndarray:
     """Every body's bounding sphere's centre at every sample, (n_bodies, 3, n) (as
-    :class:`Screen`'s), the robot's from ``known`` where there (and kept there)."""
+    :class:`Screen`'s), the robot's from ``known`` where there (and kept there), the others'
+    from ``near`` where given."""
     out = np.empty((len(scene.tracks), 3, len(place[0])))
+    if near is not None:
+        out[scene.others] = near.centres
     for i, track in enumerate(scene.tracks):
         if i in known:
             out[i] = known[i]
+            continue
+        if near is not None and i in scene.others:
             continue
         out[i] = placed_from(components(place[i]), track.body.center[None, :])[0]
         if i in scene.robot:
@@ -158,6 +174,30 @@ def _windows(centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return mid, stray * (1.0 + 1e-12) + 1e-12
 
 
+def _window_max(values: np.ndarray) -> np.ndarray:
+    """The largest of ``values`` (n,) over every window of :data:`WINDOW` samples, (m,)."""
+    n = len(values)
+    m = -(-n // WINDOW)
+    return values[np.minimum(np.arange(m * WINDOW), n - 1)].reshape(m, WINDOW).max(axis=1)
+
+
+@dataclass
+class Near:
+    """Where the other tracks are, for a search that places them only when their pairs are
+    swept (another robot, whose FK at the samples costs as much as a sweep).
+
+    Attributes:
+        centres: each other track's bounding-sphere centre, (n_others, 3, n), within
+            ``grow`` of where it is at each sample [m], (n_others, n).
+        make: ``make(positions)``: the placements of the other tracks at those positions of
+            the scene's others at the samples, (n, 4, 4) each.
+    """
+
+    centres: np.ndarray
+    grow: np.ndarray
+    make: Callable[[list[int]], list[np.ndarray]]
+
+
 def pair_need(a: str, b: str, margin: float, rules: tuple[PairRule, ...]) -> float:
     """The clearance the pair of bodies labelled ``a`` and ``b`` needs [m]: its rule's margin,
     else ``margin``; +inf when a rule excludes it."""
@@ -176,6 +216,7 @@ def worst_pair(
     kept: Kept | None = None,
     enough: float = -np.inf,
     hint: tuple[tuple[str, str], float] | None = None,
+    near: Near | None = None,
 ) -> PairResult | None:
     """The worst pair of ``sweep(scene, times, margin, rules, place=place, refine=False)``
     (None when every pair is excluded): first the pair with the least bound (or the pair of
@@ -192,21 +233,35 @@ def worst_pair(
         hint: a pair's labels and a clearance minus margin it has at one of ``times`` [m]
             (the worst of a sweep of every few samples): that pair is swept first, and no pair
             whose bound is above that figure is swept.
+        near: where the other tracks are, their placements made when swept (their entries
+            of ``place`` None until then; :class:`Near`).
     """
     kept = Kept() if kept is None else kept
-    floors = PairFloors(scene, place, margin, rules, kept)
+    floors = PairFloors(scene, place, margin, rules, kept, near)
     if not (floors.needs < np.inf).any():
         return None
     first = _first(floors, scene, hint)
+    place = _placed(scene, list(place), first, near)
     found = _sub_sweep(scene, times, place, margin, rules, kept.motions, first, enough)
     if found.clearance - found.margin < enough:
         return found
     top = min(found.clearance - found.margin, np.inf if hint is None else hint[1])
     rest = (floors.exact(floors.coarse <= top) <= top) & ~first
     if rest.any():
+        place = _placed(scene, place, rest, near)
         more = _sub_sweep(scene, times, place, margin, rules, kept.motions, rest, enough, top)
         found = min(found, more, key=lambda p: p.clearance - p.margin)
     return found
+
+
+def _placed(scene: Scene, place: list, pairs: np.ndarray, near: Near | None) -> list:
+    """``place`` with the other tracks of the pairs in the mask ``pairs`` placed (by
+    ``near.make``) where they are not yet."""
+    todo = [j for j in np.nonzero(pairs.any(axis=0))[0] if place[scene.others[j]] is None]
+    if todo:
+        for j, placed in zip(todo, near.make([int(j) for j in todo]), strict=True):
+            place[scene.others[j]] = placed
+    return place
 
 
 def _first(floors: PairFloors, scene: Scene, hint) -> np.ndarray:
