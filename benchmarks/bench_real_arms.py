@@ -14,6 +14,8 @@ python benchmarks/real_arms/make_cycles.py && python benchmarks/bench_real_arms.
 from __future__ import annotations
 
 import json
+import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -32,13 +34,17 @@ ROBOTS = HERE / "robots"
 LINES = (HERE / "line.toml", HERE / "line_20s.toml")
 
 
-def kinetime(args: list[str]) -> tuple[float, int, str]:
-    """Run ``kinetime ARGS`` in a fresh process: wall [s], exit code, stderr's last line."""
+def kinetime(args: list[str]) -> tuple[float, int, str, float]:
+    """Run ``kinetime ARGS`` in a fresh process: wall [s], exit code, stderr's last line, and
+    the CPU time of it and its workers (user + system) [s]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(["kinetime", *args], capture_output=True, text=True)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
     tail = (done.stderr.strip().splitlines() or [""])[-1]
-    return wall, done.returncode, tail
+    return wall, done.returncode, tail, cpu
 
 
 def arm(name: str, out: Path) -> dict:
@@ -46,7 +52,7 @@ def arm(name: str, out: Path) -> dict:
     a = make_cycles.ARMS[name]
     cell = HERE / f"{name}.toml"
     args = ["retime", str(ROBOTS / a.urdf), str(HERE / f"{name}.csv"), "--cell", str(cell)]
-    wall, code, tail = kinetime([*args, "--package-dir", str(ROBOTS), "--out", str(out), "-q"])
+    wall, code, tail, _ = kinetime([*args, "--package-dir", str(ROBOTS), "--out", str(out), "-q"])
     if not (out / "report.json").exists():
         raise SystemExit(f"{name}: exit {code}: {tail}")
     report = json.loads((out / "report.json").read_text())
@@ -74,8 +80,8 @@ def line(path: Path, out: Path) -> dict:
         args += ["--package-dir", str(ROBOTS), "--out", str(folder), "-q"]
         alone[robot["name"]] = kinetime(args)
     args = ["line", str(path), "--workers", "2", "--out", str(out / "line"), "-q"]
-    wall, code, tail = kinetime(args)
-    return {"wall": wall, "exit": code, "tail": tail, "alone": alone}
+    wall, code, tail, cpu = kinetime(args)
+    return {"wall": wall, "exit": code, "tail": tail, "cpu": cpu, "alone": alone}
 
 
 def main(names: list[str]) -> None:
@@ -98,11 +104,16 @@ def main(names: list[str]) -> None:
             )
         for path in LINES if not names_only(names) else ():
             r = line(path, Path(tmp) / path.stem)
-            slowest = max(w for w, _, _ in r["alone"].values())
-            alone = ", ".join(f"{k} {w:.1f} s (exit {c})" for k, (w, c, _) in r["alone"].items())
+            slowest = max(w for w, _, _, _ in r["alone"].values())
+            alone = ", ".join(
+                f"{k} {w:.1f} s, CPU {cpu:.1f} s (exit {c})"
+                for k, (w, c, _, cpu) in r["alone"].items()
+            )
+            cores = min(2, os.cpu_count() or 1)  # the line runs --workers 2
             print(
-                f"{path.name}: {r['wall']:.1f} s (exit {r['exit']}), {r['wall'] / slowest:.2f}x "
-                f"its slowest robot alone; alone: {alone}",
+                f"{path.name}: {r['wall']:.1f} s, CPU {r['cpu']:.1f} s (exit {r['exit']}), "
+                f"{r['wall'] / slowest:.2f}x its slowest robot alone (its CPU on {cores} cores "
+                f"with no wait: {r['cpu'] / cores / slowest:.2f}x); alone: {alone}",
                 flush=True,
             )
 
