@@ -148,9 +148,11 @@ def convex_hull(mesh):
 def thin_offset(vertices: np.ndarray) -> np.ndarray | None:
     """None for a full-dimensional point set; else the offsets (k, 3) [m] that give a flat one
     thickness: +-t along every direction in which it has no extent (t = THIN x its size, at
-    least THIN m)."""
+    least THIN m). Only the decomposition's directions are used: the thin one (n, 3) of
+    ``centred`` gives them all for n >= 3 points, where the full one also makes an (n, n) matrix
+    (a 10,000-vertex mesh: 800 MB and seconds)."""
     centred = vertices - vertices.mean(axis=0)
-    _, _, axes = np.linalg.svd(centred, full_matrices=True)
+    _, _, axes = np.linalg.svd(centred, full_matrices=len(centred) < 3)
     extent = np.ptp(centred @ axes.T, axis=0)
     size = float(extent.max())
     thin = extent <= 1e-9 * max(size, 1.0)

@@ -1,0 +1,32 @@
+"""A mesh's flatness test (thin_offset) on large and tiny point sets."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kinetime.cell.mesh import THIN, thin_offset
+
+
+def test_a_large_flat_point_set_is_thickened_along_its_normal_only():
+    # 30,000 points on the plane z = x + 0.5 y: the full SVD would make a 30,000^2 matrix (7 GB)
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(-0.2, 0.2, size=(30_000, 2))
+    points = np.column_stack([xy, xy[:, 0] + 0.5 * xy[:, 1]])
+    offsets = thin_offset(points)
+    normal = np.array([1.0, 0.5, -1.0]) / 1.5  # |(1, 0.5, -1)| = 1.5
+    assert offsets.shape == (2, 3)
+    t = THIN * 1.0  # the set is under 0.9 m across: THIN m
+    np.testing.assert_allclose(np.sort(offsets @ normal), [-t, t], rtol=1e-9)
+    in_plane = offsets - np.outer(offsets @ normal, normal)
+    np.testing.assert_allclose(in_plane, 0.0, atol=1e-15)
+
+
+def test_a_full_point_set_needs_no_offset_and_two_points_get_all_three_directions():
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 2) for z in (0, 3)], float)
+    assert thin_offset(corners) is None
+    # two points (a segment along x): thin in y and z, 4 offsets +-t in each, none along x
+    offsets = thin_offset(np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]))
+    t = THIN * 2.0
+    assert offsets.shape == (4, 3)
+    np.testing.assert_allclose(offsets[:, 0], 0.0, atol=1e-18)
+    np.testing.assert_allclose(np.sort(np.abs(offsets[:, 1:]).ravel()), np.full(8, t), rtol=1e-9)
