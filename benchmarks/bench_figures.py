@@ -120,11 +120,11 @@ def draw(tree: Path, specs: Path, repeat: int) -> dict:
 
 
 def retime_run(tree: Path, out: Path, arm: str | None = None) -> tuple[float, float, float]:
-    """One fresh ``kinetime retime`` with figures from ``tree``, of the example or of the real
-    arm ``arm`` in its cell: wall, CPU (the child's user + system) and report.json's
-    ``timing.total`` [s]."""
+    """One fresh ``kinetime retime`` with figures from ``tree`` (``cli.command``, the console
+    script's entry), of the example or of the real arm ``arm`` in its cell: wall, CPU (the
+    child's user + system) and report.json's ``timing.total`` [s]."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    main = "import sys; from kinetime.cli import main; sys.exit(main(sys.argv[1:]))"
+    main = "from kinetime.cli import command; command()"  # as the console script runs it
     inputs = EXAMPLE
     if arm is not None:
         sys.path.insert(0, str(ARMS))

@@ -246,12 +246,14 @@ def _terminate(signum: int, _frame) -> None:
     raise Terminated(signum)
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, one_shot: bool = False) -> int:
+    """Run one command; its exit code. ``one_shot``: the process ends after it (see _settle)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    args.one_shot = one_shot
     from .errors import KinetimeError
 
     previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
@@ -321,9 +323,11 @@ def _cmd_retime(args: argparse.Namespace) -> int:
 
     progress = RunLines(args.quiet, args.verbose)
     job = job_from_args(args)
+    _settle(args)  # the modules imported and the robot read
     progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
     with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
         result = job.run(progress)
+        _settle(args)  # the result
         plots, exports = not args.no_plots, job.exports
         text = write_outputs(result, folder, progress, plots=plots, html=args.html, exports=exports)
     if not args.quiet:
@@ -340,6 +344,14 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if len(failed) > SHOWN_FAILURES:
         print(f"kinetime: and {len(failed) - SHOWN_FAILURES} more in report.txt", file=sys.stderr)
     return EXIT_OK if result.passed else EXIT_FAILED_STANDARD
+
+
+def _settle(args: argparse.Namespace) -> None:
+    """In a one-shot process, freeze (``gc.freeze``) what lives to the exit (the modules, the
+    robot, the result): each full collection walks every tracked object (TIAGo's: 0.28-0.36 s
+    in all, 0.12 s frozen)."""
+    if getattr(args, "one_shot", False):
+        gc.freeze()
 
 
 def _cmd_line(args: argparse.Namespace) -> int:
@@ -375,11 +387,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def command() -> None:
-    """The ``kinetime`` command: :func:`main`, then exit with its code. Every output is
-    written by then, so the run's objects are frozen first (``gc.freeze``): the interpreter's
-    last collection at exit would only walk them (0.42-0.47 s after a TIAGo run, 0.07-0.08 s
-    frozen)."""
-    code = main()
+    """The ``kinetime`` command: :func:`main` (one-shot), then its exit code. The run's objects
+    are frozen first: the exit's collection would walk them (TIAGo 0.42-0.47 s, 0.07 frozen)."""
+    code = main(one_shot=True)
     gc.freeze()
     sys.exit(code)
 
