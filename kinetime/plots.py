@@ -3,15 +3,16 @@
 Displacement, velocity, acceleration and jerk over time, the original in red and the retimed in
 blue, over one cycle plus the return to the first die-area entry; die areas shaded. What each
 figure shows (the channels that move; the still ones named in its title) is
-:mod:`~kinetime.figure_specs`'s. Each figure is a grid of matplotlib Axes (``Figure.subplots``)
+:mod:`~kinetime.figure_specs`'s. Each figure is a grid of matplotlib Axes (a GridSpec's cells)
 over one time range, on an Agg canvas (no pyplot state), saved with ``savefig``; PNG files
 written atomically. matplotlib's Axes and ticks are most of the drawing time (an Axis makes a
-Tick of five artists for each location; benchmarks/bench_figures.py), so: no layout engine
-(fixed ``subplots_adjust``), locators giving only the ticks in view, time ticks under each
-column's lowest panel only and every panel's time grid lines as one collection, titles and axis
-labels at fixed places (not measured from the tick labels at each draw), one collection for a
-panel's shaded die areas, and zlib level 1 for the PNG files; an Axes costs about the same
-whatever it draws, so a figure draws only what moves (:mod:`~kinetime.figure_specs`).
+Tick of five artists for each location; benchmarks/bench_figures.py), so: no layout engine (a
+fixed grid, an Axes made only for a panel drawn), locators giving only the ticks in view, time
+ticks under each column's lowest panel only and every panel's time grid lines as one
+collection, titles and axis labels at fixed places (not measured from the tick labels at each
+draw), one collection for a panel's shaded die areas, and zlib level 1 for the PNG files; an
+Axes costs about the same whatever it draws, so a figure draws only what moves
+(:mod:`~kinetime.figure_specs`).
 """
 
 from __future__ import annotations
@@ -117,16 +118,16 @@ def _figure(width: float, height: float):
 
 def _panels(fig, rows: int, cols: int, t_end: float, count: int | None = None, **box):
     """A grid of Axes (rows, cols) over the time range [0, ``t_end``] [s], placed by ``box``
-    (``subplots_adjust``'s left, right, bottom, top), the first ``count`` of them (row by row;
-    default all: the others removed from ``fig``); each with at most :data:`VALUE_TICKS` value
+    (the grid's left, right, bottom, top), the first ``count`` of them (row by row; default
+    all: the other cells None, no Axes made); each with at most :data:`VALUE_TICKS` value
     ticks, the time ticks (at most :data:`TIME_TICKS` bins) under each column's lowest panel
     only and every panel's vertical grid lines at them as one collection (an Axis makes a Tick,
     five artists, for each location: the panels above need none)."""
-    axes = fig.subplots(rows, cols, squeeze=False)
-    fig.subplots_adjust(wspace=GAP_X, hspace=GAP_Y, **box)
+    grid = fig.add_gridspec(rows, cols, wspace=GAP_X, hspace=GAP_Y, **box)
     count = rows * cols if count is None else count
-    for ax in axes.flat[count:]:
-        ax.remove()
+    axes = np.full((rows, cols), None, dtype=object)
+    for k in range(count):  # only the panels drawn: an Axes costs as much made as drawn
+        axes.flat[k] = fig.add_subplot(grid[divmod(k, cols)])
     times = time_ticks(t_end)
     below, left = _shifted(fig, 0, -LABEL_BELOW), _shifted(fig, -LABEL_LEFT, 0)
     for k, ax in enumerate(axes.flat[:count]):

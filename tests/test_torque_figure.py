@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from helpers import ROOT
+from matplotlib.figure import Figure
 
 from kinetime.cell import read_cell
 from kinetime.figure_specs import (
@@ -20,7 +21,7 @@ from kinetime.figure_specs import (
     torque_spec,
 )
 from kinetime.method.trajectory import read_trajectory
-from kinetime.plots import figure, time_ticks
+from kinetime.plots import GAP_X, GAP_Y, _figure, _panels, figure, time_ticks
 from kinetime.run.pipeline import retime
 
 EXAMPLE = ROOT / "examples" / "feeder5"
@@ -148,3 +149,20 @@ def test_a_joint_without_a_limit_is_drawn_without_dashed_lines(result):
     assert spec.labels[-1] == "R6 [N m]" and spec.limits[-1] is None
     assert spec.limits[:-1] == [dyn.effort[n] for n in dyn.names[:-1]]
     assert [len(ax.get_lines()) for ax in figure(spec).axes] == [4, 4, 4, 4, 2]
+
+
+def test_a_partial_row_makes_only_its_panels_where_a_full_grid_places_them():
+    """Five panels in rows of three: five Axes made (none made and removed), each where
+    ``Figure.subplots`` with ``subplots_adjust`` puts the same cell."""
+    box = {"left": 0.1, "right": 0.95, "bottom": 0.08, "top": 0.9}
+    fig = _figure(9.0, 6.0)
+    axes = _panels(fig, 2, 3, 4.0, count=5, **box)
+    assert len(fig.axes) == 5 and axes[1, 2] is None
+    full = Figure(figsize=(9.0, 6.0))
+    grid = full.subplots(2, 3, squeeze=False)
+    full.subplots_adjust(wspace=GAP_X, hspace=GAP_Y, **box)
+    for k in range(5):
+        made, expected = axes.flat[k].get_position(), grid.flat[k].get_position()
+        np.testing.assert_allclose(made.bounds, expected.bounds, rtol=0, atol=1e-12)
+    assert axes[0, 0].get_position().x0 == pytest.approx(0.1)
+    assert axes[1, 1].get_position().y0 == pytest.approx(0.08)
