@@ -321,9 +321,10 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     from .run.job import job_from_args
     from .run.outputs import write_outputs
 
+    _settle(args)  # the compute's modules imported
     progress = RunLines(args.quiet, args.verbose)
     job = job_from_args(args)
-    _settle(args)  # the modules imported and the robot read
+    _settle(args)  # the robot read
     progress(f"read {job.trajectory_path} ({job.trajectory.n_samples} samples)")
     with OutputFolder(job.out_dir) as folder:  # checked and locked before any stage runs
         result = job.run(progress)
