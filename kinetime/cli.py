@@ -349,8 +349,8 @@ def _cmd_retime(args: argparse.Namespace) -> int:
 
 def _settle(args: argparse.Namespace) -> None:
     """In a one-shot process, freeze (``gc.freeze``) what lives to the exit (the modules, the
-    robot, the result): each full collection walks every tracked object (TIAGo's: 0.28-0.36 s
-    in all, 0.12 s frozen)."""
+    robot, the result): each full collection walks every tracked object (TIAGo's: 0.27-0.49 s
+    in all, 0.11-0.15 s frozen)."""
     if getattr(args, "one_shot", False):
         gc.freeze()
 
