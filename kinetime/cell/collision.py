@@ -129,18 +129,18 @@ def sweep(
     diagram: bool = False,
     enough: float = -np.inf,
     tops: dict | None = None,
+    cap: float = np.inf,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
     Per pair: bounds at every sample (bounding spheres, then sphere chains and die boxes where
-    those come within margin + NEAR); distances in increasing order of the bound until the bound
+    those come within margin + NEAR); distances in increasing order of the bound until it
     exceeds the best distance found, or margin + NEAR (branch and bound: the minimum over the
-    samples is exact for every pair that comes that near, the deepest penetration too; meshes on
-    their hulls, the exact mesh within margin + BAND); then a golden-section search in
-    continuous time around every sample whose distance is within what the bodies can close
-    between two samples of that minimum (the searches of all pairs step together, the scene
-    placed once per step for all of them). Finally the worst pair, if its figure is a hull's,
-    is measured again on the exact meshes.
+    samples is exact for every pair that comes that near, the deepest penetration too; meshes
+    on their hulls, the exact mesh within margin + BAND); then a golden-section search in
+    continuous time around every sample within what the bodies can close between two samples
+    of that minimum (all pairs' searches step together, the scene placed once per step). The
+    worst pair, if its figure is a hull's, is measured again on the exact meshes.
 
     Args:
         scene: the bodies and their placements.
@@ -153,13 +153,13 @@ def sweep(
         motions: the motion of tracks whose placements repeat from sweep to sweep.
         diagram: also make the interference diagram's data (:func:`interference`, its robot
             tops ``tops`` where made: :func:`~.interference.robot_tops`), as ``interference``.
-        enough: a pair's search stops once shown below this [m] on the exact geometry (its
-            figure then an upper bound of its minimum: a search needs no more of it).
+        enough, cap: a pair's search stops once shown below ``enough`` [m] on the exact
+            geometry, or above ``cap`` (its figure then one of its distances there).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})
     bodies.ready(scene.robot)
-    needs, how = _needs(scene, margin, rules), (refine, enough)
+    needs, how = _needs(scene, margin, rules), (refine, enough, cap)
     clock = _Progress(progress, len(scene.robot) * len(scene.others))
     found: dict[tuple[int, int], Found] = {}
     for owner in _owners(scene):  # a station's dies, a neighbour's links: placed as they come
@@ -187,12 +187,17 @@ def _diagram(bodies: _Bodies, times: np.ndarray, tops: dict | None) -> dict:
 
 def _exact_pair(bodies: _Bodies, ab: tuple[int, int], needs: dict, how: tuple) -> PairSearch:
     """The search state of the pair ``ab`` on the exact meshes, to the sweep's tolerance
-    (``how``: the sweep's refine and enough)."""
-    refine, enough = how
+    (``how``: the sweep's refine, enough and cap)."""
     bodies.ready(list(ab))
-    pair = make_pair(bodies.context, (*ab, needs[ab]))
+    return _limited(make_pair(bodies.context, (*ab, needs[ab])), how)
+
+
+def _limited(pair: PairSearch, how: tuple) -> PairSearch:
+    """A pair's search told the sweep's tolerance and where it may stop (``how``: the sweep's
+    refine, enough and cap; clearances minus margin [m])."""
+    refine, enough, cap = how
     pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-    pair.give_up = enough + needs[ab]
+    pair.give_up, pair.cap = enough + pair.need, cap + pair.need
     return pair
 
 
@@ -210,10 +215,10 @@ def _owner_pairs(
     bodies: _Bodies, owner: list[int], needs: dict, rules, how: tuple, clock: _Progress
 ) -> dict[tuple[int, int], Found]:
     """The branch and bound of every robot body against each of one owner's bodies: that
-    body's box frames screened once, then every robot body (``how``: the sweep's refine and
-    enough)."""
+    body's box frames screened once, then every robot body (``how``: the sweep's refine, enough
+    and cap)."""
     scene, screen = bodies.scene, bodies.screen
-    refine, enough = how
+    refine = how[0]
     bodies.ready(owner)
     found = {}
     for b in owner:
@@ -230,9 +235,7 @@ def _owner_pairs(
                     bodies.context, key, bound, threshold, _excluded(rule), refine
                 )
             else:
-                pair = make_pair(bodies.context, key, bound, floor, slack_up[a])
-                pair.tolerance = 0.0 if refine else SEARCH_TOLERANCE
-                pair.give_up = enough + needs[a, b]
+                pair = _limited(make_pair(bodies.context, key, bound, floor, slack_up[a]), how)
                 found[a, b] = search_pair(pair, threshold, _excluded(rule), refine)
             clock.tick(bodies.exact)
     return found
@@ -349,7 +352,8 @@ def _exact_worst(
     results: list[PairResult], pair: Callable[[int], PairSearch], times, period
 ) -> None:
     """Measure on the exact meshes every pair whose hull figure is (still) the worst (``pair(i)``
-    rebuilds the search state of ``results[i]``)."""
+    rebuilds the search state of ``results[i]``), as the sweep measured it: refined in
+    continuous time in a refined sweep (its tolerance 0), at the samples in a search's."""
     while True:
         checked = [i for i, p in enumerate(results) if not p.excluded]
         if not checked:
@@ -358,7 +362,7 @@ def _exact_worst(
         if results[i].measured == "exact":
             return
         state = pair(i)
-        found = search_pair(state, np.inf, results[i].excluded)
+        found = search_pair(state, np.inf, results[i].excluded, state.tolerance == 0)
         results[i] = _results(state.scene, [found], times, period, state.exact)[0]
 
 
