@@ -87,3 +87,23 @@ def test_the_joint_kinds_are_all_covered():
     kinds |= {m.joints[j].shortname() for j in range(1, m.njoints)}
     for kind in ("RUB", "PrismaticUnaligned", "RevoluteUnaligned", "JointModelPX", "JointModelRZ"):
         assert any(kind in k for k in kinds), kind
+
+
+def test_a_robot_crosses_processes_without_its_workspace():
+    """Pickled (a line's retimes and checks go to and come from workers), a robot leaves
+    Pinocchio's Data behind and makes its own on arrival: the same placements, tool poses and
+    moved axes (Pinocchio's Jacobians, in that Data), and fewer bytes."""
+    import pickle
+
+    robot = Robot(example_robot_data(ARMS["ur5"])).with_base(_base())
+    values = _random_values(robot, 20, seed=3)
+    moved = robot.moved_axes()  # the workspace used before the robot is sent
+    sent = pickle.dumps(robot)
+    back = pickle.loads(sent)
+    assert back.data is not robot.data and "data" not in robot.__getstate__()
+    links = [f.name for f in robot.model.frames if f.type == pin.FrameType.BODY]
+    assert np.array_equal(back.link_placements(values, links), robot.link_placements(values, links))
+    for got, expected in zip(back.tool_poses(values), robot.tool_poses(values), strict=True):
+        assert np.array_equal(got, expected)
+    assert np.array_equal(back.moved_axes(), moved)
+    assert len(sent) < len(pickle.dumps(robot.__dict__))  # the Data was most of it

@@ -90,6 +90,15 @@ class Robot:
         self.name = self.model.name
         self.tool_name, self.tool_id = self._tool_frame(tool, columns)
 
+    def __getstate__(self) -> dict:
+        """Pickled without Pinocchio's ``Data`` (a PR2's is 3.9 MB of workspace, 0.16 s to
+        pickle and unpickle): a line's retimes and checks cross processes with their robots."""
+        return {k: v for k, v in self.__dict__.items() if k != "data"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.data = self.model.createData()
+
     def with_base(self, base: np.ndarray) -> Robot:
         """The same robot (model shared, data of its own) standing at another base (4x4)."""
         other = self._copy()
