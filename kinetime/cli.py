@@ -19,6 +19,7 @@ from pathlib import Path
 from .errors import one_line  # light: paths printed as one line of plain text
 from .progress import RunLines  # light: the run's lines on stderr
 from .ros.options import add_ros_arguments  # light: the ROS 2 and controller options
+from .termination import Terminated, terminate, terminated_by  # light: the stopping signals
 
 EXIT_OK, EXIT_FAILED_STANDARD, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: Failing figures printed on stderr after a run (the report lists them all).
@@ -234,18 +235,6 @@ class _AllocationNames:
         return name in ALLOCATIONS
 
 
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP arrived: unwind (removing any stage folder) and exit 128 + signal."""
-
-    def __init__(self, signum: int) -> None:
-        self.signum = signum
-        super().__init__(signum)
-
-
-def _terminate(signum: int, _frame) -> None:
-    raise Terminated(signum)
-
-
 def main(argv: list[str] | None = None, *, one_shot: bool = False) -> int:
     """Run one command; its exit code. ``one_shot``: the process ends after it (see _settle)."""
     parser = build_parser()
@@ -256,7 +245,7 @@ def main(argv: list[str] | None = None, *, one_shot: bool = False) -> int:
     args.one_shot = one_shot
     from .errors import KinetimeError
 
-    previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
+    previous = {s: signal.signal(s, terminate) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
         code = args.run(args)
         sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
@@ -285,6 +274,9 @@ def main(argv: list[str] | None = None, *, one_shot: bool = False) -> int:
         print(f"kinetime: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
         return 128 + exc.signum
     except Exception as exc:  # a bug, not the user's fault: one line unless -v
+        if (stop := terminated_by(exc)) is not None:  # a library's cleanup failed on the way
+            print(f"kinetime: stopped by {signal.Signals(stop.signum).name}", file=sys.stderr)
+            return 128 + stop.signum
         if getattr(args, "verbose", False):
             raise
         print(

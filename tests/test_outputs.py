@@ -108,6 +108,30 @@ def _run(case, out):
     )
 
 
+def test_a_signal_whose_unwinding_a_library_breaks_is_still_the_signal(
+    case, tmp_path, capsys, monkeypatch
+):
+    """SIGTERM arriving inside matplotlib's drawing, whose own cleanup then raises (its Agg
+    renderer: "Invalid bounding box"), is the signal's exit, 143, not an internal error; the
+    old folder is kept whole and nothing is left behind."""
+    import kinetime.plots
+    from kinetime.termination import Terminated
+
+    def stopped_in_a_draw(spec):
+        try:
+            raise Terminated(signal.SIGTERM)
+        finally:
+            raise ValueError("Invalid bounding box")  # noqa: B012 (a library's cleanup failing)
+
+    monkeypatch.setattr(kinetime.plots, "render", stopped_in_a_draw)
+    out = tmp_path / "out"
+    old_folder(out)
+    assert main(["retime", str(case), "--out", str(out), "-q"]) == 128 + signal.SIGTERM
+    assert "stopped by SIGTERM" in capsys.readouterr().err
+    assert {p.name for p in out.iterdir()} == {"plots", "playback.html", "report.json"}
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_a_kill_at_any_moment_leaves_the_old_folder_or_the_new_one(case, tmp_path, sig):
     out = tmp_path / "out"
