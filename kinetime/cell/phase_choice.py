@@ -34,7 +34,7 @@ from .die_sweep import DieSweep
 from .interference import interference, robot_tops
 from .model import PairRule, Station
 from .press import CrankPress
-from .scene import Scene, Track
+from .scene import Scene, Track, upper_die_placements
 from .stroke_floor import least_gaps
 
 #: The surrogate's grid of phases [deg].
@@ -307,10 +307,7 @@ class PressObjective:
 def upper_die_place(station: Station, times: np.ndarray, period: float) -> np.ndarray:
     """The world placements of the station's upper die at its press's phase, at line times
     ``times`` [s], (len(times), 4, 4) (``period``: P_S [s])."""
-    pose = station.upper_die.pose.matrix()
-    out = np.broadcast_to(pose, (len(times), 4, 4)).copy()
-    out[:, 2, 3] = pose[2, 3] + station.press.underside(times, period)
-    return out
+    return upper_die_placements(station.upper_die.pose.matrix(), station.press, times, period)
 
 
 def choose_phase(objective: PressObjective) -> PhaseChoice:

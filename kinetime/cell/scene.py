@@ -222,8 +222,15 @@ def _placer(
                 out[i] = pose
         for i, pose, press in presses:
             if only is None or i in only:
-                out[i] = pose
-                out[i, :, 2, 3] = pose[2, 3] + press.underside(times, line_period)
+                out[i] = upper_die_placements(pose, press, times, line_period)
         return out
 
     return placements
+
+
+def upper_die_placements(pose: np.ndarray, press, times: np.ndarray, period: float) -> np.ndarray:
+    """An upper die's world placements at line times ``times`` [s], (len(times), 4, 4): its
+    pose (4, 4) at the top, lowered to its press's underside (``period``: P_S [s])."""
+    out = np.broadcast_to(pose, (len(times), 4, 4)).copy()
+    out[:, 2, 3] = pose[2, 3] + press.underside(times, period)
+    return out
