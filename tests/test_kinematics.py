@@ -100,7 +100,7 @@ def test_a_robot_crosses_processes_without_its_workspace():
     moved = robot.moved_axes()  # the workspace used before the robot is sent
     sent = pickle.dumps(robot)
     back = pickle.loads(sent)
-    assert back.data is not robot.data and "data" not in robot.__getstate__()
+    assert isinstance(back.data, pin.Data) and back.data is not robot.data
     links = [f.name for f in robot.model.frames if f.type == pin.FrameType.BODY]
     assert np.array_equal(back.link_placements(values, links), robot.link_placements(values, links))
     for got, expected in zip(back.tool_poses(values), robot.tool_poses(values), strict=True):

@@ -119,7 +119,9 @@ def test_robot_tops_are_the_diagrams_at_any_phase():
     place = scene.placements(grid)
     tops = robot_tops(scene, place, grid)
     assert set(tops) == {"press-1.upper_die", "press-2.upper_die"}
-    for name, data in interference(scene, grid, place).items():
+    before = interference(scene, grid, place)
+    undersides = {name: data["underside"].copy() for name, data in before.items()}
+    for name, data in before.items():
         assert np.array_equal(tops[name], data["robot_top"], equal_nan=True)
         assert np.isfinite(tops[name]).sum() > 100  # the robot goes under every die
     # the dies 0.1 m higher (another phase): other undersides, the same tops
@@ -133,3 +135,5 @@ def test_robot_tops_are_the_diagrams_at_any_phase():
     for name in tops:
         assert np.array_equal(again[name]["robot_top"], fresh[name]["robot_top"], equal_nan=True)
         assert np.array_equal(again[name]["underside"], fresh[name]["underside"])
+        # the diagram that took the tops still follows the die: its undersides moved 0.1 m
+        assert np.allclose(again[name]["underside"], undersides[name] + 0.1, atol=1e-12)
