@@ -271,12 +271,10 @@ def main(argv: list[str] | None = None, *, one_shot: bool = False) -> int:
         print("kinetime: interrupted", file=sys.stderr)
         return 130
     except Terminated as exc:
-        print(f"kinetime: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
-        return 128 + exc.signum
+        return _stopped(exc)
     except Exception as exc:  # a bug, not the user's fault: one line unless -v
         if (stop := terminated_by(exc)) is not None:  # a library's cleanup failed on the way
-            print(f"kinetime: stopped by {signal.Signals(stop.signum).name}", file=sys.stderr)
-            return 128 + stop.signum
+            return _stopped(stop)
         if getattr(args, "verbose", False):
             raise
         print(
@@ -288,6 +286,12 @@ def main(argv: list[str] | None = None, *, one_shot: bool = False) -> int:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def _stopped(stop: Terminated) -> int:
+    """The exit of a run a signal stopped: one line, 128 + the signal."""
+    print(f"kinetime: stopped by {signal.Signals(stop.signum).name}", file=sys.stderr)
+    return 128 + stop.signum
 
 
 def _drop_stdout() -> None:
@@ -343,7 +347,7 @@ def _settle(args: argparse.Namespace) -> None:
     """In a one-shot process, freeze (``gc.freeze``) what lives to the exit (the modules, the
     robot, the result): each full collection walks every tracked object (TIAGo's: 0.27-0.49 s
     in all, 0.11-0.15 s frozen)."""
-    if getattr(args, "one_shot", False):
+    if args.one_shot:
         gc.freeze()
 
 
