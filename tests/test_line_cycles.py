@@ -37,10 +37,17 @@ def test_robots_on_one_csv_read_it_once(monkeypatch):
     assert np.array_equal(cycles["tender"].values, alone.values)
 
 
-def test_a_retime_given_its_cycle_is_the_retime_that_reads_it():
+def test_a_retime_given_its_cycle_is_the_retime_that_reads_it(monkeypatch):
     line = read_line(EXAMPLE)
     cycles = line_cycles(line)
+    real = trajectory_module.read_trajectory
+
+    def unread(path, *args, **kwargs):
+        raise AssertionError(f"{path} read again")
+
+    monkeypatch.setattr(trajectory_module, "read_trajectory", unread)  # the given cycle is used
     given = retime_robot(line, "feeder", 9.0, trajectory=cycles["feeder"])
+    monkeypatch.setattr(trajectory_module, "read_trajectory", real)
     read = retime_robot(line, "feeder", 9.0)
     assert format_csv(given.output) == format_csv(read.output)  # retimed.csv, byte for byte
     assert given.timing.districts == read.timing.districts

@@ -119,9 +119,9 @@ def assembled(
     :func:`~kinetime.line.check.check_again` judges the whole."""
     cell, swept = dies.cell, dies.sweep
     parts = [swept] if robots is None else [robots[0], swept]
+    # each part's geometry in its scene's order: the robot, the other robots, then the dies
     kinds = {label: kind for part in parts for label, kind in part.geometry.items()}
-    named = [d.name for st in cell.stations for d in (st.lower_die, st.upper_die) if d is not None]
-    labels = [k for k in kinds if k not in named] + [d for d in named if d in kinds]
+    labels = list(kinds)
     order = {label: i for i, label in enumerate(labels)}
     pairs = sorted(
         (p for part in parts for p in part.pairs),
