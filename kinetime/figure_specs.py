@@ -143,10 +143,17 @@ def figure_specs(result: RetimeResult) -> list[Spec]:
     torques = torque_spec(result) if result.dynamics is not None else None
     if torques is not None:
         specs.append(torques)
-    inter = result.collision.interference if result.collision is not None else None
-    if inter:
-        specs.append(InterferenceSpec("interference.png", list(inter.items())))
+    inter = interference_spec(result)
+    if inter is not None:
+        specs.append(inter)
     return specs
+
+
+def interference_spec(result: RetimeResult) -> InterferenceSpec | None:
+    """The interference diagram's spec, where the check made one (its presses have upper
+    dies)."""
+    inter = result.collision.interference if result.collision is not None else None
+    return InterferenceSpec("interference.png", list(inter.items())) if inter else None
 
 
 def torque_spec(result: RetimeResult) -> TorqueSpec | None:

@@ -18,6 +18,7 @@ Axes costs about the same whatever it draws, so a figure draws only what moves
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -53,7 +54,12 @@ def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
 
 def draw_plots(result: RetimeResult) -> dict[str, bytes]:
     """Every figure as PNG content, by file name ("task.png", "joints.png", ...)."""
-    return {spec.name: render(spec) for spec in figure_specs(result)}
+    return rendered(figure_specs(result))
+
+
+def rendered(specs: Sequence[Spec]) -> dict[str, bytes]:
+    """The figures of ``specs`` drawn: file name -> PNG content, in their order."""
+    return {spec.name: render(spec) for spec in specs}
 
 
 def render(spec: Spec) -> bytes:

@@ -20,26 +20,26 @@ if TYPE_CHECKING:
     from ..figure_specs import Spec
 
 
-def _specs(result: RetimeResult, checked: bool) -> list[Spec]:
-    from ..figure_specs import InterferenceSpec, figure_specs
-
-    return [s for s in figure_specs(result) if isinstance(s, InterferenceSpec) == checked]
-
-
 def retime_specs(result: RetimeResult) -> list[Spec]:
     """What the figures of the robot's retime show: every figure but the interference
     diagram."""
-    return _specs(result, checked=False)
+    from ..figure_specs import InterferenceSpec, figure_specs
+
+    return [s for s in figure_specs(result) if not isinstance(s, InterferenceSpec)]
 
 
 def rendered(specs: Sequence[Spec]) -> dict[str, bytes]:
-    """The figures drawn (file name -> PNG content; a worker's task)."""
-    from ..plots import render
+    """The figures drawn (file name -> PNG content; a worker's task: matplotlib imported
+    here, by :func:`~kinetime.plots.rendered`)."""
+    from ..plots import rendered as draw
 
-    return {spec.name: render(spec) for spec in specs}
+    return draw(specs)
 
 
 def check_figures(result: RetimeResult) -> dict[str, bytes]:
     """The figures of the robot's check in the line (file name -> PNG content): its
-    interference diagram, where its presses have upper dies."""
-    return rendered(_specs(result, checked=True))
+    interference diagram, where its presses have upper dies (only that spec made)."""
+    from ..figure_specs import interference_spec
+
+    spec = interference_spec(result)
+    return rendered([] if spec is None else [spec])
