@@ -114,3 +114,29 @@ def test_each_robot_is_ready_once_its_presses_are_phased(result):
         for die, top in tops.items():
             assert np.array_equal(top, diagram[die]["robot_top"], equal_nan=True)
             assert np.isfinite(top).sum() > 100  # the robot goes under it
+
+
+def test_each_robots_tops_are_made_once_for_the_offsets_and_the_phases(tmp_path, monkeypatch):
+    """With an ``"auto"`` offset, the offset search's press objectives and the phase stage take
+    one set of tops per robot (both robots serve press-2): each made once, not per stage."""
+    import kinetime.cell.phase_choice as phase_choice
+    import kinetime.line.check as check
+
+    text = EXAMPLE.read_text().replace("offset = 2.2426", 'offset = "auto"')
+    path = tmp_path / "line.toml"
+    path.write_text(text.replace('"../', f'"{EXAMPLE.parent}/../'))
+    made = []
+    real = check.tops_under_presses
+
+    def counted(line, period, name, p):
+        made.append(name)
+        return real(line, period, name, p)
+
+    def own(*args, **kwargs):
+        raise AssertionError("a press objective made its own tops")
+
+    monkeypatch.setattr(check, "tops_under_presses", counted)
+    monkeypatch.setattr(phase_choice, "interference", own)
+    result = run_line(read_line(path))
+    assert result.offsets  # the offset was chosen
+    assert sorted(made) == ["feeder", "tender"]

@@ -76,13 +76,42 @@ def tops_under_presses(line: Line, period: float, name: str, p: Placed) -> dict[
     return robot_tops(Scene([*p.tracks, *dies], None), np.concatenate([p.place, *place]), p.times)
 
 
+def fill_tops(line: Line, period: float, placed: dict, tops: dict, names) -> dict:
+    """``tops`` (robot -> its :func:`tops_under_presses`) with the robots ``names``' made where
+    missing (``placed``: their placements)."""
+    for name in names:
+        if name not in tops:
+            tops[name] = tops_under_presses(line, period, name, placed[name])
+    return tops
+
+
+def press_tops(line: Line, period: float, press: str, placed: dict, tops: dict | None):
+    """The tops of the robots that serve ``press`` under its upper die (:func:`visitor_tops`),
+    theirs made into ``tops`` where missing (None: none made)."""
+    station = line.press(press)
+    if tops is None or station.upper_die is None:
+        return None
+    names = [r.name for r in line.served_by(press)]
+    return visitor_tops(station, names, fill_tops(line, period, placed, tops, names))
+
+
+def visitor_tops(station, names: list[str], tops: dict | None) -> list | None:
+    """The robots ``names``' tops under the station's upper die, from ``tops`` (robot -> its
+    :func:`tops_under_presses`), for :class:`~kinetime.cell.phase_choice.PressObjective`;
+    None (it makes them itself) unless every one is there."""
+    if station.upper_die is None or not tops:
+        return None
+    known = [tops.get(n, {}).get(station.upper_die.name) for n in names]
+    return None if any(top is None for top in known) else known
+
+
 def press_phase(
     line: Line, period: float, press: str, placed: dict[str, Placed], tops: dict | None = None
 ) -> PhaseChoice:
     """One press's phase for the robots that serve it (``placed``: their placements; ``tops``:
     robot -> its :func:`tops_under_presses`, where made)."""
     station = line.press(press)
-    visitors, known = [], []
+    visitors = []
     for robot in line.served_by(press):
         p = placed[robot.name]
         offset_deg = 360.0 * robot.offset / period
@@ -91,8 +120,7 @@ def press_phase(
                 robot.name, p.tracks, p.placements, p.times, p.place, offset_deg, robot.cell.pairs
             )
         )
-        known.append((tops or {}).get(robot.name, {}).get(station.upper_die.name))
-    given = None if any(top is None for top in known) else known
+    given = visitor_tops(station, [r.name for r in line.served_by(press)], tops)
     objective = PressObjective(station, visitors, period, line.safety_margin, tops=given)
     return choose_phase(objective)
 

@@ -37,9 +37,9 @@ from .check import (
     CHECKED_FIELDS,
     Placed,
     check_in_line,
+    fill_tops,
     others_of,
     press_phase,
-    tops_under_presses,
     with_check,
 )
 from .model import Line
@@ -160,7 +160,7 @@ def submit_robot_parts(line, period, results, pool, taken: dict) -> dict:
 
 
 def phase_presses(
-    line: Line, period: float, placed: dict[str, Placed], ready
+    line: Line, period: float, placed: dict[str, Placed], ready, tops: dict | None = None
 ) -> tuple[dict[str, PhaseChoice], dict[str, float]]:
     """Every ``"auto"`` press phased (:func:`~kinetime.line.check.press_phase`), in file order;
     ``ready(name, phases, tops)`` is called for each robot as soon as all its presses have
@@ -173,7 +173,7 @@ def phase_presses(
     pending = {p.name for p in line.presses if p.auto_phase}
     choices: dict[str, PhaseChoice] = {}
     waiting = list(line.robots)
-    tops: dict[str, dict] = {}
+    tops = {} if tops is None else tops  # made already for the offset search, or here
 
     def call_ready() -> None:
         for robot in [r for r in waiting if not pending & set(r.presses)]:
@@ -183,11 +183,7 @@ def phase_presses(
     call_ready()
     for press in line.presses:
         if press.auto_phase:
-            for robot in line.served_by(press.name):
-                if robot.name not in tops:
-                    tops[robot.name] = tops_under_presses(
-                        line, period, robot.name, placed[robot.name]
-                    )
+            fill_tops(line, period, placed, tops, [r.name for r in line.served_by(press.name)])
             choices[press.name] = press_phase(line, period, press.name, placed, tops)
             phases[press.name] = choices[press.name].phase_deg
             pending.discard(press.name)
@@ -214,12 +210,15 @@ def checked_robot(
     return changed, check_figures(result)
 
 
-def check_line(line, period, results, pool, placed, overlapping, figures, say=lambda _m: None):
+def check_line(
+    line, period, results, pool, placed, overlapping, figures, say=lambda _m: None, tops=None
+):
     """The ``"auto"`` presses phased and every robot checked beside the others, each pair of
     robots measured once (:mod:`~kinetime.line.shared_pairs`; but the ``overlapping``
     robots'), the two parts of each check overlapping the phases (see the module's docstring);
     ``placed``: the robots' placements (:func:`~kinetime.line.check.placed_robots`), for the
-    ``"auto"`` presses; ``say`` hears the chosen phases.
+    ``"auto"`` presses, ``tops`` their tops under the dies made so far
+    (:func:`~kinetime.line.check.fill_tops`; filled here); ``say`` hears the chosen phases.
 
     Returns:
         The phase choices, every press's phase [deg], robot -> its checked result, robot ->
@@ -239,7 +238,7 @@ def check_line(line, period, results, pool, placed, overlapping, figures, say=la
         spent.append(time.perf_counter() - mark)
 
     mark = time.perf_counter()
-    choices, phases = phase_presses(line, period, placed, ready)
+    choices, phases = phase_presses(line, period, placed, ready, tops)
     clock = {"phases": time.perf_counter() - mark - sum(spent[1:])}
     if choices:
         say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))

@@ -50,7 +50,7 @@ from ..cell.phase_choice import PressObjective, Visitor
 from ..cell.shift_choice import COARSE_STRIDE, MOVE_PAD, ShiftChoice, ShiftObjective
 from ..progress import Progress
 from ..run.result import RetimeResult
-from .check import Placed, placed_robots
+from .check import Placed, placed_robots, press_tops
 from .model import Line
 from .plan import Visit, separation, visits
 
@@ -77,6 +77,7 @@ class OffsetObjective:
         results: dict[str, RetimeResult],
         say=None,
         placed: dict[str, Placed] | None = None,
+        tops: dict | None = None,
     ):
         self.line, self.name, self.period = line, name, period
         robot = line.robot(name)
@@ -93,7 +94,8 @@ class OffsetObjective:
                 )
                 for s in servers
             ]  # fmt: skip
-            objective = PressObjective(line.press(press), visitors, period, line.safety_margin)
+            station, given = line.press(press), press_tops(line, period, press, placed, tops)
+            objective = PressObjective(station, visitors, period, line.safety_margin, tops=given)
             self.presses.append((objective, [s.name for s in servers]))
         mine = placed[name]
         result = results[name]
@@ -305,6 +307,7 @@ def choose_offsets(
     hints: dict[str, float] | None = None,
     must_clear: Collection[str] = (),
     placed: dict[str, Placed] | None = None,
+    tops: dict | None = None,
 ):
     """Every ``"auto"`` offset chosen (in file order, each with the earlier ones fixed).
 
@@ -314,8 +317,9 @@ def choose_offsets(
             robots: a good first bound prunes more).
         must_clear: robots for which only an offset with c >= 0 is of use (a line check kept
             only if they pass standard II): the search stops once none can reach it.
-        placed: every robot's placements (:func:`~kinetime.line.check.placed_robots`),
-            default made here.
+        placed, tops: every robot's placements (:func:`~kinetime.line.check.placed_robots`,
+            default made here) and its tops under its presses' dies (filled here, kept for the
+            phase stage; None: each press objective makes its own).
 
     Returns:
         The line with the chosen offsets (None when a ``must_clear`` robot has no offset
@@ -329,7 +333,7 @@ def choose_offsets(
             continue
         hint = (hints or {}).get(robot.name)
         floor = -SEARCH_TOLERANCE if robot.name in must_clear else None
-        choice = _choose_offset(line, robot.name, period, results, say, hint, floor, placed)
+        choice = _choose_offset(line, robot.name, period, results, say, hint, floor, placed, tops)
         if choice is None:
             return None, choices
         choices[robot.name] = choice
@@ -340,18 +344,20 @@ def choose_offsets(
     return line, choices
 
 
-def _choose_offset(line, name, period, results, say, hint, floor, placed) -> ShiftChoice | None:
+def _choose_offset(
+    line, name, period, results, say, hint, floor, placed, tops
+) -> ShiftChoice | None:
     """One robot's offset (see :func:`choose_offsets`; None: c stays below ``floor``).
 
     The search first looks for an offset that keeps the robot clear (c >= 0 within the
     sweeps' tolerance; an evaluation stops at the first sample it shows below that). Where
     none does and the robot need not clear, the least bad offset is the best on every
-    :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (measuring how deep the
-    robots overlap at every overlapping sample of every offset is what a line that cannot
-    pass spent its time on), its c then measured on every sample."""
+    :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (how deep the robots overlap
+    at every overlapping sample is what a line that cannot pass spends its time on), its c
+    then measured on every sample."""
     n = int(round(360.0 / RESOLUTION_DEG))
     step, to_s = 360.0 / n, period / 360.0
-    objective = OffsetObjective(line, name, period, results, say, placed)
+    objective = OffsetObjective(line, name, period, results, say, placed, tops)
     gaps = objective.separations(np.arange(n) * step)
     fixed = np.where(gaps < 0, -1.0 + gaps, np.nan)
     ceiling = objective.press_ceiling(n)

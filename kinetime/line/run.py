@@ -293,12 +293,13 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     offsets = {}
     auto = any(r.auto_offset for r in line.robots) or any(p.auto_phase for p in line.presses)
     placed = placed_robots(results) if auto else {}  # the offsets' and the phases'
+    tops: dict[str, dict] = {}  # robot -> its tops under its presses' dies, made once for both
     if any(r.auto_offset for r in line.robots):
         from .offsets import choose_offsets
 
         mark = time.perf_counter()
         hints, fell = again or ({}, ())
-        line, offsets = choose_offsets(line, period, results, say, hints, fell, placed)
+        line, offsets = choose_offsets(line, period, results, say, hints, fell, placed, tops)
         clock["offsets"] = time.perf_counter() - mark
         if line is None:
             say("no offset keeps the robots that fell back clear")
@@ -308,7 +309,7 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     check_one_robot_per_die(line, period, found)
     overlapping = [n for n, c in offsets.items() if c.clearance < 0]
     choices, phases, checked, drawn, stages = check_line(
-        line, period, results, pool, placed, overlapping, figures, say
+        line, period, results, pool, placed, overlapping, figures, say, tops
     )
     clock.update(stages)
     return _Checked(line, offsets, found, choices, phases, checked, drawn, clock)
