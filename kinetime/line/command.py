@@ -66,7 +66,7 @@ def run(args: argparse.Namespace, progress) -> int:
     exports = exports_from_args(args)
     lines = [read_line(p) for p in args.lines]
     lines = [replace(ln, package_dirs=ln.package_dirs + extra) for ln in lines]
-    cycles = [line_cycles(line) for line in lines]  # each CSV read once, for all that follows
+    cycles = [line_cycles(line) for line in lines]  # each CSV read once (but --fastest's trials)
     for line, read in zip(lines, cycles, strict=True):  # every input loaded and checked first
         resolve_line_inputs(line, read)
     for line in lines:
