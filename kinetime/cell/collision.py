@@ -130,6 +130,7 @@ def sweep(
     enough: float = -np.inf,
     tops: dict | None = None,
     cap: float = np.inf,
+    only: set[tuple[int, int]] | None = None,
 ) -> SweepResult:
     """The closest approach of every robot-other body pair over the sampled times.
 
@@ -155,20 +156,23 @@ def sweep(
             tops ``tops`` where made: :func:`~.interference.robot_tops`), as ``interference``.
         enough, cap: a pair's search stops once shown below ``enough`` [m] on the exact
             geometry, or above ``cap`` (its figure then one of its distances there).
+        only: the (robot, other) track pairs searched and reported (None: every pair).
     """
     known = {} if motions is None else motions.found
     bodies = _Bodies(scene, times, place, {i: m for i, m in known.items() if i < len(scene.tracks)})
     bodies.ready(scene.robot)
     needs, how = _needs(scene, margin, rules), (refine, enough, cap)
-    clock = _Progress(progress, len(scene.robot) * len(scene.others))
+    order = [(a, b) for a in scene.robot for b in scene.others if only is None or (a, b) in only]
+    clock = _Progress(progress, len(order))
     found: dict[tuple[int, int], Found] = {}
+    wanted = {b for _, b in order}
     for owner in _owners(scene):  # a station's dies, a neighbour's links: placed as they come
-        found.update(_owner_pairs(bodies, owner, needs, rules, how, clock))
+        owner = [b for b in owner if b in wanted]
+        found.update(_owner_pairs(bodies, owner, needs, rules, how, clock, only))
     data = _diagram(bodies, times, tops) if diagram else None
     screen, exact = bodies.screen, bodies.exact
     if motions is not None:
         motions.found.update({i: screen.known(i) for i in motions.ids if i in screen.still})
-    order = [(a, b) for a in scene.robot for b in scene.others]
     results = _results(scene, [found[ab] for ab in order], times, period, exact)
     _exact_worst(results, lambda i: _exact_pair(bodies, order[i], needs, how), times, period)
     results.sort(key=lambda p: p.clearance - p.margin)
@@ -212,22 +216,23 @@ def _needs(scene: Scene, margin: float, rules: tuple[PairRule, ...]) -> dict[tup
 
 
 def _owner_pairs(
-    bodies: _Bodies, owner: list[int], needs: dict, rules, how: tuple, clock: _Progress
+    bodies: _Bodies, owner: list[int], needs: dict, rules, how: tuple, clock: _Progress, only
 ) -> dict[tuple[int, int], Found]:
-    """The branch and bound of every robot body against each of one owner's bodies: that
-    body's box frames screened once, then every robot body (``how``: the sweep's refine, enough
-    and cap)."""
+    """The branch and bound of every robot body (of a pair in ``only``, where given) against
+    each of one owner's bodies: that body's box frames screened once, then every robot body
+    (``how``: the sweep's refine, enough and cap)."""
     scene, screen = bodies.scene, bodies.screen
     refine = how[0]
     bodies.ready(owner)
     found = {}
     for b in owner:
+        robot = [a for a in scene.robot if only is None or (a, b) in only]
         # the bounds are wanted exactly below margin + NEAR + slack: the slack's bound from
         # the bodies' screening as first made
-        slack_up = {a: bodies.step_bound[a] + bodies.step_bound[b] for a in scene.robot}
-        below = np.array([needs[a, b] + NEAR + slack_up[a] for a in scene.robot])
-        bounds, floors = screen.against(b, scene.robot, below)
-        for a, bound, floor, far in zip(scene.robot, bounds, floors, below, strict=True):
+        slack_up = {a: bodies.step_bound[a] + bodies.step_bound[b] for a in robot}
+        below = np.array([needs[a, b] + NEAR + slack_up[a] for a in robot])
+        bounds, floors = screen.against(b, robot, below)
+        for a, bound, floor, far in zip(robot, bounds, floors, below, strict=True):
             rule = pair_rule(scene.tracks[a].label, scene.tracks[b].label, rules)
             key, threshold = (a, b, needs[a, b]), needs[a, b] + BAND
             if floor == np.inf and bound.min() > far:  # far: one query

@@ -287,10 +287,9 @@ def _first(floors: PairFloors, scene: Scene, hint) -> np.ndarray:
 def _sub_sweep(
     scene, times, place, margin, rules, known, pairs: np.ndarray, enough, cap=np.inf
 ) -> PairResult:
-    """The worst pair of the sweep of every robot body of a pair in ``pairs`` (a mask,
-    (len(scene.robot), len(scene.others))) against every other body of one (each pair's
-    search stopped once shown above ``cap`` [m]: the worst is exact where it is at most
-    that)."""
+    """The worst pair of the sweep of the pairs in ``pairs`` (a mask, (len(scene.robot),
+    len(scene.others))), each pair's search stopped once shown above ``cap`` [m]: the worst is
+    exact where it is at most that."""
     rows, cols = np.nonzero(pairs)
     robot = [scene.robot[i] for i in sorted(set(rows.tolist()))]
     others = [scene.others[j] for j in sorted(set(cols.tolist()))]
@@ -303,9 +302,11 @@ def _sub_sweep(
     motions = MotionCache(range(len(robot)))
     motions.found = {n: known[a] for n, a in enumerate(robot) if a in known}
     placed = np.stack([place[k] for k in chosen])
+    at = {k: n for n, k in enumerate(chosen)}
+    only = {(at[scene.robot[i]], at[scene.others[j]]) for i, j in zip(rows, cols, strict=True)}
     found = sweep(
         sub, times, margin, rules, None, placed, refine=False, motions=motions, enough=enough,
-        cap=cap,
+        cap=cap, only=only,
     )  # fmt: skip
     known.update({robot[n]: m for n, m in motions.found.items()})
     return found.worst
