@@ -273,3 +273,26 @@ def test_a_robot_that_must_clear_but_cannot_ends_the_search(auto_line):
     assert full["tender"].clearance == pytest.approx(objective(angle), abs=1e-12)
     coarse = [objective(a) for a in np.arange(0.0, 360.0, 10.0)]
     assert full["tender"].clearance >= max(coarse) - 0.02  # near the best of a plain scan
+
+
+def test_range_ends_decided_by_sign_alone_are_the_exact_ones():
+    """A search told the sign of a value more cheaply (``decide``: here a figure above the
+    value where it is >= 0, as a sweep that stops once a pair is shown clear gives) finds the
+    same range ends, and evaluates no index while finding them."""
+    n = 3600
+    values = 0.3 * np.sin(np.arange(n) * 2 * np.pi / n) - 0.2
+    step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+    plain, signed = _tent_search(values, step), _tent_search(values, step)
+
+    def decide(k):
+        value = values[k] + 0.05 if values[k] >= 0 else values[k]
+        gap = np.abs(np.arange(n) - k)
+        return value, value + step * np.minimum(gap, n - gap)
+
+    signed.decide = decide
+    best = plain.maximise(1e-9)
+    assert signed.maximise(1e-9) == best
+    before = len(signed.evaluated)
+    ends = [signed.edge(best, d, 40) for d in (-1, +1)]
+    assert ends == [plain.edge(best, d, 40) for d in (-1, +1)]
+    assert len(signed.evaluated) == before

@@ -29,6 +29,9 @@ class GridSearch:
         bound: (n,) upper bounds of the values known without ``evaluate`` (None: none).
         certify: ``certify(k) -> bool``: True only where the value at index k is >= 0, shown
             more cheaply than by ``evaluate`` (from lower bounds; None: never tried).
+        decide: ``decide(k) -> (sign, ceiling)``: whether the value at index k is >= 0, more
+            cheaply than by ``evaluate`` (``sign`` >= 0 exactly where it is; an upper bound
+            of the value either way), and upper bounds at every index (None: ``evaluate``).
         evaluated: index -> its exact value, for every ``evaluate`` call made.
     """
 
@@ -36,6 +39,7 @@ class GridSearch:
     fixed: np.ndarray
     bound: np.ndarray | None = None
     certify: Callable[[int], bool] | None = None
+    decide: Callable[[int], tuple[float, np.ndarray]] | None = None
     evaluated: dict[int, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -73,6 +77,10 @@ class GridSearch:
             return False
         if self.open[k] and self.certify is not None and self.certify(k):
             return True
+        if self.open[k] and self.decide is not None:
+            sign, ceiling = self.decide(k)
+            self._lower(ceiling)
+            return sign >= 0
         return self.at(k, 0.0) >= 0
 
     def maximise(

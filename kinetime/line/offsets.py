@@ -243,7 +243,7 @@ class OffsetObjective:
         return -1.0 + gap if gap < 0 else self._clearances(angle)[0]
 
     def _clearances(
-        self, angle: float, enough=-np.inf, press_bound=np.inf
+        self, angle: float, enough=-np.inf, press_bound=np.inf, cap=np.inf
     ) -> tuple[float, float, list[tuple]]:
         """c at the offset ``angle`` [deg] where its visits are apart (once shown below
         ``enough``, an upper bound of it), its press term (``press_bound``, an upper bound of
@@ -254,7 +254,8 @@ class OffsetObjective:
         Where only a figure at or above ``enough`` is of use, the cheapest test goes first: the
         robot pairs on every :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (an
         upper bound of their figure), then the press term, and the pairs on every sample only
-        if neither already falls below ``enough``."""
+        if neither already falls below ``enough``, each stopped once shown at or above ``cap``
+        (:class:`~kinetime.cell.shift_choice.ShiftObjective`'s)."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
         press = None
@@ -266,7 +267,7 @@ class OffsetObjective:
             press = self._press_slack(angle)
             if press < enough:
                 return press, press, coarse
-        found = [other(angle, self.stride, enough) for other in self.others]
+        found = [other(angle, self.stride, enough, cap) for other in self.others]
         pairs = min((f[0] for f in found), default=np.inf)
         if press is None:
             press = press_bound if pairs < enough else self._press_slack(angle)
@@ -283,15 +284,18 @@ class OffsetObjective:
             return False
         return self._press_slack(angle) >= 0
 
-    def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
+    def evaluate(
+        self, k: int, n: int, enough: float = -np.inf, cap: float = np.inf
+    ) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
-        ``enough``, an upper bound of it), and upper bounds of c at every offset
-        ``i / n * P_S``, (n,): the press term moved by at most :meth:`press_step` a step, each
-        robot pair's by its other robot's motion
+        ``enough``, an upper bound of it; once shown at or above ``cap``, an upper bound of it
+        at or above ``cap``: a sign), and upper bounds of c at every offset ``i / n * P_S``,
+        (n,): the press term moved by at most :meth:`press_step` a step, each robot pair's by
+        its other robot's motion from a distance it has at one sample
         (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
         angle = 360.0 * k / n
         bound = self.press_bound[k] if len(self.press_bound) == n else np.inf
-        value, press, found = self._clearances(angle, enough, bound)
+        value, press, found = self._clearances(angle, enough, bound, cap)
         steps = np.abs(np.arange(n) - k)
         ceiling = press + self.press_step(n) * np.minimum(steps, n - steps)
         for other, figure in zip(self.others, found, strict=True):
@@ -365,7 +369,7 @@ def _choose_offset(
     tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
     search = GridSearch(
         lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
-        lambda k: objective.certify(k, n),
+        lambda k: objective.certify(k, n), lambda k: objective.evaluate(k, n, 0.0, 0.0),
     )  # fmt: skip
     best = search.maximise(tolerance, start, -SEARCH_TOLERANCE if floor is None else floor)
     if best is None and floor is not None:
