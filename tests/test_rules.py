@@ -100,3 +100,19 @@ def test_a_misspelt_pair_in_the_cell_file_is_exit_2_and_nothing_is_written(tmp_p
     assert "pairs[0].b = '*.lowerdie' matches no body" in err
     assert "press-1.lower_die" in err and "feeder-upstream/tool" in err
     assert not out.exists()
+
+
+def test_a_pairs_margin_is_its_first_rules_else_the_cells():
+    """rule_margin: the first matching rule's margin (either order), the cell's margin where
+    that rule gives none or no rule matches."""
+    from kinetime.cell.rules import rule_margin
+
+    rules = (
+        PairRule("tool", "press-1.*", 0.01, False, ""),
+        PairRule("*", "press-1.*", None, True, ""),
+        PairRule("wrist", "press-2.*", 0.2, False, ""),
+    )
+    assert rule_margin(pair_rule("press-1.upper_die", "tool", rules), 0.05) == 0.01
+    assert rule_margin(pair_rule("elbow", "press-1.lower_die", rules), 0.05) == 0.05
+    assert rule_margin(pair_rule("wrist", "press-2.upper_die", rules), 0.05) == 0.2
+    assert rule_margin(pair_rule("wrist", "press-3.upper_die", rules), 0.05) == 0.05

@@ -26,7 +26,7 @@ from .managers import manager_minimum
 from .model import PairRule
 from .pair_search import BAND, NEAR, Found, PairSearch, far_pair, make_pair, search_pair
 from .refine import refine_all
-from .rules import pair_rule
+from .rules import pair_rule, rule_margin
 from .scene import Scene
 from .screen import Screen
 
@@ -211,7 +211,7 @@ def _needs(scene: Scene, margin: float, rules: tuple[PairRule, ...]) -> dict[tup
     for b in scene.others:
         for a in scene.robot:
             rule = pair_rule(scene.tracks[a].label, scene.tracks[b].label, rules)
-            needs[a, b] = rule.margin if rule is not None and rule.margin is not None else margin
+            needs[a, b] = rule_margin(rule, margin)
     return needs
 
 

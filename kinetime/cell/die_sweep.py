@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .distance import Distance
-from .rules import pair_rule
+from .rules import pair_rule, rule_margin
 from .scene import Track
 from .screen import (
     body_motion,
@@ -93,9 +93,7 @@ class DieSweep:
             if rule is not None and rule.exclude:
                 continue
             self.bodies.append(i)
-            self.needs.append(
-                rule.margin if rule is not None and rule.margin is not None else margin
-            )
+            self.needs.append(rule_margin(rule, margin))
             # one sphere about the body's centre holding all of its chain's
             points, radii = cover_spheres(track.body)
             centre = track.body.center

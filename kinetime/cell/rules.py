@@ -35,6 +35,12 @@ def pair_rule(a: str, b: str, rules: tuple[PairRule, ...]) -> PairRule | None:
     return None
 
 
+def rule_margin(rule: PairRule | None, margin: float) -> float:
+    """The clearance a pair needs [m]: its rule's margin (``rule``: :func:`pair_rule`'s), else
+    ``margin`` (the cell's ``safety_margin``)."""
+    return margin if rule is None or rule.margin is None else rule.margin
+
+
 def check_rules(
     labels: Iterable[str], rules: tuple[PairRule, ...] | list[PairRule], source: str = "cell"
 ) -> None:

@@ -23,7 +23,7 @@ import numpy as np
 
 from .collision import MotionCache, PairResult, sweep
 from .model import PairRule
-from .rules import pair_rule
+from .rules import pair_rule, rule_margin
 from .scene import Scene
 from .screen import components, placed_from
 
@@ -204,7 +204,7 @@ def pair_need(a: str, b: str, margin: float, rules: tuple[PairRule, ...]) -> flo
     rule = pair_rule(a, b, rules)
     if rule is not None and rule.exclude:
         return np.inf
-    return margin if rule is None or rule.margin is None else rule.margin
+    return rule_margin(rule, margin)
 
 
 def worst_pair(

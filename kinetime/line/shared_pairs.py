@@ -17,7 +17,7 @@ from collections.abc import Collection
 from dataclasses import replace
 
 from ..cell.collision import PairResult, SweepResult
-from ..cell.rules import pair_rule
+from ..cell.rules import pair_rule, rule_margin
 from ..method.standards import standard_two
 from ..run.result import RetimeResult
 from .model import Line
@@ -29,8 +29,7 @@ def _same_margins(labels_r, labels_q, q_name: str, r_name: str, line: Line) -> b
     cell_r, cell_q = line.robot(r_name).cell, line.robot(q_name).cell
 
     def margin(a: str, b: str, cell) -> float:
-        rule = pair_rule(a, b, cell.pairs)
-        return cell.safety_margin if rule is None or rule.margin is None else rule.margin
+        return rule_margin(pair_rule(a, b, cell.pairs), cell.safety_margin)
 
     return all(
         margin(a, f"{q_name}/{b}", cell_r) == margin(b, f"{r_name}/{a}", cell_q)
