@@ -88,6 +88,20 @@ def _scene_at(pair, angle: float):
     return Scene([*pair.tracks, *pair.other_tracks], placements), placements(pair.times)
 
 
+def _whole_sweeps(auto_line, angles):
+    """At each of ``angles`` [deg]: the tender's scene beside the feeder shifted by it, a search
+    sweep's arguments there and that sweep's pairs by their bodies' labels."""
+    from kinetime.cell.collision import sweep
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
+    for angle in angles:
+        scene, place = _scene_at(pair, angle)
+        args = (scene, pair.times, pair.margin, pair.rules, None, place)
+        yield scene, args, {(p.a, p.b): p for p in sweep(*args, refine=False).pairs}
+
+
 ANGLES = (0.0, 60.0, 90.0, 180.0, 300.0)
 
 
@@ -139,14 +153,8 @@ def test_a_cap_changes_no_figure_below_it_and_leaves_the_worst(auto_line):
     """A search's sweep told to stop each pair once shown above a cap: every pair whose figure
     is below the cap has the same figure, every other stays above it, the worst is the same."""
     from kinetime.cell.collision import SEARCH_TOLERANCE, sweep
-    from kinetime.line.offsets import OffsetObjective
 
-    line, results = auto_line
-    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
-    for angle in (0.0, 180.0):
-        scene, place = _scene_at(pair, angle)
-        args = (scene, pair.times, pair.margin, pair.rules, None, place)
-        whole = {(p.a, p.b): p for p in sweep(*args, refine=False).pairs}
+    for _scene, args, whole in _whole_sweeps(auto_line, (0.0, 180.0)):
         cap = float(np.median([p.clearance - p.margin for p in whole.values()]))
         capped = sweep(*args, refine=False, cap=cap)
         for p in capped.pairs:
@@ -183,14 +191,8 @@ def test_a_sweep_of_some_pairs_gives_those_pairs_the_whole_sweeps_figures(auto_l
     """``only``: the pairs asked, each with the figure, time and measure the sweep of every
     pair gives it, and no other pair."""
     from kinetime.cell.collision import sweep
-    from kinetime.line.offsets import OffsetObjective
 
-    line, results = auto_line
-    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
-    for angle in (0.0, 180.0):
-        scene, place = _scene_at(pair, angle)
-        args = (scene, pair.times, pair.margin, pair.rules, None, place)
-        whole = {(p.a, p.b): p for p in sweep(*args, refine=False).pairs}
+    for scene, args, whole in _whole_sweeps(auto_line, (0.0, 180.0)):
         labels = [t.label for t in scene.tracks]
         every = [(a, b) for a in scene.robot for b in scene.others]
         only = set(every[::3]) | {every[-1]}
