@@ -17,8 +17,9 @@ with figures (of the example, or of ``--arm``), fresh processes interleaved the 
 CPU (the process's user + system: less moved by a busy machine than the wall) and report.json's
 ``timing.total`` (the compute), and the wall outside the compute.
 
-Run from the repository root: ``python benchmarks/bench_figures.py [--base /work/head]
-[--runs 5] [--repeat 3] [--e2e] [--arm tiago]``.
+Run from the repository root: ``python benchmarks/bench_figures.py BASE_TREE [--runs 5]
+[--repeat 3] [--e2e] [--arm tiago]`` (BASE_TREE: a checkout holding ``kinetime/``, e.g.
+``git worktree add ../base HEAD~5``).
 """
 
 from __future__ import annotations
@@ -152,7 +153,7 @@ def _line(name: str, new: list[float], old: list[float]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--base", type=Path, default=Path("/work/head"), help="baseline tree")
+    parser.add_argument("base", type=Path, help="the baseline: a checkout holding kinetime/")
     parser.add_argument("--runs", type=int, default=5, help="fresh processes per side")
     parser.add_argument("--repeat", type=int, default=3, help="warm drawings per process")
     parser.add_argument("--e2e", action="store_true", help="also time whole retime runs")
