@@ -296,3 +296,25 @@ def test_range_ends_decided_by_sign_alone_are_the_exact_ones():
     ends = [signed.edge(best, d, 40) for d in (-1, +1)]
     assert ends == [plain.edge(best, d, 40) for d in (-1, +1)]
     assert len(signed.evaluated) == before
+
+
+def test_a_range_never_spans_a_whole_turn():
+    """Every offset clear: the range is one index short of a whole turn (each end was
+    bracketed up to a turn on its own: two turns' worth); below 0 on one stretch: the low end
+    beside it, the high end bracketed up to a turn on from the low end, where it finds the
+    stretch's other side."""
+    n = 720
+    clear = 0.1 + 0.05 * np.cos(np.arange(n) * 2 * np.pi / n)
+    step = 0.05 * 2 * np.pi / n
+    search = _tent_search(clear, step)
+    best = search.maximise(1e-9)
+    low = search.edge(best, -1, 40)
+    high = search.edge(best, +1, 40, low + n)
+    assert best == 0 and (low, high) == (-(n - 1), 0)
+    dip = clear.copy()
+    dip[650:700] = -0.01  # 20-70 indices below the best: the first bracket's probe at -40
+    search = _tent_search(dip, 1.0)
+    best = search.maximise(1e-9)
+    low = search.edge(best, -1, 40)
+    assert best == 0 and low == -20
+    assert search.edge(best, +1, 40, low + n) == 649  # the dip's other side

@@ -66,6 +66,10 @@ def test_search_helpers_by_hand():
     assert _edge(g, 10.0, 12.0, +1.0) == pytest.approx(13.0, abs=0.05)
     assert _edge(g, 10.0, 20.0, +1.0) == pytest.approx(13.0, abs=0.05)
     assert _edge(g, 10.0, 8.0, -1.0) == pytest.approx(7.0, abs=0.05)
+    everywhere = lambda x: 1.0  # noqa: E731  (every angle clear: the range short of a turn)
+    low = _edge(everywhere, 10.0, 12.0, -1.0)
+    assert low == pytest.approx(10.0 - 360.0 + 0.05)
+    assert _edge(everywhere, 10.0, 12.0, +1.0, low + 360.0) == pytest.approx(low + 359.95)
     mask = np.zeros(8, dtype=bool)
     mask[[7, 0, 1]] = True  # a run across the wrap
     assert _run_around(mask, 0, 45.0) == (-45.0, 45.0)

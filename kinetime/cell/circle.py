@@ -41,7 +41,8 @@ def maximise_on_circle(
 
     Returns:
         The best angle (not wrapped), and (low, high) with low <= best <= high where ``value``
-        stays >= 0 (high - low < 360; None when the best is below 0).
+        stays >= 0 (high - low < 360, at most a turn less the resolution where every angle
+        probed keeps clear; None when the best is below 0).
     """
     step = float(grid[1] - grid[0])
     best = int(np.argmax(coarse))
@@ -52,10 +53,8 @@ def maximise_on_circle(
     if value(angle) < 0:
         return angle, None
     edge = clears or value
-    return angle, (
-        _edge(edge, angle, min(low, angle), -1.0),
-        _edge(edge, angle, max(high, angle), +1.0),
-    )
+    first = _edge(edge, angle, min(low, angle), -1.0)
+    return angle, (first, _edge(edge, angle, max(high, angle), +1.0, first + 360.0))
 
 
 def _run_around(mask: np.ndarray, i: int, step: float) -> tuple[float, float]:
@@ -81,21 +80,35 @@ def _maximum(f: Callable[[float], float], lo: float, hi: float) -> float:
     return float(found.x)
 
 
-def _edge(f: Callable[[float], float], inside: float, guess: float, direction: float) -> float:
+def _edge(
+    f: Callable[[float], float],
+    inside: float,
+    guess: float,
+    direction: float,
+    other: float | None = None,
+) -> float:
     """The last angle from ``inside`` (f >= 0) in ``direction`` where f >= 0, to RESOLUTION_DEG:
-    bracketed from ``guess`` in steps that start at BRACKET_STEP_DEG and double (never past a
-    whole turn from ``inside``), then bisected."""
+    bracketed from ``guess`` in steps that start at BRACKET_STEP_DEG and double, then bisected.
+    It stops short of a whole turn from ``inside`` and, where given, of ``other`` (the range's
+    other end moved a turn on), by RESOLUTION_DEG: a range never spans a whole turn."""
+    stop = inside + direction * 360.0 if other is None else other
+    if (stop - inside) * direction > 360.0:
+        stop = inside + direction * 360.0
+    stop -= direction * RESOLUTION_DEG  # the farthest a range end may lie
+    guess = min(guess, stop) if direction > 0 else max(guess, stop)
     good = inside
     bad = guess if f(guess) < 0 else None
     if bad is None:
         good, step = guess, BRACKET_STEP_DEG
         while bad is None:
-            if abs(good + direction * step - inside) >= 360.0:
+            if (good - stop) * direction >= 0:
                 return float(good)
-            if f(good + direction * step) < 0:
-                bad = good + direction * step
+            probe = good + direction * step
+            probe = min(probe, stop) if direction > 0 else max(probe, stop)
+            if f(probe) < 0:
+                bad = probe
             else:
-                good, step = good + direction * step, 2.0 * step
+                good, step = probe, 2.0 * step
     while abs(bad - good) > RESOLUTION_DEG:
         mid = 0.5 * (good + bad)
         if f(mid) >= 0:

@@ -111,16 +111,22 @@ class GridSearch:
             return None
         return int(np.argmax(self.known))
 
-    def edge(self, inside: int, direction: int, step: int) -> int:
+    def edge(self, inside: int, direction: int, step: int, other: int | None = None) -> int:
         """The last index from ``inside`` (value >= 0) in ``direction`` (+1 or -1) where the
-        value stays >= 0: bracketed in steps of ``step`` indices that double (never past a
-        whole turn), then bisected to one index. Returns an index not wrapped (it may be < 0
-        or >= n)."""
+        value stays >= 0: bracketed in steps of ``step`` indices that double, then bisected to
+        one index. It stops one index short of a whole turn from ``inside`` and, where given,
+        of ``other`` (the range's other end moved a turn on): a range never spans a whole
+        turn. Returns an index not wrapped (it may be < 0 or >= n)."""
+        stop = inside + direction * self.n if other is None else other
+        if (stop - inside) * direction > self.n:
+            stop = inside + direction * self.n
+        stop -= direction  # the farthest a range end may lie
         good, bad = inside, None
         while bad is None:
-            probe = good + direction * step
-            if abs(probe - inside) >= self.n:
+            if good == stop:
                 return good
+            probe = good + direction * step
+            probe = min(probe, stop) if direction > 0 else max(probe, stop)
             if self.sign_at(probe):
                 good, step = probe, 2 * step
             else:

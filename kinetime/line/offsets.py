@@ -390,7 +390,8 @@ def _choose_offset(
     found = None
     if value >= 0:
         bracket = int(round(BRACKET_STEP_DEG / step))
-        found = (search.edge(best, -1, bracket), search.edge(best, +1, bracket))
+        low = search.edge(best, -1, bracket)
+        found = (low, search.edge(best, +1, bracket, low + n))
     return ShiftChoice(
         name,
         float(best * step * to_s),
