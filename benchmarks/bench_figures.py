@@ -41,23 +41,29 @@ from _common import ROOT
 EXAMPLE = [str(ROOT / "robots" / "feeder5.urdf"), str(ROOT / "examples" / "feeder5" / "traj.csv")]
 ARMS = ROOT / "benchmarks" / "real_arms"
 
-#: In a fresh process of one tree: a real arm retimed in its cell, its figures' specs pickled
-#: into argv[2], their Axes counted on stdout.
+#: In a fresh process of one tree: ``kinetime retime`` of the arguments argv[2:] (a real arm
+#: in its cell), its figures' specs pickled into argv[1], their Axes counted on stdout.
 ARM_SPECS = """
 import pickle, sys
-sys.path.insert(0, sys.argv[3])
-import make_cycles
 from kinetime.cli import build_parser
 from kinetime.plots import figure, figure_specs
 from kinetime.run.job import job_from_args
-name, here = sys.argv[1], sys.argv[3]
-arm = make_cycles.ARMS[name]
-args = [f"{here}/robots/{arm.urdf}", f"{here}/{name}.csv", "--cell", f"{here}/{name}.toml"]
-args = ["retime", *args, "--package-dir", f"{here}/robots", "--out", sys.argv[2] + ".out"]
-specs = figure_specs(job_from_args(build_parser().parse_args(args)).run(lambda m: None))
-open(sys.argv[2], "wb").write(pickle.dumps(specs))
+args = build_parser().parse_args(["retime", *sys.argv[2:]])
+specs = figure_specs(job_from_args(args).run(lambda m: None))
+open(sys.argv[1], "wb").write(pickle.dumps(specs))
 print(sum(len(figure(spec).axes) for spec in specs))
 """
+
+
+def arm_inputs(name: str) -> list[str]:
+    """``kinetime retime``'s inputs of the real arm ``name`` in its cell (``real_arms/``)."""
+    sys.path.insert(0, str(ARMS))
+    import make_cycles
+
+    urdf, here = make_cycles.ARMS[name].urdf, str(ARMS)
+    inputs = [f"{here}/robots/{urdf}", f"{here}/{name}.csv", "--cell", f"{here}/{name}.toml"]
+    return [*inputs, "--package-dir", f"{here}/robots"]
+
 
 #: In a fresh process: the cold and the warm drawing of the pickled specs, as JSON on stdout.
 DRAW = """
@@ -99,7 +105,8 @@ def arm_specs(tree: Path, name: str, path: Path) -> int:
     """Retime the real arm ``name`` with ``tree`` and pickle its figures' specs into ``path``;
     their Axes in all."""
     env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
-    command = [sys.executable, "-c", ARM_SPECS, name, str(path), str(ARMS)]
+    args = [*arm_inputs(name), "--out", f"{path}.out"]
+    command = [sys.executable, "-c", ARM_SPECS, str(path), *args]
     proc = subprocess.run(command, cwd=path.parent, env=env, capture_output=True, text=True)
     if proc.returncode:
         raise SystemExit(f"{tree}: {name}: {proc.stderr.strip().splitlines()[-1]}")
@@ -126,14 +133,7 @@ def retime_run(tree: Path, out: Path, arm: str | None = None) -> tuple[float, fl
     child's user + system) and report.json's ``timing.total`` [s]."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
     main = "from kinetime.cli import command; command()"  # as the console script runs it
-    inputs = EXAMPLE
-    if arm is not None:
-        sys.path.insert(0, str(ARMS))
-        import make_cycles
-
-        urdf, here = make_cycles.ARMS[arm].urdf, str(ARMS)
-        inputs = [f"{here}/robots/{urdf}", f"{here}/{arm}.csv", "--cell", f"{here}/{arm}.toml"]
-        inputs += ["--package-dir", f"{here}/robots"]
+    inputs = EXAMPLE if arm is None else arm_inputs(arm)
     command = [sys.executable, "-c", main, "retime", *inputs, "-q", "--out", str(out)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
