@@ -176,8 +176,8 @@ def torque_spec(result: RetimeResult) -> TorqueSpec | None:
     )
     held = np.flatnonzero(~drawn)
     if len(held):
-        both = np.vstack([dyn.before.torque[:, held], dyn.after.torque[:, held]])
-        middle = 0.5 * (both.min(axis=0) + both.max(axis=0))
+        low, high = torque_range(dyn.before.torque[:, held], dyn.after.torque[:, held])
+        middle = 0.5 * (low + high)
         values = ", ".join(
             f"{dyn.names[k]} = {_rounded(v):.3g} {dyn.units[k]}"
             for k, v in zip(held, middle, strict=True)
@@ -212,12 +212,18 @@ def torque_drawn(before: np.ndarray, after: np.ndarray, effort: np.ndarray) -> n
             (m, n_joints) and (m', n_joints).
         effort: each joint's torque limit [N m or N] (inf, NaN or 0: none), shape (n_joints,).
     """
-    both = np.vstack([before, after])
-    spread = both.max(axis=0) - both.min(axis=0)
-    peak = np.abs(both).max(axis=0)
+    low, high = torque_range(before, after)
+    spread, peak = high - low, np.maximum(np.abs(low), np.abs(high))
     limit = torque_limits(effort)
     tolerance = np.where(np.isfinite(limit), TORQUE_SHARE * limit, TORQUE_RANGE)
     return (spread > tolerance) | (peak >= TORQUE_NEAR * limit)
+
+
+def torque_range(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each joint's least and greatest torque over both cycles [N m or N], (n_joints,) each
+    (``before``, ``after``: (m, n_joints) and (m', n_joints))."""
+    both = np.vstack([before, after])
+    return both.min(axis=0), both.max(axis=0)
 
 
 def torque_limits(effort: np.ndarray) -> np.ndarray:
