@@ -133,9 +133,10 @@ def retime_robot(
 
     Its presses come without their dies: the die areas are found and the press phases read as
     in its own cell, but standard II waits for the line's check, beside the other robots and
-    with the line's phases (:mod:`~kinetime.line.check`). A robot already at the line period
-    keeps its trajectory: no search, no ignored samples, so the refit passes through every
-    sample. ``warp`` False: the normal curve's districts only (the line's fallback)."""
+    with the line's phases (:mod:`~kinetime.line.check`): no sweep here, ``"II"`` absent. A
+    robot already at the line period keeps its trajectory: no search, no ignored samples, so
+    the refit passes through every sample. ``warp`` False: the normal curve's districts only
+    (the line's fallback)."""
     from ..method.timing import DistrictParams
     from ..method.trajectory import read_trajectory
     from ..run.pipeline import retime
@@ -153,16 +154,15 @@ def retime_robot(
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
             keep = tuple(DistrictParams(ignore=0) for _ in cell.die_areas)
             cell = replace(cell, tune=False, districts=keep)
-        result = retime(
-            trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs, allocation=LINE
-        )
+        found = {"robot": robot.urdf, "package_dirs": line.package_dirs, "allocation": LINE}
+        result = retime(trajectory, cell, **found, clearance=False)  # II: the line's check
     except KinetimeError as exc:
         if _a_key(exc.source):  # a key or an option's name: the robot's key in the line file
             exc.source = f"{line.path}: robot {name!r}, {(exc.source or '').lstrip('-')}"
             exc.args = (f"{exc.source}: {exc.message}",)
         raise exc.naming(str(robot.trajectory)) from None
     # the die areas matched to the presses by their dies' places, not by order
-    return replace(result, collision=None, press_phases=phases_at(result, full.stations))
+    return replace(result, press_phases=phases_at(result, full.stations))
 
 
 @dataclass

@@ -59,6 +59,7 @@ def retime(
     package_dirs: tuple[Path, ...] = (),
     max_samples: int = MAX_SAMPLES,
     progress: Say | None = None,
+    clearance: bool = True,
 ) -> RetimeResult:
     """Retime a cycle to the line period: the Python API behind ``kinetime retime``.
 
@@ -76,15 +77,14 @@ def retime(
             trajectory's columns and the cell).
         line_period: P_S [s]; die_areas: sample windows whose timing is kept.
         districts: per-district parameters, in cycle order after ``die_areas[0]``.
-        dt: output grid step [s]; default the input's t_M.
+        dt: output grid step [s], default the input's t_M; max_samples: the most output samples.
         limits: name -> {"a_max", "j_max"}; default the cell's limits file, else the
             original's peaks x margin.
         tune: choose the district parameters automatically (step 7); default the cell's.
         allocation: a name in :data:`kinetime.allocation.ALLOCATIONS`: "best" (the default),
             "normal" (the paper's curve, searched when ``tune``), "convex", "optimal", "warp".
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
-        max_samples: the most output samples (a bound on work and memory).
-        progress: called with a short line per stage.
+        progress: called with a short line per stage; clearance: False: no standard II here.
 
     It runs in this process, BLAS on one thread (its products and solves are small)."""
     say = progress or (lambda _m: None)
@@ -101,15 +101,22 @@ def retime(
         problem = prepare(trajectory, cell, robot, roles, limits)
         clock.lap("prepare")
         say(f"prepared the original cycle ({trajectory.n_samples} samples)")
-        result = _chosen_and_finished(problem, cell, allocation, dt_out, clock, say)
+        result = _chosen_and_finished(problem, cell, allocation, dt_out, clock, say, clearance)
     return replace(result, warnings=input_warnings(trajectory, problem))
 
 
 def _chosen_and_finished(
-    problem: Problem, cell: Cell, allocation: str, dt_out: float, clock: Clock, say: Say
+    problem: Problem,
+    cell: Cell,
+    allocation: str,
+    dt_out: float,
+    clock: Clock,
+    say: Say,
+    clearance: bool = True,
 ) -> RetimeResult:
     """Step 7 and the final run of its choice; where the search's warped districts fail
-    standard II, its choice among the normal curve's finalists alone, if that passes."""
+    standard II, its choice among the normal curve's finalists alone, if that passes
+    (``clearance`` False: standard II not checked, so none fails)."""
     if get_allocation(allocation).needs_visits:
         from .press_windows import die_visits
 
@@ -118,13 +125,13 @@ def _chosen_and_finished(
     searched = choice if choice.report is not None else None
     if searched is not None:
         clock.lap("search")
-    result = finish(problem, choice, dt_out, cell, clock, say, search=searched)
+    result = finish(problem, choice, dt_out, cell, clock, say, searched, clearance=clearance)
     while warp_failed_clearance(result, allocation, cell) and choice.without_warp is not None:
         # a warp keeps the path but moves when the robot is where: standard II decides
         say("the districts off the normal curve fail standard II: judging fewer finalists")
         choice = choice.without_warp()
         clock.lap("search")
-        again = finish(problem, choice, dt_out, cell, clock, say, search=choice)
+        again = finish(problem, choice, dt_out, cell, clock, say, choice, clearance=clearance)
         if again.standards["II"].passed:
             return again
     return result
@@ -170,11 +177,12 @@ def finish(
     say: Say = lambda _m: None,
     search: Choice | None = None,
     others: tuple = (),
+    clearance: bool = True,
 ) -> RetimeResult:
     """The retime for chosen parameters: the whole retime evaluated (the choice's own
     evaluation where its chooser made one), the output joints checked, standards I and III
     judged, and standard II checked where the cell has bodies (``others``: a line's other
-    robots, :class:`~kinetime.cell.scene.RunningRobot`)."""
+    robots, :class:`~kinetime.cell.scene.RunningRobot`) and ``clearance`` is True."""
     clock = clock or Clock()
     params = list(choice.params) if isinstance(choice, Choice) else list(choice)
     done = choice.evaluation if isinstance(choice, Choice) else None
@@ -193,7 +201,7 @@ def finish(
     clock.lap("metrics")
     dynamics = _dynamics(problem, done, standards)
     clock.lap("dynamics")
-    collision = _clearance(problem, done, cell, clock, say, others)
+    collision = _clearance(problem, done, cell, clock, say, others) if clearance else None
     if collision is not None:
         standards["II"] = standard_two(collision.sweep)
         cell = collision.cell
