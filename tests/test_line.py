@@ -278,3 +278,24 @@ def test_line_txt_gives_each_pair_one_labelled_figure(result):
         assert f"{' ~ '.join(press['pair'])}: {figure}" in text
         assert f"  {e['clearance']:8.4f} (margin {e['margin']:.3f})" in text  # the table's row
     assert not re.search(r"upper_die [+-]\d", text)  # no bare signed figure left
+
+
+def test_a_line_robots_retime_makes_no_sweep_the_check_judges_standard_two(monkeypatch):
+    """The line's retime of a robot sweeps nothing (its presses come without dies: the line's
+    check measures it beside the others); standard II absent, nothing falls back there; the
+    line's result judges it for every robot."""
+    import kinetime.run.pipeline as pipeline
+    from kinetime.line import read_line
+    from kinetime.line.run import LINE, retime_robot, run_line
+
+    def no_sweep(*_args, **_kwargs):
+        raise AssertionError("the line's retime ran standard II's sweep")
+
+    line = read_line(EXAMPLE)
+    monkeypatch.setattr(pipeline, "check_clearance", no_sweep)
+    result = retime_robot(line, "feeder", 9.0)
+    assert result.collision is None and set(result.standards) == {"I", "III"}
+    assert not pipeline.warp_failed_clearance(result, LINE, line.cell_for("feeder", 9.0))
+    assert {p.station for p in result.press_phases} == {"press-1", "press-2"}
+    checked = run_line(line, 9.0)
+    assert all(r.collision is not None and "II" in r.standards for r in checked.robots.values())
