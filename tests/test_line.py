@@ -299,3 +299,14 @@ def test_a_line_robots_retime_makes_no_sweep_the_check_judges_standard_two(monke
     assert {p.station for p in result.press_phases} == {"press-1", "press-2"}
     checked = run_line(line, 9.0)
     assert all(r.collision is not None and "II" in r.standards for r in checked.robots.values())
+
+
+def test_line_txt_says_a_range_of_the_whole_turn_is_every_phase():
+    """A press range across 0 is given in [0, 360) and says so; one that reaches a whole turn
+    (less its resolution: every phase keeps clear) says that, not a range that ends where it
+    starts."""
+    from kinetime.line.report import _angles
+
+    assert _angles((-20.0, 30.5)) == "340.00 .. 30.50 deg (across 0)"
+    assert _angles((10.0, 250.0)) == "10.00 .. 250.00 deg"
+    assert _angles((-42.855, 317.095)) == "every phase (the whole turn)"

@@ -296,8 +296,14 @@ def _pair_figure(pairs: list[dict], press: dict) -> str:
     return f"{' ~ '.join(bodies) or '-'}: clearance minus margin {figure}"
 
 
+#: A range at least this wide [deg] is every angle (a range stops a resolution short of a turn).
+WHOLE_TURN_DEG = 359.9
+
+
 def _angles(rng) -> str:
-    """A range of angles in [0, 360), saying so when it runs across 0."""
+    """A range of angles in [0, 360), saying so when it runs across 0 or is the whole turn."""
+    if rng[1] - rng[0] >= WHOLE_TURN_DEG:
+        return "every phase (the whole turn)"
     low, high = rng[0] % 360.0, rng[1] % 360.0
     across = " (across 0)" if high < low else ""
     return f"{low:.2f} .. {high:.2f} deg{across}"
