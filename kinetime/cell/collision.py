@@ -163,12 +163,7 @@ def sweep(
     bodies.ready(scene.robot)
     needs, how = _needs(scene, margin, rules), (refine, enough, cap)
     order = [(a, b) for a in scene.robot for b in scene.others if only is None or (a, b) in only]
-    clock = _Progress(progress, len(order))
-    found: dict[tuple[int, int], Found] = {}
-    wanted = {b for _, b in order}
-    for owner in _owners(scene):  # a station's dies, a neighbour's links: placed as they come
-        owner = [b for b in owner if b in wanted]
-        found.update(_owner_pairs(bodies, owner, needs, rules, how, clock, only))
+    found = _searched(bodies, order, needs, rules, how, _Progress(progress, len(order)), only)
     data = _diagram(bodies, times, tops) if diagram else None
     screen, exact = bodies.screen, bodies.exact
     if motions is not None:
@@ -213,6 +208,17 @@ def _needs(scene: Scene, margin: float, rules: tuple[PairRule, ...]) -> dict[tup
             rule = pair_rule(scene.tracks[a].label, scene.tracks[b].label, rules)
             needs[a, b] = rule_margin(rule, margin)
     return needs
+
+
+def _searched(bodies: _Bodies, order, needs, rules, how, clock, only) -> dict:
+    """Every pair of ``order``'s branch and bound, owner by owner (a station's dies, a
+    neighbour's links: each placed as it comes; ``how``: the sweep's refine, enough and cap)."""
+    found: dict[tuple[int, int], Found] = {}
+    wanted = {b for _, b in order}
+    for owner in _owners(bodies.scene):
+        owner = [b for b in owner if b in wanted]
+        found.update(_owner_pairs(bodies, owner, needs, rules, how, clock, only))
+    return found
 
 
 def _owner_pairs(

@@ -108,9 +108,7 @@ class OffsetObjective:
             for q in line.robots
             if q.name != name
         ]  # fmt: skip
-        self.evaluations = 0
-        #: the robot pairs' sweeps take every ``stride``-th sample (1: every one)
-        self.stride = 1
+        self.evaluations, self.stride = 0, 1  # stride: the robot pairs' sweeps' (1: every sample)
         #: :meth:`press_ceiling`'s last bounds (empty before it)
         self.press_bound = np.zeros(0)
         self._others: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -367,10 +365,14 @@ def _choose_offset(
     ceiling = objective.press_ceiling(n)
     start = [] if hint is None else [int(round(hint / to_s / step)) % n]
     tolerance = max(SEARCH_TOLERANCE, objective.step_change(n))
-    search = GridSearch(
-        lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
-        lambda k: objective.certify(k, n), lambda k: objective.evaluate(k, n, 0.0, 0.0),
-    )  # fmt: skip
+
+    def grid_search() -> GridSearch:
+        return GridSearch(
+            lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
+            lambda k: objective.certify(k, n), lambda k: objective.evaluate(k, n, 0.0, 0.0),
+        )  # fmt: skip
+
+    search = grid_search()
     best = search.maximise(tolerance, start, -SEARCH_TOLERANCE if floor is None else floor)
     if best is None and floor is not None:
         return None
@@ -378,10 +380,7 @@ def _choose_offset(
         if say is not None:
             say(f"no offset keeps {name} clear: the least bad on every {COARSE_STRIDE}th sample")
         objective.stride = COARSE_STRIDE
-        search = GridSearch(
-            lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
-            lambda k: objective.certify(k, n),
-        )  # fmt: skip
+        search = grid_search()
         best = search.maximise(tolerance, start)
         objective.stride = 1
         value = objective(360.0 * best / n)
@@ -392,13 +391,8 @@ def _choose_offset(
         bracket = int(round(BRACKET_STEP_DEG / step))
         low = search.edge(best, -1, bracket)
         found = (low, search.edge(best, +1, bracket, low + n))
+    span = None if found is None else (found[0] * step * to_s, found[1] * step * to_s)
     return ShiftChoice(
-        name,
-        float(best * step * to_s),
-        value,
-        ("", ""),
-        0.0,
-        None if found is None else (found[0] * step * to_s, found[1] * step * to_s),
-        step * to_s,
+        name, float(best * step * to_s), value, ("", ""), 0.0, span, step * to_s,
         objective.evaluations,
-    )
+    )  # fmt: skip
