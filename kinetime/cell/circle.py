@@ -80,6 +80,18 @@ def _maximum(f: Callable[[float], float], lo: float, hi: float) -> float:
     return float(found.x)
 
 
+def farthest_end(
+    inside: float, direction: float, turn: float, step: float, other: float | None = None
+) -> float:
+    """The farthest a range end may lie from ``inside`` in ``direction`` (+1 or -1): one
+    ``step`` short of a whole ``turn`` and, where given, of ``other`` (the range's other end
+    moved a turn on), so that a range never spans a whole turn (angles [deg] or indices)."""
+    stop = inside + direction * turn if other is None else other
+    if (stop - inside) * direction > turn:
+        stop = inside + direction * turn
+    return stop - direction * step
+
+
 def _edge(
     f: Callable[[float], float],
     inside: float,
@@ -91,10 +103,7 @@ def _edge(
     bracketed from ``guess`` in steps that start at BRACKET_STEP_DEG and double, then bisected.
     It stops short of a whole turn from ``inside`` and, where given, of ``other`` (the range's
     other end moved a turn on), by RESOLUTION_DEG: a range never spans a whole turn."""
-    stop = inside + direction * 360.0 if other is None else other
-    if (stop - inside) * direction > 360.0:
-        stop = inside + direction * 360.0
-    stop -= direction * RESOLUTION_DEG  # the farthest a range end may lie
+    stop = farthest_end(inside, direction, 360.0, RESOLUTION_DEG, other)
     guess = min(guess, stop) if direction > 0 else max(guess, stop)
     good = inside
     bad = guess if f(guess) < 0 else None

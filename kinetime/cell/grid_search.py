@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .circle import farthest_end
+
 
 @dataclass
 class GridSearch:
@@ -117,10 +119,7 @@ class GridSearch:
         one index. It stops one index short of a whole turn from ``inside`` and, where given,
         of ``other`` (the range's other end moved a turn on): a range never spans a whole
         turn. Returns an index not wrapped (it may be < 0 or >= n)."""
-        stop = inside + direction * self.n if other is None else other
-        if (stop - inside) * direction > self.n:
-            stop = inside + direction * self.n
-        stop -= direction  # the farthest a range end may lie
+        stop = farthest_end(inside, direction, self.n, 1, other)
         good, bad = inside, None
         while bad is None:
             if good == stop:
