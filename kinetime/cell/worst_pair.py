@@ -236,9 +236,10 @@ def worst_pair(
             whose bound is above that figure is swept.
         near: where the other tracks are, their placements made when swept (their entries
             of ``place`` None until then; :class:`Near`).
-        cap: only whether the worst is below this matters [m] (a sign): no pair whose bound is
-            above it is swept, and every pair's search stops once shown above it (a figure
-            above ``cap`` is then one of the sweep's distances, not its worst).
+        cap: only whether the worst is below this matters [m] (a sign): after the first pair,
+            no pair whose bound is above it is swept, and every pair's search (the first's
+            too) stops once shown above it (a figure above ``cap`` is then one of the sweep's
+            distances, not its worst).
     """
     kept = Kept() if kept is None else kept
     floors = PairFloors(scene, place, margin, rules, kept, near)

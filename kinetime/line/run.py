@@ -154,8 +154,10 @@ def retime_robot(
         if abs(period - trajectory.period) <= SAME_PERIOD * period:
             keep = tuple(DistrictParams(ignore=0) for _ in cell.die_areas)
             cell = replace(cell, tune=False, districts=keep)
-        found = {"robot": robot.urdf, "package_dirs": line.package_dirs, "allocation": LINE}
-        result = retime(trajectory, cell, **found, clearance=False)  # II: the line's check
+        result = retime(
+            trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs, allocation=LINE,
+            clearance=False,  # standard II: the line's check
+        )  # fmt: skip
     except KinetimeError as exc:
         if _a_key(exc.source):  # a key or an option's name: the robot's key in the line file
             exc.source = f"{line.path}: robot {name!r}, {(exc.source or '').lstrip('-')}"
