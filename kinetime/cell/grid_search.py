@@ -43,6 +43,7 @@ class GridSearch:
     certify: Callable[[int], bool] | None = None
     decide: Callable[[int], tuple[float, np.ndarray]] | None = None
     evaluated: dict[int, float] = field(default_factory=dict)
+    decided: dict[int, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.open = np.isnan(self.fixed)  # not known yet
@@ -82,8 +83,17 @@ class GridSearch:
         if self.open[k] and self.decide is not None:
             sign, ceiling = self.decide(k)
             self._lower(ceiling)
+            self.decided[k] = float(sign)
             return sign >= 0
         return self.at(k, 0.0) >= 0
+
+    def estimate(self, k: int) -> float:
+        """The value at index k as far as it is known [m]: exact where evaluated, else the
+        figure a decision made there, else its upper bound."""
+        k = int(k) % self.n
+        if not self.open[k]:
+            return float(self.known[k])
+        return self.decided.get(k, float(self.ceiling[k]))
 
     def maximise(
         self, tolerance: float, start: Sequence[int] = (), floor: float | None = None
@@ -130,10 +140,23 @@ class GridSearch:
                 good, step = probe, 2 * step
             else:
                 bad = probe
+        halved = True  # the last probe at least halved the bracket
         while abs(bad - good) > 1:
-            mid = (good + bad) // 2
+            width = abs(bad - good)
+            mid = self._between(good, bad) if halved else (good + bad) // 2
             if self.sign_at(mid):
                 good = mid
             else:
                 bad = mid
+            halved = 2 * abs(bad - good) <= width
         return good
+
+    def _between(self, good: int, bad: int) -> int:
+        """The next probe strictly between ``good`` (value >= 0) and ``bad`` (< 0): where the
+        line through their :meth:`estimate` crosses 0 (a clearance near a range end is
+        nearly linear in the offset), else their midpoint."""
+        high, low = self.estimate(good), self.estimate(bad)
+        if not (np.isfinite(high) and np.isfinite(low) and high > low):
+            return (good + bad) // 2
+        mid = good + int(round((bad - good) * high / (high - low)))
+        return min(max(mid, min(good, bad) + 1), max(good, bad) - 1)

@@ -282,6 +282,20 @@ class OffsetObjective:
             return False
         return self._press_slack(angle) >= 0
 
+    def decide(self, k: int, n: int) -> tuple[float, np.ndarray]:
+        """Whether c at the offset ``k / n * P_S`` is >= 0 (a range end's probe), as
+        :meth:`evaluate` with ``enough`` 0 returns it (a value >= 0 exactly where c is, an
+        upper bound of c either way, and upper bounds at every offset), its press term first:
+        the cheapest (about 1 ms against a robot pair's sweep's 20-70 ms), and where it is
+        below 0 no pair is swept. Where it is not, the pairs' figures are their exact
+        minima once shown >= 0, so that they bound the next probes from below
+        (:meth:`certify`)."""
+        press = self._press_slack(360.0 * k / n)
+        if press < 0:
+            steps = np.abs(np.arange(n) - k)
+            return press, press + self.press_step(n) * np.minimum(steps, n - steps)
+        return self.evaluate(k, n, 0.0)
+
     def evaluate(
         self, k: int, n: int, enough: float = -np.inf, cap: float = np.inf
     ) -> tuple[float, np.ndarray]:
@@ -369,7 +383,7 @@ def _choose_offset(
     def grid_search() -> GridSearch:
         return GridSearch(
             lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
-            lambda k: objective.certify(k, n), lambda k: objective.evaluate(k, n, 0.0, 0.0),
+            lambda k: objective.certify(k, n), lambda k: objective.decide(k, n),
         )  # fmt: skip
 
     search = grid_search()
