@@ -73,6 +73,40 @@ def test_the_range_ends_are_bisected_to_one_index():
     assert (search.edge(best, -1, 40), search.edge(best, +1, 40)) == (lo, hi)
 
 
+class _Bisecting(GridSearch):
+    """The range ends by plain bisection: every probe at the middle of the bracket."""
+
+    def _between(self, good: int, bad: int) -> int:
+        return (good + bad) // 2
+
+
+def test_range_ends_narrowed_where_the_figures_cross_0_are_a_bisections_in_fewer_probes():
+    """Where the value crosses 0 once between the bracket's ends, the probes placed where the
+    line through the two sides' figures crosses 0 end where a bisection ends, and where the
+    value is nearly linear there (a hump's flank) in fewer probes. Where it is not (a step,
+    and a flat stretch below 0 that makes the line's crossing useless), the same ends in at
+    most twice a bisection's probes."""
+    n = 3600
+    angle = np.arange(n) * 2 * np.pi / n
+    step_values = np.where(np.abs(angle - np.pi) < 1.0, 0.5, -0.3)  # a plateau between cliffs
+    flat = np.maximum(0.3 * np.sin(angle) - 0.2, -1e-4)  # just below 0 away from the hump
+    for values, fewer in ((0.3 * np.sin(angle) - 0.2, True), (step_values, False), (flat, False)):
+        step = float(np.abs(np.diff(np.append(values, values[0]))).max())
+        found, bisected = _tent_search(values, step), _Bisecting(**_fields(values, step))
+        best = found.maximise(1e-9)
+        assert bisected.maximise(1e-9) == best
+        before, before_b = len(found.evaluated), len(bisected.evaluated)
+        ends = [found.edge(best, d, 40) for d in (-1, +1)]
+        assert ends == [bisected.edge(best, d, 40) for d in (-1, +1)]
+        probes, probes_b = len(found.evaluated) - before, len(bisected.evaluated) - before_b
+        assert probes < probes_b if fewer else probes <= 2 * probes_b
+
+
+def _fields(values: np.ndarray, step: float) -> dict:
+    search = _tent_search(values, step)
+    return {"evaluate": search.evaluate, "fixed": search.fixed}
+
+
 def test_a_certificate_of_clear_values_changes_no_range_end_and_saves_evaluations():
     """Indices shown >= 0 without an evaluation (here: where the value is at least 0.02) give
     the same range ends as the evaluations alone, from fewer evaluations."""
@@ -191,6 +225,37 @@ def test_an_evaluation_stops_at_the_press_term_below_what_is_of_use(auto_line):
         assert exact[0] == pytest.approx(press, abs=1e-12)  # the press term is c there
         stopped += 1
     assert stopped >= 2
+
+
+def test_a_range_end_probe_takes_the_press_term_first_and_the_pairs_exact_minima(auto_line):
+    """``decide``: its sign is c's (measured whole); where the press term is below 0 its
+    figure is that term and no robot pair is swept; where c keeps clear its figure is c and
+    the pairs' figures are their exact minima, kept for the floors of the next probes."""
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    n = 7200
+    probe = OffsetObjective(line, "tender", 9.0, results)
+    whole = OffsetObjective(line, "tender", 9.0, results)
+    seen = {"press": 0, "clear": 0}
+    for k in range(0, n, 150):
+        angle = 360.0 * k / n
+        if probe.separations(np.array([angle]))[0] < 0:
+            continue
+        exact, press = whole(angle), probe._press_slack(angle)
+        figure, ceiling = probe.decide(k, n)
+        pair = probe.others[0]
+        key = (round(angle, 9), 1)
+        assert (figure >= 0) == (exact >= 0)
+        assert ceiling[k] >= exact - 1e-12
+        if press < 0:
+            assert figure == press and key not in pair._cache
+            seen["press"] += 1
+        elif figure >= 0:
+            assert figure == pytest.approx(exact, abs=1e-12)
+            assert key in pair._cache and key not in pair._bounds  # a floor's source
+            seen["clear"] += 1
+    assert min(seen.values()) >= 1, seen
 
 
 def test_a_pairs_floor_never_exceeds_its_figure_near_the_shifts_measured(auto_line):

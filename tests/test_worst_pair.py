@@ -201,26 +201,3 @@ def test_a_sweep_of_some_pairs_gives_those_pairs_the_whole_sweeps_figures(auto_l
         for p in some:
             same = whole[p.a, p.b]
             assert (p.clearance, p.time, p.measured) == (same.clearance, same.time, same.measured)
-
-
-def test_a_worst_pair_asked_only_for_its_sign_decides_it_as_the_exact_worst(auto_line):
-    """``cap``: below the cap, the exact worst; at or above it, a figure at or above both the
-    cap and the exact worst (one of the sweep's distances), at offsets near and far from
-    contact and at caps either side of the worst."""
-    from kinetime.cell.worst_pair import worst_pair
-    from kinetime.line.offsets import OffsetObjective
-
-    line, results = auto_line
-    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
-    for angle in (0.0, 90.0, 180.0, 300.0):
-        scene, place = _scene_at(pair, angle)
-        args = (scene, pair.times, place, pair.margin, pair.rules)
-        exact = worst_pair(*args)
-        worst = exact.clearance - exact.margin
-        for cap in (worst - 0.01, worst + 1e-4, worst + 0.05, 0.0):
-            found = worst_pair(*args, None, -np.inf, None, None, cap)
-            figure = found.clearance - found.margin
-            if worst < cap:
-                assert (found.a, found.b, found.clearance) == (exact.a, exact.b, exact.clearance)
-            else:
-                assert figure >= cap and figure >= worst

@@ -35,6 +35,7 @@ class GridSearch:
             cheaply than by ``evaluate`` (``sign`` >= 0 exactly where it is; an upper bound
             of the value either way), and upper bounds at every index (None: ``evaluate``).
         evaluated: index -> its exact value, for every ``evaluate`` call made.
+        decided: index -> the figure ``decide`` gave there.
     """
 
     evaluate: Callable[[int], tuple[float, np.ndarray]]
@@ -125,10 +126,14 @@ class GridSearch:
 
     def edge(self, inside: int, direction: int, step: int, other: int | None = None) -> int:
         """The last index from ``inside`` (value >= 0) in ``direction`` (+1 or -1) where the
-        value stays >= 0: bracketed in steps of ``step`` indices that double, then bisected to
-        one index. It stops one index short of a whole turn from ``inside`` and, where given,
-        of ``other`` (the range's other end moved a turn on): a range never spans a whole
-        turn. Returns an index not wrapped (it may be < 0 or >= n)."""
+        value stays >= 0: bracketed in steps of ``step`` indices that double, then narrowed to
+        one index, each probe where the line through the two sides' figures crosses 0
+        (:meth:`_between`), or at the middle after a probe that did not halve the bracket (so
+        it takes at most twice a bisection's probes). Where the value crosses 0 once in the
+        bracket, this is the index a bisection finds. It stops one index short of a whole
+        turn from ``inside`` and, where given, of ``other`` (the range's other end moved a
+        turn on): a range never spans a whole turn. Returns an index not wrapped (it may be
+        < 0 or >= n)."""
         stop = farthest_end(inside, direction, self.n, 1, other)
         good, bad = inside, None
         while bad is None:

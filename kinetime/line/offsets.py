@@ -29,11 +29,13 @@ stops at a distance below it). The press term is made from the other robots' par
 surrogate (fixed while ``r``'s offset is chosen) and ``r``'s own only at the phases whose bound
 from the ceiling's grid of phases can beat the best phase found. The search first looks for an
 offset that keeps the robot clear; where none does, the least bad is chosen on every 8th sample.
-The feasible range's ends are bracketed and bisected to one grid step; a probe there is decided
-by the bounds where they can: below 0 by the ceiling, at or above 0 by each robot pair's lower
-bound (:meth:`~kinetime.cell.shift_choice.ShiftObjective.floor`: a figure made, less the sweeps'
-tolerance and what the other robot travels between the two offsets) with the press term. The
-presses' phases are then chosen with the offsets fixed.
+The feasible range's ends are bracketed, then narrowed to one grid step where the line through
+the figures either side crosses 0 (:meth:`~kinetime.cell.grid_search.GridSearch.edge`). A probe
+there is decided by the bounds where they can: below 0 by the ceiling, at or above 0 by each
+robot pair's lower bound (:meth:`~kinetime.cell.shift_choice.ShiftObjective.floor`: a figure
+made, less the sweeps' tolerance and what the other robot travels between the two offsets) with
+the press term; else by the press term first (:meth:`OffsetObjective.decide`). The presses'
+phases are then chosen with the offsets fixed.
 """
 
 from __future__ import annotations
@@ -241,7 +243,7 @@ class OffsetObjective:
         return -1.0 + gap if gap < 0 else self._clearances(angle)[0]
 
     def _clearances(
-        self, angle: float, enough=-np.inf, press_bound=np.inf, cap=np.inf
+        self, angle: float, enough=-np.inf, press_bound=np.inf
     ) -> tuple[float, float, list[tuple]]:
         """c at the offset ``angle`` [deg] where its visits are apart (once shown below
         ``enough``, an upper bound of it), its press term (``press_bound``, an upper bound of
@@ -252,8 +254,7 @@ class OffsetObjective:
         Where only a figure at or above ``enough`` is of use, the cheapest test goes first: the
         robot pairs on every :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (an
         upper bound of their figure), then the press term, and the pairs on every sample only
-        if neither already falls below ``enough``, each stopped once shown at or above ``cap``
-        (:class:`~kinetime.cell.shift_choice.ShiftObjective`'s)."""
+        if neither already falls below ``enough``."""
         self.evaluations += 1
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
         press = None
@@ -265,7 +266,7 @@ class OffsetObjective:
             press = self._press_slack(angle)
             if press < enough:
                 return press, press, coarse
-        found = [other(angle, self.stride, enough, cap) for other in self.others]
+        found = [other(angle, self.stride, enough) for other in self.others]
         pairs = min((f[0] for f in found), default=np.inf)
         if press is None:
             press = press_bound if pairs < enough else self._press_slack(angle)
@@ -296,18 +297,15 @@ class OffsetObjective:
             return press, press + self.press_step(n) * np.minimum(steps, n - steps)
         return self.evaluate(k, n, 0.0)
 
-    def evaluate(
-        self, k: int, n: int, enough: float = -np.inf, cap: float = np.inf
-    ) -> tuple[float, np.ndarray]:
+    def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
-        ``enough``, an upper bound of it; once shown at or above ``cap``, an upper bound of it
-        at or above ``cap``: a sign), and upper bounds of c at every offset ``i / n * P_S``,
-        (n,): the press term moved by at most :meth:`press_step` a step, each robot pair's by
-        its other robot's motion from a distance it has at one sample
+        ``enough``, an upper bound of it), and upper bounds of c at every offset
+        ``i / n * P_S``, (n,): the press term moved by at most :meth:`press_step` a step, each
+        robot pair's by its other robot's motion from a distance it has at one sample
         (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
         angle = 360.0 * k / n
         bound = self.press_bound[k] if len(self.press_bound) == n else np.inf
-        value, press, found = self._clearances(angle, enough, bound, cap)
+        value, press, found = self._clearances(angle, enough, bound)
         steps = np.abs(np.arange(n) - k)
         ceiling = press + self.press_step(n) * np.minimum(steps, n - steps)
         for other, figure in zip(self.others, found, strict=True):
