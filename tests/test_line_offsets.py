@@ -76,18 +76,8 @@ def test_the_range_ends_are_bisected_to_one_index():
 class _Bisecting(GridSearch):
     """The range ends by plain bisection: every probe at the middle of the bracket."""
 
-    def edge(self, inside: int, direction: int, step: int, other: int | None = None) -> int:
-        from unittest import mock
-
-        with mock.patch("kinetime.cell.grid_search.narrowed", _bisected):
-            return super().edge(inside, direction, step, other)
-
-
-def _bisected(good: int, bad: int, _high: float, _low: float, value) -> int:
-    while abs(bad - good) > 1:
-        mid = (good + bad) // 2
-        good, bad = (mid, bad) if value(mid) >= 0 else (good, mid)
-    return good
+    def _between(self, good: int, bad: int) -> int:
+        return (good + bad) // 2
 
 
 def test_range_ends_narrowed_where_the_figures_cross_0_are_a_bisections_in_fewer_probes():

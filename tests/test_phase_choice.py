@@ -75,54 +75,6 @@ def test_search_helpers_by_hand():
     assert _run_around(mask, 0, 45.0) == (-45.0, 45.0)
 
 
-def _bisected_edge(f, inside: float, guess: float, direction: float) -> float:
-    """A range end as plain bisection finds it: bracketed from ``guess`` in steps of 2 deg
-    that double, then halved to 0.05 deg (what :func:`_edge` replaced)."""
-    good, bad = inside, guess if f(guess) < 0 else None
-    if bad is None:
-        good, step = guess, 2.0
-        while bad is None:
-            probe = good + direction * step
-            good, bad, step = (probe, None, 2 * step) if f(probe) >= 0 else (good, probe, step)
-    while abs(bad - good) > 0.05:
-        mid = 0.5 * (good + bad)
-        good, bad = (mid, bad) if f(mid) >= 0 else (good, mid)
-    return good
-
-
-def test_a_range_end_is_a_bisections_to_the_last_bit_in_fewer_probes():
-    """Where the figure crosses 0 once, the range end probed where the line through the two
-    sides' figures crosses 0 (on the angles a bisection would probe) is the bisection's own
-    float; near-linear flanks (a clearance's) take fewer probes, a step or a kink no more
-    than about twice as many."""
-    flanks = {
-        "line": lambda x: 0.02 * (31.7 - x),
-        "curve": lambda x: 0.4 * np.cos(np.radians(x - 3.0)) - 0.1,
-        "kink": lambda x: min(0.5, 0.01 * (47.3 - x)),
-        "step": lambda x: 0.3 if x < 58.123 else -0.2,
-    }
-    fewer = 0
-    for name, g in flanks.items():
-        for inside, guess, direction in ((10.0, 14.0, +1.0), (10.0, 80.0, +1.0)):
-            calls = {"ours": 0, "bisection": 0}
-
-            def counted(key, g=g, calls=calls):
-                def f(x):
-                    calls[key] += 1
-                    return g(x)
-
-                return f
-
-            ours = _edge(counted("ours"), inside, guess, direction)
-            assert ours == _bisected_edge(counted("bisection"), inside, guess, direction), name
-            assert g(ours) >= 0 > g(ours + 0.05)
-            assert calls["ours"] <= 2 * calls["bisection"] + 1
-            fewer += calls["ours"] < calls["bisection"]
-        mirrored = lambda x, g=g: g(20.0 - x)  # noqa: E731  (the same flank, going down)
-        assert _edge(mirrored, 10.0, 6.0, -1.0) == _bisected_edge(mirrored, 10.0, 6.0, -1.0)
-    assert fewer >= 4
-
-
 def test_auto_needs_an_upper_die():
     with pytest.raises(Exception, match="upper die"):
         parse_cell(

@@ -100,65 +100,28 @@ def _edge(
     other: float | None = None,
 ) -> float:
     """The last angle from ``inside`` (f >= 0) in ``direction`` where f >= 0, to RESOLUTION_DEG:
-    bracketed from ``guess`` in steps that start at BRACKET_STEP_DEG and double, then narrowed
-    on the angles a bisection of the bracket would probe (:func:`narrowed`: where f crosses 0
-    once in the bracket, the angle a bisection finds, to the last bit). It stops short of a
-    whole turn from ``inside`` and, where given, of ``other`` (the range's other end moved a
-    turn on), by RESOLUTION_DEG: a range never spans a whole turn."""
+    bracketed from ``guess`` in steps that start at BRACKET_STEP_DEG and double, then bisected.
+    It stops short of a whole turn from ``inside`` and, where given, of ``other`` (the range's
+    other end moved a turn on), by RESOLUTION_DEG: a range never spans a whole turn."""
     stop = farthest_end(inside, direction, 360.0, RESOLUTION_DEG, other)
     guess = min(guess, stop) if direction > 0 else max(guess, stop)
-    good, high = inside, f(inside)
-    bad, low = guess, f(guess)
-    if low >= 0:
-        good, high, step = guess, low, BRACKET_STEP_DEG
-        while low >= 0:
+    good = inside
+    bad = guess if f(guess) < 0 else None
+    if bad is None:
+        good, step = guess, BRACKET_STEP_DEG
+        while bad is None:
             if (good - stop) * direction >= 0:
                 return float(good)
-            bad = good + direction * step
-            bad = min(bad, stop) if direction > 0 else max(bad, stop)
-            low = f(bad)
-            if low >= 0:
-                good, high, step = bad, low, 2.0 * step
-    depth, width = 0, abs(bad - good)
-    while width > RESOLUTION_DEG:
-        depth, width = depth + 1, 0.5 * width
-    at = lambda j: _dyadic(good, bad, j, depth)  # noqa: E731
-    return float(at(narrowed(0, 2**depth, high, low, lambda j: f(at(j)))))
-
-
-def _dyadic(good: float, bad: float, j: int, depth: int) -> float:
-    """The angle that ``depth`` halvings of [good, bad] reach at the ``j``-th of its ``2**depth``
-    steps, computed as a bisection computes it (each midpoint from the two ends it halves)."""
-    for bit in reversed(range(depth)):
+            probe = good + direction * step
+            probe = min(probe, stop) if direction > 0 else max(probe, stop)
+            if f(probe) < 0:
+                bad = probe
+            else:
+                good, step = probe, 2.0 * step
+    while abs(bad - good) > RESOLUTION_DEG:
         mid = 0.5 * (good + bad)
-        good, bad = (mid, bad) if (j >> bit) & 1 else (good, mid)
-    return good
-
-
-def narrowed(good: int, bad: int, high: float, low: float, value: Callable[[int], float]) -> int:
-    """The last index from ``good`` (its figure ``high`` >= 0) towards ``bad`` (``low`` < 0)
-    of the run where ``value`` (a figure >= 0 exactly where the objective is) stays >= 0.
-    Each probe lies where the line through the two sides' figures crosses 0 (near a range's
-    end a clearance is nearly linear), or at the middle after a probe that did not halve the
-    bracket, so it takes at most about twice a bisection's probes. Where the value crosses 0
-    once between the two, this is the index a bisection finds."""
-    halved = True
-    while abs(bad - good) > 1:
-        width = abs(bad - good)
-        mid = _crossing(good, bad, high, low) if halved else (good + bad) // 2
-        figure = value(mid)
-        if figure >= 0:
-            good, high = mid, figure
+        if f(mid) >= 0:
+            good = mid
         else:
-            bad, low = mid, figure
-        halved = 2 * abs(bad - good) <= width
-    return good
-
-
-def _crossing(good: int, bad: int, high: float, low: float) -> int:
-    """The index strictly between ``good`` and ``bad`` nearest where the line through
-    (good, high) and (bad, low) crosses 0; their midpoint where a figure is not finite."""
-    if not (np.isfinite(high) and np.isfinite(low) and high > low):
-        return (good + bad) // 2
-    mid = good + int(round((bad - good) * high / (high - low)))
-    return min(max(mid, min(good, bad) + 1), max(good, bad) - 1)
+            bad = mid
+    return float(good)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .circle import farthest_end, narrowed
+from .circle import farthest_end
 
 
 @dataclass
@@ -127,11 +127,13 @@ class GridSearch:
     def edge(self, inside: int, direction: int, step: int, other: int | None = None) -> int:
         """The last index from ``inside`` (value >= 0) in ``direction`` (+1 or -1) where the
         value stays >= 0: bracketed in steps of ``step`` indices that double, then narrowed to
-        one index on the figures the probes give (:func:`~.circle.narrowed`: where the value
-        crosses 0 once in the bracket, the index a bisection finds). It stops one index short
-        of a whole turn from ``inside`` and, where given, of ``other`` (the range's other end
-        moved a turn on): a range never spans a whole turn. Returns an index not wrapped (it
-        may be < 0 or >= n)."""
+        one index, each probe where the line through the two sides' figures crosses 0
+        (:meth:`_between`), or at the middle after a probe that did not halve the bracket (so
+        it takes at most twice a bisection's probes). Where the value crosses 0 once in the
+        bracket, this is the index a bisection finds. It stops one index short of a whole
+        turn from ``inside`` and, where given, of ``other`` (the range's other end moved a
+        turn on): a range never spans a whole turn. Returns an index not wrapped (it may be
+        < 0 or >= n)."""
         stop = farthest_end(inside, direction, self.n, 1, other)
         good, bad = inside, None
         while bad is None:
@@ -143,10 +145,23 @@ class GridSearch:
                 good, step = probe, 2 * step
             else:
                 bad = probe
-        return narrowed(good, bad, self.estimate(good), self.estimate(bad), self._figure)
+        halved = True  # the last probe at least halved the bracket
+        while abs(bad - good) > 1:
+            width = abs(bad - good)
+            mid = self._between(good, bad) if halved else (good + bad) // 2
+            if self.sign_at(mid):
+                good = mid
+            else:
+                bad = mid
+            halved = 2 * abs(bad - good) <= width
+        return good
 
-    def _figure(self, k: int) -> float:
-        """The value at index k as far as :meth:`sign_at` shows it: its :meth:`estimate`, of
-        the sign it decided."""
-        clear, figure = self.sign_at(k), self.estimate(k)
-        return figure if (figure >= 0) == clear else (0.0 if clear else -np.inf)
+    def _between(self, good: int, bad: int) -> int:
+        """The next probe strictly between ``good`` (value >= 0) and ``bad`` (< 0): where the
+        line through their :meth:`estimate` crosses 0 (a clearance near a range end is
+        nearly linear in the offset), else their midpoint."""
+        high, low = self.estimate(good), self.estimate(bad)
+        if not (np.isfinite(high) and np.isfinite(low) and high > low):
+            return (good + bad) // 2
+        mid = good + int(round((bad - good) * high / (high - low)))
+        return min(max(mid, min(good, bad) + 1), max(good, bad) - 1)
