@@ -86,8 +86,6 @@ def test_a_pair_given_another_margin_by_one_side_is_measured_by_both(result):
     cell = replace(tender.cell, pairs=(*tender.cell.pairs, rule))
     other = replace(line, robots=(line.robots[0], replace(tender, cell=cell)))
     assert measured_by(other, result.robots) == {"feeder": (), "tender": ()}
-    # a robot that no offset keeps clear measures its own pairs
-    assert measured_by(line, result.robots, ["tender"]) == {"feeder": (), "tender": ()}
 
 
 def test_a_worst_figure_on_a_hull_from_the_other_robot_is_measured_again(result):
@@ -99,8 +97,15 @@ def test_a_worst_figure_on_a_hull_from_the_other_robot_is_measured_again(result)
     exact = replace(sweep, pairs=[replace(worst, measured="exact"), *sweep.pairs[1:]])
     assert not needs_own_sweep(replace(r, collision=replace(r.collision, sweep=exact)), ("feeder",))
     assert not needs_own_sweep(hulled, ())
-    # an overlap from the other robot, even where not the worst: measured again
+    # an overlap from the other robot, measured on its exact meshes: taken as it is (one depth
+    # per pair), whether or not it is the worst
     deep = replace(worst, clearance=-0.001, measured="exact")
     lowest = replace(worst, b="press-2.upper_die", clearance=-0.5, measured="exact")
-    overlap = replace(sweep, pairs=[lowest, deep, *sweep.pairs[1:]])
-    assert needs_own_sweep(replace(r, collision=replace(r.collision, sweep=overlap)), ("feeder",))
+    for pairs in ([lowest, deep], [deep, lowest]):
+        overlap = replace(sweep, pairs=[*pairs, *sweep.pairs[1:]])
+        taken = replace(r, collision=replace(r.collision, sweep=overlap))
+        assert not needs_own_sweep(taken, ("feeder",))
+    # the worst, and on a hull: measured again
+    hulled = replace(deep, clearance=-1.0, measured="hull")
+    hull = replace(sweep, pairs=[hulled, lowest, *sweep.pairs[1:]])
+    assert needs_own_sweep(replace(r, collision=replace(r.collision, sweep=hull)), ("feeder",))

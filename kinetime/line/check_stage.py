@@ -210,15 +210,13 @@ def checked_robot(
     return changed, check_figures(result)
 
 
-def check_line(
-    line, period, results, pool, placed, overlapping, figures, say=lambda _m: None, tops=None
-):
+def check_line(line, period, results, pool, placed, figures, say=lambda _m: None, tops=None):
     """The ``"auto"`` presses phased and every robot checked beside the others, each pair of
-    robots measured once (:mod:`~kinetime.line.shared_pairs`; but the ``overlapping``
-    robots'), the two parts of each check overlapping the phases (see the module's docstring);
-    ``placed``: the robots' placements (:func:`~kinetime.line.check.placed_robots`), for the
-    ``"auto"`` presses, ``tops`` their tops under the dies made so far
-    (:func:`~kinetime.line.check.fill_tops`; filled here); ``say`` hears the chosen phases.
+    robots measured once (:mod:`~kinetime.line.shared_pairs`), the two parts of each check
+    overlapping the phases (see the module's docstring); ``placed``: the robots' placements
+    (:func:`~kinetime.line.check.placed_robots`), for the ``"auto"`` presses, ``tops`` their
+    tops under the dies made so far (:func:`~kinetime.line.check.fill_tops`; filled here);
+    ``say`` hears the chosen phases.
 
     Returns:
         The phase choices, every press's phase [deg], robot -> its checked result, robot ->
@@ -227,7 +225,7 @@ def check_line(
         checks counted in "check").
     """
     start = time.perf_counter()
-    taken = measured_by(line, results, overlapping)
+    taken = measured_by(line, results)
     pairs = submit_robot_parts(line, period, results, pool, taken)
     dies, spent = {}, [time.perf_counter() - start]
 

@@ -309,9 +309,8 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
         say("offsets: " + ", ".join(f"{n} {c.time_shift:.4f} s" for n, c in offsets.items()))
     found = visits(line, period, results)
     check_one_robot_per_die(line, period, found)
-    overlapping = [n for n, c in offsets.items() if c.clearance < 0]
     choices, phases, checked, drawn, stages = check_line(
-        line, period, results, pool, placed, overlapping, figures, say, tops
+        line, period, results, pool, placed, figures, say, tops
     )
     clock.update(stages)
     return _Checked(line, offsets, found, choices, phases, checked, drawn, clock)

@@ -9,11 +9,15 @@ names them (``r``'s own body bare, ``q``'s as ``q/body``), the time moved into `
 exclusion ``r``'s rules give it. A sweep measures its worst pair on the exact meshes; where the
 worst of ``r``'s pairs is a figure ``q`` kept on a hull, ``r`` is checked again with ``q`` in
 its scene (:func:`needs_own_sweep`).
+
+Where two bodies overlap, the figure is coal's depth with ``q``'s body asked first. The depth of
+two overlapping meshes depends on which is asked first (by up to 17 mm on the PR2s' grippers),
+so each robot measuring its own would give one pair two depths; measured once, the line's
+reports give it one. Either way the pair is below its margin: the verdicts are the same.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection
 from dataclasses import replace
 
 from ..cell.collision import PairResult, SweepResult
@@ -49,22 +53,16 @@ def body_labels(result: RetimeResult) -> list[str]:
     return [b.name for b in robot_bodies(result.robot.document, result.robot.package_dirs)]
 
 
-def measured_by(
-    line: Line, results: dict[str, RetimeResult], overlapping: Collection[str] = ()
-) -> dict[str, tuple[str, ...]]:
+def measured_by(line: Line, results: dict[str, RetimeResult]) -> dict[str, tuple[str, ...]]:
     """Robot -> the robots before it whose pairs with it its check takes from theirs: those
-    whose rules give every body pair between them the same margin from both sides, neither
-    of the two ``overlapping`` (an offset search found no offset that keeps it clear: it may
-    overlap the others, see :func:`needs_own_sweep`)."""
+    whose rules give every body pair between them the same margin from both sides."""
     labels = {name: body_labels(r) for name, r in results.items()}
     out = {}
     for j, r in enumerate(line.robots):
         out[r.name] = tuple(
             q.name
             for q in line.robots[:j]
-            if r.name not in overlapping
-            and q.name not in overlapping
-            and _same_margins(labels[r.name], labels[q.name], q.name, r.name, line)
+            if _same_margins(labels[r.name], labels[q.name], q.name, r.name, line)
         )
     return out
 
@@ -107,10 +105,8 @@ def with_pairs_of(
 def needs_own_sweep(result: RetimeResult, others: tuple[str, ...]) -> bool:
     """Whether a robot's check must measure the robots ``others`` itself: the worst of its
     pairs is their figure on a mesh's hull (its own sweep measures its worst on the exact
-    meshes), or two bodies overlap (coal's depth of two overlapping meshes depends on which
-    is asked first: by up to 17 mm on the PR2s' grippers)."""
+    meshes)."""
     sweep = result.collision.sweep
-    theirs = [p for p in sweep.pairs if p.b.partition("/")[0] in others]
     worst = sweep.worst
-    hull = worst is not None and worst in theirs and worst.measured != "exact"
-    return hull or any(p.clearance < 0 for p in theirs)
+    theirs = worst is not None and worst.b.partition("/")[0] in others
+    return theirs and worst.measured != "exact"
