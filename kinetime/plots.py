@@ -18,7 +18,10 @@ Axes costs about the same whatever it draws, so a figure draws only what moves
 from __future__ import annotations
 
 import io
+import multiprocessing
+import os
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -32,6 +35,7 @@ from matplotlib.transforms import ScaledTranslation
 
 from .figure_specs import ROWS, MotionSpec, Spec, TorqueSpec, figure_specs, torque_columns
 from .files import write_atomic
+from .lifetime import end_with_parent
 
 if TYPE_CHECKING:
     from .run.result import RetimeResult
@@ -52,9 +56,44 @@ def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
     return written
 
 
-def draw_plots(result: RetimeResult) -> dict[str, bytes]:
-    """Every figure as PNG content, by file name ("task.png", "joints.png", ...)."""
-    return rendered(figure_specs(result))
+def draw_plots(result: RetimeResult, processes: int = 1) -> dict[str, bytes]:
+    """Every figure as PNG content, by file name ("task.png", "joints.png", ...). With
+    ``processes`` 2 (on POSIX, with two cores to run on), drawn in this process and in one
+    forked worker at once, the figures shared out by their panels (an Axes costs about the
+    same whatever it draws): the same figures, byte for byte, in the same order."""
+    specs = figure_specs(result)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    if min(processes, cores) < 2 or len(specs) < 2 or os.name != "posix":
+        return rendered(specs)
+    here, there = _shared_out(specs)
+    context = multiprocessing.get_context("fork")  # the worker starts with matplotlib imported
+    with ProcessPoolExecutor(
+        1, mp_context=context, initializer=end_with_parent, initargs=(os.getpid(),)
+    ) as pool:
+        drawing = pool.submit(rendered, there)
+        drawn = {**rendered(here), **drawing.result()}
+    return {spec.name: drawn[spec.name] for spec in specs}
+
+
+def _shared_out(specs: Sequence[Spec]) -> tuple[list[Spec], list[Spec]]:
+    """The figures in two groups of about as many panels each, largest first to the smaller
+    group (the first group has the largest figure)."""
+    groups: tuple[list[Spec], list[Spec]] = ([], [])
+    load = [0, 0]
+    for spec in sorted(specs, key=_axes_of, reverse=True):
+        k = int(load[1] < load[0])
+        groups[k].append(spec)
+        load[k] += _axes_of(spec)
+    return groups
+
+
+def _axes_of(spec: Spec) -> int:
+    """A figure's panels (its Axes), and one for the figure itself."""
+    if isinstance(spec, MotionSpec):
+        return 1 + len(spec.before) * len(spec.labels)
+    if isinstance(spec, TorqueSpec):
+        return 1 + len(spec.labels)
+    return 1 + len(spec.dies)
 
 
 def rendered(specs: Sequence[Spec]) -> dict[str, bytes]:

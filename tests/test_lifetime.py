@@ -13,7 +13,7 @@ from kinetime.lifetime import signal_on_parent_death
 #: A parent that starts a pool worker (the line's initializer) and prints the worker's pid.
 PARENT = """
 import os, sys, time
-from kinetime.line.executor import end_with_parent
+from kinetime.lifetime import end_with_parent
 from concurrent.futures import ProcessPoolExecutor
 pool = ProcessPoolExecutor(1, initializer=end_with_parent, initargs=(os.getpid(),))
 print(pool.submit(os.getpid).result(), flush=True)

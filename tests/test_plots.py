@@ -221,6 +221,28 @@ def test_the_example_writes_five_readable_pngs(result, specs, tmp_path):
     assert image.shape == (round(3.2 * 2 * DPI), 10 * DPI, 4)
 
 
+def test_figures_drawn_on_two_processes_are_the_same_bytes_in_the_same_order(result, specs):
+    """``processes=2``: some figures drawn in a forked worker, the same PNG content as each
+    figure's render in this process, in the figures' order. Shared out by their panels (its
+    Axes, and one for the figure), largest first to the group with fewer: by hand, task 13
+    (3 channels x 4 rows + 1), joints 13, redundant 9 (2 x 4 + 1), torques 6 (5 joints + 1),
+    interference 3 (2 dies + 1): task | joints, redundant to the first (a tie), torques and
+    interference to the second, 22 panels each."""
+    from kinetime.plots import _axes_of, _shared_out, draw_plots
+
+    two = draw_plots(result, processes=2)
+    assert list(two) == list(specs)
+    assert all(two[name] == render(spec) for name, spec in specs.items())
+    panels = {name: _axes_of(spec) for name, spec in specs.items()}
+    assert panels == {
+        "task.png": 13, "redundant.png": 9, "joints.png": 13, "torques.png": 6,
+        "interference.png": 3,
+    }  # fmt: skip
+    here, there = _shared_out(list(specs.values()))
+    assert [s.name for s in here] == ["task.png", "redundant.png"]
+    assert [s.name for s in there] == ["joints.png", "torques.png", "interference.png"]
+
+
 def test_a_still_channel_is_named_in_the_title_not_drawn_and_a_still_group_not_at_all():
     """Robot-free, three channels, the middle one held at 0.25: channels.png draws c0 and c2
     (8 panels, 3.6 in a column), its title names c1 = 0.25; the other two channels moving as

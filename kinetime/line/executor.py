@@ -12,36 +12,15 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import signal
-import threading
-import time
 from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 
 from ..errors import ConfigError
-from ..lifetime import signal_on_parent_death
+from ..lifetime import end_with_parent
 
 #: The most local worker processes.
 MAX_WORKERS = 256
-
-
-def end_with_parent(parent: int) -> None:
-    """A pool worker's initializer: the worker ends when the process that made the pool
-    ``parent`` ends, even by SIGKILL (Linux ``PR_SET_PDEATHSIG`` with SIGKILL; elsewhere a
-    thread that checks the parent every second). A worker only computes (the parent writes
-    every file), so ending it at once loses nothing."""
-    done = signal_on_parent_death(signal.SIGKILL)
-    if os.getppid() != parent:  # the parent ended before the request took hold
-        os._exit(1)
-    if not done:
-        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
-
-
-def _watch_parent(parent: int) -> None:
-    while os.getppid() == parent:
-        time.sleep(1.0)
-    os._exit(1)
 
 
 class InProcess(Executor):

@@ -72,7 +72,8 @@ def write_result(
     if plots:
         from ..plots import draw_plots, write_pngs
 
-        files = write_pngs(draw_plots(result) if figures is None else figures, stage / "plots")
+        drawn = draw_plots(result, processes=2) if figures is None else figures
+        files = write_pngs(drawn, stage / "plots")
         progress(f"drew {len(files)} figures")
     if html:
         from ..view.replay import replay_of_result, standalone_html
