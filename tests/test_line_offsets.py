@@ -288,7 +288,7 @@ def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):
     bisected range ends, on the same objective: run on integrate at 744ba6a, clearance
     0.185014 m at 2.276145 s, range 1.751563 .. 2.292552 s): the same clearance (the best
     offsets are a plateau), the range's ends within a grid step, in a fifth of the trials."""
-    from kinetime.line.offsets import choose_offsets
+    from kinetime.line.offset_search import choose_offsets
 
     line, results = auto_line
     chosen, choices = choose_offsets(line, 9.0, results)
@@ -304,7 +304,7 @@ def test_the_chosen_offset_matches_the_coarse_scan_and_brent_search(auto_line):
 
 def test_an_auto_offset_on_the_motions_of_another_round_starts_there(auto_line):
     """A hint (the first round's offset) is evaluated first and the result is the same."""
-    from kinetime.line.offsets import choose_offsets
+    from kinetime.line.offset_search import choose_offsets
 
     line, results = auto_line
     _, first = choose_offsets(line, 9.0, results)
@@ -319,7 +319,7 @@ def test_a_robot_that_must_clear_but_cannot_ends_the_search(auto_line):
     from dataclasses import replace
 
     from kinetime.cell.collision import SEARCH_TOLERANCE
-    from kinetime.line.offsets import choose_offsets
+    from kinetime.line.offset_search import choose_offsets
 
     line, results = auto_line
     tight = replace(line, safety_margin=0.6)

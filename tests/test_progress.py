@@ -64,7 +64,7 @@ def test_the_phase_search_says_its_sweeps_and_its_best(monkeypatch):
 
 def test_a_lines_offset_search_says_its_trials(monkeypatch, tmp_path):
     from kinetime.line import read_line
-    from kinetime.line.offsets import choose_offsets
+    from kinetime.line.offset_search import choose_offsets
     from kinetime.line.run import retime_robot
 
     monkeypatch.setattr(progress_module, "PROGRESS_EVERY", 0.0)

@@ -297,7 +297,7 @@ def _checked_line(line, period, results, pool, say, figures, clock, again=None):
     placed = placed_robots(results) if auto else {}  # the offsets' and the phases'
     tops: dict[str, dict] = {}  # robot -> its tops under its presses' dies, made once for both
     if any(r.auto_offset for r in line.robots):
-        from .offsets import choose_offsets
+        from .offset_search import choose_offsets
 
         mark = time.perf_counter()
         hints, fell = again or ({}, ())
