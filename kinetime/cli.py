@@ -326,7 +326,10 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         result = job.run(progress)
         _settle(args)  # the result
         plots, exports = not args.no_plots, job.exports
-        text = write_outputs(result, folder, progress, plots=plots, html=args.html, exports=exports)
+        text = write_outputs(
+            result, folder, progress, plots=plots, html=args.html, exports=exports,
+            processes=2,  # the command's one thread: its figures on two cores
+        )  # fmt: skip
     if not args.quiet:
         print(text, end="")
         print(f"kinetime: wrote {one_line(str(job.out_dir))}")

@@ -20,8 +20,10 @@ from __future__ import annotations
 import io
 import multiprocessing
 import os
+import signal
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -58,21 +60,52 @@ def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
 
 def draw_plots(result: RetimeResult, processes: int = 1) -> dict[str, bytes]:
     """Every figure as PNG content, by file name ("task.png", "joints.png", ...). With
-    ``processes`` 2 (on POSIX, with two cores to run on), drawn in this process and in one
-    forked worker at once, the figures shared out by their panels (an Axes costs about the
-    same whatever it draws): the same figures, byte for byte, in the same order."""
+    ``processes`` 2 where this process may run on two CPUs (Linux: its affinity), drawn in
+    this process and in one forked worker at once, the figures shared out by their panels (an
+    Axes costs about the same whatever it draws): the same figures, byte for byte, in the same
+    order. Where the worker cannot start or dies, its figures are drawn here. A caller with
+    threads of its own should keep ``processes`` 1 (a fork copies only the calling thread)."""
     specs = figure_specs(result)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
-    if min(processes, cores) < 2 or len(specs) < 2 or os.name != "posix":
+    if min(processes, cores) < 2 or len(specs) < 2:
         return rendered(specs)
-    here, there = _shared_out(specs)
-    context = multiprocessing.get_context("fork")  # the worker starts with matplotlib imported
-    with ProcessPoolExecutor(
-        1, mp_context=context, initializer=end_with_parent, initargs=(os.getpid(),)
-    ) as pool:
-        drawing = pool.submit(rendered, there)
-        drawn = {**rendered(here), **drawing.result()}
+    drawn = _drawn_two_ways(*_shared_out(specs))
     return {spec.name: drawn[spec.name] for spec in specs}
+
+
+def _drawn_two_ways(here: list[Spec], there: list[Spec]) -> dict[str, bytes]:
+    """``here`` drawn in this process while one forked worker draws ``there`` (drawn here too
+    where the worker cannot start or dies). Stopped (a signal, an error), this process does
+    not wait for the worker, which ends with it (:func:`_figure_worker`)."""
+    try:
+        context = multiprocessing.get_context("fork")  # the worker starts with matplotlib
+        pool = ProcessPoolExecutor(
+            1, mp_context=context, initializer=_figure_worker, initargs=(os.getpid(),)
+        )
+        drawing = pool.submit(rendered, there)
+    except (OSError, ValueError, BrokenProcessPool):  # no fork here, or none now
+        return {**rendered(here), **rendered(there)}
+    try:
+        mine = rendered(here)
+        try:
+            theirs = drawing.result()
+        except BrokenProcessPool:  # the worker died (killed, out of memory)
+            theirs = rendered(there)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return {**mine, **theirs}
+
+
+def _figure_worker(parent: int) -> None:
+    """The figure worker's initializer: it ends with ``parent`` (:func:`end_with_parent`),
+    leaves Ctrl-C to it (the terminal sends SIGINT to both) and takes SIGTERM and SIGHUP
+    as a process does by default (not the command's handler: the parent writes the files)."""
+    end_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
 
 
 def _shared_out(specs: Sequence[Spec]) -> tuple[list[Spec], list[Spec]]:

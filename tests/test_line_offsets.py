@@ -57,9 +57,10 @@ def test_evaluations_that_stop_below_the_best_known_change_nothing():
         assert lazy.edge(best, direction, 40) == exact.edge(best, direction, 40)
 
 
-def test_the_range_ends_are_bisected_to_one_index():
+def test_the_range_ends_are_found_to_one_index():
     """Around one hump, the run of values >= 0 as a walk over every index finds it (the ends
-    are bisected: a second run beyond a dip would be taken for this one's continuation)."""
+    are narrowed between probes: a second run beyond a dip would be taken for this one's
+    continuation)."""
     n = 3600
     values = 0.3 * np.sin(np.arange(n) * 2 * np.pi / n) - 0.2
     step = float(np.abs(np.diff(np.append(values, values[0]))).max())
@@ -243,13 +244,14 @@ def test_a_range_end_probe_takes_the_press_term_first_and_the_pairs_exact_minima
         if probe.separations(np.array([angle]))[0] < 0:
             continue
         exact, press = whole(angle), probe._press_slack(angle)
-        figure, ceiling = probe.decide(k, n)
         pair = probe.others[0]
+        sweeps = pair.evaluations
+        figure, ceiling = probe.decide(k, n)
         key = (round(angle, 9), 1)
         assert (figure >= 0) == (exact >= 0)
         assert ceiling[k] >= exact - 1e-12
         if press < 0:
-            assert figure == press and key not in pair._cache
+            assert figure == press and pair.evaluations == sweeps  # no sweep at any stride
             seen["press"] += 1
         elif figure >= 0:
             assert figure == pytest.approx(exact, abs=1e-12)

@@ -101,10 +101,11 @@ def test_a_worst_figure_on_a_hull_from_the_other_robot_is_measured_again(result)
     # per pair), whether or not it is the worst
     deep = replace(worst, clearance=-0.001, measured="exact")
     lowest = replace(worst, b="press-2.upper_die", clearance=-0.5, measured="exact")
-    for pairs in ([lowest, deep], [deep, lowest]):
+    for pairs in ([lowest, deep], [deep]):  # below a die's overlap, and the worst itself
         overlap = replace(sweep, pairs=[*pairs, *sweep.pairs[1:]])
         taken = replace(r, collision=replace(r.collision, sweep=overlap))
         assert not needs_own_sweep(taken, ("feeder",))
+    assert taken.collision.sweep.worst == deep
     # the worst, and on a hull: measured again
     hulled = replace(deep, clearance=-1.0, measured="hull")
     hull = replace(sweep, pairs=[hulled, lowest, *sweep.pairs[1:]])

@@ -221,7 +221,9 @@ def test_the_example_writes_five_readable_pngs(result, specs, tmp_path):
     assert image.shape == (round(3.2 * 2 * DPI), 10 * DPI, 4)
 
 
-def test_figures_drawn_on_two_processes_are_the_same_bytes_in_the_same_order(result, specs):
+def test_figures_drawn_on_two_processes_are_the_same_bytes_in_the_same_order(
+    result, specs, tmp_path, monkeypatch
+):
     """``processes=2``: some figures drawn in a forked worker, the same PNG content as each
     figure's render in this process, in the figures' order. Shared out by their panels (its
     Axes, and one for the figure), largest first to the group with fewer: by hand, task 13
@@ -233,6 +235,7 @@ def test_figures_drawn_on_two_processes_are_the_same_bytes_in_the_same_order(res
     two = draw_plots(result, processes=2)
     assert list(two) == list(specs)
     assert all(two[name] == render(spec) for name, spec in specs.items())
+    assert len(_drawing_pids(result, tmp_path, monkeypatch)) == 2  # this process and one more
     panels = {name: _axes_of(spec) for name, spec in specs.items()}
     assert panels == {
         "task.png": 13, "redundant.png": 9, "joints.png": 13, "torques.png": 6,
@@ -241,6 +244,60 @@ def test_figures_drawn_on_two_processes_are_the_same_bytes_in_the_same_order(res
     here, there = _shared_out(list(specs.values()))
     assert [s.name for s in here] == ["task.png", "redundant.png"]
     assert [s.name for s in there] == ["joints.png", "torques.png", "interference.png"]
+
+
+#: What :func:`_recorded` reads: the test's process, the file of pids, whether a worker dies.
+_RECORD: dict = {}
+
+
+def _recorded(specs):
+    """``kinetime.plots.rendered`` that logs the process drawing (a module's function: the
+    forked worker is handed it by name)."""
+    import os
+
+    from kinetime.plots import render
+
+    if _RECORD["die"] and os.getpid() != _RECORD["parent"]:
+        os._exit(1)
+    with open(_RECORD["log"], "a") as f:
+        f.write(f"{os.getpid()}\n")
+    return {spec.name: render(spec) for spec in specs}
+
+
+def _drawing_pids(result, tmp_path, monkeypatch, die: bool = False) -> set[str]:
+    """The processes that drew ``draw_plots(result, 2)``'s figures, on two CPUs whatever this
+    machine has (with ``die``, a worker that dies as it starts drawing)."""
+    import os
+
+    from kinetime import plots
+
+    log = tmp_path / f"pids-{die}"
+    monkeypatch.setitem(_RECORD, "parent", os.getpid())
+    monkeypatch.setitem(_RECORD, "log", log)
+    monkeypatch.setitem(_RECORD, "die", die)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
+    monkeypatch.setattr(plots, "rendered", _recorded)
+    drawn = plots.draw_plots(result, processes=2)
+    assert drawn == {s.name: render(s) for s in figure_specs(result)}
+    return set(log.read_text().split())
+
+
+def test_a_figure_worker_that_dies_or_cannot_start_leaves_its_figures_to_this_process(
+    result, tmp_path, monkeypatch
+):
+    """The worker killed (here it exits as it starts), or no process to be had: every figure
+    drawn all the same, here, byte for byte."""
+    from kinetime import plots
+
+    assert len(_drawing_pids(result, tmp_path, monkeypatch, die=True)) == 1
+
+    class NoFork:
+        def __init__(self, *args, **kwargs):
+            raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(plots, "ProcessPoolExecutor", NoFork)
+    drawn = plots.draw_plots(result, processes=2)
+    assert drawn == {s.name: render(s) for s in figure_specs(result)}
 
 
 def test_a_still_channel_is_named_in_the_title_not_drawn_and_a_still_group_not_at_all():

@@ -89,8 +89,9 @@ class GridSearch:
         return self.at(k, 0.0) >= 0
 
     def estimate(self, k: int) -> float:
-        """The value at index k as far as it is known [m]: exact where evaluated, else the
-        figure a decision made there, else its upper bound."""
+        """The value at index k as far as it is known [m]: where evaluated, its value (exact,
+        or an upper bound where the evaluation stopped early), else the figure a decision made
+        there, else its upper bound."""
         k = int(k) % self.n
         if not self.open[k]:
             return float(self.known[k])
@@ -161,7 +162,7 @@ class GridSearch:
         line through their :meth:`estimate` crosses 0 (a clearance near a range end is
         nearly linear in the offset), else their midpoint."""
         high, low = self.estimate(good), self.estimate(bad)
-        if not (np.isfinite(high) and np.isfinite(low) and high > low):
+        if not (np.isfinite(high) and np.isfinite(low) and high >= 0 > low):
             return (good + bad) // 2
         mid = good + int(round((bad - good) * high / (high - low)))
         return min(max(mid, min(good, bad) + 1), max(good, bad) - 1)

@@ -274,14 +274,13 @@ class OffsetObjective:
         """Whether c at the offset ``k / n * P_S`` is >= 0 (a range end's probe), as
         :meth:`evaluate` with ``enough`` 0 returns it (a value >= 0 exactly where c is, an
         upper bound of c either way, and upper bounds at every offset), its press term first:
-        the cheapest (about 1 ms against a robot pair's sweep's 20-70 ms), and where it is
+        the cheapest (about 1 ms against a robot pair's sweep's 20-90 ms), and where it is
         below 0 no pair is swept. Where it is not, the pairs' figures are their exact
         minima once shown >= 0, so that they bound the next probes from below
         (:meth:`certify`)."""
         press = self._press_slack(360.0 * k / n)
         if press < 0:
-            steps = np.abs(np.arange(n) - k)
-            return press, press + self.press_step(n) * np.minimum(steps, n - steps)
+            return press, self._press_moved(press, k, n)
         return self.evaluate(k, n, 0.0)
 
     def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
@@ -293,8 +292,13 @@ class OffsetObjective:
         angle = 360.0 * k / n
         bound = self.press_bound[k] if len(self.press_bound) == n else np.inf
         value, press, found = self._clearances(angle, enough, bound)
-        steps = np.abs(np.arange(n) - k)
-        ceiling = press + self.press_step(n) * np.minimum(steps, n - steps)
+        ceiling = self._press_moved(press, k, n)
         for other, figure in zip(self.others, found, strict=True):
             ceiling = np.minimum(ceiling, other.ceiling(figure, angle, n))
         return value, ceiling
+
+    def _press_moved(self, press: float, k: int, n: int) -> np.ndarray:
+        """Upper bounds at every offset ``i / n * P_S`` of a press term ``press`` [m] at
+        ``k / n * P_S``: moved by at most :meth:`press_step` a step, the shorter way round."""
+        steps = np.abs(np.arange(n) - k)
+        return press + self.press_step(n) * np.minimum(steps, n - steps)

@@ -13,7 +13,8 @@ its scene (:func:`needs_own_sweep`).
 Where two bodies overlap, the figure is coal's depth with ``q``'s body asked first. The depth of
 two overlapping meshes depends on which is asked first (by up to 17 mm on the PR2s' grippers),
 so each robot measuring its own would give one pair two depths; measured once, the line's
-reports give it one. Either way the pair is below its margin: the verdicts are the same.
+reports give it one (but where a robot is checked again with the other in its scene, its worst
+a hull's figure). Either way the pair is below its margin: the verdicts are the same.
 """
 
 from __future__ import annotations

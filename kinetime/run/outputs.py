@@ -26,11 +26,17 @@ def write_outputs(
     plots: bool = True,
     html: bool = False,
     exports: Exports | None = None,
+    processes: int = 1,
 ) -> str:
     """Write retimed.csv, report.json, report.txt (and plots/, playback.html, the ROS 2 and
-    controller outputs) and publish the folder; return the report's text."""
+    controller outputs) and publish the folder; return the report's text. ``processes``: 2
+    draws the figures in this process and a forked one at once
+    (:func:`~kinetime.plots.draw_plots`)."""
     with writing(folder):
-        text = write_result(result, folder.stage, progress, plots=plots, html=html, exports=exports)
+        text = write_result(
+            result, folder.stage, progress, plots=plots, html=html, exports=exports,
+            processes=processes,
+        )  # fmt: skip
     folder.publish()
     return text
 
@@ -58,10 +64,12 @@ def write_result(
     figures: Mapping[str, bytes] | None = None,
     exports: Exports | None = None,
     start: float = 0.0,
+    processes: int = 1,
 ) -> str:
     """Write one retime's files into the folder ``stage``; return the report's text.
     ``figures``: the figures already drawn (name -> PNG content, by a line's worker); default:
-    drawn here, after the text files. ``exports``: the ROS 2 and controller outputs to write
+    drawn here, after the text files, on ``processes`` (:func:`~kinetime.plots.draw_plots`).
+    ``exports``: the ROS 2 and controller outputs to write
     (:mod:`~kinetime.ros`), their clock starting at ``start`` [s] (a line's robot: its
     offset)."""
     doc = report_dict(result)
@@ -72,7 +80,7 @@ def write_result(
     if plots:
         from ..plots import draw_plots, write_pngs
 
-        drawn = draw_plots(result, processes=2) if figures is None else figures
+        drawn = draw_plots(result, processes) if figures is None else figures
         files = write_pngs(drawn, stage / "plots")
         progress(f"drew {len(files)} figures")
     if html:
