@@ -326,9 +326,11 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         result = job.run(progress)
         _settle(args)  # the result
         plots, exports = not args.no_plots, job.exports
+        from .line.executor import default_workers
+
         text = write_outputs(
             result, folder, progress, plots=plots, html=args.html, exports=exports,
-            processes=2,  # the command's one thread: its figures on two cores
+            processes=min(2, default_workers()),  # the command's one thread: two cores if any
         )  # fmt: skip
     if not args.quiet:
         print(text, end="")

@@ -60,14 +60,13 @@ def write_pngs(files: dict[str, bytes], folder: Path) -> list[Path]:
 
 def draw_plots(result: RetimeResult, processes: int = 1) -> dict[str, bytes]:
     """Every figure as PNG content, by file name ("task.png", "joints.png", ...). With
-    ``processes`` 2 where this process may run on two CPUs (Linux: its affinity), drawn in
-    this process and in one forked worker at once, the figures shared out by their panels (an
-    Axes costs about the same whatever it draws): the same figures, byte for byte, in the same
-    order. Where the worker cannot start or dies, its figures are drawn here. A caller with
-    threads of its own should keep ``processes`` 1 (a fork copies only the calling thread)."""
+    ``processes`` 2, drawn in this process and in one forked worker at once, the figures
+    shared out by their panels (an Axes costs about the same whatever it draws): the same
+    figures, byte for byte, in the same order. Where the worker cannot start or dies, its
+    figures are drawn here. A caller with threads of its own should keep ``processes`` 1 (a
+    fork copies only the calling thread)."""
     specs = figure_specs(result)
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
-    if min(processes, cores) < 2 or len(specs) < 2:
+    if processes < 2 or len(specs) < 2:
         return rendered(specs)
     drawn = _drawn_two_ways(*_shared_out(specs))
     return {spec.name: drawn[spec.name] for spec in specs}

@@ -265,8 +265,8 @@ def _recorded(specs):
 
 
 def _drawing_pids(result, tmp_path, monkeypatch, die: bool = False) -> set[str]:
-    """The processes that drew ``draw_plots(result, 2)``'s figures, on two CPUs whatever this
-    machine has (with ``die``, a worker that dies as it starts drawing)."""
+    """The processes that drew ``draw_plots(result, 2)``'s figures (with ``die``, a worker
+    that dies as it starts drawing)."""
     import os
 
     from kinetime import plots
@@ -275,7 +275,6 @@ def _drawing_pids(result, tmp_path, monkeypatch, die: bool = False) -> set[str]:
     monkeypatch.setitem(_RECORD, "parent", os.getpid())
     monkeypatch.setitem(_RECORD, "log", log)
     monkeypatch.setitem(_RECORD, "die", die)
-    monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
     monkeypatch.setattr(plots, "rendered", _recorded)
     drawn = plots.draw_plots(result, processes=2)
     assert drawn == {s.name: render(s) for s in figure_specs(result)}

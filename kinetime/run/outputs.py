@@ -69,9 +69,8 @@ def write_result(
     """Write one retime's files into the folder ``stage``; return the report's text.
     ``figures``: the figures already drawn (name -> PNG content, by a line's worker); default:
     drawn here, after the text files, on ``processes`` (:func:`~kinetime.plots.draw_plots`).
-    ``exports``: the ROS 2 and controller outputs to write
-    (:mod:`~kinetime.ros`), their clock starting at ``start`` [s] (a line's robot: its
-    offset)."""
+    ``exports``: the ROS 2 and controller outputs to write (:mod:`~kinetime.ros`), their clock
+    starting at ``start`` [s] (a line's robot: its offset)."""
     doc = report_dict(result)
     text = report_text(doc)
     write_text_atomic(stage / "retimed.csv", format_csv(result.output))
