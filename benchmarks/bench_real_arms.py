@@ -5,9 +5,11 @@ with moving upper dies, ``phase_deg = "auto"``, a neighbour), and a line of two 
 
 Per arm it prints the line period, the compute (report.json ``timing.total`` and its stages)
 and the whole command's wall time (the figures included); for the line, its wall time against
-its slowest robot alone. Targets: compute at most half the line period, the command within one
-line period, the line within 1.3x its slowest robot alone (the line at 12 s, where no offset keeps
-the two PR2s clear, and at 20 s, where one does). Run from the repository root:
+its slowest robot alone, and against its robots' commands alone run side by side (at once, one
+process each, on the cores the line has): what two robots cost on those cores with no line work
+at all. Targets: compute at most half the line period, the command within one line period, the
+line within 1.3x its slowest robot alone (the line at 12 s, where no offset keeps the two PR2s
+clear, and at 20 s, where one does). Run from the repository root:
 python benchmarks/real_arms/make_cycles.py && python benchmarks/bench_real_arms.py [arm ...]
 """
 
@@ -47,6 +49,19 @@ def kinetime(args: list[str]) -> tuple[float, int, str, float]:
     return wall, done.returncode, tail, cpu
 
 
+def side_by_side(commands: list[list[str]]) -> float:
+    """Every ``kinetime ARGS`` of ``commands`` started at once: the wall time until the last
+    ends [s]."""
+    start = time.perf_counter()
+    running = [
+        subprocess.Popen(["kinetime", *a], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for a in commands
+    ]
+    for process in running:
+        process.wait()
+    return time.perf_counter() - start
+
+
 def arm(name: str, out: Path) -> dict:
     """One arm's retime in its cell: the figures of one row."""
     a = make_cycles.ARMS[name]
@@ -69,9 +84,10 @@ def arm(name: str, out: Path) -> dict:
 
 
 def line(path: Path, out: Path) -> dict:
-    """The line of two arms, and each of its robots alone in the cell the line gives it."""
+    """The line of two arms, each of its robots alone in the cell the line gives it, and those
+    commands side by side."""
     spec = tomllib.loads(path.read_text())
-    alone = {}
+    alone, commands = {}, []
     for robot in spec["robots"]:
         urdf = (path.parent / robot["urdf"]).resolve()
         traj = (path.parent / robot["trajectory"]).resolve()
@@ -79,9 +95,11 @@ def line(path: Path, out: Path) -> dict:
         folder = out / f"alone-{robot['name']}"
         args += ["--package-dir", str(ROBOTS), "--out", str(folder), "-q"]
         alone[robot["name"]] = kinetime(args)
+        commands.append(args)
+    both = side_by_side(commands)
     args = ["line", str(path), "--workers", "2", "--out", str(out / "line"), "-q"]
     wall, code, tail, cpu = kinetime(args)
-    return {"wall": wall, "exit": code, "tail": tail, "cpu": cpu, "alone": alone}
+    return {"wall": wall, "exit": code, "tail": tail, "cpu": cpu, "alone": alone, "both": both}
 
 
 def main(names: list[str]) -> None:
@@ -113,7 +131,9 @@ def main(names: list[str]) -> None:
             print(
                 f"{path.name}: {r['wall']:.1f} s, CPU {r['cpu']:.1f} s (exit {r['exit']}), "
                 f"{r['wall'] / slowest:.2f}x its slowest robot alone (its CPU on {cores} cores "
-                f"with no wait: {r['cpu'] / cores / slowest:.2f}x); alone: {alone}",
+                f"with no wait: {r['cpu'] / cores / slowest:.2f}x); alone: {alone}; side by "
+                f"side {r['both']:.1f} s ({r['both'] / slowest:.2f}x the slowest alone; the line "
+                f"{r['wall'] / r['both']:.2f}x that)",
                 flush=True,
             )
 
