@@ -172,5 +172,16 @@ def test_the_search_weighs_the_warp_and_is_no_worse_for_it(problem):
     assert fallback.report.f2_score_chosen == without.report.f2_score_chosen
     assert without.without_warp is None
     sent = pickle.loads(pickle.dumps(with_warp))  # as a line's worker returns its result
-    assert sent.params == with_warp.params and sent.without_warp is None
+    assert sent.params == with_warp.params
+    # sent, the fallback keeps the finalists' figures and the search's counts, not its
+    # windows: made again from the problem, the same choice, no candidate scored again
+    with pytest.raises(RuntimeError, match="again"):
+        sent.without_warp()
+    counted = dict(sent.without_warp._counts)
+    assert counted["refit"] + counted["ik"] == with_warp.report.candidates > 0
+    again = sent.without_warp.again(p, dt)
+    assert again.params == without.params == fallback.params
+    assert again.report.f2_score_chosen == fallback.report.f2_score_chosen
+    assert again.report.candidates == fallback.report.candidates == with_warp.report.candidates
+    assert again.report.candidates_judged == fallback.report.candidates_judged
     assert "warp" in ALLOCATIONS

@@ -5,13 +5,17 @@ The cell's ``warp = false`` searches the normal curve only."""
 
 from __future__ import annotations
 
+import pickle
 import re
 
+import numpy as np
 import pytest
 from helpers import ROOT
 
 import kinetime.line.run as line_run
 from kinetime import retime
+from kinetime.allocation.scoring import Window
+from kinetime.allocation.search import Fallback
 from kinetime.allocation.warp import WarpShape
 from kinetime.cell.reader import parse_cell
 from kinetime.cell.toml import tomllib
@@ -47,6 +51,8 @@ def test_a_line_robot_whose_warp_fails_in_the_line_falls_back(monkeypatch):
 
     def recorded(line_, name, period, warp=True, **given):
         calls.append((name, warp))
+        if not warp:  # the fallback: the first search's, sent (not the normal curve searched)
+            assert isinstance(given["fallback"], Fallback)
         return real_retime(line_, name, period, warp, **given)
 
     first = {"feeder": True}
@@ -82,3 +88,34 @@ def test_the_second_check_is_kept_only_when_it_is_no_worse():
     assert line_run._better(first, {"a": R(True), "b": R(True)}, ["a"])
     assert not line_run._better(first, {"a": R(False), "b": R(True)}, ["a"])
     assert not line_run._better(first, {"a": R(True), "b": R(False)}, ["a"])  # b passed before
+
+
+def test_the_line_s_fallback_combines_the_first_search_s_finalists_again(monkeypatch):
+    """What a line's worker sends back with a robot's retime is enough for its fallback in
+    another worker: the choice retime's own fallback makes (the normal curve's finalists of
+    the first search), no candidate scored again; and the same retime as the normal curve
+    searched again (``warp`` False), which scores them all anew."""
+    line = read_line(LINE)
+    period = line_run.line_period(line, line_run.own_periods(line))
+    first = line_run.retime_robot(line, "feeder", period)
+    if not _warped(first):
+        pytest.skip("the example line's feeder chose no warp: nothing to fall back from")
+    here = first.search.without_warp()  # retime's own fallback, in the search's process
+    sent = pickle.loads(pickle.dumps(first))  # as a process pool returns it
+    scored = []
+    real = Window.score
+
+    def counted(self, *args, **kwargs):
+        scored.append(self.district.start)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Window, "score", counted)
+    again = line_run.retime_robot(line, "feeder", period, False, fallback=sent.search.without_warp)
+    assert scored == []
+    assert tuple(d.params for d in again.timing.districts) == here.params
+    assert not _warped(again)
+    assert again.search.report.candidates == first.search.report.candidates  # the search's
+    searched = line_run.retime_robot(line, "feeder", period, False)
+    assert len(scored) == searched.search.report.candidates > 0
+    assert tuple(d.params for d in searched.timing.districts) == here.params
+    np.testing.assert_array_equal(again.output.values, searched.output.values)

@@ -116,7 +116,8 @@ class Choice:
         params: per district, in cycle order.
         report: what the chooser saw, or None.
         without_warp: the chooser's choice among its normal-curve candidates alone, made when
-            called (a run whose warped districts fail standard II falls back on it); None
+            called (a run whose warped districts fail standard II falls back on it; a
+            :class:`~.search.Fallback`, which a line's worker sends with its result); None
             when the chooser weighed no warp.
         judged: the given parameters' whole retime where the chooser judged them without a
             report (``--no-tune`` with ignored samples: their die-area move is checked).
@@ -135,10 +136,10 @@ class Choice:
         return self.judged if verdict is None else verdict.evaluation
 
     def __getstate__(self) -> dict:
-        """Pickled without ``without_warp`` (a closure over the search's windows) and
-        ``judged``: a result sent between processes (say, a line's robots) keeps the choice,
-        not its fallback or its arrays."""
-        return {**self.__dict__, "without_warp": None, "judged": None}
+        """Pickled without ``judged``: a result sent between processes (say, a line's robots)
+        keeps the choice and its fallback's finalists (not the search's windows), not the
+        judged arrays."""
+        return {**self.__dict__, "judged": None}
 
 
 #: A chooser: (problem, given parameters per district, output step [s], tune) -> Choice.

@@ -23,7 +23,7 @@ values (8, the paper's) and sigma and mu are searched, with the ignored samples.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -166,13 +166,8 @@ def search(
         name: the allocation reported.
     """
     start = time.perf_counter()
-    base = problem.timing(given)  # the districts, their extra time, the given parameters
-    scorer = _Scorer(problem, dt_out)
-    districts = base.districts
-    windows = [
-        Window(problem, d, largest_ignore(problem, base, k)) for k, d in enumerate(districts)
-    ]
-    given_params = tuple(d.params for d in districts)
+    windows, scorer = _windows_and_scorer(problem, given, dt_out)
+    given_params = tuple(w.district.params for w in windows)
     per_district = []
     for k, p in enumerate(given_params):
         found = _normal_finalists(windows[k], p, scorer, dt_out)
@@ -188,25 +183,76 @@ def search(
     # presses), then without the other allocation's finalists too: the normal curve's alone
     levels = [lambda p: isinstance(p.shape, WarpShape)] if warp else []
     levels += [lambda p: isinstance(p.shape, WarpShape) or p in extra] if extra else []
-    fall = _fallback(per_district, levels, (windows, scorer, given_f2, name))
+    fall = _fallback(per_district, levels, given_f2, name, (windows, scorer))
     return choice if fall is None else replace(choice, without_warp=fall)
 
 
-def _fallback(per_district, levels: list, context: tuple):
-    """The choice without the finalists ``levels[0]`` drops (a callable), itself falling back
-    on the next level; None without levels."""
+def _windows_and_scorer(
+    problem: Problem, given: list[DistrictParams], dt_out: float
+) -> tuple[list[Window], _Scorer]:
+    """Every district's window (sized for the most samples it may ignore) and a scorer."""
+    base = problem.timing(given)  # the districts, their extra time, the given parameters
+    windows = [
+        Window(problem, d, largest_ignore(problem, base, k)) for k, d in enumerate(base.districts)
+    ]
+    return windows, _Scorer(problem, dt_out)
+
+
+def _fallback(per_district, levels: list, given_f2: float, name: str, context: tuple):
+    """The :class:`Fallback` without the finalists ``levels[0]`` drops (a predicate), itself
+    falling back on the next level; None without levels."""
     if not levels:
         return None
-    windows, scorer, given_f2, name = context
     drop = levels[0]
     kept = [(g, {p: f for p, f in scored.items() if not drop(p)}) for g, scored in per_district]
-    then = _fallback(kept, levels[1:], context)
+    then = _fallback(kept, levels[1:], given_f2, name, context)
+    return Fallback(kept, given_f2, name, then, context, dict(context[1].counts))
 
-    def choice() -> Choice:
-        found = choose_combination(kept, windows, scorer, given_f2, time.perf_counter(), name)
-        return found if then is None else replace(found, without_warp=then)
 
-    return choice
+@dataclass
+class Fallback:
+    """A search's choice among fewer of its finalists (without the warps, say), made when
+    called: where the districts it chose fail standard II. Called, it combines the finalists
+    on the search's own windows; sent to another process (a line's worker), it keeps the
+    finalists' figures and what the search counted, not the windows, and :meth:`again` makes
+    the same choice there from the problem, with no district scored again.
+
+    Attributes:
+        kept: per district, the given parameters and the finalists kept, with their figures.
+        given_f2: the given parameters' whole f2 score (:func:`~.scoring.whole_score`).
+        name: the allocation reported.
+        then: the next level's fallback (fewer finalists still), or None.
+    """
+
+    kept: list
+    given_f2: float
+    name: str
+    then: Fallback | None
+    _context: tuple | None = field(default=None, repr=False)  # (windows, scorer)
+    _counts: dict = field(default_factory=dict, repr=False)  # the search's scorer's, at its end
+
+    def __call__(self) -> Choice:
+        if self._context is None:
+            raise RuntimeError("a fallback sent from its search's process: call again(problem)")
+        windows, scorer = self._context
+        found = choose_combination(
+            self.kept, windows, scorer, self.given_f2, time.perf_counter(), self.name
+        )
+        if self.then is None:
+            return found
+        return replace(found, without_warp=replace(self.then, _context=self._context))
+
+    def again(self, problem: Problem, dt_out: float) -> Choice:
+        """The same choice as a call in the search's process, made from ``problem`` (the
+        same prepared cycle): the windows and scorer made again, the scorer's counts the
+        search's."""
+        windows, scorer = _windows_and_scorer(problem, [g for g, _ in self.kept], dt_out)
+        scorer.counts.update(self._counts)
+        return replace(self, _context=(windows, scorer))()
+
+    def __getstate__(self) -> dict:
+        """Pickled without the windows and the scorer."""
+        return {**self.__dict__, "_context": None}
 
 
 def _normal_finalists(

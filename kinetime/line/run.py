@@ -126,7 +126,7 @@ LINE = "normal"
 
 
 def retime_robot(
-    line: Line, name: str, period: float, warp: bool = True, trajectory=None
+    line: Line, name: str, period: float, warp: bool = True, trajectory=None, fallback=None
 ) -> RetimeResult:
     """One robot retimed to the line period (the worker's task; ``trajectory``: its cycle,
     where read, else read here).
@@ -135,8 +135,10 @@ def retime_robot(
     in its own cell, but standard II waits for the line's check, beside the other robots and
     with the line's phases (:mod:`~kinetime.line.check`): no sweep here, ``"II"`` absent. A
     robot already at the line period keeps its trajectory: no search, no ignored samples, so
-    the refit passes through every sample. ``warp`` False: the normal curve's districts only
-    (the line's fallback)."""
+    the refit passes through every sample. The line's fallback: ``fallback``, the first
+    retime's search's (:class:`~kinetime.allocation.search.Fallback`: its normal-curve
+    finalists combined again, none scored again), or ``warp`` False: the normal curve's
+    districts searched again."""
     from ..method.timing import DistrictParams
     from ..method.trajectory import read_trajectory
     from ..run.pipeline import retime
@@ -156,7 +158,7 @@ def retime_robot(
             cell = replace(cell, tune=False, districts=keep)
         result = retime(
             trajectory, cell, robot=robot.urdf, package_dirs=line.package_dirs, allocation=LINE,
-            clearance=False,  # standard II: the line's check
+            clearance=False, fallback=fallback,  # standard II: the line's check
         )  # fmt: skip
     except KinetimeError as exc:
         if _a_key(exc.source):  # a key or an option's name: the robot's key in the line file
@@ -230,7 +232,13 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         mark = time.perf_counter()
         again = {
             n: pending.pool.submit(
-                retime_robot, line, n, period, False, trajectory=pending.cycles.get(n)
+                retime_robot,
+                line,
+                n,
+                period,
+                False,
+                trajectory=pending.cycles.get(n),
+                fallback=_fallback_of(results[n]),
             )
             for n in fell
         }
@@ -250,6 +258,12 @@ def finish_line(pending: Pending, say: Say = lambda _m: None, figures: bool = Fa
         result.line, period, pending.own_periods, result.checked, result.phases, result.choices,
         result.found, {**clock, **result.clock}, result.offsets, drawn,
     )  # fmt: skip
+
+
+def _fallback_of(result: RetimeResult):
+    """The fallback of a robot's search, where it made one and sent it (else None: the
+    normal curve searched again)."""
+    return getattr(result.search, "without_warp", None)
 
 
 def _draw_retimes(pool: Executor, results: dict[str, RetimeResult]) -> dict:

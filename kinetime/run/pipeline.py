@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from threadpoolctl import threadpool_limits
 
@@ -40,6 +41,9 @@ from .problem import Problem, prepare
 from .resolve import apply_overrides, cell_roles, output_step, resolve_limits, resolve_robot
 from .result import CollisionCheck, Group, IKReport, RetimeResult
 
+if TYPE_CHECKING:
+    from ..allocation.search import Fallback
+
 Say = Callable[[str], None]
 
 
@@ -60,6 +64,7 @@ def retime(
     max_samples: int = MAX_SAMPLES,
     progress: Say | None = None,
     clearance: bool = True,
+    fallback: Fallback | None = None,
 ) -> RetimeResult:
     """Retime a cycle to the line period: the Python API behind ``kinetime retime``.
 
@@ -85,6 +90,9 @@ def retime(
             "normal" (the paper's curve, searched when ``tune``), "convex", "optimal", "warp".
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
         progress: called with a short line per stage; clearance: False: no standard II here.
+        fallback: a search's fallback made in another process (a line's robot whose warped
+            districts fail standard II beside the others): its choice made here
+            (:meth:`~kinetime.allocation.search.Fallback.again`) in place of a search.
 
     It runs in this process, BLAS on one thread (its products and solves are small)."""
     say = progress or (lambda _m: None)
@@ -101,7 +109,9 @@ def retime(
         problem = prepare(trajectory, cell, robot, roles, limits)
         clock.lap("prepare")
         say(f"prepared the original cycle ({trajectory.n_samples} samples)")
-        result = _chosen_and_finished(problem, cell, allocation, dt_out, clock, say, clearance)
+        result = _chosen_and_finished(
+            problem, cell, allocation, dt_out, clock, say, clearance, fallback
+        )
     return replace(result, warnings=input_warnings(trajectory, problem))
 
 
@@ -113,15 +123,21 @@ def _chosen_and_finished(
     clock: Clock,
     say: Say,
     clearance: bool = True,
+    fallback: Fallback | None = None,
 ) -> RetimeResult:
     """Step 7 and the final run of its choice; where the search's warped districts fail
     standard II, its choice among the normal curve's finalists alone, if that passes
-    (``clearance`` False: standard II not checked, so none fails)."""
+    (``clearance`` False: standard II not checked, so none fails). ``fallback``: a search's
+    fallback (made elsewhere), whose choice is made here in place of step 7's."""
     if get_allocation(allocation).needs_visits:
         from .press_windows import die_visits
 
         problem = replace(problem, visits=die_visits(problem, cell))
-    choice = choose_parameters(problem, cell, allocation, dt_out, say)
+    if fallback is not None:
+        say("judging the search's normal-curve finalists alone")
+        choice = fallback.again(problem, dt_out)
+    else:
+        choice = choose_parameters(problem, cell, allocation, dt_out, say)
     searched = choice if choice.report is not None else None
     if searched is not None:
         clock.lap("search")
