@@ -117,6 +117,13 @@ def test_standard_three_judges_the_range_and_v_max(enforce):
     ok = standard_three(("q",), before, figures(-0.5, 0.99, 1.9), limits)
     assert ok.passed and ok.figures["near_limits"] == ["q"]  # 0.01 of 2 rad: 0.5% of its range
     assert ok.figures["channels"]["q"]["limit_margin"] == pytest.approx(0.005)
+    # 1% of the range is the line: 0.03 of 2 rad (1.5%) is not named, 0.018 (0.9%) is
+    clear = standard_three(("q",), before, figures(-0.5, 0.97, 1.9), limits)
+    assert clear.passed and clear.figures["near_limits"] == []
+    assert clear.figures["channels"]["q"]["limit_margin"] == pytest.approx(0.015)
+    close = standard_three(("q",), before, figures(-0.5, 0.982, 1.9), limits)
+    assert close.figures["near_limits"] == ["q"]
+    assert close.figures["channels"]["q"]["limit_margin"] == pytest.approx(0.009)
     out = standard_three(("q",), before, figures(-1.25, 0.5, 2.1), limits)
     assert out.figures["outside_range"] == {"q": pytest.approx(0.25)}
     expect = ["q.v_max", "q.range"] if enforce else ["q.v_max"]

@@ -84,3 +84,30 @@ def test_a_lines_offset_search_says_its_trials(monkeypatch, tmp_path):
         if m
     ]
     assert counts == list(range(1, choices["tender"].evaluations + 1))
+
+
+def test_the_command_says_its_progress_and_q_silences_it(monkeypatch, tmp_path, capsys):
+    """``kinetime retime`` of the feeder with its phases ``"auto"``: the phase search's lines
+    and the stages' on stderr (its clock made to run 10 s a reading, so every line is due);
+    with ``-q`` not one line."""
+    from types import SimpleNamespace
+
+    from kinetime.cli import main
+
+    readings = iter(range(0, 10**7, 10))
+    clock = SimpleNamespace(perf_counter=lambda: float(next(readings)))
+    monkeypatch.setattr(progress_module, "time", clock)
+    text = re.sub(r"phase_deg = [0-9.]+", 'phase_deg = "auto"', (FEEDER / "cell.toml").read_text())
+    text = text.replace('"joint_limits.yaml"', f'"{FEEDER / "joint_limits.yaml"}"')
+    cell = tmp_path / "cell.toml"
+    cell.write_text(text)
+    args = ["retime", str(ROOT / "robots/feeder5.urdf"), str(FEEDER / "traj.csv")]
+    args += ["--cell", str(cell), "--no-plots"]
+    assert main([*args, "--out", str(tmp_path / "loud")]) == 0
+    loud = capsys.readouterr().err.splitlines()
+    assert any(re.search(r"choosing press-1's phase: 1 sweeps", line) for line in loud)
+    assert all(line.startswith("kinetime: [") for line in loud)
+    assert len(loud) > 10
+    assert main([*args, "--out", str(tmp_path / "quiet"), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+    assert (tmp_path / "quiet" / "report.json").is_file()
