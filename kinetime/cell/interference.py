@@ -5,16 +5,20 @@ stage and the diagram (:func:`robot_tops`)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .scene import Scene
-from .screen import box_corners, components, frames_of, placed_from
+from .screen import components, frames_of, placed_from
 
 #: Samples placed at once (bounds the memory of the robot's placed hull points).
 CHUNK = 4096
-#: A body's oriented box holds its points to within rounding; one whose box's top is this far
-#: [m] below the highest point found at a sample is not placed there.
+#: A part's box holds its points to within rounding; one whose box's top is this far [m] below
+#: the highest point found at a sample is not placed there.
 BOX_SLACK = 1e-6
+#: The most hull points of a body placed as one part (:func:`parts`).
+PART_POINTS = 128
 
 
 def interference(
@@ -57,42 +61,75 @@ def _footprint(body) -> np.ndarray:
 def _robot_tops(scene: Scene, place: np.ndarray, dies: list[int]) -> np.ndarray:
     """The highest robot hull point inside each die's footprint at each sample (-inf if none),
     for placements (n_bodies, c, 4, 4) of a chunk of samples: shape (len(dies), c). Each body's
-    hull is placed only at the samples where its bounding sphere reaches into a footprint (all
+    hull points go in parts (:func:`parts`), each placed only at the samples where its bounding
+    sphere reaches into a footprint and its box's top could raise the highest point found (all
     arithmetic component-major: one copy of each placement, then runs over the samples)."""
     frames = [frames_of(components(place[d]), scene.tracks[d].body.local) for d in dies]
     halves = [_footprint(scene.tracks[d].body) for d in dies]
     top = np.full((len(dies), place.shape[1]), -np.inf)
     for i in reversed(scene.robot):  # from the tool back: the box test then skips more
-        body = scene.tracks[i].body
         comp = components(place[i])  # (3, 4, c)
-        centre = placed_from(comp, body.center[None, :])[0]  # (3, c)
-        for k, ((rot, t), half) in enumerate(zip(frames, halves, strict=True)):
-            # only where the body's bounding sphere reaches into the footprint
-            rel = centre - t
-            reach = half[:2] + body.radius
-            near = np.ones(rel.shape[1], dtype=bool)
-            for j in range(2):
-                near &= (
-                    np.abs(rel[0] * rot[0, j] + rel[1] * rot[1, j] + rel[2] * rot[2, j]) <= reach[j]
-                )
-            near = np.nonzero(near)[0]
-            if not len(near):
-                continue
-            if len(body.points) > 8:  # where its box is inside, all its points are: z only
-                corners = placed_from(comp[:, :, near], box_corners(body))
-                # where its box's top is below the highest point found, it cannot raise it
-                rises = corners[:, 2].max(axis=0) + BOX_SLACK > top[k, near]
-                near, corners = near[rises], corners[:, :, rises]
-                whole = _inside(corners, rot, t, half, near).all(axis=0)
-                top[k, near[whole]] = np.maximum(
-                    top[k, near[whole]], _heights(comp[:, :, near[whole]], body.points).max(axis=0)
-                )
-                near = near[~whole]
-            pts = placed_from(comp[:, :, near], body.points)  # (k, 3, m)
-            inside = _inside(pts, rot, t, half, near)
-            z = np.where(inside, pts[:, 2], -np.inf).max(axis=0, initial=-np.inf)
-            top[k, near] = np.maximum(top[k, near], z)
+        for part in parts(scene.tracks[i].body.points):
+            _raise(top, comp, part, frames, halves)
     return top
+
+
+@dataclass(frozen=True)
+class Part:
+    """Some of a body's hull points, in its link frame: the points (k, 3), their bounding
+    sphere and the corners of their axis-aligned box (8, 3), or None for 8 points or fewer."""
+
+    points: np.ndarray
+    center: np.ndarray
+    radius: float
+    corners: np.ndarray | None
+
+
+def parts(points: np.ndarray, most: int = PART_POINTS) -> list[Part]:
+    """A body's hull points split at the median of their box's longest side until each part
+    holds at most ``most``: a part under a footprint's edge is then placed alone, not the
+    whole body's points."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    if len(points) > most:
+        axis = int(np.argmax(hi - lo))
+        order = np.argsort(points[:, axis], kind="stable")
+        half = len(points) // 2
+        return parts(points[order[:half]], most) + parts(points[order[half:]], most)
+    centre = 0.5 * (lo + hi)
+    radius = float(np.sqrt(np.max(np.sum((points - centre) ** 2, axis=1))))
+    signs = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=bool)
+    corners = np.where(signs, hi, lo) if len(points) > 8 else None
+    return [Part(points, centre, radius, corners)]
+
+
+def _raise(top: np.ndarray, comp: np.ndarray, part: Part, frames: list, halves: list) -> None:
+    """``top`` (dies, c) raised to the highest of ``part``'s points inside each footprint, the
+    part placed at ``comp`` ((3, 4, c), :func:`~.screen.components`)."""
+    centre = placed_from(comp, part.center[None, :])[0]  # (3, c)
+    for k, ((rot, t), half) in enumerate(zip(frames, halves, strict=True)):
+        # only where the part's bounding sphere reaches into the footprint
+        rel = centre - t
+        reach = half[:2] + part.radius
+        near = np.ones(rel.shape[1], dtype=bool)
+        for j in range(2):
+            near &= np.abs(rel[0] * rot[0, j] + rel[1] * rot[1, j] + rel[2] * rot[2, j]) <= reach[j]
+        near = np.nonzero(near)[0]
+        if not len(near):
+            continue
+        if part.corners is not None:  # where its box is inside, all its points are: z only
+            corners = placed_from(comp[:, :, near], part.corners)
+            # where its box's top is below the highest point found, it cannot raise it
+            rises = corners[:, 2].max(axis=0) + BOX_SLACK > top[k, near]
+            near, corners = near[rises], corners[:, :, rises]
+            whole = _inside(corners, rot, t, half, near).all(axis=0)
+            top[k, near[whole]] = np.maximum(
+                top[k, near[whole]], _heights(comp[:, :, near[whole]], part.points).max(axis=0)
+            )
+            near = near[~whole]
+        pts = placed_from(comp[:, :, near], part.points)  # (k, 3, m)
+        inside = _inside(pts, rot, t, half, near)
+        z = np.where(inside, pts[:, 2], -np.inf).max(axis=0, initial=-np.inf)
+        top[k, near] = np.maximum(top[k, near], z)
 
 
 def _inside(points: np.ndarray, rot: np.ndarray, t: np.ndarray, half, samples) -> np.ndarray:
