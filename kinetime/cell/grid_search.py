@@ -31,9 +31,11 @@ class GridSearch:
         bound: (n,) upper bounds of the values known without ``evaluate`` (None: none).
         certify: ``certify(k) -> bool``: True only where the value at index k is >= 0, shown
             more cheaply than by ``evaluate`` (from lower bounds; None: never tried).
-        decide: ``decide(k) -> (sign, ceiling)``: whether the value at index k is >= 0, more
-            cheaply than by ``evaluate`` (``sign`` >= 0 exactly where it is; an upper bound
-            of the value either way), and upper bounds at every index (None: ``evaluate``).
+        decide: ``decide(k, exact) -> (sign, ceiling)``: whether the value at index k is
+            >= 0, more cheaply than by ``evaluate`` (``sign`` >= 0 exactly where it is; an
+            upper bound of the value either way), and upper bounds at every index (None:
+            ``evaluate``); ``exact`` False where the probe is far from every other (a range
+            end's bracketing), so that what it measures besides the sign helps no other.
         evaluated: index -> its exact value, for every ``evaluate`` call made.
         decided: index -> the figure ``decide`` gave there.
     """
@@ -42,7 +44,7 @@ class GridSearch:
     fixed: np.ndarray
     bound: np.ndarray | None = None
     certify: Callable[[int], bool] | None = None
-    decide: Callable[[int], tuple[float, np.ndarray]] | None = None
+    decide: Callable[[int, bool], tuple[float, np.ndarray]] | None = None
     evaluated: dict[int, float] = field(default_factory=dict)
     decided: dict[int, float] = field(default_factory=dict)
 
@@ -74,15 +76,16 @@ class GridSearch:
         """The open indices' bounds brought down to ``ceiling`` where it is lower."""
         self.ceiling = np.where(self.open, np.minimum(self.ceiling, ceiling), self.ceiling)
 
-    def sign_at(self, k: int) -> bool:
-        """Whether the value at index k is >= 0 (the bounds decide it when they can)."""
+    def sign_at(self, k: int, exact: bool = True) -> bool:
+        """Whether the value at index k is >= 0 (the bounds decide it when they can;
+        ``exact``: as ``decide`` takes it)."""
         k = int(k) % self.n
         if self.open[k] and self.ceiling[k] < 0:
             return False
         if self.open[k] and self.certify is not None and self.certify(k):
             return True
         if self.open[k] and self.decide is not None:
-            sign, ceiling = self.decide(k)
+            sign, ceiling = self.decide(k, exact)
             self._lower(ceiling)
             self.decided[k] = float(sign)
             return sign >= 0
@@ -127,14 +130,14 @@ class GridSearch:
 
     def edge(self, inside: int, direction: int, step: int, other: int | None = None) -> int:
         """The last index from ``inside`` (value >= 0) in ``direction`` (+1 or -1) where the
-        value stays >= 0: bracketed in steps of ``step`` indices that double, then narrowed to
-        one index, each probe where the line through the two sides' figures crosses 0
-        (:meth:`_between`), or at the middle after a probe that did not halve the bracket (so
-        it takes at most twice a bisection's probes). Where the value crosses 0 once in the
-        bracket, this is the index a bisection finds. It stops one index short of a whole
-        turn from ``inside`` and, where given, of ``other`` (the range's other end moved a
-        turn on): a range never spans a whole turn. Returns an index not wrapped (it may be
-        < 0 or >= n)."""
+        value stays >= 0: bracketed in steps of ``step`` indices that double (each probe a
+        sign alone: ``decide``'s ``exact`` False), then narrowed to one index, each probe
+        where the line through the two sides' figures crosses 0 (:meth:`_between`), or at
+        the middle after a probe that did not halve the bracket (so it takes at most twice a
+        bisection's probes). Where the value crosses 0 once in the bracket, this is the index
+        a bisection finds. It stops one index short of a whole turn from ``inside`` and, where
+        given, of ``other`` (the range's other end moved a turn on): a range never spans a
+        whole turn. Returns an index not wrapped (it may be < 0 or >= n)."""
         stop = farthest_end(inside, direction, self.n, 1, other)
         good, bad = inside, None
         while bad is None:
@@ -142,7 +145,7 @@ class GridSearch:
                 return good
             probe = good + direction * step
             probe = min(probe, stop) if direction > 0 else max(probe, stop)
-            if self.sign_at(probe):
+            if self.sign_at(probe, exact=False):  # far apart: a sign is all it gives
                 good, step = probe, 2 * step
             else:
                 bad = probe

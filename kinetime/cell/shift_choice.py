@@ -156,12 +156,17 @@ class ShiftObjective:
 
         return Near(centres[:, :, step], grow[:, step], make)
 
-    def __call__(self, angle_deg: float, stride: int = 1, enough: float = -np.inf):
+    def __call__(
+        self, angle_deg: float, stride: int = 1, enough: float = -np.inf, cap: float = np.inf
+    ):
         """(clearance minus margin [m], the binding pair, its time [s]) at the shift
         ``angle_deg / 360 * P_S`` (+ the base shift), on every ``stride``-th sample; once
-        shown below ``enough`` [m], that figure (an upper bound of the exact one there)."""
+        shown below ``enough`` [m], that figure (an upper bound of the exact one there); at or
+        above ``cap``, a figure of one of the sweep's distances shown at or above it (a sign:
+        an upper bound of the exact one, which is at least ``cap``)."""
         key = (round(float(angle_deg) % 360.0, 9), stride)
-        if key in self._bounds and not self._cache[key][0] < enough:  # a bound, too high now
+        cached = self._cache.get(key, (np.nan,))[0]
+        if key in self._bounds and not (cached < enough or cached >= cap):  # a bound of no use now
             self._bounds.discard(key)
             del self._cache[key]
         if key not in self._cache:
@@ -179,12 +184,12 @@ class ShiftObjective:
             coarse = self._cache.get((key[0], COARSE_STRIDE)) if stride == 1 else None
             hint = None if coarse is None or not np.isfinite(coarse[0]) else (coarse[1], coarse[0])
             args = (scene, times, place, self.margin, self.rules, kept, enough, hint)
-            worst = worst_pair(*args, self._near(times, shift))
+            worst = worst_pair(*args, self._near(times, shift), cap)
             found = (np.inf, ("", ""), 0.0)
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
             self._cache[key] = found
-            if found[0] < enough:
+            if found[0] < enough or found[0] >= cap:
                 self._bounds.add(key)
             self.progress.tick(
                 lambda: f"choosing {self.name}'s time shift: {self.evaluations} sweeps"

@@ -217,6 +217,7 @@ def worst_pair(
     enough: float = -np.inf,
     hint: tuple[tuple[str, str], float] | None = None,
     near: Near | None = None,
+    cap: float = np.inf,
 ) -> PairResult | None:
     """The worst pair of ``sweep(scene, times, margin, rules, place=place, refine=False)``
     (None when every pair is excluded): first the pair with the least bound (or the pair of
@@ -235,6 +236,10 @@ def worst_pair(
             whose bound is above that figure is swept.
         near: where the other tracks are, their placements made when swept (their entries
             of ``place`` None until then; :class:`Near`).
+        cap: only whether the worst is below this matters [m] (a sign): after the first pair,
+            no pair whose bound is above it is swept, and every pair's search (the first's
+            too) stops once shown above it (a figure at or above ``cap`` is then one of the
+            sweep's distances, an upper bound of the worst, not the worst).
     """
     kept = Kept() if kept is None else kept
     floors = PairFloors(scene, place, margin, rules, kept, near)
@@ -242,10 +247,10 @@ def worst_pair(
         return None
     first = _first(floors, scene, hint)
     place = _placed(scene, list(place), first, near)
-    found = _sub_sweep(scene, times, place, margin, rules, kept.motions, first, enough)
+    found = _sub_sweep(scene, times, place, margin, rules, kept.motions, first, enough, cap)
     if found.clearance - found.margin < enough:
         return found
-    top = min(found.clearance - found.margin, np.inf if hint is None else hint[1])
+    top = min(found.clearance - found.margin, np.inf if hint is None else hint[1], cap)
     rest = (floors.exact(floors.coarse <= top) <= top) & ~first
     if rest.any():
         place = _placed(scene, place, rest, near)

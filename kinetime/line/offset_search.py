@@ -98,7 +98,7 @@ def _choose_offset(
     def grid_search() -> GridSearch:
         return GridSearch(
             lambda k, enough: objective.evaluate(k, n, enough), fixed, ceiling,
-            lambda k: objective.certify(k, n), lambda k: objective.decide(k, n),
+            lambda k: objective.certify(k, n), lambda k, exact: objective.decide(k, n, exact),
         )  # fmt: skip
 
     search = grid_search()

@@ -230,13 +230,14 @@ class OffsetObjective:
         return -1.0 + gap if gap < 0 else self._clearances(angle)[0]
 
     def _clearances(
-        self, angle: float, enough=-np.inf, press_bound=np.inf
+        self, angle: float, enough=-np.inf, press_bound=np.inf, cap=np.inf
     ) -> tuple[float, float, list[tuple]]:
         """c at the offset ``angle`` [deg] where its visits are apart (once shown below
         ``enough``, an upper bound of it), its press term (``press_bound``, an upper bound of
         it, where the robot pairs already show c below ``enough``), and each other robot's
         :class:`~kinetime.cell.shift_choice.ShiftObjective` figure there (an upper bound of it
-        where c is shown below ``enough`` first).
+        where c is shown below ``enough`` first; with ``cap``, each pair's shown at or above it
+        a sign: an upper bound, at least ``cap``).
 
         Where only a figure at or above ``enough`` is of use, the cheapest test goes first: the
         robot pairs on every :data:`~kinetime.cell.shift_choice.COARSE_STRIDE`-th sample (an
@@ -246,14 +247,14 @@ class OffsetObjective:
         self.progress.tick(lambda: f"choosing {self.name}'s offset: {self.evaluations} trials")
         press = None
         if self.stride == 1 and np.isfinite(enough):
-            coarse = [other(angle, COARSE_STRIDE, enough) for other in self.others]
+            coarse = [other(angle, COARSE_STRIDE, enough, cap) for other in self.others]
             pairs = min((f[0] for f in coarse), default=np.inf)
             if pairs < enough:
                 return min(press_bound, pairs), press_bound, coarse
             press = self._press_slack(angle)
             if press < enough:
                 return press, press, coarse
-        found = [other(angle, self.stride, enough) for other in self.others]
+        found = [other(angle, self.stride, enough, cap) for other in self.others]
         pairs = min((f[0] for f in found), default=np.inf)
         if press is None:
             press = press_bound if pairs < enough else self._press_slack(angle)
@@ -270,28 +271,32 @@ class OffsetObjective:
             return False
         return self._press_slack(angle) >= 0
 
-    def decide(self, k: int, n: int) -> tuple[float, np.ndarray]:
+    def decide(self, k: int, n: int, exact: bool = True) -> tuple[float, np.ndarray]:
         """Whether c at the offset ``k / n * P_S`` is >= 0 (a range end's probe), as
         :meth:`evaluate` with ``enough`` 0 returns it (a value >= 0 exactly where c is, an
         upper bound of c either way, and upper bounds at every offset), its press term first:
         the cheapest (about 1 ms against a robot pair's sweep's 20-90 ms), and where it is
         below 0 no pair is swept. Where it is not, the pairs' figures are their exact
         minima once shown >= 0, so that they bound the next probes from below
-        (:meth:`certify`)."""
+        (:meth:`certify`); not ``exact`` (a probe far from the others, which no such bound
+        would reach), each pair's search stops once shown >= 0: a sign."""
         press = self._press_slack(360.0 * k / n)
         if press < 0:
             return press, self._press_moved(press, k, n)
-        return self.evaluate(k, n, 0.0)
+        return self.evaluate(k, n, 0.0, 0.0 if not exact else np.inf)
 
-    def evaluate(self, k: int, n: int, enough: float = -np.inf) -> tuple[float, np.ndarray]:
+    def evaluate(
+        self, k: int, n: int, enough: float = -np.inf, cap: float = np.inf
+    ) -> tuple[float, np.ndarray]:
         """c at the offset ``k / n * P_S`` [m] (its visits kept apart; once shown below
-        ``enough``, an upper bound of it), and upper bounds of c at every offset
+        ``enough``, an upper bound of it; at or above ``cap``, a sign: an upper bound of it,
+        at least ``cap``), and upper bounds of c at every offset
         ``i / n * P_S``, (n,): the press term moved by at most :meth:`press_step` a step, each
         robot pair's by its other robot's motion from a distance it has at one sample
         (:meth:`~kinetime.cell.shift_choice.ShiftObjective.ceiling`)."""
         angle = 360.0 * k / n
         bound = self.press_bound[k] if len(self.press_bound) == n else np.inf
-        value, press, found = self._clearances(angle, enough, bound)
+        value, press, found = self._clearances(angle, enough, bound, cap)
         ceiling = self._press_moved(press, k, n)
         for other, figure in zip(self.others, found, strict=True):
             ceiling = np.minimum(ceiling, other.ceiling(figure, angle, n))
