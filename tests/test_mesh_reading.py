@@ -30,3 +30,26 @@ def test_a_full_point_set_needs_no_offset_and_two_points_get_all_three_direction
     assert offsets.shape == (4, 3)
     np.testing.assert_allclose(offsets[:, 0], 0.0, atol=1e-18)
     np.testing.assert_allclose(np.sort(np.abs(offsets[:, 1:]).ravel()), np.full(8, t), rtol=1e-9)
+
+
+def test_a_mesh_s_box_holds_its_hull_and_is_near_the_smallest():
+    """The oriented box a mesh's screening takes (trimesh's search over its hull's normals to
+    the nearest radian): every hull point inside it, its volume within 10% of the finer
+    search's (to 0.1 rad) on a tilted capsule and a tilted, stretched icosphere."""
+    import trimesh
+
+    from kinetime.cell.mesh import mesh_shape
+
+    tilt = trimesh.transformations.euler_matrix(0.3, -0.7, 1.1)
+    shapes = [trimesh.creation.capsule(height=0.4, radius=0.05, count=[24, 24])]
+    shapes.append(trimesh.creation.icosphere(subdivisions=3))
+    shapes[1].apply_scale([0.2, 0.08, 0.03])
+    for mesh in shapes:
+        mesh.apply_transform(tilt)
+        shape = mesh_shape(mesh)
+        frame, half = shape.box
+        local = (shape.points - frame[:3, 3]) @ frame[:3, :3]
+        assert np.all(np.abs(local) <= half + 1e-9)
+        _, finer = trimesh.bounds.oriented_bounds(shape.points, angle_digits=1)
+        assert np.prod(2 * half) <= 1.1 * np.prod(finer)
+        assert np.prod(2 * half) < 0.8 * np.prod(np.ptp(shape.points, axis=0))  # not the axes'
