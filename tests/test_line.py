@@ -305,8 +305,12 @@ def test_line_txt_says_a_range_of_the_whole_turn_is_every_phase():
     """A press range across 0 is given in [0, 360) and says so; one that reaches a whole turn
     (less its resolution: every phase keeps clear) says that, not a range that ends where it
     starts."""
-    from kinetime.line.report import _angles
+    from kinetime.report.angles import angle_text, range_text
 
-    assert _angles((-20.0, 30.5)) == "340.00 .. 30.50 deg (across 0)"
-    assert _angles((10.0, 250.0)) == "10.00 .. 250.00 deg"
-    assert _angles((-42.855, 317.095)) == "every phase (the whole turn)"
+    assert range_text(-20.0, 30.5) == "340.00 .. 30.50 deg (across 0)"
+    assert range_text(10.0, 250.0) == "10.00 .. 250.00 deg"
+    assert range_text(-42.855, 317.095) == "every phase (the whole turn)"
+    assert range_text(298.0, 422.0, 1) == "298.0 .. 62.0 deg (across 0)"
+    assert range_text(-0.004, 3.5) == "0.00 .. 3.50 deg"  # rounds to 0: not across it
+    assert angle_text(359.99999998) == "0.00" and angle_text(-0.25, 1) == "359.8"
+    assert angle_text(720.5, 1) == "0.5"

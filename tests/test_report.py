@@ -130,7 +130,24 @@ def test_the_report_text_gives_the_phases_and_names_p_d(result):
         f"{ph['at_exit']['underside']:.4g}",
     ]
     lo, hi = ph["open"]["phase_range_deg"]
-    assert f"phase_deg {lo:.1f} .. {hi:.1f} keeps that visit inside it" in text
+    assert 0 <= lo <= hi < 360  # so printed as they are, one decimal
+    assert f"phase_deg {lo:.1f} .. {hi:.1f} deg keeps that visit inside it" in text
+
+
+def test_report_txt_gives_the_chosen_phases_in_0_to_360():
+    from kinetime.report.text import phase_choice_lines
+
+    chosen = {"station": "press-1", "phase_deg": 359.99999998, "range_deg": [-1.2, 3.4]}
+    chosen |= {"pair": ["tool", "press-1.upper_die"], "clearance_minus_margin": 0.0056}
+    shut = chosen | {"station": "press-2", "phase_deg": 180.004, "range_deg": None}
+    shut |= {"clearance_minus_margin": -0.0035}
+    assert phase_choice_lines([chosen, shut])[2:] == [
+        "  press-1        0.00 deg: every pair clear for 358.80 .. 3.40 deg (across 0)",
+        "               worst tool ~ press-1.upper_die: clearance minus margin 0.0056 m",
+        "  press-2      180.00 deg: no phase keeps the robot clear of its upper die",
+        "               worst tool ~ press-1.upper_die: clearance minus margin -0.0035 m",
+    ]
+    assert phase_choice_lines([]) == []
 
 
 def test_long_names_keep_table_two_in_columns():

@@ -30,6 +30,7 @@ from ..cell.model import Cell
 from ..cell.phase_choice import PhaseChoice
 from ..cell.scene import RunningRobot, build_scene
 from ..method.spline import PeriodicSpline
+from ..report.angles import angle_text
 from ..robot.model import Robot
 from ..run.clock import Clock
 from ..run.result import CollisionCheck, RetimeResult
@@ -239,7 +240,10 @@ def check_line(line, period, results, pool, placed, figures, say=lambda _m: None
     choices, phases = phase_presses(line, period, placed, ready, tops)
     clock = {"phases": time.perf_counter() - mark - sum(spent[1:])}
     if choices:
-        say("press phases: " + ", ".join(f"{n} {c.phase_deg:.2f} deg" for n, c in choices.items()))
+        say(
+            "press phases: "
+            + ", ".join(f"{n} {angle_text(c.phase_deg)} deg" for n, c in choices.items())
+        )
     mark = time.perf_counter()
     checked, drawn = {}, {}
     for name in results:  # file order: the robots a check takes from are in

@@ -7,6 +7,7 @@ pair of machines. Times are line times.
 from __future__ import annotations
 
 from ..allocation.verdict import result_failures
+from ..report.angles import angle_text, range_text
 from ..report.document import _clean, report_dict
 from .run import LineResult
 
@@ -229,10 +230,10 @@ def line_text(doc: dict) -> str:
     for name, pr in doc["presses"].items():
         rng = pr.get("range_deg")
         how = "chosen" if pr["auto"] else "given"
-        text = f"  {name:<10} phase {_num(pr['phase_deg'], 7, 2)} deg ({how})"
+        text = f"  {name:<10} phase {_phase(pr['phase_deg'])} deg ({how})"
         if pr["auto"]:
             text += (
-                f"; keeps every pair clear for {_angles(rng)}"
+                f"; keeps every pair clear for {range_text(*rng)}"
                 if rng
                 else "; no phase keeps every robot clear of its upper die"
             )
@@ -296,17 +297,8 @@ def _pair_figure(pairs: list[dict], press: dict) -> str:
     return f"{' ~ '.join(bodies) or '-'}: clearance minus margin {figure}"
 
 
-#: A range at least this wide [deg] is every angle (a range stops a resolution short of a turn).
-WHOLE_TURN_DEG = 359.9
-
-
-def _angles(rng) -> str:
-    """A range of angles in [0, 360), saying so when it runs across 0 or is the whole turn."""
-    if rng[1] - rng[0] >= WHOLE_TURN_DEG:
-        return "every phase (the whole turn)"
-    low, high = rng[0] % 360.0, rng[1] % 360.0
-    across = " (across 0)" if high < low else ""
-    return f"{low:.2f} .. {high:.2f} deg{across}"
+def _phase(deg) -> str:
+    return f"{'-':>7}" if deg is None else f"{angle_text(deg):>7}"
 
 
 def _flag(passed) -> str:

@@ -4,6 +4,7 @@ clearances and the press phases."""
 
 from __future__ import annotations
 
+from .angles import angle_text, range_text
 from .dynamics_text import dynamics_lines
 
 
@@ -19,6 +20,7 @@ def report_text(doc: dict) -> str:
     lines += dynamics_lines(doc)
     lines += _standards_text(doc)
     lines += press_phase_lines(doc.get("press_phases", []))
+    lines += phase_choice_lines(doc.get("phase_choices", []))
     lines.append("")
     for warning in doc.get("warnings", ()):
         lines.append(f"Warning: {warning}")
@@ -323,11 +325,35 @@ def _open_lines(ph: dict) -> list[str]:
     r = w.get("phase_range_deg")
     if r is not None and None not in r and r[0] <= r[1]:
         out.append(
-            f"    phase_deg {r[0]:.1f} .. {r[1]:.1f} keeps that visit inside it (set "
-            f"{ph['phase_deg']:.1f}; centred {w['centred_phase_deg']:.1f})"
+            f"    phase_deg {range_text(r[0], r[1], 1)} keeps that visit inside it (set "
+            f"{angle_text(ph['phase_deg'], 1)}; centred {angle_text(w['centred_phase_deg'], 1)})"
         )
     elif r is not None and None not in r:
-        out.append("    no phase_deg keeps that visit inside it: the press opens too briefly")
+        out += [
+            "    it opens more briefly than the robot stays under it: no phase_deg keeps the",
+            "    whole visit inside it at the robot's highest point (standard II: each body)",
+        ]
+    return out
+
+
+def phase_choice_lines(choices: list[dict]) -> list[str]:
+    """The ``"auto"`` presses' chosen phases: each with the phases that keep every pair clear
+    of its upper die, and its worst pair there."""
+    if not choices:
+        return []
+    out = ["", 'Press phases chosen ("auto"; crank angle at line time 0)']
+    for c in choices:
+        figure = c["clearance_minus_margin"]
+        rng = c.get("range_deg")
+        held = (
+            f"every pair clear for {range_text(*rng)}"
+            if rng
+            else "no phase keeps the robot clear of its upper die"
+        )
+        out.append(f"  {c['station']:<12} {angle_text(c['phase_deg']):>6} deg: {held}")
+        out.append(
+            f"  {'':<12} worst {' ~ '.join(c['pair'])}: clearance minus margin {figure:.4f} m"
+        )
     return out
 
 
