@@ -64,6 +64,19 @@ def test_an_input_outside_a_joints_range_is_refused(tmp_path, capsys):
     assert "the most by 0.01 rad" in err and 'limits_outside = "report"' in err
 
 
+def test_a_joint_space_input_outside_a_range_is_refused_before_any_stage(tmp_path, monkeypatch):
+    """The joints a CSV gives are checked with the other inputs (the resolution stage), not
+    when the original is prepared: no stage runs, no progress line precedes the error."""
+    import kinetime.run.pipeline as pipeline
+
+    def no_stage(*_args, **_kwargs):
+        raise AssertionError("a stage ran before the input was refused")
+
+    monkeypatch.setattr(pipeline, "prepare", no_stage)
+    code, doc, out = run(tmp_path, cycle(1.010))
+    assert code == 2 and doc is None and not out.exists()
+
+
 def test_an_allowed_input_outside_its_range_is_retimed_and_reported_not_clamped(tmp_path):
     traj = cycle(1.010)
     code, doc, out = run(tmp_path, traj, 'limits_outside = "report"')

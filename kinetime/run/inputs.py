@@ -2,7 +2,8 @@
 
 A retime (:mod:`~kinetime.run.job`) and a line (:mod:`~kinetime.line.reader`) call
 :func:`resolve_robot_inputs` for each robot before the first progress line: its URDF (the model,
-its tool, its joints' roles for the trajectory's columns), its collision meshes, the
+its tool, its joints' roles for the trajectory's columns, a joint-space cycle's joints
+against their URDF ranges), its collision meshes, the
 neighbours' URDFs and meshes, the dies' meshes, the ``[[pairs]]`` patterns against the bodies
 there are and the ``[[districts]]`` against the die areas. What it loads is kept: the meshes
 are read once (:func:`~kinetime.cell.geometry.robot_bodies` keeps them for the stages), and
@@ -63,6 +64,12 @@ def resolve_robot_inputs(
 
     robot = resolve_robot(urdf, cell, package_dirs, trajectory.names)
     roles = cell_roles(robot, trajectory, cell)
+    if roles.form != "task" and cell.limits_outside == "refuse":  # the joints as given
+        from ..robot.joint_range import outside_range, refuse_outside
+        from ..robot.roles import joint_matrix
+
+        q = joint_matrix(robot, roles, trajectory.names, trajectory.values)
+        refuse_outside(outside_range(robot, q, trajectory.times), "trajectory")
     bodies = robot_bodies(robot.document, robot.package_dirs)
     labels = [b.name for b in bodies]
     files = [robot.urdf, *(b.file for b in bodies if b.file is not None)]
