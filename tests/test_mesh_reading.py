@@ -53,3 +53,23 @@ def test_a_mesh_s_box_holds_its_hull_and_is_near_the_smallest():
         _, finer = trimesh.bounds.oriented_bounds(shape.points, angle_digits=1)
         assert np.prod(2 * half) <= 1.1 * np.prod(finer)
         assert np.prod(2 * half) < 0.8 * np.prod(np.ptp(shape.points, axis=0))  # not the axes'
+
+
+def test_a_missing_file_in_a_package_that_is_there_says_so(tmp_path):
+    """``package://pkg/meshes/x.stl``: where a package folder holds ``pkg`` but not the file,
+    the error names the folder and the path to fix; where none holds ``pkg``, it asks for the
+    folder that does."""
+    import pytest
+
+    from kinetime.cell.mesh import mesh_path
+    from kinetime.errors import RobotError
+
+    (tmp_path / "share" / "pkg" / "meshes").mkdir(parents=True)
+    urdf = tmp_path / "r.urdf"
+    with pytest.raises(RobotError) as there:
+        mesh_path("package://pkg/meshes/x.stl", urdf, (tmp_path / "share",))
+    expected = f"package 'pkg' is {str(tmp_path / 'share' / 'pkg')!r}, which has no "
+    assert expected + "'meshes/x.stl'; fix the path" in str(there.value)
+    with pytest.raises(RobotError) as elsewhere:
+        mesh_path("package://other/x.stl", urdf, (tmp_path / "share",))
+    assert "with the folder that holds package 'other'" in str(elsewhere.value)

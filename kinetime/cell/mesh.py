@@ -59,6 +59,14 @@ def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...], what: str = "mesh") 
                 )
             if cand.exists():  # a folder or a FIFO is refused by its reading
                 return cand
+        holders = [Path(d) / package for d in dirs if (Path(d) / package).is_dir()]
+        if holders:  # the package is there, the file is not
+            inside = rest[len(package) :].lstrip("/")
+            raise RobotError(
+                f"{what} {uri!r} not found: package {package!r} is {str(holders[0])!r}, which "
+                f"has no {inside!r}; fix the path",
+                src,
+            )
         raise RobotError(
             f"{what} {uri!r} not found; give --package-dir (or a line's package_dirs) with the "
             f"folder that holds package {package!r}",

@@ -229,7 +229,7 @@ def _file(t: Table, key: str, root: Path, what: str, dirs: tuple[Path, ...] = ()
         raise t.err(key, f"is missing: give {what}, relative to the line file")
     if value.startswith("package://") and dirs:
         try:
-            return mesh_path(value, root / "line.toml", dirs, what=key)
+            return mesh_path(value, root / "line.toml", dirs, what="=")
         except KinetimeError as exc:
             raise t.err(key, exc.message) from None
     path = root / value
