@@ -232,3 +232,12 @@ def test_a_progress_line_naming_an_odd_path_is_one_plain_line(capsys):
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and err.rstrip("\n").isprintable(), err
     assert err.endswith("read /tmp/a\\nb\\x1b[2J.csv (16 samples)\n")
+
+
+def test_a_die_area_given_on_the_command_line_is_named_as_given(case, capsys):
+    """A window of ``--die-area`` outside the cycle: the error names the option, not the
+    cell's ``die_areas``."""
+    code = main(["retime", str(case), "--die-area", "100:99999", "--die-area", "1200:1500", "-q"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert err.startswith("kinetime: error: --die-area: window [100, 99999] is outside")

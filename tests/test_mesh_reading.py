@@ -73,3 +73,17 @@ def test_a_missing_file_in_a_package_that_is_there_says_so(tmp_path):
     with pytest.raises(RobotError) as elsewhere:
         mesh_path("package://other/x.stl", urdf, (tmp_path / "share",))
     assert "with the folder that holds package 'other'" in str(elsewhere.value)
+
+
+def test_a_mesh_file_with_no_triangles_is_refused_with_its_fix(tmp_path):
+    import pytest
+
+    from kinetime.cell.mesh import load_mesh
+    from kinetime.errors import ConfigError
+
+    for name, data in (("zero.stl", b""), ("empty.stl", b"solid x\nendsolid x\n")):
+        (tmp_path / name).write_bytes(data)
+        with pytest.raises(ConfigError) as refused:
+            load_mesh(tmp_path / name, source="cell.toml")
+        assert "has no triangles: the file is empty or holds no triangle mesh" in str(refused.value)
+        assert "export the mesh again" in str(refused.value)

@@ -79,6 +79,10 @@ def mesh_path(uri: str, urdf: Path, dirs: tuple[Path, ...], what: str = "mesh") 
     return path
 
 
+#: How to mend a mesh file with no triangles.
+NO_TRIANGLES_FIX = ": the file is empty or holds no triangle mesh; export the mesh again"
+
+
 def load_mesh(path: str | Path, scale=None, source: str | None = None):
     """A checked triangle mesh (trimesh) from a file, scaled (see the module's docstring).
 
@@ -110,7 +114,7 @@ def load_mesh(path: str | Path, scale=None, source: str | None = None):
         if scale is not None:
             mesh.apply_scale(np.broadcast_to(np.asarray(scale, dtype=float), 3))
         if mesh.is_empty or not np.all(np.isfinite(mesh.vertices)):
-            raise ConfigError(f"mesh {name} has no triangles", source)
+            raise ConfigError(f"mesh {name} has no triangles{NO_TRIANGLES_FIX}", source)
         if not mesh.area > 0:
             raise ConfigError(
                 f"mesh {name} has no area: every triangle is a point or a line; give a real mesh",
@@ -127,7 +131,7 @@ def _check_numbers(vertices: np.ndarray, faces: np.ndarray, name: str, source) -
             source,
         )
     if len(faces) == 0 or len(vertices) == 0:
-        raise ConfigError(f"mesh {name} has no triangles", source)
+        raise ConfigError(f"mesh {name} has no triangles{NO_TRIANGLES_FIX}", source)
     if not np.all(np.isfinite(vertices)):
         raise ConfigError(f"mesh {name} has a vertex that is not a finite number", source)
     if np.abs(vertices).max() > MAX_MAGNITUDE:

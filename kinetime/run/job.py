@@ -126,6 +126,8 @@ def job_from_args(args: argparse.Namespace) -> Job:
     try:  # every input loaded and checked: the robot's, the neighbours', the dies', the rules
         found = resolve_robot_inputs(trajectory, cell, urdf, package_dirs)
     except KinetimeError as exc:
+        if args.die_area and exc.source == "die_areas":  # the windows the command line gave
+            exc.source, exc.args = "--die-area", (f"--die-area: {exc.message}",)
         raise exc.naming(str(traj_path)) from None
     out_dir = args.out if args.out is not None else traj_path.with_name(traj_path.stem + "-retimed")
     if out_dir.resolve() == traj_path.parent.resolve():
