@@ -111,3 +111,21 @@ def test_the_command_says_its_progress_and_q_silences_it(monkeypatch, tmp_path, 
     assert main([*args, "--out", str(tmp_path / "quiet"), "-q"]) == 0
     assert capsys.readouterr().err == ""
     assert (tmp_path / "quiet" / "report.json").is_file()
+
+
+def test_a_lines_phase_stage_says_each_press_s_sweeps(monkeypatch):
+    """``kinetime line``'s phase stage says, for each ``"auto"`` press in turn, how many
+    sweeps its search has run (as a retime's does), counting to the sweeps its choice ran."""
+    from kinetime.line import read_line
+    from kinetime.line.run import run_line
+
+    monkeypatch.setattr(progress_module, "PROGRESS_EVERY", 0.0)
+    said = []
+    result = run_line(read_line(ROOT / "examples" / "line" / "line.toml"), say=said.append)
+    pattern = re.compile(r"choosing (press-\d)'s phase: (\d+) sweeps, best clearance minus "
+                         r"margin so far (-?\d+\.\d{4}) m, \d+ s")  # fmt: skip
+    found = [m.groups() for m in map(pattern.fullmatch, said) if m]
+    assert {s for s, _, _ in found} == set(result.choices)
+    for press, choice in result.choices.items():
+        counts = [int(n) for s, n, _ in found if s == press]
+        assert counts == list(range(1, choice.evaluations + 1))

@@ -106,10 +106,16 @@ def visitor_tops(station, names: list[str], tops: dict | None) -> list | None:
 
 
 def press_phase(
-    line: Line, period: float, press: str, placed: dict[str, Placed], tops: dict | None = None
+    line: Line,
+    period: float,
+    press: str,
+    placed: dict[str, Placed],
+    tops: dict | None = None,
+    say=None,
 ) -> PhaseChoice:
     """One press's phase for the robots that serve it (``placed``: their placements; ``tops``:
-    robot -> its :func:`tops_under_presses`, where made)."""
+    robot -> its :func:`tops_under_presses`, where made; ``say``: where its search's progress
+    lines go)."""
     station = line.press(press)
     visitors = []
     for robot in line.served_by(press):
@@ -121,7 +127,7 @@ def press_phase(
             )
         )
     given = visitor_tops(station, [r.name for r in line.served_by(press)], tops)
-    objective = PressObjective(station, visitors, period, line.safety_margin, tops=given)
+    objective = PressObjective(station, visitors, period, line.safety_margin, say, given)
     return choose_phase(objective)
 
 

@@ -161,7 +161,7 @@ def submit_robot_parts(line, period, results, pool, taken: dict) -> dict:
 
 
 def phase_presses(
-    line: Line, period: float, placed: dict[str, Placed], ready, tops: dict | None = None
+    line: Line, period: float, placed: dict[str, Placed], ready, tops: dict | None = None, say=None
 ) -> tuple[dict[str, PhaseChoice], dict[str, float]]:
     """Every ``"auto"`` press phased (:func:`~kinetime.line.check.press_phase`), in file order;
     ``ready(name, phases, tops)`` is called for each robot as soon as all its presses have
@@ -185,7 +185,7 @@ def phase_presses(
     for press in line.presses:
         if press.auto_phase:
             fill_tops(line, period, placed, tops, [r.name for r in line.served_by(press.name)])
-            choices[press.name] = press_phase(line, period, press.name, placed, tops)
+            choices[press.name] = press_phase(line, period, press.name, placed, tops, say)
             phases[press.name] = choices[press.name].phase_deg
             pending.discard(press.name)
             call_ready()
@@ -237,7 +237,7 @@ def check_line(line, period, results, pool, placed, figures, say=lambda _m: None
         spent.append(time.perf_counter() - mark)
 
     mark = time.perf_counter()
-    choices, phases = phase_presses(line, period, placed, ready, tops)
+    choices, phases = phase_presses(line, period, placed, ready, tops, say)
     clock = {"phases": time.perf_counter() - mark - sum(spent[1:])}
     if choices:
         say(

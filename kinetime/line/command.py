@@ -88,6 +88,11 @@ def run(args: argparse.Namespace, progress) -> int:
             submit_line(ln, p, pool, read)
             for ln, p, read in zip(lines, periods, cycles, strict=True)
         ]
+        for p in pending:
+            count = len(p.line.robots)
+            progress(
+                f"{p.line.path}: retiming {count} robots to {p.period:.4f} s ({width} at once)"
+            )
         results = []
         for p, folder in zip(pending, folders, strict=True):
             result = finish_line(p, progress, figures=not args.no_plots)
