@@ -129,3 +129,31 @@ def test_a_lines_phase_stage_says_each_press_s_sweeps(monkeypatch):
     for press, choice in result.choices.items():
         counts = [int(n) for s, n, _ in found if s == press]
         assert counts == list(range(1, choice.evaluations + 1))
+
+
+def test_fastest_says_each_trial_as_it_ends_and_how_many_while_none_does(monkeypatch):
+    """``--fastest``'s batch of trials: each said as it ends (the quick one first), a line of
+    how many have ended while none does, and the trials returned in the order submitted."""
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    import kinetime.line.fastest as fastest
+    from kinetime.line.fastest import Trial
+
+    monkeypatch.setattr(fastest, "HEARTBEAT", 0.05)
+
+    def slow(period: float, seconds: float) -> Trial:
+        time.sleep(seconds)
+        return Trial(period, period > 12.0, "" if period > 12.0 else "tender: II: clearance")
+
+    said = []
+    with ThreadPoolExecutor(2) as pool:
+        futures = [pool.submit(slow, 12.5, 0.6), pool.submit(slow, 11.9, 0.2)]
+        found = fastest._collected(futures, said.append)
+    assert [t.period for t in found] == [12.5, 11.9]
+    ends = [s for s in said if s.startswith("period ")]
+    assert ends == ["period 11.9000 s: tender: II: clearance", "period 12.5000 s: holds"]
+    beats = [s for s in said if s.startswith("trials: ")]
+    assert any(s.startswith("trials: 0 of 2 done") for s in beats)
+    assert any(s.startswith("trials: 1 of 2 done") for s in beats)
+    assert said.index(ends[0]) < said.index(next(b for b in beats if b.startswith("trials: 1")))

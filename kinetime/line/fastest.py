@@ -23,7 +23,9 @@ worker; two robots in one die at once at that period is a failing trial, not an 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import asdict, dataclass
 
 from ..errors import KinetimeError
@@ -35,6 +37,8 @@ SCAN_STEP = 0.05
 RESOLUTION = 1e-3
 #: Without a period in the line file, the scan goes up to this times the slowest own period.
 DEFAULT_SPAN = 1.5
+#: Seconds between two progress lines while a batch of trials runs and none ends.
+HEARTBEAT = 5.0
 
 Say = Callable[[str], None]
 
@@ -156,10 +160,8 @@ def fastest_period(
 
     def run(periods: list[float]) -> list[Trial]:
         say(f"trying {', '.join(f'{p:.4f}' for p in periods)} s (robots retimed and checked)")
-        found = [f.result() for f in [pool.submit(trial, line, p) for p in periods]]
+        found = _collected([pool.submit(trial, line, p) for p in periods], say)
         trials.extend(found)
-        for t in found:
-            say(f"period {t.period:.4f} s: {'holds' if t.holds else t.failure}")
         return found
 
     grid = [lower]
@@ -191,6 +193,20 @@ def fastest_period(
                 break
             below = t
     return Fastest(first.period, below, tuple(trials), lower, upper)
+
+
+def _collected(futures: list, say: Say) -> list[Trial]:
+    """The trials of ``futures``, in their order, each said as it ends, and how many have
+    ended every :data:`HEARTBEAT` seconds while none does."""
+    start, pending = time.perf_counter(), set(futures)
+    while pending:
+        ended, pending = wait(pending, timeout=HEARTBEAT, return_when=FIRST_COMPLETED)
+        for t in sorted((f.result() for f in ended), key=lambda t: t.period):
+            say(f"period {t.period:.4f} s: {'holds' if t.holds else t.failure}")
+        if pending and not ended:
+            elapsed = time.perf_counter() - start
+            say(f"trials: {len(futures) - len(pending)} of {len(futures)} done, {elapsed:.0f} s")
+    return [f.result() for f in futures]
 
 
 def _probes(below: Trial, first: Trial) -> list[float]:
