@@ -314,3 +314,24 @@ def test_line_txt_says_a_range_of_the_whole_turn_is_every_phase():
     assert range_text(-0.004, 3.5) == "0.00 .. 3.50 deg"  # rounds to 0: not across it
     assert angle_text(359.99999998) == "0.00" and angle_text(-0.25, 1) == "359.8"
     assert angle_text(720.5, 1) == "0.5"
+
+
+def test_each_line_robot_passes_alone_where_it_passes_in_the_line(tmp_path, result, line):
+    """The issue's promise: retimed alone in the line's cell (``--cell line.toml --robot``) at
+    the line's chosen phases and offsets, with the line's allocation, each robot gets the
+    line's standard II: the same verdict and the same closest approach of the same pair."""
+    text = EXAMPLE.read_text().replace('"../', f'"{EXAMPLE.parent}/../')
+    for press in line.presses:  # the phases the line chose, written in, in file order
+        text = text.replace('phase_deg = "auto"', f"phase_deg = {result.phases[press.name]!r}", 1)
+    assert '"auto"' not in text
+    fixed = tmp_path / "line.toml"
+    fixed.write_text(text)
+    for robot in line.robots:
+        out = tmp_path / robot.name
+        args = ["retime", str(robot.trajectory), "--cell", str(fixed), "--robot", robot.name]
+        main([*args, "--allocation", "normal", "--out", str(out), "-q", "--no-plots"])
+        alone = json.loads((out / "report.json").read_text())["standards"]["II"]
+        two = result.robots[robot.name].standards["II"]
+        assert alone["pass"] == two.passed
+        assert alone["pair"] == two.figures["pair"]
+        assert alone["min_clearance"] == pytest.approx(two.figures["min_clearance"], abs=1e-6)

@@ -37,4 +37,15 @@ def test_view_original_plays_a_cycle_that_retime_takes(tmp_path, capsys):
     assert code == 0, capsys.readouterr().err
     replay = view_replay(build_parser().parse_args([*args, "--cell", str(tmp_path / "cell.toml")]))
     ghost = [n.path for n in replay.nodes if n.path.startswith("kinetime/original/")]
-    assert {f"kinetime/original/{n}" for n in Robot(urdf).visual_links()} <= set(ghost)
+    robot = Robot(urdf)
+    assert {f"kinetime/original/{n}" for n in robot.visual_links()} <= set(ghost)
+    # the ghost plays the original on its own clock: its last link where the CSV's joints put
+    # it (their samples interpolated linearly here: within 0.1 mm of the spline the page plays)
+    link = robot.visual_links()[-1]
+    i = [n.path for n in replay.nodes].index(f"kinetime/original/{link}")
+    t = replay.times % traj.period
+    columns = [traj.values[:, k] for k in range(traj.values.shape[1])]
+    q = np.stack([np.interp(t, traj.times, c, period=traj.period) for c in columns], axis=1)
+    expected = robot.link_placements(q, [link])[0][:, :3, 3]
+    assert np.allclose(replay.transforms[:, i, :3, 3], expected, atol=1e-4)
+    assert np.ptp(expected, axis=0).max() > 0.1  # the link travels: a still ghost would fail

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import pickle
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -45,9 +46,12 @@ def test_warp_false_searches_the_normal_curve_only():
 
 
 def test_a_line_robot_whose_warp_fails_in_the_line_falls_back(monkeypatch):
+    """The line's first check made to fail the warped feeder's standard II (its clearance
+    figure kept, its verdict turned): the line's own decision, on the checked results, sends
+    the feeder (and only it) to its first search's fallback and checks the line again."""
     line = read_line(LINE)
-    calls, said = [], []
-    real_retime, real_decision = line_run.retime_robot, line_run.warp_failed_clearance
+    calls, said, checks = [], [], []
+    real_retime, real_check = line_run.retime_robot, line_run.check_line
 
     def recorded(line_, name, period, warp=True, **given):
         calls.append((name, warp))
@@ -55,25 +59,30 @@ def test_a_line_robot_whose_warp_fails_in_the_line_falls_back(monkeypatch):
             assert isinstance(given["fallback"], Fallback)
         return real_retime(line_, name, period, warp, **given)
 
-    first = {"feeder": True}
-
-    def decision(result, allocation, cell):  # the feeder's warp "fails" in the first check
-        if first.pop("feeder", False) and _warped(result):
-            return True
-        return real_decision(result, allocation, cell)
+    def first_fails(*args, **kwargs):
+        choices, phases, checked, drawn, stages = real_check(*args, **kwargs)
+        checks.append(dict(checked))
+        feeder = checked["feeder"]
+        if len(checks) == 1 and _warped(feeder):
+            two = replace(feeder.standards["II"], passed=False)
+            checked = {
+                **checked,
+                "feeder": replace(feeder, standards={**feeder.standards, "II": two}),
+            }
+        return choices, phases, checked, drawn, stages
 
     monkeypatch.setattr(line_run, "retime_robot", recorded)
-    monkeypatch.setattr(line_run, "warp_failed_clearance", decision)
+    monkeypatch.setattr(line_run, "check_line", first_fails)
     result = line_run.finish_line(line_run.submit_line(line), said.append)
-    feeder_warped = ("feeder", True) in calls and not first
-    if not feeder_warped:
+    if not _warped(checks[0]["feeder"]):
         pytest.skip("the example line's feeder chose no warp: nothing to fall back from")
     assert ("feeder", False) in calls and ("tender", False) not in calls
+    assert len(checks) == 2  # checked again with the feeder's fallback
     assert any(
         re.match(r"feeder: the warped districts fail standard II in the line", s) for s in said
     )
     kept = "the warped districts kept" not in " ".join(said)
-    assert kept == all(r.standards["II"].passed for r in result.robots.values())
+    assert kept == all(r.standards["II"].passed for r in checks[1].values())
     if kept:
         assert not _warped(result.robots["feeder"])
         assert "fallback" in result.seconds
