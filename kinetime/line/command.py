@@ -54,7 +54,7 @@ def run(args: argparse.Namespace, progress) -> int:
     from .fastest import fastest_period
     from .outputs import write_line
     from .reader import line_cycles, read_line, resolve_line_inputs
-    from .run import finish_line, submit_line
+    from .run import finish_line
     from .timeline import timeline_png, timetable
 
     if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
@@ -84,15 +84,7 @@ def run(args: argparse.Namespace, progress) -> int:
                 found = fastest_period(line, pool, width, args.period, progress)
                 periods[i], fastest[i] = found.period, found.as_dict()
                 progress(f"{line.path}: fastest period {found.period:.4f} s ({found.binding})")
-        pending = [
-            submit_line(ln, p, pool, read)
-            for ln, p, read in zip(lines, periods, cycles, strict=True)
-        ]
-        for p in pending:
-            count = len(p.line.robots)
-            progress(
-                f"{p.line.path}: retiming {count} robots to {p.period:.4f} s ({width} at once)"
-            )
+        pending = _submitted(lines, periods, cycles, pool, width, progress)
         results = []
         for p, folder in zip(pending, folders, strict=True):
             result = finish_line(p, progress, figures=not args.no_plots)
@@ -111,6 +103,20 @@ def run(args: argparse.Namespace, progress) -> int:
         for name, key in r.failures()[:3]:
             print(f"kinetime: {r.line.path.name}: {name}: standard {key} fails", file=sys.stderr)
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED_STANDARD
+
+
+def _submitted(lines, periods, cycles, pool, width: int, progress) -> list:
+    """Every line's retimes submitted (:func:`~kinetime.line.run.submit_line`), each said."""
+    from .run import submit_line
+
+    pending = []
+    for line, period, read in zip(lines, periods, cycles, strict=True):
+        pending.append(submit_line(line, period, pool, read))
+        p = pending[-1]
+        progress(
+            f"{line.path}: retiming {len(line.robots)} robots to {p.period:.4f} s ({width} at once)"
+        )
+    return pending
 
 
 def _check_exports(exports: Exports, line: Line, period: float | None) -> None:

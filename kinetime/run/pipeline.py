@@ -71,30 +71,25 @@ def retime(
     Without a robot every column is an independent axis. With one, the task channels and the
     redundant joints are retimed and IK gives the other joints at every output sample; with
     stations or neighbours in the cell, standard II is checked with FCL. The cell's keys apply
-    as in ``kinetime retime``.
+    as in ``kinetime retime``. It runs in this process, BLAS on one thread.
 
     Args:
         trajectory: one cycle, uniformly sampled.
         cell: the cell file's content; the keyword arguments below override it.
         robot: the robot (a :class:`~kinetime.robot.Robot`, whose explicitly given tool and
             base win over the cell's, or a URDF path), or None.
-        roles: its joints' roles (default: :func:`~kinetime.robot.roles.resolve_roles` from the
-            trajectory's columns and the cell).
-        line_period: P_S [s]; die_areas: sample windows whose timing is kept.
-        districts: per-district parameters, in cycle order after ``die_areas[0]``.
+        roles: its joints' roles (default: resolved from the trajectory's columns and the cell).
+        line_period: P_S [s]; die_areas: sample windows whose timing is kept; districts:
+            per-district parameters, in cycle order after ``die_areas[0]``.
         dt: output grid step [s], default the input's t_M; max_samples: the most output samples.
-        limits: name -> {"a_max", "j_max"}; default the cell's limits file, else the
-            original's peaks x margin.
+        limits: name -> {"a_max", "j_max"} (default the cell's file, else the peaks x margin).
         tune: choose the district parameters automatically (step 7); default the cell's.
         allocation: a name in :data:`kinetime.allocation.ALLOCATIONS`: "best" (the default),
             "normal" (the paper's curve, searched when ``tune``), "convex", "optimal", "warp".
         package_dirs: where ``package://`` URIs resolve (a URDF path as ``robot``).
         progress: called with a short line per stage; clearance: False: no standard II here.
-        fallback: a search's fallback made in another process (a line's robot whose warped
-            districts fail standard II beside the others): its choice made here
-            (:meth:`~kinetime.allocation.search.Fallback.again`) in place of a search.
-
-    It runs in this process, BLAS on one thread (its products and solves are small)."""
+        fallback: a line's robot's search's fallback, made here in place of a search (its
+            :meth:`~kinetime.allocation.search.Fallback.again`)."""
     say = progress or (lambda _m: None)
     cell = apply_overrides(
         cell or Cell(), line_period=line_period, die_areas=die_areas, districts=districts, tune=tune
@@ -109,9 +104,8 @@ def retime(
         problem = prepare(trajectory, cell, robot, roles, limits)
         clock.lap("prepare")
         say(f"prepared the original cycle ({trajectory.n_samples} samples)")
-        result = _chosen_and_finished(
-            problem, cell, allocation, dt_out, clock, say, clearance, fallback
-        )
+        chosen = (problem, cell, allocation, dt_out, clock, say, clearance, fallback)
+        result = _chosen_and_finished(*chosen)
     return replace(result, warnings=input_warnings(trajectory, problem))
 
 
