@@ -49,17 +49,16 @@ def kinetime(args: list[str]) -> tuple[float, int, str, float]:
     return wall, done.returncode, tail, cpu
 
 
-def side_by_side(commands: list[list[str]]) -> float:
+def side_by_side(commands: list[list[str]]) -> tuple[float, list[int]]:
     """Every ``kinetime ARGS`` of ``commands`` started at once: the wall time until the last
-    ends [s]."""
+    ends [s], and their exit codes."""
     start = time.perf_counter()
     running = [
         subprocess.Popen(["kinetime", *a], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         for a in commands
     ]
-    for process in running:
-        process.wait()
-    return time.perf_counter() - start
+    codes = [process.wait() for process in running]
+    return time.perf_counter() - start, codes
 
 
 def arm(name: str, out: Path) -> dict:
@@ -96,10 +95,13 @@ def line(path: Path, out: Path) -> dict:
         args += ["--package-dir", str(ROBOTS), "--out", str(folder), "-q"]
         alone[robot["name"]] = kinetime(args)
         commands.append(args)
-    both = side_by_side(commands)
+    both, codes = side_by_side(commands)
     args = ["line", str(path), "--workers", "2", "--out", str(out / "line"), "-q"]
     wall, code, tail, cpu = kinetime(args)
-    return {"wall": wall, "exit": code, "tail": tail, "cpu": cpu, "alone": alone, "both": both}
+    return {
+        "wall": wall, "exit": code, "tail": tail, "cpu": cpu, "alone": alone, "both": both,
+        "both_exits": codes,
+    }  # fmt: skip
 
 
 def main(names: list[str]) -> None:
@@ -132,8 +134,8 @@ def main(names: list[str]) -> None:
                 f"{path.name}: {r['wall']:.1f} s, CPU {r['cpu']:.1f} s (exit {r['exit']}), "
                 f"{r['wall'] / slowest:.2f}x its slowest robot alone (its CPU on {cores} cores "
                 f"with no wait: {r['cpu'] / cores / slowest:.2f}x); alone: {alone}; side by "
-                f"side {r['both']:.1f} s ({r['both'] / slowest:.2f}x the slowest alone; the line "
-                f"{r['wall'] / r['both']:.2f}x that)",
+                f"side {r['both']:.1f} s (exits {r['both_exits']}; {r['both'] / slowest:.2f}x the "
+                f"slowest alone; the line {r['wall'] / r['both']:.2f}x that)",
                 flush=True,
             )
 

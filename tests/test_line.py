@@ -314,6 +314,10 @@ def test_line_txt_says_a_range_of_the_whole_turn_is_every_phase():
     assert range_text(-0.004, 3.5) == "0.00 .. 3.50 deg"  # rounds to 0: not across it
     assert angle_text(359.99999998) == "0.00" and angle_text(-0.25, 1) == "359.8"
     assert angle_text(720.5, 1) == "0.5"
+    assert range_text(10.0, 360.0) == range_text(10.0, 359.996) == "10.00 .. 360.00 deg"
+    assert range_text(370.0, 380.0) == "10.00 .. 20.00 deg"
+    with pytest.raises(ValueError):
+        range_text(20.0, 10.0)
 
 
 def test_each_line_robot_passes_alone_where_it_passes_in_the_line(tmp_path, result, line):

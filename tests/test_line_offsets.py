@@ -239,7 +239,7 @@ def test_a_range_end_probe_takes_the_press_term_first_and_the_pairs_exact_minima
     probe = OffsetObjective(line, "tender", 9.0, results)
     whole = OffsetObjective(line, "tender", 9.0, results)
     signs = OffsetObjective(line, "tender", 9.0, results)
-    seen = {"press": 0, "clear": 0}
+    seen = {"press": 0, "clear": 0, "sign": 0}
     for k in range(0, n, 150):
         angle = 360.0 * k / n
         if probe.separations(np.array([angle]))[0] < 0:
@@ -249,15 +249,13 @@ def test_a_range_end_probe_takes_the_press_term_first_and_the_pairs_exact_minima
         sweeps = pair.evaluations
         figure, ceiling = probe.decide(k, n)
         key = (round(angle, 9), 1)
-        assert (figure >= 0) == (exact >= 0)
-        assert ceiling[k] >= exact - 1e-12
+        assert (figure >= 0) == (exact >= 0) and ceiling[k] >= exact - 1e-12
         # a sign alone (a bracketing probe): the same sign, upper bounds, no floor's source
         sign, bounds = signs.decide(k, n, exact=False)
-        assert (sign >= 0) == (exact >= 0) and sign >= exact - 1e-12
-        assert bounds[k] >= exact - 1e-12
+        assert (sign >= 0) == (exact >= 0) and sign >= exact - 1e-12 and bounds[k] >= exact - 1e-12
         if press >= 0 and sign >= 0:
             assert key in signs.others[0]._bounds  # no floor made from it
-            seen["sign"] = seen.get("sign", 0) + 1
+            seen["sign"] += 1
         if press < 0:
             assert figure == press and pair.evaluations == sweeps  # no sweep at any stride
             seen["press"] += 1
@@ -265,7 +263,7 @@ def test_a_range_end_probe_takes_the_press_term_first_and_the_pairs_exact_minima
             assert figure == pytest.approx(exact, abs=1e-12)
             assert key in pair._cache and key not in pair._bounds  # a floor's source
             seen["clear"] += 1
-    assert min(seen.values()) >= 1 and len(seen) == 3, seen
+    assert min(seen.values()) >= 1, seen
 
 
 def test_a_pairs_floor_never_exceeds_its_figure_near_the_shifts_measured(auto_line):
@@ -374,7 +372,7 @@ def test_range_ends_decided_by_sign_alone_are_the_exact_ones():
     ends = [signed.edge(best, d, 40) for d in (-1, +1)]
     assert ends == [plain.edge(best, d, 40) for d in (-1, +1)]
     assert len(signed.evaluated) == before
-    # the bracketing probes (40, 80, 160, ... indices out) ask for a sign alone, the rest not
+    # the bracketing probes (40, 120, 280, ... indices out) ask for a sign alone, the rest not
     far = {(best + d * 40 * (2**i - 1)) % n for d in (-1, 1) for i in range(1, 12)}
     assert {k % n for k, exact in asked if not exact} <= far
     assert any(not exact for _, exact in asked) and any(exact for _, exact in asked)

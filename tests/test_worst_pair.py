@@ -201,3 +201,42 @@ def test_a_sweep_of_some_pairs_gives_those_pairs_the_whole_sweeps_figures(auto_l
         for p in some:
             same = whole[p.a, p.b]
             assert (p.clearance, p.time, p.measured) == (same.clearance, same.time, same.measured)
+
+
+def test_a_robot_pairs_cached_bounds_answer_only_what_they_show(auto_line, monkeypatch):
+    """A shift's figure cached as a bound answers a later call only where it shows what that
+    call asks: one that stopped below an ``enough`` (an upper bound) never passes for a sign
+    at or above a cap, and one shown at or above a cap answers calls with that cap or a lower
+    one, never an exact call (a figure below its cap is exact)."""
+    from types import SimpleNamespace
+
+    import kinetime.cell.shift_choice as shift_choice
+    from kinetime.line.offsets import OffsetObjective
+
+    line, results = auto_line
+    pair = OffsetObjective(line, "tender", 9.0, results).others[0]
+    exact = -0.2  # the pair's worst at the shift, as a whole search finds it
+
+    def stops_early(*args, **kwargs):  # the first figure shown below enough, else the exact
+        enough = args[6]
+        return SimpleNamespace(clearance=0.03 if enough > 0.03 else exact, margin=0.0, a="a",
+                               b="b", time=0.0)  # fmt: skip
+
+    monkeypatch.setattr(shift_choice, "worst_pair", stops_early)
+    assert pair(10.0, 1, 0.05)[0] == 0.03  # below 0.05: an upper bound
+    assert pair(10.0, 1, 0.0, 0.0)[0] == exact  # a sign asked: searched again, not 0.03
+    clear = 0.3
+    monkeypatch.setattr(
+        shift_choice, "worst_pair",
+        lambda *a, **k: SimpleNamespace(clearance=clear, margin=0.0, a="a", b="b", time=0.0),
+    )  # fmt: skip
+    assert pair(20.0, 1, 0.0, 0.0)[0] == clear
+    count = pair.evaluations
+    assert pair(20.0, 1, 0.0, -0.1)[0] == clear and pair.evaluations == count  # a lower cap
+    clear = 0.25
+    assert pair(20.0, 1, 0.0, 0.5)[0] == 0.25 and pair.evaluations == count + 1  # a higher one
+    # below its cap, that figure is exact: kept for an exact call
+    assert pair(20.0)[0] == 0.25 and pair.evaluations == count + 1
+    clear = 0.6
+    assert pair(30.0, 1, 0.0, 0.0)[0] == 0.6 and pair(30.0)[0] == 0.6  # a sign, then exact
+    assert pair.evaluations == count + 3

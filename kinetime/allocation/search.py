@@ -204,12 +204,14 @@ def _fallback(per_district, levels: list, given_f2: float, name: str, context: t
     if not levels:
         return None
     drop = levels[0]
-    kept = [(g, {p: f for p, f in scored.items() if not drop(p)}) for g, scored in per_district]
+    kept = tuple(
+        (g, {p: f for p, f in scored.items() if not drop(p)}) for g, scored in per_district
+    )
     then = _fallback(kept, levels[1:], given_f2, name, context)
     return Fallback(kept, given_f2, name, then, context, dict(context[1].counts))
 
 
-@dataclass
+@dataclass(frozen=True)
 class Fallback:
     """A search's choice among fewer of its finalists (without the warps, say), made when
     called: where the districts it chose fail standard II. Called, it combines the finalists
@@ -224,7 +226,7 @@ class Fallback:
         then: the next level's fallback (fewer finalists still), or None.
     """
 
-    kept: list
+    kept: tuple
     given_f2: float
     name: str
     then: Fallback | None

@@ -244,8 +244,8 @@ def _is_convex(mesh, hull_mesh) -> bool:
 def _minimal_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """trimesh's minimal-volume oriented box of ``points`` (m, 3) [m]: frame (4, 4), half
     extents (3,), in the points' frame; its search over the hull's face normals rounded to
-    the nearest radian (``angle_digits=0``): on a Kinova's links (800-1500 hull points) 6-10x
-    faster than to 0.1 rad, at the same volume or up to 6% more."""
+    the nearest radian (``angle_digits=0``): much faster on a hull of a thousand points than to
+    0.1 rad, at about the same volume (``benchmarks/README.md``)."""
     import trimesh
 
     to_origin, extents = trimesh.bounds.oriented_bounds(points, angle_digits=0)

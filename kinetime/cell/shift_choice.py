@@ -118,7 +118,9 @@ class ShiftObjective:
         self.links = list(dict.fromkeys(b.link for b in bodies))
         self.evaluations = 0
         self._cache: dict[tuple[float, int], tuple[float, tuple[str, str], float]] = {}
-        self._bounds: set[tuple[float, int]] = set()  # keys cached as an upper bound only
+        #: keys cached as an upper bound only -> the cap the exact figure is known at or above
+        #: (-inf: known only to be below the ``enough`` its search stopped at)
+        self._bounds: dict[tuple[float, int], float] = {}
         self._kept: dict[int, Kept] = {}  # stride -> what the floors and sweeps keep
         self._moves: np.ndarray | None = None
         self._table: tuple[np.ndarray, np.ndarray] | None = None
@@ -165,10 +167,9 @@ class ShiftObjective:
         above ``cap``, a figure of one of the sweep's distances shown at or above it (a sign:
         an upper bound of the exact one, which is at least ``cap``)."""
         key = (round(float(angle_deg) % 360.0, 9), stride)
-        cached = self._cache.get(key, (np.nan,))[0]
-        if key in self._bounds and not (cached < enough or cached >= cap):  # a bound of no use now
-            self._bounds.discard(key)
-            del self._cache[key]
+        cached, shown = self._cache.get(key, (np.nan,))[0], self._bounds.get(key)
+        if shown is not None and not (cached < enough or cap <= shown):  # a bound of no use now
+            del self._bounds[key], self._cache[key]
         if key not in self._cache:
             self.evaluations += 1
             shift = self.base_shift + key[0] / 360.0 * self.period
@@ -189,8 +190,10 @@ class ShiftObjective:
             if worst is not None:
                 found = (worst.clearance - worst.margin, (worst.a, worst.b), float(worst.time))
             self._cache[key] = found
-            if found[0] < enough or found[0] >= cap:
-                self._bounds.add(key)
+            if found[0] < enough:
+                self._bounds[key] = -np.inf
+            elif found[0] >= cap:
+                self._bounds[key] = cap
             self.progress.tick(
                 lambda: f"choosing {self.name}'s time shift: {self.evaluations} sweeps"
             )

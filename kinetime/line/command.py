@@ -106,16 +106,18 @@ def run(args: argparse.Namespace, progress) -> int:
 
 
 def _submitted(lines, periods, cycles, pool, width: int, progress) -> list:
-    """Every line's retimes submitted (:func:`~kinetime.line.run.submit_line`), each said."""
-    from .run import submit_line
+    """Every line's retimes submitted (:func:`~kinetime.line.run.submit_line`), each said
+    first (a pool of one runs them as they are submitted)."""
+    from .run import line_period, own_periods, submit_line
 
     pending = []
     for line, period, read in zip(lines, periods, cycles, strict=True):
-        pending.append(submit_line(line, period, pool, read))
-        p = pending[-1]
+        period = line_period(line, own_periods(line, read), period)
+        at_once = min(width, len(line.robots))
         progress(
-            f"{line.path}: retiming {len(line.robots)} robots to {p.period:.4f} s ({width} at once)"
+            f"{line.path}: retiming {len(line.robots)} robots to {period:.4f} s ({at_once} at once)"
         )
+        pending.append(submit_line(line, period, pool, read))
     return pending
 
 

@@ -298,6 +298,7 @@ def _pair_figure(pairs: list[dict], press: dict) -> str:
 
 
 def _phase(deg) -> str:
+    """A press's phase as line.txt prints it: in [0, 360), right-aligned in 7."""
     return f"{'-':>7}" if deg is None else f"{angle_text(deg):>7}"
 
 

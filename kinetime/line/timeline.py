@@ -21,6 +21,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..method.timing import Timing
+from ..report.angles import angle_text
 from .model import Line
 from .plan import Visit
 from .run import LineResult
@@ -165,7 +166,9 @@ def draw_timeline(result: Timetable | LineResult, path: Path | io.BytesIO) -> No
     for i, station in enumerate(presses):
         base = rows - 1 - i
         _press_row(ax, result, station, base, colour)
-        labels.append((base + 0.4, f"{station.name}\n{result.phases[station.name]:.1f}°"))
+        labels.append(
+            (base + 0.4, f"{station.name}\n{angle_text(result.phases[station.name], 1)}°")
+        )
     for j, name in enumerate(names):
         base = rows - 1 - len(presses) - j
         _robot_row(ax, result, name, base, colour[name])

@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+import math
+
 #: A range at least this wide [deg] is every angle (a range stops a resolution short of a turn).
 WHOLE_TURN_DEG = 359.9
 
@@ -16,9 +18,17 @@ def angle_text(deg: float, digits: int = 2) -> str:
 def range_text(low: float, high: float, digits: int = 2) -> str:
     """The phases ``low`` .. ``high`` [deg] (``low <= high``, either maybe outside [0, 360)):
     "every phase (the whole turn)", or both ends in [0, 360) and " (across 0)" where the
-    range runs through 0."""
+    range runs through 0 (one that ends at 0 ends at "360")."""
+    if high < low:
+        raise ValueError(
+            f"a range of phases from {low} to {high} deg: its high end is below its low"
+        )
     if high - low >= WHOLE_TURN_DEG:
         return "every phase (the whole turn)"
-    start, end = angle_text(low, digits), angle_text(high, digits)
-    across = " (across 0)" if float(end) < float(start) else ""
+    lo, hi = round(float(low), digits), round(float(high), digits)
+    start, end = angle_text(lo, digits), angle_text(hi, digits)
+    turns = math.floor(lo / 360.0), math.floor(hi / 360.0)
+    if hi > lo and hi % 360.0 == 0.0:  # ends where a turn does
+        end, turns = f"{360.0:.{digits}f}", (turns[0], turns[0])
+    across = " (across 0)" if turns[0] != turns[1] else ""
     return f"{start} .. {end} deg{across}"

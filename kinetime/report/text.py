@@ -4,7 +4,7 @@ clearances and the press phases."""
 
 from __future__ import annotations
 
-from .angles import angle_text, range_text
+from .angles import WHOLE_TURN_DEG, angle_text, range_text
 from .dynamics_text import dynamics_lines
 
 
@@ -323,7 +323,11 @@ def _open_lines(ph: dict) -> list[str]:
         f"{w['start']:.4f} .. {w['end']:.4f} s"
     )
     r = w.get("phase_range_deg")
-    if r is not None and None not in r and r[0] <= r[1]:
+    if r is not None and None not in r and r[1] - r[0] >= WHOLE_TURN_DEG:
+        out.append(
+            f"    every phase_deg keeps that visit inside it (set {_angle(ph['phase_deg'])})"
+        )
+    elif r is not None and None not in r and r[0] <= r[1]:
         out.append(
             f"    phase_deg {range_text(r[0], r[1], 1)} keeps that visit inside it (set "
             f"{angle_text(ph['phase_deg'], 1)}; centred {angle_text(w['centred_phase_deg'], 1)})"
@@ -358,4 +362,4 @@ def phase_choice_lines(choices: list[dict]) -> list[str]:
 
 
 def _angle(v) -> str:
-    return "-" if v is None else f"{v:.1f}"
+    return "-" if v is None else angle_text(v, 1)
