@@ -151,6 +151,10 @@ def test_a_neighbour_on_its_own_trajectory_fails_where_a_copy_does_not(result, l
             lambda t: re.sub(r"offset = [0-9.]+\n(die_areas = \[\[550)", "offset = 3.5\n\\1", t),
             "both in press-2",
         ),
+        (
+            lambda t: t.replace("robots/press7.urdf", "robots/nope.urdf"),
+            "no such file",
+        ),
     ],
 )
 def test_bad_line_files_exit_2_with_one_line(tmp_path, capsys, edit, message):
@@ -159,6 +163,7 @@ def test_bad_line_files_exit_2_with_one_line(tmp_path, capsys, edit, message):
     assert main(["line", str(path), "--out", str(out), "--workers", "1", "-q"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
+    assert "no such file" not in err or "fix the path (absolute, or relative to the line" in err
     assert not out.exists()
 
 

@@ -234,7 +234,11 @@ def _file(t: Table, key: str, root: Path, what: str, dirs: tuple[Path, ...] = ()
             raise t.err(key, exc.message) from None
     path = root / value
     if not path.is_file():
-        raise t.err(key, f"= {short(value)}: no such file {path}")
+        raise t.err(
+            key,
+            f"= {short(value)}: no such file {path}; fix the path (absolute, or relative to "
+            "the line file)",
+        )
     return path
 
 
