@@ -1,7 +1,8 @@
 """Real arms in press cells written as TOML files (``real_arms/``), as a newcomer writes them
 from the README: example-robot-data's TIAGo (torso and arm), PR2 (torso and left arm), Talos
 (left arm) and UR10, each picking a part in press-1 and placing it in press-2 (two crank presses
-with moving upper dies, ``phase_deg = "auto"``, a neighbour), and a line of two of them.
+with moving upper dies, ``phase_deg = "auto"``, a neighbour), a line of two of them, and a
+newcomer's line of a Panda and a Kinova (``real_arms/line_panda_kinova.toml``).
 
 Per arm it prints the line period, the compute (report.json ``timing.total`` and its stages)
 and the whole command's wall time (the figures included); for the line, its wall time against
@@ -32,8 +33,9 @@ sys.path.insert(0, str(HERE))
 import make_cycles  # noqa: E402
 
 ROBOTS = HERE / "robots"
-#: The lines: two PR2s over three presses at 12 s (no offset keeps them clear) and at 20 s.
-LINES = (HERE / "line.toml", HERE / "line_20s.toml")
+#: The lines: two PR2s over three presses at 12 s (no offset keeps them clear) and at 20 s, and
+#: a newcomer's Panda and Kinova over three presses at 14 s.
+LINES = (HERE / "line.toml", HERE / "line_20s.toml", HERE / "line_panda_kinova.toml")
 
 
 def kinetime(args: list[str]) -> tuple[float, int, str, float]:
@@ -87,10 +89,9 @@ def line(path: Path, out: Path) -> dict:
     commands side by side."""
     spec = tomllib.loads(path.read_text())
     alone, commands = {}, []
-    for robot in spec["robots"]:
-        urdf = (path.parent / robot["urdf"]).resolve()
+    for robot in spec["robots"]:  # its URDF found from the line file (a path or package://)
         traj = (path.parent / robot["trajectory"]).resolve()
-        args = ["retime", str(urdf), str(traj), "--cell", str(path), "--robot", robot["name"]]
+        args = ["retime", str(traj), "--cell", str(path), "--robot", robot["name"]]
         folder = out / f"alone-{robot['name']}"
         args += ["--package-dir", str(ROBOTS), "--out", str(folder), "-q"]
         alone[robot["name"]] = kinetime(args)

@@ -6,9 +6,11 @@ does the same; the joints move on 7th-order smoothsteps (zero velocity, accelera
 at every waypoint), as a teach-pendant program with blended moves would. The CSVs are joint
 space (every joint of the arm's chain), one cycle of ``SAMPLES`` rows at 12 significant digits.
 
-It also links ``robots`` here to example-robot-data's robots folder (the cells' and the line's
-``package://`` and URDF paths go through it) and prints where the tool is at each press, the
-figures the cell files' die positions were written from. Run:
+It also writes the two cycles of a newcomer's line of two other robots (:data:`PROGRAMS`: a
+Panda and a Kinova, from joint waypoints), links ``robots`` here to example-robot-data's robots
+folder and ``share`` to the folder that holds it (the cells' and the lines' ``package://`` and
+URDF paths go through them), and prints where the tool is at each press, the figures the cell
+files' die positions were written from. Run:
 python benchmarks/real_arms/make_cycles.py
 """
 
@@ -112,6 +114,72 @@ ARMS = {
 }
 
 
+@dataclass(frozen=True)
+class Program:
+    """A pick-and-place program of joint waypoints, as a newcomer wrote it (a helper who read only
+    the README, 2026-12-24, solving each waypoint with Pinocchio's IK: the tool pointing down on
+    press-1's lower die, lifted above it, lifted above press-2's, on it): every move a
+    smoothstep, each segment's length from the URDF's velocity limits (95% of them), at 2 ms.
+
+    Attributes:
+        urdf: under example-robot-data's robots; joints: the CSV's columns.
+        pick, lifted_pick, lifted_place, place: the waypoints [rad].
+        samples: each segment's samples: a half dwell at the pick, the lift, the carry, the
+            approach, the dwell at the place, the lift, the return, the approach, a half dwell.
+    """
+
+    urdf: str
+    joints: tuple[str, ...]
+    pick: tuple[float, ...]
+    lifted_pick: tuple[float, ...]
+    lifted_place: tuple[float, ...]
+    place: tuple[float, ...]
+    samples: tuple[int, ...]
+    dt: float = 0.002
+
+
+#: The newcomer's line of two other robots (``line_panda_kinova.toml``).
+PROGRAMS = {
+    "panda": Program(
+        "panda_description/urdf/panda.urdf",
+        tuple(f"panda_joint{i}" for i in range(1, 8)),
+        (2.29743866748, 0.310337435814, 4.051198519e-16, -2.00136748227, 4.41277959417e-16,
+         2.31170491808, 0.785),
+        (2.29743866748, -0.399215781255, 5.19911152107e-16, -2.42808816627, 6.36287483564e-16,
+         2.02887238501, 0.785),
+        (0.844153986113, -0.399215781255, 5.19911152107e-16, -2.42808816627, 6.36287483564e-16,
+         2.02887238501, 0.785),
+        (0.844153986113, 0.310337435801, 3.36360153217e-16, -2.00136748249, 5.12698621816e-16,
+         2.31170491829, 0.785),
+        (75, 376, 769, 376, 150, 376, 769, 376, 75),
+    ),
+    "kinova": Program(
+        "kinova_description/robots/kinova.urdf",
+        tuple(f"j2s6s200_joint_{i}" for i in range(1, 7)),
+        (2.56291345841, 4.10618475804, 0.85251285938, -0.285938699191, 1.46323204896,
+         -0.0315519566833),
+        (2.42471386698, 3.85311223787, 0.531471428763, -0.499711614415, 1.41237303019,
+         -0.0859143928663),
+        (3.35200908498, 3.85311223787, 0.531471428763, -0.499711614415, 1.41237303019,
+         -0.0859143928663),
+        (3.49020867641, 4.10618475804, 0.85251285938, -0.285938699191, 1.46323204896,
+         -0.0315519566833),
+        (75, 588, 1699, 588, 150, 588, 1699, 588, 75),
+    ),
+}  # fmt: skip
+
+
+def program_cycle(program: Program) -> np.ndarray:
+    """The joint values over one cycle of a :class:`Program`, shape (n, len(joints))."""
+    at = [program.pick, program.lifted_pick, program.lifted_place, program.place]
+    moves = [(0, 0), (0, 1), (1, 2), (2, 3), (3, 3), (3, 2), (2, 1), (1, 0), (0, 0)]
+    rows = []
+    for (a, b), n in zip(moves, program.samples, strict=True):
+        start, end = np.asarray(at[a]), np.asarray(at[b])
+        rows.append(start + np.outer(smoothstep(np.arange(n) / n), end - start))
+    return np.vstack(rows)
+
+
 def robots_folder() -> Path:
     """example-robot-data's ``robots`` folder (its URDFs and meshes)."""
     spec = importlib.util.find_spec("cmeel")
@@ -179,11 +247,18 @@ def write(name: str, arm: Arm, robots: Path) -> None:
 
 def main() -> None:
     robots = robots_folder()
-    link = HERE / "robots"
-    if not link.exists():
-        link.symlink_to(robots)
+    for link, target in ((HERE / "robots", robots), (HERE / "share", robots.parents[1])):
+        if not link.exists():  # share: the folder that holds package example-robot-data
+            link.symlink_to(target)
     for name, arm in ARMS.items():
         write(name, arm, robots)
+    for name, program in PROGRAMS.items():
+        q = program_cycle(program)
+        rows = np.column_stack([np.arange(len(q)) * program.dt, q])
+        header = ",".join(("t", *program.joints))
+        path = HERE / f"{name}.csv"
+        np.savetxt(path, rows, fmt="%.12g", delimiter=",", header=header, comments="")
+        print(f"{name}: {len(q)} samples, P_M = {len(q) * program.dt:.3f} s")
 
 
 if __name__ == "__main__":
