@@ -57,14 +57,11 @@ def choose_auto(
         lap("shifts")
         say("time shifts: " + ", ".join(f"{c.name} {c.time_shift:.4f} s" for c in shifts))
     if any(st.auto_phase for st in cell.stations):
-        from ..report.angles import angle_text
+        from ..report.angles import phases_text
         from .phase_choice import choose_cell_phases
 
         cell, phases = choose_cell_phases(scene, place, grid, cell, period, say, tops)
         scene = again("upper_die")
         lap("phases")
-        say(
-            "press phases: "
-            + ", ".join(f"{c.station} {angle_text(c.phase_deg)} deg" for c in phases)
-        )
+        say(phases_text((c.station, c.phase_deg) for c in phases))
     return cell, scene, shifts, phases

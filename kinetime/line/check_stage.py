@@ -30,7 +30,7 @@ from ..cell.model import Cell
 from ..cell.phase_choice import PhaseChoice
 from ..cell.scene import RunningRobot, build_scene
 from ..method.spline import PeriodicSpline
-from ..report.angles import angle_text
+from ..report.angles import phases_text
 from ..robot.model import Robot
 from ..run.clock import Clock
 from ..run.result import CollisionCheck, RetimeResult
@@ -240,10 +240,7 @@ def check_line(line, period, results, pool, placed, figures, say=lambda _m: None
     choices, phases = phase_presses(line, period, placed, ready, tops, say)
     clock = {"phases": time.perf_counter() - mark - sum(spent[1:])}
     if choices:
-        say(
-            "press phases: "
-            + ", ".join(f"{n} {angle_text(c.phase_deg)} deg" for n, c in choices.items())
-        )
+        say(phases_text((n, c.phase_deg) for n, c in choices.items()))
     mark = time.perf_counter()
     checked, drawn = {}, {}
     for name in results:  # file order: the robots a check takes from are in

@@ -32,3 +32,9 @@ def range_text(low: float, high: float, digits: int = 2) -> str:
         end, turns = f"{360.0:.{digits}f}", (turns[0], turns[0])
     across = " (across 0)" if turns[0] != turns[1] else ""
     return f"{start} .. {end} deg{across}"
+
+
+def phases_text(phases) -> str:
+    """The progress line of chosen press phases, from (press, phase [deg]) pairs:
+    "press phases: press-1 2.11 deg, press-2 177.96 deg"."""
+    return "press phases: " + ", ".join(f"{name} {angle_text(deg)} deg" for name, deg in phases)
